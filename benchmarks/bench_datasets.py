@@ -12,7 +12,7 @@ import time
 
 import pandas as pd
 
-from physics.support import SupportModel
+from physics.support.model import SupportModel
 from uq.datasets import generate
 
 

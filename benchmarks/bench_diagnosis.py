@@ -9,10 +9,10 @@ import time
 
 import pandas as pd
 
-from physics.effects import catalogue
-from uq.calibration import DEMO_MAGNITUDES, calibrate, hidden_effect_measurements
-from uq.discrepancy import diagnose
-from uq.measurements import hidden_effect_matrix, validate_measurements
+from physics.effects.base import catalogue
+from uq.diagnosis.calibration import DEMO_MAGNITUDES, calibrate, hidden_effect_measurements
+from uq.diagnosis.selection import diagnose
+from uq.diagnosis.measurements import hidden_effect_matrix, validate_measurements
 
 
 def conditions_150() -> pd.DataFrame:

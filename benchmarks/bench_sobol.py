@@ -17,7 +17,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from physics.support import SupportModel
+from physics.support.model import SupportModel
 from surrogates import GPSurrogate
 from uq.datasets import generate
 from uq.sobol import sobol_indices

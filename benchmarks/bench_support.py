@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from physics.support import DEFAULT_RANGES, SupportModel
+from physics.support.model import DEFAULT_RANGES, SupportModel
 
 
 def rate(fn, n_points: int, repeats: int = 3) -> float:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from physics.support import SupportModel
+from physics.support.model import SupportModel
 from surrogates import EnsembleSurrogate, GPSurrogate
 from surrogates.validation import validate
 from uq.datasets import generate

@@ -5,8 +5,8 @@ at multiples of the smallest detectable size the diagnosis reports.
 """
 import sys
 
-from uq.calibration import hidden_effect_measurements
-from uq.discrepancy import diagnose
+from uq.diagnosis.calibration import hidden_effect_measurements
+from uq.diagnosis.selection import diagnose
 
 
 def main(name: str = "end_seals", n: int = 10) -> None:

@@ -5,9 +5,9 @@ size, and pairs of effects; prints what was selected, delta BIC, chi2/nu before 
 """
 import time
 
-from physics.effects import SUPPORT_CATALOGUE
-from uq.calibration import DEMO_MAGNITUDES, hidden_effect_measurements
-from uq.discrepancy import diagnose
+from physics.effects.base import SUPPORT_CATALOGUE
+from uq.diagnosis.calibration import DEMO_MAGNITUDES, hidden_effect_measurements
+from uq.diagnosis.selection import diagnose
 
 PAIRS = [("end_seals", "fluid_inertia"), ("thermal_clearance", "interface_compliance"),
          ("oring_support", "full_film"), ("cage_softening", "end_seals")]

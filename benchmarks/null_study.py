@@ -10,8 +10,8 @@ import time
 import numpy as np
 from scipy import stats
 
-from uq.calibration import DEFAULT_NUISANCES, hidden_effect_measurements
-from uq.discrepancy import diagnose
+from uq.diagnosis.calibration import DEFAULT_NUISANCES, hidden_effect_measurements
+from uq.diagnosis.selection import diagnose
 
 
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:

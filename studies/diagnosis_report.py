@@ -1,6 +1,6 @@
 """Report of a diagnosis: plots (parity, residuals, candidates, ladder) and a summary in plain words.
 
-Plot functions take a :class:`uq.discrepancy.Diagnosis` and an optional ``ax`` and return the axes.
+Plot functions take a :class:`uq.diagnosis.selection.Diagnosis` and an optional ``ax`` and return the axes.
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
-from uq.measurements import CONDITION_COLUMNS  # noqa: E402
+from uq.diagnosis.measurements import CONDITION_COLUMNS  # noqa: E402
 
 LABELS = {"temperature_C": "temperature [degC]", "force_N": "force [N]", "frequency_Hz": "frequency [Hz]"}
 WORDS = {"temperature_C": ("when hot", "when cold"), "force_N": ("at high force", "at low force"),

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from physics.support import SupportModel  # noqa: E402
+from physics.support.model import SupportModel  # noqa: E402
 
 TEMPERATURES_C = np.linspace(30.0, 100.0, 36)
 FORCES_N = np.linspace(1200.0, 3200.0, 41)

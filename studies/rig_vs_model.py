@@ -4,9 +4,9 @@ Matrix (seed Table 1): 30-100 degC at 1200 N, and 1200 / 2200 / 3200 N at 30 deg
 five repeats with the seed-like sensor chain. Three numbers per condition:
 
 - the network model (``SupportModel``): force controlled, the support carries the shaker force F;
-- the rig's first-harmonic balance (``physics.rig.harmonic_balance``): the same components at
+- the rig's first-harmonic balance (``physics.rig.simulation.harmonic_balance``): the same components at
   the orbit the rig actually runs, which the shaft mass amplifies near resonance;
-- the rig itself, time-domain, identified as on the real rig (``physics.identification``).
+- the rig itself, time-domain, identified as on the real rig (``physics.rig.identification``).
 
 The difference model -> harmonic balance is the dynamic amplification of the orbit (at 40 Hz,
 next to the 39.25 Hz resonance, the support carries about three times F, the journal runs at
@@ -26,13 +26,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from physics.identification import amplitude_spectrum, identify  # noqa: E402
+from physics.rig.identification import amplitude_spectrum, identify  # noqa: E402
 from physics.rig import Rig, harmonic_balance, simulate  # noqa: E402
-from physics.sensors import Sensors, measure  # noqa: E402
-from physics.support import SupportModel  # noqa: E402
-from physics.sweep import (mean_of_directions, model_natural_frequency, natural_frequency, sweep_test,  # noqa: E402
+from physics.rig.sensors import Sensors, measure  # noqa: E402
+from physics.support.model import SupportModel  # noqa: E402
+from physics.rig.sweep import (mean_of_directions, model_natural_frequency, natural_frequency, sweep_test,  # noqa: E402
                           tracked_response, waterfall)
-from studies.rig_io import write_frame  # noqa: E402
+from physics.rig.raw_files import write_frame  # noqa: E402
 
 SEED_MATRIX = pd.DataFrame({
     "temperature_C": [30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 30.0, 30.0],

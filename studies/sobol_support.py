@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from physics.support import SupportModel  # noqa: E402
+from physics.support.model import SupportModel  # noqa: E402
 from surrogates import EnsembleSurrogate, GPSurrogate  # noqa: E402
 from uq.datasets import generate  # noqa: E402
 from uq.sobol import SobolResult, convergence, sobol_indices  # noqa: E402

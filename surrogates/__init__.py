@@ -9,7 +9,7 @@ from importlib import import_module
 
 _EXPORTS = {
     "GPSurrogate": "surrogates.gp",
-    "EnsembleSurrogate": "surrogates.nn",
+    "EnsembleSurrogate": "surrogates.ensemble",
     "load": "surrogates.base",
     "Surrogate": "surrogates.base",
     "FORMAT_VERSION": "surrogates.base",

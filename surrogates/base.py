@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator
 
-from surrogates._provenance import atomic_write_bytes, frame_hash, jsonable, library_versions
+from surrogates.provenance import atomic_write_bytes, frame_hash, jsonable, library_versions
 
 FORMAT_VERSION = 1
 TRANSFORMS = ("log", "none")
@@ -239,7 +239,7 @@ def load(path: str | Path, space=None) -> Surrogate:
         If given, the surrogate must have been trained on exactly this space.
     """
     from surrogates.gp import GPSurrogate
-    from surrogates.nn import EnsembleSurrogate
+    from surrogates.ensemble import EnsembleSurrogate
 
     folder = Path(path)
     meta_file = folder / "metadata.json"

@@ -1,6 +1,6 @@
 """Gaussian-process surrogate of the FE squirrel-cage stiffness over the cage geometry.
 
-The FE model (:func:`physics.cage_fe.fe_stiffness`) costs seconds a geometry; the support
+The FE model (:func:`physics.support.cage_fe.fe_stiffness`) costs seconds a geometry; the support
 model and its studies need K_sc at many geometries. The surrogate is the project's
 :class:`surrogates.GPSurrogate` (ARD squared-exponential kernel) learning log K_sc over the
 logs of the five geometry inputs ``CAGE_INPUTS``: the stiffness is close to a power law of the
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from physics.validation import require_finite, require_in_range, require_positive
+from physics.numerics.checks import require_finite, require_in_range, require_positive
 from surrogates.base import load as load_surrogate
 from surrogates.gp import GPSurrogate
 from surrogates.validation import q2 as _q2
@@ -127,5 +127,5 @@ def q2(y_true: np.ndarray, y_pred: np.ndarray) -> float:
 
 def cage_stiffness(model: CageStiffnessGP, geometry: pd.DataFrame) -> np.ndarray:
     """K_sc [N/m] for each geometry row, to pass as ``cage_stiffness_N_per_m`` to
-    :meth:`physics.support.SupportModel.evaluate`."""
+    :meth:`physics.support.model.SupportModel.evaluate`."""
     return model.predict(geometry)

@@ -1,5 +1,5 @@
 """Support-model training and test sets shared by the surrogate tests."""
-from physics.support import SupportModel
+from physics.support.model import SupportModel
 from uq.datasets import generate
 
 MODEL = SupportModel.reference()

@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm.auto import tqdm
 
-from surrogates._provenance import atomic_write_bytes, code_version, frame_hash, jsonable, temporary_name
+from surrogates.provenance import atomic_write_bytes, code_version, frame_hash, jsonable, temporary_name
 from uq.space import ParameterSpace
 
 FORMAT_VERSION = 1
@@ -192,7 +192,7 @@ def generate(
     Parameters
     ----------
     model
-        ``evaluate(DataFrame) -> DataFrame`` (e.g. ``physics.support.SupportModel``) or a
+        ``evaluate(DataFrame) -> DataFrame`` (e.g. ``physics.support.model.SupportModel``) or a
         callable ``f(X (n, d)) -> (n,) or (n, k)``.
     space : ParameterSpace
     n : int

@@ -21,10 +21,10 @@ The noise levels are fixed; each test draws its own noise realisation (from ``rn
 
 Two propagations, both vectorised over all samples of all conditions:
 
-(a) :func:`whole_chain_scatter`: the virtual rig in the time domain (:func:`physics.rig.simulate`,
+(a) :func:`whole_chain_scatter`: the virtual rig in the time domain (:func:`physics.rig.simulation.simulate`,
     one batch holding every sample of every condition), the sensor chain
-    (:func:`physics.sensors.measure` with the probe gain and lag error of each sample) and the
-    impedance identification (:func:`physics.identification.identify`, one call per record
+    (:func:`physics.rig.sensors.measure` with the probe gain and lag error of each sample) and the
+    impedance identification (:func:`physics.rig.identification.identify`, one call per record
     length, at most six).
 (b) :func:`surrogate_scatter`: a surrogate trained on clean rig runs (ideal sensors) over the
     physical inputs (actual temperature and force, clearance, cage stiffness, record length;
@@ -46,9 +46,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from physics.identification import identify
+from physics.rig.identification import identify
 from physics.rig import Rig, simulate
-from physics.sensors import Sensors, measure
+from physics.rig.sensors import Sensors, measure
 from uq.space import Parameter, ParameterSpace
 
 SEED_CONDITIONS = pd.DataFrame({

@@ -16,7 +16,7 @@ import pandas as pd
 from SALib.analyze import sobol as sobol_analyze
 from SALib.sample import sobol as sobol_sample
 
-from uq.evaluation import as_batch_function
+from uq.protocols import as_batch_function
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from physics.validation import require_in_range, require_positive
+from physics.numerics.checks import require_in_range, require_positive
 
 
 @dataclass(frozen=True)

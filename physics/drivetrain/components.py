@@ -1,7 +1,7 @@
 """Connection elements of the drivetrain, each linearised at its static load.
 
 * :class:`BallBearing`: a preloaded deep-groove / angular-contact ball bearing.
-  The ball constant K_n comes from Hertz contact (``physics.bearing.hertz_contact`` and
+  The ball constant K_n comes from Hertz contact (``physics.support.bearing.hertz_contact`` and
   ``combined_load_constant``); with the contact angle held at +-alpha (rigid-angle model of
   Jones / Harris) contact j deflects by delta_j = delta_0 + g_j . u for an inner-ring
   displacement u = (ux, uy, uz), carries Q_j = K_n max(delta_j, 0)^1.5, and the static load
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator
 
-from physics.bearing import combined_load_constant, hertz_contact
-from physics.validation import require_finite, require_in_range, require_positive
+from physics.support.bearing import combined_load_constant, hertz_contact
+from physics.numerics.checks import require_finite, require_in_range, require_positive
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from physics.drivetrain.components import (
     mesh_stiffness_per_width,
 )
 from physics.drivetrain.craig_bampton import craig_bampton, node_dofs
-from physics.validation import require_in_range, require_positive
+from physics.numerics.checks import require_in_range, require_positive
 
 REFERENCE_TOML = Path(__file__).with_name("reference.toml")
 SHAFTS = ("rotor", "intermediate", "output")

@@ -26,8 +26,8 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from physics.drivetrain.integrator import GeneralizedAlpha, integrate
-from physics.validation import require_finite, require_in_range, require_positive
+from physics.numerics.generalized_alpha import GeneralizedAlpha, integrate
+from physics.numerics.checks import require_finite, require_in_range, require_positive
 
 # sensor positions of seed Fig. 4: (name, shaft, interface node of the bearing seat beneath it)
 SENSORS = (("P2", "rotor", 2), ("P3", "intermediate", 3), ("P5", "output", 3))

@@ -1,0 +1,166 @@
+"""The effects of :mod:`physics.effects.base` inside the virtual rig's time-domain physics.
+
+The rig (:mod:`physics.rig.simulation`) takes the same Effect objects and parameter values as the network
+model, ``Rig(effects=((effect or name, {parameter: value}), ...))``, and each acts on the
+component it changes, so that the rig's first harmonic on a centred circular orbit (and
+:func:`physics.rig.simulation.harmonic_balance`, which uses the network hooks themselves) reduces to the
+network's hook:
+
+=====================  =========================================================================
+network hook           in the time domain
+=====================  =========================================================================
+``clearance``          film clearance c(T_f) at the rig's instantaneous film temperature
+``cage_stiffness``     the cage spring K_sc(T_s)
+``film``               ``film_force``: a modification of the instantaneous film force (and its
+                       velocity Jacobian ``film_damping`` for the exponential integrator);
+                       end seals: (1 - s) F_short + s F_long of the local circular orbit; full
+                       film: F_pi(v) - b F_pi(-v) = (1 - b) F_pi + b F_2pi (see the effects)
+``parallel``           a spring-damper K_x, C_x between journal and housing, beside the cage
+``bearing_stiffness``  ``series_compliance`` h: a quasi-static compliance in series with the
+                       balls, F_b = f_balls(d - h F_b), solved by Newton per evaluation (exact
+                       for a massless interface; K_b -> K_b / (1 + K_b h) on a circular orbit)
+``added_mass``         an added mass m_a on the journal (Z_p -= m_a w^2, as in the network)
+=====================  =========================================================================
+
+An effect that overrides ``film`` but not ``film_force`` is refused by the rig (its
+time-domain form is not defined); one that overrides ``bearing_stiffness`` without
+``series_compliance`` gets h = 1/K_b' - 1/K_b at the start orbit's ball secant K_b.
+With no effect the rig runs its baseline code path unchanged.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from physics.effects.base import BaseEffect, ComponentModifiers, FilmState
+from physics.rig.forces import film_damping_matrix, film_force
+
+
+@dataclass(frozen=True)
+class FilmMotion:
+    """The journal's state handed to the ``film_force`` / ``film_damping`` hooks (arrays (batch,), SI)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    mu: np.ndarray
+    rho: np.ndarray
+    R: float
+    L: float
+    c: np.ndarray
+    n_theta: int
+
+    def frame(self):
+        """Radial and tangential unit vectors ((2,) tuples of (batch,)) and the eccentricity ratio."""
+        e = np.hypot(self.x, self.y)
+        safe = np.where(e > 0.0, e, 1.0)
+        r_hat = (self.x / safe, self.y / safe)
+        return r_hat, (-r_hat[1], r_hat[0]), e / self.c
+
+    def pi_force(self, vx, vy):
+        """The pi film's force at this position for the velocity (vx, vy) [N]."""
+        return film_force(self.x, self.y, vx, vy, self.mu, self.R, self.L, self.c, "pi", self.n_theta)
+
+    def pi_damping(self, vx, vy):
+        """The pi film's velocity Jacobian D (batch, 2, 2) at this position for (vx, vy) [N s/m]."""
+        return film_damping_matrix(self.x, self.y, vx, vy, self.mu, self.R, self.L, self.c, "pi", self.n_theta)
+
+
+def _overrides(effect, hook: str) -> bool:
+    return hook in getattr(effect, "hooks", ())
+
+
+class RigEffects:
+    """Active effects of a rig batch: the network modifiers plus the time-domain hooks.
+
+    Parameters
+    ----------
+    spec : sequence of (effect or name, {parameter: value or (batch,) array})
+    n_batch : int
+    """
+
+    def __init__(self, spec, n_batch: int):
+        self.mods = ComponentModifiers.from_spec(spec, (n_batch,))
+        for effect in self.mods.effects:
+            if _overrides(effect, "film") and not _overrides(effect, "film_force"):
+                raise ValueError(f"effect {effect.name!r} changes the film coefficients but defines no time-domain "
+                                 "film_force hook: the virtual rig cannot take it")
+        pairs = list(zip(self.mods.effects, self.mods.params))
+        self._film = [(e, p) for e, p in pairs if _overrides(e, "film_force")]
+        self._series = [(e, p) for e, p in pairs if _overrides(e, "series_compliance")]
+        self._stiffness_only = [(e, p) for e, p in pairs
+                                if _overrides(e, "bearing_stiffness") and not _overrides(e, "series_compliance")]
+
+    @property
+    def film_active(self) -> bool:
+        return bool(self._film)
+
+    def film_force(self, F, motion: FilmMotion):
+        for effect, p in self._film:
+            F = effect.film_force(p, F, motion)
+        return F
+
+    def film_damping(self, D, motion: FilmMotion):
+        for effect, p in self._film:
+            D = effect.film_damping(p, D, motion)
+        return D
+
+    def series_compliance(self, T_s, K_b_start) -> np.ndarray:
+        """Total series compliance h [m/N] (batch,); K_b_start: the balls' secant at the start orbit."""
+        h = np.zeros_like(np.asarray(T_s, dtype=float))
+        for effect, p in self._series:
+            h = h + effect.series_compliance(p, T_s)
+        for effect, p in self._stiffness_only:
+            h = h + 1.0 / effect.bearing_stiffness(p, K_b_start, T_s) - 1.0 / K_b_start
+        return h
+
+    def added_mass(self, mu, rho, omega, eps, R, L, c):
+        if not self.mods.uses("added_mass"):
+            return 0.0
+        return self.mods.added_mass(FilmState(mu, rho, omega, eps, R, L, c))
+
+
+def ball_tangent(dx, dy, bearing, gap):
+    """Tangent stiffness matrix dF/d(dx, dy) (batch, 2, 2) [N/m] of :func:`physics.rig.forces.ball_force` (hertz)."""
+    from physics.rig.forces import _ball_directions
+
+    directions = _ball_directions(bearing.Z)
+    gap = np.asarray(gap, dtype=float)
+    gap = gap[..., None] if gap.ndim else gap
+    A, a0 = bearing.A, bearing.alpha0
+    radial = A * np.cos(a0) + np.stack([dx, dy], axis=-1) @ directions
+    length = np.sqrt((A * np.sin(a0)) ** 2 + radial * radial)
+    deformation = np.maximum(length - (A + gap), 0.0)
+    root = np.sqrt(deformation)
+    cos_a = radial / length
+    # d/d(radial) of delta^1.5 radial / length
+    slope = 1.5 * root * cos_a * cos_a + deformation * root * (1.0 - cos_a * cos_a) / length
+    k = 2.0 * bearing.K_n * slope  # (batch, Z)
+    cc, cs, ss = directions[0] ** 2, directions[0] * directions[1], directions[1] ** 2
+    K = np.empty(np.shape(dx) + (2, 2))
+    K[..., 0, 0], K[..., 1, 1] = k @ cc, k @ ss
+    K[..., 0, 1] = K[..., 1, 0] = k @ cs
+    return K
+
+
+def series_ball_force(dx, dy, h, bearing, gap, u0=None, iterations: int = 4):
+    """Ball force through a compliance h [m/N] in series: F = f_balls(u), u + h F = (dx, dy).
+
+    Newton on u (the balls' own deflection), I + h K_t(u) being positive definite; ``u0`` a warm
+    start (batch, 2). Returns (Fx, Fy, u).
+    """
+    from physics.rig.forces import ball_force
+
+    d = np.stack([dx, dy], axis=-1)
+    u = d / (1.0 + h[..., None] * 1e9) if u0 is None else u0
+    for _ in range(iterations if u0 is not None else 4 * iterations):
+        F = np.stack(ball_force(u[..., 0], u[..., 1], bearing, gap), -1)
+        J = np.eye(2) + h[..., None, None] * ball_tangent(u[..., 0], u[..., 1], bearing, gap)
+        u = u - np.linalg.solve(J, (u + h[..., None] * F - d)[..., None])[..., 0]
+    F = np.stack(ball_force(u[..., 0], u[..., 1], bearing, gap), -1)
+    return F[..., 0], F[..., 1], u
+
+
+__all__ = ["BaseEffect", "FilmMotion", "RigEffects", "ball_tangent", "series_ball_force"]

@@ -1,0 +1,135 @@
+"""Component force laws of the virtual rig (``physics.rig.simulation``), batch-vectorised, parameters explicit.
+
+Each law takes its physical parameters as arguments (clearance, gap, stiffness, viscosity, film
+type), so an effect (issue 7) changes one argument or wraps one function:
+
+- :func:`ball_force`: the four-point-contact bearing's 2-D Hertz ball forces (or a linear spring);
+- :func:`cage_force`: the squirrel-cage spring;
+- :func:`film_force`: the short-bearing squeeze film for arbitrary journal motion (pi film from the
+  pressure field, 2pi film, or linear coefficients), and :func:`film_damping_matrix`, its velocity
+  Jacobian, which the rig's exponential integrator treats as the stiff linear part.
+
+Forces are those ON the body named first, in N; arrays of shape (batch,).
+"""
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from physics.support import sfd as sfd_module
+
+BearingLaw = Literal["hertz", "linear"]
+FilmLaw = Literal["pi", "2pi", "linear"]
+
+
+def ball_force(dx, dy, bearing, gap, law: BearingLaw = "hertz", K_lin=None):
+    """Restoring force of the balls along the inner-ring displacement (dx, dy) relative to the outer ring.
+
+    ``law="hertz"``: the 2-D Hertz ball forces of :meth:`FourPointContactBearing.force_2d`
+    (each ball's two diagonal contact pairs, clearance ``gap`` [m], scalar or (batch,)), written
+    here without the stiffness terms that method also computes (the rig's hot path;
+    ``tests/test_rig.py`` checks the two agree). ``law="linear"``: K_lin (dx, dy) [N/m].
+    """
+    if law == "linear":
+        return K_lin * dx, K_lin * dy
+    directions = _ball_directions(bearing.Z)  # (2, Z): cos, sin of the ball angles
+    gap = np.asarray(gap, dtype=float)
+    gap = gap[..., None] if gap.ndim else gap
+    A, a0 = bearing.A, bearing.alpha0
+    radial = A * np.cos(a0) + np.stack([dx, dy], axis=-1) @ directions
+    length = np.sqrt((A * np.sin(a0)) ** 2 + radial * radial)
+    deformation = np.maximum(length - (A + gap), 0.0)
+    # 2 Q cos(alpha) per ball, Q = K_n delta^1.5, cos(alpha) = radial / length
+    load = deformation * np.sqrt(deformation) * radial / length
+    force = (2.0 * bearing.K_n) * (load @ directions.T)  # the sums over the balls as one product
+    return force[..., 0], force[..., 1]
+
+
+_BALLS = {}
+
+
+def _ball_directions(Z: int):
+    if Z not in _BALLS:
+        phi = 2.0 * np.pi * np.arange(Z) / Z
+        _BALLS[Z] = np.stack([np.cos(phi), np.sin(phi)])
+    return _BALLS[Z]
+
+
+def cage_force(x, y, K_sc):
+    """Squirrel-cage force on the journal at (x, y) [m]: -K_sc (x, y), K_sc [N/m] (scalar or (batch,))."""
+    return -K_sc * x, -K_sc * y
+
+
+_GAUSS = {}
+
+
+def _half_film_nodes(n_theta: int):
+    """Gauss-Legendre nodes on the pressurised half, as cos/sin of the offset from the velocity direction."""
+    if n_theta not in _GAUSS:
+        xi, w = np.polynomial.legendre.leggauss(n_theta)
+        offset = 0.5 * np.pi * xi
+        _GAUSS[n_theta] = (np.cos(offset), np.sin(offset), 0.5 * np.pi * w)
+    return _GAUSS[n_theta]
+
+
+def film_force(x, y, vx, vy, mu, R, L, c, film: FilmLaw = "pi", n_theta=24, K_lin=None, C_lin=None):
+    """Squeeze-film force on the journal [N] (pi or 2pi short-bearing film, or linear coefficients).
+
+    ``film="pi"``: the short-bearing pressure of :mod:`physics.support.sfd` integrated over the half
+    facing the velocity (where dh/dt < 0), as :func:`physics.support.sfd.film_forces` but with cached
+    Gauss nodes and the angles built from the velocity direction without trigonometric calls
+    (the rig's hot path; ``tests/test_rig.py`` checks the two agree). ``film="2pi"`` uses
+    :func:`physics.support.sfd.film_forces`. ``film="linear"``: -K_lin (x, y) - C_lin (vx, vy) with
+    constant coefficients [N/m], [N s/m]. ``c`` is a scalar or an array (batch,).
+    """
+    if film == "linear":
+        return -K_lin * x - C_lin * vx, -K_lin * y - C_lin * vy
+    c_col = np.asarray(c, dtype=float)[..., None]
+    if film == "2pi":
+        return sfd_module.film_forces(x, y, vx, vy, mu, R, L, c_col, film, n_theta)
+    cv, sv, speed, h = _half_film_gap(x, y, vx, vy, c, n_theta)
+    cos_o, sin_o, w = _half_film_nodes(n_theta)
+    # integral over z of p: mu L^3 |v| cos(offset) / h^3 (positive on this half); n = R(theta_v) (cos_o, sin_o)
+    m = ((w * cos_o) / (h * h * h)) @ np.stack([cos_o, sin_o], axis=-1)  # sums in the velocity frame
+    scale = -R * mu * L**3 * speed
+    return scale * (cv * m[..., 0] - sv * m[..., 1]), scale * (sv * m[..., 0] + cv * m[..., 1])
+
+
+def _half_film_gap(x, y, vx, vy, c, n_theta):
+    """Velocity direction (cv, sv), speed and the film thickness h (batch, n_theta) on the pressurised half."""
+    cos_o, sin_o, _ = _half_film_nodes(n_theta)
+    speed = np.hypot(vx, vy)
+    safe = np.where(speed > 0.0, speed, 1.0)
+    cv, sv = vx / safe, vy / safe
+    # x cos(theta) + y sin(theta) with theta = theta_v + offset, as one product
+    along, across = x * cv + y * sv, y * cv - x * sv
+    h = np.asarray(c, dtype=float)[..., None] - np.stack([along, across], axis=-1) @ np.stack([cos_o, sin_o])
+    return cv, sv, speed, h
+
+
+def film_damping_matrix(x, y, vx, vy, mu, R, L, c, film: FilmLaw = "pi", n_theta=24, C_lin=None):
+    """D = -dF_film/dv [N s/m], (batch, 2, 2) symmetric, at the journal state (x, y, vx, vy).
+
+    For the pi film F = -R mu L^3 sum_w (v . n) n / h^3 over the half facing v (the moving
+    cavitation boundary adds nothing: the pressure vanishes there), so D = R mu L^3 sum_w n n^T / h^3.
+    ``film="linear"``: C_lin I. The 2pi film is not supported (the rig integrates it with RK4).
+    """
+    if film == "linear":
+        C = np.broadcast_to(np.asarray(C_lin, dtype=float), np.shape(x))
+        D = np.zeros(np.shape(x) + (2, 2))
+        D[..., 0, 0] = D[..., 1, 1] = C
+        return D
+    if film != "pi":
+        raise ValueError(f"film_damping_matrix supports the 'pi' and 'linear' films, not {film!r}")
+    cv, sv, _, h = _half_film_gap(x, y, vx, vy, c, n_theta)
+    cos_o, sin_o, w = _half_film_nodes(n_theta)
+    # D = R mu L^3 sum w n n^T / h^3, n = R(theta_v) (cos_o, sin_o): the sums in the velocity frame, rotated
+    m = (w / (h * h * h)) @ np.stack([cos_o * cos_o, cos_o * sin_o, sin_o * sin_o], axis=-1)
+    scale = (R * L**3) * np.asarray(mu, dtype=float)
+    a, b, d = scale * m[..., 0], scale * m[..., 1], scale * m[..., 2]
+    D = np.empty(np.shape(x) + (2, 2))
+    D[..., 0, 0] = cv * cv * a - 2.0 * cv * sv * b + sv * sv * d
+    D[..., 1, 1] = sv * sv * a + 2.0 * cv * sv * b + cv * cv * d
+    D[..., 0, 1] = D[..., 1, 0] = cv * sv * (a - d) + (cv * cv - sv * sv) * b
+    return D

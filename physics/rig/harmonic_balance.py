@@ -1,0 +1,195 @@
+"""First-harmonic (describing-function) balance of the rig, its linear limit and the step estimate.
+
+For a centred circular orbit every component force of the rig is linear in the orbit phasors
+(balls: orbit-mean secant; film: the circular-orbit K and C at the journal's eccentricity; cage;
+journal inertia), so the steady orbit follows from one scalar equation in the journal orbit.
+That is the network model of ``physics.support.model`` at the orbit the rig actually runs: with the
+shaft mass, near resonance, the orbit is amplified well beyond the force-controlled one.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from physics.support import sfd as sfd_module
+from physics.effects.base import FilmState
+from physics.rig.forces import film_force
+from physics.rig.model import Rig, _batch, _parameters, linear_coefficients
+
+
+@dataclass(frozen=True)
+class LinearCoefficients:
+    """First-harmonic coefficients of a circular orbit, arrays (batch,): the rig's linear description."""
+
+    K_b: np.ndarray
+    K_sfd: np.ndarray
+    C_sfd: np.ndarray
+    film_temperature_C: np.ndarray
+    shaft_phasor: np.ndarray
+    journal_phasor: np.ndarray
+    converged: np.ndarray
+
+
+def linear_impedance(omega, m, m_j, K_b, K_sc, K_sfd, C_sfd):
+    """Dynamic stiffness F/z of the linear rig and its identified K, C.
+
+    Returns (F/z complex, K = Re(F/z) + m omega^2, C = Im(F/z) / omega): the series network
+    Z_s = K_b Z_p / (K_b + Z_p) with Z_p = K_sc + K_sfd + i omega C_sfd - m_j omega^2.
+    """
+    Z_p = K_sc + K_sfd + 1j * omega * C_sfd - m_j * omega**2
+    Z_s = K_b * Z_p / (K_b + Z_p)
+    return Z_s - m * omega**2, Z_s.real, Z_s.imag / omega
+
+
+def _ball_deflection(bearing, force, gap):
+    """Orbit deflection [m] of the balls under ``force`` [N] (clipped into the bearing's table).
+
+    Only the bracketing grid of :func:`harmonic_balance` reaches the clip (tiny orbits).
+    """
+    if np.all(gap == bearing.gap):
+        table = bearing.table
+        f = np.clip(force, np.exp(table.v[0]) * (1 + 1e-12), np.exp(table.v[-1]) * (1 - 1e-12))
+        return table.deflection(f)[0]
+    table = bearing.gap_table
+    f = np.clip(force, np.exp(table.v_min) * (1 + 1e-12), np.exp(table.v_max) * (1 - 1e-12))
+    return table.deflection(f.ravel(), gap.ravel())[0].reshape(force.shape)
+
+
+def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, thermal_iterations: int = 30):
+    """First-harmonic balance of the journal at orbit ratio ``eps`` (any shape broadcasting with the batch).
+
+    ``eps`` is the journal orbit over the nominal clearance; effects (``p["effects"]``) act
+    through the network hooks: clearance c(T_f) and film coefficients inside the thermal
+    iteration, the cage and parallel elements and the added mass in Z_p, the series stiffness of
+    the balls. Returns the shaker force amplitude this orbit needs and the coefficients,
+    phasors (journal phasor real, e = eps c) and Z_p.
+    """
+    s, lub = rig.support, p["lub"]
+    fx = p.get("effects")
+    mods = None if fx is None else fx.mods.reshape(np.shape(p["F"]))
+    e = eps * p["c"]
+    T = p["T_s"] * np.ones_like(e)
+    wall = np.zeros(np.shape(e), dtype=bool)
+    for _ in range(thermal_iterations if rig.thermal else 1):  # contracting: C falls as T rises
+        Tc = np.clip(T, lub.T_min_C, lub.T_max_C)
+        rho = lub._rho_unchecked(Tc)
+        mu = rho * lub._nu_unchecked(Tc)
+        c_f = p["c"] if mods is None else mods.clearance(p["c"], Tc) * np.ones_like(e)
+        eps_f = e / c_f
+        if mods is not None:  # an effect that narrows the clearance may put the wall inside the grid
+            wall = eps_f >= 0.999
+            eps_f = np.minimum(eps_f, 0.999)
+        if rig.film_law == "linear":
+            K_sfd, C_sfd = K_sfd0 * np.ones_like(e), C_sfd0 * np.ones_like(e)
+        else:
+            K_sfd, C_sfd = sfd_module.coefficients(mu, omega, eps_f, s.sfd.R, s.sfd.L, c_f, rig.film_law)
+        if mods is not None:
+            K_sfd, C_sfd = mods.film(K_sfd, C_sfd, FilmState(mu, rho, omega, eps_f, s.sfd.R, s.sfd.L, c_f))
+        if rig.thermal:
+            T = p["T_s"] + C_sfd * (omega * e) ** 2 / (rho * lub.c_p * p["Q"])
+    m_j = rig.journal_mass
+    if mods is not None and mods.uses("added_mass"):
+        m_j = m_j + mods.added_mass(FilmState(mu, rho, omega, eps_f, s.sfd.R, s.sfd.L, c_f))
+    Z_p = p["K_sc"] + p["K_x"] + K_sfd + 1j * omega * (C_sfd + p["C_x"]) - m_j * omega**2
+    ball = np.abs(Z_p) * e  # the balls carry what the journal's supports carry
+    if rig.bearing_law == "linear":
+        K_b = K_b0 * np.ones_like(e)
+    else:
+        K_b = ball / _ball_deflection(s.bearing, ball, p["gap"] * np.ones_like(e))
+    if mods is not None:
+        K_b = mods.bearing_stiffness(K_b, p["T_s"])
+    z2 = e + 0j
+    z1 = z2 * (1.0 + Z_p / K_b)
+    force = np.abs(Z_p * z2 - p["m"] * omega**2 * z1)
+    force = np.where(wall, np.inf, force)
+    return force, (K_b, K_sfd, C_sfd, T, z1, z2, Z_p)
+
+
+def harmonic_balance(rig: Rig, conditions, n_grid: int = 160, bisections: int = 45) -> LinearCoefficients:
+    """First-harmonic steady state of the rig for a centred circular orbit (describing function).
+
+    For circular orbits the component forces are linear in the orbit phasors: balls
+    K_b(|z1 - z2|) (the orbit-mean secant, exact but for the ball-pass ripple), film
+    (K_sfd(eps) + i omega C_sfd(eps)) at the journal orbit eps = |z2| / c with the film
+    temperature of the thermal balance, cage K_sc, journal inertia -m_j omega^2; the shaft
+    carries m. For a journal orbit eps the balls carry |Z_p| e, which fixes their deflection
+    (bearing table) and the shaft orbit, and so the shaker force needed; the orbit of the given
+    force is the smallest root in eps of that force balance: a grid over eps in (0, 0.995)
+    brackets it, bisection refines it. Unlike the force-controlled network model this includes
+    the dynamic amplification of the orbit by the shaft mass near resonance.
+    ``converged`` is False where no root lies below eps = 0.995 (the journal would hit the housing).
+    The rig's effects (``rig.effects``) act through the network hooks (:func:`_journal_balance`),
+    and ``conditions`` may carry ``mass_kg``, the shaft mass per condition (default the support's).
+    """
+    cond = _batch(conditions)
+    p = _parameters(rig, cond)
+    omega = 2.0 * np.pi * cond["frequency_Hz"]
+    K_b0, K_sfd0, C_sfd0 = linear_coefficients(rig, cond)
+    col = (lambda a: None if a is None else a[:, None])
+    pc = {k: (v[:, None] if isinstance(v, np.ndarray) else v) for k, v in p.items()}  # effects: reshaped there
+    logit = np.linspace(-9.0, np.log(0.995 / 0.005), n_grid)
+    grid = 1.0 / (1.0 + np.exp(-logit))
+    force, _ = _journal_balance(rig, pc, omega[:, None], grid[None, :], col(K_b0), col(K_sfd0), col(C_sfd0))
+    above = force >= p["F"][:, None]
+    converged = above.any(axis=1)
+    first = np.argmax(above, axis=1)
+    lo = np.where(first > 0, logit[np.maximum(first - 1, 0)], logit[0] - 10.0)
+    hi = np.where(converged, logit[first], logit[-1])
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        f_mid, _ = _journal_balance(rig, p, omega, 1.0 / (1.0 + np.exp(-mid)), K_b0, K_sfd0, C_sfd0)
+        up = f_mid >= p["F"]
+        hi, lo = np.where(up, mid, hi), np.where(up, lo, mid)
+    eps = 1.0 / (1.0 + np.exp(-0.5 * (lo + hi)))
+    _, (K_b, K_sfd, C_sfd, T, z1, z2, Z_p) = _journal_balance(rig, p, omega, eps, K_b0, K_sfd0, C_sfd0)
+    # phase reference: the shaker force is real (F e^{i omega t})
+    rot = p["F"] / (Z_p * z2 - p["m"] * omega**2 * z1)
+    return LinearCoefficients(K_b=K_b, K_sfd=K_sfd, C_sfd=C_sfd, film_temperature_C=T, shaft_phasor=z1 * rot,
+                              journal_phasor=z2 * rot, converged=converged)
+
+
+def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, clearance: np.ndarray,
+                    omega: np.ndarray, limit: float = 2.5) -> int:
+    """RK4 steps per output sample so that the fastest journal eigenvalue has |lambda| h <= ``limit``.
+
+    The journal's local linearisation on its steady orbit: state (r2, r2'), stiffness
+    (K_ball + K_sc) I - dF_film/dr, damping -dF_film/dv (both 2 x 2, by central differences of
+    :func:`film_force` at the harmonic-balance orbit), mass m_j; the eigenvalues of that 4 x 4
+    system (batch-vectorised) bound the step: RK4 is stable for |lambda| h below about 2.8 on
+    both the real and the imaginary axis. The worst condition of the batch decides.
+    """
+    s, lub = rig.support, rig.support.lubricant
+    n = K_ball_max.size
+    e = np.abs(lin.journal_phasor)
+    x, y, vx, vy = e, np.zeros(n), np.zeros(n), omega * e
+    T = np.clip(lin.film_temperature_C, lub.T_min_C, lub.T_max_C)
+    mu = lub._rho_unchecked(T) * lub._nu_unchecked(T)
+    J = np.zeros((n, 2, 4))
+    base = [x, y, vx, vy]
+    for k in range(4):
+        step = 1e-6 * (clearance if k < 2 else omega * clearance)
+        plus, minus = list(base), list(base)
+        plus[k], minus[k] = base[k] + step, base[k] - step
+        fp = film_force(*plus, mu, s.sfd.R, s.sfd.L, clearance, rig.film_law, rig.n_theta, lin.K_sfd, lin.C_sfd)
+        fm = film_force(*minus, mu, s.sfd.R, s.sfd.L, clearance, rig.film_law, rig.n_theta, lin.K_sfd, lin.C_sfd)
+        J[:, :, k] = (np.stack(fp, -1) - np.stack(fm, -1)) / (2.0 * step[:, None])
+    A = np.zeros((n, 4, 4))
+    A[:, 0, 2] = A[:, 1, 3] = 1.0
+    spring = -(K_ball_max + s.cage.K_sc)[:, None, None] * np.eye(2)
+    A[:, 2:, :2] = (spring + J[:, :, :2]) / rig.journal_mass
+    if rig.integrator == "rk4" or rig.film_law == "2pi":
+        A[:, 2:, 2:] = J[:, :, 2:] / rig.journal_mass
+        lam = np.abs(np.linalg.eigvals(A)).max(axis=1)
+        return max(rig.min_substeps, int(np.ceil(np.max(lam) / (limit * rig.sample_rate_Hz))))
+    # ETDRK4: the damping is integrated exactly; what is left is the oscillation of the journal on
+    # its springs and the change of D over a step, D turning with the orbit at omega:
+    # |lambda_res| ~ omega h lambda_D, so h <= sqrt(limit / (omega lambda_D)). Checked: stable with
+    # this step on the seed matrix and on 256 random seed-range conditions up to eps = 0.9
+    # (the film's sharper change near h_min, ~3 eps / (1 - eps), did not need a shorter step).
+    lam_osc = np.abs(np.linalg.eigvals(A)).max(axis=1)
+    lam_D = np.linalg.eigvalsh(-J[:, :, 2:] if rig.film_law != "linear" else
+                               np.broadcast_to(np.eye(2), (n, 2, 2)) * np.asarray(lin.C_sfd)[:, None, None]
+                               ).max(axis=1) / rig.journal_mass
+    h = np.minimum(limit / lam_osc, np.sqrt(limit / (omega * np.maximum(lam_D, 1e-30))))
+    return max(rig.min_substeps, int(np.ceil(1.0 / (rig.sample_rate_Hz * np.min(h)))))

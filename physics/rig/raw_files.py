@@ -1,0 +1,158 @@
+"""Raw rig files of ``reference/measurements.md``: one CSV per test and a JSON sidecar.
+
+CSV header ``time_s,force_x_N,force_y_N,disp_x_m,disp_y_m``; the sidecar ``<stem>.json`` holds
+``temperature_C``, ``force_N``, ``frequency_Hz``, ``sample_rate_Hz``, ``mass_kg`` and optionally
+``phase_lag_rad`` and ``repeat``. Reading checks every file and names the file and the column
+(or key) at fault: a missing channel, a non-numeric or non-finite sample, a time column whose
+spacing disagrees with ``sample_rate_Hz``, a record too short for the identification window.
+Files are written to a temporary name and renamed, so an interrupted run leaves no half file.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from physics.rig.identification import identify
+
+CHANNELS = ("time_s", "force_x_N", "force_y_N", "disp_x_m", "disp_y_m")
+REQUIRED_KEYS = ("temperature_C", "force_N", "frequency_Hz", "sample_rate_Hz", "mass_kg")
+IDENTIFIED_COLUMNS = ("temperature_C", "force_N", "frequency_Hz", "stiffness_N_per_m", "damping_Ns_per_m")
+
+
+class RawFileError(ValueError):
+    """A raw rig file that cannot be identified; the message names the file and the column."""
+
+
+@dataclass(frozen=True)
+class RawTest:
+    """One test read from disk: samples (n,), channels (n, 2) and the sidecar."""
+
+    path: Path
+    time_s: np.ndarray
+    force_N: np.ndarray
+    disp_m: np.ndarray
+    meta: dict
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_test(directory: Path, stem: str, time_s, force_N, disp_m, meta: dict) -> Path:
+    """Write ``<stem>.csv`` and ``<stem>.json`` into ``directory``; returns the CSV path."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    frame = pd.DataFrame(
+        {"time_s": time_s, "force_x_N": force_N[:, 0], "force_y_N": force_N[:, 1],
+         "disp_x_m": disp_m[:, 0], "disp_y_m": disp_m[:, 1]}
+    )
+    csv = directory / f"{stem}.csv"
+    tmp = csv.with_name(csv.name + ".tmp")
+    frame.to_csv(tmp, index=False, float_format="%.10e")
+    os.replace(tmp, csv)
+    clean = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in meta.items()}
+    _atomic_write_text(directory / f"{stem}.json", json.dumps(clean, indent=2))
+    return csv
+
+
+def read_test(csv: Path, expected_sample_rate_Hz: float | None = None) -> RawTest:
+    """Read and check one raw test (see the module docstring)."""
+    csv = Path(csv)
+    sidecar = csv.with_suffix(".json")
+    if not sidecar.exists():
+        raise RawFileError(f"{csv}: the sidecar {sidecar.name} is missing")
+    try:
+        meta = json.loads(sidecar.read_text())
+    except json.JSONDecodeError as error:
+        raise RawFileError(f"{sidecar}: not valid JSON ({error})") from None
+    for key in REQUIRED_KEYS:
+        if key not in meta:
+            raise RawFileError(f"{sidecar}: the key {key!r} is missing (required: {list(REQUIRED_KEYS)})")
+    for key in (*REQUIRED_KEYS, "phase_lag_rad"):
+        if key in meta:
+            value = meta[key]
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not np.isfinite(value):
+                raise RawFileError(f"{sidecar}: {key} = {value!r} is not a finite number")
+    for key in ("sample_rate_Hz", "mass_kg", "frequency_Hz", "force_N"):
+        if meta[key] <= 0:
+            raise RawFileError(f"{sidecar}: {key} = {meta[key]!r} must be positive")
+    fs = float(meta["sample_rate_Hz"])
+    if expected_sample_rate_Hz is not None and not np.isclose(fs, expected_sample_rate_Hz, rtol=1e-9):
+        raise RawFileError(f"{sidecar}: sample_rate_Hz = {fs:g} Hz, expected {expected_sample_rate_Hz:g} Hz")
+    frame = pd.read_csv(csv)
+    missing = [c for c in CHANNELS if c not in frame.columns]
+    if missing:
+        raise RawFileError(f"{csv}: missing channel column(s) {missing}; the header must be {','.join(CHANNELS)}")
+    for column in CHANNELS:
+        values = pd.to_numeric(frame[column], errors="coerce").to_numpy(dtype=float)
+        bad = ~np.isfinite(values)
+        if bad.any():
+            row = int(np.argmax(bad))
+            raise RawFileError(
+                f"{csv}: column {column!r} has a non-numeric or non-finite value {frame[column].iloc[row]!r} "
+                f"at data row {row + 1} ({int(bad.sum())} bad values)"
+            )
+        frame[column] = values
+    t = frame["time_s"].to_numpy()
+    if t.size < 2:
+        raise RawFileError(f"{csv}: only {t.size} samples; too short for the identification window")
+    dt = np.diff(t)
+    if not np.allclose(dt, 1.0 / fs, rtol=1e-4, atol=0.0):
+        implied = 1.0 / np.median(dt)
+        raise RawFileError(
+            f"{csv}: column 'time_s' is sampled at {implied:.6g} Hz (steps {dt.min():.6g}..{dt.max():.6g} s), "
+            f"but the sidecar says sample_rate_Hz = {fs:g} Hz"
+        )
+    force = frame[["force_x_N", "force_y_N"]].to_numpy()
+    disp = frame[["disp_x_m", "disp_y_m"]].to_numpy()
+    return RawTest(path=csv, time_s=t, force_N=force, disp_m=disp, meta=meta)
+
+
+def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = None, discard_s: float = 0.0,
+                       progress: bool = False) -> pd.DataFrame:
+    """Identify every ``*.csv`` test in ``directory``; one row per test (x axis, y in extra columns)."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise FileNotFoundError(f"{directory}: no such directory")
+    files = sorted(p for p in directory.glob("*.csv") if not p.name.endswith(".tmp"))
+    if not files:
+        raise RawFileError(f"{directory}: no raw test files (*.csv) found")
+    rows = []
+    iterator = files
+    if progress:
+        from tqdm import tqdm
+
+        iterator = tqdm(files, desc="identify", unit="test")
+    for csv in iterator:  # one file at a time: I/O bound, each test vectorised inside
+        test = read_test(csv, expected_sample_rate_Hz)
+        meta = test.meta
+        try:
+            result = identify(test.force_N, test.disp_m, meta["sample_rate_Hz"], meta["frequency_Hz"], meta["mass_kg"],
+                              meta.get("phase_lag_rad", 0.0), discard_s=discard_s)
+        except ValueError as error:
+            raise RawFileError(f"{csv}: {error}") from None
+        row = {"test": csv.stem, "temperature_C": meta["temperature_C"], "force_N": meta["force_N"],
+               "frequency_Hz": meta["frequency_Hz"]}
+        row.update(result.to_frame().iloc[0].to_dict())
+        if "repeat" in meta:
+            row["repeat"] = meta["repeat"]
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    ordered = [c for c in ("test", *IDENTIFIED_COLUMNS) if c in out.columns]
+    return out[ordered + [c for c in out.columns if c not in ordered]]
+
+
+def write_frame(frame: pd.DataFrame, path: Path) -> None:
+    """CSV written to a temporary name, then renamed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    frame.to_csv(tmp, index=False)
+    os.replace(tmp, path)

@@ -1,0 +1,295 @@
+"""The virtual bidirectional-excitation test rig of seed Sec. 3.1, in the time domain.
+
+Two planar degrees of freedom per body, two bodies per rig:
+
+- the non-rotating shaft with the bearing's inner ring, mass ``m`` (the model's rig mass
+  311.6 kg), driven by the two shakers F (cos phi(t), sin phi(t)) and held by the balls;
+- the bearing's outer ring with the damper journal, a small mass ``m_j`` of its own
+  (default 2.0 kg: a steel ring of 200/170 mm diameter and 30 mm width), held by the
+  squirrel cage and the squeeze film.
+
+    m   r1'' = F_shaker(t) - F_ball(r1 - r2)
+    m_j r2'' = F_ball(r1 - r2) + F_cage(r2) + F_film(r2, r2', mu(T_f))
+    T_f'     = (T_s + P_film(t) / (rho c_p Q) - T_f) / tau_T
+
+The force law is composed of named component functions with explicit parameters
+(:func:`ball_force`, :func:`cage_force`, :func:`film_force`), so other physics (issue 7's
+effects) can be added by changing one function or one parameter. The oil-film temperature
+follows the thermal balance of the dissipated film power through a first-order lag ``tau_T``
+(much shorter than the real rig's, so that it settles inside the simulated start-up).
+
+Integration: fixed steps, vectorised over the batch of conditions (arrays of shape (batch,)),
+``substeps`` steps per output sample. The journal is the stiff part: the balls (tangent up to
+~1e9 N/m) and the film (radial squeeze damping up to ~1e6 N s/m at eps ~ 0.9) act on m_j. The
+default integrator is exponential time differencing RK4 (:mod:`physics.numerics.exponential`) with the film's
+velocity Jacobian D (:func:`film_damping_matrix`, frozen over a step) as the linear part, so
+the damping is integrated exactly and only the journal's oscillation on its springs and the
+change of D bound the step (:func:`stable_substeps`); classical RK4 needs about eight times as
+many steps there. A smaller m_j would be closer to the massless journal of the network model
+but stiffer still; at 2 kg the journal inertia changes K at 40 Hz by about 0.4 %, and the
+linear reference (:func:`linear_impedance`) includes it exactly.
+
+Modules: :mod:`physics.rig.forces` (component laws), :mod:`physics.rig.model` (parameters,
+excitations, records), :mod:`physics.rig.harmonic_balance` (first-harmonic balance, linear limit, step
+estimate), this module (the time integration); all public names are re-exported here.
+
+The start-up transient is kept small by starting on the first-harmonic (describing-function)
+steady state of :func:`harmonic_balance` and then discarded (``settle_s``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from physics.numerics.exponential import _AT_ZERO, _eigen_2x2, _etd_functions
+from physics.rig.harmonic_balance import LinearCoefficients, harmonic_balance, linear_impedance, stable_substeps
+from physics.rig.forces import BearingLaw, FilmLaw, ball_force, cage_force, film_damping_matrix, film_force
+from physics.rig.model import (LINEAR_COLUMNS, SAMPLE_RATE_HZ, LinearSweep, Rig, RigRecord, Sine, _batch,
+                               _gap_or_none, _parameters, linear_coefficients)
+from physics.numerics.checks import require_in_range, require_positive
+
+__all__ = ["simulate"]
+
+
+def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress=None) -> RigRecord:
+    """Integrate a batch of rigs and return ``duration_s`` of signals after the start-up.
+
+    Parameters
+    ----------
+    rig : Rig
+    conditions : mapping or DataFrame
+        Columns ``temperature_C``, ``force_N``, ``frequency_Hz`` (batch,), optional
+        ``clearance_m``, ``cage_stiffness_N_per_m``, ``bearing_gap_m``.
+    duration_s : float
+        Length of the output record [s] (the discarded start-up ``rig.settle_s`` comes before it).
+    excitation : Sine or LinearSweep, optional
+        Phase law of the shakers; default ``Sine(frequency_Hz)``. A sweep starts at t = 0 of the
+        output (the start-up runs at its start frequency).
+    progress : callable, optional
+        Called with the number of output samples done (e.g. a tqdm ``update``).
+
+    Raises
+    ------
+    ValueError
+        Bad conditions, or a journal orbit that closes the film (the condition is named).
+
+    Notes
+    -----
+    Where the bearing orbit is smaller than the balls' contact onset (7.3 um with the 6 um gap;
+    far above resonance, about 110 Hz and up at 1200 N), the shaft floats in the bearing
+    clearance, touching a few balls at a time: a rattling with its own low-frequency motion that
+    a first-harmonic description (and the identification) does not capture. The rig has no
+    gravity or preload to centre it.
+    """
+    require_positive("duration_s", duration_s, "s")
+    cond = _batch(conditions)
+    p = _parameters(rig, cond)
+    s, lub = rig.support, p["lub"]
+    n_batch = p["F"].size
+    if excitation is None:
+        excitation = Sine(cond["frequency_Hz"])
+    omega0 = 2.0 * np.pi * excitation.start_frequency() * np.ones(n_batch)
+    start = dict(cond, frequency_Hz=omega0 / (2.0 * np.pi))
+    lin = harmonic_balance(rig, start)
+    K_b_lin, K_sfd_lin, C_sfd_lin = linear_coefficients(rig, cond)
+    n_sub = rig.substeps
+    if n_sub is None:  # the stiffest journal state the run passes through decides the step
+        n_sub = 1
+        for f in excitation.frequencies():
+            f = np.broadcast_to(f, (n_batch,))
+            at = lin if np.all(f == start["frequency_Hz"]) else harmonic_balance(rig, dict(cond, frequency_Hz=f))
+            delta_max = 1.5 * np.abs(at.shaft_phasor - at.journal_phasor)
+            K_ball = K_b_lin if rig.bearing_law == "linear" else s.bearing.orbit_force(delta_max, p["gap"])[1]
+            n_sub = max(n_sub, stable_substeps(rig, at, K_ball, p["c"], 2.0 * np.pi * f))
+    if rig.substeps is None and p["effects"] is not None and p["effects"].film_active:
+        n_sub *= 2  # the modified film changes faster over the orbit than the plain pi film (7e-3 -> 4e-4 at eps 0.88)
+    h = 1.0 / (rig.sample_rate_Hz * n_sub)
+    m, m_j, K_sc, c = p["m"], rig.journal_mass, p["K_sc"], p["c"]
+    R, L = s.sfd.R, s.sfd.L
+    heat = lub.c_p * p["Q"]
+    gap = s.bearing.gap if _gap_or_none(rig, p) is None else p["gap"]  # a scalar broadcasts faster
+    fx_eff = p["effects"]  # None: the baseline rig, its code path unchanged
+    journal = _JournalEffects(rig, p, lin, omega0) if fx_eff is not None else None
+
+    def phase(t: float) -> np.ndarray:
+        return omega0 * t if t < 0.0 else excitation.phase(t)
+
+    def viscosity(T):
+        Tc = np.clip(T, lub.T_min_C, lub.T_max_C)  # only the checked final state is reported
+        rho = lub._rho_unchecked(Tc)
+        return rho, rho * lub._nu_unchecked(Tc)
+
+    def rhs(t, y, rho, mu):
+        x1, y1, x2, y2, u1, v1, u2, v2, T = y
+        ph = phase(t)
+        fsx, fsy = p["F"] * np.cos(ph), p["F"] * np.sin(ph)
+        if journal is None:
+            bx, by = ball_force(x1 - x2, y1 - y2, s.bearing, gap, rig.bearing_law, K_b_lin)
+            c_t, m_t = c, m_j
+        else:
+            bx, by = journal.balls(x1 - x2, y1 - y2, gap)
+            c_t, m_t = journal.clearance(T), journal.mass(x2, y2, T, rho, mu)
+        cx, cy = cage_force(x2, y2, K_sc)
+        fx, fy = film_force(x2, y2, u2, v2, mu, R, L, c_t, rig.film_law, rig.n_theta, K_sfd_lin, C_sfd_lin)
+        if journal is not None:
+            fx, fy = journal.film(fx, fy, x2, y2, u2, v2, rho, mu, c_t)
+        if rig.thermal:
+            dT = (p["T_s"] - (fx * u2 + fy * v2) / (rho * heat) - T) / rig.thermal_tau_s
+        else:
+            dT = np.zeros_like(T)
+        if journal is not None:  # the parallel spring-damper beside the cage (no film power)
+            fx, fy = fx - p["K_x"] * x2 - p["C_x"] * u2, fy - p["K_x"] * y2 - p["C_x"] * v2
+        return np.stack([u1, v1, u2, v2, (fsx - bx) / m, (fsy - by) / m,
+                         (bx + cx + fx) / m_t, (by + cy + fy) / m_t, dT])
+
+    # start on the first-harmonic steady orbit at t = -settle_s
+    t0 = -rig.settle_s
+    rot = np.exp(1j * omega0 * t0)
+    z1, z2 = lin.shaft_phasor * rot, lin.journal_phasor * rot
+    w1, w2 = 1j * omega0 * z1, 1j * omega0 * z2
+    T0 = lin.film_temperature_C if rig.thermal else p["T_s"]
+    y = np.stack([z1.real, z1.imag, z2.real, z2.imag, w1.real, w1.imag, w2.real, w2.imag, T0])
+    lawson = rig.integrator == "etdrk4" and rig.film_law != "2pi"
+
+    def rk4(t, y, rho, mu):
+        k1 = rhs(t, y, rho, mu)
+        k2 = rhs(t + 0.5 * h, y + 0.5 * h * k1, rho, mu)
+        k3 = rhs(t + 0.5 * h, y + 0.5 * h * k2, rho, mu)
+        k4 = rhs(t + h, y + h * k3, rho, mu)
+        return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    def etdrk4(t, y, rho, mu):
+        # y' = L y + N(t, y) with L = -D/m_j on the journal velocity (rows 6, 7), D = -dF_film/dv
+        # frozen at the step start; exponential time differencing RK4 (Cox & Matthews 2002): exact
+        # for the linear stiff part and for a slowly varying forcing, classical RK4 on the other rows
+        if journal is None:
+            D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, R, L, c, rig.film_law, rig.n_theta, C_sfd_lin) / m_j
+        else:
+            D = journal.damping(y, rho, mu)
+        lam1, lam2, co, si = _eigen_2x2(D)
+        g1, g2 = _etd_functions(-h * lam1), _etd_functions(-h * lam2)
+
+        def op(name, z, scale=1.0):  # the matrix function on rows 6, 7, its z = 0 value elsewhere
+            out = (scale * _AT_ZERO[name]) * z
+            p1 = co * z[6] + si * z[7]
+            p2 = -si * z[6] + co * z[7]
+            q1, q2 = scale * g1[name] * p1, scale * g2[name] * p2
+            out[6] = co * q1 - si * q2
+            out[7] = si * q1 + co * q2
+            return out
+
+        def N(tt, z):
+            f = rhs(tt, z, rho, mu)
+            f[6] += D[:, 0, 0] * z[6] + D[:, 0, 1] * z[7]
+            f[7] += D[:, 1, 0] * z[6] + D[:, 1, 1] * z[7]
+            return f
+
+        Eh = op("E_half", y)
+        Nu = N(t, y)
+        a = Eh + op("phi1_half", Nu, 0.5 * h)
+        Na = N(t + 0.5 * h, a)
+        b = Eh + op("phi1_half", Na, 0.5 * h)
+        Nb = N(t + 0.5 * h, b)
+        cc = op("E_half", a) + op("phi1_half", 2.0 * Nb - Nu, 0.5 * h)
+        Nc = N(t + h, cc)
+        return op("E", y) + h * (op("f1", Nu) + 2.0 * op("f2", Na + Nb) + op("f3", Nc))
+
+    step = etdrk4 if lawson else rk4
+    n_settle = int(round(rig.settle_s * rig.sample_rate_Hz))
+    n_out = int(round(duration_s * rig.sample_rate_Hz))
+    out = np.empty((n_out, 9, n_batch))
+    for i in range(n_settle + n_out):  # a loop over time; every step is vectorised over the batch
+        if i >= n_settle:  # the state at t = (i - n_settle) / fs
+            out[i - n_settle] = y
+            if progress is not None:
+                progress(1)
+        for j in range(n_sub):
+            t = t0 + (i * n_sub + j) * h
+            rho, mu = viscosity(y[8])  # the film temperature moves on tau_T >> h: frozen over a step
+            y = step(t, y, rho, mu)
+        r2 = np.hypot(y[2], y[3])
+        c_now = c if journal is None else journal.clearance(y[8])
+        bad = ~np.isfinite(r2) | ((r2 >= c_now) & (rig.film_law != "linear"))  # a linear film has no wall
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ValueError(
+                f"the damper journal touches the housing at condition {k} (temperature_C={p['T_s'][k]:g}, "
+                f"force_N={p['F'][k]:g}, frequency_Hz={cond['frequency_Hz'][k]:g}) at t = {t + h:.4f} s: "
+                f"the orbit exceeds the clearance {c[k]:g} m"
+            )
+    out = np.moveaxis(out, 2, 0)  # (batch, n, 9)
+    time = np.arange(n_out) / rig.sample_rate_Hz
+    ph = np.stack([excitation.phase(tk) for tk in time], axis=1) if n_out else np.zeros((n_batch, 0))
+    force = np.stack([p["F"][:, None] * np.cos(ph), p["F"][:, None] * np.sin(ph)], axis=-1)
+    T_mean = out[:, :, 8].mean(axis=1)
+    require_in_range("film_temperature_C", T_mean, lub.T_min_C, lub.T_max_C, unit="degC")
+    return RigRecord(
+        time_s=time,
+        force_N=force,
+        disp_m=out[:, :, 0:2],
+        velocity_m_per_s=out[:, :, 4:6],
+        journal_disp_m=out[:, :, 2:4],
+        film_temperature_C=T_mean,
+        max_eccentricity_ratio=np.hypot(out[:, :, 2], out[:, :, 3]).max(axis=1) / c,
+        sample_rate_Hz=rig.sample_rate_Hz,
+        mass_kg=float(m[0]) if np.all(m == m[0]) else m,
+        substeps=n_sub,
+    )
+
+
+class _JournalEffects:
+    """The journal's component laws with effects (:mod:`physics.rig.effects`), for :func:`simulate`."""
+
+    def __init__(self, rig: Rig, p: dict, lin, omega):
+        from physics.rig.harmonic_balance import _ball_deflection
+
+        self.rig, self.p, self.omega = rig, p, omega
+        self.fx = p["effects"]
+        s = rig.support
+        ball = np.abs(lin.K_b * (lin.shaft_phasor - lin.journal_phasor))  # what the balls carry at the start
+        K_raw = ball / _ball_deflection(s.bearing, ball, p["gap"])
+        self.h = self.fx.series_compliance(p["T_s"], K_raw) * np.ones_like(p["F"])
+        self.series = bool(np.any(self.h != 0.0))
+        self.u = None  # Newton warm start of the series compliance (the balls' own deflection)
+        self.uses_clearance = self.fx.mods.uses("clearance")
+
+    def clearance(self, T):
+        if not self.uses_clearance:
+            return self.p["c"]
+        lub = self.rig.support.lubricant
+        return self.fx.mods.clearance(self.p["c"], np.clip(T, lub.T_min_C, lub.T_max_C))
+
+    def balls(self, dx, dy, gap):
+        if not self.series:
+            return ball_force(dx, dy, self.rig.support.bearing, gap)
+        from physics.rig.effects import series_ball_force
+
+        bx, by, self.u = series_ball_force(dx, dy, self.h, self.rig.support.bearing, gap, self.u)
+        return bx, by
+
+    def mass(self, x2, y2, T, rho, mu):
+        s = self.rig.support
+        c = self.clearance(T)
+        return self.rig.journal_mass + self.fx.added_mass(mu, rho, self.omega, np.hypot(x2, y2) / c,
+                                                          s.sfd.R, s.sfd.L, c)
+
+    def motion(self, x2, y2, u2, v2, rho, mu, c):
+        from physics.rig.effects import FilmMotion
+
+        s = self.rig.support
+        return FilmMotion(x2, y2, u2, v2, mu, rho, s.sfd.R, s.sfd.L, c, self.rig.n_theta)
+
+    def film(self, fx, fy, x2, y2, u2, v2, rho, mu, c):
+        if not self.fx.film_active:
+            return fx, fy
+        return self.fx.film_force((fx, fy), self.motion(x2, y2, u2, v2, rho, mu, c))
+
+    def damping(self, y, rho, mu):
+        """D / m_j of the exponential integrator at the step start: film (with its effects) and parallel damper."""
+        s, rig = self.rig.support, self.rig
+        c = self.clearance(y[8])
+        D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, s.sfd.R, s.sfd.L, c, rig.film_law, rig.n_theta)
+        if self.fx.film_active:
+            D = self.fx.film_damping(D, self.motion(y[2], y[3], y[6], y[7], rho, mu, c))
+        D = D + self.p["C_x"][:, None, None] * np.eye(2)
+        m_t = self.mass(y[2], y[3], y[8], rho, mu)
+        return D / np.asarray(m_t)[..., None, None] if np.ndim(m_t) else D / m_t

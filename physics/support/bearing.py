@@ -1,0 +1,383 @@
+"""Hertz point contact and the four-point-contact ball bearing.
+
+Hertz point contact: Q = K delta^1.5 for a curvature sum with principal radii R_x < R_y,
+from Brewe & Hamrock's curve fits (default) or the exact elliptic-integral solution.
+
+Four-point-contact bearing (``reference/support-model.md``): Z balls, two diagonal contact
+pairs each; the inner ring displaced radially by delta along psi gives ball j (at phi_j)
+u_r = delta cos(phi_j - psi) and, per pair,
+
+    L_j = sqrt((A sin a0)^2 + (A cos a0 + u_r)^2),  delta_j = max(L_j - A - g, 0),
+    Q_j = K_n delta_j^1.5,  cos a_j = (A cos a0 + u_r) / L_j,
+    F_b(delta, psi) = sum_j 2 Q_j cos a_j cos(phi_j - psi).
+
+A circular orbit sweeps psi, so the force-deflection curve is the mean over psi. That curve
+depends on the geometry alone: :class:`ForceDeflectionTable` tabulates it once and inverts it
+by cubic Hermite interpolation in log coordinates, so a batch of any size costs no loop.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
+from typing import Literal
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, RectBivariateSpline
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
+
+from physics.numerics.checks import require_in_range, require_positive
+
+HertzMethod = Literal["brewe-hamrock", "exact"]
+
+
+@dataclass(frozen=True)
+class HertzContact:
+    """Point contact of an elliptical Hertz footprint (identical materials).
+
+    Attributes
+    ----------
+    k : float
+        Ellipticity a/b [-].
+    E_int : float
+        Complete elliptic integral of the second kind (script E) [-].
+    F_int : float
+        Complete elliptic integral of the first kind (script F) [-].
+    R_eff : float
+        Effective radius R' = 1/(1/R_x + 1/R_y) [m].
+    E_eff : float
+        Effective modulus E' = E/(1 - nu^2) [Pa].
+    """
+
+    k: float
+    E_int: float
+    F_int: float
+    R_eff: float
+    E_eff: float
+
+    @property
+    def load_constant(self) -> float:
+        """K in Q = K delta^1.5 [N/m^1.5]."""
+        return np.pi * self.k * self.E_eff * np.sqrt(2.0 * self.E_int * self.R_eff / 9.0) / self.F_int**1.5
+
+    def deflection(self, load: np.ndarray) -> np.ndarray:
+        """Mutual approach delta [m] under the normal load Q [N]."""
+        return (np.asarray(load, dtype=float) / self.load_constant) ** (2.0 / 3.0)
+
+    def semi_axes(self, load: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Semi-major (transverse, along y) and semi-minor axes [m] of the contact ellipse."""
+        load = np.asarray(load, dtype=float)
+        a = (6.0 * self.k**2 * self.E_int * load * self.R_eff / (np.pi * self.E_eff)) ** (1.0 / 3.0)
+        b = (6.0 * self.E_int * load * self.R_eff / (np.pi * self.k * self.E_eff)) ** (1.0 / 3.0)
+        return a, b
+
+
+def hertz_contact(R_x: float, R_y: float, E: float, nu: float, method: HertzMethod = "brewe-hamrock") -> HertzContact:
+    """Hertz point contact of two bodies of one material (modulus E [Pa], Poisson ratio nu).
+
+    ``R_x``, ``R_y`` [m] are the principal radii of the curvature sum, with R_y >= R_x
+    (the footprint's major axis lies along y). ``method="exact"`` solves for the ellipticity
+    from R_y/R_x = (k^2 E(m) - K(m)) / (K(m) - E(m)), m = 1 - 1/k^2, with scipy's elliptic
+    integrals; Brewe-Hamrock's fits agree with it to about 3 % in k and 1 % in the load constant.
+    """
+    require_positive("R_x", R_x, "m")
+    require_positive("R_y", R_y, "m")
+    if R_y < R_x:
+        raise ValueError(f"R_y = {R_y} m must be at least R_x = {R_x} m (swap them)")
+    ratio = R_y / R_x
+    R_eff = 1.0 / (1.0 / R_x + 1.0 / R_y)
+    E_eff = E / (1.0 - nu**2)
+    if method == "brewe-hamrock":
+        k = 1.0339 * ratio**0.636
+        E_int = 1.0003 + 0.5968 / ratio
+        F_int = 1.5277 + 0.6023 * np.log(ratio)
+    elif method == "exact":
+        if ratio == 1.0:
+            k, m = 1.0, 0.0
+        else:
+            def mismatch(kk: float) -> float:
+                m = 1.0 - 1.0 / kk**2
+                return (kk**2 * ellipe(m) - ellipk(m)) / (ellipk(m) - ellipe(m)) - ratio
+
+            k = brentq(mismatch, 1.0 + 1e-9, 1e3, xtol=1e-14, rtol=1e-14)
+            m = 1.0 - 1.0 / k**2
+        E_int, F_int = float(ellipe(m)), float(ellipk(m))
+    else:
+        raise ValueError(f"method = {method!r}; choose 'brewe-hamrock' or 'exact'")
+    return HertzContact(k=float(k), E_int=float(E_int), F_int=float(F_int), R_eff=R_eff, E_eff=E_eff)
+
+
+def combined_load_constant(K_inner: float, K_outer: float) -> float:
+    """Ball load-deflection constant of the inner and outer contacts in series [N/m^1.5]."""
+    return ((1.0 / K_inner) ** (2.0 / 3.0) + (1.0 / K_outer) ** (2.0 / 3.0)) ** -1.5
+
+
+@dataclass(frozen=True)
+class FourPointContactBearing:
+    """Four-point-contact ball bearing, geometry of ``reference/support-model.md``.
+
+    Attributes
+    ----------
+    Z : int
+        Number of balls.
+    D_w : float
+        Ball diameter [m].
+    d_m : float
+        Pitch diameter [m].
+    f_i, f_o : float
+        Groove curvature ratios r/D_w of the inner and outer races [-].
+    alpha0_deg : float
+        Design contact angle [deg].
+    E, nu : float
+        Young's modulus [Pa] and Poisson ratio [-] of the steel.
+    gap : float
+        Clearance along each contact normal [m]; negative for a preload (interference).
+    hertz : {"brewe-hamrock", "exact"}
+        Hertz solution for the ball constant.
+    n_psi : int
+        Samples of the load direction psi in one ball pitch for the orbit mean.
+    """
+
+    Z: int = 22
+    D_w: float = 19.05e-3
+    d_m: float = 160e-3
+    f_i: float = 0.53
+    f_o: float = 0.53
+    alpha0_deg: float = 35.0
+    E: float = 2.08e11
+    nu: float = 0.3
+    gap: float = 6e-6
+    hertz: HertzMethod = "brewe-hamrock"
+    n_psi: int = 16
+
+    def __post_init__(self) -> None:
+        for name in ("D_w", "d_m", "E"):
+            require_positive(name, getattr(self, name))
+        if self.Z < 3:
+            raise ValueError(f"Z = {self.Z} balls; a bearing needs at least 3")
+        if min(self.f_i, self.f_o) <= 0.5:
+            raise ValueError(f"groove curvature ratios must exceed 0.5, got f_i = {self.f_i}, f_o = {self.f_o}")
+        require_in_range("alpha0_deg", self.alpha0_deg, 0.0, 90.0, high_open=True, unit="deg")
+        require_in_range("gap", self.gap, -0.5 * self.A, 0.5 * self.A, unit="m")
+
+    @property
+    def A(self) -> float:
+        """Curvature-centre distance (f_i + f_o - 1) D_w [m]."""
+        return (self.f_i + self.f_o - 1.0) * self.D_w
+
+    @property
+    def alpha0(self) -> float:
+        return np.deg2rad(self.alpha0_deg)
+
+    @cached_property
+    def contacts(self) -> tuple[HertzContact, HertzContact]:
+        """Inner and outer Hertz contacts."""
+        gamma = self.D_w * np.cos(self.alpha0) / self.d_m
+        inner = hertz_contact(
+            self.D_w * (1 - gamma) / 2, self.f_i * self.D_w / (2 * self.f_i - 1), self.E, self.nu, self.hertz
+        )
+        outer = hertz_contact(
+            self.D_w * (1 + gamma) / 2, self.f_o * self.D_w / (2 * self.f_o - 1), self.E, self.nu, self.hertz
+        )
+        return inner, outer
+
+    @cached_property
+    def K_n(self) -> float:
+        """Ball load-deflection constant [N/m^1.5]."""
+        inner, outer = self.contacts
+        return combined_load_constant(inner.load_constant, outer.load_constant)
+
+    @property
+    def ball_angles(self) -> np.ndarray:
+        return 2.0 * np.pi * np.arange(self.Z) / self.Z
+
+    def contact_onset(self, gap: np.ndarray | float | None = None) -> np.ndarray:
+        """Radial displacement [m] at which the first ball pair closes its gap (0 under preload)."""
+        g = np.asarray(self.gap if gap is None else gap, dtype=float)
+        A, a0 = self.A, self.alpha0
+        onset = np.sqrt(np.maximum((A + g) ** 2 - (A * np.sin(a0)) ** 2, 0.0)) - A * np.cos(a0)
+        return np.where(g > 0, onset, 0.0)
+
+    def _ball_terms(self, u_r: np.ndarray, gap: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Per ball pair: radial force component 2 Q cos(a) and its derivative d/du_r."""
+        A, a0 = self.A, self.alpha0
+        axial = A * np.sin(a0)
+        radial = A * np.cos(a0) + u_r
+        L = np.sqrt(axial * axial + radial * radial)
+        cos_a = radial / L
+        deformation = np.maximum(L - A - gap, 0.0)
+        root = np.sqrt(deformation)
+        force = 2.0 * self.K_n * deformation * root * cos_a
+        stiffness = 2.0 * self.K_n * (1.5 * root * cos_a * cos_a + deformation * root * (1.0 - cos_a * cos_a) / L)
+        return force, stiffness
+
+    def force_2d(self, x: np.ndarray, y: np.ndarray, gap: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Restoring force (Fx, Fy) [N] of the balls for an inner-ring displacement (x, y) [m].
+
+        Positive along the displacement (the force the displaced ring feels is its negative).
+        Any batch shape; the ball axis is internal.
+        """
+        gap = self.gap if gap is None else np.asarray(gap, dtype=float)[..., None]
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        phi = self.ball_angles
+        cos_p, sin_p = np.cos(phi), np.sin(phi)
+        u_r = x[..., None] * cos_p + y[..., None] * sin_p
+        force, _ = self._ball_terms(u_r, gap)
+        return np.sum(force * cos_p, axis=-1), np.sum(force * sin_p, axis=-1)
+
+    def radial_force(
+        self, delta: np.ndarray, psi: np.ndarray | float = 0.0, gap: np.ndarray | float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Force along psi, F_b(delta, psi) [N], and its derivative dF_b/d delta [N/m]."""
+        gap = self.gap if gap is None else np.asarray(gap, dtype=float)[..., None]
+        delta = np.asarray(delta, dtype=float)[..., None]
+        projection = np.cos(self.ball_angles - np.asarray(psi, dtype=float)[..., None])
+        force, stiffness = self._ball_terms(delta * projection, gap)
+        return np.sum(force * projection, axis=-1), np.sum(stiffness * projection**2, axis=-1)
+
+    def orbit_force(self, delta: np.ndarray, gap: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Orbit-mean force F_b(delta) [N] and tangent dF_b/d delta [N/m] (mean over ``n_psi`` psi)."""
+        delta = np.asarray(delta, dtype=float)
+        psi = 2.0 * np.pi / self.Z * np.arange(self.n_psi) / self.n_psi
+        gap_b = None if gap is None else np.asarray(gap, dtype=float)[..., None]
+        force, tangent = self.radial_force(delta[..., None], psi, gap_b)
+        return force.mean(axis=-1), tangent.mean(axis=-1)
+
+    @property
+    def table(self) -> "ForceDeflectionTable":
+        """The orbit-mean force-deflection curve of this geometry, tabulated once per geometry."""
+        return _table_of(self)
+
+    @property
+    def gap_table(self) -> "GapForceDeflectionTable":
+        """The curve over a grid of gaps, for batches whose gap varies per point (once per geometry)."""
+        return _gap_table_of(self)
+
+    def deflection(self, force: np.ndarray, gap: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Orbit deflection delta_b [m] carrying the force F [N] > 0, and the tangent stiffness [N/m].
+
+        With ``gap`` None (or a scalar equal to the bearing's) the 1-D table is used; an array of
+        gaps uses the 2-D table over (gap, log F).
+        """
+        force = require_positive("force_N", force, "N")
+        if gap is None or (np.ndim(gap) == 0 and float(gap) == self.gap):
+            return self.table.deflection(force)
+        return self.gap_table.deflection(force, np.asarray(gap, dtype=float))
+
+    def solve_deflection(self, force: float, gap: float | None = None) -> float:
+        """Reference inversion of the orbit-mean curve by root bracketing (scalar, for checks)."""
+        gap = self.gap if gap is None else gap
+        onset = float(self.contact_onset(gap))
+        hi = onset + 1e-6
+        while float(self.orbit_force(hi, gap)[0]) < force:
+            hi = onset + 2.0 * (hi - onset)
+        return brentq(lambda d: float(self.orbit_force(d, gap)[0]) - force, onset, hi, xtol=1e-18, rtol=1e-14)
+
+
+@lru_cache(maxsize=32)
+def _table_of(bearing: FourPointContactBearing) -> "ForceDeflectionTable":
+    # keyed by the frozen geometry: equal bearings share one table across model instances
+    return ForceDeflectionTable.build(bearing)
+
+
+@lru_cache(maxsize=8)
+def _gap_table_of(bearing: FourPointContactBearing) -> "GapForceDeflectionTable":
+    return GapForceDeflectionTable.build(bearing)
+
+
+def _log_grid(n: int) -> np.ndarray:
+    """Relative displacement offsets (delta - onset) / D_w: 1e-9 ... 5e-3, log-spaced."""
+    return np.logspace(-9.0, np.log10(5e-3), n)
+
+
+@dataclass(frozen=True)
+class ForceDeflectionTable:
+    """Orbit-mean force-deflection curve of one geometry, inverted in log coordinates.
+
+    Stores u = log(delta - onset) against v = log F with the exact slope du/dv, so the cubic
+    Hermite interpolant is accurate to about 1e-9 relative on the default grid.
+    """
+
+    onset: float
+    v: np.ndarray
+    u: np.ndarray
+    log_tangent: np.ndarray
+    _u_of_v: CubicHermiteSpline = field(repr=False)
+    _t_of_v: CubicHermiteSpline = field(repr=False)
+
+    @classmethod
+    def build(cls, bearing: FourPointContactBearing, n: int = 1500, gap: float | None = None) -> "ForceDeflectionTable":
+        gap = bearing.gap if gap is None else gap
+        onset = float(bearing.contact_onset(gap))
+        offset = _log_grid(n) * bearing.D_w
+        force, tangent = bearing.orbit_force(onset + offset, gap)
+        keep = force > 0
+        offset, force, tangent = offset[keep], force[keep], tangent[keep]
+        v, u = np.log(force), np.log(offset)
+        du_dv = force / (offset * tangent)
+        log_t = np.log(tangent)
+        t_slope = np.gradient(log_t, v)
+        return cls(
+            onset=onset,
+            v=v,
+            u=u,
+            log_tangent=log_t,
+            _u_of_v=CubicHermiteSpline(v, u, du_dv),
+            _t_of_v=CubicHermiteSpline(v, log_t, t_slope),
+        )
+
+    def deflection(self, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """delta_b [m] and tangent [N/m] at force F [N] (positive, inside the table)."""
+        v = np.log(force)
+        if np.any(v > self.v[-1]) or np.any(v < self.v[0]):
+            raise ValueError(
+                f"force_N outside the tabulated range [{np.exp(self.v[0]):.3g}, {np.exp(self.v[-1]):.3g}] N"
+            )
+        return self.onset + np.exp(self._u_of_v(v)), np.exp(self._t_of_v(v))
+
+
+@dataclass(frozen=True)
+class GapForceDeflectionTable:
+    """The orbit-mean curve over a grid of gaps [0, gap_max]: bicubic in (gap, log F)."""
+
+    gap_min: float
+    gap_max: float
+    v_min: float
+    v_max: float
+    _u: RectBivariateSpline = field(repr=False)
+    _t: RectBivariateSpline = field(repr=False)
+    _onset_of: "FourPointContactBearing" = field(repr=False)
+
+    @classmethod
+    def build(
+        cls, bearing: FourPointContactBearing, gap_max: float = 30e-6, n_gap: int = 61, n_v: int = 400
+    ) -> "GapForceDeflectionTable":
+        gaps = np.linspace(0.0, gap_max, n_gap)
+        tables = [ForceDeflectionTable.build(bearing, gap=float(g)) for g in gaps]
+        v_min = max(t.v[0] for t in tables)
+        v_max = min(t.v[-1] for t in tables)
+        v = np.linspace(v_min, v_max, n_v)
+        u = np.array([t._u_of_v(v) for t in tables])
+        log_t = np.array([t._t_of_v(v) for t in tables])
+        return cls(
+            gap_min=0.0,
+            gap_max=gap_max,
+            v_min=float(v_min),
+            v_max=float(v_max),
+            _u=RectBivariateSpline(gaps, v, u, kx=3, ky=3),
+            _t=RectBivariateSpline(gaps, v, log_t, kx=3, ky=3),
+            _onset_of=bearing,
+        )
+
+    def deflection(self, force: np.ndarray, gap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        require_in_range("bearing_gap_m", gap, self.gap_min, self.gap_max, unit="m")
+        force, gap = np.broadcast_arrays(np.asarray(force, dtype=float), gap)
+        v = np.log(force)
+        if np.any(v > self.v_max) or np.any(v < self.v_min):
+            raise ValueError(
+                f"force_N outside the tabulated range [{np.exp(self.v_min):.3g}, {np.exp(self.v_max):.3g}] N"
+            )
+        u = self._u.ev(gap, v)
+        t = self._t.ev(gap, v)
+        return self._onset_of.contact_onset(gap) + np.exp(u), np.exp(t)

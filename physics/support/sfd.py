@@ -1,0 +1,225 @@
+"""Short, open-ended squeeze film damper (SFD): film forces, linear coefficients, heating.
+
+Short-bearing Reynolds equation with squeeze only (no journal rotation, seed Eq. 1):
+
+    p(theta, z) = 6 mu / h^3 * (z^2 - L^2/4) * dh/dt,   h = c - x cos(theta) - y sin(theta)
+
+for the journal centre at (x, y) inside the clearance c. The pi film (Guembel) keeps the
+positive pressures only; the 2pi film keeps all. For a centred circular orbit of radius
+e = eps * c at whirl speed omega the forces reduce to the closed forms (``reference/support-model.md``)
+
+    pi film:  K = 2 mu R L^3 omega eps / (c^3 (1 - eps^2)^2),   C = pi mu R L^3 / (2 c^3 (1 - eps^2)^1.5)
+    2pi film: K = 0,                                            C = pi mu R L^3 / (c^3 (1 - eps^2)^1.5)
+
+The ``paper`` flavour is seed Eq. 3, the small-motion damping about a static eccentricity,
+C = pi mu R L^3 (1 + 2 eps^2) / (2 c^3 (1 - eps^2)^2.5), with the pi-film stiffness above
+(the seed's Eq. 2 drops the omega, which leaves it without the units of a stiffness).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from physics.numerics.checks import require_in_range
+
+Flavour = Literal["pi", "2pi", "paper"]
+FLAVOURS: tuple[str, ...] = ("pi", "2pi", "paper")
+ECCENTRICITY_LIMIT = 0.95
+
+
+@dataclass(frozen=True)
+class SqueezeFilmDamper:
+    """Geometry of a short open-ended SFD.
+
+    Attributes
+    ----------
+    R : float
+        Journal radius [m].
+    L : float
+        Land length [m].
+    c : float
+        Radial clearance [m].
+    flavour : {"pi", "2pi", "paper"}
+        Film model for the linear coefficients (see module docstring).
+    """
+
+    R: float = 0.10088
+    L: float = 0.019
+    c: float = 0.15e-3
+    flavour: Flavour = "pi"
+
+    def __post_init__(self) -> None:
+        if self.flavour not in FLAVOURS:
+            raise ValueError(f"flavour = {self.flavour!r}; choose one of {FLAVOURS}")
+        for name in ("R", "L", "c"):
+            if not np.isfinite(getattr(self, name)) or getattr(self, name) <= 0:
+                raise ValueError(f"{name} = {getattr(self, name)} must be positive and finite")
+
+
+def check_eccentricity(eps: np.ndarray, limit: float = ECCENTRICITY_LIMIT) -> np.ndarray:
+    """Refuse eccentricity ratios at or above ``limit`` (the short-bearing forms diverge)."""
+    return require_in_range("eccentricity_ratio", eps, 0.0, limit, high_open=True)
+
+
+def coefficients(
+    mu: np.ndarray,
+    omega: np.ndarray,
+    eps: np.ndarray,
+    R: np.ndarray,
+    L: np.ndarray,
+    c: np.ndarray,
+    flavour: Flavour = "pi",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Linear stiffness and damping of the film for a centred circular orbit.
+
+    Parameters
+    ----------
+    mu : array_like
+        Dynamic viscosity [Pa s].
+    omega : array_like
+        Whirl (excitation) angular frequency [rad/s].
+    eps : array_like
+        Orbit eccentricity ratio e/c [-], in [0, 1). Not checked here (hot path); callers
+        validate the converged state with :func:`check_eccentricity`.
+    R, L, c : array_like
+        Journal radius, land length, radial clearance [m].
+    flavour : {"pi", "2pi", "paper"}
+
+    Returns
+    -------
+    K, C : ndarray
+        Stiffness [N/m] and damping [N s/m], broadcast shape of the inputs.
+    """
+    base = mu * R * L**3 / (c * c * c)
+    one_minus = 1.0 - eps * eps
+    if flavour == "pi":
+        K = 2.0 * base * omega * eps / (one_minus * one_minus)
+        C = 0.5 * np.pi * base / (one_minus * np.sqrt(one_minus))
+    elif flavour == "2pi":
+        K = np.zeros(np.broadcast(base, omega, eps).shape)
+        C = np.pi * base / (one_minus * np.sqrt(one_minus))
+    elif flavour == "paper":
+        K = 2.0 * base * omega * eps / (one_minus * one_minus)
+        C = 0.5 * np.pi * base * (1.0 + 2.0 * eps * eps) / (one_minus**2 * np.sqrt(one_minus))
+    else:
+        raise ValueError(f"flavour = {flavour!r}; choose one of {FLAVOURS}")
+    return K, C
+
+
+def pressure(
+    theta: np.ndarray,
+    z: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    mu: np.ndarray,
+    L: float,
+    c: float,
+    film: Literal["pi", "2pi"] = "pi",
+) -> np.ndarray:
+    """Film pressure [Pa] of seed Eq. 1 for journal position (x, y) [m] and velocity (vx, vy) [m/s].
+
+    ``theta`` [rad] is measured from the x axis, ``z`` [m] in [-L/2, L/2]; all arguments broadcast.
+    The pi film sets the negative gauge pressures to zero (cavitated half).
+    """
+    h = c - x * np.cos(theta) - y * np.sin(theta)
+    if np.any(h <= 0):
+        raise ValueError("the journal touches the housing: film thickness h <= 0")
+    dh_dt = -vx * np.cos(theta) - vy * np.sin(theta)
+    p = 6.0 * mu / h**3 * (z * z - 0.25 * L * L) * dh_dt
+    return np.maximum(p, 0.0) if film == "pi" else p
+
+
+def film_forces(
+    x: np.ndarray,
+    y: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    mu: np.ndarray,
+    R: float,
+    L: float,
+    c: float,
+    film: Literal["pi", "2pi"] = "pi",
+    n_theta: int = 48,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Film force on the journal [N] for arbitrary position and velocity, batch-vectorised.
+
+    The axial integral of the pressure is exact (-L^3/6 times the z-independent factor), the
+    circumferential one is Gauss-Legendre over the pressurised half facing the velocity (pi film,
+    where the integrand is smooth) or the trapezoidal rule over the full circle (2pi film, periodic).
+
+    Parameters
+    ----------
+    x, y, vx, vy : array_like, same shape (batch)
+        Journal centre position [m] and velocity [m/s] relative to the housing.
+    mu : array_like
+        Dynamic viscosity [Pa s], broadcast against the batch.
+    R, L, c : float
+        Journal radius, land length, radial clearance [m].
+    n_theta : int
+        Quadrature nodes in the circumferential direction.
+
+    Returns
+    -------
+    Fx, Fy : ndarray, batch shape
+    """
+    x, y, vx, vy, mu = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, y, vx, vy, mu)))
+    if film == "pi":
+        # dh/dt = -|v| cos(theta - theta_v): pressure is positive on theta_v +- pi/2
+        nodes, weights = np.polynomial.legendre.leggauss(n_theta)
+        theta_v = np.arctan2(vy, vx)[..., None]
+        theta = theta_v + 0.5 * np.pi * nodes
+        w = 0.5 * np.pi * weights
+    elif film == "2pi":
+        theta = np.linspace(0.0, 2.0 * np.pi, n_theta, endpoint=False)
+        w = np.full(n_theta, 2.0 * np.pi / n_theta)
+    else:
+        raise ValueError(f"film = {film!r}; choose 'pi' or '2pi'")
+    cos_t, sin_t = np.cos(theta), np.sin(theta)
+    h = c - x[..., None] * cos_t - y[..., None] * sin_t
+    dh_dt = -vx[..., None] * cos_t - vy[..., None] * sin_t
+    # integral over z of p: 6 mu dh/dt / h^3 * (-L^3 / 6)
+    p_bar = -mu[..., None] * L**3 * dh_dt / h**3
+    if film == "pi":
+        p_bar = np.maximum(p_bar, 0.0)
+    Fx = -R * np.sum(w * p_bar * cos_t, axis=-1)
+    Fy = -R * np.sum(w * p_bar * sin_t, axis=-1)
+    return Fx, Fy
+
+
+def orbit_coefficients_from_pressure(
+    mu: float, omega: float, eps: float, R: float, L: float, c: float, film: Literal["pi", "2pi"] = "pi"
+) -> tuple[float, float]:
+    """K and C of a centred circular orbit from the adaptive integral of the pressure field.
+
+    A check of the closed forms: the journal at (e, 0) moving with (0, omega e); the film
+    pushes back with -K e along x and -C omega e along y. Uses ``scipy.integrate.dblquad``
+    over theta and z with the cavitation boundary as an integration limit.
+    """
+    from scipy.integrate import dblquad
+
+    e = eps * c
+    lo, hi = (0.0, np.pi) if film == "pi" else (0.0, 2.0 * np.pi)
+
+    def p(z: float, theta: float) -> float:
+        return float(pressure(theta, z, e, 0.0, 0.0, omega * e, mu, L, c, film))
+
+    # the 2pi film's radial force is zero: ask for an absolute tolerance relative to the scale
+    scale = mu * R * L**3 * omega / c**2
+    opts = dict(epsabs=1e-10 * scale * e, epsrel=1e-12)
+    Fx = -R * dblquad(lambda z, t: p(z, t) * np.cos(t), lo, hi, -L / 2, L / 2, **opts)[0]
+    Fy = -R * dblquad(lambda z, t: p(z, t) * np.sin(t), lo, hi, -L / 2, L / 2, **opts)[0]
+    return -Fx / e, -Fy / (omega * e)
+
+
+def dissipated_power(C: np.ndarray, omega: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Power [W] dissipated by a damper C [N s/m] on a circular orbit e [m] at omega [rad/s]."""
+    return C * (omega * e) ** 2
+
+
+def film_temperature_rise(power: np.ndarray, rho: np.ndarray, c_p: float, Q: np.ndarray) -> np.ndarray:
+    """Temperature rise [K] of the oil flow Q [m^3/s] carrying away ``power`` [W]."""
+    return power / (rho * c_p * Q)

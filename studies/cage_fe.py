@@ -1,0 +1,222 @@
+"""Squirrel-cage FE study: mesh convergence, where the beam formula goes wrong, and a GP surrogate.
+
+``twinrig study cage-fe -o DIR`` writes
+
+- ``convergence.csv`` and ``convergence.png``: K_sc on nested meshes and the Richardson estimate;
+- ``switches.csv``: the seed geometry by the beam formulas (seed Eq. 5, Euler-Bernoulli,
+  + shear, + root rotation, + ring strips) and by FE with the rings, the bar roots or both
+  made rigid, so each compliance is switched in and out;
+- ``slender.csv``: a slender-bar geometry, FE against the shear-corrected beam formula;
+- ``fe-train.csv``, ``fe-test.csv``: FE runs over the geometry box (cached: an interrupted
+  run resumes, rows already computed are kept), ``cage-gp/`` the trained GP, ``parity.png``;
+- ``summary.json``: the headline numbers.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.stats import qmc
+from tqdm import tqdm
+
+from physics.support.cage import beam_formula_stiffness
+from physics.support.cage_fe import UNIFORM_FAMILY, CageGeometry, MeshSpec, fe_stiffness
+from physics.numerics.richardson import richardson
+from surrogates.cage_gp import CAGE_INPUTS, CAGE_OUTPUT, CageStiffnessGP, q2
+
+# geometry box of the surrogate (SI): bars, width, thickness, length, ring thickness
+GEOMETRY_RANGES = {
+    "n_bars": (16, 32),
+    "bar_width": (5.0e-3, 10.0e-3),
+    "bar_thickness": (4.0e-3, 8.0e-3),
+    "bar_length": (50.0e-3, 90.0e-3),
+    "ring_thickness": (8.0e-3, 14.0e-3),
+}
+SLENDER = CageGeometry(bar_width=6.0e-3, bar_thickness=4.0e-3, bar_length=120.0e-3)
+
+
+def _write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """Write atomically (temporary name, then rename)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    os.close(fd)
+    frame.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def convergence(g: CageGeometry = CageGeometry(), levels=(1.0, 1.5, 2.0), progress: bool = True):
+    """FE stiffness on nested meshes (``UNIFORM_FAMILY``) and its Richardson estimate; the
+    default mesh ``MeshSpec()`` is solved too and its error against the estimate reported
+    (last row, level NaN).
+
+    Returns
+    -------
+    table : DataFrame
+        level, element size [m], n_dofs, K [N/m], seconds, relative discretisation error.
+    estimate : physics.support.cage_fe.RichardsonEstimate
+    """
+    rows = []
+    for level in tqdm(levels, desc="mesh convergence", disable=not progress):
+        spec = MeshSpec(level=level, **UNIFORM_FAMILY)
+        r = fe_stiffness(g, spec)
+        rows.append(dict(mesh="uniform family", level=level, size_m=spec.size(g), n_dofs=r.n_dofs,
+                         K_N_per_m=r.stiffness, seconds=r.seconds))
+    estimate = richardson([row["size_m"] for row in rows], [row["K_N_per_m"] for row in rows])
+    r = fe_stiffness(g, MeshSpec())
+    rows.append(dict(mesh="default", level=np.nan, size_m=MeshSpec().size(g), n_dofs=r.n_dofs,
+                     K_N_per_m=r.stiffness, seconds=r.seconds))
+    table = pd.DataFrame(rows)
+    table["relative_error"] = table["K_N_per_m"] / estimate.extrapolated - 1.0
+    return table, estimate
+
+
+def switches(g: CageGeometry = CageGeometry(), spec: MeshSpec = MeshSpec(), progress: bool = True):
+    """The beam formulas and FE with compliances switched in and out, for geometry ``g``."""
+    rows = [dict(model="seed Eq. 5", method="analytic",
+                 K_N_per_m=float(beam_formula_stiffness(g.n_bars, g.E, g.bar_width, g.bar_thickness,
+                                                        g.bar_length)))]
+    for label, flags in (("Euler-Bernoulli guided-fixed", (False, False, False)),
+                         ("+ shear (Timoshenko)", (True, False, False)),
+                         ("+ shear + root rotation", (True, True, False)),
+                         ("+ shear + root rotation + ring strips", (True, True, True))):
+        rows.append(dict(model=label, method="analytic", K_N_per_m=g.beam_stiffness(*flags)))
+    cases = (("rigid rings (bar ends clamped)", ("fixed_ring", "loaded_ring")),
+             ("rigid fixed ring", ("fixed_ring",)),
+             ("rigid loaded ring", ("loaded_ring",)),
+             ("rigid bar roots only", ("roots",)),
+             ("elastic (full model)", ()))
+    for label, rigid in tqdm(cases, desc="switches", disable=not progress):
+        rows.append(dict(model=label, method="FE", K_N_per_m=fe_stiffness(g, spec, rigid=rigid).stiffness))
+    table = pd.DataFrame(rows)
+    full = table["K_N_per_m"].iloc[-1]
+    table["vs_seed_eq5"] = table["K_N_per_m"] / table["K_N_per_m"].iloc[0] - 1.0
+    table["vs_fe_full"] = table["K_N_per_m"] / full - 1.0
+    # compliance added to the Euler-Bernoulli beam, as a share of its compliance (additive)
+    table["added_compliance_vs_eb"] = table["K_N_per_m"].iloc[1] / table["K_N_per_m"] - 1.0
+    return table
+
+
+def decomposition(table: pd.DataFrame) -> dict:
+    """Where seed Eq. 5 and the FE part, as compliance shares of the Euler-Bernoulli cage:
+    shear (Timoshenko - EB), 3-D effects (FE with rigid rings - Timoshenko), ring and bar-end
+    compliance (elastic FE - FE with rigid rings), split into the ring material in the span of
+    the bars (elastic - rigid roots) and between them (rigid roots - rigid rings), and the
+    seed's k factor (Eq. 5 - EB)."""
+    c = table.set_index("model")["added_compliance_vs_eb"]
+    return dict(k_factor=float(c["seed Eq. 5"]), shear=float(c["+ shear (Timoshenko)"]),
+                three_d=float(c["rigid rings (bar ends clamped)"] - c["+ shear (Timoshenko)"]),
+                rings_and_bar_ends=float(c["elastic (full model)"] - c["rigid rings (bar ends clamped)"]),
+                ring_under_bar_ends=float(c["elastic (full model)"] - c["rigid bar roots only"]),
+                ring_between_bars=float(c["rigid bar roots only"] - c["rigid rings (bar ends clamped)"]))
+
+
+def sample_geometries(n: int, rng=None, base: CageGeometry = CageGeometry()) -> pd.DataFrame:
+    """``n`` geometries in ``GEOMETRY_RANGES`` by a scrambled Latin hypercube (n_bars rounded)."""
+    lo, hi = np.array([GEOMETRY_RANGES[k] for k in CAGE_INPUTS], dtype=float).T
+    unit = qmc.LatinHypercube(d=len(CAGE_INPUTS), seed=rng).random(n)
+    X = pd.DataFrame(qmc.scale(unit, lo, hi), columns=list(CAGE_INPUTS))
+    X["n_bars"] = np.rint(X["n_bars"]).astype(int)
+    return X
+
+
+def fe_runs(geometries: pd.DataFrame, path: Path, spec: MeshSpec = MeshSpec(),
+            base: CageGeometry = CageGeometry(), progress: bool = True) -> pd.DataFrame:
+    """FE stiffness of each geometry row, cached in ``path`` (CSV; resumes where it stopped)."""
+    path = Path(path)
+    done = pd.read_csv(path) if path.exists() else pd.DataFrame(columns=[*CAGE_INPUTS, CAGE_OUTPUT])
+    if len(done) > len(geometries) or not np.allclose(
+            done[list(CAGE_INPUTS)].to_numpy(float),
+            geometries[list(CAGE_INPUTS)].to_numpy(float)[: len(done)], rtol=1e-9):
+        raise ValueError(f"{path} holds FE runs of other geometries (another --n-train, --n-test "
+                         "or --seed); remove it or use another output folder")
+    rows = done.to_dict("records")
+    for i in tqdm(range(len(done), len(geometries)), desc=f"FE runs -> {path.name}", disable=not progress):
+        g = base.with_(**{k: (int(v) if k == "n_bars" else float(v))
+                          for k, v in geometries.iloc[i][list(CAGE_INPUTS)].items()})
+        r = fe_stiffness(g, spec)
+        rows.append({**{k: getattr(g, k) for k in CAGE_INPUTS}, CAGE_OUTPUT: r.stiffness,
+                     "n_dofs": r.n_dofs, "seconds": r.seconds})
+        _write_csv(pd.DataFrame(rows), path)
+    return pd.DataFrame(rows)
+
+
+def plot_convergence(table: pd.DataFrame, estimate, ax=None):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ax = ax or plt.subplots(figsize=(5, 3.5))[1]
+    family = table[table["mesh"] == "uniform family"]
+    ax.loglog(family["size_m"] * 1e3, np.abs(family["relative_error"]) * 100, "o-", label="uniform family")
+    default = table[table["mesh"] == "default"]
+    ax.loglog(default["size_m"] * 1e3, np.abs(default["relative_error"]) * 100, "s", label="default mesh")
+    ax.legend()
+    ax.set_xlabel("element size [mm]")
+    ax.set_ylabel("|K - K_Richardson| / K_Richardson [%]")
+    ax.set_title(f"observed order p = {estimate.order:.2f}")
+    return ax
+
+
+def plot_parity(y_true, y_pred, ax=None):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ax = ax or plt.subplots(figsize=(4, 4))[1]
+    ax.loglog(y_true, y_pred, "o")
+    lims = [min(np.min(y_true), np.min(y_pred)), max(np.max(y_true), np.max(y_pred))]
+    ax.plot(lims, lims, "k--", lw=1)
+    ax.set_xlabel("FE K_sc [N/m]")
+    ax.set_ylabel("GP K_sc [N/m]")
+    return ax
+
+
+def run(out: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(1.0, 1.5, 2.0),
+        seed: int = 0, progress: bool = True) -> dict:
+    """The whole study; returns the summary it writes to ``summary.json``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    g = CageGeometry()
+    cached = out / "convergence.csv"
+    if cached.exists() and tuple(pd.read_csv(cached)["level"].dropna()) == tuple(levels):
+        conv = pd.read_csv(cached)  # the fine meshes cost minutes: reuse a finished study's
+        family = conv[conv["mesh"] == "uniform family"]
+        est = richardson(family["size_m"].to_numpy(), family["K_N_per_m"].to_numpy())
+    else:
+        conv, est = convergence(g, levels, progress)
+        _write_csv(conv, cached)
+    plot_convergence(conv, est).figure.savefig(out / "convergence.png", dpi=120, bbox_inches="tight")
+    table = switches(g, progress=progress)
+    _write_csv(table, out / "switches.csv")
+    slender = switches(SLENDER, progress=progress)
+    _write_csv(slender, out / "slender.csv")
+
+    rng = np.random.default_rng(seed)
+    train = fe_runs(sample_geometries(n_train, rng), out / "fe-train.csv", progress=progress)
+    test = fe_runs(sample_geometries(n_test, rng), out / "fe-test.csv", progress=progress)
+    gp = CageStiffnessGP(rng=seed).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
+    pred = gp.predict(test)
+    score = q2(test[CAGE_OUTPUT], pred)
+    gp.save(out / "cage-gp", q2_test=score, n_test=len(test), mesh_level=1.0,
+            fixed_geometry={k: v for k, v in g.to_dict().items() if k not in CAGE_INPUTS})
+    plot_parity(test[CAGE_OUTPUT], pred).figure.savefig(out / "parity.png", dpi=120, bbox_inches="tight")
+
+    by = table.set_index("model")["K_N_per_m"]
+    summary = dict(
+        geometry=g.to_dict(),
+        seed_eq5_N_per_m=by["seed Eq. 5"], fe_N_per_m=by["elastic (full model)"],
+        fe_richardson_N_per_m=est.extrapolated, richardson_order=est.order,
+        default_mesh_error=float(conv["relative_error"].iloc[-1]),
+        default_mesh_seconds=float(conv["seconds"].iloc[-1]),
+        slender_fe_rigid_rings_vs_timoshenko=float(
+            slender.set_index("model").loc["rigid rings (bar ends clamped)", "K_N_per_m"]
+            / slender.set_index("model").loc["+ shear (Timoshenko)", "K_N_per_m"] - 1.0),
+        slender_fe_vs_corrected=float(
+            slender.set_index("model").loc["elastic (full model)", "K_N_per_m"]
+            / slender.set_index("model").loc["+ shear + root rotation + ring strips", "K_N_per_m"] - 1.0),
+        compliance_shares=decomposition(table), slender_compliance_shares=decomposition(slender),
+        surrogate_q2_test=score, n_train=len(train), n_test=len(test), kernel=gp.kernel_,
+    )
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    return summary

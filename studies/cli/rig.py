@@ -1,0 +1,167 @@
+"""``twinrig rig simulate|sweep``, ``twinrig identify`` and ``twinrig study rig-vs-model``.
+
+    twinrig rig simulate CONDITIONS.csv -o DIR [--duration S] [--preset ideal|seed] [--force-noise N]
+                         [--disp-noise M] [--sensitivity-error E] [--disp-delay S] [--lag-residual R]
+                         [--adc-bits B] [--repeats R] [--seed S]
+    twinrig rig sweep -o DIR [--temperature T] [--force F] [--f0 F0] [--f1 F1] [--duration S]
+    twinrig identify DIR -o OUT.csv [--discard S]
+    twinrig study rig-vs-model -o DIR [--duration S]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from physics.rig import LINEAR_COLUMNS, Rig, simulate
+from physics.rig.sensors import Sensors, measure
+from studies.cli.main import UserError
+from physics.rig.raw_files import identify_directory, write_frame, write_test
+
+CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
+OPTIONAL_COLUMNS = ("clearance_m", "cage_stiffness_N_per_m", "bearing_gap_m", "repeat", *LINEAR_COLUMNS)
+
+
+def read_conditions(path: Path) -> pd.DataFrame:
+    """The conditions CSV: temperature_C, force_N, frequency_Hz (+ optional columns), checked."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file")
+    frame = pd.read_csv(path)
+    missing = [c for c in CONDITION_COLUMNS if c not in frame.columns]
+    if missing:
+        raise UserError(f"{path}: missing column(s) {missing}; required {list(CONDITION_COLUMNS)}")
+    unknown = [c for c in frame.columns if c not in CONDITION_COLUMNS + OPTIONAL_COLUMNS]
+    if unknown:
+        raise UserError(f"{path}: unknown column(s) {unknown}; allowed {list(CONDITION_COLUMNS + OPTIONAL_COLUMNS)}")
+    if frame.empty:
+        raise UserError(f"{path}: no conditions")
+    for column in frame.columns:
+        values = pd.to_numeric(frame[column], errors="coerce")
+        bad = ~np.isfinite(values.to_numpy(dtype=float))
+        if bad.any():
+            row = int(np.argmax(bad))
+            raise UserError(f"{path}: column {column!r} row {row + 1} holds {frame[column].iloc[row]!r}, not a finite number")
+        frame[column] = values.astype(float)
+    return frame
+
+
+def sensors_from_args(args) -> Sensors:
+    base = Sensors.seed_rig() if args.preset == "seed" else Sensors()
+    changes = {k: getattr(args, k) for k in ("force_noise_N", "disp_noise_m", "disp_delay_s", "lag_residual_rad",
+                                              "adc_bits") if getattr(args, k) is not None}
+    if args.sensitivity_error is not None:
+        changes.update(force_sensitivity_error=args.sensitivity_error, disp_sensitivity_error=args.sensitivity_error)
+    return replace(base, **changes)
+
+
+def simulate_to_directory(conditions: pd.DataFrame, directory: Path, rig: Rig, sensors: Sensors, duration_s: float,
+                          repeats: int = 1, seed: int | None = 0, progress: bool = True) -> list[Path]:
+    """Simulate every condition (one batch), pass it ``repeats`` times through the sensors, write raw files."""
+    from tqdm import tqdm
+
+    cond = {c: conditions[c].to_numpy() for c in conditions.columns if c != "repeat"}
+    n_out = int(round(duration_s * rig.sample_rate_Hz))
+    with tqdm(total=n_out, desc="rig", unit="sample", disable=not progress) as bar:
+        record = simulate(rig, cond, duration_s, progress=bar.update)
+    rng = np.random.default_rng(seed)
+    paths = []
+    for r in range(1, repeats + 1):  # repeats of the whole batch: independent sensor draws
+        meas = measure(sensors, record.time_s, record.force_N, record.disp_m, record.velocity_m_per_s,
+                       cond["frequency_Hz"], rng)
+        for k in range(len(conditions)):  # writing files: one per test
+            row = conditions.iloc[k]
+            meta = {"temperature_C": float(row.temperature_C), "force_N": float(row.force_N),
+                    "frequency_Hz": float(row.frequency_Hz), "sample_rate_Hz": rig.sample_rate_Hz,
+                    "mass_kg": rig.support.mass, "phase_lag_rad": float(meas.phase_lag_rad[k]),
+                    "repeat": int(row.repeat) if "repeat" in conditions.columns else r}
+            stem = f"test_{k:03d}_r{r}" if repeats > 1 or "repeat" not in conditions.columns else \
+                f"test_{k:03d}_r{meta['repeat']}"
+            paths.append(write_test(directory, stem, record.time_s, meas.force_N[k], meas.disp_m[k], meta))
+    return paths
+
+
+def _simulate(args) -> int:
+    conditions = read_conditions(args.conditions)
+    sensors = sensors_from_args(args)
+    paths = simulate_to_directory(conditions, Path(args.output), Rig(settle_s=args.settle), sensors, args.duration,
+                                  args.repeats, args.seed, progress=not args.quiet)
+    print(f"wrote {len(paths)} raw tests to {args.output}")
+    return 0
+
+
+def _identify(args) -> int:
+    frame = identify_directory(Path(args.directory), discard_s=args.discard)
+    write_frame(frame, Path(args.output))
+    print(f"identified {len(frame)} tests -> {args.output}")
+    return 0
+
+
+def _sweep(args) -> int:
+    from studies.rig_vs_model import run_sweep
+
+    summary = run_sweep(Path(args.output), args.temperature, args.force, args.f0, args.f1, args.duration)
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+def _study(args) -> int:
+    from studies.rig_vs_model import run_study
+
+    table = run_study(Path(args.output), duration_s=args.duration, sweep_duration_s=args.sweep_duration)
+    print(table.to_string(index=False))
+    return 0
+
+
+def register(commands, studies) -> None:
+    rig = commands.add_parser("rig", help="the virtual test rig: simulate raw tests, run a sweep")
+    sub = rig.add_subparsers(dest="rig_command", metavar="RIG_COMMAND")
+    rig.set_defaults(func=lambda args: (rig.print_help(), 2)[1])
+
+    sim = sub.add_parser("simulate", help="simulate the conditions of a CSV and write raw rig files")
+    sim.add_argument("conditions", help="CSV with temperature_C, force_N, frequency_Hz (optional repeat, ...)")
+    sim.add_argument("-o", "--output", required=True, help="output directory of the raw files")
+    sim.add_argument("--duration", type=float, default=1.0, help="recorded seconds per test (default 1.0)")
+    sim.add_argument("--settle", type=float, default=0.3, help="discarded start-up seconds (default 0.3)")
+    sim.add_argument("--preset", choices=("ideal", "seed"), default="ideal",
+                     help="sensor chain: ideal, or like the seed's (1 %% linearity, noise, lag, 24 bit)")
+    sim.add_argument("--force-noise", dest="force_noise_N", type=float, help="force noise std per sample [N]")
+    sim.add_argument("--disp-noise", dest="disp_noise_m", type=float, help="displacement noise std per sample [m]")
+    sim.add_argument("--sensitivity-error", type=float, help="bound of the uniform gain error of every channel [-]")
+    sim.add_argument("--disp-delay", dest="disp_delay_s", type=float, help="lag of the probes behind the force [s]")
+    sim.add_argument("--lag-residual", dest="lag_residual_rad", type=float, help="calibration error std of the lag [rad]")
+    sim.add_argument("--adc-bits", type=int, help="ADC resolution (quantisation); default none")
+    sim.add_argument("--repeats", type=int, default=1, help="sensor repeats of every condition (default 1)")
+    sim.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    sim.set_defaults(func=_simulate)
+
+    sw = sub.add_parser("sweep", help="swept-sine test: waterfall figure and first natural frequency")
+    sw.add_argument("-o", "--output", required=True, help="output directory")
+    sw.add_argument("--temperature", type=float, default=30.0, help="oil supply temperature [degC]")
+    sw.add_argument("--force", type=float, default=1200.0, help="force amplitude [N]")
+    sw.add_argument("--f0", type=float, default=20.0, help="start frequency [Hz]")
+    sw.add_argument("--f1", type=float, default=320.0, help="end frequency [Hz]")
+    sw.add_argument("--duration", type=float, default=30.0, help="sweep duration [s] (default 30: 10 Hz/s)")
+    sw.set_defaults(func=_sweep)
+
+    ident = commands.add_parser("identify", help="identify K and C from a directory of raw rig files")
+    ident.add_argument("directory", help="directory of <stem>.csv + <stem>.json raw tests")
+    ident.add_argument("-o", "--output", required=True, help="identified CSV")
+    ident.add_argument("--discard", type=float, default=0.0, help="start-up seconds to drop (default 0)")
+    ident.set_defaults(func=_identify)
+
+    st = studies.add_parser("rig-vs-model", help="rig-identified K and C beside the network model (seed matrix)")
+    st.add_argument("-o", "--output", required=True, help="output directory")
+    st.add_argument("--duration", type=float, default=0.5, help="recorded seconds per test (default 0.5)")
+    st.add_argument("--sweep-duration", type=float, default=30.0,
+                    help="duration of the 20-320 Hz sweep at 30 degC, 1200 N, up and down (default 30 s: "
+                         "10 Hz/s, a few minutes); 0 skips it")
+    st.set_defaults(func=_study)
+
+
+__all__ = ["register", "read_conditions", "simulate_to_directory", "argparse"]

@@ -1,0 +1,84 @@
+"""``twinrig predict support`` and ``twinrig study paper-support``."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from studies.cli.main import UserError
+
+
+def register(commands, studies) -> None:
+    predict = commands.add_parser("predict", help="evaluate a physics model at operating points")
+    models = predict.add_subparsers(dest="model", metavar="MODEL")
+    support = models.add_parser(
+        "support",
+        help="the coupled flexible support",
+        description="Evaluate the support model at the points of a CSV (columns temperature_C, force_N, "
+        "frequency_Hz, optional parameter columns) or at one point given by options.",
+    )
+    support.add_argument("points", nargs="?", type=Path, help="CSV of operating points")
+    support.add_argument("--temperature", type=float, help="oil supply temperature [degC]")
+    support.add_argument("--force", type=float, help="excitation force amplitude [N]")
+    support.add_argument("--frequency", type=float, help="excitation frequency [Hz]")
+    support.add_argument("-o", "--output", type=Path, help="output .csv or .json (default: print)")
+    support.set_defaults(func=predict_support)
+    predict.set_defaults(func=lambda args: (predict.print_help(), 2)[1])
+
+    paper = studies.add_parser("paper-support", help="seed 000 Figs. 12-18 and its figures beside the model's")
+    paper.add_argument("-o", "--out", type=Path, default=Path("out/paper-support"), help="output folder")
+    paper.set_defaults(func=study_paper_support)
+
+
+def _read_points(args: argparse.Namespace) -> pd.DataFrame:
+    one = [args.temperature, args.force, args.frequency]
+    if args.points is not None:
+        if any(v is not None for v in one):
+            raise UserError("give either a points CSV or --temperature/--force/--frequency, not both")
+        if not args.points.exists():
+            raise UserError(f"{args.points}: no such file")
+        try:
+            return pd.read_csv(args.points)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
+            raise UserError(f"{args.points}: cannot read as CSV ({error})") from error
+    if any(v is None for v in one):
+        raise UserError("give a points CSV, or all of --temperature, --force and --frequency")
+    return pd.DataFrame({"temperature_C": [args.temperature], "force_N": [args.force], "frequency_Hz": [args.frequency]})
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as handle:
+        handle.write(text)
+    os.replace(tmp, path)
+
+
+def predict_support(args: argparse.Namespace) -> int:
+    from physics.support.model import SupportModel
+
+    points = _read_points(args)
+    out = SupportModel.reference().evaluate(points)
+    result = pd.concat([points.reset_index(drop=True), out.reset_index(drop=True)], axis=1)
+    if args.output is None:
+        print(result.to_string(index=False))
+    elif args.output.suffix.lower() == ".json":
+        _write_atomically(args.output, json.dumps(result.to_dict(orient="records"), indent=2) + "\n")
+    elif args.output.suffix.lower() == ".csv":
+        _write_atomically(args.output, result.to_csv(index=False))
+    else:
+        raise UserError(f"{args.output}: the output must end in .csv or .json")
+    return 0
+
+
+def study_paper_support(args: argparse.Namespace) -> int:
+    from studies.paper_support import run
+
+    table = run(args.out)
+    print(table[["quantity", "unit", "seed", "model", "verdict"]].to_string(index=False))
+    print(f"\nfigures and tables in {args.out}/")
+    return 0

@@ -1,0 +1,160 @@
+"""How much the identified K and C of the seed's protocol scatter (issue 5, scope 3 and 4).
+
+At the seed's conditions (40 Hz; 30, 50, 65, 80, 100 degC at 1200 N; 1200, 2200, 3200 N at
+30 degC), the uncertainties of :func:`uq.montecarlo.scatter_space` are propagated
+
+- through the whole chain (virtual rig in the time domain, sensors, identification), ``n_chain``
+  samples per condition in one rig batch;
+- through a GP trained on ``n_train`` clean rig runs per condition, with the sensors applied
+  analytically, ``n_surrogate`` samples per condition; the same GP is also evaluated on the
+  whole chain's own samples (a like-for-like comparison free of Monte Carlo noise).
+
+Written to ``out``: ``summary.csv`` (mean, std, cv, 95 % interval per condition, output and
+method), ``comparison.csv`` (surrogate std over whole-chain std), ``convergence.csv``,
+``repeats.csv`` (what five repeats show), ``dominance.csv`` (first-order variance share per
+input), ``samples_whole_chain.csv``, and the figures ``scatter_clouds.png`` (K-C clouds with
+95 % ellipses per condition) and ``convergence.png``.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from scipy import stats  # noqa: E402
+
+from physics.rig import Rig  # noqa: E402
+from physics.rig.raw_files import write_frame  # noqa: E402
+from surrogates import GPSurrogate  # noqa: E402
+from uq.montecarlo import (OUTPUTS, SEED_CONDITIONS, Scatter, draw, record_samples, scatter_space,  # noqa: E402
+                           surrogate_scatter, surrogate_space, training_runs, whole_chain_scatter)
+
+
+def ellipse(values: np.ndarray, level: float = 0.95, n_points: int = 100) -> np.ndarray:
+    """The ``level`` ellipse of a bivariate normal fitted to ``values`` (n, 2): points (n_points, 2)."""
+    mean, cov = values.mean(axis=0), np.cov(values, rowvar=False)
+    radius = np.sqrt(stats.chi2.ppf(level, 2))
+    t = np.linspace(0.0, 2.0 * np.pi, n_points)
+    return mean + radius * np.column_stack([np.cos(t), np.sin(t)]) @ np.linalg.cholesky(cov).T
+
+
+def plot_clouds(scatters: list[Scatter], axes=None):
+    """One panel per condition: K-C samples and the 95 % ellipse of each method [MN/m, kN s/m]."""
+    n_cond = scatters[0].values.shape[0]
+    if axes is None:
+        axes = plt.subplots(2, (n_cond + 1) // 2, figsize=(3.6 * ((n_cond + 1) // 2), 7))[1].ravel()
+    cond = scatters[0].conditions
+    for i in range(n_cond):
+        ax = axes[i]
+        for s, colour in zip(scatters, ("C0", "C1", "C2")):
+            v = s.values[i] * [1e-6, 1e-3]
+            many = len(v) > 500
+            ax.scatter(v[:2000, 0], v[:2000, 1], s=3 if many else 9, alpha=0.25 if many else 0.8, color=colour,
+                       zorder=1 if many else 3)
+            e = ellipse(v)
+            ax.plot(e[:, 0], e[:, 1], color=colour, label=f"{s.method} (n={s.n})")
+        ax.set_title(f"{cond.temperature_C[i]:g} degC, {cond.force_N[i]:g} N", fontsize=9)
+        ax.set_xlabel("K [MN/m]", fontsize=8)
+        ax.set_ylabel("C [kN s/m]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    axes[0].legend(fontsize=7)
+    for ax in axes[n_cond:]:
+        ax.set_visible(False)
+    return axes
+
+
+def plot_convergence(conv: pd.DataFrame, reference: pd.DataFrame, axes=None):
+    """Mean and std against the sample count, relative to the surrogate's largest-n values, per method."""
+    if axes is None:
+        axes = plt.subplots(2, 2, figsize=(11, 7))[1]
+    for j, out in enumerate(OUTPUTS):
+        ref = reference[reference.output == out].set_index("condition")
+        for (method, condition), rows in conv[conv.output == out].groupby(["method", "condition"]):
+            style = "-" if method == "surrogate" else "--"
+            colour = f"C{condition}"
+            axes[0, j].plot(rows.n, rows["mean"] / ref.loc[condition, "mean"] - 1, style, color=colour)
+            axes[1, j].plot(rows.n, rows["std"] / ref.loc[condition, "std"], style, color=colour,
+                            label=f"{method} c{condition}" if condition == 0 else None)
+        axes[0, j].set_ylabel(f"mean / reference - 1 ({out.split('_')[0]})")
+        axes[1, j].set_ylabel(f"std / reference ({out.split('_')[0]})")
+        axes[1, j].axhspan(0.9, 1.1, color="0.9")
+        for ax in axes[:, j]:
+            ax.set_xscale("log")
+            ax.set_xlabel("samples per condition")
+            ax.grid(alpha=0.3)
+    axes[1, 0].legend(fontsize=7, title="solid: surrogate, dashed: whole chain", title_fontsize=7)
+    return axes
+
+
+def run(out_dir: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate: int = 20000, seed: int = 0,
+        conditions: pd.DataFrame = SEED_CONDITIONS, rig: Rig | None = None, progress: bool = True) -> dict:
+    """Run the study into ``out_dir``; returns the tables (``summary``, ``comparison``, ...) and timings."""
+    from tqdm import tqdm
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rig = rig or Rig()
+    space = scatter_space(rig.support.sfd.c, rig.support.cage.K_sc)
+    timing = {}
+
+    def bar(desc: str, seconds: float):
+        return tqdm(total=int(round(seconds * rig.sample_rate_Hz)), desc=desc, unit="sample", disable=not progress)
+
+    t0 = time.perf_counter()
+    with bar("rig: training runs", 0.6) as b:
+        X, y = training_runs(space, conditions, n_train, rig=rig, rng=seed + 1, progress=b.update)
+    gp = GPSurrogate().fit(X, y, space=surrogate_space(X))
+    timing["surrogate_training_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    inputs = draw(space, conditions, n_chain, rng=seed + 2)
+    longest = record_samples(inputs.record_length_s, rig.sample_rate_Hz).max() / rig.sample_rate_Hz
+    with bar("rig: whole chain", longest) as b:
+        chain = whole_chain_scatter(inputs, conditions, rig=rig, rng=seed + 3, progress=b.update)
+    timing["whole_chain_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    mass = rig.support.mass
+    big = surrogate_scatter(gp, draw(space, conditions, n_surrogate, rng=seed + 4), conditions, mass,
+                            rig.sample_rate_Hz, rng=seed + 5, model_evaluations=len(X))
+    timing["surrogate_mc_s"] = time.perf_counter() - t0
+    same = surrogate_scatter(gp, inputs, conditions, mass, rig.sample_rate_Hz, rng=seed + 3, model_evaluations=len(X))
+
+    summary = pd.concat([chain.to_frame(), big.to_frame()], ignore_index=True)
+    c, b_, s = chain.to_frame(), big.to_frame(), same.to_frame()
+    comparison = c[["condition", "temperature_C", "force_N", "output", "mean", "std"]].rename(
+        columns={"mean": "chain_mean", "std": "chain_std"})
+    comparison["surrogate_std"] = b_["std"].to_numpy()
+    comparison["std_ratio"] = comparison.surrogate_std / comparison.chain_std
+    comparison["same_samples_std_ratio"] = s["std"].to_numpy() / comparison.chain_std
+    comparison["mean_ratio"] = b_["mean"].to_numpy() / comparison.chain_mean
+    # a Monte Carlo std of n samples has a relative standard error of about 1 / sqrt(2 (n - 1))
+    comparison["chain_std_rel_error"] = 1.0 / np.sqrt(2.0 * (chain.n - 1))
+    conv = pd.concat([chain.convergence(), big.convergence()], ignore_index=True)
+    repeats = pd.concat([chain.repeats().to_frame().assign(method=chain.method),
+                         big.repeats().to_frame().assign(method=big.method)], ignore_index=True)
+    dominance = pd.concat([chain.dominance(space).to_frame().assign(method=chain.method),
+                           big.dominance(space, n_bins=20).to_frame().assign(method=big.method)], ignore_index=True)
+    tables = {"summary": summary, "comparison": comparison, "convergence": conv, "repeats": repeats,
+              "dominance": dominance, "samples_whole_chain": chain.samples_frame(),
+              "timing": pd.DataFrame([{**timing, "rig_runs_chain": chain.model_evaluations,
+                                       "rig_runs_training": len(X)}])}
+    for name, frame in tables.items():
+        write_frame(frame, out / f"{name}.csv")
+
+    fig = plt.figure(figsize=(15, 7))
+    plot_clouds([chain, big], fig.subplots(2, (len(conditions) + 1) // 2).ravel())
+    fig.tight_layout()
+    fig.savefig(out / "scatter_clouds.png", dpi=110)
+    plt.close(fig)
+    fig = plt.figure(figsize=(11, 7))
+    plot_convergence(conv, big.to_frame(), fig.subplots(2, 2))
+    fig.tight_layout()
+    fig.savefig(out / "convergence.png", dpi=110)
+    plt.close(fig)
+    return tables

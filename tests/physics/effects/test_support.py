@@ -1,0 +1,177 @@
+"""Effects act inside the support physics; neutral values give back the baseline bit for bit."""
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from tests.paths import DATA
+from physics.effects import base as fx
+from physics.support.sfd import SqueezeFilmDamper
+from physics.support.model import SupportModel
+
+REF = pd.read_csv(DATA / "support-reference.csv")
+POINTS = REF[["temperature_C", "force_N", "frequency_Hz"]]
+KC = ["stiffness_N_per_m", "damping_Ns_per_m"]
+
+
+@pytest.fixture(scope="module")
+def model():
+    return SupportModel.reference()
+
+
+@pytest.fixture(scope="module")
+def baseline(model):
+    return model.evaluate(POINTS)
+
+
+def test_baseline_reproduces_reference_with_hook(baseline):
+    cols = [c for c in REF.columns if c not in POINTS.columns]
+    # the project's golden file, 0.5 % (reference/support-model.md)
+    assert np.max(np.abs(baseline[cols].to_numpy() / REF[cols].to_numpy() - 1.0)) < 5e-3
+
+
+@pytest.mark.parametrize("name", fx.SUPPORT_CATALOGUE)
+def test_neutral_is_baseline_bit_for_bit(model, baseline, name):
+    effect = fx.get(name)
+    out = model.with_(effects=((effect, effect.neutral),)).evaluate(POINTS)
+    assert np.array_equal(out.to_numpy(), baseline.to_numpy())  # exact: neutral multiplies by 1, adds 0
+
+
+@pytest.mark.parametrize("name", fx.SUPPORT_CATALOGUE)
+def test_effect_changes_outputs(model, baseline, name):
+    effect = fx.get(name)
+    p = {q.name: 3 * q.typical for q in effect.parameters}
+    out = model.with_(effects=((effect, p),)).evaluate(POINTS)
+    # every effect at three typical sizes changes K or C by more than 1 % somewhere (the noise level)
+    assert np.max(np.abs(out[KC].to_numpy() / baseline[KC].to_numpy() - 1.0)) > 0.01
+
+
+def test_full_film_blend_one_is_the_2pi_flavour(model):
+    out = model.with_(effects=(("full_film", {"film_blend": 1.0}),)).evaluate(POINTS)
+    ref = model.with_(sfd=SqueezeFilmDamper(flavour="2pi")).evaluate(POINTS)
+    # the same physics two ways: agree to the solver tolerance (1e-9) times a margin
+    np.testing.assert_allclose(out[KC], ref[KC], rtol=1e-7)
+
+
+def test_cage_softening_equals_a_softer_cage(model):
+    b = 2e-3
+    out = model.with_(effects=(("cage_softening", {"softening": b}),)).evaluate(POINTS)
+    K_sc = 2.27e7 * (1.0 - b * (POINTS["temperature_C"] - 20.0))
+    ref = model.evaluate(POINTS.assign(cage_stiffness_N_per_m=K_sc))
+    np.testing.assert_allclose(out[KC], ref[KC], rtol=1e-12)  # identical arithmetic up to rounding
+
+
+def test_thermal_clearance_is_a_fixed_point_of_the_clearance(model):
+    a = 2e-3
+    out = model.with_(effects=(("thermal_clearance", {"expansion": a}),)).evaluate(POINTS)
+    c = 0.15e-3 * (1.0 + a * (out["film_temperature_C"] - 20.0))
+    ref = model.evaluate(POINTS.assign(clearance_m=c))
+    # the converged state at c(T_f) is the baseline at that clearance, to the solver tolerance
+    np.testing.assert_allclose(out[KC], ref[KC], rtol=1e-6)
+
+
+def test_interface_compliance_in_series_with_bearing(model, baseline):
+    h = 5e-9
+    out = model.with_(effects=(("interface_compliance", {"compliance": h}),)).evaluate(POINTS)
+    K_b = baseline["bearing_secant_N_per_m"].to_numpy()
+    np.testing.assert_allclose(out["bearing_secant_N_per_m"], 1.0 / (1.0 / K_b + h), rtol=1e-12)
+    # the parallel branch does not see the interface
+    np.testing.assert_allclose(out["sfd_damping_Ns_per_m"], baseline["sfd_damping_Ns_per_m"], rtol=1e-12)
+
+
+def test_oring_and_added_mass_in_the_network(model):
+    K_o, C_o, g = 2e6, 1500.0, 2.0
+    out = model.with_(effects=(("oring_support", {"K_o": K_o, "C_o": C_o}), ("fluid_inertia", {"inertia_factor": g}))
+                      ).evaluate(POINTS)
+    T, w = POINTS["temperature_C"].to_numpy(), 2 * np.pi * POINTS["frequency_Hz"].to_numpy()
+    soft = 1.0 - 5e-3 * (T - 20.0)
+    lub, sfd = model.lubricant, model.sfd
+    m_a = g * np.pi * lub.density(out["film_temperature_C"].to_numpy()) * sfd.R * sfd.L**3 / (12 * sfd.c)
+    K_par = out["parallel_stiffness_N_per_m"].to_numpy()
+    Z_p = K_par - m_a * w**2 + 1j * w * (out["sfd_damping_Ns_per_m"].to_numpy() + C_o * soft)
+    K_b = out["bearing_secant_N_per_m"].to_numpy()
+    Z = K_b * Z_p / (K_b + Z_p)
+    # closed-form network with the reported component values: rounding only
+    np.testing.assert_allclose(out["stiffness_N_per_m"], Z.real, rtol=1e-12)
+    np.testing.assert_allclose(out["damping_Ns_per_m"], Z.imag / w, rtol=1e-12)
+    # the O-ring stiffness is in the parallel branch
+    e = out["sfd_orbit_m"].to_numpy()
+    np.testing.assert_allclose(e * K_par, POINTS["force_N"], rtol=1e-12)
+    assert np.all(K_par > 2.27e7 + out["sfd_stiffness_N_per_m"])
+
+
+def test_vectorised_over_parameter_values(model):
+    values = np.array([0.0, 1e-3, 3e-3])
+    pts = pd.concat([POINTS.iloc[:4]] * 3, ignore_index=True)
+    batch = model.with_(effects=(("end_seals", {"seal_fraction": np.repeat(values, 4)}),)).evaluate(pts)
+    for i, v in enumerate(values):
+        one = model.with_(effects=(("end_seals", {"seal_fraction": v}),)).evaluate(POINTS.iloc[:4])
+        # the batch solve iterates each point independently: same numbers to the tolerance
+        np.testing.assert_allclose(batch[KC].to_numpy()[4 * i : 4 * i + 4], one[KC], rtol=1e-9)
+
+
+def test_end_seals_at_one_is_the_long_bearing_damping(model):
+    # sealed limit: C_long = 12 pi mu R^3 L / (c^3 (2 + eps^2) sqrt(1 - eps^2))
+    out = model.with_(effects=(("end_seals", {"seal_fraction": 0.05}),)).evaluate(POINTS.iloc[:1])
+    lub, sfd = model.lubricant, model.sfd
+    T_f, eps = out["film_temperature_C"].iloc[0], out["eccentricity_ratio"].iloc[0]
+    mu = lub.dynamic_viscosity(T_f)
+    C_short = np.pi * mu * sfd.R * sfd.L**3 / (2 * sfd.c**3 * (1 - eps**2) ** 1.5)
+    C_long = 12 * np.pi * mu * sfd.R**3 * sfd.L / (sfd.c**3 * (2 + eps**2) * np.sqrt(1 - eps**2))
+    np.testing.assert_allclose(out["sfd_damping_Ns_per_m"].iloc[0], 0.95 * C_short + 0.05 * C_long, rtol=1e-9)
+
+
+def test_user_effect_in_twenty_lines(model, baseline):
+    @dataclass(frozen=True)
+    class SoftHousing(fx.BaseEffect):
+        name: str = "soft_housing_test"
+        parameters: tuple = (fx.Parameter("h0", neutral=0.0, bounds=(0.0, 2e-8), prior_sd=1e-8, unit="m/N"),)
+
+        def bearing_stiffness(self, p, K_b, T_s):
+            return K_b / (1.0 + K_b * p["h0"] * (1.0 + T_s / 100.0))
+
+    fx.register(SoftHousing)
+    try:
+        assert fx.get("soft_housing_test").hooks == ("bearing_stiffness",)
+        out = model.with_(effects=(("soft_housing_test", {"h0": 5e-9}),)).evaluate(POINTS)
+        assert np.all(out["stiffness_N_per_m"] < baseline["stiffness_N_per_m"])  # a series compliance softens
+        assert "soft_housing_test" in [e.name for e in fx.catalogue()]
+        with pytest.raises(ValueError, match="already registered"):
+            fx.register(SoftHousing)
+    finally:
+        fx.REGISTRY.pop("soft_housing_test", None)
+
+
+def test_bad_effect_input_is_refused(model):
+    with pytest.raises(ValueError, match="unknown effect 'nope'"):
+        fx.get("nope")
+    with pytest.raises(ValueError, match="has no parameters"):
+        model.with_(effects=(("end_seals", {"seal": 0.1}),)).evaluate(POINTS)
+    with pytest.raises(TypeError):
+        fx.register(object())
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.just(-1.0), st.just(1e3)))
+def test_out_of_bounds_parameter_names_effect_and_range(value):
+    model = SupportModel.reference()
+    if np.isfinite(value) and 0.0 <= value <= 0.05:
+        return
+    with pytest.raises(ValueError, match=r"end_seals\.seal_fraction"):
+        model.with_(effects=(("end_seals", {"seal_fraction": value}),)).evaluate(POINTS.iloc[:2])
+
+
+def test_neutral_effects_are_skipped_by_the_solve():
+    from physics.effects.base import ComponentModifiers, catalogue
+
+    spec = [(effect, {}) for effect in catalogue()]
+    mods = ComponentModifiers.from_spec(spec, (3,))
+    assert len(mods.effects) == len(spec)
+    assert mods.without_neutral().effects == ()
+    first = catalogue()[0]
+    name = first.parameters[0].name
+    value = first.parameters[0].bounds[1]
+    kept = ComponentModifiers.from_spec([(first, {name: [first.parameters[0].neutral, value, value]})], (3,))
+    assert kept.without_neutral().effects == (first,)  # non-neutral at some point: kept

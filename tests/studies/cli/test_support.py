@@ -1,0 +1,44 @@
+import json
+
+import pandas as pd
+import pytest
+
+from studies.cli.main import main
+
+
+def test_predict_one_point_to_json(tmp_path):
+    out = tmp_path / "one.json"
+    assert main(["predict", "support", "--temperature", "30", "--force", "1200", "--frequency", "40", "-o", str(out)]) == 0
+    row = json.loads(out.read_text())[0]
+    assert row["stiffness_N_per_m"] == pytest.approx(1.8952e7, rel=5e-3)  # support-reference.csv, first row
+
+
+def test_predict_points_csv_keeps_the_inputs(tmp_path):
+    points = tmp_path / "points.csv"
+    pd.DataFrame({"temperature_C": [30, 100], "force_N": [1200, 3200], "frequency_Hz": [40, 40]}).to_csv(points, index=False)
+    out = tmp_path / "out.csv"
+    assert main(["predict", "support", str(points), "-o", str(out)]) == 0
+    result = pd.read_csv(out)
+    assert list(result.temperature_C) == [30, 100]
+    assert result.damping_Ns_per_m.iloc[1] == pytest.approx(5447.64, rel=5e-3)
+
+
+def test_predict_refuses_bad_input_with_a_message(tmp_path, capsys):
+    assert main(["predict", "support", "--temperature", "30", "--force", "-1", "--frequency", "40"]) == 2
+    assert "force_N = -1.0 at point 0" in capsys.readouterr().err
+    bad = tmp_path / "bad.csv"
+    bad.write_text("temperature_C,force_N\n30,1200\n")
+    assert main(["predict", "support", str(bad)]) == 2
+    assert "frequency_Hz" in capsys.readouterr().err
+    assert main(["predict", "support", str(tmp_path / "missing.csv")]) == 2
+
+
+def test_paper_support_study_writes_figures_and_the_claims_table(tmp_path):
+    assert main(["study", "paper-support", "-o", str(tmp_path)]) == 0
+    assert len(list(tmp_path.glob("fig1*.png"))) == 7
+    table = pd.read_csv(tmp_path / "claims.csv")
+    by_name = table.set_index("quantity")
+    assert by_name.loc["first natural frequency (1200 N, 30 degC)", "verdict"] == "agrees"
+    # the seed's +240 % is out of reach of this physics: the table must say so, not hide it
+    assert by_name.loc["bearing stiffness change 1200 -> 3200 N (secant)", "verdict"] == "DISAGREES"
+    assert by_name.loc["SFD stiffness change 30 -> 100 degC", "model"] == pytest.approx(-88.6, abs=0.2)

@@ -1,0 +1,59 @@
+"""`twinrig dataset generate` and `twinrig surrogate train|predict|validate` end to end."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from studies.cli.main import main
+from uq.datasets import load as load_dataset
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("cli")
+    assert main(["dataset", "generate", "--model", "support", "--n", "120", "--sampler", "sobol", "--seed", "0",
+                 "-o", str(folder / "train.parquet"), "--no-progress", "--chunk-size", "50"]) == 0
+    assert main(["dataset", "generate", "--n", "200", "--sampler", "random", "--seed", "7",
+                 "-o", str(folder / "test.parquet"), "--no-progress"]) == 0
+    assert main(["surrogate", "train", "--kind", "gp", str(folder / "train.parquet"), "-o", str(folder / "gp")]) == 0
+    return folder
+
+
+def test_generate_writes_a_dataset_with_its_metadata(workdir):
+    ds = load_dataset(workdir / "train.parquet")
+    assert len(ds) == 120 and ds.metadata["seed"] == 0 and ds.metadata["chunk_size"] == 50
+    assert ds.space.names[:3] == ["temperature_C", "force_N", "frequency_Hz"]
+
+
+def test_predict_writes_means_and_stds(workdir, capsys):
+    points = load_dataset(workdir / "test.parquet").inputs.head(7)
+    points.to_csv(workdir / "points.csv", index=False)
+    assert main(["surrogate", "predict", str(workdir / "gp"), str(workdir / "points.csv"), "-o", str(workdir / "out.csv")]) == 0
+    out = pd.read_csv(workdir / "out.csv")
+    assert len(out) == 7 and {"stiffness_N_per_m", "damping_Ns_per_m_std"} <= set(out.columns)
+    truth = load_dataset(workdir / "test.parquet").outputs.head(7)
+    # 120-point GP in 6-D: K within 10 % (measured max 6 % near a corner) and within 4 predicted stds
+    error = np.abs(out["stiffness_N_per_m"] - truth["stiffness_N_per_m"])
+    np.testing.assert_array_less(error, 0.10 * truth["stiffness_N_per_m"])
+    np.testing.assert_array_less(error, 4 * out["stiffness_N_per_m_std"])
+
+
+def test_validate_prints_saves_and_plots(workdir, capsys):
+    code = main(["surrogate", "validate", str(workdir / "gp"), str(workdir / "test.parquet"), "--json", "--save",
+                 "--plot", str(workdir / "cal.png")])
+    assert code == 0
+    printed = json.loads(capsys.readouterr().out.split("wrote")[0])
+    assert printed["stiffness_N_per_m"]["q2"] > 0.99  # measured 0.997 with 120 training points
+    meta = json.loads((workdir / "gp" / "metadata.json").read_text())
+    assert meta["validation"]["metrics"]["damping_Ns_per_m"]["coverage_95"] == printed["damping_Ns_per_m"]["coverage_95"]
+    assert (workdir / "cal.png").stat().st_size > 1000
+
+
+def test_user_errors_exit_2_with_a_message(workdir, capsys):
+    assert main(["surrogate", "train", str(workdir / "train.parquet"), "-o", str(workdir / "x"), "--outputs", "nope"]) == 2
+    assert "no outputs ['nope']" in capsys.readouterr().err
+    pd.DataFrame({"temperature_C": [50.0]}).to_csv(workdir / "bad.csv", index=False)
+    assert main(["surrogate", "predict", str(workdir / "gp"), str(workdir / "bad.csv"), "-o", str(workdir / "o.csv")]) == 2
+    assert "missing ['force_N'" in capsys.readouterr().err
+    assert main(["surrogate", "predict", str(workdir / "nowhere"), str(workdir / "bad.csv"), "-o", str(workdir / "o.csv")]) == 2

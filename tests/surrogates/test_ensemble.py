@@ -1,0 +1,76 @@
+"""surrogates.ensemble: the deep ensemble's accuracy, calibration and determinism."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from surrogates import EnsembleSurrogate
+from surrogates.validation import validate
+from uq.space import ParameterSpace
+
+from tests.support_data import SPACE, support_data
+
+
+def test_small_ensemble_on_400_support_points():
+    X, y = support_data(400, "sobol", 0)
+    Xt, yt = support_data(1000, "random", 2026)
+    nn = EnsembleSurrogate(n_members=5, hidden=(32, 32), max_epochs=150, batch_size=32).fit(X, y, space=SPACE)
+    m = validate(nn, Xt, yt).metrics
+    # measured 0.997 (K) and 0.998 (ln C) with this budget; the acceptance run (slow) uses 2000 points
+    assert m.loc["stiffness_N_per_m", "q2"] >= 0.99
+    assert m.loc["damping_Ns_per_m", "q2_latent"] >= 0.99
+    # variance scaling on the validation split makes the 95 % intervals roughly right
+    assert m["coverage_95"].between(0.85, 1.0).all()
+    assert len(nn.members_) == 5 and all(e <= 150 for e in nn.epochs_)
+
+
+def tiny(seed=0, **kw):
+    space = ParameterSpace.uniform({"a": (0.0, 1.0), "b": (-1.0, 1.0)})
+    X = space.sample(64, "sobol", rng=0)
+    y = pd.DataFrame({"f": np.sin(3 * X["a"]) + X["b"], "g": 1 + X["a"] ** 2})
+    params = dict(n_members=3, hidden=(16,), max_epochs=15, seed=seed) | kw
+    return EnsembleSurrogate(**params).fit(X, y, space=space), space.sample(10, "random", rng=1)
+
+
+def test_same_seed_same_ensemble_and_other_seed_differs():
+    a, Xt = tiny(seed=1)
+    b, _ = tiny(seed=1)
+    c, _ = tiny(seed=2)
+    pd.testing.assert_frame_equal(a.predict(Xt), b.predict(Xt), check_exact=True)
+    assert not np.allclose(a.predict(Xt).to_numpy(), c.predict(Xt).to_numpy(), rtol=1e-6)
+
+
+def test_spread_is_members_std_and_nll_head_adds_variance():
+    nn, Xt = tiny(calibrate=False)
+    m, s = nn.predict_latent(Xt)
+    Z = nn._features_of(Xt)
+    import torch
+
+    with torch.no_grad():
+        outs = np.stack([member(torch.as_tensor(2 * Z - 1)).numpy() for member in nn.members_])
+    members = outs * nn.y_scale_ + nn.y_mean_
+    np.testing.assert_allclose(m.to_numpy(), members.mean(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(s.to_numpy(), members.std(axis=0, ddof=1), rtol=1e-10)
+    heteroscedastic, _ = tiny(nll=True, calibrate=False)
+    assert heteroscedastic.members_[0][-1].out_features == 4  # mean and variance per output
+    assert np.all(heteroscedastic.predict_latent(Xt)[1].to_numpy() > 0)
+
+
+def test_bad_hyper_parameters():
+    with pytest.raises(ValueError, match="at least 2 members"):
+        tiny(n_members=1)
+    with pytest.raises(ValueError, match="val_fraction"):
+        tiny(val_fraction=0.7)
+    with pytest.raises(ValueError, match="activation"):
+        tiny(activation="swish!")
+
+
+@pytest.mark.slow
+def test_acceptance_ensemble_on_2000_sobol_points():
+    X, y = support_data(2000, "sobol", 0)
+    Xt, yt = support_data(2000, "random", 2026)
+    m = validate(EnsembleSurrogate().fit(X, y, space=SPACE), Xt, yt).metrics
+    print(m.to_string())
+    assert m.loc["stiffness_N_per_m", "q2"] >= 0.995
+    assert m.loc["damping_Ns_per_m", "q2_latent"] >= 0.995
+    assert m.loc["damping_Ns_per_m", "q2"] >= 0.995
+    assert m["coverage_95"].between(0.90, 0.99).all()

@@ -1,0 +1,107 @@
+"""Diagnosis of data made by the virtual rig (time domain + sensors + identification) with hidden effects.
+
+The baseline is the rig's first-harmonic model (``diagnose(model="rig")``, uq.diagnosis.forward_rig): the
+rig's shaker force is not the support's force (the shaft mass amplifies the orbit), so the
+force-controlled network would see a "missing effect" that is only the rig's dynamics.
+"""
+import numpy as np
+import pandas as pd
+import pytest
+
+from uq.diagnosis.calibration import DEMO_MAGNITUDES
+from uq.diagnosis.selection import diagnose
+from uq.diagnosis.forward_rig import RigForward, rig_measurements, rig_test_matrix
+from uq.diagnosis.measurements import validate_measurements
+
+SMALL = pd.DataFrame([(T, F, f) for T in (30.0, 80.0) for F in (500.0, 2200.0) for f in (15.0, 30.0)],
+                     columns=["temperature_C", "force_N", "frequency_Hz"])
+
+
+def check_found(d, names, verdict=True, extra_ok=False):
+    """Hidden effect ranked first and selected first, chi2/nu within the issue's band [0.5, 2].
+
+    ``extra_ok``: a second effect may follow if it is marginal (chi2/nu falls by under 5 %); on
+    the whole catalogue thermal_clearance follows end_seals and cage_softening at seed 11
+    (chi2/nu 1.08 -> 1.06 after end_seals): the rig's first-harmonic residue (C up to +1.3e-3
+    at 80 degC, 500 N, 15 Hz) with the seed's correlated gain noise reaches the floor bar 2.
+    """
+    out = d.to_dict()
+    assert out["ranking"][0]["effect"] == names[0], out["ranking"][:3]  # ranked first
+    if extra_ok:
+        assert out["selected"][0] == names[0] and len(out["selected"]) <= 2, out["selected"]
+        first = out["ladder"][1]
+        assert first["effects"] == [names[0]] and 0.5 <= first["chi2_per_dof"] <= 2.0
+        assert out["ladder"][-1]["chi2_per_dof"] > 0.95 * first["chi2_per_dof"]  # the extra is marginal
+    else:
+        assert set(out["selected"]) == set(names), (out["selected"], out["ranking"][:3])
+    if verdict:  # (8 conditions x 4 repeats: the lack-of-fit test sees the uneven gain noise, p ~ 0.004)
+        assert out["verdict"] == "explained"
+    # the issue's band for the final chi2/nu: the effect explains the rig data down to its noise
+    assert 0.5 <= out["ladder"][-1]["chi2_per_dof"] <= 2.0
+    assert out["ladder"][0]["chi2_per_dof"] > 1.5 * out["ladder"][-1]["chi2_per_dof"]
+    return out
+
+
+def test_rig_forward_is_the_identified_rig():
+    """The forward model at the nominal nuisances gives the rig's identified K, C (sensor noise aside)."""
+    df = rig_measurements({}, SMALL, repeats=1, sensors=_ideal(), rng=0)
+    meas = validate_measurements(df.drop(columns="repeat"))
+    fw = RigForward(meas.conditions)
+    pred = fw.predict(fw.start())[meas.condition]
+    # harmonics and ripple are what the first harmonic leaves: ~1e-4 (K), ~1.5e-3 (C at 500 N, 15 Hz)
+    assert np.allclose(meas.y[:, 0] / pred[:, 0], 1, atol=1e-3)
+    assert np.allclose(meas.y[:, 1] / pred[:, 1], 1, atol=3e-3)
+
+
+def _ideal():
+    from physics.rig.sensors import Sensors
+
+    return Sensors()
+
+
+def test_hidden_end_seals_in_rig_data_found_on_a_small_matrix():
+    df = rig_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, SMALL, repeats=4, rng=3)
+    d = diagnose(df, model="rig", effects=["end_seals", "full_film", "oring_support", "cage_softening"], n_boot=300)
+    out = check_found(d, ["end_seals"], verdict=False)
+    # the seal fraction comes back within 10 % of the hidden 3e-3 (the noise's share on 8 conditions)
+    assert out["ranking"][0]["params"]["seal_fraction"] == pytest.approx(3e-3, rel=0.1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["end_seals", "full_film", "cage_softening", "interface_compliance"])
+def test_hidden_effect_in_rig_data_found_with_the_whole_catalogue(name):
+    df = rig_measurements({name: DEMO_MAGNITUDES[name]}, rig_test_matrix(), repeats=5, rng=11)
+    check_found(diagnose(df, model="rig"), [name], extra_ok=True)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("pair", [("end_seals", "cage_softening"), ("full_film", "interface_compliance")])
+def test_hidden_pair_in_rig_data_both_found(pair):
+    df = rig_measurements({n: DEMO_MAGNITUDES[n] for n in pair}, rig_test_matrix(), repeats=5, rng=11)
+    out = diagnose(df, model="rig").to_dict()
+    assert set(out["selected"][:2]) == set(pair) and len(out["selected"]) <= 3, out["selected"]
+    two = out["ladder"][2]
+    assert 0.5 <= two["chi2_per_dof"] <= 2.0  # measured 1.09 and 1.11
+    # a third effect (seen: thermal_clearance after end_seals + cage_softening, 1.09 -> 1.05) only if marginal
+    assert out["ladder"][-1]["chi2_per_dof"] > 0.95 * two["chi2_per_dof"]
+    assert out["verdict"] == "explained"
+
+
+@pytest.mark.slow
+def test_null_rig_data_is_adequate():
+    df = rig_measurements({}, rig_test_matrix(), repeats=5, rng=12)
+    d = diagnose(df, model="rig")
+    assert d.verdict == "adequate" and not d.selected, d.to_dict()["ranking"][:2]
+
+
+@pytest.mark.slow
+def test_the_network_model_misreads_rig_data():
+    """Why the rig baseline: the force-controlled network calls the rig's own dynamics an effect."""
+    df = rig_measurements({}, rig_test_matrix(), repeats=5, rng=12)
+    assert diagnose(df, model="support").verdict != "adequate"
+
+
+def test_unknown_model_refused():
+    with pytest.raises(ValueError, match="rig"):
+        diagnose(pd.DataFrame({"temperature_C": [30.0], "force_N": [1e3], "frequency_Hz": [20.0],
+                               "stiffness_N_per_m": [2e7], "damping_Ns_per_m": [1e4]}), model="drive")
