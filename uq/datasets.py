@@ -199,7 +199,7 @@ def generate(
         Number of points.
     sampler : {"sobol", "lhs", "random"}
     seed : int
-        Seed of the design (:func:`uq.sampling.unit_sample`).
+        Seed of the design (:func:`physics.numerics.sampling.unit_sample`).
     scheduler : None, str or distributed.Client
         None evaluates in this process; a ``"tcp://host:port"`` address or a Client runs the
         chunks on that dask.distributed cluster. The results are the same.

@@ -162,7 +162,7 @@ class DrivetrainModel:
         }
 
     @cached_property
-    def _layout(self) -> dict[str, Any]:
+    def layout(self) -> dict[str, Any]:
         """Shaft reductions, DOF offsets, node positions and rigid inertias (load independent)."""
         mat, red = self.config["material"], self.config["reduction"]
         gg = self.gear_geometry
@@ -214,24 +214,24 @@ class DrivetrainModel:
 
     @property
     def n_dof(self) -> int:
-        return int(self._layout["n"])
+        return int(self.layout["n"])
 
-    def _node_map(self, shaft: str, node: int) -> np.ndarray:
+    def dofs_of(self, shaft: str, node: int) -> np.ndarray:
         """Global DOF indices of an interface node (or of a rigid body with node 0)."""
-        return self._layout["offsets"][shaft] + 6 * node + np.arange(6)
+        return self.layout["offsets"][shaft] + 6 * node + np.arange(6)
 
-    def _housing_point(self, point: np.ndarray) -> np.ndarray:
+    def housing_point(self, point: np.ndarray) -> np.ndarray:
         """(6, 6) map from the housing DOFs to the motion of a housing point: u + theta x r."""
-        r = point - self._layout["housing_at"]
+        r = point - self.layout["housing_at"]
         T = np.eye(6)
         T[:3, 3:] = -_skew(r)
         return T
 
     # ---------------------------------------------------------------- springs
     @cached_property
-    def _springs(self) -> dict[str, Any]:
+    def springs(self) -> dict[str, Any]:
         """Constant spring directions G (S, dof) and the group each spring belongs to."""
-        lay, gg = self._layout, self.gear_geometry
+        lay, gg = self.layout, self.gear_geometry
         n = lay["n"]
         rows, group = [], []
 
@@ -244,18 +244,18 @@ class DrivetrainModel:
 
         H = lay["offsets"]["housing"] + np.arange(6)
         for shaft in SHAFTS:
-            bearing = self._bearing(shaft)
+            bearing = self.bearing(shaft)
             for node in self.config["shafts"][shaft]["bearings"]:
-                T = self._housing_point(lay["node_pos"][(shaft, node)])
+                T = self.housing_point(lay["node_pos"][(shaft, node)])
                 for d in bearing.directions():
-                    add([(self._node_map(shaft, node), d), (H, -d @ T)], f"bearing:{shaft}:{node}")
+                    add([(self.dofs_of(shaft, node), d), (H, -d @ T)], f"bearing:{shaft}:{node}")
         for stage, ((sa, na, ga), (sb, nb, gb)) in enumerate(
             ((("rotor", 3, 0), ("intermediate", 2, 1)), (("intermediate", 1, 2), ("output", 2, 3)))
         ):
             n_vec, _ = self._line_of_action(stage)
             arm_a, arm_b = gg["r_base"][ga], gg["r_base"][gb]
-            add([(self._node_map(sa, na), np.r_[n_vec, arm_a, 0, 0]), (self._node_map(sb, nb), np.r_[-n_vec, arm_b, 0, 0])], f"mesh:{stage}")
-        O, C = self._node_map("output", 1), self._node_map("chainring", 0)
+            add([(self.dofs_of(sa, na), np.r_[n_vec, arm_a, 0, 0]), (self.dofs_of(sb, nb), np.r_[-n_vec, arm_b, 0, 0])], f"mesh:{stage}")
+        O, C = self.dofs_of("output", 1), self.dofs_of("chainring", 0)
         for dof, name in ((3, "freewheel"), (0, "freewheel_axial"), (4, "freewheel_tilt"), (5, "freewheel_tilt"), (1, "slide_bearing"), (2, "slide_bearing")):
             e = np.eye(6)[dof]
             add([(O, e), (C, -e)], name)
@@ -265,7 +265,7 @@ class DrivetrainModel:
             add([(H, np.eye(6)[dof])], "housing")
         return {"G": np.array(rows), "group": np.array(group)}
 
-    def _bearing(self, shaft: str) -> BallBearing:
+    def bearing(self, shaft: str) -> BallBearing:
         b = self.config["bearings"][shaft]
         return BallBearing(Z=int(b["Z"]), D_w=b["D_w"], d_m=b["d_m"], alpha_deg=b["alpha_deg"], preload_N=b["preload_N"])
 
@@ -320,13 +320,13 @@ class DrivetrainModel:
         for name, value in sc.items():
             require_positive(name, value)
         loads = self.static_loads(T)
-        group = self._springs["group"]
+        group = self.springs["group"]
         k = np.zeros((T.size, group.size))
         cols = {}
         for s, name in enumerate(group):
             cols.setdefault(name, []).append(s)
         for shaft in SHAFTS:
-            bearing = self._bearing(shaft)
+            bearing = self.bearing(shaft)
             for j, node in enumerate(self.config["shafts"][shaft]["bearings"]):
                 load = loads[f"bearing_load_N:{shaft}"][:, j]
                 _, kb = bearing.solve(load[:, 0], load[:, 1])
@@ -357,8 +357,8 @@ class DrivetrainModel:
         """Stacked K, C (n, dof, dof) and M at the output torques; ``scales`` as in :data:`SCALES`."""
         T = np.atleast_1d(np.asarray(torque_Nm, float))
         k, beta = self.spring_rates(T, **scales)
-        G = self._springs["G"]
-        lay = self._layout
+        G = self.springs["G"]
+        lay = self.layout
         K_add = (G.T[None] * k[:, None, :]) @ G  # G^T diag(k) G for every load point
         C_add = (G.T[None] * (k * beta)[:, None, :]) @ G
         K0 = lay["K0"]
@@ -371,7 +371,7 @@ class DrivetrainModel:
         The kinetic energy of a unit rigid rotation rx of all interface nodes of that shaft
         (the constraint modes reproduce it exactly, the modal coordinates stay zero).
         """
-        lay = self._layout
+        lay = self.layout
         J = []
         for name, cb in zip(SHAFTS, lay["blocks"]):
             r = np.zeros(lay["n"])
@@ -382,7 +382,7 @@ class DrivetrainModel:
     def output_torsional_stiffness(self, torque_Nm, **scales) -> np.ndarray:
         """k_out [N m/rad]: freewheel and clutch in series with the chain (k_chain R^2) at the output."""
         k, _ = self.spring_rates(torque_Nm, **scales)
-        group = self._springs["group"]
+        group = self.springs["group"]
         R = self.config["chainring"]["radius"]
         k_fw = k[:, np.flatnonzero(group == "freewheel")[0]]
         k_ch = k[:, np.flatnonzero(group == "chain")[0]] * R**2
@@ -410,7 +410,7 @@ class DrivetrainModel:
         """(body, motion) of every DOF: motion in axial / lateral / torsion / tilt / modal."""
         motions = ("axial", "lateral", "lateral", "torsion", "tilt", "tilt")
         labels: list[tuple[str, str]] = []
-        for name, cb in zip(SHAFTS, self._layout["blocks"]):
+        for name, cb in zip(SHAFTS, self.layout["blocks"]):
             labels += [(name, motions[i % 6]) for i in range(cb.n_boundary)] + [(name, "modal")] * cb.n_modes
         labels += [("chainring", m) for m in motions] + [("housing", m) for m in motions]
         return labels

@@ -194,19 +194,19 @@ def drivetrain_drive(model, torque_Nm: float) -> LinearDrive:
     asm = model.assemble(float(torque_Nm))
     k, _ = model.spring_rates(float(torque_Nm))
     k = k[0]
-    springs, lay = model._springs, model._layout
+    springs, lay = model.springs, model.layout
     G, group = springs["G"], springs["group"]
     n = model.n_dof
     H = lay["offsets"]["housing"] + np.arange(6)
     B = np.zeros((n, 3))
-    B[model._node_map("rotor", 1)[3], 0] = 1.0  # motor torque on the lamination stack (node 1) about x
+    B[model.dofs_of("rotor", 1)[3], 0] = 1.0  # motor torque on the lamination stack (node 1) about x
     B[H[3], 0] = -1.0  # its reaction on the stator / housing
     for s in range(2):
         (index,) = np.flatnonzero(group == f"mesh:{s}")
         B[:, 1 + s] = k[index] * G[index]
     rows, names, source = [], [], []
     for shaft in ("rotor", "intermediate", "output"):
-        bearing = model._bearing(shaft)
+        bearing = model.bearing(shaft)
         d = bearing.directions()[:, :3]  # (2 Z, 3): axial, y, z components of each ball's contact direction
         for node in model.config["shafts"][shaft]["bearings"]:
             sel = np.flatnonzero(group == f"bearing:{shaft}:{node}")
@@ -220,7 +220,7 @@ def drivetrain_drive(model, torque_Nm: float) -> LinearDrive:
     names.append("freewheel_torque")
     source.append("q")
     for name, shaft, node in SENSORS:
-        T = model._housing_point(lay["node_pos"][(shaft, node)])
+        T = model.housing_point(lay["node_pos"][(shaft, node)])
         for axis, row in zip(AXES, T[:3]):
             full = np.zeros(n)
             full[H] = row
@@ -246,7 +246,7 @@ def total_inertia(model) -> float:
     labels = model.dof_labels()
     ratio = {"rotor": 1.0, "intermediate": 1 / i1, "output": 1 / (i1 * i2), "chainring": 1 / (i1 * i2), "housing": 0.0}
     r = np.array([ratio[body] if motion == "torsion" else 0.0 for body, motion in labels])
-    return float(r @ model._layout["M"] @ r)
+    return float(r @ model.layout["M"] @ r)
 
 
 def drivetrain_schedule(model, torques_Nm: np.ndarray, times_s: np.ndarray) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:

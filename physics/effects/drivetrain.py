@@ -32,7 +32,7 @@ class DrivetrainEffect:
     """Identity effect; subclasses override :meth:`rates`.
 
     ``rates(p, k, group, T)``: p maps parameter names to arrays (n,) (one value per load point),
-    k the spring rates (n, S), group (S,) the spring groups of ``DrivetrainModel._springs``,
+    k the spring rates (n, S), group (S,) the spring groups of ``DrivetrainModel.springs``,
     T (n,) the output torques [N m]; returns the modified rates (n, S).
     """
 
@@ -131,12 +131,12 @@ def effect_modes(model, torque_Nm, effects=(), params=None, **scales) -> tuple[n
     """
     T = np.atleast_1d(np.asarray(torque_Nm, float))
     k, _ = model.spring_rates(T, **scales)
-    group = model._springs["group"]
+    group = model.springs["group"]
     params = params or {}
     for e in effects:
         p = {q.name: np.broadcast_to(np.asarray(params.get(e.name, {}).get(q.name, q.neutral), float), T.shape)
              for q in e.parameters}
         k = e.rates(p, k, group, T)
-    G = model._springs["G"]
-    K = model._layout["K0"] + (G.T[None] * k[:, None, :]) @ G
-    return undamped_modes(K, model._layout["M"])
+    G = model.springs["G"]
+    K = model.layout["K0"] + (G.T[None] * k[:, None, :]) @ G
+    return undamped_modes(K, model.layout["M"])

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def _eigen_2x2(S: np.ndarray):
+def eigen_2x2(S: np.ndarray):
     """Eigenvalues (lam1 >= lam2) and the rotation (cos, sin) of symmetric 2 x 2 matrices (batch, 2, 2)."""
     a, b, c = S[..., 0, 0], S[..., 0, 1], S[..., 1, 1]
     mean, half = 0.5 * (a + c), np.hypot(0.5 * (a - c), b)
@@ -31,10 +31,10 @@ _SERIES = {  # Taylor coefficients about z = 0 (cancellation-free for |z| < 0.1)
 }
 
 
-_AT_ZERO = {"E": 1.0, "E_half": 1.0, "phi1_half": 1.0, "f1": 1 / 6, "f2": 1 / 6, "f3": 1 / 6}
+LIMITS_AT_ZERO = {"E": 1.0, "E_half": 1.0, "phi1_half": 1.0, "f1": 1 / 6, "f2": 1 / 6, "f3": 1 / 6}
 
 
-def _etd_functions(z: np.ndarray) -> dict:
+def etd_functions(z: np.ndarray) -> dict:
     """exp(z), exp(z/2), phi1(z/2) and the ETDRK4 weights f1, f2, f3 of Cox & Matthews (2002), z <= 0."""
     small = np.abs(z) < 0.1
     zs = np.where(small, 1.0, z)  # direct forms only where they do not cancel

@@ -124,9 +124,9 @@ class RigEffects:
 
 def ball_tangent(dx, dy, bearing, gap):
     """Tangent stiffness matrix dF/d(dx, dy) (batch, 2, 2) [N/m] of :func:`physics.rig.forces.ball_force` (hertz)."""
-    from physics.rig.forces import _ball_directions
+    from physics.rig.forces import ball_directions
 
-    directions = _ball_directions(bearing.Z)
+    directions = ball_directions(bearing.Z)
     gap = np.asarray(gap, dtype=float)
     gap = gap[..., None] if gap.ndim else gap
     A, a0 = bearing.A, bearing.alpha0

@@ -33,7 +33,7 @@ def ball_force(dx, dy, bearing, gap, law: BearingLaw = "hertz", K_lin=None):
     """
     if law == "linear":
         return K_lin * dx, K_lin * dy
-    directions = _ball_directions(bearing.Z)  # (2, Z): cos, sin of the ball angles
+    directions = ball_directions(bearing.Z)  # (2, Z): cos, sin of the ball angles
     gap = np.asarray(gap, dtype=float)
     gap = gap[..., None] if gap.ndim else gap
     A, a0 = bearing.A, bearing.alpha0
@@ -49,7 +49,7 @@ def ball_force(dx, dy, bearing, gap, law: BearingLaw = "hertz", K_lin=None):
 _BALLS = {}
 
 
-def _ball_directions(Z: int):
+def ball_directions(Z: int):
     if Z not in _BALLS:
         phi = 2.0 * np.pi * np.arange(Z) / Z
         _BALLS[Z] = np.stack([np.cos(phi), np.sin(phi)])

@@ -15,7 +15,7 @@ import numpy as np
 from physics.support import sfd as sfd_module
 from physics.effects.base import FilmState
 from physics.rig.forces import film_force
-from physics.rig.model import Rig, _batch, _parameters, linear_coefficients
+from physics.rig.model import Rig, as_batch, condition_parameters, linear_coefficients
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ def linear_impedance(omega, m, m_j, K_b, K_sc, K_sfd, C_sfd):
     return Z_s - m * omega**2, Z_s.real, Z_s.imag / omega
 
 
-def _ball_deflection(bearing, force, gap):
+def ball_deflection(bearing, force, gap):
     """Orbit deflection [m] of the balls under ``force`` [N] (clipped into the bearing's table).
 
     Only the bracketing grid of :func:`harmonic_balance` reaches the clip (tiny orbits).
@@ -73,8 +73,8 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
     wall = np.zeros(np.shape(e), dtype=bool)
     for _ in range(thermal_iterations if rig.thermal else 1):  # contracting: C falls as T rises
         Tc = np.clip(T, lub.T_min_C, lub.T_max_C)
-        rho = lub._rho_unchecked(Tc)
-        mu = rho * lub._nu_unchecked(Tc)
+        rho = lub.rho_unchecked(Tc)
+        mu = rho * lub.nu_unchecked(Tc)
         c_f = p["c"] if mods is None else mods.clearance(p["c"], Tc) * np.ones_like(e)
         eps_f = e / c_f
         if mods is not None:  # an effect that narrows the clearance may put the wall inside the grid
@@ -96,7 +96,7 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
     if rig.bearing_law == "linear":
         K_b = K_b0 * np.ones_like(e)
     else:
-        K_b = ball / _ball_deflection(s.bearing, ball, p["gap"] * np.ones_like(e))
+        K_b = ball / ball_deflection(s.bearing, ball, p["gap"] * np.ones_like(e))
     if mods is not None:
         K_b = mods.bearing_stiffness(K_b, p["T_s"])
     z2 = e + 0j
@@ -122,8 +122,8 @@ def harmonic_balance(rig: Rig, conditions, n_grid: int = 160, bisections: int = 
     The rig's effects (``rig.effects``) act through the network hooks (:func:`_journal_balance`),
     and ``conditions`` may carry ``mass_kg``, the shaft mass per condition (default the support's).
     """
-    cond = _batch(conditions)
-    p = _parameters(rig, cond)
+    cond = as_batch(conditions)
+    p = condition_parameters(rig, cond)
     omega = 2.0 * np.pi * cond["frequency_Hz"]
     K_b0, K_sfd0, C_sfd0 = linear_coefficients(rig, cond)
     col = (lambda a: None if a is None else a[:, None])
@@ -164,7 +164,7 @@ def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, c
     e = np.abs(lin.journal_phasor)
     x, y, vx, vy = e, np.zeros(n), np.zeros(n), omega * e
     T = np.clip(lin.film_temperature_C, lub.T_min_C, lub.T_max_C)
-    mu = lub._rho_unchecked(T) * lub._nu_unchecked(T)
+    mu = lub.rho_unchecked(T) * lub.nu_unchecked(T)
     J = np.zeros((n, 2, 4))
     base = [x, y, vx, vy]
     for k in range(4):

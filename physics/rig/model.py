@@ -169,7 +169,7 @@ class RigRecord:
     substeps: int = 1
 
 
-def _batch(conditions, n=None):
+def as_batch(conditions, n=None):
     """Columns temperature_C, force_N, frequency_Hz (+ optional) of a mapping/DataFrame as arrays (batch,)."""
     arrays = {k: np.atleast_1d(np.asarray(conditions[k], dtype=float)) for k in conditions.keys()}
     for name in ("temperature_C", "force_N", "frequency_Hz"):
@@ -179,7 +179,7 @@ def _batch(conditions, n=None):
     return {k: np.broadcast_to(a, (size,)).copy() for k, a in arrays.items()}
 
 
-def _parameters(rig: Rig, cond: dict):
+def condition_parameters(rig: Rig, cond: dict):
     """Per-condition physical parameters (batch,) with validated inputs."""
     s = rig.support
     lub = s.lubricant
@@ -214,17 +214,17 @@ def linear_coefficients(rig: Rig, conditions) -> tuple:
     """
     if rig.bearing_law != "linear" and rig.film_law != "linear":
         return None, None, None
-    cond = _batch(conditions)
+    cond = as_batch(conditions)
     if all(k in cond for k in LINEAR_COLUMNS):
         return tuple(require_positive(k, cond[k]) if k != "sfd_stiffness_N_per_m" else
                      require_in_range(k, cond[k], 0.0) for k in LINEAR_COLUMNS)
-    p = _parameters(rig, cond)
+    p = condition_parameters(rig, cond)
     state = rig.support.solve(p["T_s"], p["F"], cond["frequency_Hz"], clearance_m=p["c"],
-                              cage_stiffness_N_per_m=p["K_sc"], bearing_gap_m=_gap_or_none(rig, p))
+                              cage_stiffness_N_per_m=p["K_sc"], bearing_gap_m=gap_or_none(rig, p))
     values = [state.bearing_secant_N_per_m, state.sfd_stiffness_N_per_m, state.sfd_damping_Ns_per_m]
     return tuple(cond.get(k, v) for k, v in zip(LINEAR_COLUMNS, values))
 
 
-def _gap_or_none(rig: Rig, p: dict):
+def gap_or_none(rig: Rig, p: dict):
     """The per-condition bearing gap, or None where all equal the bearing's (the model's 1-D table)."""
     return None if np.all(p["gap"] == rig.support.bearing.gap) else p["gap"]

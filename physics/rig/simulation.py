@@ -40,11 +40,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from physics.numerics.exponential import _AT_ZERO, _eigen_2x2, _etd_functions
+from physics.numerics.exponential import LIMITS_AT_ZERO, eigen_2x2, etd_functions
 from physics.rig.harmonic_balance import LinearCoefficients, harmonic_balance, linear_impedance, stable_substeps
 from physics.rig.forces import BearingLaw, FilmLaw, ball_force, cage_force, film_damping_matrix, film_force
-from physics.rig.model import (LINEAR_COLUMNS, SAMPLE_RATE_HZ, LinearSweep, Rig, RigRecord, Sine, _batch,
-                               _gap_or_none, _parameters, linear_coefficients)
+from physics.rig.model import (LINEAR_COLUMNS, SAMPLE_RATE_HZ, LinearSweep, Rig, RigRecord, Sine, as_batch,
+                               gap_or_none, condition_parameters, linear_coefficients)
 from physics.numerics.checks import require_in_range, require_positive
 
 __all__ = ["simulate"]
@@ -81,8 +81,8 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress=
     gravity or preload to centre it.
     """
     require_positive("duration_s", duration_s, "s")
-    cond = _batch(conditions)
-    p = _parameters(rig, cond)
+    cond = as_batch(conditions)
+    p = condition_parameters(rig, cond)
     s, lub = rig.support, p["lub"]
     n_batch = p["F"].size
     if excitation is None:
@@ -106,7 +106,7 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress=
     m, m_j, K_sc, c = p["m"], rig.journal_mass, p["K_sc"], p["c"]
     R, L = s.sfd.R, s.sfd.L
     heat = lub.c_p * p["Q"]
-    gap = s.bearing.gap if _gap_or_none(rig, p) is None else p["gap"]  # a scalar broadcasts faster
+    gap = s.bearing.gap if gap_or_none(rig, p) is None else p["gap"]  # a scalar broadcasts faster
     fx_eff = p["effects"]  # None: the baseline rig, its code path unchanged
     journal = _JournalEffects(rig, p, lin, omega0) if fx_eff is not None else None
 
@@ -115,8 +115,8 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress=
 
     def viscosity(T):
         Tc = np.clip(T, lub.T_min_C, lub.T_max_C)  # only the checked final state is reported
-        rho = lub._rho_unchecked(Tc)
-        return rho, rho * lub._nu_unchecked(Tc)
+        rho = lub.rho_unchecked(Tc)
+        return rho, rho * lub.nu_unchecked(Tc)
 
     def rhs(t, y, rho, mu):
         x1, y1, x2, y2, u1, v1, u2, v2, T = y
@@ -165,11 +165,11 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress=
             D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, R, L, c, rig.film_law, rig.n_theta, C_sfd_lin) / m_j
         else:
             D = journal.damping(y, rho, mu)
-        lam1, lam2, co, si = _eigen_2x2(D)
-        g1, g2 = _etd_functions(-h * lam1), _etd_functions(-h * lam2)
+        lam1, lam2, co, si = eigen_2x2(D)
+        g1, g2 = etd_functions(-h * lam1), etd_functions(-h * lam2)
 
         def op(name, z, scale=1.0):  # the matrix function on rows 6, 7, its z = 0 value elsewhere
-            out = (scale * _AT_ZERO[name]) * z
+            out = (scale * LIMITS_AT_ZERO[name]) * z
             p1 = co * z[6] + si * z[7]
             p2 = -si * z[6] + co * z[7]
             q1, q2 = scale * g1[name] * p1, scale * g2[name] * p2
@@ -240,13 +240,13 @@ class _JournalEffects:
     """The journal's component laws with effects (:mod:`physics.rig.effects`), for :func:`simulate`."""
 
     def __init__(self, rig: Rig, p: dict, lin, omega):
-        from physics.rig.harmonic_balance import _ball_deflection
+        from physics.rig.harmonic_balance import ball_deflection
 
         self.rig, self.p, self.omega = rig, p, omega
         self.fx = p["effects"]
         s = rig.support
         ball = np.abs(lin.K_b * (lin.shaft_phasor - lin.journal_phasor))  # what the balls carry at the start
-        K_raw = ball / _ball_deflection(s.bearing, ball, p["gap"])
+        K_raw = ball / ball_deflection(s.bearing, ball, p["gap"])
         self.h = self.fx.series_compliance(p["T_s"], K_raw) * np.ones_like(p["F"])
         self.series = bool(np.any(self.h != 0.0))
         self.u = None  # Newton warm start of the series compliance (the balls' own deflection)

@@ -303,8 +303,8 @@ class ForceDeflectionTable:
     v: np.ndarray
     u: np.ndarray
     log_tangent: np.ndarray
-    _u_of_v: CubicHermiteSpline = field(repr=False)
-    _t_of_v: CubicHermiteSpline = field(repr=False)
+    u_of_v: CubicHermiteSpline = field(repr=False)
+    t_of_v: CubicHermiteSpline = field(repr=False)
 
     @classmethod
     def build(cls, bearing: FourPointContactBearing, n: int = 1500, gap: float | None = None) -> "ForceDeflectionTable":
@@ -323,8 +323,8 @@ class ForceDeflectionTable:
             v=v,
             u=u,
             log_tangent=log_t,
-            _u_of_v=CubicHermiteSpline(v, u, du_dv),
-            _t_of_v=CubicHermiteSpline(v, log_t, t_slope),
+            u_of_v=CubicHermiteSpline(v, u, du_dv),
+            t_of_v=CubicHermiteSpline(v, log_t, t_slope),
         )
 
     def deflection(self, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -334,7 +334,7 @@ class ForceDeflectionTable:
             raise ValueError(
                 f"force_N outside the tabulated range [{np.exp(self.v[0]):.3g}, {np.exp(self.v[-1]):.3g}] N"
             )
-        return self.onset + np.exp(self._u_of_v(v)), np.exp(self._t_of_v(v))
+        return self.onset + np.exp(self.u_of_v(v)), np.exp(self.t_of_v(v))
 
 
 @dataclass(frozen=True)
@@ -358,8 +358,8 @@ class GapForceDeflectionTable:
         v_min = max(t.v[0] for t in tables)
         v_max = min(t.v[-1] for t in tables)
         v = np.linspace(v_min, v_max, n_v)
-        u = np.array([t._u_of_v(v) for t in tables])
-        log_t = np.array([t._t_of_v(v) for t in tables])
+        u = np.array([t.u_of_v(v) for t in tables])
+        log_t = np.array([t.t_of_v(v) for t in tables])
         return cls(
             gap_min=0.0,
             gap_max=gap_max,

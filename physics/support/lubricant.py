@@ -94,9 +94,9 @@ class Lubricant:
     def kinematic_viscosity(self, T_C: np.ndarray) -> np.ndarray:
         """Kinematic viscosity nu [m^2/s] at temperature ``T_C`` [degC], any shape."""
         T_C = self._check(T_C)
-        return self._nu_unchecked(T_C)
+        return self.nu_unchecked(T_C)
 
-    def _nu_unchecked(self, T_C: np.ndarray) -> np.ndarray:
+    def nu_unchecked(self, T_C: np.ndarray) -> np.ndarray:
         log_log = self.A - self.B * np.log10(T_C + KELVIN)
         nu_cSt = 10.0 ** (10.0**log_log) - WALTHER_OFFSET_CST
         return nu_cSt * 1e-6
@@ -117,12 +117,12 @@ class Lubricant:
     def density(self, T_C: np.ndarray) -> np.ndarray:
         """Density rho [kg/m^3] at ``T_C`` [degC]."""
         T_C = self._check(T_C)
-        return self._rho_unchecked(T_C)
+        return self.rho_unchecked(T_C)
 
-    def _rho_unchecked(self, T_C: np.ndarray) -> np.ndarray:
+    def rho_unchecked(self, T_C: np.ndarray) -> np.ndarray:
         return self.rho_ref * (1.0 - self.alpha_rho * (T_C - self.T_rho_ref_C))
 
     def dynamic_viscosity(self, T_C: np.ndarray) -> np.ndarray:
         """Dynamic viscosity mu = rho * nu [Pa s] at ``T_C`` [degC]."""
         T_C = self._check(T_C)
-        return self._rho_unchecked(T_C) * self._nu_unchecked(T_C)
+        return self.rho_unchecked(T_C) * self.nu_unchecked(T_C)

@@ -25,6 +25,7 @@ from physics.support.cage import SquirrelCage
 from physics.effects.base import ComponentModifiers, FilmState
 from physics.support.lubricant import KELVIN, Lubricant
 from physics.support.sfd import SqueezeFilmDamper
+from physics.numerics.space import ParameterSpace
 from physics.numerics.checks import require_finite, require_in_range, require_positive
 
 # points columns: name -> (SupportModel attribute it overrides, unit)
@@ -169,12 +170,7 @@ class SupportModel:
         return {"model": self.name, **asdict(self)}
 
     def default_space(self):
-        """``uq.space.ParameterSpace`` over the six sampled inputs and their reference ranges.
-
-        The import is local: physics does not depend on uq, only this convenience does.
-        """
-        from uq.space import ParameterSpace
-
+        """The :class:`~uq.space.ParameterSpace` of the six sampled inputs over their reference ranges."""
         return ParameterSpace.uniform(DEFAULT_RANGES, units={k: UNITS[k] for k in DEFAULT_RANGES})
 
     # -- evaluation -------------------------------------------------------------------------
@@ -268,8 +264,8 @@ class SupportModel:
         else:
             c_f = mods.clearance(c, T_f)
             eps = e / c_f
-            rho = self.lubricant._rho_unchecked(T_f)
-            film = FilmState(rho * self.lubricant._nu_unchecked(T_f), rho, omega, eps, self.sfd.R, self.sfd.L, c_f)
+            rho = self.lubricant.rho_unchecked(T_f)
+            film = FilmState(rho * self.lubricant.nu_unchecked(T_f), rho, omega, eps, self.sfd.R, self.sfd.L, c_f)
             Z_p = K_par - mods.added_mass(film) * omega**2 + 1j * omega * (C_sfd + C_x)
         sfd_module.check_eccentricity(eps.reshape(shape))
         Z_s = K_b * Z_p / (K_b + Z_p)
@@ -306,8 +302,8 @@ class SupportModel:
         lub, geo = self.lubricant, self.sfd
         # iterates may overshoot; only the converged state is checked (by the caller)
         T_eval = np.clip(T, lub.T_min_C, lub.T_max_C)
-        rho = lub._rho_unchecked(T_eval)
-        mu = rho * lub._nu_unchecked(T_eval)
+        rho = lub.rho_unchecked(T_eval)
+        mu = rho * lub.nu_unchecked(T_eval)
         if mods is not None:  # effects on the clearance and the film coefficients
             c = mods.clearance(c, T_eval)
         K_sfd, C_sfd = sfd_module.coefficients(mu, omega, e / c, geo.R, geo.L, c, geo.flavour)

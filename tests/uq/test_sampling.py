@@ -1,9 +1,9 @@
-"""uq.sampling: seeded Sobol', optimised LHS and random designs."""
+"""physics.numerics.sampling: seeded Sobol', optimised LHS and random designs."""
 import numpy as np
 import pytest
 from scipy.stats import qmc
 
-from uq.sampling import sample, unit_sample
+from physics.numerics.sampling import sample, unit_sample
 from uq.space import ParameterSpace
 
 

@@ -22,7 +22,7 @@ def test_eq_20_22_inertia_from_the_mass_matrix():
     rel = MODEL.torsional_relations(2.0)
     assert rel["i_total"] == pytest.approx(i1 * i2) and i1 * i2 == pytest.approx((60 / 12) * (70 / 14))  # Eq. 18
     # kinetic energy of the kinematically consistent unit rotation of the rotor (gears roll without slip)
-    lay = MODEL._layout
+    lay = MODEL.layout
     r = np.zeros(MODEL.n_dof)
     for name, speed in zip(SHAFTS, (1.0, -1.0 / i1, 1.0 / (i1 * i2))):
         cb = lay["blocks"][SHAFTS.index(name)]

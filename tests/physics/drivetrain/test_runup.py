@@ -76,7 +76,7 @@ def test_drive_outputs_are_consistent():
     # each bearing by its ring stiffness; a unit motor torque sums to zero over rotor and stator
     assert drive.B[:, 0].sum() == pytest.approx(0.0)
     q = np.zeros(n)
-    q[MODEL._layout["offsets"]["housing"] + 1] = 1.0  # housing y
+    q[MODEL.layout["offsets"]["housing"] + 1] = 1.0  # housing y
     sensors = [i for i, s in enumerate(drive.output_names) if s.startswith("P")]
     y = drive.observe[sensors] @ q
     axes = [drive.output_names[i].split(":")[1] for i in sensors]
