@@ -103,7 +103,7 @@ def run_load_case(model: DrivetrainModel, torque: float, cfg: RunupConfig, progr
     run = simulate_runup(drive, ramp, cfg.excitation, fs_Hz=cfg.fs_Hz, progress=progress)
     wall = time.perf_counter() - start
     steady_exc = Excitation(**{**asdict(cfg.excitation), "noise_Nm": cfg.noise_Nm})
-    steady = simulate_runup(drive, Ramp.steady(cfg.steady_rpm, cfg.steady_s), steady_exc, fs_Hz=cfg.fs_Hz, rng=0)
+    steady = simulate_runup(drive, Ramp.steady(cfg.steady_rpm, cfg.steady_s), steady_exc, fs_Hz=cfg.fs_Hz, seed=0)
     x = run.signal(cfg.signal)
     f, zeta = modes.frequency_Hz[0], modes.damping_ratio[0]
     keep = f <= cfg.f_max_Hz

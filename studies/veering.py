@@ -168,8 +168,8 @@ def run(out_dir: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int =
     _save_figure(plot_frequency_vs_torque(res, events), out / "frequency_vs_torque.png")
 
     target = VeeringTarget(pair=VEERING_PAIR, T0=20.0)
-    train = sample_parameters(n_train, rng=seed)
-    test = sample_parameters(n_test, rng=seed + 1, method="lhs")
+    train = sample_parameters(n_train, seed=seed)
+    test = sample_parameters(n_test, seed=seed + 1, method="lhs")
     direct_train = veering_dataset(model, train, target, progress)
     direct_test = veering_dataset(model, test, target, progress)
     dataset = pd.concat([train, direct_train], axis=1)

@@ -34,7 +34,7 @@ VEERING_RANGES: dict[str, tuple[float, float]] = {
 COEFFICIENTS = ("A", "a1", "B", "b1", "c")
 
 
-def sample_parameters(n: int, ranges: dict[str, tuple[float, float]] = VEERING_RANGES, rng=None, method: str = "sobol") -> pd.DataFrame:
+def sample_parameters(n: int, ranges: dict[str, tuple[float, float]] = VEERING_RANGES, seed=None, method: str = "sobol") -> pd.DataFrame:
     """``n`` parameter sets in the box ``ranges`` (scrambled Sobol or Latin hypercube)."""
     if int(n) < 1:
         raise ValueError(f"n = {n}; give at least one parameter set")
@@ -42,7 +42,7 @@ def sample_parameters(n: int, ranges: dict[str, tuple[float, float]] = VEERING_R
         if not 0 < low < high:
             raise ValueError(f"range of {name} = ({low}, {high}) must satisfy 0 < low < high")
     d = len(ranges)
-    sampler = qmc.Sobol(d, scramble=True, seed=rng) if method == "sobol" else qmc.LatinHypercube(d, seed=rng)
+    sampler = qmc.Sobol(d, scramble=True, seed=seed) if method == "sobol" else qmc.LatinHypercube(d, seed=seed)
     unit = sampler.random(int(n))
     low = np.array([r[0] for r in ranges.values()])
     high = np.array([r[1] for r in ranges.values()])

@@ -26,8 +26,9 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from physics.numerics.generalized_alpha import GeneralizedAlpha, integrate
+from physics.drivetrain.geometry import SHAFTS
 from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.generalized_alpha import GeneralizedAlpha, integrate
 
 # sensor positions of seed Fig. 4: (name, shaft, interface node of the bearing seat beneath it)
 SENSORS = (("P2", "rotor", 2), ("P3", "intermediate", 3), ("P5", "output", 3))
@@ -160,6 +161,10 @@ class LinearDrive:
         Fundamental rotor order of each mesh input.
     torque_Nm : float
         Output torque of the load point [N m] (nan if not a drivetrain).
+    J_total : float
+        Inertia of the rigid gear train at the rotor [kg m^2], [E-bike drive units, Eq. 20]
+        (:func:`physics.drivetrain.torsion.total_inertia`; nan if not a drivetrain): with the
+        ramp's acceleration it gives the brake torque of Eq. 26.
     """
 
     M: np.ndarray
@@ -172,6 +177,7 @@ class LinearDrive:
     output_from: tuple[str, ...]
     mesh_orders: Mapping[str, float] = field(default_factory=dict)
     torque_Nm: float = float("nan")
+    J_total: float = float("nan")
 
     def __post_init__(self) -> None:
         n = self.M.shape[0]
@@ -195,58 +201,42 @@ def drivetrain_drive(model, torque_Nm: float) -> LinearDrive:
     k, _ = model.spring_rates(float(torque_Nm))
     k = k[0]
     springs, lay = model.springs, model.layout
-    G, group = springs["G"], springs["group"]
-    n = model.n_dof
-    H = lay["offsets"]["housing"] + np.arange(6)
+    G = springs.G
+    n = lay.n_dof
+    H = lay.dofs("housing")
     B = np.zeros((n, 3))
-    B[model.dofs_of("rotor", 1)[3], 0] = 1.0  # motor torque on the lamination stack (node 1) about x
+    B[lay.dofs("rotor", 1)[3], 0] = 1.0  # motor torque on the lamination stack (node 1) about x
     B[H[3], 0] = -1.0  # its reaction on the stator / housing
     for s in range(2):
-        (index,) = np.flatnonzero(group == f"mesh:{s}")
+        (index,) = springs.columns(f"mesh:{s}")
         B[:, 1 + s] = k[index] * G[index]
     rows, names, source = [], [], []
-    for shaft in ("rotor", "intermediate", "output"):
-        bearing = model.bearing(shaft)
-        d = bearing.directions()[:, :3]  # (2 Z, 3): axial, y, z components of each ball's contact direction
+    for shaft in SHAFTS:
+        d = model.bearing(shaft).directions()[:, :3]  # (2 Z, 3): axial, y, z components of each ball's contact direction
         for node in model.config["shafts"][shaft]["bearings"]:
-            sel = np.flatnonzero(group == f"bearing:{shaft}:{node}")
+            sel = springs.columns(f"bearing:{shaft}:{node}")
             F = (d * k[sel, None]).T @ G[sel]  # (3, dof): resultant ball force on the outer ring
             for axis, row in zip(AXES, F):
                 rows.append(row)
                 names.append(f"bearing:{shaft}:{node}:{axis}")
                 source.append("q")
-    (fw,) = np.flatnonzero(group == "freewheel")
+    (fw,) = springs.columns("freewheel")
     rows.append(k[fw] * G[fw])
     names.append("freewheel_torque")
     source.append("q")
     for name, shaft, node in SENSORS:
-        T = model.housing_point(lay["node_pos"][(shaft, node)])
+        T = lay.housing_point(lay.node_positions[(shaft, node)])
         for axis, row in zip(AXES, T[:3]):
             full = np.zeros(n)
             full[H] = row
             rows.append(full)
             names.append(f"{name}:{axis}")
             source.append("a")
-    z = model.gear_geometry["z"]
     return LinearDrive(
         M=asm.M, C=asm.C[0], K=asm.K[0], B=B, input_names=("motor", "mesh:0", "mesh:1"),
         observe=np.array(rows), output_names=tuple(names), output_from=tuple(source),
-        mesh_orders={"mesh:0": float(z[0]), "mesh:1": float(z[0] * z[2] / z[1])}, torque_Nm=float(torque_Nm),
+        mesh_orders=dict(model.gear_geometry.mesh_orders), torque_Nm=float(torque_Nm), J_total=model.total_inertia,
     )
-
-
-def total_inertia(model) -> float:
-    """J_total of seed Eq. (20) at the rotor [kg m^2]: the kinetic energy of the rigid drivetrain rotation.
-
-    The rigid rotation turns every torsion DOF of a shaft by its speed ratio to the rotor
-    (rotor 1, intermediate 1/i1, output and chainring 1/(i1 i2)); the Craig-Bampton modal
-    coordinates stay zero, so J_total = r^T M r sums J1 + J2/i1^2 + J3/(i1 i2)^2.
-    """
-    i1, i2 = model.ratios
-    labels = model.dof_labels()
-    ratio = {"rotor": 1.0, "intermediate": 1 / i1, "output": 1 / (i1 * i2), "chainring": 1 / (i1 * i2), "housing": 0.0}
-    r = np.array([ratio[body] if motion == "torsion" else 0.0 for body, motion in labels])
-    return float(r @ model.layout["M"] @ r)
 
 
 def drivetrain_schedule(model, torques_Nm: np.ndarray, times_s: np.ndarray) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:
@@ -321,7 +311,7 @@ def simulate_runup(
     scheme: GeneralizedAlpha | None = None,
     schedule: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None,
     update_s: float | None = 0.01,
-    rng=None,
+    seed=None,
     progress: bool = False,
 ) -> RunUp:
     """Integrate the drive over the ramp and return its output signals at ``fs_Hz``.
@@ -343,8 +333,10 @@ def simulate_runup(
     update_s : float or None
         With a schedule: K, C are held for this long [s] (one factorisation each); None updates
         them at every output sample with plain steps (slow, the reference).
-    rng : int, Generator or None
+    seed : int, Generator or None
         Seed of the torque noise.
+    progress : bool
+        Show a tqdm progress bar of the time steps.
     """
     require_positive("fs_Hz", fs_Hz, "Hz")
     n_out = int(round(ramp.T * fs_Hz)) + 1
@@ -354,7 +346,7 @@ def simulate_runup(
     order, amp = table["order"].to_numpy(), table["amplitude"].to_numpy()
     noise = None
     if excitation.noise_Nm > 0:
-        noise = np.random.default_rng(rng).normal(0.0, excitation.noise_Nm, n_out + 1)
+        noise = np.random.default_rng(seed).normal(0.0, excitation.noise_Nm, n_out + 1)
     motor = drive.input_names.index("motor")
 
     def inputs(t: np.ndarray) -> np.ndarray:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from physics.drivetrain.modal import undamped_modes
 from physics.effects.base import Parameter
 
 
@@ -115,28 +114,3 @@ def get(name: str) -> DrivetrainEffect:
 
 def catalogue() -> tuple[DrivetrainEffect, ...]:
     return tuple(DRIVETRAIN_REGISTRY.values())
-
-
-def effect_modes(model, torque_Nm, effects=(), params=None, **scales) -> tuple[np.ndarray, np.ndarray]:
-    """Undamped eigenvalues w^2 (n, dof) [rad^2/s^2] and shapes (n, dof, dof) with effects acting.
-
-    Parameters
-    ----------
-    model : DrivetrainModel
-    torque_Nm : array (n,)
-        Output torques [N m] (a batch: several parameter sets are several tiled grids).
-    effects : sequence of DrivetrainEffect
-    params : dict effect name -> dict parameter -> array (n,) or float; default neutral
-    scales : the model's scale parameters, arrays (n,) or floats
-    """
-    T = np.atleast_1d(np.asarray(torque_Nm, float))
-    k, _ = model.spring_rates(T, **scales)
-    group = model.springs["group"]
-    params = params or {}
-    for e in effects:
-        p = {q.name: np.broadcast_to(np.asarray(params.get(e.name, {}).get(q.name, q.neutral), float), T.shape)
-             for q in e.parameters}
-        k = e.rates(p, k, group, T)
-    G = model.springs["G"]
-    K = model.layout["K0"] + (G.T[None] * k[:, None, :]) @ G
-    return undamped_modes(K, model.layout["M"])

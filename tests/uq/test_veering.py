@@ -19,8 +19,8 @@ PAIR = 4  # the study's veering pair
 
 
 def test_sampling_in_bounds_and_seeded():
-    a = sample_parameters(16, rng=1)
-    b = sample_parameters(16, rng=1)
+    a = sample_parameters(16, seed=1)
+    b = sample_parameters(16, seed=1)
     pd.testing.assert_frame_equal(a, b)
     for name, (low, high) in VEERING_RANGES.items():
         assert a[name].between(low, high).all()
@@ -39,8 +39,8 @@ def test_direct_fit_agrees_with_direct_minimum():
 
 def _held_out(n_train, n_test):
     target = VeeringTarget(pair=PAIR, T0=20.0, torque_grid=np.linspace(2.0, 100.0, 40))
-    train = sample_parameters(n_train, rng=0)
-    test = sample_parameters(n_test, rng=1, method="lhs")
+    train = sample_parameters(n_train, seed=0)
+    test = sample_parameters(n_test, seed=1, method="lhs")
     direct_train = veering_dataset(MODEL, train, target, progress=False)
     direct_test = veering_dataset(MODEL, test, target, progress=False)
     assert direct_train["torque_Nm"].notna().all() and direct_test["torque_Nm"].notna().all()
@@ -62,7 +62,7 @@ def test_surrogate_predicts_veering_torque_and_gap_full():
 
 
 def test_tracked_frequencies_follow_the_first_torsional_mode():
-    params = sample_parameters(2, rng=5)
+    params = sample_parameters(2, seed=5)
     grid = np.linspace(2.0, 100.0, 12)
     frame = tracked_frequencies(MODEL, params, grid, n_modes=3, progress=False)
     assert len(frame) == 24

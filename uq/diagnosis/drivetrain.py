@@ -28,7 +28,8 @@ import pandas as pd
 from scipy import stats
 from scipy.optimize import least_squares, linear_sum_assignment
 
-from physics.effects.drivetrain import DRIVETRAIN_REGISTRY, catalogue, effect_modes, get
+from physics.drivetrain import effect_modes
+from physics.effects.drivetrain import DRIVETRAIN_REGISTRY, catalogue, get
 from physics.drivetrain.modal import mac, track_modes
 from physics.drivetrain.model import DrivetrainModel
 from uq.diagnosis.measurements import MeasurementError

@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from physics.drivetrain import DrivetrainModel
-from physics.drivetrain.model import SHAFTS
+from physics.drivetrain.geometry import SHAFTS
 
 MODEL = DrivetrainModel.reference()
 LOW, HIGH = MODEL.torque_range
@@ -20,28 +20,28 @@ def test_size_about_100_dof():
 def test_eq_20_22_inertia_from_the_mass_matrix():
     i1, i2 = MODEL.ratios
     rel = MODEL.torsional_relations(2.0)
-    assert rel["i_total"] == pytest.approx(i1 * i2) and i1 * i2 == pytest.approx((60 / 12) * (70 / 14))  # Eq. 18
+    assert rel.i_total == pytest.approx(i1 * i2) and i1 * i2 == pytest.approx((60 / 12) * (70 / 14))  # Eq. 18
     # kinetic energy of the kinematically consistent unit rotation of the rotor (gears roll without slip)
     lay = MODEL.layout
     r = np.zeros(MODEL.n_dof)
     for name, speed in zip(SHAFTS, (1.0, -1.0 / i1, 1.0 / (i1 * i2))):
-        cb = lay["blocks"][SHAFTS.index(name)]
-        r[lay["offsets"][name] + 3 : lay["offsets"][name] + cb.n_boundary : 6] = speed
-    assert r @ lay["M"] @ r == pytest.approx(rel["J_total"], rel=1e-12)  # Eq. 20
-    assert rel["J_out"] == pytest.approx((i1 * i2) ** 2 * rel["J_total"], rel=1e-12)  # Eq. 22 = i^2 Eq. 20
-    assert rel["J_total"] < 1.1 * MODEL.polar_inertias()[0]  # Eq. 21: the rotor dominates
+        cb = lay.reductions[SHAFTS.index(name)]
+        r[lay.offsets[name] + 3 : lay.offsets[name] + cb.n_boundary : 6] = speed
+    assert r @ lay.M @ r == pytest.approx(rel.J_total, rel=1e-12)  # Eq. 20
+    assert rel.J_out == pytest.approx((i1 * i2) ** 2 * rel.J_total, rel=1e-12)  # Eq. 22 = i^2 Eq. 20
+    assert rel.J_total < 1.1 * MODEL.polar_inertias()[0]  # Eq. 21: the rotor dominates
 
 
 def test_eq_24_first_torsional_frequency_with_stiff_gears_and_shafts():
     stiff = MODEL.with_(mesh_scale=1e3, shaft_E_scale=1e3)
     f = stiff.modal(torque_Nm=LOW, damped=False).frequency_Hz[0, 0]
     # sqrt(k_out / i^2 / J_total) / 2 pi; remaining bearing/housing compliance ~1.5 % at low torque
-    assert f == pytest.approx(stiff.torsional_relations(LOW)["frequency_Hz"][0], rel=0.02)
+    assert f == pytest.approx(stiff.torsional_relations(LOW).frequency_Hz[0], rel=0.02)
     # all other compliances stiff: Eq. 24 over the whole load range (the chainring inertia is left out of Eq. 20)
     rigid = MODEL.with_(mesh_scale=1e3, shaft_E_scale=1e3, bearing_scale=1e3, housing_scale=1e3)
     T = np.array([LOW, 30.0, HIGH])
     f = rigid.modal(torque_Nm=T, damped=False).frequency_Hz[:, 0]
-    np.testing.assert_allclose(f, rigid.torsional_relations(T)["frequency_Hz"], rtol=0.02)
+    np.testing.assert_allclose(f, rigid.torsional_relations(T).frequency_Hz, rtol=0.02)
 
 
 def test_targets_table():
@@ -67,14 +67,14 @@ def test_first_mode_damping_and_damped_frequency():
 def test_static_bearing_loads_balance_the_applied_forces():
     T = np.array([10.0, 80.0])
     loads = MODEL.static_loads(T)
-    F = loads["tooth_force_N"]
+    F = loads.tooth_force_N
     i1, _ = MODEL.ratios
-    r_b = MODEL.gear_geometry["r_base"]
+    r_b = MODEL.gear_geometry.r_base
     np.testing.assert_allclose(F[:, 1] * r_b[3], T, rtol=1e-12)  # output gear torque = output torque
     np.testing.assert_allclose(F[:, 0] * r_b[1], F[:, 1] * r_b[2], rtol=1e-12)  # intermediate shaft: z2 torque = z3 torque
     for shaft in SHAFTS:
-        assert loads[f"bearing_load_N:{shaft}"].shape == (2, 2, 2)
-    total = loads["bearing_load_N:rotor"].sum(axis=1)
+        assert loads.bearing_load_N[shaft].shape == (2, 2, 2)
+    total = loads.bearing_load_N["rotor"].sum(axis=1)
     np.testing.assert_allclose(np.linalg.norm(total, axis=1), F[:, 0], rtol=1e-12)  # the pinion force, shared
 
 

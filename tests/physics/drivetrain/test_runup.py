@@ -14,10 +14,10 @@ from physics.drivetrain.runup import (
     drivetrain_schedule,
     output_torque_eq26,
     simulate_runup,
-    total_inertia,
 )
-from tests.synthetic_drive import chain_drive
 from physics.drivetrain.signals import measured_crossings, predicted_crossings, spectrum, spectrum_peaks
+from physics.drivetrain.torsion import gear_train_rotation
+from tests.synthetic_drive import chain_drive
 
 MODEL = DrivetrainModel.reference()
 
@@ -51,12 +51,25 @@ def test_eq26_and_total_inertia_eq20():
     disc = [g["solidity"][k] * rho * np.pi * r[k] ** 2 * g["face_width"][k] * r[k] ** 2 / 2 for k in range(4)]
     J1 = shaft("rotor") + c["rotor_stack"]["J_polar"] + disc[0]
     J2 = shaft("intermediate") + disc[1] + disc[2]
-    J3 = shaft("output") + disc[3] + c["chainring"]["J_polar"]
+    J3 = shaft("output") + disc[3]  # the chainring sits behind the freewheel: not in Eq. 20
     J_total = J1 + J2 / i1**2 + J3 / (i1 * i2) ** 2
     # Craig-Bampton keeps the rigid rotation exact: agreement to round-off
-    assert total_inertia(MODEL) == pytest.approx(J_total, rel=1e-9)
+    assert MODEL.total_inertia == pytest.approx(J_total, rel=1e-9)
     alpha = Ramp(0, 5000, 0, 10).alpha
     assert output_torque_eq26(alpha, J_total, 2.0, i1, i2) == pytest.approx(alpha * J_total + 2.0 / 25.0)
+
+
+def test_runup_inertia_is_the_modal_models_eq20():
+    # one J_total: the run-up's drive carries the modal model's Eq. 20, and it is the kinetic energy
+    # of the gear train's rigid rotation in the mass matrix the run-up integrates
+    drive = drivetrain_drive(MODEL, 10.0)
+    rel = MODEL.torsional_relations(10.0)
+    assert drive.J_total == pytest.approx(rel.J_total, rel=1e-12)
+    r = gear_train_rotation(MODEL.layout, MODEL.ratios)
+    assert r @ drive.M @ r == pytest.approx(rel.J_total, rel=1e-12)
+    # the chainring behind the freewheel is what the earlier run-up definition added: J_cr / (i1 i2)^2
+    i1, i2 = MODEL.ratios
+    assert MODEL.config["chainring"]["J_polar"] / (i1 * i2) ** 2 / rel.J_total == pytest.approx(0.00556, abs=1e-5)
 
 
 def test_excitation_orders_from_tooth_numbers():
@@ -76,7 +89,7 @@ def test_drive_outputs_are_consistent():
     # each bearing by its ring stiffness; a unit motor torque sums to zero over rotor and stator
     assert drive.B[:, 0].sum() == pytest.approx(0.0)
     q = np.zeros(n)
-    q[MODEL.layout["offsets"]["housing"] + 1] = 1.0  # housing y
+    q[MODEL.layout.dofs("housing")[1]] = 1.0  # housing y
     sensors = [i for i, s in enumerate(drive.output_names) if s.startswith("P")]
     y = drive.observe[sensors] @ q
     axes = [drive.output_names[i].split(":")[1] for i in sensors]
@@ -108,7 +121,7 @@ def steady_peaks_match_modes(drive, f, zeta, shapes, fs, duration, noise, f_max,
     if that ratio is at least 10 (elsewhere a peak is pulled by, or merged with, its neighbours)
     and no excited order line lies within two resolution bandwidths (25 Hz, the seed's F_res).
     """
-    run = simulate_runup(drive, Ramp.steady(1000.0, duration), Excitation(noise_Nm=noise), fs_Hz=fs, rng=3)
+    run = simulate_runup(drive, Ramp.steady(1000.0, duration), Excitation(noise_Nm=noise), fs_Hz=fs, seed=3)
     lines = 1000.0 / 60 * run.orders.order.to_numpy()
     dom = dominance(drive, f, zeta, shapes)
     best = np.argmax(dom, axis=0)
