@@ -5,8 +5,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from physics.effects.drivetrain import DRIVETRAIN_CATALOGUE, effect_modes, get
-from physics.drivetrain.model import DrivetrainModel
+from physics.drivetrain import DrivetrainModel, effect_modes
+from physics.effects.drivetrain import DRIVETRAIN_CATALOGUE, get
 from uq.diagnosis.drivetrain import (DrivetrainForward, diagnose_drivetrain, drivetrain_measurements,
                                      read_modal_measurements)
 from uq.diagnosis.measurements import MeasurementError
