@@ -6,23 +6,20 @@ analogue) and the bearing-force spectrum of the run-up (Fig. 8b analogue).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+import scipy.signal as ss
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import scipy.signal as ss  # noqa: E402
+from physics.drivetrain import DrivetrainModel, signals
+from physics.drivetrain.runup import Excitation, Ramp, RunUp, drivetrain_drive, simulate_runup
+from physics.numerics.files import atomic_write
+from studies.figures import figure, save
 
-from physics.drivetrain import DrivetrainModel  # noqa: E402
-from physics.drivetrain.runup import Excitation, Ramp, RunUp, drivetrain_drive, simulate_runup  # noqa: E402
-from physics.drivetrain import signals  # noqa: E402
+COLOURS = ("tab:blue", "tab:red")  # low and high torque
 
 # signals searched for resolved crossings: the torque signal, the seed's P5,z, two bearing forces
 CROSSING_SIGNALS = ("freewheel_torque", "P5:axial", "bearing:output:3:y", "bearing:rotor:2:y")
@@ -130,7 +127,7 @@ def run_load_case(model: DrivetrainModel, torque: float, cfg: RunupConfig, progr
 # ------------------------------------------------------------------ plots
 def plot_campbell(case: LoadCase, cfg: RunupConfig, ax=None):
     """Spectrogram (dB) against rotor speed with order lines, mode lines and the crossings."""
-    ax = ax or plt.gca()
+    ax = ax if ax is not None else figure()[1]
     cb = case.campbell
     sel = cb.frequency_Hz <= cfg.f_max_Hz
     level = cb.power_dB[sel]
@@ -146,13 +143,13 @@ def plot_campbell(case: LoadCase, cfg: RunupConfig, ax=None):
     ax.plot(ok.measured_rpm, ok.frequency_Hz, "x", color="tab:orange", ms=6, label="resolved run-up peak")
     ax.set(xlim=(0, cfg.n_end_rpm), ylim=(0, cfg.f_max_Hz), xlabel="rotor speed [1/min]", ylabel="frequency [Hz]", title=f"{cfg.signal}, T = {case.torque_Nm:g} N m")
     ax.legend(loc="upper left", fontsize=7)
-    plt.colorbar(mesh, ax=ax, label="power [dB]")
+    ax.figure.colorbar(mesh, ax=ax, label="power [dB]")
     return ax
 
 
 def plot_order_spectrum(cases: list[LoadCase], ax=None):
     """Min-max normalised RMS order amplitude (rotor = order 1)."""
-    ax = ax or plt.gca()
+    ax = ax if ax is not None else figure()[1]
     for case in cases:
         s = case.order_spectrum
         ax.plot(s.frequency, signals.minmax_normalise(s.rms), lw=0.8, label=f"T = {case.torque_Nm:g} N m")
@@ -163,84 +160,83 @@ def plot_order_spectrum(cases: list[LoadCase], ax=None):
 
 def plot_steady_spectrum(cases: list[LoadCase], cfg: RunupConfig, ax=None):
     """Steady-state spectrum at cfg.steady_rpm with the modal frequencies of each load point."""
-    ax = ax or plt.gca()
-    for case, colour in zip(cases, ("tab:blue", "tab:red")):
+
+    def curve(case):
         s = case.steady_spectrum
-        sel = s.frequency <= cfg.f_max_Hz
-        ax.semilogy(s.frequency[sel], s.rms[sel], color=colour, lw=0.8, label=f"T = {case.torque_Nm:g} N m")
+        return s.frequency[s.frequency <= cfg.f_max_Hz], s.rms[s.frequency <= cfg.f_max_Hz]
+
+    ax = _per_case(cases, ax, curve, log=True, xlabel="frequency [Hz]", ylabel="RMS [m/s^2]",
+                   title=f"steady state at {cfg.steady_rpm:g} 1/min (RBW {cfg.resolution_Hz:g} Hz); dotted: modes")
+    for case, colour in zip(cases, COLOURS):
         for fk in case.modes.frequency_Hz[case.modes.frequency_Hz <= cfg.f_max_Hz]:
             ax.axvline(fk, color=colour, lw=0.4, ls=":")
-    ax.set(xlabel="frequency [Hz]", ylabel="RMS [m/s^2]", title=f"steady state at {cfg.steady_rpm:g} 1/min (RBW {cfg.resolution_Hz:g} Hz); dotted: modes")
+    return ax
+
+
+def _per_case(cases: list[LoadCase], ax, curve, log: bool = False, **labels):
+    """One line per load case (``curve(case) -> (x, y)``) in the low / high colours, labelled by torque."""
+    ax = ax if ax is not None else figure()[1]
+    for case, colour in zip(cases, COLOURS):
+        x, y = curve(case)
+        (ax.semilogy if log else ax.plot)(x, y, color=colour, lw=0.8, label=f"T = {case.torque_Nm:g} N m")
+    ax.set(**labels)
     ax.legend()
     return ax
 
 
 def plot_torsional_resonance(cases: list[LoadCase], cfg: RunupConfig, ax=None):
     """Fig. 7b analogue: the order-1 amplitude of the torque signal against excitation frequency."""
-    ax = ax or plt.gca()
-    for case, colour in zip(cases, ("tab:blue", "tab:red")):
+    bw = max(0.2 * cfg.n_end_rpm / 60 / 10, 2.0)
+
+    def curve(case):
         run = case.runup
         f_rot = run.speed_rpm / 60
-        bw = max(0.2 * cfg.n_end_rpm / 60 / 10, 2.0)
         amp = signals.order_track(run.signal(cfg.torque_signal), run.fs_Hz, run.angle_rad, 1.0, bw)
-        sel = f_rot > 5
-        ax.plot(f_rot[sel], amp[sel], color=colour, lw=0.8, label=f"T = {case.torque_Nm:g} N m")
+        return f_rot[f_rot > 5], amp[f_rot > 5]
+
+    ax = _per_case(cases, ax, curve, xlabel="excitation frequency, order 1 [Hz]",
+                   ylabel=f"{cfg.torque_signal} order 1 [N m]", title="first torsional mode passing (dotted: modal frequency)")
+    for case, colour in zip(cases, COLOURS):
         ax.axvline(case.modes.frequency_Hz.iloc[0], color=colour, ls=":", lw=0.8)
-    ax.set(xlabel="excitation frequency, order 1 [Hz]", ylabel=f"{cfg.torque_signal} order 1 [N m]", title="first torsional mode passing (dotted: modal frequency)")
-    ax.legend()
     return ax
 
 
 def plot_bearing_force_spectrum(cases: list[LoadCase], cfg: RunupConfig, ax=None):
     """Fig. 8b analogue: spectrum of a bearing force over the whole run-up, low vs high torque."""
-    ax = ax or plt.gca()
-    for case, colour in zip(cases, ("tab:blue", "tab:red")):
+
+    def curve(case):
         run = case.runup
-        f, P = ss.welch(run.signal(cfg.force_signal), run.fs_Hz, nperseg=int(run.fs_Hz / cfg.resolution_Hz), scaling="spectrum")
-        sel = f <= cfg.f_max_Hz
-        ax.semilogy(f[sel], np.sqrt(P[sel]), color=colour, lw=0.8, label=f"T = {case.torque_Nm:g} N m")
-    ax.set(xlabel="frequency [Hz]", ylabel=f"{cfg.force_signal} RMS [N]", title="bearing force over the run-up")
-    ax.legend()
-    return ax
+        f, P = ss.welch(run.signal(cfg.force_signal), run.fs_Hz, nperseg=int(run.fs_Hz / cfg.resolution_Hz),
+                        scaling="spectrum")
+        return f[f <= cfg.f_max_Hz], np.sqrt(P[f <= cfg.f_max_Hz])
+
+    return _per_case(cases, ax, curve, log=True, xlabel="frequency [Hz]", ylabel=f"{cfg.force_signal} RMS [N]",
+                     title="bearing force over the run-up")
 
 
 # ------------------------------------------------------------------ the study
-def _save(fig, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    fig.savefig(tmp, dpi=130)
-    plt.close(fig)
-    os.replace(tmp, path)
-
-
-def _write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
-
-
-def run_study(out: Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainModel | None = None, progress: bool = True) -> dict:
-    """Run both load cases, write figures, tables and ``summary.json`` into ``out``; return the summary."""
-    out = Path(out)
+def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainModel | None = None,
+        progress: bool = True) -> dict:
+    """Run both load cases, write figures, tables and ``summary.json`` into ``output``; return the summary."""
+    out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     model = model or DrivetrainModel.reference()
     model.spring_rates(np.asarray(cfg.torques_Nm, float))  # both load points valid before anything runs
     cases = [run_load_case(model, T, cfg, progress) for T in cfg.torques_Nm]
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5), sharey=True)
+    fig, axes = figure(1, 2, figsize=(13, 5), sharey=True)
     for case, ax in zip(cases, axes):
         plot_campbell(case, cfg, ax)
     fig.tight_layout()
-    _save(fig, out / "campbell.png")
+    save(fig, out / "campbell.png")
     for name, plot in (("order_spectrum", lambda ax: plot_order_spectrum(cases, ax)), ("steady_spectrum", lambda ax: plot_steady_spectrum(cases, cfg, ax)),
                        ("torsional_resonance", lambda ax: plot_torsional_resonance(cases, cfg, ax)), ("bearing_force_spectrum", lambda ax: plot_bearing_force_spectrum(cases, cfg, ax))):
-        fig, ax = plt.subplots(figsize=(8, 4.5))
+        fig, ax = figure(figsize=(8, 4.5))
         plot(ax)
         fig.tight_layout()
-        _save(fig, out / f"{name}.png")
+        save(fig, out / f"{name}.png")
     crossings = pd.concat([c.crossings for c in cases], ignore_index=True)
-    _write(out / "crossings.csv", crossings.to_csv(index=False))
-    _write(out / "modes.csv", pd.concat([c.modes for c in cases], ignore_index=True).to_csv(index=False))
+    atomic_write(out / "crossings.csv", crossings.to_csv(index=False))
+    atomic_write(out / "modes.csv", pd.concat([c.modes for c in cases], ignore_index=True).to_csv(index=False))
     resolved = crossings[crossings.resolved]
     summary = {
         "config": {k: v for k, v in asdict(cfg).items() if k != "excitation"} | {"excitation": asdict(cfg.excitation)},
@@ -259,5 +255,5 @@ def run_study(out: Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainMode
         "resolved_crossings_within_2_percent": bool((np.abs(resolved.deviation) < 0.02).all()),
         "seed_wall_s_for_10_s": 19 * 3600 + 34 * 60,
     }
-    _write(out / "summary.json", json.dumps(summary, indent=2, default=float))
+    atomic_write(out / "summary.json", json.dumps(summary, indent=2, default=float))
     return summary

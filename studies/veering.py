@@ -12,21 +12,18 @@ Outputs go to ``out_dir`` (CSV, PNG, summary.json), each written to a temporary 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from SALib.analyze import sobol as sobol_analyze
+from SALib.sample import sobol as sobol_sample
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from SALib.analyze import sobol as sobol_analyze  # noqa: E402
-from SALib.sample import sobol as sobol_sample  # noqa: E402
-
-from physics.drivetrain import DrivetrainModel  # noqa: E402
-from physics.drivetrain.modal import detect_events, modal_analysis, track_modes, veering_branches  # noqa: E402
-from uq.veering import (  # noqa: E402
+from physics.drivetrain import DrivetrainModel
+from physics.drivetrain.modal import detect_events, modal_analysis, track_modes, veering_branches
+from physics.numerics.files import atomic_path, atomic_write
+from studies.figures import figure, save
+from uq.veering import (
     VEERING_RANGES,
     VeeringSurrogate,
     VeeringTarget,
@@ -67,7 +64,7 @@ def targets_table(model: DrivetrainModel, torque_grid: np.ndarray | None = None)
 
 def plot_frequency_vs_torque(res, events, ax=None, f_max: float = 4000.0):
     """Tracked frequencies against torque, veerings (circles) and crossings (crosses) marked."""
-    ax = plt.subplots(figsize=(8, 5))[1] if ax is None else ax
+    ax = figure(figsize=(8, 5))[1] if ax is None else ax
     order = track_modes(res.shapes)
     f = np.take_along_axis(res.frequency_Hz, order, axis=1)
     keep = f[0] < f_max
@@ -89,7 +86,7 @@ def plot_veering_zoom(model: DrivetrainModel, row: pd.Series, pair: int, half_wi
 
     ``row`` is one row of :func:`uq.veering.veering_dataset` (coefficients about its ``T0`` column).
     """
-    ax = plt.subplots(figsize=(6, 4))[1] if ax is None else ax
+    ax = figure(figsize=(6, 4))[1] if ax is None else ax
     low, high = model.torque_range
     t = np.linspace(max(low, row["torque_Nm"] - half_width), min(high, row["torque_Nm"] + half_width), 60)
     f = modal_analysis(model, t, damped=False).frequency_Hz[:, [pair, pair + 1]]
@@ -108,7 +105,7 @@ def plot_veering_zoom(model: DrivetrainModel, row: pd.Series, pair: int, half_wi
 
 def plot_veering_validation(table: pd.DataFrame, ax=None):
     """Surrogate against direct veering torque."""
-    ax = plt.subplots(figsize=(5, 5))[1] if ax is None else ax
+    ax = figure(figsize=(5, 5))[1] if ax is None else ax
     ax.plot(table["torque_direct_Nm"], table["torque_predicted_Nm"], "o")
     lim = [table["torque_direct_Nm"].min(), table["torque_direct_Nm"].max()]
     ax.plot(lim, lim, "k--", lw=1)
@@ -117,20 +114,10 @@ def plot_veering_validation(table: pd.DataFrame, ax=None):
     return ax
 
 
-def _write(frame_or_text, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    if isinstance(frame_or_text, pd.DataFrame):
-        frame_or_text.to_csv(tmp, index=False)
-    else:
-        tmp.write_text(frame_or_text)
-    os.replace(tmp, path)
-
-
-def _save_figure(ax, path: Path) -> None:
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    ax.figure.savefig(tmp, dpi=120, bbox_inches="tight")
-    plt.close(ax.figure)
-    os.replace(tmp, path)
+def _write(frame_or_text: pd.DataFrame | str, path: Path) -> None:
+    """A table (CSV) or a text, written atomically."""
+    text = frame_or_text.to_csv(index=False) if isinstance(frame_or_text, pd.DataFrame) else frame_or_text
+    atomic_write(path, text)
 
 
 def sobol_first_torsional(model: DrivetrainModel, n: int = 256, seed: int = 0, torque_Nm: float | None = None) -> pd.DataFrame:
@@ -149,9 +136,10 @@ def sobol_first_torsional(model: DrivetrainModel, n: int = 256, seed: int = 0, t
     return frame if torque_Nm is None else frame.iloc[1:].reset_index(drop=True)
 
 
-def run(out_dir: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 256, seed: int = 0, progress: bool = True) -> dict:
-    """Run the study; returns the summary dictionary (also written to ``summary.json``)."""
-    out = Path(out_dir)
+def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 256, seed: int = 0,
+        progress: bool = True) -> dict:
+    """Run the study into the folder ``output``; returns the summary dictionary (also written to ``summary.json``)."""
+    out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     model = DrivetrainModel.reference()
     low, high = model.torque_range
@@ -165,7 +153,7 @@ def run(out_dir: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int =
     res = modal_analysis(model, grid, damped=False)
     events = detect_events(grid, (2 * np.pi * res.frequency_Hz) ** 2, res.shapes)
     _write(pd.DataFrame([{"kind": e.kind, "lower_mode": e.lower, "torque_Nm": e.parameter, "gap_rad2_per_s2": e.gap} for e in events]), out / "events.csv")
-    _save_figure(plot_frequency_vs_torque(res, events), out / "frequency_vs_torque.png")
+    save(plot_frequency_vs_torque(res, events).figure, out / "frequency_vs_torque.png")
 
     target = VeeringTarget(pair=VEERING_PAIR, T0=20.0)
     train = sample_parameters(n_train, seed=seed)
@@ -174,16 +162,16 @@ def run(out_dir: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int =
     direct_test = veering_dataset(model, test, target, progress)
     dataset = pd.concat([train, direct_train], axis=1)
     _write(dataset, out / "veering_train.csv")
-    tmp = out / "veering_train.parquet.tmp"
-    dataset.to_parquet(tmp)
-    os.replace(tmp, out / "veering_train.parquet")
+    with atomic_path(out / "veering_train.parquet") as tmp:
+        dataset.to_parquet(tmp)
     reference = veering_dataset(model, pd.DataFrame({k: [1.0] for k in VEERING_RANGES}), target, False).iloc[0]
-    _save_figure(plot_veering_zoom(model, pd.concat([reference, pd.Series({"T0": target.T0})]), VEERING_PAIR), out / "veering_pair.png")
+    zoom = plot_veering_zoom(model, pd.concat([reference, pd.Series({"T0": target.T0})]), VEERING_PAIR)
+    save(zoom.figure, out / "veering_pair.png")
     found = direct_test["torque_Nm"].notna()
     sur = VeeringSurrogate(T0=target.T0, seed=seed).fit(train, direct_train)
     table = validate(sur.predict(test[found]), direct_test[found], (low, high))
     _write(pd.concat([test[found], table], axis=1), out / "veering_validation.csv")
-    _save_figure(plot_veering_validation(table), out / "veering_validation.png")
+    save(plot_veering_validation(table).figure, out / "veering_validation.png")
 
     # track on one fine grid (tracking depends on the grid), train on every 7th torque, test in between
     fine = np.linspace(low, high, 50)

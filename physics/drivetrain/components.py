@@ -1,8 +1,8 @@
 """Connection elements of the drivetrain, each linearised at its static load.
 
 * :class:`BallBearing`: a preloaded deep-groove / angular-contact ball bearing.
-  The ball constant K_n comes from Hertz contact (``physics.support.bearing.hertz_contact`` and
-  ``combined_load_constant``); with the contact angle held at +-alpha (rigid-angle model of
+  The ball constant K_n is the support bearing's (``physics.support.bearing``: the inner and outer
+  Hertz contacts of one ball in series); with the contact angle held at +-alpha (rigid-angle model of
   Jones / Harris) contact j deflects by delta_j = delta_0 + g_j . u for an inner-ring
   displacement u = (ux, uy, uz), carries Q_j = K_n max(delta_j, 0)^1.5, and the static load
   F = sum_j Q_j g_j is solved for u by Newton's method (vectorised over any batch). The tangent stiffness is the sum of the
@@ -19,12 +19,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator
 
-from physics.support.bearing import combined_load_constant, hertz_contact
 from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.support.bearing import FourPointContactBearing
 
 
 @dataclass(frozen=True)
@@ -38,20 +39,13 @@ class BallBearing:
 
     Attributes
     ----------
-    Z : int
-        Number of balls.
-    D_w : float
-        Ball diameter [m].
-    d_m : float
-        Pitch diameter [m].
-    f_i, f_o : float
-        Groove curvature ratios r / D_w [-], > 0.5.
+    Z, D_w, d_m, f_i, f_o, E, nu
+        Balls, ball and pitch diameters [m], groove curvature ratios r / D_w (> 0.5), steel modulus
+        [Pa] and Poisson ratio, as in :class:`physics.support.bearing.FourPointContactBearing`.
     alpha_deg : float
         Contact angle under the preload [deg].
     preload_N : float
         Axial preload [N], > 0.
-    E, nu : float
-        Steel modulus [Pa] and Poisson ratio [-].
     """
 
     Z: int = 8
@@ -77,13 +71,16 @@ class BallBearing:
     def alpha(self) -> float:
         return np.deg2rad(self.alpha_deg)
 
-    @property
+    @cached_property
     def K_n(self) -> float:
-        """Ball load-deflection constant, inner and outer Hertz contacts in series [N/m^1.5]."""
-        gamma = self.D_w * np.cos(self.alpha) / self.d_m
-        inner = hertz_contact(self.D_w * (1 - gamma) / 2, self.f_i * self.D_w / (2 * self.f_i - 1), self.E, self.nu)
-        outer = hertz_contact(self.D_w * (1 + gamma) / 2, self.f_o * self.D_w / (2 * self.f_o - 1), self.E, self.nu)
-        return combined_load_constant(inner.load_constant, outer.load_constant)
+        """Ball load-deflection constant, inner and outer Hertz contacts in series [N/m^1.5].
+
+        The support bearing's ball constant for the same ball, grooves, pitch and contact angle
+        (it depends on nothing else; its clearance is irrelevant here and set to 0).
+        """
+        ball = FourPointContactBearing(Z=int(self.Z), D_w=self.D_w, d_m=self.d_m, f_i=self.f_i, f_o=self.f_o,
+                                       alpha0_deg=self.alpha_deg, E=self.E, nu=self.nu, gap=0.0)
+        return ball.K_n
 
     @property
     def delta_0(self) -> float:

@@ -5,6 +5,8 @@ import argparse
 
 import pandas as pd
 
+from physics.numerics.files import atomic_write
+
 
 def register(commands, studies) -> None:
     modal = commands.add_parser("modal", help="modal analysis of a model at a load point")
@@ -12,13 +14,17 @@ def register(commands, studies) -> None:
     modal.set_defaults(func=lambda args: (modal.print_help(), 2)[1])
     p = models.add_parser("drivetrain", help="modes of the reduced e-bike drivetrain (a table)")
     p.add_argument("--torque", type=float, required=True, help="output (crank) torque [N m], 2 to 100")
-    p.add_argument("--max-frequency", type=float, default=10e3, help="list modes up to this frequency [Hz] (default 10 kHz)")
-    p.add_argument("--undamped-only", action="store_true", help="damping ratios by modal projection instead of the state-space problem")
-    p.add_argument("--csv", help="also write the full table to this CSV file")
+    p.add_argument("--max-frequency", type=float, default=10e3,
+                   help="list modes up to this frequency [Hz] (default 10 kHz)")
+    p.add_argument("--undamped-only", action="store_true",
+                   help="damping ratios by modal projection instead of the state-space problem")
+    p.add_argument("-o", "--output", help="also write the full table to this CSV file")
+    p.add_argument("--csv", dest="output", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     p.set_defaults(func=_modal)
     s = studies.add_parser("veering", help="load-dependent modes, veering surrogates, Sobol of the first torsional mode")
     s.add_argument("-o", "--output", required=True, help="output folder")
-    s.add_argument("--n-train", type=int, default=64, help="training parameter sets (default 64; a power of 2 for Sobol balance)")
+    s.add_argument("--n-train", type=int, default=64,
+                   help="training parameter sets (default 64; a power of 2 for Sobol balance)")
     s.add_argument("--n-test", type=int, default=16, help="held-out parameter sets (default 16)")
     s.add_argument("--n-sobol", type=int, default=256, help="Saltelli base sample size (default 256)")
     s.add_argument("--seed", type=int, default=0)
@@ -31,8 +37,8 @@ def _modal(args: argparse.Namespace) -> int:
     model = DrivetrainModel.reference()
     res = model.modal(torque_Nm=args.torque, damped=not args.undamped_only)
     table = res.to_frame()
-    if args.csv:
-        table.to_csv(args.csv, index=False)
+    if args.output:
+        atomic_write(args.output, table.to_csv(index=False))
     shown = table[table["frequency_Hz"] <= args.max_frequency].drop(columns=["torque_Nm"])
     with pd.option_context("display.max_rows", None, "display.width", 160):
         print(f"drivetrain modes at {args.torque:g} N m output torque ({model.n_dof} DOF):")

@@ -1,6 +1,7 @@
-"""``twinrig study runup``: the drivetrain run-up at low and high torque (seed 001, Figs. 5, 7b, 8b)."""
+"""``twinrig study runup``: the drivetrain run-up at low and high torque ([E-bike drive units, Figs. 5, 7b, 8b])."""
 from __future__ import annotations
 
+import argparse
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -12,12 +13,14 @@ def register(commands, studies) -> None:
     runup = studies.add_parser(
         "runup",
         help="drivetrain run-up: Campbell diagram, order spectrum, resonance crossings at low and high torque",
-        description="Simulate the reduced drivetrain's run-up (seed Eqs. 25-26) at two output torques and write "
-        "the Campbell diagrams with the predicted crossings, the averaged order spectrum, the steady-state "
-        "spectrum, the torsional resonance (Fig. 7b) and the bearing-force spectrum (Fig. 8b) into DIR.",
+        description="Simulate the reduced drivetrain's run-up ([E-bike drive units, Eqs. 25-26]) at two output "
+        "torques and write the Campbell diagrams with the predicted crossings, the averaged order spectrum, the "
+        "steady-state spectrum, the torsional resonance (Fig. 7b) and the bearing-force spectrum (Fig. 8b) into DIR.",
     )
-    runup.add_argument("-o", "--out", type=Path, default=Path("out/runup"), help="output folder")
-    runup.add_argument("--torques", type=float, nargs=2, metavar=("LOW", "HIGH"), help="output torques [N m] (default 5 80)")
+    runup.add_argument("-o", "--output", type=Path, default=Path("out/runup"), help="output folder")
+    runup.add_argument("--out", dest="output", type=Path, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    runup.add_argument("--torques", type=float, nargs=2, metavar=("LOW", "HIGH"),
+                       help="output torques [N m] (default 5 80)")
     runup.add_argument("--n-end", type=float, help="top rotor speed [1/min] (default 5000)")
     runup.add_argument("--duration", type=float, help="ramp duration [s] (default 10)")
     runup.add_argument("--fs", type=float, help="output rate [Hz] (default 20000)")
@@ -27,17 +30,19 @@ def register(commands, studies) -> None:
 
 
 def study_runup(args) -> int:
-    from studies.runup import CROSSING_SIGNALS, RunupConfig, run_study
+    from studies.runup import CROSSING_SIGNALS, RunupConfig, run
 
     cfg = RunupConfig.quick() if args.quick else RunupConfig()
-    changes = {"torques_Nm": tuple(args.torques) if args.torques else None, "n_end_rpm": args.n_end, "duration_s": args.duration, "fs_Hz": args.fs, "signal": args.signal}
+    changes = {"torques_Nm": tuple(args.torques) if args.torques else None, "n_end_rpm": args.n_end,
+               "duration_s": args.duration, "fs_Hz": args.fs, "signal": args.signal}
     cfg = replace(cfg, **{k: v for k, v in changes.items() if v is not None})
     if cfg.torques_Nm[0] >= cfg.torques_Nm[1]:
         raise UserError(f"--torques: give LOW < HIGH; got {cfg.torques_Nm[0]:g} {cfg.torques_Nm[1]:g}")
     known = CROSSING_SIGNALS + tuple(f"P{p}:{a}" for p in (2, 3, 5) for a in ("axial", "y", "z"))
     if cfg.signal not in known and not cfg.signal.startswith("bearing:"):
-        raise UserError(f"--signal {cfg.signal!r}: use a sensor (P2/P3/P5 with :axial, :y, :z), a bearing force or freewheel_torque")
-    summary = run_study(args.out, cfg)
+        raise UserError(f"--signal {cfg.signal!r}: use a sensor (P2/P3/P5 with :axial, :y, :z), a bearing force "
+                        "or freewheel_torque")
+    summary = run(args.output, cfg)
     print(json.dumps(summary["load_cases"], indent=2))
-    print(f"figures and tables in {args.out}")
+    print(f"figures and tables in {args.output}")
     return 0
