@@ -2,12 +2,12 @@
 
     python benchmarks/bench_runup.py [--duration 10] [--fs 20000] [--substeps 16] [--baseline 0.05] [--scheduled 1]
 
-Simulates the seed's run-up (0 -> 5000 1/min in ``duration`` s, 20 kHz output, motor ripple and
-mesh orders) of ``DrivetrainModel.reference()`` at 5 N m and prints the wall time, the ratio of
+Simulates the run-up of [E-bike drive units, Sec. 2.4] (0 -> 5000 1/min in ``duration`` s, 20 kHz
+output, motor ripple and mesh orders) of ``DrivetrainModel.reference()`` at 5 N m and prints the wall time, the ratio of
 simulated to wall time, and the same for a simple baseline measured in this run: plain
 generalised-alpha steps (one LU solve per step, the path used when K changes along the run) over
 ``baseline`` s of the same run-up, and the run with K, C following a torque ramp 5 -> 80 N m
-(held for 10 ms each) over ``scheduled`` s. Goal (issue 9): 10 s in under 5 minutes on 2 cores; the seed's
+(held for 10 ms each) over ``scheduled`` s. Goal: 10 s in under 5 minutes on 2 cores; the paper's
 commercial HHT solver needed 19 h 34 min for 10 s.
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ import time
 from physics.drivetrain import DrivetrainModel
 from physics.drivetrain.runup import Excitation, Ramp, drivetrain_drive, drivetrain_schedule, simulate_runup
 
-SEED_WALL_S = 19 * 3600 + 34 * 60  # seed 001: 10 s of run-up in MSC Adams (HHT)
+SEED_WALL_S = 19 * 3600 + 34 * 60  # [E-bike drive units]: 10 s of run-up in MSC Adams (HHT)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,4 +1,4 @@
-"""Run-up study of the reduced drivetrain (seed 001, Sec. 2.4 and 3.2-3.3): Campbell diagrams at
+"""Run-up study of the reduced drivetrain [E-bike drive units, Secs. 2.4 and 3.2-3.3]: Campbell diagrams at
 low and high torque side by side with the predicted resonance crossings, the averaged order
 spectrum, the steady-state spectrum at 1000 rpm, the torsional resonance passing (Fig. 7b
 analogue) and the bearing-force spectrum of the run-up (Fig. 8b analogue).
@@ -21,13 +21,13 @@ from studies.figures import figure, save
 
 COLOURS = ("tab:blue", "tab:red")  # low and high torque
 
-# signals searched for resolved crossings: the torque signal, the seed's P5,z, two bearing forces
+# signals searched for resolved crossings: the torque signal, the paper's P5,z, two bearing forces
 CROSSING_SIGNALS = ("freewheel_torque", "P5:axial", "bearing:output:3:y", "bearing:rotor:2:y")
 
 
 @dataclass(frozen=True)
 class RunupConfig:
-    """Settings of the study (defaults: the seed's run-up and analyses).
+    """Settings of the study (defaults: the paper's run-up and analyses).
 
     Attributes
     ----------
@@ -51,7 +51,7 @@ class RunupConfig:
         Modes above are not used for crossings.
     noise_Nm : float
         Broadband motor-torque noise of the steady run [N m] (standard deviation at fs), which
-        makes its spectrum show the resonances. The run-up is noise free, like the seed's
+        makes its spectrum show the resonances. The run-up is noise free, like the paper's
         simulation: noise would lift the order tracks of weakly seen modes into false peaks.
     """
 

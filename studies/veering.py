@@ -1,7 +1,7 @@
 """Study: load-dependent modes and mode veering of the reduced e-bike drivetrain.
 
 ``run(out_dir)`` (CLI: ``twinrig study veering -o DIR``)
-1. checks the targets table of ``reference/drivetrain-model.md`` on the reference model and prints it;
+1. checks the targets table of docs/drivetrain-model.md on the reference model and prints it;
 2. tracks the modes over the load range (MAC, Hungarian), marks veerings and crossings, plots them;
 3. samples stiffness parameters (bearing, mesh, freewheel, chain, housing), computes the veering of
    the followed pair directly, fits GP surrogates of the smooth (a, b, c) and of the tracked

@@ -11,7 +11,7 @@
   action, stiffening with the tooth load per face width and saturating: ISO 6336-1's low-load
   factor (w / 100 N/mm)^0.25, made smooth as c_max (w / (w + w_ref))^0.25.
 * :class:`StiffnessCurve`: a measured-style curve (load -> stiffness) through an Akima spline
-  (``scipy.interpolate.Akima1DInterpolator``), as the seed does for the freewheel and the chain;
+  (``scipy.interpolate.Akima1DInterpolator``), as [E-bike drive units, Sec. 2.2] does for the freewheel and the chain;
   a load outside the measured range is an error, not an extrapolation.
 * :func:`contact_tangent_stiffness`: the contact law F = k u^b, tangent dF/du at a load F.
 * :class:`Bushing`: a diagonal 6-DOF stiffness (housing to ground).

@@ -183,7 +183,7 @@ def body_motion_energy(model, kinetic: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def effective_stiffness(K: np.ndarray, M: np.ndarray, flexible: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """Schur complement of the dynamic stiffness onto the non-flexible coordinates (seed Eq. 14).
+    """Schur complement of the dynamic stiffness onto the non-flexible coordinates [E-bike drive units, Eq. 14].
 
     K_eff(w) = D_rr - D_rf D_ff^-1 D_fr with D = K - w^2 M; its limits are Eq. 15
     (w -> 0: K_rr - K_rf K_ff^-1 K_fr) and Eq. 16 (w -> inf: -w^2 (M_rr - M_rf M_ff^-1 M_fr)).

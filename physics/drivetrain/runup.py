@@ -1,10 +1,11 @@
-"""Run-up of the drivetrain in the time domain (seed 001, Sec. 2.3 and 2.4).
+"""Run-up of the drivetrain in the time domain [E-bike drive units, Secs. 2.3 and 2.4].
 
-The rotor speed follows the linear ramp of seed Eq. (25), alpha = (2 pi / 60)(n_e - n_s)/(t_e - t_s);
-the brake (output) torque that keeps the ramp linear is seed Eq. (26),
-T_out = alpha J_total + T_in / (i1 i2), with J_total of Eq. (20). The vibration about the rigid
-rotation is the linear system M q'' + C q' + K q = B u(t) of the load point (or with K, C updated
-along the run), excited by
+The rotor speed follows the linear ramp of [E-bike drive units, Eq. 25],
+alpha = (2 pi / 60)(n_e - n_s)/(t_e - t_s); the brake (output) torque that keeps the ramp linear
+is Eq. 26, T_out = alpha J_total + T_in / (i1 i2), with J_total of Eq. 20 (as printed:
+docs/drivetrain-model.md shows that the motor torque is multiplied by i1 i2, not divided).
+The vibration about the rigid rotation is the linear system M q'' + C q' + K q = B u(t) of the
+load point (or with K, C updated along the run), excited by
 
 * motor torque ripple sum_k T_k cos(k phi) at chosen rotor orders k (phi the rotor angle), applied
   to the rotor lamination stack and, as reaction on the stator, to the housing, plus optional white
@@ -14,9 +15,9 @@ along the run), excited by
   rotor are z1 and z3 / i1 = z1 z3 / z2.
 
 Outputs ("signals"): bearing forces on the housing [N] (radial y, z and axial, summed over the balls),
-the freewheel torque [N m] and the accelerations of the housing at the sensor positions of seed
-Fig. 4 (P2, P3, P5: on the housing at the rotor, intermediate and output bearings) [m/s^2]; the
-seed's P5,z is the axial acceleration at P5 (our axis x).
+the freewheel torque [N m] and the accelerations of the housing at the sensor positions of
+[E-bike drive units, Fig. 4] (P2, P3, P5: on the housing at the rotor, intermediate and output
+bearings) [m/s^2]; the paper's P5,z is the axial acceleration at P5 (our axis x).
 """
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ from physics.drivetrain.geometry import SHAFTS
 from physics.numerics.checks import require_finite, require_in_range, require_positive
 from physics.numerics.generalized_alpha import GeneralizedAlpha, integrate
 
-# sensor positions of seed Fig. 4: (name, shaft, interface node of the bearing seat beneath it)
+# sensor positions of [E-bike drive units, Fig. 4]: (name, shaft, interface node of the bearing seat beneath it)
 SENSORS = (("P2", "rotor", 2), ("P3", "intermediate", 3), ("P5", "output", 3))
 AXES = ("axial", "y", "z")
 
@@ -71,7 +72,7 @@ class Ramp:
 
     @property
     def alpha(self) -> float:
-        """Angular acceleration of seed Eq. (25) [rad/s^2]."""
+        """Angular acceleration of [E-bike drive units, Eq. 25] [rad/s^2]."""
         return 2 * np.pi / 60 * (self.n_end_rpm - self.n_start_rpm) / (self.t_end_s - self.t_start_s)
 
     @property
@@ -94,7 +95,11 @@ class Ramp:
 
 
 def output_torque_eq26(alpha: float, J_total: float, T_in: float, i1: float, i2: float) -> float:
-    """Brake torque of seed Eq. (26), T_out = alpha J_total + T_in / (i1 i2), as the seed writes it [N m]."""
+    """Brake torque of [E-bike drive units, Eq. 26] as printed, T_out = alpha J_total + T_in / (i1 i2) [N m].
+
+    The printed equation divides the motor torque by the reduction where statics multiplies it
+    (T_out = i1 i2 T_in at alpha = 0; docs/drivetrain-model.md); kept as printed for comparison.
+    """
     return alpha * J_total + T_in / (i1 * i2)
 
 
@@ -322,7 +327,7 @@ def simulate_runup(
     ramp : Ramp
     excitation : Excitation
     fs_Hz : float
-        Output sampling rate [Hz] (the seed's simulation: 20 kHz).
+        Output sampling rate [Hz] (the paper's simulation: 20 kHz).
     substeps : int
         Integration steps per output sample (h = 1 / (fs substeps)); 16 keeps the period error
         (omega h)^2 / 12 of a 5 kHz mode below 0.1 %; the cost per output sample hardly depends on it.

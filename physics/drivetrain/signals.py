@@ -1,4 +1,4 @@
-"""Signal analyses of run-ups (seed 001, Sec. 2.4), physics free, with scipy.signal.
+"""Signal analyses of run-ups [E-bike drive units, Sec. 2.4], physics free, with scipy.signal.
 
 * :func:`campbell`: spectrogram (Hann window, resolution fs / nperseg, 25 Hz in the seed) against time and speed;
 * :func:`order_spectrum`: the averaged order spectrum: the signal resampled to constant
@@ -179,7 +179,7 @@ def spectrum_peaks(spec: Spectrum, prominence_dB: float = 6.0, max_frequency: fl
 
 
 def minmax_normalise(a) -> np.ndarray:
-    """A_norm = (A - min A) / (max A - min A) (seed Sec. 2.4)."""
+    """A_norm = (A - min A) / (max A - min A) [E-bike drive units, Sec. 3.1]."""
     a = np.asarray(a, float)
     require_finite(amplitude=a)
     span = a.max() - a.min()
