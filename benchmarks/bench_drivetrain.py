@@ -43,7 +43,10 @@ def main(argv=None) -> None:
         modal_analysis(model, T[:2], damped=False)  # warm the caches (reduction, springs)
         rows = [
             ("modal, batched, modal-projection damping", _rate(lambda: modal_analysis(model, T, damped=False), T.size)),
-            ("modal, loop of single load steps (baseline)", _rate(lambda: [modal_analysis(model, t, damped=False) for t in T[:40]], 40)),
+            (
+                "modal, loop of single load steps (baseline)",
+                _rate(lambda: [modal_analysis(model, t, damped=False) for t in T[:40]], 40),
+            ),
             ("modal, batched, state-space damping", _rate(lambda: modal_analysis(model, T[:40], damped=True), 40, 1)),
         ]
         asm = model.assemble(T)
@@ -53,13 +56,19 @@ def main(argv=None) -> None:
         eig = [
             ("numpy.linalg.eigh on the stacked batch", _rate(lambda: np.linalg.eigh(Kt), T.size)),
             ("loop of scipy.linalg.eigh(K_t) (standard form)", _rate(lambda: [sla.eigh(k) for k in Kt], T.size)),
-            ("loop of scipy.linalg.eigh(K, M) (generalised, baseline)", _rate(lambda: [sla.eigh(k, asm.M) for k in asm.K], T.size)),
+            (
+                "loop of scipy.linalg.eigh(K, M) (generalised, baseline)",
+                _rate(lambda: [sla.eigh(k, asm.M) for k in asm.K], T.size),
+            ),
         ]
     print(f"reference drivetrain, {model.n_dof} DOF, {args.steps} load steps, {args.threads} BLAS thread(s)")
     print("\nmodal analysis                                       load steps/s")
     for name, rate in rows:
         print(f"  {name:<50s} {rate:10.1f}")
-    print(f"  batched / loop: {rows[0][1] / rows[1][1]:.2f}x; goal 200 steps/s: {'met' if rows[0][1] >= 200 else 'NOT met'}")
+    print(
+        f"  batched / loop: {rows[0][1] / rows[1][1]:.2f}x; "
+        f"goal 200 steps/s: {'met' if rows[0][1] >= 200 else 'NOT met'}"
+    )
     print("\neigen-solve alone                                    solves/s")
     for name, rate in eig:
         print(f"  {name:<55s} {rate:10.1f}")

@@ -27,7 +27,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--fs", type=float, default=20_000.0, help="output rate [Hz]")
     parser.add_argument("--substeps", type=int, default=16, help="integration steps per output sample")
     parser.add_argument("--baseline", type=float, default=0.05, help="simulated time of the stepped baseline [s]")
-    parser.add_argument("--scheduled", type=float, default=1.0, help="simulated time with K, C following a torque ramp [s]")
+    parser.add_argument(
+        "--scheduled", type=float, default=1.0, help="simulated time with K, C following a torque ramp [s]"
+    )
     args = parser.parse_args(argv)
     model = DrivetrainModel.reference()
     drive = drivetrain_drive(model, 5.0)
@@ -39,13 +41,17 @@ def main(argv: list[str] | None = None) -> None:
 
     short = Ramp(0.0, 5000.0, 0.0, args.duration, duration_s=args.baseline)
     start = time.perf_counter()
-    simulate_runup(drive, short, Excitation(), fs_Hz=args.fs, substeps=args.substeps, schedule=lambda t: (drive.K, drive.C))
+    simulate_runup(
+        drive, short, Excitation(), fs_Hz=args.fs, substeps=args.substeps, schedule=lambda t: (drive.K, drive.C)
+    )
     base_wall = time.perf_counter() - start
 
     start = time.perf_counter()
     ramp_torque = drivetrain_schedule(model, [5.0, 80.0], [0.0, args.duration])  # 5 -> 80 N m over the run
     part = Ramp(0.0, 5000.0, 0.0, args.duration, duration_s=args.scheduled)
-    simulate_runup(drive, part, Excitation(), fs_Hz=args.fs, substeps=args.substeps, schedule=ramp_torque, update_s=0.01)
+    simulate_runup(
+        drive, part, Excitation(), fs_Hz=args.fs, substeps=args.substeps, schedule=ramp_torque, update_s=0.01
+    )
     sched_wall = time.perf_counter() - start
 
     steps = (run.t.size - 1) * args.substeps
@@ -53,8 +59,11 @@ def main(argv: list[str] | None = None) -> None:
           f"{args.substeps} steps per sample ({steps:,} steps, h = {1 / (args.fs * args.substeps):.3g} s)")
     print(f"lifted constant-step recursion : wall {wall:8.1f} s   simulated / wall {args.duration / wall:8.3f}   "
           f"{steps / wall:12,.0f} steps/s   (goal: wall < 300 s)")
-    print(f"plain stepped baseline         : wall {base_wall:8.1f} s for {args.baseline:g} s   simulated / wall "
-          f"{args.baseline / base_wall:8.4f}   ratio lifted / stepped {(args.duration / wall) / (args.baseline / base_wall):8.1f} x")
+    print(
+        f"plain stepped baseline         : wall {base_wall:8.1f} s for {args.baseline:g} s   simulated / wall "
+        f"{args.baseline / base_wall:8.4f}   "
+        f"ratio lifted / stepped {(args.duration / wall) / (args.baseline / base_wall):8.1f} x"
+    )
     print(f"K, C along 5 -> 80 N m (10 ms): wall {sched_wall:8.1f} s for {args.scheduled:g} s   simulated / wall "
           f"{args.scheduled / sched_wall:8.4f}")
     print(f"seed (MSC Adams HHT, 4 cores)  : wall {SEED_WALL_S:8.0f} s   simulated / wall {10.0 / SEED_WALL_S:8.6f}   "

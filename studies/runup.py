@@ -104,10 +104,14 @@ def run_load_case(model: DrivetrainModel, torque: float, cfg: RunupConfig, progr
     x = run.signal(cfg.signal)
     f, zeta = modes.frequency_Hz[0], modes.damping_ratio[0]
     keep = f <= cfg.f_max_Hz
-    predicted = signals.predicted_crossings(f[keep], run.orders.order.unique(), (0.06 * cfg.n_end_rpm, cfg.n_end_rpm), zeta[keep], ramp.alpha)
+    predicted = signals.predicted_crossings(
+        f[keep], run.orders.order.unique(), (0.06 * cfg.n_end_rpm, cfg.n_end_rpm), zeta[keep], ramp.alpha
+    )
     tables = []
     for name in CROSSING_SIGNALS:
-        mc = signals.measured_crossings(run.signal(name), run.fs_Hz, run.angle_rad, run.speed_rpm, predicted, run.orders.order)
+        mc = signals.measured_crossings(
+            run.signal(name), run.fs_Hz, run.angle_rad, run.speed_rpm, predicted, run.orders.order
+        )
         tables.append(mc.assign(signal=name))
     crossings = pd.concat(tables, ignore_index=True).assign(torque_Nm=torque)
     tail = steady.t >= min(0.5, cfg.steady_s / 3)
@@ -131,7 +135,15 @@ def plot_campbell(case: LoadCase, cfg: RunupConfig, ax=None):
     cb = case.campbell
     sel = cb.frequency_Hz <= cfg.f_max_Hz
     level = cb.power_dB[sel]
-    mesh = ax.pcolormesh(cb.speed_rpm, cb.frequency_Hz[sel], level, shading="nearest", cmap="viridis", vmin=level.max() - 80.0, vmax=level.max())
+    mesh = ax.pcolormesh(
+        cb.speed_rpm,
+        cb.frequency_Hz[sel],
+        level,
+        shading="nearest",
+        cmap="viridis",
+        vmin=level.max() - 80.0,
+        vmax=level.max(),
+    )
     n = np.array([0.0, cfg.n_end_rpm])
     for order in case.runup.orders.order.unique():
         ax.plot(n, order * n / 60, "w--", lw=0.6, alpha=0.7)
@@ -141,7 +153,13 @@ def plot_campbell(case: LoadCase, cfg: RunupConfig, ax=None):
     ax.plot(c.speed_rpm, c.frequency_Hz, "o", mfc="none", mec="tab:red", ms=4, label="predicted (f = order n / 60)")
     ok = c[c.resolved]
     ax.plot(ok.measured_rpm, ok.frequency_Hz, "x", color="tab:orange", ms=6, label="resolved run-up peak")
-    ax.set(xlim=(0, cfg.n_end_rpm), ylim=(0, cfg.f_max_Hz), xlabel="rotor speed [1/min]", ylabel="frequency [Hz]", title=f"{cfg.signal}, T = {case.torque_Nm:g} N m")
+    ax.set(
+        xlim=(0, cfg.n_end_rpm),
+        ylim=(0, cfg.f_max_Hz),
+        xlabel="rotor speed [1/min]",
+        ylabel="frequency [Hz]",
+        title=f"{cfg.signal}, T = {case.torque_Nm:g} N m",
+    )
     ax.legend(loc="upper left", fontsize=7)
     ax.figure.colorbar(mesh, ax=ax, label="power [dB]")
     return ax
@@ -153,7 +171,11 @@ def plot_order_spectrum(cases: list[LoadCase], ax=None):
     for case in cases:
         s = case.order_spectrum
         ax.plot(s.frequency, signals.minmax_normalise(s.rms), lw=0.8, label=f"T = {case.torque_Nm:g} N m")
-    ax.set(xlabel="order [-]", ylabel="normalised RMS amplitude [-]", title=f"averaged order spectrum (resolution {cases[0].order_spectrum.resolution:g})")
+    ax.set(
+        xlabel="order [-]",
+        ylabel="normalised RMS amplitude [-]",
+        title=f"averaged order spectrum (resolution {cases[0].order_spectrum.resolution:g})",
+    )
     ax.legend()
     return ax
 
@@ -194,8 +216,14 @@ def plot_torsional_resonance(cases: list[LoadCase], cfg: RunupConfig, ax=None):
         amp = signals.order_track(run.signal(cfg.torque_signal), run.fs_Hz, run.angle_rad, 1.0, bw)
         return f_rot[f_rot > 5], amp[f_rot > 5]
 
-    ax = _per_case(cases, ax, curve, xlabel="excitation frequency, order 1 [Hz]",
-                   ylabel=f"{cfg.torque_signal} order 1 [N m]", title="first torsional mode passing (dotted: modal frequency)")
+    ax = _per_case(
+        cases,
+        ax,
+        curve,
+        xlabel="excitation frequency, order 1 [Hz]",
+        ylabel=f"{cfg.torque_signal} order 1 [N m]",
+        title="first torsional mode passing (dotted: modal frequency)",
+    )
     for case, colour in zip(cases, COLOURS):
         ax.axvline(case.modes.frequency_Hz.iloc[0], color=colour, ls=":", lw=0.8)
     return ax
@@ -228,8 +256,12 @@ def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainM
         plot_campbell(case, cfg, ax)
     fig.tight_layout()
     save(fig, out / "campbell.png")
-    for name, plot in (("order_spectrum", lambda ax: plot_order_spectrum(cases, ax)), ("steady_spectrum", lambda ax: plot_steady_spectrum(cases, cfg, ax)),
-                       ("torsional_resonance", lambda ax: plot_torsional_resonance(cases, cfg, ax)), ("bearing_force_spectrum", lambda ax: plot_bearing_force_spectrum(cases, cfg, ax))):
+    for name, plot in (
+        ("order_spectrum", lambda ax: plot_order_spectrum(cases, ax)),
+        ("steady_spectrum", lambda ax: plot_steady_spectrum(cases, cfg, ax)),
+        ("torsional_resonance", lambda ax: plot_torsional_resonance(cases, cfg, ax)),
+        ("bearing_force_spectrum", lambda ax: plot_bearing_force_spectrum(cases, cfg, ax)),
+    ):
         fig, ax = figure(figsize=(8, 4.5))
         plot(ax)
         fig.tight_layout()
@@ -248,7 +280,9 @@ def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainM
                 "wall_s": c.wall_s,
                 "simulated_per_wall": cfg.duration_s / c.wall_s,
                 "resolved_crossings": int(c.crossings.resolved.sum()),
-                "max_abs_deviation": float(np.abs(c.crossings.deviation[c.crossings.resolved]).max()) if c.crossings.resolved.any() else None,
+                "max_abs_deviation": float(np.abs(c.crossings.deviation[c.crossings.resolved]).max())
+                if c.crossings.resolved.any()
+                else None,
             }
             for c in cases
         ],

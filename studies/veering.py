@@ -50,14 +50,49 @@ def targets_table(model: DrivetrainModel, torque_grid: np.ndarray | None = None)
     events = detect_events(grid, lam, res.shapes)
     veerings = [e for e in events if e.kind == "veering"]
     rows = [
-        ("first torsional mode at low torque [Hz]", "24 +- 1", f"{f0[0]:.2f} (zeta {first.damping_ratio[0, 0]:.4f})", abs(f0[0] - 24) <= 1),
-        ("first torsional mode rises monotonically", "2 -> 100 N m", f"{f0[0]:.1f} -> {f0[-1]:.1f} Hz", bool(np.all(np.diff(f0) > 0))),
-        ("... through 35 Hz and past 60 Hz", "yes", f"max {f0.max():.1f} Hz", bool(f0.min() < 35 < f0.max() and f0[-1] > 60)),
-        ("modes below 500 Hz (all load steps)", "1", str(sorted(set((res.frequency_Hz < 500).sum(1).tolist()))), bool(np.all((res.frequency_Hz < 500).sum(1) == 1))),
+        (
+            "first torsional mode at low torque [Hz]",
+            "24 +- 1",
+            f"{f0[0]:.2f} (zeta {first.damping_ratio[0, 0]:.4f})",
+            abs(f0[0] - 24) <= 1,
+        ),
+        (
+            "first torsional mode rises monotonically",
+            "2 -> 100 N m",
+            f"{f0[0]:.1f} -> {f0[-1]:.1f} Hz",
+            bool(np.all(np.diff(f0) > 0)),
+        ),
+        (
+            "... through 35 Hz and past 60 Hz",
+            "yes",
+            f"max {f0.max():.1f} Hz",
+            bool(f0.min() < 35 < f0.max() and f0[-1] > 60),
+        ),
+        (
+            "modes below 500 Hz (all load steps)",
+            "1",
+            str(sorted(set((res.frequency_Hz < 500).sum(1).tolist()))),
+            bool(np.all((res.frequency_Hz < 500).sum(1) == 1)),
+        ),
         ("modes 0.5-10 kHz at low torque", "20 to 35", f"{int(band.sum())}", 20 <= int(band.sum()) <= 35),
-        ("... each labelled", "rigid/flexible/combined/damped", ", ".join(f"{k} {v}" for k, v in pd.Series(labels).value_counts().items()), bool(len(labels) == band.sum())),
-        ("first mode shape", "rotor-shaft torsion", f"{first.dominant_body[0, 0]} {first.dominant_motion[0, 0]}", first.dominant_body[0, 0] == "rotor" and first.dominant_motion[0, 0] == "torsion"),
-        ("veering pairs in the load range (MAC tracking)", ">= 1", f"{len(veerings)} (crossings {len(events) - len(veerings)})", len(veerings) >= 1),
+        (
+            "... each labelled",
+            "rigid/flexible/combined/damped",
+            ", ".join(f"{k} {v}" for k, v in pd.Series(labels).value_counts().items()),
+            bool(len(labels) == band.sum()),
+        ),
+        (
+            "first mode shape",
+            "rotor-shaft torsion",
+            f"{first.dominant_body[0, 0]} {first.dominant_motion[0, 0]}",
+            first.dominant_body[0, 0] == "rotor" and first.dominant_motion[0, 0] == "torsion",
+        ),
+        (
+            "veering pairs in the load range (MAC tracking)",
+            ">= 1",
+            f"{len(veerings)} (crossings {len(events) - len(veerings)})",
+            len(veerings) >= 1,
+        ),
     ]
     return pd.DataFrame(rows, columns=["what", "target", "value", "met"])
 
@@ -120,19 +155,31 @@ def _write(frame_or_text: pd.DataFrame | str, path: Path) -> None:
     atomic_write(path, text)
 
 
-def sobol_first_torsional(model: DrivetrainModel, n: int = 256, seed: int = 0, torque_Nm: float | None = None) -> pd.DataFrame:
+def sobol_first_torsional(
+    model: DrivetrainModel, n: int = 256, seed: int = 0, torque_Nm: float | None = None
+) -> pd.DataFrame:
     """Sobol indices (SALib) of the first torsional frequency over the stiffness scales and,
     unless ``torque_Nm`` fixes it, the torque over the load range."""
     names = ["torque_Nm"] + list(VEERING_RANGES)
     t_bounds = list(model.torque_range) if torque_Nm is None else [torque_Nm, torque_Nm * (1 + 1e-9)]
-    problem = {"num_vars": len(names), "names": names, "bounds": [t_bounds] + [list(v) for v in VEERING_RANGES.values()]}
+    problem = {
+        "num_vars": len(names),
+        "names": names,
+        "bounds": [t_bounds] + [list(v) for v in VEERING_RANGES.values()],
+    }
     X = sobol_sample.sample(problem, n, calc_second_order=False, seed=seed)
-    y = np.concatenate([
-        modal_analysis(model, chunk[:, 0], damped=False, **{k: chunk[:, j + 1] for j, k in enumerate(VEERING_RANGES)}).frequency_Hz[:, 0]
-        for chunk in np.array_split(X, max(1, len(X) // 256))
-    ])
+    y = np.concatenate(
+        [
+            modal_analysis(
+                model, chunk[:, 0], damped=False, **{k: chunk[:, j + 1] for j, k in enumerate(VEERING_RANGES)}
+            ).frequency_Hz[:, 0]
+            for chunk in np.array_split(X, max(1, len(X) // 256))
+        ]
+    )
     S = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=seed)
-    frame = pd.DataFrame({"name": names, "S1": S["S1"], "S1_conf": S["S1_conf"], "ST": S["ST"], "ST_conf": S["ST_conf"]})
+    frame = pd.DataFrame(
+        {"name": names, "S1": S["S1"], "S1_conf": S["S1_conf"], "ST": S["ST"], "ST_conf": S["ST_conf"]}
+    )
     return frame if torque_Nm is None else frame.iloc[1:].reset_index(drop=True)
 
 
@@ -152,7 +199,15 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     grid = np.linspace(low, high, 99)
     res = modal_analysis(model, grid, damped=False)
     events = detect_events(grid, (2 * np.pi * res.frequency_Hz) ** 2, res.shapes)
-    _write(pd.DataFrame([{"kind": e.kind, "lower_mode": e.lower, "torque_Nm": e.parameter, "gap_rad2_per_s2": e.gap} for e in events]), out / "events.csv")
+    _write(
+        pd.DataFrame(
+            [
+                {"kind": e.kind, "lower_mode": e.lower, "torque_Nm": e.parameter, "gap_rad2_per_s2": e.gap}
+                for e in events
+            ]
+        ),
+        out / "events.csv",
+    )
     save(plot_frequency_vs_torque(res, events).figure, out / "frequency_vs_torque.png")
 
     target = VeeringTarget(pair=VEERING_PAIR, T0=20.0)
@@ -207,7 +262,10 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     print("\nveering surrogate on held-out sets: max torque error "
           f"{100 * summary['veering_torque_max_error_of_range']:.2f} % of the load range (goal 5 %), "
           f"max gap error {100 * summary['veering_gap_max_relative_error']:.2f} % (goal 10 %)")
-    print("tracked-frequency surrogate, max relative error:", {k: f"{100 * v:.2f} %" for k, v in summary["tracked_frequency_max_relative_error"].items()})
+    print(
+        "tracked-frequency surrogate, max relative error:",
+        {k: f"{100 * v:.2f} %" for k, v in summary["tracked_frequency_max_relative_error"].items()},
+    )
     print("Sobol indices of the first torsional frequency over the load range:")
     print(sobol.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     print(f"... at {low:g} N m:")

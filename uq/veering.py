@@ -34,7 +34,9 @@ VEERING_RANGES: dict[str, tuple[float, float]] = {
 COEFFICIENTS = ("A", "a1", "B", "b1", "c")
 
 
-def sample_parameters(n: int, ranges: dict[str, tuple[float, float]] = VEERING_RANGES, seed=None, method: str = "sobol") -> pd.DataFrame:
+def sample_parameters(
+    n: int, ranges: dict[str, tuple[float, float]] = VEERING_RANGES, seed=None, method: str = "sobol"
+) -> pd.DataFrame:
     """``n`` parameter sets in the box ``ranges`` (scrambled Sobol or Latin hypercube)."""
     if int(n) < 1:
         raise ValueError(f"n = {n}; give at least one parameter set")
@@ -50,7 +52,10 @@ def sample_parameters(n: int, ranges: dict[str, tuple[float, float]] = VEERING_R
 
 
 def _sweep(model, params: pd.DataFrame, torques: np.ndarray):
-    """Undamped modes for every parameter row at its own torques: torques (r, k) -> lam (r, k, m), shapes (r, k, dof, m)."""
+    """Undamped modes for every parameter row at its own torques.
+
+    torques (r, k) -> lam (r, k, m), shapes (r, k, dof, m).
+    """
     r, k = torques.shape
     scales = {name: np.repeat(params[name].to_numpy(float), k) for name in params.columns}
     res = modal_analysis(model, torques.ravel(), damped=False, **scales)
@@ -129,7 +134,11 @@ class VeeringTarget:
                 t = min(veerings, key=lambda e: e.gap).parameter
                 step = self.half_window * (grid[1] - grid[0])
                 lo[r], hi[r] = max(t - step, grid[0]), min(t + step, grid[-1])
-        out = pd.DataFrame(np.nan, index=params.index, columns=list(COEFFICIENTS) + ["fit_torque_Nm", "fit_gap", "torque_Nm", "gap", "gap_Hz"])
+        out = pd.DataFrame(
+            np.nan,
+            index=params.index,
+            columns=list(COEFFICIENTS) + ["fit_torque_Nm", "fit_gap", "torque_Nm", "gap", "gap_Hz"],
+        )
         found = np.flatnonzero(np.isfinite(lo))
         if found.size == 0:
             return out
@@ -171,7 +180,9 @@ def veering_dataset(model, params: pd.DataFrame, target: VeeringTarget, progress
     return pd.concat(blocks) if blocks else pd.DataFrame()
 
 
-def tracked_frequencies(model, params: pd.DataFrame, torque_grid: np.ndarray, n_modes: int = 6, progress: bool = True) -> pd.DataFrame:
+def tracked_frequencies(
+    model, params: pd.DataFrame, torque_grid: np.ndarray, n_modes: int = 6, progress: bool = True
+) -> pd.DataFrame:
     """Frequencies [Hz] of the first ``n_modes`` modes followed by MAC from the lowest torque.
 
     One row per (parameter set, torque): the parameter columns, ``torque_Nm`` and ``f{j}_Hz``
@@ -240,7 +251,9 @@ class VeeringSurrogate:
         coef = self.gp_.predict(params[self.names_])
         if isinstance(coef, tuple):
             coef = coef[0]
-        coef = pd.DataFrame(np.asarray(coef, float), columns=list(COEFFICIENTS), index=params.index)  # any index the GP returns
+        coef = pd.DataFrame(
+            np.asarray(coef, float), columns=list(COEFFICIENTS), index=params.index
+        )  # any index the GP returns
         torque = self.T0 + (coef["B"] - coef["A"]) / (coef["a1"] - coef["b1"])
         mean = coef["A"] + coef["a1"] * (torque - self.T0)
         c = coef["c"].abs()

@@ -63,7 +63,7 @@ class BeamSection:
         return np.pi / 4.0 * (self.d**2 - self.d_inner**2)
 
     @property
-    def I(self) -> float:
+    def I(self) -> float:  # noqa: E743 (the second moment of area, as in every beam text)
         """Second moment of area about a diameter [m^4]."""
         return np.pi / 64.0 * (self.d**4 - self.d_inner**4)
 
@@ -126,7 +126,11 @@ def _bending(L: np.ndarray, EI: np.ndarray, rhoA: np.ndarray, rhoI: np.ndarray, 
 
 
 def element_matrices(
-    L: np.ndarray, sections: list[BeamSection] | BeamSection, *, timoshenko: bool = False, rotary_inertia: bool | None = None
+    L: np.ndarray,
+    sections: list[BeamSection] | BeamSection,
+    *,
+    timoshenko: bool = False,
+    rotary_inertia: bool | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Local stiffness and consistent mass of beam elements along x.
 
@@ -155,7 +159,7 @@ def element_matrices(
         raise ValueError(f"sections has {len(sections)} entries for {n} elements; give one per element")
     rot = timoshenko if rotary_inertia is None else rotary_inertia
     prop = lambda f: np.array([f(s) for s in sections], dtype=float)  # noqa: E731
-    E, G, A, I, J, rho = (prop(lambda s, a=a: getattr(s, a)) for a in ("E", "G", "A", "I", "J", "rho"))
+    E, G, A, I, J, rho = (prop(lambda s, a=a: getattr(s, a)) for a in ("E", "G", "A", "I", "J", "rho"))  # noqa: E741
     kappa = prop(lambda s: s.kappa)
     phi = 12 * E * I / (kappa * G * A * L**2) if timoshenko else np.zeros(n)
     kb, mb = _bending(L, E * I, rho * A, rho * I if rot else np.zeros(n), phi)
@@ -168,7 +172,10 @@ def element_matrices(
         K[idx] = stiff[:, None, None] * bar
         M[idx] = mass[:, None, None] * lumped
     # x-y plane: (uy, rz); x-z plane: (uz, -ry)
-    for dofs, sign in (([1, 5, 7, 11], np.array([1.0, 1.0, 1.0, 1.0])), ([2, 4, 8, 10], np.array([1.0, -1.0, 1.0, -1.0]))):
+    for dofs, sign in (
+        ([1, 5, 7, 11], np.array([1.0, 1.0, 1.0, 1.0])),
+        ([2, 4, 8, 10], np.array([1.0, -1.0, 1.0, -1.0])),
+    ):
         S = np.outer(sign, sign)
         idx = np.ix_(range(n), dofs, dofs)
         K[idx] = kb * S

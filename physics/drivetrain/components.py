@@ -5,7 +5,8 @@
   Hertz contacts of one ball in series); with the contact angle held at +-alpha (rigid-angle model of
   Jones / Harris) contact j deflects by delta_j = delta_0 + g_j . u for an inner-ring
   displacement u = (ux, uy, uz), carries Q_j = K_n max(delta_j, 0)^1.5, and the static load
-  F = sum_j Q_j g_j is solved for u by Newton's method (vectorised over any batch). The tangent stiffness is the sum of the
+  F = sum_j Q_j g_j is solved for u by Newton's method (vectorised over any batch). The tangent
+  stiffness is the sum of the
   ball springs 1.5 K_n delta_j^0.5 along g_j, extended by the tilt arms (5 DOF, no torsion).
 * :func:`mesh_stiffness_per_width`: the tooth-pair stiffness per face width along the line of
   action, stiffening with the tooth load per face width and saturating: ISO 6336-1's low-load

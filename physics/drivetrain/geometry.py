@@ -60,7 +60,9 @@ class GearGeometry:
         c_inter = c_rotor + np.array([r[0] + r[1], 0.0])
         angle = np.deg2rad(gears["stage2_angle_deg"])
         c_out = c_inter + (r[2] + r[3]) * np.array([np.cos(angle), np.sin(angle)])
-        return cls(read_only(z), read_only(r), read_only(r * np.cos(alpha)), alpha, read_only([c_rotor, c_inter, c_out]))
+        return cls(
+            read_only(z), read_only(r), read_only(r * np.cos(alpha)), alpha, read_only([c_rotor, c_inter, c_out])
+        )
 
     @property
     def ratios(self) -> tuple[float, float]:

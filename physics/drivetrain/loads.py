@@ -68,7 +68,9 @@ def valid_torque_range(config: Mapping[str, Any]) -> tuple[float, float]:
     return max(fw.load[0], ch.load[0] * R), min(fw.load[-1], ch.load[-1] * R)
 
 
-def resolve_scales(defaults: Mapping[str, float], given: Mapping[str, Any], shape: tuple[int, ...]) -> dict[str, np.ndarray]:
+def resolve_scales(
+    defaults: Mapping[str, float], given: Mapping[str, Any], shape: tuple[int, ...]
+) -> dict[str, np.ndarray]:
     """Each of :data:`SCALES` as an array of ``shape``: ``given`` where named, else the model's value.
 
     An unknown name is an error (a misspelt scale would otherwise be ignored); so is a scale <= 0.

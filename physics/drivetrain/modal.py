@@ -124,7 +124,9 @@ def state_space_modes(K: np.ndarray, C: np.ndarray, M: np.ndarray) -> tuple[np.n
     order = np.argsort(np.abs(s), axis=-1)
     s = np.take_along_axis(s, order, -1)[..., :n_dof]
     if np.any(~np.isfinite(s)):
-        raise ValueError("a mode is overdamped (real state-space eigenvalue); damping ratios above 1 are outside this model")
+        raise ValueError(
+            "a mode is overdamped (real state-space eigenvalue); damping ratios above 1 are outside this model"
+        )
     w = np.abs(s)
     return w, -s.real / w
 
@@ -209,7 +211,10 @@ def effective_stiffness(K: np.ndarray, M: np.ndarray, flexible: np.ndarray, omeg
 
 
 def mac(phi_a: np.ndarray, phi_b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion |a_i^H b_j|^2 / ((a_i^H a_i)(b_j^H b_j)), (..., dof, m) x (..., dof, k) -> (..., m, k)."""
+    """Modal assurance criterion |a_i^H b_j|^2 / ((a_i^H a_i)(b_j^H b_j)).
+
+    Shapes (..., dof, m) and (..., dof, k) give (..., m, k).
+    """
     cross = np.abs(np.einsum("...im,...ik->...mk", np.conj(phi_a), phi_b)) ** 2
     na = np.einsum("...im,...im->...m", np.conj(phi_a), phi_a).real
     nb = np.einsum("...ik,...ik->...k", np.conj(phi_b), phi_b).real

@@ -15,7 +15,6 @@ next to this module; docs/drivetrain-model.md has the topology and the targets i
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
@@ -23,6 +22,7 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
+import tomllib
 
 from physics.drivetrain import loads, torsion
 from physics.drivetrain.components import BallBearing
@@ -190,7 +190,10 @@ class DrivetrainModel:
 
     @property
     def total_inertia(self) -> float:
-        """J_total at the rotor [kg m^2], [E-bike drive units, Eq. 20] (:func:`physics.drivetrain.torsion.total_inertia`)."""
+        """J_total at the rotor [kg m^2], [E-bike drive units, Eq. 20].
+
+        See :func:`physics.drivetrain.torsion.total_inertia` for the bodies it holds.
+        """
         return torsion.total_inertia(self.layout, self.ratios)
 
     def output_torsional_stiffness(self, torque_Nm, **scales) -> np.ndarray:
@@ -201,7 +204,9 @@ class DrivetrainModel:
     def torsional_relations(self, torque_Nm, **scales) -> TorsionalRelations:
         """[E-bike drive units, Eqs. 18-24] at the output torques: i_total, J_total, J_out, k_out, k_in
         and the one-mass frequency sqrt(k_in / J_total) / 2 pi."""
-        return torsion.torsional_relations(self.layout, self.ratios, self.output_torsional_stiffness(torque_Nm, **scales))
+        return torsion.torsional_relations(
+            self.layout, self.ratios, self.output_torsional_stiffness(torque_Nm, **scales)
+        )
 
     # ---------------------------------------------------------------- modes
     def modal(self, torque_Nm=None, *, damped: bool = True, **scales) -> ModalResult:

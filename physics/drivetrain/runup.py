@@ -57,7 +57,9 @@ class Ramp:
     duration_s: float | None = None
 
     def __post_init__(self) -> None:
-        require_finite(n_start_rpm=self.n_start_rpm, n_end_rpm=self.n_end_rpm, t_start_s=self.t_start_s, t_end_s=self.t_end_s)
+        require_finite(
+            n_start_rpm=self.n_start_rpm, n_end_rpm=self.n_end_rpm, t_start_s=self.t_start_s, t_end_s=self.t_end_s
+        )
         require_in_range("n_start_rpm", self.n_start_rpm, 0.0, np.inf, unit="1/min")
         require_in_range("n_end_rpm", self.n_end_rpm, 0.0, np.inf, unit="1/min")
         require_in_range("t_start_s", self.t_start_s, 0.0, np.inf, unit="s")
@@ -91,7 +93,11 @@ class Ramp:
         before = np.minimum(t, self.t_start_s)
         ramp = np.clip(t, self.t_start_s, self.t_end_s) - self.t_start_s
         after = np.maximum(t - self.t_end_s, 0.0)
-        return w0 * (before + ramp + after) + 0.5 * self.alpha * ramp**2 + self.alpha * (self.t_end_s - self.t_start_s) * after
+        return (
+            w0 * (before + ramp + after)
+            + 0.5 * self.alpha * ramp**2
+            + self.alpha * (self.t_end_s - self.t_start_s) * after
+        )
 
 
 def output_torque_eq26(alpha: float, J_total: float, T_in: float, i1: float, i2: float) -> float:
@@ -132,7 +138,9 @@ class Excitation:
         require_positive("motor_orders", orders)
         require_in_range("motor_ripple_Nm", ripple, 0.0, np.inf, unit="N m")
         if ripple.size not in (1, orders.size):
-            raise ValueError(f"motor_ripple_Nm needs 1 or {orders.size} values (one per motor order); got {ripple.size}")
+            raise ValueError(
+                f"motor_ripple_Nm needs 1 or {orders.size} values (one per motor order); got {ripple.size}"
+            )
         require_in_range("transmission_error_m", self.transmission_error_m, 0.0, 1e-3, unit="m")
         require_in_range("noise_Nm", self.noise_Nm, 0.0, np.inf, unit="N m")
         if int(self.mesh_harmonics) != self.mesh_harmonics or self.mesh_harmonics < 0:
@@ -143,7 +151,9 @@ class Excitation:
         ripple = np.broadcast_to(np.asarray(self.motor_ripple_Nm, float), (len(self.motor_orders),))
         rows = [("motor", float(k), float(a)) for k, a in zip(self.motor_orders, ripple)]
         for name, base in mesh_orders.items():
-            rows += [(name, h * float(base), self.transmission_error_m / h) for h in range(1, int(self.mesh_harmonics) + 1)]
+            rows += [
+                (name, h * float(base), self.transmission_error_m / h) for h in range(1, int(self.mesh_harmonics) + 1)
+            ]
         return pd.DataFrame(rows, columns=["source", "order", "amplitude"])
 
 
@@ -187,7 +197,9 @@ class LinearDrive:
     def __post_init__(self) -> None:
         n = self.M.shape[0]
         if self.B.shape != (n, len(self.input_names)):
-            raise ValueError(f"B must be ({n}, {len(self.input_names)}) for inputs {self.input_names}; got {self.B.shape}")
+            raise ValueError(
+                f"B must be ({n}, {len(self.input_names)}) for inputs {self.input_names}; got {self.B.shape}"
+            )
         if self.observe.shape[0] != len(self.output_names) or len(self.output_from) != len(self.output_names):
             raise ValueError("observe, output_names and output_from must have one row/entry per output")
         bad = set(self.output_from) - {"q", "a"}
@@ -217,7 +229,9 @@ def drivetrain_drive(model, torque_Nm: float) -> LinearDrive:
         B[:, 1 + s] = k[index] * G[index]
     rows, names, source = [], [], []
     for shaft in SHAFTS:
-        d = model.bearing(shaft).directions()[:, :3]  # (2 Z, 3): axial, y, z components of each ball's contact direction
+        d = model.bearing(shaft).directions()[
+            :, :3
+        ]  # (2 Z, 3): axial, y, z components of each ball's contact direction
         for node in model.config["shafts"][shaft]["bearings"]:
             sel = springs.columns(f"bearing:{shaft}:{node}")
             F = (d * k[sel, None]).T @ G[sel]  # (3, dof): resultant ball force on the outer ring
@@ -244,7 +258,9 @@ def drivetrain_drive(model, torque_Nm: float) -> LinearDrive:
     )
 
 
-def drivetrain_schedule(model, torques_Nm: np.ndarray, times_s: np.ndarray) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:
+def drivetrain_schedule(
+    model, torques_Nm: np.ndarray, times_s: np.ndarray
+) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:
     """``schedule(t) -> (K, C)`` of the drivetrain along a torque history, linear between table points.
 
     torques_Nm, times_s : arrays (n,) with increasing times [s]; K and C are assembled once at

@@ -26,7 +26,6 @@ from scipy.special import fresnel
 
 from physics.numerics.checks import require_finite, require_in_range, require_positive
 
-
 SLOW_SWEEP_KAPPA = 20.0
 
 
@@ -40,7 +39,8 @@ def _signal(x, name="signal") -> np.ndarray:
 
 @dataclass(frozen=True)
 class Campbell:
-    """Spectrogram of a run-up: power (n_f, n_t) [unit^2] at frequency_Hz (n_f,) and segment centres time_s, speed_rpm (n_t,)."""
+    """Spectrogram of a run-up: power (n_f, n_t) [unit^2] at frequency_Hz (n_f,) and at the segment
+    centres time_s, speed_rpm (n_t,)."""
 
     frequency_Hz: np.ndarray
     time_s: np.ndarray
@@ -55,7 +55,9 @@ class Campbell:
     def to_frame(self) -> pd.DataFrame:
         f, t = np.meshgrid(self.frequency_Hz, self.time_s, indexing="ij")
         s = np.broadcast_to(self.speed_rpm, f.shape)
-        return pd.DataFrame({"time_s": t.ravel(), "speed_rpm": s.ravel(), "frequency_Hz": f.ravel(), "power": self.power.ravel()})
+        return pd.DataFrame(
+            {"time_s": t.ravel(), "speed_rpm": s.ravel(), "frequency_Hz": f.ravel(), "power": self.power.ravel()}
+        )
 
 
 def campbell(x, fs_Hz: float, speed_rpm, resolution_Hz: float = 25.0, overlap: float = 0.75) -> Campbell:
@@ -77,7 +79,9 @@ def campbell(x, fs_Hz: float, speed_rpm, resolution_Hz: float = 25.0, overlap: f
     require_in_range("resolution_Hz", resolution_Hz, fs_Hz / x.size, fs_Hz / 2, unit="Hz (fs / n .. fs / 2)")
     require_in_range("overlap", overlap, 0.0, 1.0, high_open=True)
     nper = int(round(fs_Hz / resolution_Hz))
-    f, t, S = ss.spectrogram(x, fs_Hz, window="hann", nperseg=nper, noverlap=int(overlap * nper), scaling="spectrum", mode="psd")
+    f, t, S = ss.spectrogram(
+        x, fs_Hz, window="hann", nperseg=nper, noverlap=int(overlap * nper), scaling="spectrum", mode="psd"
+    )
     speed = np.interp(t, np.arange(x.size) / fs_Hz, np.asarray(speed_rpm, float))
     return Campbell(f, t, speed, S, fs_Hz / nper)
 
@@ -105,12 +109,21 @@ def spectrum(x, fs_Hz: float, resolution_Hz: float = 25.0, beta: float = 20.0) -
     w = ss.get_window(("kaiser", beta), 4096)
     enbw = w.size * np.sum(w**2) / np.sum(w) ** 2
     nper = int(round(enbw * fs_Hz / resolution_Hz))
-    require_in_range("resolution_Hz", resolution_Hz, enbw * fs_Hz / x.size, fs_Hz / 2, unit="Hz (from the signal length .. fs / 2)")
+    require_in_range(
+        "resolution_Hz", resolution_Hz, enbw * fs_Hz / x.size, fs_Hz / 2, unit="Hz (from the signal length .. fs / 2)"
+    )
     f, P = ss.welch(x, fs_Hz, window=("kaiser", beta), nperseg=nper, scaling="spectrum")
     return Spectrum(f, np.sqrt(P), fs_Hz / nper)
 
 
-def order_spectrum(x, fs_Hz: float, angle_rad, order_resolution: float = 0.005, max_order: float = 50.0, min_speed_rpm: float | None = None) -> Spectrum:
+def order_spectrum(
+    x,
+    fs_Hz: float,
+    angle_rad,
+    order_resolution: float = 0.005,
+    max_order: float = 50.0,
+    min_speed_rpm: float | None = None,
+) -> Spectrum:
     """Averaged order spectrum (rotor = order 1) as RMS amplitude.
 
     Parameters
@@ -142,7 +155,10 @@ def order_spectrum(x, fs_Hz: float, angle_rad, order_resolution: float = 0.005, 
     factor = int(np.ceil(fs_Hz / (n_min / 60) / per_rev))
     revs = (phi[-1] - phi[0]) / (2 * np.pi)
     if revs < 1 / order_resolution:
-        raise ValueError(f"order_resolution {order_resolution} needs {1 / order_resolution:.0f} revolutions; the signal has {revs:.1f} above {n_min:.0f} 1/min")
+        raise ValueError(
+            f"order_resolution {order_resolution} needs {1 / order_resolution:.0f} revolutions; "
+            f"the signal has {revs:.1f} above {n_min:.0f} 1/min"
+        )
     grid = phi[0] + np.arange(int(revs * per_rev * factor)) * 2 * np.pi / (per_rev * factor)
     fine = make_interp_spline(phi, x, k=3)(grid)
     y = ss.resample_poly(fine, 1, factor) if factor > 1 else fine
@@ -188,7 +204,13 @@ def minmax_normalise(a) -> np.ndarray:
     return (a - a.min()) / span
 
 
-def predicted_crossings(mode_frequency_Hz, orders, speed_range_rpm: tuple[float, float], damping_ratio=None, alpha_rad_s2: float | None = None) -> pd.DataFrame:
+def predicted_crossings(
+    mode_frequency_Hz,
+    orders,
+    speed_range_rpm: tuple[float, float],
+    damping_ratio=None,
+    alpha_rad_s2: float | None = None,
+) -> pd.DataFrame:
     """Crossings of order lines with modes, f_mode = order n / 60, inside the speed range.
 
     Parameters
@@ -257,7 +279,9 @@ def sweep_shift(kappa) -> np.ndarray:
         return np.concatenate([d.real, d.imag])
 
     grid = np.linspace(-3.0, 6.0, 9001)
-    sol = solve_ivp(rhs, (s0, grid[-1]), np.concatenate([B0.real, B0.imag]), t_eval=grid, method="DOP853", rtol=1e-9, atol=1e-12)
+    sol = solve_ivp(
+        rhs, (s0, grid[-1]), np.concatenate([B0.real, B0.imag]), t_eval=grid, method="DOP853", rtol=1e-9, atol=1e-12
+    )
     amp = np.hypot(sol.y[: kap.size], sol.y[kap.size :])  # (k, grid)
     j = np.clip(np.argmax(amp, axis=1), 1, grid.size - 2)
     a0, a1, a2 = (np.take_along_axis(amp, (j + d)[:, None], 1)[:, 0] for d in (-1, 0, 1))
@@ -285,7 +309,9 @@ def order_track(x, fs_Hz: float, angle_rad, order: float, bandwidth_Hz: float) -
     return 2 * np.abs(ss.sosfiltfilt(sos, z.real) + 1j * ss.sosfiltfilt(sos, z.imag))
 
 
-def measured_crossings(x, fs_Hz: float, angle_rad, speed_rpm, crossings: pd.DataFrame, all_orders, window: float = 0.05) -> pd.DataFrame:
+def measured_crossings(
+    x, fs_Hz: float, angle_rad, speed_rpm, crossings: pd.DataFrame, all_orders, window: float = 0.05
+) -> pd.DataFrame:
     """Speed of the order-amplitude maximum near each predicted crossing, and whether it is resolved.
 
     For each row (order, speed_rpm) the order is tracked (:func:`order_track`) with a bandwidth wide
@@ -295,7 +321,8 @@ def measured_crossings(x, fs_Hz: float, angle_rad, speed_rpm, crossings: pd.Data
     (peak_rpm from :func:`predicted_crossings` with damping, else speed_rpm).
 
     Adds columns measured_rpm, peak (amplitude), deviation (relative to peak_rpm if given, else
-    speed_rpm), quasi_static_deviation (relative to speed_rpm) and resolved: the order is separable (b <= 0.9 g), no other crossing of the same order
+    speed_rpm), quasi_static_deviation (relative to speed_rpm) and resolved: the order is separable
+    (b <= 0.9 g), no other crossing of the same order
     lies within +- window, and the maximum is interior and at least twice the track's level at the
     low-speed end of the window (otherwise the mode is not excited or not seen by this signal; the
     high-speed end may still ring).
@@ -322,7 +349,11 @@ def measured_crossings(x, fs_Hz: float, angle_rad, speed_rpm, crossings: pd.Data
             raise ValueError(f"the run-up does not cover {low:.0f} to {high:.0f} 1/min")
         amp = order_track(x, fs_Hz, angle_rad, c.order, bw)[sel]
         j = int(np.argmax(amp))
-        same = (order == c.order) & (crossings["speed_rpm"].to_numpy() * (1 - window) <= high) & (target * (1 + window) >= low)
+        same = (
+            (order == c.order)
+            & (crossings["speed_rpm"].to_numpy() * (1 - window) <= high)
+            & (target * (1 + window) >= low)
+        )
         interior = 0 < j < sel.size - 1 and amp[j] >= 2 * amp[0] and amp[j] >= 1.1 * amp[-1]
         rows.append((speed[sel[j]], amp[j], bool(need <= 0.9 * gap and same.sum() == 1 and interior)))
     out = crossings.copy()

@@ -198,10 +198,10 @@ def build_springs(config: Mapping[str, Any], layout: Layout, gears: GearGeometry
         arm_a, arm_b = gears.r_base[ga], gears.r_base[gb]
         add([(layout.dofs(sa, na), np.r_[n_vec, arm_a, 0, 0]), (layout.dofs(sb, nb), np.r_[-n_vec, arm_b, 0, 0])],
             f"mesh:{stage}")
-    O, C = layout.dofs("output", 1), layout.dofs("chainring")
+    seat, C = layout.dofs("output", 1), layout.dofs("chainring")
     for dof, name in SEAT_SPRINGS:
         e = np.eye(6)[dof]
-        add([(O, e), (C, -e)], name)
+        add([(seat, e), (C, -e)], name)
     R = config["chainring"]["radius"]
     add([(C, np.r_[0.0, 0.0, -1.0, -R, 0.0, 0.0])], "chain")  # [t, r x t]: leaves at r = (0, R, 0) along t = -z
     for dof in range(6):

@@ -50,7 +50,9 @@ class GeneralizedAlpha:
     def __post_init__(self) -> None:
         require_finite(alpha_m=self.alpha_m, alpha_f=self.alpha_f)
         require_in_range("alpha_f", self.alpha_f, 0.0, 0.5)
-        require_in_range("alpha_m", self.alpha_m, -1.0, self.alpha_f, unit="(unconditional stability: alpha_m <= alpha_f)")
+        require_in_range(
+            "alpha_m", self.alpha_m, -1.0, self.alpha_f, unit="(unconditional stability: alpha_m <= alpha_f)"
+        )
 
     @classmethod
     def chung_hulbert(cls, rho_inf: float = 0.8) -> "GeneralizedAlpha":
@@ -218,7 +220,9 @@ def integrate(
         P q, P v, P a at the n_out output times.
     """
     with threadpool_limits(limits=1, user_api="blas"):  # small products: threads cost more than they give
-        return _integrate(M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0, schedule, update_every, progress)
+        return _integrate(
+            M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0, schedule, update_every, progress
+        )
 
 
 def _integrate(M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0, schedule, update_every, progress):
@@ -282,9 +286,9 @@ def _one_step(lu, R, M, h, scheme):
     af, g, b = scheme.alpha_f, scheme.gamma, scheme.beta
     Sa = -sla.lu_solve(lu, R)  # d a_{n+1} / d x_n, (n, 3n)
     Sf = sla.lu_solve(lu, np.eye(n))
-    I, Z = np.eye(n), np.zeros((n, n))
-    base = np.block([[I, h * I, h**2 * (0.5 - b) * I], [Z, I, h * (1 - g) * I], [Z, Z, Z]])
-    into = np.vstack([h**2 * b * I, h * g * I, I])  # how a_{n+1} enters q, v, a
+    eye, Z = np.eye(n), np.zeros((n, n))
+    base = np.block([[eye, h * eye, h**2 * (0.5 - b) * eye], [Z, eye, h * (1 - g) * eye], [Z, Z, Z]])
+    into = np.vstack([h**2 * b * eye, h * g * eye, eye])  # how a_{n+1} enters q, v, a
     A = base + into @ Sa
     return A, into @ (af * Sf), into @ ((1 - af) * Sf)
 

@@ -21,7 +21,9 @@ def register(commands, studies) -> None:
     p.add_argument("-o", "--output", help="also write the full table to this CSV file")
     p.add_argument("--csv", dest="output", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     p.set_defaults(func=_modal)
-    s = studies.add_parser("veering", help="load-dependent modes, veering surrogates, Sobol of the first torsional mode")
+    s = studies.add_parser(
+        "veering", help="load-dependent modes, veering surrogates, Sobol of the first torsional mode"
+    )
     s.add_argument("-o", "--output", required=True, help="output folder")
     s.add_argument("--n-train", type=int, default=64,
                    help="training parameter sets (default 64; a power of 2 for Sobol balance)")

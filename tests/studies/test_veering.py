@@ -42,6 +42,12 @@ def test_full_study(tmp_path):
     assert summary["targets_met"]
     assert summary["veering_torque_max_error_of_range"] < 0.05
     assert summary["veering_gap_max_relative_error"] < 0.10
-    for name in ("targets.csv", "frequency_vs_torque.png", "veering_validation.csv", "summary.json", "sobol_first_torsional.csv"):
+    for name in (
+        "targets.csv",
+        "frequency_vs_torque.png",
+        "veering_validation.csv",
+        "summary.json",
+        "sobol_first_torsional.csv",
+    ):
         assert (tmp_path / name).exists()
     assert json.loads((tmp_path / "summary.json").read_text())["veerings_found"] >= 1

@@ -29,9 +29,9 @@ from scipy import stats
 from scipy.optimize import least_squares, linear_sum_assignment
 
 from physics.drivetrain import effect_modes
-from physics.effects.drivetrain import DRIVETRAIN_REGISTRY, catalogue, get
 from physics.drivetrain.modal import mac, track_modes
 from physics.drivetrain.model import DrivetrainModel
+from physics.effects.drivetrain import DRIVETRAIN_REGISTRY, catalogue, get
 from uq.diagnosis.measurements import MeasurementError
 from uq.diagnosis.screening import identifiability, null_threshold
 

@@ -5,7 +5,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import Akima1DInterpolator
 
-from physics.support.bearing import combined_load_constant, hertz_contact
 from physics.drivetrain.components import (
     BallBearing,
     Bushing,
@@ -13,6 +12,7 @@ from physics.drivetrain.components import (
     contact_tangent_stiffness,
     mesh_stiffness_per_width,
 )
+from physics.support.bearing import combined_load_constant, hertz_contact
 
 B = BallBearing()
 

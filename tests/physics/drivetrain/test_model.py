@@ -59,7 +59,9 @@ def test_first_mode_damping_and_damped_frequency():
     res = MODEL.modal(torque_Nm=LOW)
     zeta = res.damping_ratio[0, 0]
     assert 0.001 < zeta < 0.004  # seed: 0.2 %
-    np.testing.assert_allclose(res.damped_frequency_Hz, res.frequency_Hz * np.sqrt(1 - res.damping_ratio**2), rtol=1e-12)
+    np.testing.assert_allclose(
+        res.damped_frequency_Hz, res.frequency_Hz * np.sqrt(1 - res.damping_ratio**2), rtol=1e-12
+    )
     approx = MODEL.modal(torque_Nm=LOW, damped=False).damping_ratio
     np.testing.assert_allclose(res.damping_ratio[0, :5], approx[0, :5], rtol=0.05)  # light damping: projection ~ exact
 
@@ -71,7 +73,9 @@ def test_static_bearing_loads_balance_the_applied_forces():
     i1, _ = MODEL.ratios
     r_b = MODEL.gear_geometry.r_base
     np.testing.assert_allclose(F[:, 1] * r_b[3], T, rtol=1e-12)  # output gear torque = output torque
-    np.testing.assert_allclose(F[:, 0] * r_b[1], F[:, 1] * r_b[2], rtol=1e-12)  # intermediate shaft: z2 torque = z3 torque
+    np.testing.assert_allclose(
+        F[:, 0] * r_b[1], F[:, 1] * r_b[2], rtol=1e-12
+    )  # intermediate shaft: z2 torque = z3 torque
     for shaft in SHAFTS:
         assert loads.bearing_load_N[shaft].shape == (2, 2, 2)
     total = loads.bearing_load_N["rotor"].sum(axis=1)
@@ -80,7 +84,9 @@ def test_static_bearing_loads_balance_the_applied_forces():
 
 def test_batch_equals_single_points():
     single = np.array([MODEL.modal(torque_Nm=t, damped=False).frequency_Hz[0] for t in GRID[[0, 7, 24]]])
-    np.testing.assert_allclose(RES.frequency_Hz[[0, 7, 24]], single, rtol=1e-7)  # bearing Newton stops at 1e-10 of the load
+    np.testing.assert_allclose(
+        RES.frequency_Hz[[0, 7, 24]], single, rtol=1e-7
+    )  # bearing Newton stops at 1e-10 of the load
     frame = MODEL.modal(torque_Nm=5.0, damped=False).to_frame()
     assert len(frame) == MODEL.n_dof and {"frequency_Hz", "damping_ratio", "label"} <= set(frame.columns)
 
@@ -98,7 +104,10 @@ def test_torque_outside_the_curves_is_rejected(torque):
 
 
 @settings(max_examples=10, deadline=None)
-@given(st.floats(max_value=0.0, allow_nan=False), st.sampled_from(["bearing_scale", "mesh_scale", "freewheel_scale", "chain_scale", "housing_scale"]))
+@given(
+    st.floats(max_value=0.0, allow_nan=False),
+    st.sampled_from(["bearing_scale", "mesh_scale", "freewheel_scale", "chain_scale", "housing_scale"]),
+)
 def test_negative_stiffness_is_rejected(bad, name):
     with pytest.raises(ValueError, match=name):
         MODEL.with_(**{name: bad})

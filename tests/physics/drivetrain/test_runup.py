@@ -1,9 +1,11 @@
-"""Run-up: seed Eqs. 20, 25, 26, excitation orders, steady-state peaks at the modes, crossings (chain and drivetrain)."""
+"""Run-up: Eqs. 20, 25, 26, excitation orders, steady-state peaks at the modes, crossings (chain and drivetrain)."""
+
 import numpy as np
 import pandas as pd
 import pytest
 import scipy.linalg
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from physics.drivetrain import DrivetrainModel
 from physics.drivetrain.runup import (
@@ -149,7 +151,9 @@ def test_drivetrain_steady_state_peaks_at_modes():
     torque = 80.0
     modes = MODEL.modal(torque_Nm=torque)
     f, zeta = modes.frequency_Hz[0], modes.damping_ratio[0]
-    matched = steady_peaks_match_modes(drivetrain_drive(MODEL, torque), f, zeta, modes.shapes[0], 20_000.0, 4.0, 0.05, 5000.0, skip_s=0.5)
+    matched = steady_peaks_match_modes(
+        drivetrain_drive(MODEL, torque), f, zeta, modes.shapes[0], 20_000.0, 4.0, 0.05, 5000.0, skip_s=0.5
+    )
     assert len(matched) >= 8  # modes below 5 kHz that dominate some bearing force or sensor
     deviation = np.array([abs(peak - fk) for fk, peak, _, _ in matched])
     # the acceptance: within one frequency bin of the 25 Hz-resolution spectrum for every mode
@@ -197,7 +201,9 @@ def test_schedule_matches_constant_load():
     drive = drivetrain_drive(MODEL, 20.0)
     ramp = Ramp(0.0, 3000.0, 0.0, 2.0, duration_s=0.05)
     a = simulate_runup(drive, ramp, fs_Hz=10_000.0, substeps=4)
-    b = simulate_runup(drive, ramp, fs_Hz=10_000.0, substeps=4, schedule=drivetrain_schedule(MODEL, [20.0, 20.0], [0.0, 1.0]))
+    b = simulate_runup(
+        drive, ramp, fs_Hz=10_000.0, substeps=4, schedule=drivetrain_schedule(MODEL, [20.0, 20.0], [0.0, 1.0])
+    )
     assert np.abs(a.signals - b.signals).max() <= 1e-8 * np.abs(a.signals).max()
 
 
@@ -219,9 +225,20 @@ def test_bad_excitation_and_drive_rejected():
         Excitation(noise_Nm=-1.0)
     drive, _ = chain_drive()
     with pytest.raises(ValueError, match="B must be"):
-        LinearDrive(drive.M, drive.C, drive.K, drive.B[:, :1], drive.input_names, drive.observe, drive.output_names, drive.output_from)
+        LinearDrive(
+            drive.M,
+            drive.C,
+            drive.K,
+            drive.B[:, :1],
+            drive.input_names,
+            drive.observe,
+            drive.output_names,
+            drive.output_from,
+        )
     with pytest.raises(ValueError, match="'q' or 'a'"):
-        LinearDrive(drive.M, drive.C, drive.K, drive.B, drive.input_names, drive.observe, drive.output_names, ("a", "v"))
+        LinearDrive(
+            drive.M, drive.C, drive.K, drive.B, drive.input_names, drive.observe, drive.output_names, ("a", "v")
+        )
     with pytest.raises(ValueError, match="torque_Nm"):
         drivetrain_drive(MODEL, 500.0)  # outside the model's load range
 

@@ -1,11 +1,13 @@
-"""physics.drivetrain.signals: Campbell diagram, order and steady-state spectra, crossings (closed-form signals and a swept chain)."""
+"""physics.drivetrain.signals: Campbell diagram, order and steady-state spectra, crossings
+(closed-form signals and a swept chain)."""
+
 import numpy as np
 import pytest
 import scipy.signal as ss
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from physics.drivetrain.runup import Excitation, Ramp, simulate_runup
-from tests.synthetic_drive import chain_drive
 from physics.drivetrain.signals import (
     campbell,
     measured_crossings,
@@ -18,6 +20,7 @@ from physics.drivetrain.signals import (
     sweep_shift,
     sweep_shift_undamped,
 )
+from tests.synthetic_drive import chain_drive
 
 FS = 10_000.0
 
@@ -106,7 +109,13 @@ def test_order_track_amplitude():
 def swept_chain():
     drive, f = chain_drive()
     ramp = Ramp(0.0, 6000.0, 0.0, 4.0)
-    run = simulate_runup(drive, ramp, Excitation(motor_orders=(1.0, 2.0, 6.0), motor_ripple_Nm=(1.0,), transmission_error_m=1e-6, mesh_harmonics=1), fs_Hz=FS, substeps=8)
+    run = simulate_runup(
+        drive,
+        ramp,
+        Excitation(motor_orders=(1.0, 2.0, 6.0), motor_ripple_Nm=(1.0,), transmission_error_m=1e-6, mesh_harmonics=1),
+        fs_Hz=FS,
+        substeps=8,
+    )
     return drive, f, ramp, run
 
 

@@ -1,7 +1,8 @@
 """Generalised-alpha integrator: order of accuracy, algorithmic damping, equivalences, bad input."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from physics.numerics.generalized_alpha import GeneralizedAlpha, _one_step, _step_matrices, integrate
 
@@ -29,7 +30,16 @@ def test_second_order_convergence(name):
     steps = np.array([100, 200, 400, 800])
     errors = []
     for n in steps:
-        r = integrate(np.eye(1), [[2 * zeta * w]], [[w * w]], [[1.0]], lambda t: F * np.cos(Om * t)[:, None], 1.0 / n, n + 1, scheme=SCHEMES[name])
+        r = integrate(
+            np.eye(1),
+            [[2 * zeta * w]],
+            [[w * w]],
+            [[1.0]],
+            lambda t: F * np.cos(Om * t)[:, None],
+            1.0 / n,
+            n + 1,
+            scheme=SCHEMES[name],
+        )
         errors.append(np.max(np.abs(r.q[:, 0] - sdof_exact(r.t, w, zeta, Om, F))))
     slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]
     assert abs(slope - 2.0) < 0.1  # the acceptance: second order within 0.1
@@ -40,7 +50,9 @@ def free_decay(scheme, omega_h, cycles=40, steps_per_output=1):
     w = 1.0
     h = omega_h / w
     n = int(cycles * 2 * np.pi / omega_h) + 1
-    r = integrate(np.eye(1), [[0.0]], [[w * w]], np.zeros((1, 1)), lambda t: np.zeros((t.size, 1)), h, n, scheme=scheme, q0=[1.0])
+    r = integrate(
+        np.eye(1), [[0.0]], [[w * w]], np.zeros((1, 1)), lambda t: np.zeros((t.size, 1)), h, n, scheme=scheme, q0=[1.0]
+    )
     q = r.q[:, 0]
     # energy-like amplitude from q and v: exact for a harmonic of frequency w_bar ~ w, fit its log decay
     amp = np.hypot(q, r.v[:, 0] / w)
@@ -67,7 +79,12 @@ def test_algorithmic_damping_and_period_match_the_scheme(name, omega_h):
 
 @pytest.mark.parametrize(
     "scheme, rho",
-    [(GeneralizedAlpha.chung_hulbert(0.8), 0.8), (GeneralizedAlpha.chung_hulbert(0.3), 0.3), (GeneralizedAlpha.hht(0.1), 0.9 / 1.1), (GeneralizedAlpha.hht(0.3), 0.7 / 1.3)],
+    [
+        (GeneralizedAlpha.chung_hulbert(0.8), 0.8),
+        (GeneralizedAlpha.chung_hulbert(0.3), 0.3),
+        (GeneralizedAlpha.hht(0.1), 0.9 / 1.1),
+        (GeneralizedAlpha.hht(0.3), 0.7 / 1.3),
+    ],
 )
 def test_high_frequency_spectral_radius(scheme, rho):
     # closed forms: rho_inf = af / (1 - af) (Chung-Hulbert), (1 - alpha) / (1 + alpha) (HHT)
@@ -78,7 +95,17 @@ def test_high_frequency_spectral_radius(scheme, rho):
     # 2e-3: Chung-Hulbert's root is triple at infinity, so a finite omega h splits it by ~ (omega h)^(-2/3)
     assert np.abs(np.linalg.eigvals(A)).max() == pytest.approx(rho, rel=2e-3)
     # and a simulated stiff mode dies at that rate (the root is repeated, so compare over many steps)
-    r = integrate(np.eye(1), [[0.0]], [[1e10]], np.zeros((1, 1)), lambda t: np.zeros((t.size, 1)), 1.0, 400, scheme=scheme, q0=[1.0])
+    r = integrate(
+        np.eye(1),
+        [[0.0]],
+        [[1e10]],
+        np.zeros((1, 1)),
+        lambda t: np.zeros((t.size, 1)),
+        1.0,
+        400,
+        scheme=scheme,
+        q0=[1.0],
+    )
     rate = np.exp(np.log(abs(r.q[399, 0] / r.q[199, 0])) / 200)
     assert rate == pytest.approx(rho, rel=0.01)  # 1 %: the repeated root adds a factor (n + 200)^2 / n^2
 
@@ -126,7 +153,19 @@ def test_schedule_follows_a_stiffness_change(update_every):
     def schedule(t):
         return np.array([[w**2 * (1.0 if t < 1.0 else 2.0)]]), np.zeros((1, 1))
 
-    r = integrate(np.eye(1), np.zeros((1, 1)), [[w**2]], np.zeros((1, 1)), lambda t: np.zeros((t.size, 1)), 1e-3, 4001, substeps=4, schedule=schedule, update_every=update_every, q0=[1.0])
+    r = integrate(
+        np.eye(1),
+        np.zeros((1, 1)),
+        [[w**2]],
+        np.zeros((1, 1)),
+        lambda t: np.zeros((t.size, 1)),
+        1e-3,
+        4001,
+        substeps=4,
+        schedule=schedule,
+        update_every=update_every,
+        q0=[1.0],
+    )
     q, t = r.q[:, 0], r.t
     late = t > 1.5
     s = np.flatnonzero((q[:-1] < 0) & (q[1:] >= 0) & late[:-1])

@@ -18,7 +18,9 @@ def test_quick_study_writes_figures_and_tables(quick_study):
     for name in ("campbell", "order_spectrum", "steady_spectrum", "torsional_resonance", "bearing_force_spectrum"):
         assert (quick_study / f"{name}.png").stat().st_size > 10_000
     crossings = pd.read_csv(quick_study / "crossings.csv")
-    assert {"order", "speed_rpm", "peak_rpm", "measured_rpm", "resolved", "signal", "torque_Nm"} <= set(crossings.columns)
+    assert {"order", "speed_rpm", "peak_rpm", "measured_rpm", "resolved", "signal", "torque_Nm"} <= set(
+        crossings.columns
+    )
     summary = json.loads((quick_study / "summary.json").read_text())
     low, high = summary["load_cases"]
     # the first torsional mode moves up with load (reference model: 30 Hz at 5 N m, 61 Hz at 80 N m)
