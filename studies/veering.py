@@ -1,13 +1,14 @@
 """Study: load-dependent modes and mode veering of the reduced e-bike drivetrain.
 
-``run(out_dir)`` (CLI: ``twinrig study veering -o DIR``)
+``run(output)`` (CLI: ``twinrig study veering -o DIR``)
 1. checks the targets table of docs/drivetrain-model.md on the reference model and prints it;
 2. tracks the modes over the load range (MAC, Hungarian), marks veerings and crossings, plots them;
 3. samples stiffness parameters (bearing, mesh, freewheel, chain, housing), computes the veering of
    the followed pair directly, fits GP surrogates of the smooth (a, b, c) and of the tracked
    frequencies, and validates both on held-out parameter sets;
 4. computes Sobol indices of the first torsional frequency with SALib.
-Outputs go to ``out_dir`` (CSV, PNG, summary.json), each written to a temporary name and renamed.
+Outputs go to the folder ``output`` (CSV, Parquet, PNG, summary.json), each written atomically
+(``physics.numerics.files``, ``studies.figures.save``).
 """
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ VEERING_PAIR = 4  # sorted modes 4 and 5 (about 1.2 kHz) veer inside the load ra
 
 
 def targets_table(model: DrivetrainModel, torque_grid: np.ndarray | None = None) -> pd.DataFrame:
-    """The targets of drivetrain-model.md, measured on ``model``: what, target, value, met."""
+    """The targets of docs/drivetrain-model.md, measured on ``model``: what, target, value, met."""
     low, high = model.torque_range
     grid = np.linspace(low, high, 50) if torque_grid is None else np.asarray(torque_grid, float)
     res = modal_analysis(model, grid, damped=True)
@@ -192,7 +193,7 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     low, high = model.torque_range
 
     targets = targets_table(model)
-    print("targets of drivetrain-model.md on the reference model:")
+    print("targets of docs/drivetrain-model.md on the reference model:")
     print(targets.to_string(index=False))
     _write(targets, out / "targets.csv")
 

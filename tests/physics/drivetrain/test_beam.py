@@ -19,7 +19,7 @@ def test_free_free_bending_matches_reference_and_analytic():
     K, M = mesh.matrices()
     f = _eig_Hz(K, M)
     assert np.sum(f < 1e-3 * f.max() ** 0.5) == 6  # six rigid-body modes of a free 3-D beam
-    # the full FE numbers of drivetrain-model.md, each bending frequency appears twice (y and z)
+    # the full FE numbers of docs/drivetrain-model.md, each bending frequency appears twice (y and z)
     for target in (368.345, 1015.358, 1990.514, 3290.442):
         close = np.abs(f / target - 1) < 2e-6  # same element, same mesh: agreement to print precision
         assert close.sum() == 2

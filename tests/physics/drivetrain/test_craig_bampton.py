@@ -30,7 +30,7 @@ def test_verification_case_eight_modes_within_1e_3():
     red = craig_bampton(Kp, Mp, np.array([0, 1, 80, 81]), 8)
     f = np.sort(_hz(red.K, red.M))
     assert np.all(f[:2] < 1.0)  # the two planar rigid-body modes are kept
-    np.testing.assert_allclose(f[2:6], TARGETS, rtol=1e-3)  # drivetrain-model.md: 1e-3 with 8 modes
+    np.testing.assert_allclose(f[2:6], TARGETS, rtol=1e-3)  # docs/drivetrain-model.md: 1e-3 with 8 modes
     assert np.all(f[2:6] > TARGETS * (1 - 2e-6))  # from above (targets printed to 1e-6 relative)
 
 
