@@ -124,7 +124,9 @@ def state_space_modes(K: np.ndarray, C: np.ndarray, M: np.ndarray) -> tuple[np.n
     order = np.argsort(np.abs(s), axis=-1)
     s = np.take_along_axis(s, order, -1)[..., :n_dof]
     if np.any(~np.isfinite(s)):
-        raise ValueError("a mode is overdamped (real state-space eigenvalue); damping ratios above 1 are outside this model")
+        raise ValueError(
+            "a mode is overdamped (real state-space eigenvalue); damping ratios above 1 are outside this model"
+        )
     w = np.abs(s)
     return w, -s.real / w
 
@@ -183,7 +185,7 @@ def body_motion_energy(model, kinetic: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def effective_stiffness(K: np.ndarray, M: np.ndarray, flexible: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """Schur complement of the dynamic stiffness onto the non-flexible coordinates (seed Eq. 14).
+    """Schur complement of the dynamic stiffness onto the non-flexible coordinates [E-bike drive units, Eq. 14].
 
     K_eff(w) = D_rr - D_rf D_ff^-1 D_fr with D = K - w^2 M; its limits are Eq. 15
     (w -> 0: K_rr - K_rf K_ff^-1 K_fr) and Eq. 16 (w -> inf: -w^2 (M_rr - M_rf M_ff^-1 M_fr)).
@@ -209,7 +211,10 @@ def effective_stiffness(K: np.ndarray, M: np.ndarray, flexible: np.ndarray, omeg
 
 
 def mac(phi_a: np.ndarray, phi_b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion |a_i^H b_j|^2 / ((a_i^H a_i)(b_j^H b_j)), (..., dof, m) x (..., dof, k) -> (..., m, k)."""
+    """Modal assurance criterion |a_i^H b_j|^2 / ((a_i^H a_i)(b_j^H b_j)).
+
+    Shapes (..., dof, m) and (..., dof, k) give (..., m, k).
+    """
     cross = np.abs(np.einsum("...im,...ik->...mk", np.conj(phi_a), phi_b)) ** 2
     na = np.einsum("...im,...im->...m", np.conj(phi_a), phi_a).real
     nb = np.einsum("...ik,...ik->...k", np.conj(phi_b), phi_b).real

@@ -1,10 +1,11 @@
-"""Run-up of the drivetrain in the time domain (seed 001, Sec. 2.3 and 2.4).
+"""Run-up of the drivetrain in the time domain [E-bike drive units, Secs. 2.3 and 2.4].
 
-The rotor speed follows the linear ramp of seed Eq. (25), alpha = (2 pi / 60)(n_e - n_s)/(t_e - t_s);
-the brake (output) torque that keeps the ramp linear is seed Eq. (26),
-T_out = alpha J_total + T_in / (i1 i2), with J_total of Eq. (20). The vibration about the rigid
-rotation is the linear system M q'' + C q' + K q = B u(t) of the load point (or with K, C updated
-along the run), excited by
+The rotor speed follows the linear ramp of [E-bike drive units, Eq. 25],
+alpha = (2 pi / 60)(n_e - n_s)/(t_e - t_s); the brake (output) torque that keeps the ramp linear
+is Eq. 26, T_out = alpha J_total + T_in / (i1 i2), with J_total of Eq. 20 (as printed:
+docs/drivetrain-model.md shows that the motor torque is multiplied by i1 i2, not divided).
+The vibration about the rigid rotation is the linear system M q'' + C q' + K q = B u(t) of the
+load point (or with K, C updated along the run), excited by
 
 * motor torque ripple sum_k T_k cos(k phi) at chosen rotor orders k (phi the rotor angle), applied
   to the rotor lamination stack and, as reaction on the stator, to the housing, plus optional white
@@ -14,9 +15,9 @@ along the run), excited by
   rotor are z1 and z3 / i1 = z1 z3 / z2.
 
 Outputs ("signals"): bearing forces on the housing [N] (radial y, z and axial, summed over the balls),
-the freewheel torque [N m] and the accelerations of the housing at the sensor positions of seed
-Fig. 4 (P2, P3, P5: on the housing at the rotor, intermediate and output bearings) [m/s^2]; the
-seed's P5,z is the axial acceleration at P5 (our axis x).
+the freewheel torque [N m] and the accelerations of the housing at the sensor positions of
+[E-bike drive units, Fig. 4] (P2, P3, P5: on the housing at the rotor, intermediate and output
+bearings) [m/s^2]; the paper's P5,z is the axial acceleration at P5 (our axis x).
 """
 from __future__ import annotations
 
@@ -26,10 +27,11 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
-from physics.numerics.generalized_alpha import GeneralizedAlpha, integrate
+from physics.drivetrain.geometry import SHAFTS
 from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.generalized_alpha import GeneralizedAlpha, integrate
 
-# sensor positions of seed Fig. 4: (name, shaft, interface node of the bearing seat beneath it)
+# sensor positions of [E-bike drive units, Fig. 4]: (name, shaft, interface node of the bearing seat beneath it)
 SENSORS = (("P2", "rotor", 2), ("P3", "intermediate", 3), ("P5", "output", 3))
 AXES = ("axial", "y", "z")
 
@@ -55,7 +57,9 @@ class Ramp:
     duration_s: float | None = None
 
     def __post_init__(self) -> None:
-        require_finite(n_start_rpm=self.n_start_rpm, n_end_rpm=self.n_end_rpm, t_start_s=self.t_start_s, t_end_s=self.t_end_s)
+        require_finite(
+            n_start_rpm=self.n_start_rpm, n_end_rpm=self.n_end_rpm, t_start_s=self.t_start_s, t_end_s=self.t_end_s
+        )
         require_in_range("n_start_rpm", self.n_start_rpm, 0.0, np.inf, unit="1/min")
         require_in_range("n_end_rpm", self.n_end_rpm, 0.0, np.inf, unit="1/min")
         require_in_range("t_start_s", self.t_start_s, 0.0, np.inf, unit="s")
@@ -70,7 +74,7 @@ class Ramp:
 
     @property
     def alpha(self) -> float:
-        """Angular acceleration of seed Eq. (25) [rad/s^2]."""
+        """Angular acceleration of [E-bike drive units, Eq. 25] [rad/s^2]."""
         return 2 * np.pi / 60 * (self.n_end_rpm - self.n_start_rpm) / (self.t_end_s - self.t_start_s)
 
     @property
@@ -89,11 +93,19 @@ class Ramp:
         before = np.minimum(t, self.t_start_s)
         ramp = np.clip(t, self.t_start_s, self.t_end_s) - self.t_start_s
         after = np.maximum(t - self.t_end_s, 0.0)
-        return w0 * (before + ramp + after) + 0.5 * self.alpha * ramp**2 + self.alpha * (self.t_end_s - self.t_start_s) * after
+        return (
+            w0 * (before + ramp + after)
+            + 0.5 * self.alpha * ramp**2
+            + self.alpha * (self.t_end_s - self.t_start_s) * after
+        )
 
 
 def output_torque_eq26(alpha: float, J_total: float, T_in: float, i1: float, i2: float) -> float:
-    """Brake torque of seed Eq. (26), T_out = alpha J_total + T_in / (i1 i2), as the seed writes it [N m]."""
+    """Brake torque of [E-bike drive units, Eq. 26] as printed, T_out = alpha J_total + T_in / (i1 i2) [N m].
+
+    The printed equation divides the motor torque by the reduction where statics multiplies it
+    (T_out = i1 i2 T_in at alpha = 0; docs/drivetrain-model.md); kept as printed for comparison.
+    """
     return alpha * J_total + T_in / (i1 * i2)
 
 
@@ -126,7 +138,9 @@ class Excitation:
         require_positive("motor_orders", orders)
         require_in_range("motor_ripple_Nm", ripple, 0.0, np.inf, unit="N m")
         if ripple.size not in (1, orders.size):
-            raise ValueError(f"motor_ripple_Nm needs 1 or {orders.size} values (one per motor order); got {ripple.size}")
+            raise ValueError(
+                f"motor_ripple_Nm needs 1 or {orders.size} values (one per motor order); got {ripple.size}"
+            )
         require_in_range("transmission_error_m", self.transmission_error_m, 0.0, 1e-3, unit="m")
         require_in_range("noise_Nm", self.noise_Nm, 0.0, np.inf, unit="N m")
         if int(self.mesh_harmonics) != self.mesh_harmonics or self.mesh_harmonics < 0:
@@ -137,7 +151,9 @@ class Excitation:
         ripple = np.broadcast_to(np.asarray(self.motor_ripple_Nm, float), (len(self.motor_orders),))
         rows = [("motor", float(k), float(a)) for k, a in zip(self.motor_orders, ripple)]
         for name, base in mesh_orders.items():
-            rows += [(name, h * float(base), self.transmission_error_m / h) for h in range(1, int(self.mesh_harmonics) + 1)]
+            rows += [
+                (name, h * float(base), self.transmission_error_m / h) for h in range(1, int(self.mesh_harmonics) + 1)
+            ]
         return pd.DataFrame(rows, columns=["source", "order", "amplitude"])
 
 
@@ -160,6 +176,10 @@ class LinearDrive:
         Fundamental rotor order of each mesh input.
     torque_Nm : float
         Output torque of the load point [N m] (nan if not a drivetrain).
+    J_total : float
+        Inertia of the rigid gear train at the rotor [kg m^2], [E-bike drive units, Eq. 20]
+        (:func:`physics.drivetrain.torsion.total_inertia`; nan if not a drivetrain): with the
+        ramp's acceleration it gives the brake torque of Eq. 26.
     """
 
     M: np.ndarray
@@ -172,11 +192,14 @@ class LinearDrive:
     output_from: tuple[str, ...]
     mesh_orders: Mapping[str, float] = field(default_factory=dict)
     torque_Nm: float = float("nan")
+    J_total: float = float("nan")
 
     def __post_init__(self) -> None:
         n = self.M.shape[0]
         if self.B.shape != (n, len(self.input_names)):
-            raise ValueError(f"B must be ({n}, {len(self.input_names)}) for inputs {self.input_names}; got {self.B.shape}")
+            raise ValueError(
+                f"B must be ({n}, {len(self.input_names)}) for inputs {self.input_names}; got {self.B.shape}"
+            )
         if self.observe.shape[0] != len(self.output_names) or len(self.output_from) != len(self.output_names):
             raise ValueError("observe, output_names and output_from must have one row/entry per output")
         bad = set(self.output_from) - {"q", "a"}
@@ -195,61 +218,49 @@ def drivetrain_drive(model, torque_Nm: float) -> LinearDrive:
     k, _ = model.spring_rates(float(torque_Nm))
     k = k[0]
     springs, lay = model.springs, model.layout
-    G, group = springs["G"], springs["group"]
-    n = model.n_dof
-    H = lay["offsets"]["housing"] + np.arange(6)
+    G = springs.G
+    n = lay.n_dof
+    H = lay.dofs("housing")
     B = np.zeros((n, 3))
-    B[model.dofs_of("rotor", 1)[3], 0] = 1.0  # motor torque on the lamination stack (node 1) about x
+    B[lay.dofs("rotor", 1)[3], 0] = 1.0  # motor torque on the lamination stack (node 1) about x
     B[H[3], 0] = -1.0  # its reaction on the stator / housing
     for s in range(2):
-        (index,) = np.flatnonzero(group == f"mesh:{s}")
+        (index,) = springs.columns(f"mesh:{s}")
         B[:, 1 + s] = k[index] * G[index]
     rows, names, source = [], [], []
-    for shaft in ("rotor", "intermediate", "output"):
-        bearing = model.bearing(shaft)
-        d = bearing.directions()[:, :3]  # (2 Z, 3): axial, y, z components of each ball's contact direction
+    for shaft in SHAFTS:
+        d = model.bearing(shaft).directions()[
+            :, :3
+        ]  # (2 Z, 3): axial, y, z components of each ball's contact direction
         for node in model.config["shafts"][shaft]["bearings"]:
-            sel = np.flatnonzero(group == f"bearing:{shaft}:{node}")
+            sel = springs.columns(f"bearing:{shaft}:{node}")
             F = (d * k[sel, None]).T @ G[sel]  # (3, dof): resultant ball force on the outer ring
             for axis, row in zip(AXES, F):
                 rows.append(row)
                 names.append(f"bearing:{shaft}:{node}:{axis}")
                 source.append("q")
-    (fw,) = np.flatnonzero(group == "freewheel")
+    (fw,) = springs.columns("freewheel")
     rows.append(k[fw] * G[fw])
     names.append("freewheel_torque")
     source.append("q")
     for name, shaft, node in SENSORS:
-        T = model.housing_point(lay["node_pos"][(shaft, node)])
+        T = lay.housing_point(lay.node_positions[(shaft, node)])
         for axis, row in zip(AXES, T[:3]):
             full = np.zeros(n)
             full[H] = row
             rows.append(full)
             names.append(f"{name}:{axis}")
             source.append("a")
-    z = model.gear_geometry["z"]
     return LinearDrive(
         M=asm.M, C=asm.C[0], K=asm.K[0], B=B, input_names=("motor", "mesh:0", "mesh:1"),
         observe=np.array(rows), output_names=tuple(names), output_from=tuple(source),
-        mesh_orders={"mesh:0": float(z[0]), "mesh:1": float(z[0] * z[2] / z[1])}, torque_Nm=float(torque_Nm),
+        mesh_orders=dict(model.gear_geometry.mesh_orders), torque_Nm=float(torque_Nm), J_total=model.total_inertia,
     )
 
 
-def total_inertia(model) -> float:
-    """J_total of seed Eq. (20) at the rotor [kg m^2]: the kinetic energy of the rigid drivetrain rotation.
-
-    The rigid rotation turns every torsion DOF of a shaft by its speed ratio to the rotor
-    (rotor 1, intermediate 1/i1, output and chainring 1/(i1 i2)); the Craig-Bampton modal
-    coordinates stay zero, so J_total = r^T M r sums J1 + J2/i1^2 + J3/(i1 i2)^2.
-    """
-    i1, i2 = model.ratios
-    labels = model.dof_labels()
-    ratio = {"rotor": 1.0, "intermediate": 1 / i1, "output": 1 / (i1 * i2), "chainring": 1 / (i1 * i2), "housing": 0.0}
-    r = np.array([ratio[body] if motion == "torsion" else 0.0 for body, motion in labels])
-    return float(r @ model.layout["M"] @ r)
-
-
-def drivetrain_schedule(model, torques_Nm: np.ndarray, times_s: np.ndarray) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:
+def drivetrain_schedule(
+    model, torques_Nm: np.ndarray, times_s: np.ndarray
+) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:
     """``schedule(t) -> (K, C)`` of the drivetrain along a torque history, linear between table points.
 
     torques_Nm, times_s : arrays (n,) with increasing times [s]; K and C are assembled once at
@@ -321,7 +332,7 @@ def simulate_runup(
     scheme: GeneralizedAlpha | None = None,
     schedule: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None,
     update_s: float | None = 0.01,
-    rng=None,
+    seed=None,
     progress: bool = False,
 ) -> RunUp:
     """Integrate the drive over the ramp and return its output signals at ``fs_Hz``.
@@ -332,7 +343,7 @@ def simulate_runup(
     ramp : Ramp
     excitation : Excitation
     fs_Hz : float
-        Output sampling rate [Hz] (the seed's simulation: 20 kHz).
+        Output sampling rate [Hz] (the paper's simulation: 20 kHz).
     substeps : int
         Integration steps per output sample (h = 1 / (fs substeps)); 16 keeps the period error
         (omega h)^2 / 12 of a 5 kHz mode below 0.1 %; the cost per output sample hardly depends on it.
@@ -343,8 +354,10 @@ def simulate_runup(
     update_s : float or None
         With a schedule: K, C are held for this long [s] (one factorisation each); None updates
         them at every output sample with plain steps (slow, the reference).
-    rng : int, Generator or None
+    seed : int, Generator or None
         Seed of the torque noise.
+    progress : bool
+        Show a tqdm progress bar of the time steps.
     """
     require_positive("fs_Hz", fs_Hz, "Hz")
     n_out = int(round(ramp.T * fs_Hz)) + 1
@@ -354,7 +367,7 @@ def simulate_runup(
     order, amp = table["order"].to_numpy(), table["amplitude"].to_numpy()
     noise = None
     if excitation.noise_Nm > 0:
-        noise = np.random.default_rng(rng).normal(0.0, excitation.noise_Nm, n_out + 1)
+        noise = np.random.default_rng(seed).normal(0.0, excitation.noise_Nm, n_out + 1)
     motor = drive.input_names.index("motor")
 
     def inputs(t: np.ndarray) -> np.ndarray:

@@ -1,9 +1,11 @@
-"""Run-up: seed Eqs. 20, 25, 26, excitation orders, steady-state peaks at the modes, crossings (chain and drivetrain)."""
+"""Run-up: Eqs. 20, 25, 26, excitation orders, steady-state peaks at the modes, crossings (chain and drivetrain)."""
+
 import numpy as np
 import pandas as pd
 import pytest
 import scipy.linalg
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from physics.drivetrain import DrivetrainModel
 from physics.drivetrain.runup import (
@@ -14,10 +16,10 @@ from physics.drivetrain.runup import (
     drivetrain_schedule,
     output_torque_eq26,
     simulate_runup,
-    total_inertia,
 )
-from tests.synthetic_drive import chain_drive
 from physics.drivetrain.signals import measured_crossings, predicted_crossings, spectrum, spectrum_peaks
+from physics.drivetrain.torsion import gear_train_rotation
+from tests.synthetic_drive import chain_drive
 
 MODEL = DrivetrainModel.reference()
 
@@ -51,12 +53,25 @@ def test_eq26_and_total_inertia_eq20():
     disc = [g["solidity"][k] * rho * np.pi * r[k] ** 2 * g["face_width"][k] * r[k] ** 2 / 2 for k in range(4)]
     J1 = shaft("rotor") + c["rotor_stack"]["J_polar"] + disc[0]
     J2 = shaft("intermediate") + disc[1] + disc[2]
-    J3 = shaft("output") + disc[3] + c["chainring"]["J_polar"]
+    J3 = shaft("output") + disc[3]  # the chainring sits behind the freewheel: not in Eq. 20
     J_total = J1 + J2 / i1**2 + J3 / (i1 * i2) ** 2
     # Craig-Bampton keeps the rigid rotation exact: agreement to round-off
-    assert total_inertia(MODEL) == pytest.approx(J_total, rel=1e-9)
+    assert MODEL.total_inertia == pytest.approx(J_total, rel=1e-9)
     alpha = Ramp(0, 5000, 0, 10).alpha
     assert output_torque_eq26(alpha, J_total, 2.0, i1, i2) == pytest.approx(alpha * J_total + 2.0 / 25.0)
+
+
+def test_runup_inertia_is_the_modal_models_eq20():
+    # one J_total: the run-up's drive carries the modal model's Eq. 20, and it is the kinetic energy
+    # of the gear train's rigid rotation in the mass matrix the run-up integrates
+    drive = drivetrain_drive(MODEL, 10.0)
+    rel = MODEL.torsional_relations(10.0)
+    assert drive.J_total == pytest.approx(rel.J_total, rel=1e-12)
+    r = gear_train_rotation(MODEL.layout, MODEL.ratios)
+    assert r @ drive.M @ r == pytest.approx(rel.J_total, rel=1e-12)
+    # the chainring behind the freewheel is what the earlier run-up definition added: J_cr / (i1 i2)^2
+    i1, i2 = MODEL.ratios
+    assert MODEL.config["chainring"]["J_polar"] / (i1 * i2) ** 2 / rel.J_total == pytest.approx(0.00556, abs=1e-5)
 
 
 def test_excitation_orders_from_tooth_numbers():
@@ -76,7 +91,7 @@ def test_drive_outputs_are_consistent():
     # each bearing by its ring stiffness; a unit motor torque sums to zero over rotor and stator
     assert drive.B[:, 0].sum() == pytest.approx(0.0)
     q = np.zeros(n)
-    q[MODEL.layout["offsets"]["housing"] + 1] = 1.0  # housing y
+    q[MODEL.layout.dofs("housing")[1]] = 1.0  # housing y
     sensors = [i for i, s in enumerate(drive.output_names) if s.startswith("P")]
     y = drive.observe[sensors] @ q
     axes = [drive.output_names[i].split(":")[1] for i in sensors]
@@ -108,7 +123,7 @@ def steady_peaks_match_modes(drive, f, zeta, shapes, fs, duration, noise, f_max,
     if that ratio is at least 10 (elsewhere a peak is pulled by, or merged with, its neighbours)
     and no excited order line lies within two resolution bandwidths (25 Hz, the seed's F_res).
     """
-    run = simulate_runup(drive, Ramp.steady(1000.0, duration), Excitation(noise_Nm=noise), fs_Hz=fs, rng=3)
+    run = simulate_runup(drive, Ramp.steady(1000.0, duration), Excitation(noise_Nm=noise), fs_Hz=fs, seed=3)
     lines = 1000.0 / 60 * run.orders.order.to_numpy()
     dom = dominance(drive, f, zeta, shapes)
     best = np.argmax(dom, axis=0)
@@ -136,7 +151,9 @@ def test_drivetrain_steady_state_peaks_at_modes():
     torque = 80.0
     modes = MODEL.modal(torque_Nm=torque)
     f, zeta = modes.frequency_Hz[0], modes.damping_ratio[0]
-    matched = steady_peaks_match_modes(drivetrain_drive(MODEL, torque), f, zeta, modes.shapes[0], 20_000.0, 4.0, 0.05, 5000.0, skip_s=0.5)
+    matched = steady_peaks_match_modes(
+        drivetrain_drive(MODEL, torque), f, zeta, modes.shapes[0], 20_000.0, 4.0, 0.05, 5000.0, skip_s=0.5
+    )
     assert len(matched) >= 8  # modes below 5 kHz that dominate some bearing force or sensor
     deviation = np.array([abs(peak - fk) for fk, peak, _, _ in matched])
     # the acceptance: within one frequency bin of the 25 Hz-resolution spectrum for every mode
@@ -184,7 +201,9 @@ def test_schedule_matches_constant_load():
     drive = drivetrain_drive(MODEL, 20.0)
     ramp = Ramp(0.0, 3000.0, 0.0, 2.0, duration_s=0.05)
     a = simulate_runup(drive, ramp, fs_Hz=10_000.0, substeps=4)
-    b = simulate_runup(drive, ramp, fs_Hz=10_000.0, substeps=4, schedule=drivetrain_schedule(MODEL, [20.0, 20.0], [0.0, 1.0]))
+    b = simulate_runup(
+        drive, ramp, fs_Hz=10_000.0, substeps=4, schedule=drivetrain_schedule(MODEL, [20.0, 20.0], [0.0, 1.0])
+    )
     assert np.abs(a.signals - b.signals).max() <= 1e-8 * np.abs(a.signals).max()
 
 
@@ -206,9 +225,20 @@ def test_bad_excitation_and_drive_rejected():
         Excitation(noise_Nm=-1.0)
     drive, _ = chain_drive()
     with pytest.raises(ValueError, match="B must be"):
-        LinearDrive(drive.M, drive.C, drive.K, drive.B[:, :1], drive.input_names, drive.observe, drive.output_names, drive.output_from)
+        LinearDrive(
+            drive.M,
+            drive.C,
+            drive.K,
+            drive.B[:, :1],
+            drive.input_names,
+            drive.observe,
+            drive.output_names,
+            drive.output_from,
+        )
     with pytest.raises(ValueError, match="'q' or 'a'"):
-        LinearDrive(drive.M, drive.C, drive.K, drive.B, drive.input_names, drive.observe, drive.output_names, ("a", "v"))
+        LinearDrive(
+            drive.M, drive.C, drive.K, drive.B, drive.input_names, drive.observe, drive.output_names, ("a", "v")
+        )
     with pytest.raises(ValueError, match="torque_Nm"):
         drivetrain_drive(MODEL, 500.0)  # outside the model's load range
 

@@ -18,7 +18,9 @@ def test_quick_study_writes_figures_and_tables(quick_study):
     for name in ("campbell", "order_spectrum", "steady_spectrum", "torsional_resonance", "bearing_force_spectrum"):
         assert (quick_study / f"{name}.png").stat().st_size > 10_000
     crossings = pd.read_csv(quick_study / "crossings.csv")
-    assert {"order", "speed_rpm", "peak_rpm", "measured_rpm", "resolved", "signal", "torque_Nm"} <= set(crossings.columns)
+    assert {"order", "speed_rpm", "peak_rpm", "measured_rpm", "resolved", "signal", "torque_Nm"} <= set(
+        crossings.columns
+    )
     summary = json.loads((quick_study / "summary.json").read_text())
     low, high = summary["load_cases"]
     # the first torsional mode moves up with load (reference model: 30 Hz at 5 N m, 61 Hz at 80 N m)
@@ -28,9 +30,9 @@ def test_quick_study_writes_figures_and_tables(quick_study):
 
 
 def test_bad_options_are_refused(tmp_path, capsys):
-    assert main(["study", "runup", "-o", str(tmp_path), "--torques", "80", "5"]) == 2
+    assert main(["study", "runup", "--output", str(tmp_path), "--torques", "80", "5"]) == 2
     assert "LOW < HIGH" in capsys.readouterr().err
-    assert main(["study", "runup", "-o", str(tmp_path), "--signal", "P9:w"]) == 2
+    assert main(["study", "runup", "--out", str(tmp_path), "--signal", "P9:w"]) == 2  # --out: the old spelling
     assert "--signal" in capsys.readouterr().err
     assert main(["study", "runup", "-o", str(tmp_path), "--torques", "5", "400", "--quick"]) == 2
     assert "torque_Nm" in capsys.readouterr().err  # above the model's curves (0.5 to 150 N m)
