@@ -129,16 +129,17 @@ class Surrogate(BaseEstimator):
                 std[name] = mean[name] * np.sqrt(np.expm1(s[name] ** 2))
         return (mean, std) if return_std else mean
 
-    def sample_predictions(self, X: pd.DataFrame, n_draws: int, rng=None) -> np.ndarray:
+    def sample_predictions(self, X: pd.DataFrame, n_draws: int, seed=None) -> np.ndarray:
         """Draws of the surrogate's predictive distribution as whole functions over ``X``.
 
         Returns an array (n_draws, n, k) in the original units: each draw is one function the
         surrogate finds plausible (a GP posterior path, an ensemble member), so statistics of
-        the outputs over ``X`` (Sobol indices, say) can be recomputed per draw.
+        the outputs over ``X`` (Sobol indices, say) can be recomputed per draw. ``seed`` (int,
+        Generator or None) makes the draws reproducible.
         """
         if n_draws < 1:
             raise ValueError(f"n_draws = {n_draws}: ask for at least one draw")
-        latent = self._sample_standardised(self._features_of(X), int(n_draws), np.random.default_rng(rng))
+        latent = self._sample_standardised(self._features_of(X), int(n_draws), np.random.default_rng(seed))
         latent = latent * self.y_scale_ + self.y_mean_
         for j, name in enumerate(self.output_names_):
             if self.transforms_[name] == "log":
@@ -190,7 +191,7 @@ class Surrogate(BaseEstimator):
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir(parents=True)
         try:
-            self._save_weights(tmp)
+            self.save_weights(tmp)
             (tmp / "metadata.json").write_text(json.dumps(self.metadata(), indent=1))
             if path.exists():
                 old = path.with_name(f".{path.name}.old-{os.getpid()}")
@@ -211,62 +212,54 @@ class Surrogate(BaseEstimator):
             meta["validation"] = self.validation_
             atomic_write_bytes(Path(path) / "metadata.json", json.dumps(meta, indent=1).encode())
 
-    def _restore(self, meta: dict, folder: Path) -> None:
-        self.space_ = meta["space"]
-        self.input_names_, self.output_names_ = meta["input_names"], meta["output_names"]
-        self.features_, self.fixed_ = meta["features"], meta["fixed"]
-        self.input_low_, self.input_high_ = np.array(meta["input_low"]), np.array(meta["input_high"])
-        self.transforms_ = meta["transforms"]
-        self.y_mean_, self.y_scale_ = np.array(meta["y_mean"]), np.array(meta["y_scale"])
-        self.n_train_, self.training_hash_ = meta["n_train"], meta["training_hash"]
-        self.validation_ = meta.get("validation")
-        self._load_weights(folder, meta)
+    @classmethod
+    def from_saved(cls, meta: dict, folder: Path) -> "Surrogate":
+        """A surrogate of this class rebuilt from its ``metadata.json`` contents and ``folder``.
 
-    def _save_weights(self, folder: Path) -> None:
+        The hyper-parameters come from ``meta["params"]``, the learned scalings from the rest
+        of ``meta``, the weights from the files :meth:`save` wrote in ``folder``. Use
+        :func:`surrogates.load`, which checks the format and finds the class from ``kind``.
+        """
+        surrogate = cls(**meta["params"])
+        surrogate.space_ = meta["space"]
+        surrogate.input_names_, surrogate.output_names_ = meta["input_names"], meta["output_names"]
+        surrogate.features_, surrogate.fixed_ = meta["features"], meta["fixed"]
+        surrogate.input_low_, surrogate.input_high_ = np.array(meta["input_low"]), np.array(meta["input_high"])
+        surrogate.transforms_ = meta["transforms"]
+        surrogate.y_mean_, surrogate.y_scale_ = np.array(meta["y_mean"]), np.array(meta["y_scale"])
+        surrogate.n_train_, surrogate.training_hash_ = meta["n_train"], meta["training_hash"]
+        surrogate.validation_ = meta.get("validation")
+        surrogate.load_weights(Path(folder), meta)
+        return surrogate
+
+    @classmethod
+    def kinds(cls) -> dict[str, type["Surrogate"]]:
+        """``kind -> class`` of every imported subclass that declares its own ``kind``.
+
+        Found from the class tree (``__subclasses__``, recursively), so that a new kind needs
+        no registry: defining the class is enough. A subclass that inherits its parent's
+        ``kind`` (a tweaked GP, say) is saved and loaded as the parent.
+        """
+        found: dict[str, type[Surrogate]] = {}
+        stack = list(cls.__subclasses__())
+        while stack:
+            sub = stack.pop()
+            stack.extend(sub.__subclasses__())
+            kind = sub.__dict__.get("kind")
+            if kind is not None:
+                if kind in found and found[kind] is not sub:
+                    raise ValueError(f"two surrogate classes declare kind {kind!r}: "
+                                     f"{found[kind].__qualname__} and {sub.__qualname__}")
+                found[kind] = sub
+        return found
+
+    def save_weights(self, folder: Path) -> None:
+        """Write the learned weights into ``folder`` (each kind implements it; see :meth:`save`)."""
         raise NotImplementedError
 
-    def _load_weights(self, folder: Path, meta: dict) -> None:
+    def load_weights(self, folder: Path, meta: dict) -> None:
+        """Read the learned weights :meth:`save` wrote in ``folder`` (each kind implements it)."""
         raise NotImplementedError
-
-
-def load(path: str | Path, space=None) -> Surrogate:
-    """Load a saved surrogate (GP or ensemble, from its ``kind``) without retraining.
-
-    Parameters
-    ----------
-    path : folder written by ``save``
-    space : ParameterSpace, optional
-        If given, the surrogate must have been trained on exactly this space.
-    """
-    from surrogates.gp import GPSurrogate
-    from surrogates.ensemble import EnsembleSurrogate
-
-    folder = Path(path)
-    meta_file = folder / "metadata.json"
-    if not meta_file.exists():
-        raise FileNotFoundError(f"{folder} is not a saved surrogate (no metadata.json)")
-    meta = json.loads(meta_file.read_text())
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise ValueError(
-            f"{folder} has surrogate format version {meta.get('format_version')!r}; this twinrig reads "
-            f"version {FORMAT_VERSION}: retrain it with this version"
-        )
-    kinds = {cls.kind: cls for cls in (GPSurrogate, EnsembleSurrogate)}
-    if meta.get("kind") not in kinds:
-        raise ValueError(f"{folder}: unknown surrogate kind {meta.get('kind')!r}; known: {sorted(kinds)}")
-    if space is not None:
-        wanted = jsonable(space.to_dict())
-        if meta["space"] != wanted:
-            if meta["space"] is None:
-                detail = "it was trained without a parameter space"
-            else:
-                have, want = meta["space"]["parameters"], wanted["parameters"]
-                differ = sorted(n for n in set(have) | set(want) if have.get(n) != want.get(n))
-                detail = f"the parameters {differ} differ (trained: {[have.get(n) for n in differ]}, given: {[want.get(n) for n in differ]})"
-            raise ValueError(f"surrogate {folder} was trained on another parameter space: {detail}")
-    surrogate = kinds[meta["kind"]](**meta["params"])
-    surrogate._restore(meta, folder)
-    return surrogate
 
 
 def _numeric_frame(name: str, frame) -> pd.DataFrame:

@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 
 from physics.numerics.checks import require_finite, require_in_range, require_positive
-from surrogates.base import load as load_surrogate
 from surrogates.gp import GPSurrogate
+from surrogates.io import load as load_surrogate
 from surrogates.validation import q2 as _q2
 
 CAGE_INPUTS = ("n_bars", "bar_width", "bar_thickness", "bar_length", "ring_thickness")

@@ -203,10 +203,10 @@ class EnsembleSurrogate(Surrogate):
     def _extra_metadata(self) -> dict:
         return {"calibration": self.calibration_, "epochs": self.epochs_}
 
-    def _save_weights(self, folder: Path) -> None:
+    def save_weights(self, folder: Path) -> None:
         torch.save([member.state_dict() for member in self.members_], folder / "members.pt")
 
-    def _load_weights(self, folder: Path, meta: dict) -> None:
+    def load_weights(self, folder: Path, meta: dict) -> None:
         states = torch.load(folder / "members.pt", weights_only=True)
         self.members_ = []
         for state in states:

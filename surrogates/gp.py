@@ -189,8 +189,8 @@ class GPSurrogate(Surrogate):
     def _extra_metadata(self) -> dict:
         return {"kernels": self.kernels_}
 
-    def _save_weights(self, folder: Path) -> None:
+    def save_weights(self, folder: Path) -> None:
         joblib.dump(self.gps_, folder / "gps.joblib")
 
-    def _load_weights(self, folder: Path, meta: dict) -> None:
+    def load_weights(self, folder: Path, meta: dict) -> None:
         self.gps_ = joblib.load(folder / "gps.joblib")

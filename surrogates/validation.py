@@ -6,8 +6,9 @@ Metrics per output (:func:`validate`):
 - ``q2_latent``: the same in the surrogate's transformed space (Q^2 of ln C for a log output);
 - ``rmse``, ``max_abs_error`` (original units) and ``max_rel_error``;
 - ``coverage_68``, ``coverage_95``: share of points inside the central 68.27 % / 95 % predictive
-  intervals. A surrogate with ``predict_latent`` has a Gaussian in its latent space, so its
-  interval is exact there (``exp`` of it for a log output); otherwise mean +- z std is used.
+  intervals. A :class:`surrogates.base.Surrogate` has a Gaussian in its latent space
+  (``predict_latent``), so its interval is exact there (``exp`` of it for a log output); for
+  any other object with ``predict(X, return_std=True)`` mean +- z std is used.
 """
 from __future__ import annotations
 
@@ -18,6 +19,8 @@ import pandas as pd
 from scipy import stats
 from sklearn.base import clone
 from sklearn.model_selection import KFold, LeaveOneOut
+
+from surrogates.base import Surrogate
 
 LEVELS = (0.6827, 0.95)
 
@@ -98,7 +101,7 @@ def validate(surrogate, X: pd.DataFrame, y: pd.DataFrame) -> ValidationResult:
         row, col = np.argwhere(~np.isfinite(truth))[0]
         raise ValueError(f"validation output {names[col]!r} is {truth[row, col]} at row {y.index[row]!r}")
     mean = surrogate.predict(X)[names].to_numpy()
-    if hasattr(surrogate, "predict_latent"):
+    if isinstance(surrogate, Surrogate):  # a Gaussian in its latent space
         m, sd = surrogate.predict_latent(X)
         latent, latent_mean = _latent_truth(y, names, surrogate.transforms_), m[names].to_numpy()
         z = (latent - latent_mean) / sd[names].to_numpy()
@@ -109,11 +112,12 @@ def validate(surrogate, X: pd.DataFrame, y: pd.DataFrame) -> ValidationResult:
     return _result(names, truth, mean, latent, latent_mean, z, y.index)
 
 
-def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 5, rng=None, space=None):
+def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 5, seed=None, space=None):
     """k-fold (``cv`` an int) or leave-one-out (``cv="loo"``) validation of an unfitted surrogate.
 
     Each fold fits a clone of ``surrogate`` on the other folds; the out-of-fold predictions are
-    scored together with :func:`validate`'s metrics.
+    scored together with :func:`validate`'s metrics. ``seed`` (int, Generator or None) shuffles
+    the k folds.
 
     Returns
     -------
@@ -123,8 +127,8 @@ def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 
     if cv == "loo":
         splitter = LeaveOneOut()
     elif isinstance(cv, (int, np.integer)) and not isinstance(cv, bool) and 2 <= cv <= len(X):
-        seed = int(np.random.default_rng(rng).integers(2**31 - 1))
-        splitter = KFold(n_splits=int(cv), shuffle=True, random_state=seed)
+        state = int(np.random.default_rng(seed).integers(2**31 - 1))
+        splitter = KFold(n_splits=int(cv), shuffle=True, random_state=state)
     else:
         raise ValueError(f"cv = {cv!r}: give a number of folds in [2, {len(X)}] or 'loo'")
     X, y = X.reset_index(drop=True), y.reset_index(drop=True)

@@ -20,7 +20,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm.auto import tqdm
 
-from surrogates.provenance import atomic_write_bytes, code_version, frame_hash, jsonable, temporary_name
+from physics.numerics.files import atomic_path, atomic_write
+from surrogates.provenance import code_version, frame_hash, jsonable
+from uq.protocols import ModelCall, require_model
 from uq.space import ParameterSpace
 
 FORMAT_VERSION = 1
@@ -85,7 +87,7 @@ class Dataset:
         buffer = io.BytesIO()
         pq.write_table(table, buffer)
         path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_bytes(path, buffer.getvalue())
+        atomic_write(path, buffer.getvalue())
         return path
 
     @classmethod
@@ -110,64 +112,6 @@ class Dataset:
 def load(path: str | Path) -> Dataset:
     """Read a dataset (see :meth:`Dataset.load`)."""
     return Dataset.load(path)
-
-
-@dataclass(frozen=True)
-class ModelCall:
-    """A model as a function DataFrame -> DataFrame (picklable, so Dask workers can run it).
-
-    ``model`` is anything with ``evaluate(DataFrame) -> DataFrame``, or a callable
-    ``f(X (n, d)) -> (n,) or (n, k)`` that receives the columns in the space's order.
-    """
-
-    model: object
-    output_names: tuple[str, ...] | None = None
-
-    def __call__(self, frame: pd.DataFrame) -> pd.DataFrame:
-        if hasattr(self.model, "evaluate"):
-            out = self.model.evaluate(frame)
-            if not isinstance(out, pd.DataFrame):
-                raise ValueError(f"model.evaluate returned {type(out).__name__}; it must return a DataFrame")
-            out = out.reset_index(drop=True)
-        else:
-            values = np.asarray(self.model(frame.to_numpy(dtype=float)), dtype=float)
-            if values.ndim == 1:
-                values = values[:, None]
-            if values.ndim != 2:
-                raise ValueError(f"model returned an array of shape {values.shape}; expected (n,) or (n, k)")
-            names = self.output_names or (("y",) if values.shape[1] == 1 else tuple(f"y{j}" for j in range(values.shape[1])))
-            if len(names) != values.shape[1]:
-                raise ValueError(f"model returned {values.shape[1]} outputs but output_names has {len(names)}")
-            out = pd.DataFrame(values, columns=list(names))
-        if len(out) != len(frame):
-            raise ValueError(f"model returned {len(out)} rows for {len(frame)} input points")
-        _require_finite_outputs(out, frame)
-        return out
-
-    def describe(self) -> dict:
-        """Name, class and configuration of the model (for the metadata)."""
-        model = self.model
-        name = getattr(model, "name", None) or getattr(model, "__name__", None) or type(model).__name__
-        kind = type(model)
-        described = {"name": str(name), "class": f"{kind.__module__}.{kind.__qualname__}"}
-        if callable(getattr(model, "config", None)):
-            described["config"] = jsonable(model.config())
-        return described
-
-
-def _require_finite_outputs(out: pd.DataFrame, inputs: pd.DataFrame) -> None:
-    for column in out.columns:
-        if not pd.api.types.is_numeric_dtype(out[column]):
-            raise ValueError(f"model output {column!r} is not numeric (dtype {out[column].dtype})")
-        values = out[column].to_numpy(dtype=float)
-        bad = ~np.isfinite(values)
-        if bad.any():
-            row = int(np.argmax(bad))
-            point = inputs.iloc[row].to_dict()
-            raise ValueError(
-                f"model output {column!r} is {values[row]} at {int(bad.sum())} points, first at {point}; "
-                "a dataset holds finite values only"
-            )
 
 
 def _chunk_outputs(call: ModelCall, frame: pd.DataFrame) -> pd.DataFrame:
@@ -220,12 +164,11 @@ def generate(
         raise ValueError(f"space must be a ParameterSpace, got {type(space).__name__}")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise ValueError(f"chunk_size = {chunk_size!r} must be a positive integer")
-    if not (hasattr(model, "evaluate") or callable(model)):
-        raise ValueError(f"model {model!r} has no evaluate() and is not callable")
+    require_model(model)
     if scheduler is not None and not isinstance(scheduler, str) and not hasattr(scheduler, "submit"):
         raise ValueError(f"scheduler must be None, a 'tcp://...' address or a dask Client, got {scheduler!r}")
     call = ModelCall(model, tuple(output_names) if output_names else None)
-    inputs = space.sample(n, sampler=sampler, rng=seed)
+    inputs = space.sample(n, sampler=sampler, seed=seed)
     starts = range(0, len(inputs), int(chunk_size))
     chunks = {i: inputs.iloc[start : start + chunk_size] for i, start in enumerate(starts)}
     metadata = {
@@ -305,7 +248,7 @@ class _ChunkStore:
                 )
         else:
             self.folder.mkdir(parents=True, exist_ok=True)
-            atomic_write_bytes(manifest_file, json.dumps(self.manifest, indent=1).encode())
+            atomic_write(manifest_file, json.dumps(self.manifest, indent=1))
 
     def _file(self, i: int) -> Path:
         return self.folder / f"chunk-{i:06d}.parquet"
@@ -318,9 +261,8 @@ class _ChunkStore:
         return out
 
     def put(self, i: int, frame: pd.DataFrame) -> None:
-        tmp = temporary_name(self._file(i))
-        frame.to_parquet(tmp, index=False)
-        tmp.replace(self._file(i))
+        with atomic_path(self._file(i)) as tmp:
+            frame.to_parquet(tmp, index=False)
 
     def clear(self) -> None:
         shutil.rmtree(self.folder, ignore_errors=True)

@@ -85,7 +85,7 @@ def draw(space: ParameterSpace, conditions: pd.DataFrame, n: int, rng=None, samp
     """
     if n < 2:
         raise ValueError(f"n = {n}: a scatter needs at least 2 samples per condition")
-    X = space.sample(n * len(conditions), sampler=sampler, rng=rng)
+    X = space.sample(n * len(conditions), sampler=sampler, seed=rng)
     which = np.repeat(np.arange(len(conditions)), n)
     cond = conditions.reset_index(drop=True).iloc[which].reset_index(drop=True)
     return pd.concat([pd.DataFrame({"condition": which}), cond, X], axis=1)

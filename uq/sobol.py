@@ -16,7 +16,7 @@ import pandas as pd
 from SALib.analyze import sobol as sobol_analyze
 from SALib.sample import sobol as sobol_sample
 
-from uq.protocols import as_batch_function
+from uq.protocols import SamplingSurrogate, as_batch_function
 
 
 @dataclass(frozen=True)
@@ -96,8 +96,8 @@ def sobol_indices(
     Parameters
     ----------
     model
-        An object with ``evaluate(DataFrame) -> DataFrame`` (a physics model), with
-        ``predict(DataFrame) -> DataFrame`` (a surrogate: its mean), or a callable
+        A :class:`uq.protocols.Model` (``evaluate(DataFrame) -> DataFrame``: a physics model, or a
+        fitted surrogate, whose ``evaluate`` is its predictive mean), or a callable
         ``f(X (n, d)) -> (n,) or (n, k)`` on the space's columns in order.
     space : uq.space.ParameterSpace
     n : int
@@ -109,8 +109,9 @@ def sobol_indices(
     n_resamples, conf_level
         Bootstrap of SALib's confidence intervals.
     surrogate_draws : int
-        With a surrogate offering ``sample_predictions(X, n_draws, rng)``, recompute the indices
-        for that many draws of its predictive distribution (``spread_S1``, ``spread_ST``).
+        With a :class:`uq.protocols.SamplingSurrogate` (``sample_predictions(X, n_draws, seed)``),
+        recompute the indices for that many draws of its predictive distribution (``spread_S1``,
+        ``spread_ST``).
     """
     if n < 2 or n & (n - 1):
         raise ValueError(f"n = {n}: the base sample size must be a power of two (Sobol balance)")
@@ -122,9 +123,9 @@ def sobol_indices(
     S1, ST, S1c, STc, S2 = _analyse(problem, Y, second_order, n_resamples, conf_level, seed)
     spread_S1 = spread_ST = None
     if surrogate_draws:
-        if not hasattr(model, "sample_predictions"):
-            raise ValueError("surrogate_draws needs a surrogate with sample_predictions(X, n_draws, rng)")
-        draws = np.asarray(model.sample_predictions(X, surrogate_draws, rng=seed))  # (draws, n, k_all)
+        if not isinstance(model, SamplingSurrogate):
+            raise ValueError("surrogate_draws needs a fitted surrogate with sample_predictions(X, n_draws, seed)")
+        draws = np.asarray(model.sample_predictions(X, surrogate_draws, seed=seed))  # (draws, n, k_all)
         columns = list(model.output_names_)
         pick = [columns.index(o) for o in names]
         spreads = [_analyse(problem, d[:, pick], False, 2, conf_level, seed)[:2] for d in draws]

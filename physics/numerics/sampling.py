@@ -17,7 +17,7 @@ SAMPLERS = ("sobol", "lhs", "random")
 _SEED_KW = "rng" if "rng" in inspect.signature(qmc.Sobol).parameters else "seed"
 
 
-def unit_sample(n: int, d: int, sampler: str = "sobol", rng=None) -> np.ndarray:
+def unit_sample(n: int, d: int, sampler: str = "sobol", seed=None) -> np.ndarray:
     """``n`` points in the unit cube ``[0, 1)^d``.
 
     Parameters
@@ -25,8 +25,8 @@ def unit_sample(n: int, d: int, sampler: str = "sobol", rng=None) -> np.ndarray:
     n, d : int
         Number of points (>= 1) and dimension (>= 1).
     sampler : {"sobol", "lhs", "random"}
-    rng : int, numpy Generator or None
-        Seed; the same seed gives the same points.
+    seed : int, numpy Generator or None
+        The same seed gives the same points.
 
     Returns
     -------
@@ -41,7 +41,7 @@ def unit_sample(n: int, d: int, sampler: str = "sobol", rng=None) -> np.ndarray:
         raise ValueError(f"n = {n!r} must be a positive integer")
     if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or d < 1:
         raise ValueError(f"d = {d!r} must be a positive integer")
-    generator = np.random.default_rng(rng)
+    generator = np.random.default_rng(seed)
     if sampler == "sobol":
         engine = qmc.Sobol(d, scramble=True, **{_SEED_KW: generator})
         with warnings.catch_warnings():
@@ -55,9 +55,9 @@ def unit_sample(n: int, d: int, sampler: str = "sobol", rng=None) -> np.ndarray:
     raise ValueError(f"sampler = {sampler!r} is unknown; choose one of {list(SAMPLERS)}")
 
 
-def sample(space, n: int, sampler: str = "sobol", rng=None) -> pd.DataFrame:
+def sample(space, n: int, sampler: str = "sobol", seed=None) -> pd.DataFrame:
     """``n`` points of a :class:`uq.space.ParameterSpace` (DataFrame, the space's columns).
 
     The unit-cube design of :func:`unit_sample` is mapped through each parameter's ``ppf``.
     """
-    return space.from_unit(unit_sample(n, space.dim, sampler=sampler, rng=rng))
+    return space.from_unit(unit_sample(n, space.dim, sampler=sampler, seed=seed))

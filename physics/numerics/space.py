@@ -354,8 +354,8 @@ class ParameterSpace:
                     )
         return frame
 
-    def sample(self, n: int, sampler: str = "sobol", rng=None) -> pd.DataFrame:
+    def sample(self, n: int, sampler: str = "sobol", seed=None) -> pd.DataFrame:
         """Draw ``n`` points (see :func:`physics.numerics.sampling.sample`)."""
         from physics.numerics.sampling import sample
 
-        return sample(self, n, sampler=sampler, rng=rng)
+        return sample(self, n, sampler=sampler, seed=seed)

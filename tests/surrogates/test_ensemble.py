@@ -25,10 +25,10 @@ def test_small_ensemble_on_400_support_points():
 
 def tiny(seed=0, **kw):
     space = ParameterSpace.uniform({"a": (0.0, 1.0), "b": (-1.0, 1.0)})
-    X = space.sample(64, "sobol", rng=0)
+    X = space.sample(64, "sobol", seed=0)
     y = pd.DataFrame({"f": np.sin(3 * X["a"]) + X["b"], "g": 1 + X["a"] ** 2})
     params = dict(n_members=3, hidden=(16,), max_epochs=15, seed=seed) | kw
-    return EnsembleSurrogate(**params).fit(X, y, space=space), space.sample(10, "random", rng=1)
+    return EnsembleSurrogate(**params).fit(X, y, space=space), space.sample(10, "random", seed=1)
 
 
 def test_same_seed_same_ensemble_and_other_seed_differs():

@@ -25,10 +25,10 @@ def test_gp_on_150_sobol_points_of_the_support_model():
 
 def test_gp_recovers_a_closed_form_and_its_std_is_lognormal():
     space = ParameterSpace.uniform({"x": (0.0, 1.0), "z": (1.0, 2.0)})
-    X = space.sample(64, "sobol", rng=0)
+    X = space.sample(64, "sobol", seed=0)
     f = lambda X: np.exp(np.sin(3 * X["x"]) + X["z"] ** 2 / 4)  # positive: log transform by default
     gp = GPSurrogate(kernel="rbf").fit(X, pd.DataFrame({"f": f(X)}), space=space)
-    Xt = space.sample(200, "random", rng=1)
+    Xt = space.sample(200, "random", seed=1)
     mean, std = gp.predict(Xt, return_std=True)
     np.testing.assert_allclose(mean["f"], f(Xt), rtol=1e-3)  # 64 points of a smooth 2-D function
     m, s = gp.predict_latent(Xt)
@@ -40,7 +40,7 @@ def test_gp_recovers_a_closed_form_and_its_std_is_lognormal():
 
 def test_identity_transform_for_signed_outputs():
     space = ParameterSpace.uniform({"x": (-1.0, 1.0)})
-    X = space.sample(20, "sobol", rng=0)
+    X = space.sample(20, "sobol", seed=0)
     gp = GPSurrogate().fit(X, pd.DataFrame({"g": X["x"] ** 3 - 0.2}))
     assert gp.transforms_ == {"g": "none"}
     with pytest.raises(ValueError, match="cannot take a log transform"):

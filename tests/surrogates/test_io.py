@@ -16,7 +16,7 @@ SPACE = ParameterSpace.uniform({"T": (30.0, 100.0), "F": (500.0, 3200.0)}, units
 
 
 def data(n=40, seed=0):
-    X = SPACE.sample(n, "sobol", rng=seed)
+    X = SPACE.sample(n, "sobol", seed=seed)
     y = pd.DataFrame({"K": 1e7 * (1 + X["F"] / 3200) / (1 + X["T"] / 100), "C": 3e3 * np.exp(-X["T"] / 50)})
     return X, y
 

@@ -53,9 +53,9 @@ def test_validate_generic_surrogate_without_latent_space():
 
 def test_kfold_and_loo_cross_validation_of_a_gp():
     space = ParameterSpace.uniform({"x": (0.0, 1.0), "z": (0.0, 1.0)})
-    X = space.sample(32, "sobol", rng=0)
+    X = space.sample(32, "sobol", seed=0)
     y = pd.DataFrame({"f": np.sin(4 * X["x"]) * X["z"] + 2.0})
-    kfold = cross_validate(GPSurrogate(), X, y, cv=4, rng=0, space=space)
+    kfold = cross_validate(GPSurrogate(), X, y, cv=4, seed=0, space=space)
     assert kfold.metrics.loc["f", "n"] == 32 and kfold.z.shape == (32, 1)
     assert kfold.metrics.loc["f", "q2"] > 0.99  # a smooth 2-D function from 24 points per fold
     loo = cross_validate(GPSurrogate(), X.iloc[:12], y.iloc[:12], cv="loo", space=space)
@@ -66,7 +66,7 @@ def test_kfold_and_loo_cross_validation_of_a_gp():
 
 def test_validate_refuses_missing_outputs_and_nan():
     space = ParameterSpace.uniform({"x": (0.0, 1.0)})
-    X = space.sample(10, "sobol", rng=0)
+    X = space.sample(10, "sobol", seed=0)
     gp = GPSurrogate().fit(X, pd.DataFrame({"f": 1 + X["x"]}))
     with pytest.raises(ValueError, match=r"lack the outputs \['f'\]"):
         validate(gp, X, pd.DataFrame({"g": X["x"]}))

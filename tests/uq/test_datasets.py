@@ -35,7 +35,7 @@ def test_support_dataset_matches_direct_evaluation_and_round_trips(tmp_path):
     ds = generate(MODEL, SPACE, 300, sampler="sobol", seed=4, chunk_size=64, path=path, progress=False)
     assert list(ds.inputs.columns) == SPACE.names and len(ds) == 300
     # chunking must not change anything: one direct batch call gives the same numbers
-    direct = MODEL.evaluate(SPACE.sample(300, "sobol", rng=4))
+    direct = MODEL.evaluate(SPACE.sample(300, "sobol", seed=4))
     pd.testing.assert_frame_equal(ds.outputs, direct, check_exact=False, rtol=1e-12)
     back = load(path)
     pd.testing.assert_frame_equal(back.inputs, ds.inputs)

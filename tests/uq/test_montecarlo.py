@@ -26,7 +26,7 @@ def test_the_space_holds_the_documented_distributions():
 
 
 def test_record_lengths_are_six_equally_likely_whole_blocks():
-    X = SPACE.sample(6000, "random", rng=0)
+    X = SPACE.sample(6000, "random", seed=0)
     lengths = record_samples(X.record_length_s, FS) / FS
     values, counts = np.unique(lengths, return_counts=True)
     np.testing.assert_allclose(values, [0.25, 0.30, 0.35, 0.40, 0.45, 0.50], rtol=1e-12)

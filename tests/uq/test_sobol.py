@@ -30,7 +30,7 @@ def test_analytic_ishigami_values():
 
 
 def test_ishigami_indices_through_a_gp_of_500_points():
-    X = BOX.sample(500, "sobol", rng=1)
+    X = BOX.sample(500, "sobol", seed=1)
     gp = GPSurrogate(transforms={"y": "none"}).fit(X, pd.DataFrame({"y": ishigami(X.to_numpy())}), space=BOX)
     result = sobol_indices(gp, BOX, n=8192, seed=0, n_resamples=20)
     S1, ST = ishigami_indices()
@@ -40,8 +40,8 @@ def test_ishigami_indices_through_a_gp_of_500_points():
 
 
 def test_gp_draws_carry_the_surrogate_uncertainty_into_the_indices():
-    small = BOX.sample(40, "sobol", rng=1)
-    large = BOX.sample(300, "sobol", rng=1)
+    small = BOX.sample(40, "sobol", seed=1)
+    large = BOX.sample(300, "sobol", seed=1)
     spreads = []
     for X in (small, large):
         gp = GPSurrogate(transforms={"y": "none"}).fit(X, pd.DataFrame({"y": ishigami(X.to_numpy())}), space=BOX)
@@ -55,20 +55,20 @@ def test_gp_draws_carry_the_surrogate_uncertainty_into_the_indices():
 @pytest.mark.parametrize("exact_limit", [4096, 0])  # exact joint draws, and pathwise ones
 def test_gp_draws_have_the_predictive_mean_and_std(exact_limit, monkeypatch):
     monkeypatch.setattr("surrogates.gp.EXACT_DRAW_POINTS", exact_limit)
-    X = BOX.sample(60, "sobol", rng=1)
+    X = BOX.sample(60, "sobol", seed=1)
     gp = GPSurrogate(transforms={"y": "none"}).fit(X, pd.DataFrame({"y": ishigami(X.to_numpy())}), space=BOX)
-    test = BOX.sample(100, "random", rng=5)
+    test = BOX.sample(100, "random", seed=5)
     mean, std = gp.predict(test, return_std=True)
-    draws = gp.sample_predictions(test, 300, rng=0)[:, :, 0]
+    draws = gp.sample_predictions(test, 300, seed=0)[:, :, 0]
     # 300 draws: the std of a std estimate is ~4 %; the mean within ~6 % of a std (4 sigma)
     assert np.abs(draws.mean(axis=0) - mean.y.to_numpy()).max() < 0.3 * std.y.mean()
     assert np.mean(draws.std(axis=0) / std.y.to_numpy()) == pytest.approx(1.0, abs=0.08)
 
 
 def test_ensemble_draws_are_its_members():
-    X = BOX.sample(200, "sobol", rng=2)
+    X = BOX.sample(200, "sobol", seed=2)
     nn = EnsembleSurrogate(n_members=5, max_epochs=30, seed=0).fit(X, pd.DataFrame({"y": ishigami(X.to_numpy())}), space=BOX)
-    draws = nn.sample_predictions(X.iloc[:50], 5, rng=0)
+    draws = nn.sample_predictions(X.iloc[:50], 5, seed=0)
     assert draws.shape == (5, 50, 1)
     mean, std = nn.predict(X.iloc[:50], return_std=True)
     np.testing.assert_allclose(draws.mean(axis=0)[:, 0], mean.y, rtol=1e-5, atol=1e-6)

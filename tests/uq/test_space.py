@@ -53,7 +53,7 @@ def test_to_unit_inverts_from_unit():
 
 def test_sample_follows_the_distribution():
     space = mixed_space()
-    x = space.sample(4096, "sobol", rng=1)
+    x = space.sample(4096, "sobol", seed=1)
     # Sobol' means: error well below 1e-2 of the std at n = 4096
     assert x["b"].mean() == pytest.approx(10.0, abs=0.02)
     assert x["b"].std() == pytest.approx(2.0, rel=0.01)
