@@ -3,9 +3,10 @@
 ``twinrig study cage-fe -o DIR`` writes
 
 - ``convergence.csv`` and ``convergence.png``: K_sc on nested meshes and the Richardson estimate;
-- ``switches.csv``: the seed geometry by the beam formulas (seed Eq. 5, Euler-Bernoulli,
-  + shear, + root rotation, + ring strips) and by FE with the rings, the bar roots or both
-  made rigid, so each compliance is switched in and out;
+- ``switches.csv``: the reference geometry by the beam formulas ([Flexible supports, Eq. 5],
+  Euler-Bernoulli, + shear, + root rotation, + ring strips) and by FE with the rings, the bar
+  roots or both made rigid, so each compliance is switched in and out (the table keeps the
+  row label ``seed Eq. 5`` and the column ``vs_seed_eq5`` for that formula);
 - ``slender.csv``: a slender-bar geometry, FE against the shear-corrected beam formula;
 - ``fe-train.csv``, ``fe-test.csv``: FE runs over the geometry box (cached: an interrupted
   run resumes, rows already computed are kept), ``cage-gp/`` the trained GP, ``parity.png``;
@@ -15,7 +16,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -23,9 +23,11 @@ import pandas as pd
 from scipy.stats import qmc
 from tqdm import tqdm
 
+from physics.numerics.files import atomic_path, atomic_write
+from physics.numerics.richardson import richardson
 from physics.support.cage import beam_formula_stiffness
 from physics.support.cage_fe import UNIFORM_FAMILY, CageGeometry, MeshSpec, fe_stiffness
-from physics.numerics.richardson import richardson
+from studies.figures import figure, save
 from surrogates.cage_gp import CAGE_INPUTS, CAGE_OUTPUT, CageStiffnessGP, q2
 
 # geometry box of the surrogate (SI): bars, width, thickness, length, ring thickness
@@ -41,10 +43,8 @@ SLENDER = CageGeometry(bar_width=6.0e-3, bar_thickness=4.0e-3, bar_length=120.0e
 
 def _write_csv(frame: pd.DataFrame, path: Path) -> None:
     """Write atomically (temporary name, then rename)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    os.close(fd)
-    frame.to_csv(tmp, index=False)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        frame.to_csv(tmp, index=False)
 
 
 def convergence(g: CageGeometry = CageGeometry(), levels=(1.0, 1.5, 2.0), progress: bool = True):
@@ -100,11 +100,11 @@ def switches(g: CageGeometry = CageGeometry(), spec: MeshSpec = MeshSpec(), prog
 
 
 def decomposition(table: pd.DataFrame) -> dict:
-    """Where seed Eq. 5 and the FE part, as compliance shares of the Euler-Bernoulli cage:
-    shear (Timoshenko - EB), 3-D effects (FE with rigid rings - Timoshenko), ring and bar-end
-    compliance (elastic FE - FE with rigid rings), split into the ring material in the span of
-    the bars (elastic - rigid roots) and between them (rigid roots - rigid rings), and the
-    seed's k factor (Eq. 5 - EB)."""
+    """Where [Flexible supports, Eq. 5] and the FE part, as compliance shares of the
+    Euler-Bernoulli cage: shear (Timoshenko - EB), 3-D effects (FE with rigid rings -
+    Timoshenko), ring and bar-end compliance (elastic FE - FE with rigid rings), split into the
+    ring material in the span of the bars (elastic - rigid roots) and between them (rigid roots
+    - rigid rings), and the paper's k factor (Eq. 5 - EB)."""
     c = table.set_index("model")["added_compliance_vs_eb"]
     return dict(k_factor=float(c["seed Eq. 5"]), shear=float(c["+ shear (Timoshenko)"]),
                 three_d=float(c["rigid rings (bar ends clamped)"] - c["+ shear (Timoshenko)"]),
@@ -113,10 +113,13 @@ def decomposition(table: pd.DataFrame) -> dict:
                 ring_between_bars=float(c["rigid bar roots only"] - c["rigid rings (bar ends clamped)"]))
 
 
-def sample_geometries(n: int, rng=None, base: CageGeometry = CageGeometry()) -> pd.DataFrame:
-    """``n`` geometries in ``GEOMETRY_RANGES`` by a scrambled Latin hypercube (n_bars rounded)."""
+def sample_geometries(n: int, seed=None, base: CageGeometry = CageGeometry()) -> pd.DataFrame:
+    """``n`` geometries in ``GEOMETRY_RANGES`` by a scrambled Latin hypercube (n_bars rounded).
+
+    ``seed`` (int, Generator or None): the same seed gives the same geometries.
+    """
     lo, hi = np.array([GEOMETRY_RANGES[k] for k in CAGE_INPUTS], dtype=float).T
-    unit = qmc.LatinHypercube(d=len(CAGE_INPUTS), seed=rng).random(n)
+    unit = qmc.LatinHypercube(d=len(CAGE_INPUTS), seed=seed).random(n)
     X = pd.DataFrame(qmc.scale(unit, lo, hi), columns=list(CAGE_INPUTS))
     X["n_bars"] = np.rint(X["n_bars"]).astype(int)
     return X
@@ -144,10 +147,9 @@ def fe_runs(geometries: pd.DataFrame, path: Path, spec: MeshSpec = MeshSpec(),
 
 
 def plot_convergence(table: pd.DataFrame, estimate, ax=None):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    ax = ax or plt.subplots(figsize=(5, 3.5))[1]
+    """Discretisation error of the uniform mesh family and of the default mesh against the
+    element size (log-log), the observed order in the title; returns the axes."""
+    ax = ax if ax is not None else figure(figsize=(5, 3.5))[1]
     family = table[table["mesh"] == "uniform family"]
     ax.loglog(family["size_m"] * 1e3, np.abs(family["relative_error"]) * 100, "o-", label="uniform family")
     default = table[table["mesh"] == "default"]
@@ -160,10 +162,8 @@ def plot_convergence(table: pd.DataFrame, estimate, ax=None):
 
 
 def plot_parity(y_true, y_pred, ax=None):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    ax = ax or plt.subplots(figsize=(4, 4))[1]
+    """GP against FE stiffness of the held-out geometries (log-log, the diagonal dashed); returns the axes."""
+    ax = ax if ax is not None else figure(figsize=(4, 4))[1]
     ax.loglog(y_true, y_pred, "o")
     lims = [min(np.min(y_true), np.min(y_pred)), max(np.max(y_true), np.max(y_pred))]
     ax.plot(lims, lims, "k--", lw=1)
@@ -172,10 +172,10 @@ def plot_parity(y_true, y_pred, ax=None):
     return ax
 
 
-def run(out: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(1.0, 1.5, 2.0),
+def run(output: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(1.0, 1.5, 2.0),
         seed: int = 0, progress: bool = True) -> dict:
-    """The whole study; returns the summary it writes to ``summary.json``."""
-    out = Path(out)
+    """The whole study into the folder ``output``; returns the summary it writes to ``summary.json``."""
+    out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     g = CageGeometry()
     cached = out / "convergence.csv"
@@ -186,7 +186,7 @@ def run(out: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(1.0
     else:
         conv, est = convergence(g, levels, progress)
         _write_csv(conv, cached)
-    plot_convergence(conv, est).figure.savefig(out / "convergence.png", dpi=120, bbox_inches="tight")
+    save(plot_convergence(conv, est).figure, out / "convergence.png")
     table = switches(g, progress=progress)
     _write_csv(table, out / "switches.csv")
     slender = switches(SLENDER, progress=progress)
@@ -195,12 +195,12 @@ def run(out: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(1.0
     rng = np.random.default_rng(seed)
     train = fe_runs(sample_geometries(n_train, rng), out / "fe-train.csv", progress=progress)
     test = fe_runs(sample_geometries(n_test, rng), out / "fe-test.csv", progress=progress)
-    gp = CageStiffnessGP(rng=seed).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
+    gp = CageStiffnessGP(seed=seed).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
     pred = gp.predict(test)
     score = q2(test[CAGE_OUTPUT], pred)
     gp.save(out / "cage-gp", q2_test=score, n_test=len(test), mesh_level=1.0,
             fixed_geometry={k: v for k, v in g.to_dict().items() if k not in CAGE_INPUTS})
-    plot_parity(test[CAGE_OUTPUT], pred).figure.savefig(out / "parity.png", dpi=120, bbox_inches="tight")
+    save(plot_parity(test[CAGE_OUTPUT], pred).figure, out / "parity.png")
 
     by = table.set_index("model")["K_N_per_m"]
     summary = dict(
@@ -218,5 +218,5 @@ def run(out: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(1.0
         compliance_shares=decomposition(table), slender_compliance_shares=decomposition(slender),
         surrogate_q2_test=score, n_train=len(train), n_test=len(test), kernel=gp.kernel_,
     )
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    atomic_write(out / "summary.json", json.dumps(summary, indent=2, default=float))
     return summary

@@ -1,4 +1,4 @@
-"""Which input drives the support's stiffness, damping and natural frequency (issue 5, scope 2).
+"""Which input drives the support's stiffness, damping and natural frequency.
 
 Sobol indices over the six sampled inputs (temperature, force, frequency, clearance, K_sc, gap)
 from the direct model, from a GP and from an NN ensemble trained on small datasets, with
@@ -10,18 +10,16 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from physics.support.model import SupportModel  # noqa: E402
-from surrogates import EnsembleSurrogate, GPSurrogate  # noqa: E402
-from uq.datasets import generate  # noqa: E402
-from uq.sobol import SobolResult, convergence, sobol_indices  # noqa: E402
-from uq.space import ParameterSpace  # noqa: E402
+from physics.numerics.files import atomic_write
+from physics.support.model import SupportModel
+from studies.figures import figure, save
+from surrogates import EnsembleSurrogate, GPSurrogate
+from uq.datasets import generate
+from uq.sobol import SobolResult, convergence, sobol_indices
+from uq.space import ParameterSpace
 
 OUTPUTS = ["stiffness_N_per_m", "damping_Ns_per_m", "natural_frequency_Hz"]
 SHORT = {"temperature_C": "T", "force_N": "F", "frequency_Hz": "f", "clearance_m": "c",
@@ -45,7 +43,7 @@ def _tagged(result: SobolResult, method: str, model_evaluations: int) -> pd.Data
 
 def plot_indices(frame: pd.DataFrame, output: str, ax=None):
     """Grouped bars of ST (filled) and S1 (hatched) with their intervals, one group per input."""
-    ax = ax or plt.subplots(figsize=(7, 4))[1]
+    ax = ax if ax is not None else figure(figsize=(7, 4))[1]
     data = frame[frame.output == output]
     methods = list(dict.fromkeys(data.method))
     inputs = list(dict.fromkeys(data.input))
@@ -68,7 +66,7 @@ def plot_indices(frame: pd.DataFrame, output: str, ax=None):
 
 def plot_convergence(frame: pd.DataFrame, output: str, ax=None):
     """ST against the model evaluations, one line per input, with the bootstrap band."""
-    ax = ax or plt.subplots(figsize=(6, 4))[1]
+    ax = ax if ax is not None else figure(figsize=(6, 4))[1]
     data = frame[frame.output == output]
     for name, rows in data.groupby("input", sort=False):
         ax.plot(rows.n_evaluations, rows.ST, marker="o", label=SHORT.get(name, name))
@@ -82,10 +80,10 @@ def plot_convergence(frame: pd.DataFrame, output: str, ax=None):
     return ax
 
 
-def run(out_dir: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn: bool = True,
+def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn: bool = True,
         seed: int = 0, draws: int = 8) -> pd.DataFrame:
-    """Run the study into ``out_dir`` and return the indices table (all methods)."""
-    out = Path(out_dir)
+    """Run the study into the folder ``output`` and return the indices table (all methods)."""
+    out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     model = SupportModel.reference()
     space = model.default_space()
@@ -103,11 +101,11 @@ def run(out_dir: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, n
                                    surrogate_draws=ensemble.n_members)
         tables.append(_tagged(through_nn, f"NN ensemble ({n_nn} runs)", n_nn))
     indices = pd.concat(tables, ignore_index=True)
-    indices.to_csv(out / "indices.csv", index=False)
+    atomic_write(out / "indices.csv", indices.to_csv(index=False))
 
     sizes = [2**k for k in range(7, int(np.log2(n)) + 1)]
     conv = convergence(model, space, sizes, seed=seed, outputs=OUTPUTS)
-    conv.to_csv(out / "convergence.csv", index=False)
+    atomic_write(out / "convergence.csv", conv.to_csv(index=False))
 
     slices = []
     for T in (30.0, 65.0, 100.0):
@@ -115,23 +113,26 @@ def run(out_dir: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, n
                             outputs=["damping_Ns_per_m"], n_resamples=100)
         slices.append(res.to_frame().assign(temperature_C=T))
     slices = pd.concat(slices, ignore_index=True)
-    slices.to_csv(out / "damping_by_temperature.csv", index=False)
+    atomic_write(out / "damping_by_temperature.csv", slices.to_csv(index=False))
 
-    for output in OUTPUTS:
-        fig, axes = plt.subplots(1, 2, figsize=(13, 4.2))
-        plot_indices(indices, output, axes[0])
-        plot_convergence(conv, output, axes[1])
+    for name in OUTPUTS:
+        fig, axes = figure(1, 2, figsize=(13, 4.2))
+        plot_indices(indices, name, axes[0])
+        plot_convergence(conv, name, axes[1])
         fig.tight_layout()
-        fig.savefig(out / f"sobol_{output}.png", dpi=110)
-        plt.close(fig)
-    fig, ax = plt.subplots(figsize=(7, 4))
+        save(fig, out / f"sobol_{name}.png")
+    save(plot_slices(slices).figure, out / "damping_by_temperature.png")
+    return indices
+
+
+def plot_slices(slices: pd.DataFrame, ax=None):
+    """ST of the damping per input, one line per temperature slice; returns the axes."""
+    ax = ax if ax is not None else figure(figsize=(7, 4))[1]
     for T, rows in slices.groupby("temperature_C"):
         ax.plot([SHORT.get(name, name) for name in rows.input], rows.ST, marker="o", label=f"{T:g} degC")
     ax.set_ylabel("ST of damping")
     ax.set_title("what drives the damping, cold and hot", fontsize=10)
     ax.legend()
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "damping_by_temperature.png", dpi=110)
-    plt.close(fig)
-    return indices
+    ax.figure.tight_layout()
+    return ax

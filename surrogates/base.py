@@ -14,7 +14,6 @@ returns its exact moments, ``mean = exp(m + s^2/2)`` and ``std = mean sqrt(exp(s
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from pathlib import Path
 
@@ -22,7 +21,8 @@ import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator
 
-from surrogates.provenance import atomic_write_bytes, frame_hash, jsonable, library_versions
+from physics.numerics.files import atomic_write, temporary_name
+from surrogates.provenance import frame_hash, jsonable, library_versions
 
 FORMAT_VERSION = 1
 TRANSFORMS = ("log", "none")
@@ -183,23 +183,22 @@ class Surrogate(BaseEstimator):
         return {}
 
     def save(self, path: str | Path) -> Path:
-        """Write the surrogate to the folder ``path`` (built beside it, then renamed into place)."""
+        """Write the surrogate to the folder ``path``, replacing a folder already there.
+
+        The folder is built whole under a hidden temporary name beside ``path`` and renamed
+        into place, so ``path`` is never a half-written folder: an interrupted save leaves
+        the previous folder (or none) and at most a hidden ``.NAME.tmp-PID`` folder.
+        """
         if not hasattr(self, "input_names_"):
             raise ValueError("fit the surrogate before saving it")
         path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        tmp = temporary_name(path)
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir(parents=True)
         try:
             self.save_weights(tmp)
-            (tmp / "metadata.json").write_text(json.dumps(self.metadata(), indent=1))
-            if path.exists():
-                old = path.with_name(f".{path.name}.old-{os.getpid()}")
-                path.rename(old)
-                tmp.rename(path)
-                shutil.rmtree(old)
-            else:
-                tmp.rename(path)
+            atomic_write(tmp / "metadata.json", json.dumps(self.metadata(), indent=1))
+            _replace_folder(tmp, path)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         return path
@@ -210,7 +209,7 @@ class Surrogate(BaseEstimator):
         if path is not None:
             meta = json.loads((Path(path) / "metadata.json").read_text())
             meta["validation"] = self.validation_
-            atomic_write_bytes(Path(path) / "metadata.json", json.dumps(meta, indent=1).encode())
+            atomic_write(Path(path) / "metadata.json", json.dumps(meta, indent=1))
 
     @classmethod
     def from_saved(cls, meta: dict, folder: Path) -> "Surrogate":
@@ -260,6 +259,23 @@ class Surrogate(BaseEstimator):
     def load_weights(self, folder: Path, meta: dict) -> None:
         """Read the learned weights :meth:`save` wrote in ``folder`` (each kind implements it)."""
         raise NotImplementedError
+
+
+def _replace_folder(new: Path, path: Path) -> None:
+    """Rename the finished folder ``new`` to ``path``; a folder already at ``path`` is moved
+    aside first (and put back if the rename fails), then removed."""
+    if not path.exists():
+        new.rename(path)
+        return
+    old = temporary_name(path.with_name(f"{path.name}.old"))
+    shutil.rmtree(old, ignore_errors=True)
+    path.rename(old)
+    try:
+        new.rename(path)
+    except BaseException:
+        old.rename(path)
+        raise
+    shutil.rmtree(old)
 
 
 def _numeric_frame(name: str, frame) -> pd.DataFrame:

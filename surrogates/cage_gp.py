@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.files import atomic_write
 from surrogates.gp import GPSurrogate
 from surrogates.io import load as load_surrogate
 from surrogates.validation import q2 as _q2
@@ -44,13 +45,13 @@ class CageStiffnessGP:
     ----------
     n_restarts : int
         Restarts of the marginal-likelihood optimiser.
-    rng : int or None
-        Seed of the restarts.
+    seed : int or None
+        Seed of the restarts (None: 0).
     """
 
-    def __init__(self, n_restarts: int = 3, rng: int | None = 0):
+    def __init__(self, n_restarts: int = 3, seed: int | None = 0):
         self.n_restarts = n_restarts
-        self.rng = rng
+        self.seed = seed
 
     def fit(self, X: pd.DataFrame, K: np.ndarray, bounds: dict | None = None) -> "CageStiffnessGP":
         """Fit on geometries ``X`` (DataFrame with ``CAGE_INPUTS``) and stiffnesses ``K`` (n,) [N/m].
@@ -64,7 +65,7 @@ class CageStiffnessGP:
             raise ValueError(f"K has {K.shape[0]} values for {len(features)} geometries")
         require_positive(CAGE_OUTPUT, K, "N/m")
         self.gp_ = GPSurrogate(kernel="rbf", n_restarts_optimizer=self.n_restarts, noise_level=1e-8,
-                               transforms={CAGE_OUTPUT: "log"}, random_state=self.rng or 0)
+                               transforms={CAGE_OUTPUT: "log"}, random_state=self.seed or 0)
         self.gp_.fit(features, pd.DataFrame({CAGE_OUTPUT: K}, index=features.index))
         if bounds is None:
             bounds = dict(zip(CAGE_INPUTS, zip(X[list(CAGE_INPUTS)].min(), X[list(CAGE_INPUTS)].max())))
@@ -97,9 +98,7 @@ class CageStiffnessGP:
         self.gp_.save(directory / "gp")
         meta = dict(kind="CageStiffnessGP", inputs=list(CAGE_INPUTS), output=CAGE_OUTPUT, bounds=self.bounds_,
                     n_train=self.n_train_, kernel=self.kernel_, **metadata)
-        tmp = directory / "cage.json.tmp"
-        tmp.write_text(json.dumps(meta, indent=2))
-        os.replace(tmp, directory / "cage.json")
+        atomic_write(directory / "cage.json", json.dumps(meta, indent=2))  # last: it marks the folder complete
         return directory
 
     @staticmethod

@@ -145,7 +145,8 @@ class EnsembleSurrogate(Surrogate):
         generator = torch.Generator().manual_seed(seed)
         net = self._network(x.shape[1], t.shape[1], generator)
         optimiser = torch.optim.Adam(net.parameters(), lr=self.learning_rate, weight_decay=self.weight_decay)
-        scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(optimiser, factor=0.5, patience=max(1, self.patience // 4))
+        scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(optimiser, factor=0.5,
+                                                               patience=max(1, self.patience // 4))
         best, best_state, waited, epoch = np.inf, copy.deepcopy(net.state_dict()), 0, 0
         for epoch in range(1, int(self.max_epochs) + 1):
             net.train()

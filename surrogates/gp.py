@@ -16,15 +16,14 @@ from pathlib import Path
 
 import joblib
 import numpy as np
-from scipy.linalg import cho_solve
 import pandas as pd
+from scipy.linalg import cho_solve
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
 from threadpoolctl import threadpool_limits
 
 from surrogates.base import Surrogate
-
 
 EXACT_DRAW_POINTS = 4096
 

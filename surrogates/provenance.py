@@ -1,10 +1,9 @@
 """Provenance helpers shared by datasets and saved surrogates: code and library versions,
-content hashes of tables, JSON-safe conversion and atomic file writes."""
+content hashes of tables and JSON-safe conversion (file writes: :mod:`physics.numerics.files`)."""
 from __future__ import annotations
 
 import hashlib
 import json
-import os
 import subprocess
 from importlib import metadata
 from pathlib import Path
@@ -64,24 +63,3 @@ def jsonable(obj):
         return repr(value)
 
     return json.loads(json.dumps(obj, default=default))
-
-
-def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to a temporary name beside ``path`` and rename it into place."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def temporary_name(path: str | Path) -> Path:
-    """A temporary path beside ``path`` (same file system, so ``os.replace`` is atomic)."""
-    path = Path(path)
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}")

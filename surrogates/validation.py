@@ -142,7 +142,8 @@ def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 
     z = pd.concat([res.z for _, _, res in results]).sort_index()
     names = list(mean.columns)
     latent_true = _latent_truth(y, names, results[0][1].transforms_)
-    return _result(names, y[names].to_numpy(float), mean.to_numpy(), latent_true, latent.to_numpy(), z.to_numpy(), y.index)
+    return _result(names, y[names].to_numpy(float), mean.to_numpy(), latent_true, latent.to_numpy(), z.to_numpy(),
+                   y.index)
 
 
 def _result(names, truth, mean, latent_true, latent_mean, z, index) -> ValidationResult:

@@ -83,7 +83,8 @@ class Dataset:
             format_version=FORMAT_VERSION,
         )
         table = pa.Table.from_pandas(self.to_frame().reset_index(drop=True), preserve_index=False)
-        table = table.replace_schema_metadata({**(table.schema.metadata or {}), METADATA_KEY: json.dumps(jsonable(meta))})
+        schema_metadata = {**(table.schema.metadata or {}), METADATA_KEY: json.dumps(jsonable(meta))}
+        table = table.replace_schema_metadata(schema_metadata)
         buffer = io.BytesIO()
         pq.write_table(table, buffer)
         path.parent.mkdir(parents=True, exist_ok=True)

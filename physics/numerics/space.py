@@ -23,12 +23,12 @@ fixed          ``value``
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import tomllib
 from scipy import stats
 
 DISTRIBUTIONS = {
@@ -350,7 +350,8 @@ class ParameterSpace:
                     row = int(np.argmax(outside))
                     raise ValueError(
                         f"column {p.name!r} = {float(column[row])!r} at row {frame.index[row]!r} is outside "
-                        f"[{low:g}, {high:g}]{' ' + p.unit if p.unit else ''} ({int(outside.sum())} of {len(column)} rows)"
+                        f"[{low:g}, {high:g}]{' ' + p.unit if p.unit else ''} "
+                        f"({int(outside.sum())} of {len(column)} rows)"
                     )
         return frame
 

@@ -10,17 +10,17 @@ from surrogates.cage_gp import CAGE_INPUTS, CAGE_OUTPUT
 
 
 def test_sample_geometries_in_box():
-    X = sample_geometries(40, rng=1)
+    X = sample_geometries(40, seed=1)
     assert list(X.columns) == list(CAGE_INPUTS) and len(X) == 40
     for name, (lo, hi) in GEOMETRY_RANGES.items():
         assert X[name].between(lo, hi).all()
     assert (X["n_bars"] == np.rint(X["n_bars"])).all()  # bar counts are integers
-    pd.testing.assert_frame_equal(X, sample_geometries(40, rng=1))  # rng makes it reproducible
+    pd.testing.assert_frame_equal(X, sample_geometries(40, seed=1))  # the seed makes it reproducible
 
 
 def test_fe_runs_resume_from_cache(tmp_path):
     # an interrupted run keeps its rows and computes only the missing ones
-    X = sample_geometries(2, rng=3)
+    X = sample_geometries(2, seed=3)
     path = tmp_path / "runs.csv"
     first = fe_runs(X.iloc[:1], path, MeshSpec(level=0.5), progress=False)
     both = fe_runs(X, path, MeshSpec(level=0.5), progress=False)
@@ -29,7 +29,7 @@ def test_fe_runs_resume_from_cache(tmp_path):
     assert both["seconds"].iloc[0] == first["seconds"].iloc[0]
     assert (both[CAGE_OUTPUT] > 0).all()
     with pytest.raises(ValueError, match="other geometries"):
-        fe_runs(sample_geometries(2, rng=4), path, MeshSpec(level=0.5), progress=False)
+        fe_runs(sample_geometries(2, seed=4), path, MeshSpec(level=0.5), progress=False)
 
 
 def test_decomposition_adds_up():

@@ -27,7 +27,7 @@ def data():
 @pytest.fixture(scope="module")
 def gp(data):
     train, _ = data
-    return CageStiffnessGP(rng=0).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
+    return CageStiffnessGP(seed=0).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
 
 
 def test_q2_on_held_out_geometries(gp, data):
