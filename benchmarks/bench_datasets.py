@@ -32,7 +32,8 @@ def main() -> None:
     t_local = time.perf_counter() - start
 
     start = time.perf_counter()
-    with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
+    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    with cluster, Client(cluster) as client:
         t_start = time.perf_counter() - start
         generate(model, space, 200, scheduler=client, progress=False)  # warm the workers
         start = time.perf_counter()
@@ -43,7 +44,8 @@ def main() -> None:
     print(f"{args.n} support-model points in chunks of {args.chunk_size} (outputs identical: yes)")
     print(f"{'run':<28} {'seconds':>8} {'points/s':>10} {'ratio':>6}")
     print(f"{'in-process (baseline)':<28} {t_local:>8.2f} {args.n / t_local:>10,.0f} {1.0:>6.2f}")
-    print(f"{f'LocalCluster {args.workers}x1 thread':<28} {t_remote:>8.2f} {args.n / t_remote:>10,.0f} {t_local / t_remote:>6.2f}")
+    label = f"LocalCluster {args.workers}x1 thread"
+    print(f"{label:<28} {t_remote:>8.2f} {args.n / t_remote:>10,.0f} {t_local / t_remote:>6.2f}")
     print(f"cluster start-up {t_start:.1f} s (not counted above)")
 
 

@@ -43,7 +43,8 @@ def main() -> None:
     print(f"baseline: physics model evaluate {model_rate:,.0f} points/s ({len(test)} points)")
 
     print("\nGP (Matern 5/2 ARD + white noise, one GP per output, 0 restarts, hyper-parameters on <= 1000 points)")
-    print(f"{'n':>6} {'fit s':>8} {'x n0':>6} {'(n/n0)^3':>9} {'predict pts/s':>14} {'x model':>8} {'Q2 K':>9} {'Q2 lnC':>9} {'cov95 K':>8}")
+    print(f"{'n':>6} {'fit s':>8} {'x n0':>6} {'(n/n0)^3':>9} {'predict pts/s':>14} {'x model':>8} "
+          f"{'Q2 K':>9} {'Q2 lnC':>9} {'cov95 K':>8}")
     first = None
     for n in args.sizes:
         train = generate(model, space, n, sampler="sobol", seed=0, progress=False)
@@ -53,8 +54,9 @@ def main() -> None:
         first = first or (n, t_fit)
         rate = len(test) / t_pred
         print(
-            f"{n:>6} {t_fit:>8.2f} {t_fit / first[1]:>6.1f} {(n / first[0]) ** 3:>9.1f} {rate:>14,.0f} {rate / model_rate:>8.2f} "
-            f"{metrics.loc[KC[0], 'q2']:>9.6f} {metrics.loc[KC[1], 'q2_latent']:>9.6f} {metrics.loc[KC[0], 'coverage_95']:>8.3f}"
+            f"{n:>6} {t_fit:>8.2f} {t_fit / first[1]:>6.1f} {(n / first[0]) ** 3:>9.1f} {rate:>14,.0f} "
+            f"{rate / model_rate:>8.2f} {metrics.loc[KC[0], 'q2']:>9.6f} {metrics.loc[KC[1], 'q2_latent']:>9.6f} "
+            f"{metrics.loc[KC[0], 'coverage_95']:>8.3f}"
         )
 
     print(f"\nNN deep ensemble (5 members, 64x64 SiLU, early stopping) on {args.nn_n} points")

@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import json
 
+from studies.cli.common import output_parser
+
 
 def register(commands, studies) -> None:
-    parser = studies.add_parser(
-        "cage-fe", help="squirrel-cage FE: mesh convergence, beam-formula corrections, GP surrogate")
-    parser.add_argument("-o", "--out", required=True, help="output folder")
+    parser = output_parser(studies, "cage-fe",
+                           "squirrel-cage FE: mesh convergence, beam-formula corrections, GP surrogate",
+                           "output folder", aliases=("--out",))
     parser.add_argument("--n-train", type=int, default=60, help="FE runs to train the GP (default 60)")
     parser.add_argument("--n-test", type=int, default=20, help="held-out FE runs (default 20)")
     parser.add_argument("--levels", type=float, nargs=3, default=(1.0, 1.5, 2.0),
@@ -21,7 +23,7 @@ def _run(args) -> int:
 
     if args.n_train < 5 or args.n_test < 2:
         raise ValueError(f"--n-train must be >= 5 and --n-test >= 2, got {args.n_train}, {args.n_test}")
-    summary = run(args.out, n_train=args.n_train, n_test=args.n_test, levels=tuple(args.levels),
+    summary = run(args.output, n_train=args.n_train, n_test=args.n_test, levels=tuple(args.levels),
                   seed=args.seed)
     print(json.dumps(summary, indent=2, default=float))
     return 0

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from studies.cli.common import add_output
+
 DEFAULT_OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
 
 
@@ -39,7 +41,7 @@ def register(commands, studies) -> None:
     gen.add_argument("--scheduler", help="dask.distributed scheduler address tcp://host:port (default: in-process)")
     gen.add_argument("--chunk-size", type=int, default=1000, help="points per chunk (default 1000)")
     gen.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    gen.add_argument("-o", "--output", type=Path, required=True, help="Parquet file to write")
+    add_output(gen, "Parquet file to write")
     gen.set_defaults(func=_generate)
 
     surrogate = commands.add_parser("surrogate", help="train, apply and validate surrogates")
@@ -50,13 +52,13 @@ def register(commands, studies) -> None:
     train.add_argument("--kind", choices=("gp", "nn"), default="gp")
     train.add_argument("--outputs", nargs="+", help=f"outputs to learn (default: {' '.join(DEFAULT_OUTPUTS)})")
     train.add_argument("--seed", type=int, default=0)
-    train.add_argument("-o", "--output", type=Path, required=True, help="folder to write the surrogate to")
+    add_output(train, "folder to write the surrogate to")
     train.set_defaults(func=_train)
 
     predict = surrogate_commands.add_parser("predict", help="predict mean and std at the points of a CSV file")
     predict.add_argument("surrogate", type=Path)
     predict.add_argument("points", type=Path, help="CSV with one column per input")
-    predict.add_argument("-o", "--output", type=Path, required=True, help="CSV: inputs, means, <output>_std")
+    add_output(predict, "CSV: inputs, means, <output>_std")
     predict.set_defaults(func=_predict)
 
     validate = surrogate_commands.add_parser("validate", help="Q2, errors and coverage on a held-out dataset")
@@ -90,7 +92,8 @@ def _generate(args) -> int:
         path=args.output,
         progress=not args.no_progress,
     )
-    print(f"wrote {args.output}: {len(dataset)} points, {dataset.inputs.shape[1]} inputs, {dataset.outputs.shape[1]} outputs")
+    print(f"wrote {args.output}: {len(dataset)} points, {dataset.inputs.shape[1]} inputs, "
+          f"{dataset.outputs.shape[1]} outputs")
     return 0
 
 
@@ -99,7 +102,8 @@ def _train(args) -> int:
     from uq.datasets import load as load_dataset
 
     dataset = load_dataset(args.dataset)
-    outputs = list(args.outputs or [c for c in DEFAULT_OUTPUTS if c in dataset.outputs.columns] or dataset.outputs.columns)
+    default = [c for c in DEFAULT_OUTPUTS if c in dataset.outputs.columns] or list(dataset.outputs.columns)
+    outputs = list(args.outputs or default)
     unknown = [c for c in outputs if c not in dataset.outputs.columns]
     if unknown:
         raise ValueError(f"the dataset has no outputs {unknown}; it has {list(dataset.outputs.columns)}")
@@ -111,6 +115,7 @@ def _train(args) -> int:
 
 
 def _predict(args) -> int:
+    from physics.numerics.files import atomic_write
     from surrogates import load
 
     surrogate = load(args.surrogate)
@@ -119,7 +124,7 @@ def _predict(args) -> int:
     points = pd.read_csv(args.points)
     mean, std = surrogate.predict(points, return_std=True)
     out = pd.concat([points, mean, std.add_suffix("_std")], axis=1)
-    out.to_csv(args.output, index=False)
+    atomic_write(args.output, out.to_csv(index=False))
     print(f"wrote {args.output}: {len(out)} predictions of {list(mean.columns)}")
     return 0
 
@@ -139,14 +144,9 @@ def _validate(args) -> int:
     if args.save:
         surrogate.set_validation({"dataset": str(args.dataset), "metrics": result.to_dict()}, path=args.surrogate)
     if args.plot:
-        import matplotlib
+        from studies.figures import save
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        ax = plot_calibration(result)
-        ax.figure.savefig(args.plot, dpi=120, bbox_inches="tight")
-        plt.close(ax.figure)
+        save(plot_calibration(result).figure, args.plot)
         print(f"wrote {args.plot}")
     return 0
 
@@ -163,10 +163,10 @@ def plot_calibration(result, ax=None):
     -------
     matplotlib Axes
     """
-    import matplotlib.pyplot as plt
+    from studies.figures import figure
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(4.5, 4.5))
+        _, ax = figure(figsize=(4.5, 4.5))
     curve = result.calibration
     ax.plot([0, 1], [0, 1], color="0.6", linestyle="--", label="ideal")
     for name in curve.columns:

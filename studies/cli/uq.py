@@ -3,10 +3,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from studies.cli.common import output_parser
+
 
 def register(commands, studies) -> None:
-    sobol = studies.add_parser("sobol-support", help="Sobol indices of K, C and f_n: model, GP and NN side by side")
-    sobol.add_argument("-o", "--out", type=Path, default=Path("out/sobol-support"))
+    sobol = output_parser(studies, "sobol-support", "Sobol indices of K, C and f_n: model, GP and NN side by side",
+                          "output folder (default out/sobol-support)", required=False,
+                          default=Path("out/sobol-support"), aliases=("--out",))
     sobol.add_argument("--n", type=int, default=8192, help="Saltelli base sample size (a power of two)")
     sobol.add_argument("--n-gp", type=int, default=512, help="model runs the GP is trained on")
     sobol.add_argument("--n-nn", type=int, default=2000, help="model runs the NN ensemble is trained on")
@@ -14,8 +17,9 @@ def register(commands, studies) -> None:
     sobol.add_argument("--seed", type=int, default=0)
     sobol.set_defaults(func=study_sobol_support)
 
-    scatter = studies.add_parser("scatter", help="Monte Carlo scatter of identified K and C at the seed's conditions")
-    scatter.add_argument("-o", "--out", type=Path, default=Path("out/scatter"))
+    scatter = output_parser(studies, "scatter", "Monte Carlo scatter of identified K and C at the paper's conditions",
+                            "output folder (default out/scatter)", required=False, default=Path("out/scatter"),
+                            aliases=("--out",))
     scatter.add_argument("--n-chain", type=int, default=200, help="whole-chain rig runs per condition")
     scatter.add_argument("--n-train", type=int, default=16, help="clean rig runs per condition the GP is trained on")
     scatter.add_argument("--n-surrogate", type=int, default=20000, help="surrogate samples per condition")
@@ -26,14 +30,14 @@ def register(commands, studies) -> None:
 def study_sobol_support(args) -> int:
     from studies.sobol_support import run
 
-    indices = run(args.out, n=args.n, n_gp=args.n_gp, n_nn=args.n_nn, nn=not args.no_nn, seed=args.seed)
+    indices = run(args.output, n=args.n, n_gp=args.n_gp, n_nn=args.n_nn, nn=not args.no_nn, seed=args.seed)
     table = indices.pivot_table(index=["output", "input"], columns="method", values="ST")
     print("total Sobol indices ST:")
     print(table.round(3).to_string())
     evaluations = indices.groupby("method").model_evaluations.first()
     print("\nmodel evaluations per method:")
     print(evaluations.to_string())
-    print(f"\nfigures and tables in {args.out}/")
+    print(f"\nfigures and tables in {args.output}/")
     return 0
 
 
@@ -43,7 +47,7 @@ def study_scatter(args) -> int:
     for name in ("n_chain", "n_train", "n_surrogate"):
         if getattr(args, name) < 5:
             raise ValueError(f"--{name.replace('_', '-')} = {getattr(args, name)}: give at least 5")
-    tables = run(args.out, n_chain=args.n_chain, n_train=args.n_train, n_surrogate=args.n_surrogate, seed=args.seed)
+    tables = run(args.output, n_chain=args.n_chain, n_train=args.n_train, n_surrogate=args.n_surrogate, seed=args.seed)
     comparison = tables["comparison"]
     print("standard deviation of the identified K and C, surrogate against whole chain:")
     print(comparison[["temperature_C", "force_N", "output", "chain_mean", "chain_std", "surrogate_std",
@@ -53,5 +57,5 @@ def study_scatter(args) -> int:
     top = top.loc[top.groupby(["condition", "output"]).share.idxmax()]
     print("\ndominant input (first-order variance share, surrogate):")
     print(top[["condition", "output", "input", "share"]].to_string(index=False, float_format="%.3f"))
-    print(f"\nfigures and tables in {args.out}/")
+    print(f"\nfigures and tables in {args.output}/")
     return 0

@@ -3,7 +3,6 @@
 The training and held-out sets in tests/data are FE runs at the default mesh written by
 ``twinrig study cage-fe -o DIR`` (fe-train.csv, fe-test.csv copied as cage-fe-*.csv).
 """
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -15,8 +14,7 @@ from physics.support.cage_fe import CageGeometry, fe_stiffness
 from physics.support.model import SupportModel
 from studies.cage_fe import GEOMETRY_RANGES
 from surrogates.cage_gp import CAGE_INPUTS, CAGE_OUTPUT, CageStiffnessGP, cage_stiffness, q2
-
-from tests.paths import DATA  # noqa: E402
+from tests.paths import DATA
 
 
 @pytest.fixture(scope="module")

@@ -5,9 +5,8 @@ import pytest
 
 from surrogates import EnsembleSurrogate
 from surrogates.validation import validate
-from uq.space import ParameterSpace
-
 from tests.support_data import SPACE, support_data
+from uq.space import ParameterSpace
 
 
 def test_small_ensemble_on_400_support_points():

@@ -5,9 +5,8 @@ import pytest
 
 from surrogates import GPSurrogate
 from surrogates.validation import validate
-from uq.space import ParameterSpace
-
 from tests.support_data import SPACE, support_data
+from uq.space import ParameterSpace
 
 
 def test_gp_on_150_sobol_points_of_the_support_model():
@@ -26,7 +25,10 @@ def test_gp_on_150_sobol_points_of_the_support_model():
 def test_gp_recovers_a_closed_form_and_its_std_is_lognormal():
     space = ParameterSpace.uniform({"x": (0.0, 1.0), "z": (1.0, 2.0)})
     X = space.sample(64, "sobol", seed=0)
-    f = lambda X: np.exp(np.sin(3 * X["x"]) + X["z"] ** 2 / 4)  # positive: log transform by default
+
+    def f(X):  # positive: log transform by default
+        return np.exp(np.sin(3 * X["x"]) + X["z"] ** 2 / 4)
+
     gp = GPSurrogate(kernel="rbf").fit(X, pd.DataFrame({"f": f(X)}), space=space)
     Xt = space.sample(200, "random", seed=1)
     mean, std = gp.predict(Xt, return_std=True)

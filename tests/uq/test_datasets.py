@@ -51,7 +51,8 @@ def test_support_dataset_matches_direct_evaluation_and_round_trips(tmp_path):
 
 def test_callable_model_gets_the_space_columns_in_order():
     space = ParameterSpace.uniform({"x1": (-np.pi, np.pi), "x2": (0.0, 1.0)})
-    ds = generate(lambda X: np.column_stack([X[:, 0] + 10 * X[:, 1], X[:, 1]]), space, 33, chunk_size=10, progress=False)
+    ds = generate(lambda X: np.column_stack([X[:, 0] + 10 * X[:, 1], X[:, 1]]), space, 33, chunk_size=10,
+                  progress=False)
     np.testing.assert_allclose(ds.outputs["y0"], ds.inputs["x1"] + 10 * ds.inputs["x2"], rtol=1e-15)
     named = generate(lambda X: X[:, 0], space, 8, progress=False, output_names=["f"])
     assert list(named.outputs.columns) == ["f"]
@@ -114,7 +115,8 @@ def test_dask_local_cluster_gives_the_in_process_dataset():
     ) as cluster, distributed.Client(cluster) as client:
         assert len(client.scheduler_info()["workers"]) == 2
         remote = generate(MODEL, SPACE, 600, seed=3, chunk_size=100, scheduler=client, progress=False)
-        by_address = generate(MODEL, SPACE, 200, seed=5, chunk_size=50, scheduler=cluster.scheduler_address, progress=False)
+        by_address = generate(MODEL, SPACE, 200, seed=5, chunk_size=50, scheduler=cluster.scheduler_address,
+                              progress=False)
     # same code on the same points: bit-for-bit the same numbers
     pd.testing.assert_frame_equal(remote.inputs, local.inputs, check_exact=True)
     pd.testing.assert_frame_equal(remote.outputs, local.outputs, check_exact=True)

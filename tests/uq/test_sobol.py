@@ -67,7 +67,8 @@ def test_gp_draws_have_the_predictive_mean_and_std(exact_limit, monkeypatch):
 
 def test_ensemble_draws_are_its_members():
     X = BOX.sample(200, "sobol", seed=2)
-    nn = EnsembleSurrogate(n_members=5, max_epochs=30, seed=0).fit(X, pd.DataFrame({"y": ishigami(X.to_numpy())}), space=BOX)
+    y = pd.DataFrame({"y": ishigami(X.to_numpy())})
+    nn = EnsembleSurrogate(n_members=5, max_epochs=30, seed=0).fit(X, y, space=BOX)
     draws = nn.sample_predictions(X.iloc[:50], 5, seed=0)
     assert draws.shape == (5, 50, 1)
     mean, std = nn.predict(X.iloc[:50], return_std=True)

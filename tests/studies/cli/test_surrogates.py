@@ -29,7 +29,8 @@ def test_generate_writes_a_dataset_with_its_metadata(workdir):
 def test_predict_writes_means_and_stds(workdir, capsys):
     points = load_dataset(workdir / "test.parquet").inputs.head(7)
     points.to_csv(workdir / "points.csv", index=False)
-    assert main(["surrogate", "predict", str(workdir / "gp"), str(workdir / "points.csv"), "-o", str(workdir / "out.csv")]) == 0
+    assert main(["surrogate", "predict", str(workdir / "gp"), str(workdir / "points.csv"),
+                 "-o", str(workdir / "out.csv")]) == 0
     out = pd.read_csv(workdir / "out.csv")
     assert len(out) == 7 and {"stiffness_N_per_m", "damping_Ns_per_m_std"} <= set(out.columns)
     truth = load_dataset(workdir / "test.parquet").outputs.head(7)
@@ -46,14 +47,18 @@ def test_validate_prints_saves_and_plots(workdir, capsys):
     printed = json.loads(capsys.readouterr().out.split("wrote")[0])
     assert printed["stiffness_N_per_m"]["q2"] > 0.99  # measured 0.997 with 120 training points
     meta = json.loads((workdir / "gp" / "metadata.json").read_text())
-    assert meta["validation"]["metrics"]["damping_Ns_per_m"]["coverage_95"] == printed["damping_Ns_per_m"]["coverage_95"]
+    stored = meta["validation"]["metrics"]["damping_Ns_per_m"]
+    assert stored["coverage_95"] == printed["damping_Ns_per_m"]["coverage_95"]
     assert (workdir / "cal.png").stat().st_size > 1000
 
 
 def test_user_errors_exit_2_with_a_message(workdir, capsys):
-    assert main(["surrogate", "train", str(workdir / "train.parquet"), "-o", str(workdir / "x"), "--outputs", "nope"]) == 2
+    assert main(["surrogate", "train", str(workdir / "train.parquet"), "-o", str(workdir / "x"),
+                 "--outputs", "nope"]) == 2
     assert "no outputs ['nope']" in capsys.readouterr().err
     pd.DataFrame({"temperature_C": [50.0]}).to_csv(workdir / "bad.csv", index=False)
-    assert main(["surrogate", "predict", str(workdir / "gp"), str(workdir / "bad.csv"), "-o", str(workdir / "o.csv")]) == 2
+    assert main(["surrogate", "predict", str(workdir / "gp"), str(workdir / "bad.csv"),
+                 "-o", str(workdir / "o.csv")]) == 2
     assert "missing ['force_N'" in capsys.readouterr().err
-    assert main(["surrogate", "predict", str(workdir / "nowhere"), str(workdir / "bad.csv"), "-o", str(workdir / "o.csv")]) == 2
+    assert main(["surrogate", "predict", str(workdir / "nowhere"), str(workdir / "bad.csv"),
+                 "-o", str(workdir / "o.csv")]) == 2
