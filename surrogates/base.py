@@ -22,6 +22,7 @@ import pandas as pd
 from sklearn.base import BaseEstimator
 
 from physics.numerics.files import atomic_write, temporary_name
+from physics.numerics.frames import require_columns, require_finite
 from surrogates.provenance import frame_hash, jsonable, library_versions
 
 FORMAT_VERSION = 1
@@ -81,16 +82,7 @@ class Surrogate(BaseEstimator):
         """Check prediction inputs (exactly the training columns, finite, fixed ones at their value)."""
         if not hasattr(self, "input_names_"):
             raise ValueError(f"this {type(self).__name__} is not fitted; call fit() or surrogates.load() first")
-        if not isinstance(X, pd.DataFrame):
-            raise ValueError(f"X must be a DataFrame with columns {self.input_names_}, got {type(X).__name__}")
-        missing = [n for n in self.input_names_ if n not in X.columns]
-        unknown = [c for c in X.columns if c not in self.input_names_]
-        if missing or unknown:
-            raise ValueError(
-                f"X columns do not match the surrogate's inputs: missing {missing}, unknown {unknown}; "
-                f"expected {self.input_names_}"
-            )
-        X = _numeric_frame("X", X[self.input_names_])
+        X = _numeric_frame("X", require_columns("X", X, self.input_names_, "the surrogate's inputs"))
         for name, value in self.fixed_.items():
             off = ~np.isclose(X[name].to_numpy(dtype=float), value, rtol=1e-12, atol=0.0)
             if off.any():
@@ -286,14 +278,7 @@ def _numeric_frame(name: str, frame) -> pd.DataFrame:
     for column in frame.columns:
         if not pd.api.types.is_numeric_dtype(frame[column]) or pd.api.types.is_bool_dtype(frame[column]):
             raise ValueError(f"{name} column {column!r} is not numeric (dtype {frame[column].dtype})")
-    values = frame.to_numpy(dtype=float)
-    bad = ~np.isfinite(values)
-    if bad.any():
-        row, col = np.argwhere(bad)[0]
-        raise ValueError(
-            f"{name} column {frame.columns[col]!r} is {values[row, col]} at row {frame.index[row]!r} "
-            f"({int(bad.sum())} non-finite values); remove or repair those rows"
-        )
+    require_finite(frame, f"{name} ", "remove or repair those rows")
     return frame
 
 

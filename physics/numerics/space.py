@@ -31,6 +31,8 @@ import pandas as pd
 import tomllib
 from scipy import stats
 
+from physics.numerics.frames import require_columns, require_finite
+
 DISTRIBUTIONS = {
     "uniform": ("low", "high"),
     "normal": ("mean", "std"),
@@ -319,40 +321,21 @@ class ParameterSpace:
         Returns the columns in the space's order as floats. Raises ``ValueError`` naming the
         column, the first bad row and the valid range.
         """
-        if not isinstance(points, pd.DataFrame):
-            raise ValueError(f"points must be a DataFrame with columns {self.names}, got {type(points).__name__}")
-        missing = [n for n in self.names if n not in points.columns]
-        unknown = [c for c in points.columns if c not in self.names]
-        if missing or unknown:
-            raise ValueError(
-                f"points columns do not match the space: missing {missing}, unknown {unknown}; "
-                f"expected {self.names}"
-            )
-        frame = points[self.names]
+        frame = require_columns("points", points, self.names, "the space")
         for name in self.names:
             if not pd.api.types.is_numeric_dtype(frame[name]):
                 raise ValueError(f"column {name!r} is not numeric (dtype {frame[name].dtype})")
         frame = frame.astype(float)
-        values = frame.to_numpy()
-        bad = ~np.isfinite(values)
-        if bad.any():
-            row, col = np.argwhere(bad)[0]
-            raise ValueError(
-                f"column {self.names[col]!r} is {values[row, col]} at row {frame.index[row]!r} "
-                f"({int(bad.sum())} non-finite values); give finite numbers"
-            )
+        require_finite(frame, "", "give finite numbers")
         if within_bounds:
             for p in self.parameters:
                 low, high = p.bounds
                 column = frame[p.name].to_numpy()
                 outside = (column < low) | (column > high)
                 if outside.any():
-                    row = int(np.argmax(outside))
-                    raise ValueError(
-                        f"column {p.name!r} = {float(column[row])!r} at row {frame.index[row]!r} is outside "
-                        f"[{low:g}, {high:g}]{' ' + p.unit if p.unit else ''} "
-                        f"({int(outside.sum())} of {len(column)} rows)"
-                    )
+                    row, unit = int(np.argmax(outside)), f" {p.unit}" if p.unit else ""
+                    raise ValueError(f"column {p.name!r} = {float(column[row])!r} at row {frame.index[row]!r} is "
+                                     f"outside [{low:g}, {high:g}]{unit} ({int(outside.sum())} of {len(column)} rows)")
         return frame
 
     def sample(self, n: int, sampler: str = "sobol", seed=None) -> pd.DataFrame:

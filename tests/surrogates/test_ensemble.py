@@ -5,7 +5,7 @@ import pytest
 
 from surrogates import EnsembleSurrogate
 from surrogates.validation import validate
-from tests.support_data import SPACE, support_data
+from tests.support_data import SPACE, acceptance_metrics, support_data
 from uq.space import ParameterSpace
 
 
@@ -65,10 +65,7 @@ def test_bad_hyper_parameters():
 
 @pytest.mark.slow
 def test_acceptance_ensemble_on_2000_sobol_points():
-    X, y = support_data(2000, "sobol", 0)
-    Xt, yt = support_data(2000, "random", 2026)
-    m = validate(EnsembleSurrogate().fit(X, y, space=SPACE), Xt, yt).metrics
-    print(m.to_string())
+    m = acceptance_metrics(EnsembleSurrogate(), 2000)
     assert m.loc["stiffness_N_per_m", "q2"] >= 0.995
     assert m.loc["damping_Ns_per_m", "q2_latent"] >= 0.995
     assert m.loc["damping_Ns_per_m", "q2"] >= 0.995

@@ -5,7 +5,7 @@ import pytest
 
 from surrogates import GPSurrogate
 from surrogates.validation import validate
-from tests.support_data import SPACE, support_data
+from tests.support_data import SPACE, acceptance_metrics, support_data
 from uq.space import ParameterSpace
 
 
@@ -51,10 +51,7 @@ def test_identity_transform_for_signed_outputs():
 
 @pytest.mark.slow
 def test_acceptance_gp_on_500_sobol_points():
-    X, y = support_data(500, "sobol", 0)
-    Xt, yt = support_data(2000, "random", 2026)
-    m = validate(GPSurrogate().fit(X, y, space=SPACE), Xt, yt).metrics
-    print(m.to_string())
+    m = acceptance_metrics(GPSurrogate(), 500)
     assert m.loc["stiffness_N_per_m", "q2"] >= 0.999
     assert m.loc["damping_Ns_per_m", "q2_latent"] >= 0.995
     assert m["coverage_95"].between(0.90, 0.99).all()
