@@ -123,3 +123,54 @@ def test_a_surrogate_stands_in_for_the_model_in_generate():
 
     ds = generate(small_gp(), SPACE, 20, seed=3, chunk_size=8, progress=False)
     pd.testing.assert_frame_equal(ds.outputs, small_gp().predict(ds.inputs))
+
+
+class TinyGP(GPSurrogate):
+    """A user's own kind: found by load from the class tree, no registry."""
+
+    kind = "tiny-gp"
+
+
+def test_load_finds_a_kind_from_the_class_tree(tmp_path):
+    X, y = data(20)
+    folder = TinyGP().fit(X, y).save(tmp_path / "tiny")
+    again = load(folder)
+    assert type(again) is TinyGP and json.loads((folder / "metadata.json").read_text())["kind"] == "tiny-gp"
+    pd.testing.assert_frame_equal(again.predict(X), TinyGP().fit(X, y).predict(X))
+    meta = json.loads((folder / "metadata.json").read_text())
+    meta["kind"] = "kriging"
+    (folder / "metadata.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=r"unknown surrogate kind 'kriging'; known: \[.*'gp'.*'nn'"):
+        load(folder)
+
+
+def test_saving_never_leaves_a_half_written_folder(tmp_path, monkeypatch):
+    X, y = data(20)
+    gp = GPSurrogate().fit(X, y)
+    folder = gp.save(tmp_path / "s")
+    before = (folder / "gps.joblib").read_bytes()
+
+    def fail(self, folder):
+        (folder / "gps.joblib").write_bytes(b"half")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(GPSurrogate, "save_weights", fail)
+    with pytest.raises(OSError, match="disk full"):
+        gp.save(folder)
+    assert (folder / "gps.joblib").read_bytes() == before  # the old folder stands, whole
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]  # no temporary folder left
+    with pytest.raises(OSError, match="disk full"):
+        gp.save(tmp_path / "new")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]
+
+
+def test_loading_a_gp_does_not_import_torch(tmp_path):
+    import subprocess
+    import sys
+
+    X, y = data(20)
+    folder = GPSurrogate().fit(X, y).save(tmp_path / "gp")
+    code = ("import sys; from surrogates import load; load(sys.argv[1]); "
+            "print('torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code, str(folder)], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -115,3 +115,15 @@ def test_support_surrogate_stiffness_indices_small_budget():
     # Monte Carlo error of both estimates at these sizes (about 0.01 each)
     assert np.abs(through.ST - direct.ST).max() < 0.03
     assert direct.n_evaluations / 256 >= 100
+
+
+def test_models_and_surrogates_follow_the_declared_interfaces():
+    from uq.protocols import Model, SamplingSurrogate, Surrogate
+
+    X = BOX.sample(40, "sobol", seed=1)
+    gp = GPSurrogate().fit(X, pd.DataFrame({"y": ishigami(X.to_numpy())}), space=BOX)
+    assert isinstance(gp, Model) and isinstance(gp, Surrogate) and isinstance(gp, SamplingSurrogate)
+    assert isinstance(GPSurrogate(), Surrogate) and not isinstance(GPSurrogate(), SamplingSurrogate)  # not fitted
+    assert not isinstance(ishigami, Model)
+    with pytest.raises(ValueError, match="surrogate_draws needs a fitted surrogate"):
+        sobol_indices(ishigami, BOX, n=64, surrogate_draws=2)
