@@ -198,8 +198,8 @@ def run(output: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(
     gp = CageStiffnessGP(seed=seed).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
     pred = gp.predict(test)
     score = q2(test[CAGE_OUTPUT], pred)
-    gp.save(out / "cage-gp", q2_test=score, n_test=len(test), mesh_level=1.0,
-            fixed_geometry={k: v for k, v in g.to_dict().items() if k not in CAGE_INPUTS})
+    gp.save(out / "cage-gp", dict(q2_test=score, n_test=len(test), mesh_level=1.0,
+                                  fixed_geometry={k: v for k, v in g.to_dict().items() if k not in CAGE_INPUTS}))
     save(plot_parity(test[CAGE_OUTPUT], pred).figure, out / "parity.png")
 
     by = table.set_index("model")["K_N_per_m"]

@@ -91,13 +91,13 @@ class CageStiffnessGP:
     def kernel_(self) -> str:
         return self.gp_.kernels_[CAGE_OUTPUT]
 
-    def save(self, directory: str | os.PathLike, **metadata) -> Path:
-        """Write the GP folder and ``cage.json`` (design box and the caller's metadata) in ``directory``."""
+    def save(self, directory: str | os.PathLike, metadata: dict | None = None) -> Path:
+        """Write the GP folder and ``cage.json`` (design box and the caller's ``metadata``) in ``directory``."""
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         self.gp_.save(directory / "gp")
         meta = dict(kind="CageStiffnessGP", inputs=list(CAGE_INPUTS), output=CAGE_OUTPUT, bounds=self.bounds_,
-                    n_train=self.n_train_, kernel=self.kernel_, **metadata)
+                    n_train=self.n_train_, kernel=self.kernel_, **(metadata or {}))
         atomic_write(directory / "cage.json", json.dumps(meta, indent=2))  # last: it marks the folder complete
         return directory
 

@@ -44,7 +44,7 @@ def test_predictive_std_covers_errors(gp, data):
 
 def test_save_load_roundtrip(gp, data, tmp_path):
     _, test = data
-    gp.save(tmp_path / "gp", note="test")
+    gp.save(tmp_path / "gp", {"note": "test"})
     back = CageStiffnessGP.load(tmp_path / "gp")
     np.testing.assert_array_equal(back.predict(test), gp.predict(test))  # same model, bit for bit
     assert back.metadata_["inputs"] == list(CAGE_INPUTS) and back.metadata_["note"] == "test"
