@@ -145,7 +145,8 @@ class EnsembleSurrogate(Surrogate):
         generator = torch.Generator().manual_seed(seed)
         net = self._network(x.shape[1], t.shape[1], generator)
         optimiser = torch.optim.Adam(net.parameters(), lr=self.learning_rate, weight_decay=self.weight_decay)
-        scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(optimiser, factor=0.5, patience=max(1, self.patience // 4))
+        scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(optimiser, factor=0.5,
+                                                               patience=max(1, self.patience // 4))
         best, best_state, waited, epoch = np.inf, copy.deepcopy(net.state_dict()), 0, 0
         for epoch in range(1, int(self.max_epochs) + 1):
             net.train()
@@ -203,10 +204,10 @@ class EnsembleSurrogate(Surrogate):
     def _extra_metadata(self) -> dict:
         return {"calibration": self.calibration_, "epochs": self.epochs_}
 
-    def _save_weights(self, folder: Path) -> None:
+    def save_weights(self, folder: Path) -> None:
         torch.save([member.state_dict() for member in self.members_], folder / "members.pt")
 
-    def _load_weights(self, folder: Path, meta: dict) -> None:
+    def load_weights(self, folder: Path, meta: dict) -> None:
         states = torch.load(folder / "members.pt", weights_only=True)
         self.members_ = []
         for state in states:

@@ -16,15 +16,14 @@ from pathlib import Path
 
 import joblib
 import numpy as np
-from scipy.linalg import cho_solve
 import pandas as pd
+from scipy.linalg import cho_solve
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
 from threadpoolctl import threadpool_limits
 
 from surrogates.base import Surrogate
-
 
 EXACT_DRAW_POINTS = 4096
 
@@ -189,8 +188,8 @@ class GPSurrogate(Surrogate):
     def _extra_metadata(self) -> dict:
         return {"kernels": self.kernels_}
 
-    def _save_weights(self, folder: Path) -> None:
+    def save_weights(self, folder: Path) -> None:
         joblib.dump(self.gps_, folder / "gps.joblib")
 
-    def _load_weights(self, folder: Path, meta: dict) -> None:
+    def load_weights(self, folder: Path, meta: dict) -> None:
         self.gps_ = joblib.load(folder / "gps.joblib")

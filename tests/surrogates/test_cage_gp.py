@@ -3,7 +3,6 @@
 The training and held-out sets in tests/data are FE runs at the default mesh written by
 ``twinrig study cage-fe -o DIR`` (fe-train.csv, fe-test.csv copied as cage-fe-*.csv).
 """
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -15,8 +14,7 @@ from physics.support.cage_fe import CageGeometry, fe_stiffness
 from physics.support.model import SupportModel
 from studies.cage_fe import GEOMETRY_RANGES
 from surrogates.cage_gp import CAGE_INPUTS, CAGE_OUTPUT, CageStiffnessGP, cage_stiffness, q2
-
-from tests.paths import DATA  # noqa: E402
+from tests.paths import DATA
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +25,7 @@ def data():
 @pytest.fixture(scope="module")
 def gp(data):
     train, _ = data
-    return CageStiffnessGP(rng=0).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
+    return CageStiffnessGP(seed=0).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
 
 
 def test_q2_on_held_out_geometries(gp, data):
@@ -46,7 +44,7 @@ def test_predictive_std_covers_errors(gp, data):
 
 def test_save_load_roundtrip(gp, data, tmp_path):
     _, test = data
-    gp.save(tmp_path / "gp", note="test")
+    gp.save(tmp_path / "gp", {"note": "test"})
     back = CageStiffnessGP.load(tmp_path / "gp")
     np.testing.assert_array_equal(back.predict(test), gp.predict(test))  # same model, bit for bit
     assert back.metadata_["inputs"] == list(CAGE_INPUTS) and back.metadata_["note"] == "test"

@@ -5,9 +5,8 @@ import pytest
 
 from surrogates import EnsembleSurrogate
 from surrogates.validation import validate
+from tests.support_data import SPACE, acceptance_metrics, support_data
 from uq.space import ParameterSpace
-
-from tests.support_data import SPACE, support_data
 
 
 def test_small_ensemble_on_400_support_points():
@@ -25,10 +24,10 @@ def test_small_ensemble_on_400_support_points():
 
 def tiny(seed=0, **kw):
     space = ParameterSpace.uniform({"a": (0.0, 1.0), "b": (-1.0, 1.0)})
-    X = space.sample(64, "sobol", rng=0)
+    X = space.sample(64, "sobol", seed=0)
     y = pd.DataFrame({"f": np.sin(3 * X["a"]) + X["b"], "g": 1 + X["a"] ** 2})
     params = dict(n_members=3, hidden=(16,), max_epochs=15, seed=seed) | kw
-    return EnsembleSurrogate(**params).fit(X, y, space=space), space.sample(10, "random", rng=1)
+    return EnsembleSurrogate(**params).fit(X, y, space=space), space.sample(10, "random", seed=1)
 
 
 def test_same_seed_same_ensemble_and_other_seed_differs():
@@ -66,10 +65,7 @@ def test_bad_hyper_parameters():
 
 @pytest.mark.slow
 def test_acceptance_ensemble_on_2000_sobol_points():
-    X, y = support_data(2000, "sobol", 0)
-    Xt, yt = support_data(2000, "random", 2026)
-    m = validate(EnsembleSurrogate().fit(X, y, space=SPACE), Xt, yt).metrics
-    print(m.to_string())
+    m = acceptance_metrics(EnsembleSurrogate(), 2000)
     assert m.loc["stiffness_N_per_m", "q2"] >= 0.995
     assert m.loc["damping_Ns_per_m", "q2_latent"] >= 0.995
     assert m.loc["damping_Ns_per_m", "q2"] >= 0.995
