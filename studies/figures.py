@@ -16,14 +16,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 from physics.numerics.files import atomic_path  # noqa: E402
 
 DPI = 120
+# rc settings read when the figure and its axes are created (what ``figure`` can fix); text
+# sizes of titles, labels and legends are read later, when they are drawn, and stay matplotlib's
 STYLE = {
     "figure.figsize": (6.4, 4.4),
     "axes.grid": True,
     "grid.alpha": 0.3,
-    "axes.titlesize": 10,
-    "axes.labelsize": 10,
-    "legend.fontsize": 8,
-    "legend.framealpha": 0.9,
 }
 
 
