@@ -4,7 +4,8 @@ An effect changes the load-dependent rates k_s(T) of the connection springs (``s
 before the assembly K(T) = K_shafts + G^T diag(k) G, so it acts inside the physics, not on
 the modal frequencies. Each parameter has a neutral value that gives back the baseline exactly.
 
-Catalogue (:data:`DRIVETRAIN_CATALOGUE`):
+Catalogue (:data:`DRIVETRAIN_EFFECTS`, what :func:`physics.effects.catalogue` returns for
+``"drivetrain"``):
 
 ``housing_fixation``
     A loose fixation of the housing bushing in rotation (rocking): the bushing's three
@@ -18,9 +19,12 @@ Catalogue (:data:`DRIVETRAIN_CATALOGUE`):
     k_mesh -> k_mesh (1 - drop min(T / 100 N m, 1)) (neutral 0); ``mesh_scale`` is constant in T.
 
 Adding one: subclass :class:`DrivetrainEffect`, give ``name``, ``parameters`` (of
-:class:`physics.effects.base.Parameter`) and ``rates(p, k, group, T)``, and :func:`register` it.
+:class:`physics.effects.base.Parameter`) and ``rates(p, k, group, T)``, and pass an instance to
+``diagnose(..., model="drivetrain", candidates=catalogue("drivetrain") + (MyEffect(),))``.
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -48,73 +52,48 @@ class DrivetrainEffect:
         return k
 
 
+def scale_rates(k: np.ndarray, columns, factor) -> np.ndarray:
+    """A copy of the rates k (n, S) with ``columns`` multiplied by ``factor`` ((n,) or (n, 1))."""
+    k = k.copy()
+    k[:, columns] *= factor
+    return k
+
+
+@dataclass(frozen=True)
 class HousingFixation(DrivetrainEffect):
-    name = "housing_fixation"
-    parameters = (Parameter("factor", 1.0, (0.02, 1.0), 0.5, "-", scale=0.1),)
-    description = "housing bushing softer in rotation (loose fixation): rotational rates times factor"
+    name: str = "housing_fixation"
+    parameters: tuple = (Parameter("factor", 1.0, (0.02, 1.0), 0.5, "-", scale=0.1),)
+    description: str = "housing bushing softer in rotation (loose fixation): rotational rates times factor"
 
     def rates(self, p, k, group, T):
         cols = np.flatnonzero(group == "housing")[3:]  # the bushing rows: 3 translations, 3 rotations
-        k = k.copy()
-        k[:, cols] *= np.asarray(p["factor"], float)[:, None]
-        return k
+        return scale_rates(k, cols, np.asarray(p["factor"], float)[:, None])
 
 
+@dataclass(frozen=True)
 class FreewheelLash(DrivetrainEffect):
-    name = "freewheel_lash"
-    parameters = (Parameter("lash_torque_Nm", 0.0, (0.0, 50.0), 20.0, "N m", scale=2.0),)
-    description = "freewheel lash: torsional rate times T^2 / (T^2 + T_l^2), soft at low torque"
+    name: str = "freewheel_lash"
+    parameters: tuple = (Parameter("lash_torque_Nm", 0.0, (0.0, 50.0), 20.0, "N m", scale=2.0),)
+    description: str = "freewheel lash: torsional rate times T^2 / (T^2 + T_l^2), soft at low torque"
 
     def rates(self, p, k, group, T):
-        col = np.flatnonzero(group == "freewheel")[0]
         T_l = np.asarray(p["lash_torque_Nm"], float)
-        k = k.copy()
-        k[:, col] *= T**2 / (T**2 + T_l**2)
-        return k
+        return scale_rates(k, np.flatnonzero(group == "freewheel")[0], T**2 / (T**2 + T_l**2))
 
 
+@dataclass(frozen=True)
 class MeshSoftening(DrivetrainEffect):
-    name = "mesh_softening"
-    parameters = (Parameter("drop", 0.0, (0.0, 0.8), 0.3, "-", scale=0.05),)
-    description = "meshes softened as they warm with the transmitted torque: rates times (1 - drop T / T_ref)"
-    T_ref = 100.0  # torque of the full drop [N m] (the mesh temperature rise grows with the power)
+    name: str = "mesh_softening"
+    parameters: tuple = (Parameter("drop", 0.0, (0.0, 0.8), 0.3, "-", scale=0.05),)
+    description: str = "meshes softened as they warm with the transmitted torque: rates times (1 - drop T / T_ref)"
+    T_ref: float = 100.0  # torque of the full drop [N m] (the mesh temperature rise grows with the power)
 
     def rates(self, p, k, group, T):
         cols = np.flatnonzero(np.char.startswith(group.astype(str), "mesh:"))
-        k = k.copy()
-        k[:, cols] *= (1.0 - np.asarray(p["drop"], float) * np.minimum(T / self.T_ref, 1.0))[:, None]
-        return k
+        return scale_rates(k, cols, (1.0 - np.asarray(p["drop"], float) * np.minimum(T / self.T_ref, 1.0))[:, None])
 
 
-DRIVETRAIN_REGISTRY: dict[str, DrivetrainEffect] = {}
-
-
-def register(effect_or_class):
-    """Add a drivetrain effect (instance or class) to :data:`DRIVETRAIN_REGISTRY`; returns its argument."""
-    effect = effect_or_class() if isinstance(effect_or_class, type) else effect_or_class
-    if effect.name in DRIVETRAIN_REGISTRY:
-        raise ValueError(f"a drivetrain effect named {effect.name!r} is already registered")
-    for q in effect.parameters:
-        if not q.bounds[0] <= q.neutral <= q.bounds[1]:
-            raise ValueError(f"{effect.name}.{q.name}: neutral {q.neutral} outside its bounds {q.bounds}")
-    DRIVETRAIN_REGISTRY[effect.name] = effect
-    return effect_or_class
-
-
-DRIVETRAIN_CATALOGUE = ("housing_fixation", "freewheel_lash", "mesh_softening")
-for _cls in (HousingFixation, FreewheelLash, MeshSoftening):
-    register(_cls)
-
-
-def get(name: str) -> DrivetrainEffect:
-    try:
-        return DRIVETRAIN_REGISTRY[name]
-    except KeyError:
-        raise ValueError(f"unknown drivetrain effect {name!r}; registered: {sorted(DRIVETRAIN_REGISTRY)}") from None
-
-
-def catalogue() -> tuple[DrivetrainEffect, ...]:
-    return tuple(DRIVETRAIN_REGISTRY.values())
+DRIVETRAIN_EFFECTS = (HousingFixation(), FreewheelLash(), MeshSoftening())
 
 
 def effect_modes(model, torque_Nm, effects=(), params=None, **scales) -> tuple[np.ndarray, np.ndarray]:

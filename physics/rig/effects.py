@@ -1,7 +1,7 @@
-"""The effects of :mod:`physics.effects.base` inside the virtual rig's time-domain physics.
+"""The effects of :mod:`physics.effects` inside the virtual rig's time-domain physics.
 
 The rig (:mod:`physics.rig.simulation`) takes the same Effect objects and parameter values as the network
-model, ``Rig(effects=((effect or name, {parameter: value}), ...))``, and each acts on the
+model, ``Rig(effects=(EffectValues(effect, {parameter: value}), ...))``, and each acts on the
 component it changes, so that the rig's first harmonic on a centred circular orbit (and
 :func:`physics.rig.simulation.harmonic_balance`, which uses the network hooks themselves) reduces to the
 network's hook:
@@ -33,8 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from physics.effects.base import BaseEffect, ComponentModifiers, FilmState
-from physics.rig.forces import film_damping_matrix, film_force
+from physics.effects.base import FilmState
+from physics.effects.modifiers import ComponentModifiers
+from physics.rig.forces import ball_directions, ball_force, film_damping_matrix, film_force
 
 
 @dataclass(frozen=True)
@@ -77,7 +78,7 @@ class RigEffects:
 
     Parameters
     ----------
-    spec : sequence of (effect or name, {parameter: value or (batch,) array})
+    spec : sequence of :class:`physics.effects.EffectValues` (values float or (batch,) arrays)
     n_batch : int
     """
 
@@ -124,8 +125,6 @@ class RigEffects:
 
 def ball_tangent(dx, dy, bearing, gap):
     """Tangent stiffness matrix dF/d(dx, dy) (batch, 2, 2) [N/m] of :func:`physics.rig.forces.ball_force` (hertz)."""
-    from physics.rig.forces import ball_directions
-
     directions = ball_directions(bearing.Z)
     gap = np.asarray(gap, dtype=float)
     gap = gap[..., None] if gap.ndim else gap
@@ -151,8 +150,6 @@ def series_ball_force(dx, dy, h, bearing, gap, u0=None, iterations: int = 4):
     Newton on u (the balls' own deflection), I + h K_t(u) being positive definite; ``u0`` a warm
     start (batch, 2). Returns (Fx, Fy, u).
     """
-    from physics.rig.forces import ball_force
-
     d = np.stack([dx, dy], axis=-1)
     u = d / (1.0 + h[..., None] * 1e9) if u0 is None else u0
     for _ in range(iterations if u0 is not None else 4 * iterations):
@@ -163,4 +160,4 @@ def series_ball_force(dx, dy, h, bearing, gap, u0=None, iterations: int = 4):
     return F[..., 0], F[..., 1], u
 
 
-__all__ = ["BaseEffect", "FilmMotion", "RigEffects", "ball_tangent", "series_ball_force"]
+__all__ = ["FilmMotion", "RigEffects", "ball_tangent", "series_ball_force"]

@@ -22,7 +22,8 @@ import pandas as pd
 from physics.support import sfd as sfd_module
 from physics.support.bearing import FourPointContactBearing
 from physics.support.cage import SquirrelCage
-from physics.effects.base import ComponentModifiers, FilmState
+from physics.effects.base import FilmState
+from physics.effects.modifiers import ComponentModifiers
 from physics.support.lubricant import KELVIN, Lubricant
 from physics.support.sfd import SqueezeFilmDamper
 from physics.numerics.space import ParameterSpace

@@ -4,16 +4,19 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from tests.paths import DATA
-from physics.effects import base as fx
-from physics.support.sfd import SqueezeFilmDamper
+import physics.effects as fx
+from physics.effects import EffectValues, catalogue, find_effect
 from physics.support.model import SupportModel
+from physics.support.sfd import SqueezeFilmDamper
+from tests.paths import DATA
 
 REF = pd.read_csv(DATA / "support-reference.csv")
 POINTS = REF[["temperature_C", "force_N", "frequency_Hz"]]
 KC = ["stiffness_N_per_m", "damping_Ns_per_m"]
+NAMES = [e.name for e in catalogue("support")]
 
 
 @pytest.fixture(scope="module")
@@ -32,18 +35,18 @@ def test_baseline_reproduces_reference_with_hook(baseline):
     assert np.max(np.abs(baseline[cols].to_numpy() / REF[cols].to_numpy() - 1.0)) < 5e-3
 
 
-@pytest.mark.parametrize("name", fx.SUPPORT_CATALOGUE)
+@pytest.mark.parametrize("name", NAMES)
 def test_neutral_is_baseline_bit_for_bit(model, baseline, name):
-    effect = fx.get(name)
-    out = model.with_(effects=((effect, effect.neutral),)).evaluate(POINTS)
+    effect = find_effect(name, catalogue("support"))
+    out = model.with_(effects=(EffectValues(effect, effect.neutral),)).evaluate(POINTS)
     assert np.array_equal(out.to_numpy(), baseline.to_numpy())  # exact: neutral multiplies by 1, adds 0
 
 
-@pytest.mark.parametrize("name", fx.SUPPORT_CATALOGUE)
+@pytest.mark.parametrize("name", NAMES)
 def test_effect_changes_outputs(model, baseline, name):
-    effect = fx.get(name)
+    effect = find_effect(name, catalogue("support"))
     p = {q.name: 3 * q.typical for q in effect.parameters}
-    out = model.with_(effects=((effect, p),)).evaluate(POINTS)
+    out = model.with_(effects=(EffectValues(effect, p),)).evaluate(POINTS)
     # every effect at three typical sizes changes K or C by more than 1 % somewhere (the noise level)
     assert np.max(np.abs(out[KC].to_numpy() / baseline[KC].to_numpy() - 1.0)) > 0.01
 
@@ -132,25 +135,31 @@ def test_user_effect_in_twenty_lines(model, baseline):
         def bearing_stiffness(self, p, K_b, T_s):
             return K_b / (1.0 + K_b * p["h0"] * (1.0 + T_s / 100.0))
 
-    fx.register(SoftHousing)
-    try:
-        assert fx.get("soft_housing_test").hooks == ("bearing_stiffness",)
-        out = model.with_(effects=(("soft_housing_test", {"h0": 5e-9}),)).evaluate(POINTS)
-        assert np.all(out["stiffness_N_per_m"] < baseline["stiffness_N_per_m"])  # a series compliance softens
-        assert "soft_housing_test" in [e.name for e in fx.catalogue()]
-        with pytest.raises(ValueError, match="already registered"):
-            fx.register(SoftHousing)
-    finally:
-        fx.REGISTRY.pop("soft_housing_test", None)
+    effect = SoftHousing()
+    assert effect.hooks == ("bearing_stiffness",)
+    out = model.with_(effects=(EffectValues(effect, {"h0": 5e-9}),)).evaluate(POINTS)
+    assert np.all(out["stiffness_N_per_m"] < baseline["stiffness_N_per_m"])  # a series compliance softens
+    # composition: the catalogue is an immutable tuple, a user's effect is added to a copy of it
+    candidates = catalogue("support") + (effect,)
+    assert find_effect("soft_housing_test", candidates) is effect
+    assert "soft_housing_test" not in [e.name for e in catalogue("support")]
+    # the old pair form is converted at the model's boundary
+    pair = model.with_(effects=((effect, {"h0": 5e-9}),)).evaluate(POINTS)
+    assert np.array_equal(pair.to_numpy(), out.to_numpy())
 
 
 def test_bad_effect_input_is_refused(model):
-    with pytest.raises(ValueError, match="unknown effect 'nope'"):
-        fx.get("nope")
+    with pytest.raises(ValueError, match="unknown effect 'nope'; known: \\['cage_softening'"):
+        find_effect("nope", catalogue("support"))
     with pytest.raises(ValueError, match="has no parameters"):
         model.with_(effects=(("end_seals", {"seal": 0.1}),)).evaluate(POINTS)
     with pytest.raises(TypeError):
-        fx.register(object())
+        fx.check_effect(object())
+    with pytest.raises(ValueError, match="neutral 2.0 outside its bounds"):
+        fx.Parameter("a", 2.0, (0.0, 1.0), 0.1)
+    with pytest.raises(ValueError, match="no effect catalogue for model 'gearbox'"):
+        catalogue("gearbox")
+    assert isinstance(catalogue("support"), tuple) and catalogue("rig") == catalogue("support")
 
 
 @settings(max_examples=25, deadline=None)
@@ -164,14 +173,13 @@ def test_out_of_bounds_parameter_names_effect_and_range(value):
 
 
 def test_neutral_effects_are_skipped_by_the_solve():
-    from physics.effects.base import ComponentModifiers, catalogue
+    from physics.effects import ComponentModifiers
 
-    spec = [(effect, {}) for effect in catalogue()]
+    spec = [EffectValues(effect) for effect in catalogue()]
     mods = ComponentModifiers.from_spec(spec, (3,))
     assert len(mods.effects) == len(spec)
     assert mods.without_neutral().effects == ()
     first = catalogue()[0]
-    name = first.parameters[0].name
-    value = first.parameters[0].bounds[1]
-    kept = ComponentModifiers.from_spec([(first, {name: [first.parameters[0].neutral, value, value]})], (3,))
+    q = first.parameters[0]
+    kept = ComponentModifiers.from_spec([EffectValues(first, {q.name: [q.neutral, q.bounds[1], q.bounds[1]]})], (3,))
     assert kept.without_neutral().effects == (first,)  # non-neutral at some point: kept
