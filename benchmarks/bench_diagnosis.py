@@ -9,10 +9,11 @@ import time
 
 import pandas as pd
 
-from physics.effects.base import catalogue
-from uq.diagnosis.calibration import DEMO_MAGNITUDES, calibrate, hidden_effect_measurements
-from uq.diagnosis.selection import diagnose
-from uq.diagnosis.measurements import hidden_effect_matrix, validate_measurements
+from physics.effects import catalogue
+from uq.diagnosis import diagnose
+from uq.diagnosis.calibration import calibrate
+from uq.diagnosis.measurements import validate_measurements
+from uq.diagnosis.synthetic import DEMO_MAGNITUDES, hidden_effect_matrix, hidden_effect_measurements
 
 
 def conditions_150() -> pd.DataFrame:
@@ -22,7 +23,8 @@ def conditions_150() -> pd.DataFrame:
 
 
 def main() -> None:
-    df = hidden_effect_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, conditions=conditions_150(), rng=0)
+    df = hidden_effect_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, conditions=conditions_150(),
+                                    seed=0)
     meas = validate_measurements(df)
     calibrate(meas)  # build the bearing tables once (not part of either timing)
     t = time.perf_counter()

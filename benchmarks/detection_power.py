@@ -5,17 +5,18 @@ at multiples of the smallest detectable size the diagnosis reports.
 """
 import sys
 
-from uq.diagnosis.calibration import hidden_effect_measurements
-from uq.diagnosis.selection import diagnose
+from uq.diagnosis import diagnose
+from uq.diagnosis.synthetic import hidden_effect_measurements
 
 
 def main(name: str = "end_seals", n: int = 10) -> None:
-    probe = diagnose(hidden_effect_measurements({}, rng=8))
+    probe = diagnose(hidden_effect_measurements({}, seed=8))
     smallest = probe.smallest_detectable[name]
     print(f"{name}: smallest detectable {smallest}")
     for factor in (0.5, 1.0, 2.0):
         size = {k: factor * v for k, v in smallest.items()}
-        hits = sum(diagnose(hidden_effect_measurements({name: size}, rng=500 + s)).selected == (name,) for s in range(n))
+        hits = sum(diagnose(hidden_effect_measurements({name: size}, seed=500 + s)).selected == (name,)
+                   for s in range(n))
         print(f"  {factor:.1f} x smallest: selected in {hits}/{n}", flush=True)
 
 

@@ -5,9 +5,11 @@ size, and pairs of effects; prints what was selected, delta BIC, chi2/nu before 
 """
 import time
 
-from physics.effects.base import SUPPORT_CATALOGUE
-from uq.diagnosis.calibration import DEMO_MAGNITUDES, hidden_effect_measurements
-from uq.diagnosis.selection import diagnose
+from physics.effects import catalogue
+from uq.diagnosis import diagnose
+from uq.diagnosis.synthetic import DEMO_MAGNITUDES, hidden_effect_measurements
+
+SUPPORT_CATALOGUE = [e.name for e in catalogue("support")]
 
 PAIRS = [("end_seals", "fluid_inertia"), ("thermal_clearance", "interface_compliance"),
          ("oring_support", "full_film"), ("cage_softening", "end_seals")]
@@ -24,17 +26,17 @@ def line(label, d, hidden):
 
 def main() -> None:
     t0 = time.time()
-    probe = diagnose(hidden_effect_measurements({}, rng=8))
+    probe = diagnose(hidden_effect_measurements({}, seed=8))
     for name in SUPPORT_CATALOGUE:
-        line(f"{name} {DEMO_MAGNITUDES[name]}", diagnose(hidden_effect_measurements({name: DEMO_MAGNITUDES[name]}, rng=7)),
-             [name])
+        data = hidden_effect_measurements({name: DEMO_MAGNITUDES[name]}, seed=7)
+        line(f"{name} {DEMO_MAGNITUDES[name]}", diagnose(data), [name])
     for name in SUPPORT_CATALOGUE:
         size = {k: 2 * v for k, v in probe.smallest_detectable[name].items()}
         line(f"{name} 2x smallest {({k: float(f'{v:.3g}') for k, v in size.items()})}",
-             diagnose(hidden_effect_measurements({name: size}, rng=9)), [name])
+             diagnose(hidden_effect_measurements({name: size}, seed=9)), [name])
     for a, b in PAIRS:
-        line(f"{a} + {b}", diagnose(hidden_effect_measurements({a: DEMO_MAGNITUDES[a], b: DEMO_MAGNITUDES[b]}, rng=4)),
-             [a, b])
+        data = hidden_effect_measurements({a: DEMO_MAGNITUDES[a], b: DEMO_MAGNITUDES[b]}, seed=4)
+        line(f"{a} + {b}", diagnose(data), [a, b])
     print(f"{time.time() - t0:.0f} s")
 
 

@@ -2,14 +2,26 @@
 
     python benchmarks/identifiability_table.py
 """
-import numpy as np, pandas as pd
-from physics.effects import base as fx
-from uq.diagnosis.calibration import hidden_effect_measurements, calibrate, SupportForward
-from uq.diagnosis.measurements import validate_measurements, SEED_CONDITIONS, hidden_effect_matrix
-from uq.diagnosis.screening import nuisance_jacobian, signature, identifiability
-for label, cond in [("seed matrix (7 conditions)", pd.DataFrame(SEED_CONDITIONS, columns=["temperature_C","force_N","frequency_Hz"])),
-                    ("seed + sweeps (24)", hidden_effect_matrix())]:
-    meas = validate_measurements(hidden_effect_measurements({}, conditions=cond, rng=0))
-    fw = SupportForward(meas.conditions); base = calibrate(meas, forward=fw)
-    J = nuisance_jacobian(meas, base, fw)
-    print(label, {e.name: [round(float(v), 3) for v in identifiability(signature(meas, base, e), J)] for e in fx.catalogue()})
+import pandas as pd
+
+from physics.effects import catalogue
+from uq.diagnosis.calibration import calibrate
+from uq.diagnosis.forward_support import SupportForward
+from uq.diagnosis.measurements import CONDITION_COLUMNS, validate_measurements
+from uq.diagnosis.screening import identifiability, nuisance_jacobian, signature
+from uq.diagnosis.synthetic import SEED_CONDITIONS, hidden_effect_matrix, hidden_effect_measurements
+
+
+def main() -> None:
+    for label, cond in [("seed matrix (7 conditions)", pd.DataFrame(SEED_CONDITIONS, columns=list(CONDITION_COLUMNS))),
+                        ("seed + sweeps (24)", hidden_effect_matrix())]:
+        meas = validate_measurements(hidden_effect_measurements({}, conditions=cond, seed=0))
+        fw = SupportForward(meas.conditions)
+        base = calibrate(meas, forward=fw)
+        J = nuisance_jacobian(meas, base, fw)
+        print(label, {e.name: [round(float(v), 3) for v in identifiability(signature(meas, base, e), J)]
+                      for e in catalogue("support")})
+
+
+if __name__ == "__main__":
+    main()

@@ -10,8 +10,9 @@ import time
 import numpy as np
 from scipy import stats
 
-from uq.diagnosis.calibration import DEFAULT_NUISANCES, hidden_effect_measurements
-from uq.diagnosis.selection import diagnose
+from uq.diagnosis import diagnose
+from uq.diagnosis.forward_support import DEFAULT_NUISANCES
+from uq.diagnosis.synthetic import hidden_effect_measurements
 
 
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
@@ -25,9 +26,9 @@ def main(n: int = 100, perturb: bool = False) -> None:
     alarms, verdicts, t0 = 0, {}, time.time()
     draw = np.random.default_rng(7)
     for seed in range(n):
-        nu = {q.name: float(np.clip(q.nominal + q.prior_sd * draw.standard_normal(), *q.bounds))
+        nu = {q.name: float(np.clip(q.neutral + q.prior_sd * draw.standard_normal(), *q.bounds))
               for q in DEFAULT_NUISANCES} if perturb else None
-        d = diagnose(hidden_effect_measurements({}, rng=1000 + seed, nuisances=nu))
+        d = diagnose(hidden_effect_measurements({}, seed=1000 + seed, nuisances=nu))
         alarms += bool(d.selected)
         verdicts[d.verdict] = verdicts.get(d.verdict, 0) + 1
         print(seed, d.verdict, list(d.selected), f"chi2/nu {d.ladder[0]['chi2_per_dof']:.2f}", flush=True)

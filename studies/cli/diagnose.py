@@ -1,140 +1,188 @@
 """``twinrig diagnose`` and ``twinrig study hidden-effect``.
 
-    twinrig diagnose MEASUREMENTS.csv [--model support|rig|drivetrain] [--json OUT.json] [--report DIR]
-    twinrig study hidden-effect -o DIR [--effect NAME] [--seed S] [--source network|rig]
+    twinrig diagnose MEASUREMENTS.csv [--model support|rig|drivetrain] [--json OUT.json] [-o DIR]
+                     [--effects FILE.py|package.module ...] [--only NAMES] [--exclude NAMES]
+    twinrig study hidden-effect -o DIR [--effect NAME] [--seed S] [--source network|rig] [--effects ...]
 
-The study is the demo a new user runs first: it makes measurements with an effect hidden in
-the network model (1 % noise on K, 2 % on C, five repeats, the test matrix of
-``uq.diagnosis.measurements.hidden_effect_matrix``), diagnoses them and shows the error falling.
-``--effect`` also takes ``none`` (null data) and two effects outside the catalogue:
-``rising_damping`` (damping growing with frequency) and ``force_squared`` (a stiffness offset
-growing as the square of the force).
-
-``--source rig`` makes the data with the virtual rig instead: the effect acts inside its
-time-domain physics, the signals pass the seed-like sensor chain (five tests per condition)
-and are identified as on the real rig, over ``uq.diagnosis.forward_rig.rig_test_matrix`` (27 conditions
-below the rig's resonance); the diagnosis then uses the rig's first-harmonic model as the
-baseline (``--model rig``), since the shaker force is not the support's force on the rig.
+``-o/--output DIR`` (alias ``--report``) writes the report folder (plots, summary.md,
+diagnosis.json); ``--json`` the diagnosis alone. The candidates are the model's catalogue
+(:func:`physics.effects.catalogue`), the effects of the installed packages' entry-point group
+``twinrig.effects`` and those of every ``--effects`` file or module, less ``--exclude``, or only
+``--only`` (comma-separated names; both may repeat). How a file or module offers its effects:
+docs/user-effects.md (:func:`effects_of`). The study is :mod:`studies.hidden_effect`.
 """
 from __future__ import annotations
 
+import argparse
+import importlib
+import importlib.metadata
+import importlib.util
 import json
-import os
+import sys
 from pathlib import Path
 
-import numpy as np
+from physics.effects import BaseEffect, DrivetrainEffect, Effect, catalogue
+from physics.numerics.files import atomic_write
+from studies.cli.main import UserError
 
-OUTSIDE = {
-    "rising_damping": lambda cond, y: y * np.stack([np.ones(len(cond)), 1.0 + 0.15 * cond["frequency_Hz"] / 100.0], 1),
-    "force_squared": lambda cond, y: y + np.stack([3e5 * (cond["force_N"] / 1000.0) ** 2, 0 * cond["force_N"]], 1),
-}
+ENTRY_POINT_GROUP = "twinrig.effects"
 
 
 def register(commands, studies) -> None:
     p = commands.add_parser("diagnose", help="compare the model with measurements and find the missing effect")
-    p.add_argument("measurements", help="CSV of identified K and C (reference/measurements.md)")
+    p.add_argument("measurements", help="CSV of identified K and C, or modal frequencies (docs/measurements.md)")
     p.add_argument("--model", default="support", choices=["support", "rig", "drivetrain"],
                    help="baseline: the force-controlled network (support), the rig's first harmonic (rig: "
                         "force_N is the shaker force) or the drivetrain (modal CSV: torque_Nm, mode, frequency_Hz)")
     p.add_argument("--json", dest="json_out", help="write the diagnosis as JSON here")
-    p.add_argument("--report", help="write plots and summary.md into this folder")
+    p.add_argument("-o", "--output", "--report", dest="output",
+                   help="write plots, summary.md and diagnosis.json into this folder (--report: its former name)")
+    add_effect_options(p)
+    p.add_argument("--only", action="append", default=[], metavar="NAMES",
+                   help="try only these effects (comma-separated names)")
+    p.add_argument("--exclude", action="append", default=[], metavar="NAMES",
+                   help="do not try these effects (comma-separated names)")
     p.set_defaults(func=run_diagnose)
 
     s = studies.add_parser("hidden-effect", help="hide an effect in synthetic data, diagnose it, watch the error fall")
     s.add_argument("-o", "--output", required=True, help="output folder")
     s.add_argument("--effect", default="end_seals",
-                   help="a catalogue effect, 'none', 'rising_damping' or 'force_squared' (default end_seals)")
+                   help="a catalogue (or --effects) effect, 'none', 'rising_damping' or 'force_squared' "
+                        "(default end_seals)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--source", default="network", choices=["network", "rig"],
-                   help="make the data with the network model (default) or the virtual rig (time domain + identification)")
+                   help="make the data with the network model (default) or the virtual rig "
+                        "(time domain + identification)")
+    add_effect_options(s)
     s.set_defaults(func=run_hidden_effect)
 
 
-def _write_json(path: Path, payload: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=2))
-    os.replace(tmp, path)
+def add_effect_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--effects", action="append", default=[], metavar="FILE_OR_MODULE",
+                        help="user effects: a Python file or an importable module (may repeat; docs/user-effects.md)")
 
 
 def run_diagnose(args) -> int:
-    from studies.diagnosis_report import summary_text, write_report
-    from uq.diagnosis.selection import diagnose
+    from studies.diagnosis_report import write_report
+    from uq.diagnosis import diagnose
 
-    if args.model == "drivetrain":
-        return _run_drivetrain(args)
-    d = diagnose(args.measurements, model=args.model)
+    candidates = select(candidates_for(args.model, args.effects), args.only, args.exclude)
+    d = diagnose(args.measurements, model=args.model, candidates=candidates)
     if args.json_out:
-        _write_json(Path(args.json_out), d.to_dict())
-    if args.report:
-        write_report(d, args.report)
-    print(summary_text(d))
-    return 0
-
-
-def _run_drivetrain(args) -> int:
-    """JSON and a plain-words summary of the drivetrain diagnosis (no report folder yet)."""
-    from uq.diagnosis.drivetrain import diagnose_drivetrain, summary_drivetrain
-
-    d = diagnose_drivetrain(args.measurements)
-    if args.json_out:
-        _write_json(Path(args.json_out), d)
-    if args.report:
-        out = Path(args.report)
-        out.mkdir(parents=True, exist_ok=True)
-        _write_json(out / "diagnosis.json", d)
-        tmp = out / "summary.md.tmp"
-        tmp.write_text(summary_drivetrain(d) + "\n")
-        os.replace(tmp, out / "summary.md")
-    print(summary_drivetrain(d))
+        atomic_write(Path(args.json_out), json.dumps(d.to_dict(), indent=2))
+    if args.output:
+        write_report(d, args.output)
+    print(d.summary())
     return 0
 
 
 def run_hidden_effect(args) -> int:
-    from physics.effects.base import REGISTRY
-    from studies.diagnosis_report import summary_text, write_report
-    from studies.cli.main import UserError
-    from uq.diagnosis.calibration import DEMO_MAGNITUDES, hidden_effect_measurements
-    from uq.diagnosis.selection import diagnose
+    from studies.hidden_effect import run
 
-    name = args.effect
-    if name in OUTSIDE:
-        hidden, distortion = {}, OUTSIDE[name]
-    elif name == "none":
-        hidden, distortion = {}, None
-    elif name in REGISTRY:
-        hidden = {name: DEMO_MAGNITUDES.get(name, {q.name: 3 * q.typical for q in REGISTRY[name].parameters})}
-        distortion = None
-    else:
-        raise UserError(f"--effect {name!r}: choose one of {sorted(REGISTRY)}, 'none' or {sorted(OUTSIDE)}")
-    out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
     source = getattr(args, "source", "network")
-    if source == "rig":
-        from uq.diagnosis.forward_rig import rig_measurements
-
-        df = rig_measurements(hidden, rng=args.seed, progress=True)
-        if distortion is not None:  # applied to each test's identified values
-            y = df[["stiffness_N_per_m", "damping_Ns_per_m"]].to_numpy()
-            df[["stiffness_N_per_m", "damping_Ns_per_m"]] = distortion(df, y)
-    else:
-        df = hidden_effect_measurements(hidden, rng=args.seed, distortion=distortion)
-    csv = out / "measurements.csv"
-    tmp = csv.with_name(csv.name + ".tmp")
-    df.to_csv(tmp, index=False)
-    os.replace(tmp, csv)
-    d = diagnose(csv, model="rig" if source == "rig" else "support")
-    write_report(d, out)
-    payload = {"hidden": hidden or name, "seed": args.seed, "source_data": source, **d.to_dict()}
-    _write_json(out / "diagnosis.json", payload)
-    if name in OUTSIDE:
-        ok = d.verdict in ("incomplete", "unexplained")
-        expected = "outside the catalogue: expected incomplete or unexplained"
-    elif name == "none":
-        ok, expected = d.verdict == "adequate" and not d.selected, "null data: expected adequate"
-    else:
-        ok, expected = set(hidden) == set(d.selected), f"expected {name} selected"
+    try:
+        result = run(args.output, args.effect, args.seed, source, candidates_for("support", args.effects))
+    except ValueError as error:
+        raise UserError(f"--effect: {error}") from None
+    d, hidden, name = result.diagnosis, result.hidden, args.effect
+    outcome = "as expected" if result.as_expected else "NOT as expected"
     print(f"hidden: {name} {hidden.get(name, '') if hidden else ''} -> verdict {d.verdict}, "
-          f"selected {list(d.selected)} ({expected}: {'as expected' if ok else 'NOT as expected'})")
-    print(summary_text(d))
-    print(f"report in {out}")
+          f"selected {list(d.selected)} ({result.expected}: {outcome})")
+    print(d.summary())
+    print(f"report in {Path(args.output)}")
     return 0
+
+
+# -- user effects -----------------------------------------------------------------------------------
+def candidates_for(model: str, sources=(), entry_points: bool = True) -> tuple:
+    """The model's catalogue, then the effects of the entry-point group and of each source that fit the model."""
+    found = []
+    if entry_points:
+        for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+            try:
+                obj = ep.load()
+            except Exception as error:  # a broken plug-in is the user's to fix: name it
+                raise UserError(f"entry point {ep.name!r} of {ENTRY_POINT_GROUP!r} ({ep.value}) fails to load: "
+                                f"{error}") from None
+            found += [e for e in effects_of(obj, f"entry point {ep.name!r}") if fits(e, model)]
+    for source in sources:
+        effects = [e for e in effects_of(load_source(source), source) if fits(e, model)]
+        if not effects:
+            raise UserError(f"--effects {source}: no effect for the {model} model in it (docs/user-effects.md)")
+        found += effects
+    pool = catalogue(model) + tuple(found)
+    names = [e.name for e in pool]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise UserError(f"effects named twice: {twice} (the catalogue has {[e.name for e in catalogue(model)]})")
+    return pool
+
+
+def load_source(source: str):
+    """A module from a Python file (``*.py`` or an existing path) or an importable dotted name."""
+    path = Path(source)
+    if source.endswith(".py") or path.exists():
+        if not path.is_file():
+            raise UserError(f"--effects {source}: no such file")
+        name = f"twinrig_user_effects.{path.stem}"
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module  # dataclasses resolve their module while the file runs
+        spec.loader.exec_module(module)
+        return module
+    try:
+        return importlib.import_module(source)
+    except ModuleNotFoundError as error:
+        raise UserError(f"--effects {source}: neither a Python file nor an importable module ({error})") from None
+
+
+def effects_of(obj, origin: str) -> list:
+    """The effects an object offers (docs/user-effects.md).
+
+    A module: its ``EFFECTS`` sequence if it has one, else every effect instance at its top level
+    and every effect class defined in it (instantiated without arguments); a sequence: its
+    items; a class: an instance; an instance: itself.
+    """
+    if isinstance(obj, type(sys)):
+        if hasattr(obj, "EFFECTS"):
+            items = list(obj.EFFECTS)
+        else:
+            items = [v for v in vars(obj).values() if is_effect(v) or (
+                isinstance(v, type) and issubclass(v, (BaseEffect, DrivetrainEffect)) and v.__module__ == obj.__name__)]
+    elif isinstance(obj, (list, tuple)):
+        items = list(obj)
+    else:
+        items = [obj]
+    out = []
+    for item in items:
+        effect = item() if isinstance(item, type) else item
+        if not is_effect(effect):
+            raise UserError(f"{origin}: {item!r} is not an effect (a BaseEffect or DrivetrainEffect, or an object "
+                            "with a name, parameters and the hooks of physics.effects.Effect)")
+        if not any(e == effect for e in out):
+            out.append(effect)
+    return out
+
+
+def is_effect(obj) -> bool:
+    return isinstance(obj, (Effect, DrivetrainEffect)) and not isinstance(obj, type)
+
+
+def fits(effect, model: str) -> bool:
+    """Drivetrain effects for the drivetrain, support effects (the Effect protocol) for the support and the rig."""
+    return isinstance(effect, DrivetrainEffect) == (model == "drivetrain") and (
+        model == "drivetrain" or isinstance(effect, Effect))
+
+
+def select(pool: tuple, only, exclude) -> tuple:
+    """``pool`` restricted to ``--only`` and less ``--exclude`` (comma-separated names; unknown names refused)."""
+    known = [e.name for e in pool]
+    only = [n.strip() for arg in only for n in arg.split(",") if n.strip()]
+    exclude = [n.strip() for arg in exclude for n in arg.split(",") if n.strip()]
+    unknown = sorted(set(only + exclude) - set(known))
+    if unknown:
+        raise UserError(f"--only/--exclude: unknown effect(s) {unknown}; known: {sorted(known)}")
+    chosen = tuple(e for e in pool if (not only or e.name in only) and e.name not in exclude)
+    if not chosen:
+        raise UserError("--only/--exclude leave no effect to try")
+    return chosen

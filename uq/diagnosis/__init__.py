@@ -1,0 +1,21 @@
+"""Compare a model with measurements, see where it fails, and learn which physical effect is missing.
+
+>>> from uq.diagnosis import diagnose
+>>> from physics.effects import catalogue
+>>> d = diagnose("measurements.csv", model="support", candidates=catalogue("support") + (MyEffect(),))
+>>> d.verdict, d.selected, d.to_dict()
+
+Modules, in the order of the method: :mod:`~uq.diagnosis.measurements` (readers),
+:mod:`~uq.diagnosis.forward_support`, :mod:`~uq.diagnosis.forward_rig`,
+:mod:`~uq.diagnosis.forward_drivetrain` (forward models over a parameter vector,
+:mod:`~uq.diagnosis.parameters`), :mod:`~uq.diagnosis.calibration` (MAP fits),
+:mod:`~uq.diagnosis.adequacy` (step 0), :mod:`~uq.diagnosis.screening` (step 1),
+:mod:`~uq.diagnosis.selection` (the ladder and :func:`diagnose`), :mod:`~uq.diagnosis.report`
+(the result), :mod:`~uq.diagnosis.synthetic` (data with hidden effects).
+"""
+from uq.diagnosis.measurements import MeasurementError, Measurements, ModalMeasurements
+from uq.diagnosis.report import Diagnosis, DrivetrainDiagnosis, SupportDiagnosis
+from uq.diagnosis.selection import diagnose
+
+__all__ = ["Diagnosis", "DrivetrainDiagnosis", "MeasurementError", "Measurements", "ModalMeasurements",
+           "SupportDiagnosis", "diagnose"]

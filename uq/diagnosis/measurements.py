@@ -1,10 +1,13 @@
-"""Identified support measurements: the reader (clear errors), the noise estimate, test data.
+"""Measurements the diagnosis reads: identified support K and C, and drivetrain modal frequencies.
 
-File format: ``reference/measurements.md``. One row per test repeat with ``temperature_C``,
+File formats: docs/measurements.md. Support: one row per test repeat with ``temperature_C``,
 ``force_N``, ``frequency_Hz``, ``stiffness_N_per_m``, ``damping_Ns_per_m``; optional ``repeat``,
-``stiffness_sigma``, ``damping_sigma``; extra columns are kept and ignored. Every problem is
-an error naming the file, the row (the line of the file, the header being line 1) and the column;
-nothing is dropped silently.
+``stiffness_sigma``, ``damping_sigma``; extra columns are kept and ignored. Drivetrain: one row
+per (torque, mode, repeat) with ``torque_Nm``, ``mode`` (integer >= 0) and ``frequency_Hz``;
+optional ``repeat`` and ``frequency_sigma`` [Hz]. Every problem is an error naming the file,
+the row (the line of the file, the header being line 1) and the column; nothing is dropped
+silently. The noise comes from the sigma columns, else from the repeats (pooled relative pure
+error), else from a stated fallback.
 """
 from __future__ import annotations
 
@@ -16,18 +19,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.drivetrain.model import DrivetrainModel
+from uq.diagnosis.forward_drivetrain import reference_drivetrain
+
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
 OUTPUT_COLUMNS = ("stiffness_N_per_m", "damping_Ns_per_m")
 REQUIRED_COLUMNS = CONDITION_COLUMNS + OUTPUT_COLUMNS
 SIGMA_COLUMNS = ("stiffness_sigma", "damping_sigma")
 FALLBACK_NOISE = (0.01, 0.02)  # relative one-sigma noise on K and C when neither sigmas nor repeats exist
 
-# the test matrix of the hidden-effect studies (module docstring of hidden_effect_matrix)
-SEED_CONDITIONS = [(T, 1200.0, 40.0) for T in (30.0, 50.0, 65.0, 80.0, 100.0)] + [
-    (30.0, F, 40.0) for F in (2200.0, 3200.0)
-]
-SWEEP_FREQUENCIES = (20.0, 40.0, 80.0, 160.0, 320.0)
-SWEEP_CONDITIONS = ((30.0, 1200.0), (30.0, 3200.0), (80.0, 1200.0), (80.0, 3200.0))
+MODAL_COLUMNS = ("torque_Nm", "mode", "frequency_Hz")
+MODAL_FALLBACK_NOISE = 0.002  # relative one-sigma noise on frequencies without sigmas or repeats
 
 
 class MeasurementError(ValueError):
@@ -65,9 +67,7 @@ class Measurements:
 
     def row_name(self, i: int) -> str:
         """How messages name row i: its file line, or its position and index in a DataFrame."""
-        if self.first_line == 1:
-            return f"row {i} (index {self.frame.index[i]!r})"
-        return f"row {i + self.first_line}"
+        return row_name(self.frame, i, self.first_line)
 
     @property
     def y(self) -> np.ndarray:
@@ -99,10 +99,23 @@ def read_measurements(path: str | Path) -> Measurements:
         message names the file, the row (line) and the column.
     FileNotFoundError
     """
+    frame = read_csv_frame(path, REQUIRED_COLUMNS)
+    return validate_measurements(frame, source=str(path), first_line=2)
+
+
+def row_name(frame: pd.DataFrame, i: int, first_line: int) -> str:
+    """How messages name row i: its file line (``first_line`` > 1), or its position and index in a DataFrame."""
+    if first_line == 1:
+        return f"row {i} (index {frame.index[i]!r})"
+    return f"row {i + first_line}"
+
+
+def read_csv_frame(path: str | Path, required) -> pd.DataFrame:
+    """The cells of a CSV as strings, columns stripped; an empty file or a duplicated column is an error."""
     path = Path(path)
     text = path.read_text()
     if not text.strip():
-        raise MeasurementError(f"{path}: the file is empty; expected a header with {list(REQUIRED_COLUMNS)}")
+        raise MeasurementError(f"{path}: the file is empty; expected a header with {list(required)}")
     header = next(csv.reader(io.StringIO(text)))
     seen = {}
     for position, name in enumerate(header, start=1):
@@ -114,7 +127,7 @@ def read_measurements(path: str | Path) -> Measurements:
         seen[name] = position
     frame = pd.read_csv(io.StringIO(text), dtype=str, skipinitialspace=True, keep_default_na=False)
     frame.columns = [c.strip() for c in frame.columns]
-    return validate_measurements(frame, source=str(path), first_line=2)
+    return frame
 
 
 def validate_measurements(frame: pd.DataFrame, source: str = "<DataFrame>", first_line: int = 1) -> Measurements:
@@ -125,10 +138,8 @@ def validate_measurements(frame: pd.DataFrame, source: str = "<DataFrame>", firs
     """
     where = source
 
-    def row_name(i: int) -> str:
-        if first_line == 1:
-            return f"row {i} (index {frame.index[i]!r})"
-        return f"row {i + first_line}"
+    def row(i: int) -> str:
+        return row_name(frame, i, first_line)
 
     if len(frame.columns) != len(set(frame.columns)):
         dup = frame.columns[frame.columns.duplicated()][0]
@@ -147,17 +158,18 @@ def validate_measurements(frame: pd.DataFrame, source: str = "<DataFrame>", firs
         text_bad = np.isnan(values) & ~raw.astype(str).str.strip().str.lower().isin(["nan"])
         if text_bad.any():
             i = int(np.argmax(text_bad))
-            raise MeasurementError(f"{where}: {row_name(i)}, column {column!r}: {raw.iloc[i]!r} is not a number")
+            raise MeasurementError(f"{where}: {row(i)}, column {column!r}: {raw.iloc[i]!r} is not a number")
         bad = ~np.isfinite(values)
         if bad.any():
             i = int(np.argmax(bad))
-            raise MeasurementError(f"{where}: {row_name(i)}, column {column!r}: {raw.iloc[i]!r} is not finite")
+            raise MeasurementError(f"{where}: {row(i)}, column {column!r}: {raw.iloc[i]!r} is not finite")
         numeric[column] = values
     limits = {
         "temperature_C": (-10.0, 150.0, "degC (the lubricant's range)"),
         "force_N": (0.0, np.inf, "N (positive)"),
         "frequency_Hz": (0.0, np.inf, "Hz (positive)"),
-        "stiffness_N_per_m": (0.0, np.inf, "N/m (positive: a negative or zero stiffness is not a measurement of this support)"),
+        "stiffness_N_per_m": (0.0, np.inf,
+                              "N/m (positive: a negative or zero stiffness is not a measurement of this support)"),
         "damping_Ns_per_m": (0.0, np.inf, "N s/m (positive)"),
         "stiffness_sigma": (0.0, np.inf, "N/m (positive)"),
         "damping_sigma": (0.0, np.inf, "N s/m (positive)"),
@@ -169,7 +181,7 @@ def validate_measurements(frame: pd.DataFrame, source: str = "<DataFrame>", firs
         if bad.any():
             i = int(np.argmax(bad))
             raise MeasurementError(
-                f"{where}: {row_name(i)}, column {column!r}: {values[i]:g} is outside the valid range "
+                f"{where}: {row(i)}, column {column!r}: {values[i]:g} is outside the valid range "
                 f"{'[' if column == 'temperature_C' else '('}{lo:g}, {hi:g}] {text}"
             )
     clean = frame.copy()
@@ -208,58 +220,23 @@ def pure_error_sigma(y: np.ndarray, condition: np.ndarray) -> np.ndarray:
     return means[condition] * s
 
 
-def hidden_effect_matrix() -> pd.DataFrame:
-    """Conditions of the hidden-effect studies (24 distinct).
+def check_validity(meas: Measurements, check) -> None:
+    """Refuse conditions where the baseline is invalid (e.g. eccentricity ratio >= 0.95).
 
-    The seed's matrix (30, 50, 65, 80, 100 degC at 1200 N, 40 Hz; 1200, 2200, 3200 N at 30 degC,
-    40 Hz) plus frequency sweeps 20, 40, 80, 160, 320 Hz at 30 and 80 degC and at 1200 and 3200 N:
-    the sweeps separate what grows with frequency (fluid inertia, rig mass) from what does not
-    (cage stiffness), the two forces separate the bearing from the film, and the two
-    temperatures the viscous from the thermal effects. Eccentricity stays below 0.8.
-    """
-    rows = list(SEED_CONDITIONS)
-    for T, F in SWEEP_CONDITIONS:
-        rows += [(T, F, f) for f in SWEEP_FREQUENCIES]
-    unique = list(dict.fromkeys(rows))
-    return pd.DataFrame(unique, columns=list(CONDITION_COLUMNS))
-
-
-def synthetic_measurements(
-    truth: np.ndarray,
-    conditions: pd.DataFrame,
-    repeats: int = 5,
-    noise: tuple[float, float] = (0.01, 0.02),
-    rng: int | np.random.Generator | None = None,
-) -> pd.DataFrame:
-    """Noisy repeats of true (K, C) at ``conditions``: a measurement frame.
-
-    truth : (m, 2) true stiffness [N/m] and damping [N s/m] at the m conditions.
-    noise : relative one-sigma Gaussian noise on K and C.
-    """
-    rng = np.random.default_rng(rng)
-    truth = np.asarray(truth, dtype=float)
-    idx = np.repeat(np.arange(len(conditions)), repeats)
-    y = truth[idx] * (1.0 + np.array(noise) * rng.standard_normal((len(idx), 2)))
-    out = conditions.iloc[idx].reset_index(drop=True).copy()
-    out["repeat"] = np.tile(np.arange(1, repeats + 1), len(conditions))
-    out[list(OUTPUT_COLUMNS)] = y
-    return out
-
-
-def check_validity(meas: Measurements, model) -> None:
-    """Refuse conditions where the baseline network is invalid (e.g. eccentricity ratio >= 0.95).
-
-    The message names the file, the first row with that condition and the model's reason.
+    ``check(temperature_C, force_N, frequency_Hz)`` raises ValueError on arrays of conditions
+    where the model is invalid (:func:`uq.diagnosis.forward_support.check_network`,
+    :func:`uq.diagnosis.forward_rig.check_rig`). The message names the file, the first row
+    with that condition and the model's reason.
     """
     c = meas.conditions
     try:
-        model.solve(c["temperature_C"].to_numpy(), c["force_N"].to_numpy(), c["frequency_Hz"].to_numpy())
+        check(*(c[k].to_numpy() for k in CONDITION_COLUMNS))
         return
     except ValueError:
         pass
     for j in range(len(c)):  # error path only: find the first offending condition
         try:
-            model.solve(*(c[k].to_numpy()[j : j + 1] for k in CONDITION_COLUMNS))
+            check(*(c[k].to_numpy()[j : j + 1] for k in CONDITION_COLUMNS))
         except ValueError as error:
             i = int(np.argmax(meas.condition == j))
             values = ", ".join(f"{k}={c[k].iloc[j]:g}" for k in CONDITION_COLUMNS)
@@ -267,3 +244,81 @@ def check_validity(meas: Measurements, model) -> None:
                 f"{meas.source}: {meas.row_name(i)}, columns {list(CONDITION_COLUMNS)}: the condition ({values}) "
                 f"is outside the model's validity: {error}"
             ) from None
+
+
+# -- drivetrain modal frequencies ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class ModalMeasurements:
+    """Validated modal frequencies: frame (n rows), sigma (n,) [Hz], torques (m,) distinct sorted,
+    condition (n,) index into torques, mode (n,) int, noise_source, source."""
+
+    frame: pd.DataFrame
+    sigma: np.ndarray
+    torques: np.ndarray
+    condition: np.ndarray
+    mode: np.ndarray
+    noise_source: str
+    source: str
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.frame["frequency_Hz"].to_numpy(float)
+
+    @property
+    def n(self) -> int:
+        return len(self.frame)
+
+
+def read_modal_measurements(path) -> ModalMeasurements:
+    """Read and validate a modal CSV; errors name the file, the line and the column."""
+    return validate_modal(read_csv_frame(path, MODAL_COLUMNS), str(path), first_line=2)
+
+
+def validate_modal(frame: pd.DataFrame, source: str = "<DataFrame>", first_line: int = 1,
+                   model: DrivetrainModel | None = None) -> ModalMeasurements:
+    """Validate a frame (strings or numbers); ``first_line`` is the file line of the first row."""
+    missing = [c for c in MODAL_COLUMNS if c not in frame.columns]
+    if missing:
+        raise MeasurementError(f"{source}: missing column(s) {missing}; required {list(MODAL_COLUMNS)}, "
+                               f"found {list(frame.columns)}")
+    if len(frame) == 0:
+        raise MeasurementError(f"{source}: no data rows after the header")
+    lo_T, hi_T = (model or reference_drivetrain()).valid_torque_range
+    limits = {"torque_Nm": (lo_T, hi_T, "N m (the drivetrain's curves)"), "mode": (0, 200, "(an integer >= 0)"),
+              "frequency_Hz": (0.0, np.inf, "Hz (positive)"), "frequency_sigma": (0.0, np.inf, "Hz (positive)")}
+    values = {}
+    for column in [c for c in limits if c in frame.columns]:
+        raw = frame[column]
+        v = pd.to_numeric(raw, errors="coerce").to_numpy(float)
+        bad = ~np.isfinite(v)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise MeasurementError(f"{source}: {row_name(frame, i, first_line)}, column {column!r}: "
+                                   f"{raw.iloc[i]!r} is not a finite number")
+        lo, hi, unit = limits[column]
+        bad = (v < lo) | (v > hi) | ((v <= 0) if column in ("frequency_Hz", "frequency_sigma") else False)
+        if column == "mode":
+            bad |= v != np.round(v)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise MeasurementError(f"{source}: {row_name(frame, i, first_line)}, column {column!r}: {v[i]:g} is "
+                                   f"outside the valid range [{lo:g}, {hi:g}] {unit}")
+        values[column] = v
+    clean = frame.copy()
+    for column, v in values.items():
+        clean[column] = v
+    clean["mode"] = clean["mode"].astype(int)
+    torques, condition = np.unique(values["torque_Nm"], return_inverse=True)
+    y, mode = values["frequency_Hz"], clean["mode"].to_numpy()
+    group = condition * 1000 + mode
+    if "frequency_sigma" in values:
+        sigma, noise = values["frequency_sigma"], "sigmas"
+    elif len(np.unique(group)) < len(y):
+        _, g = np.unique(group, return_inverse=True)
+        mean = np.bincount(g, y) / np.bincount(g)
+        rel = (y - mean[g]) / mean[g]
+        s = np.sqrt(np.sum(rel**2) / (len(y) - g.max() - 1))
+        sigma, noise = s * mean[g], "repeats"
+    else:
+        sigma, noise = MODAL_FALLBACK_NOISE * y, "fallback"
+    return ModalMeasurements(clean, sigma, torques, condition, mode, noise, source)

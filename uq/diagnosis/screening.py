@@ -1,6 +1,6 @@
 """Screening the effect catalogue: signatures, identifiability, null threshold, smallest detectable effect.
 
-Everything here is linear algebra about the calibrated baseline (DESIGN.md, Diagnosis step 1):
+Everything here is linear algebra about the calibrated baseline (step 1 of the diagnosis, docs/measurements.md):
 the standardised signature s_j = d(f/sigma)/d phi_j at the neutral value, the nuisance Jacobian
 J per prior standard deviation, the identifiability iota_j = |s~_j|^2/|s_j|^2 with the span of J
 projected out, the linearised parametric bootstrap of the best delta BIC on null data, and the
@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from uq.diagnosis.calibration import Calibration, SupportForward
+from uq.diagnosis.calibration import Calibration
+from uq.diagnosis.forward_support import SupportForward
 from uq.diagnosis.measurements import Measurements
 
 
@@ -55,15 +56,15 @@ def _project_out(A: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def null_threshold(J: np.ndarray, u_hat: np.ndarray, sigs: dict, effects, n_obs: int, n_boot: int = 1000,
-                   quantile: float = 0.95, rng=0) -> tuple[float, np.ndarray]:
+                   quantile: float = 0.95, seed=0) -> tuple[float, np.ndarray]:
     """95 % quantile of the best delta BIC over the catalogue on null data, and the samples.
 
     Linearised parametric bootstrap about the calibrated baseline: null data z ~ N(0, I) in the
     standardised residuals, nuisances through their Jacobian J (2n, p_n) with the prior rows,
     each candidate through its signature with its bounds and weak prior (a box-constrained
-    quadratic, :func:`_box_quadratic_min`).
+    quadratic, :func:`_box_quadratic_min`). ``seed``: int, Generator or None (the null draws).
     """
-    rng = np.random.default_rng(rng)
+    rng = np.random.default_rng(seed)
     two_n, p_n = J.shape
     A = np.vstack([J, np.eye(p_n)])
     b = np.concatenate([rng.standard_normal((n_boot, two_n)), np.tile(-u_hat, (n_boot, 1))], axis=1)

@@ -1,131 +1,130 @@
-"""Model discrepancy and diagnosis: which physical effect is missing (DESIGN.md, "Diagnosis").
+"""Which physical effect is missing: the ladder of the diagnosis, and :func:`diagnose`, its entry point.
 
 ``diagnose(measurements, model="support")`` walks the ladder:
 
-0. compare the calibrated baseline with the data (residuals, standardised residuals, relative
-   RMSE of K and C, chi2/nu, lack of fit against the pure error of the repeats) and ``where``
-   the residual depends on an input (a weighted quadratic regression of the condition-mean
-   standardised residual on each input, chi-square tested; strength = its R^2);
-1. screen the catalogue: signatures s_j = df/dphi_j at the neutral value (finite differences),
-   the nuisance directions projected out, identifiability iota_j = |s~_j|^2 / |s_j|^2;
+0. compare the calibrated baseline with the data (:mod:`uq.diagnosis.adequacy`: residuals,
+   relative RMSE of K and C, chi2/nu, lack of fit against the pure error of the repeats) and
+   ``where`` the residual depends on an input;
+1. screen the candidates (:mod:`uq.diagnosis.screening`): signatures s_j = df/dphi_j at the
+   neutral value, the nuisance directions projected out, identifiability iota_j = |s~_j|^2 / |s_j|^2;
 2. refit every candidate with the nuisances (:func:`uq.diagnosis.calibration.calibrate`); grouped
    cross-validation (leave one temperature or one force level out) and delta BIC; a candidate
-   is accepted when its delta BIC beats the 95 % quantile of the best delta BIC over the whole
-   catalogue on null data (a parametric bootstrap from the calibrated baseline, linearised
-   about it so that a thousand replicates cost about a second, see :func:`null_threshold`),
-   (and at least 2, "positive evidence"), its cross-validated error falls (computed for the
-   candidates that clear the bar only; ``delta_cv`` is null for the others) and its parameters
-   stay off the bounds of plausibility;
+   is accepted when its delta BIC beats the 95 % quantile of the best delta BIC over all the
+   candidates on null data (a parametric bootstrap from the calibrated baseline, linearised
+   about it so that a thousand replicates cost about a second, see
+   :func:`uq.diagnosis.screening.null_threshold`), (and at least 2, "positive evidence"), its
+   cross-validated error falls (computed for the candidates that clear the bar only;
+   ``delta_cv`` is null for the others) and its parameters stay off the bounds of plausibility;
 3. forward selection with a backward check (effects composed inside the physics);
 4. a verdict: adequate, explained, incomplete, unexplained or ambiguous (with the test point
    that tells the tied candidates apart); the smallest detectable size of each effect.
 
-The grouped cross-validation, the where test and the verdict rules are in their functions.
+The drivetrain's diagnosis (modal frequencies against torque) follows the same method,
+reduced to what fits there: no grouped cross-validation, no ties.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
-from physics.effects.base import catalogue
-from uq.diagnosis.calibration import Calibration, SupportForward, calibrate, reference_model
-from uq.diagnosis.screening import (identifiability, nuisance_jacobian, null_threshold, signature,  # noqa: F401
-                          smallest_detectable)
-from uq.diagnosis.measurements import (CONDITION_COLUMNS, Measurements, check_validity, read_measurements,
-                             validate_measurements)
+from physics.effects import catalogue, check_effect, find_effect
+from uq.diagnosis.adequacy import ALPHA, OUTPUTS, compare, ladder_entry, modal_ladder_entry, verdict, where, where_modal
+from uq.diagnosis.calibration import Calibration, calibrate, calibrate_modal
+from uq.diagnosis.forward_drivetrain import DrivetrainForward, assign_modes
+from uq.diagnosis.forward_rig import RigForward, check_rig
+from uq.diagnosis.forward_support import SupportForward, check_network
+from uq.diagnosis.measurements import (
+    Measurements,
+    ModalMeasurements,
+    check_validity,
+    read_measurements,
+    read_modal_measurements,
+    validate_measurements,
+    validate_modal,
+)
+from uq.diagnosis.report import Diagnosis, DrivetrainDiagnosis, SupportDiagnosis
+from uq.diagnosis.screening import identifiability, nuisance_jacobian, null_threshold, signature, smallest_detectable
 
-ALPHA = 0.01  # significance of the adequacy and where tests
 TIE_BIC = 2.0  # candidates closer than this in BIC explain the data equally well (Kass & Raftery)
 MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence (Kass & Raftery)
-OUTPUTS = ("stiffness", "damping")
 CV_MAX_NFEV = 6  # the fold refits start at the full fit: a few trust-region steps suffice
+MAX_EFFECTS = {"support": 3, "rig": 3, "drivetrain": 2}  # default of diagnose(max_effects=None)
 
 
-@dataclass(frozen=True)
-class Comparison:
-    """Model against data. residual, standardized: (n, 2); rmse_rel: (2,) for (K, C)."""
+def diagnose(measurements, model: str = "support", candidates=None, max_effects: int | None = None,
+             n_boot: int = 1000, seed=0, effects=None) -> Diagnosis:
+    """Diagnose which effect the baseline misses (module docstring).
 
-    residual: np.ndarray
-    standardized: np.ndarray
-    rmse_rel: np.ndarray
-    chi2: float
-    dof: int
-    lof_p: float
+    Parameters
+    ----------
+    measurements : DataFrame, Measurements / ModalMeasurements or path to a CSV
+    model : "support", "rig" or "drivetrain"
+        The baseline: the force-controlled network model (force_N is the support's force), the
+        rig's first-harmonic model (force_N is the shaker force on a rig whose shaft mass
+        amplifies the orbit; :mod:`uq.diagnosis.forward_rig`), both with the same effects, or
+        the drivetrain (modal frequencies against torque, docs/measurements.md).
+    candidates : sequence of effects, optional
+        The effects to try; default ``physics.effects.catalogue(model)``. Add your own by
+        composition, ``catalogue("support") + (MyEffect(),)``; a string is a catalogue name.
+    max_effects : int, optional
+        At most this many effects are added (default 3; 2 for the drivetrain).
+    n_boot : int
+        Replicates of the (linearised) null bootstrap.
+    seed : int, Generator or None
+        Seed of the bootstrap.
+    effects : the former name of ``candidates`` (kept as an alias).
 
-    @property
-    def chi2_per_dof(self) -> float:
-        return self.chi2 / self.dof
-
-    @property
-    def consistent(self) -> bool:
-        return self.lof_p > ALPHA
-
-    def to_frame(self) -> pd.DataFrame:
-        return pd.DataFrame({"residual_stiffness": self.residual[:, 0], "residual_damping": self.residual[:, 1],
-                             "z_stiffness": self.standardized[:, 0], "z_damping": self.standardized[:, 1]})
-
-
-def compare(meas: Measurements, cal: Calibration) -> Comparison:
-    """Residuals, relative RMSE, chi2/nu and the lack-of-fit p-value of a calibrated model.
-
-    With repeats the lack of fit is tested against the pure error (F test of the condition means),
-    otherwise chi2 against chi2(nu).
+    Returns
+    -------
+    Diagnosis
+        A :class:`uq.diagnosis.report.SupportDiagnosis` or ``DrivetrainDiagnosis``;
+        ``to_dict()`` follows the JSON contract of docs/measurements.md.
     """
-    pred = cal.prediction[meas.condition]
-    res = meas.y - pred
-    z = res / meas.sigma
-    chi2 = float(np.sum(z**2))
-    p = len(cal.theta) - 0  # nuisances and effect parameters
-    dof = max(z.size - p, 1)
-    m = len(meas.conditions)
-    if meas.noise_source == "repeats" and meas.pure_error_dof() > 0:
-        counts = np.bincount(meas.condition, minlength=m)
-        zbar = np.stack([np.bincount(meas.condition, z[:, k], minlength=m) for k in range(2)], 1) / counts[:, None]
-        ss_lof = float(np.sum(counts[:, None] * zbar**2))
-        ss_pe = chi2 - ss_lof
-        df_lof, df_pe = max(2 * m - p, 1), 2 * meas.pure_error_dof()
-        lof_p = float(stats.f.sf((ss_lof / df_lof) / (ss_pe / df_pe), df_lof, df_pe))
-    else:
-        lof_p = float(stats.chi2.sf(chi2, dof))
-    rmse = np.sqrt(np.mean((res / meas.y) ** 2, axis=0))
-    return Comparison(res, z, rmse, chi2, dof, lof_p)
+    if model not in MAX_EFFECTS:
+        raise ValueError(f"model = {model!r}; the diagnosis supports: {list(MAX_EFFECTS)}")
+    if effects is not None:
+        if candidates is not None:
+            raise ValueError("give the candidate effects once: candidates= (effects= is its former name)")
+        candidates = effects
+    pool = resolve_candidates(candidates, model)
+    max_effects = MAX_EFFECTS[model] if max_effects is None else max_effects
+    if model == "drivetrain":
+        return _diagnose_modal(_modal_measurements(measurements), pool, max_effects, n_boot, seed)
+    return _diagnose_network(_measurements(measurements), model, pool, max_effects, n_boot, seed)
 
 
-def where(meas: Measurements, standardized: np.ndarray, alpha: float = ALPHA) -> list[dict]:
-    """Which output and which input the residual depends on, strongest first.
+def resolve_candidates(candidates, model: str) -> tuple:
+    """The candidate effects: the catalogue of ``model`` by default; names looked up there; names unique."""
+    builtin = catalogue(model)
+    if candidates is None:
+        return builtin
+    pool = tuple(find_effect(c, builtin) if isinstance(c, str) else c for c in candidates)
+    if model != "drivetrain":
+        for effect in pool:
+            check_effect(effect)
+    names = [e.name for e in pool]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"candidate effects must have distinct names; given twice: {twice}")
+    return pool
 
-    For each output the condition means of the standardised residual (variance 1/n_c under the
-    model) are regressed on a quadratic in each input (log force, log frequency, temperature),
-    weighted by the repeat count n_c. The explained weighted sum of squares is chi2(q) under
-    "no dependence"; entries with p < alpha are returned with strength = the regression's R^2.
-    """
-    m = len(meas.conditions)
-    counts = np.bincount(meas.condition, minlength=m).astype(float)
-    out = []
-    for k, output in enumerate(OUTPUTS):
-        zbar = np.bincount(meas.condition, standardized[:, k], minlength=m) / counts
-        mean = np.sum(counts * zbar) / counts.sum()
-        ss_tot = float(np.sum(counts * (zbar - mean) ** 2))
-        for name in CONDITION_COLUMNS:
-            x = meas.conditions[name].to_numpy(float)
-            x = x if name == "temperature_C" else np.log(x)
-            levels = len(np.unique(x))
-            if levels < 2:
-                continue
-            x = (x - x.mean()) / (x.std() or 1.0)
-            X = np.stack([np.ones(m), x, x * x][: min(3, levels)], axis=1)
-            w = np.sqrt(counts)
-            beta = np.linalg.lstsq(X * w[:, None], zbar * w, rcond=None)[0]
-            fit = X @ beta
-            explained = float(np.sum(counts * (fit - mean) ** 2))
-            p = float(stats.chi2.sf(explained, X.shape[1] - 1))
-            if p < alpha:
-                out.append({"output": output, "input": name, "strength": float(explained / ss_tot) if ss_tot else 0.0,
-                            "p_value": p, "slope": float(beta[1])})
-    return sorted(out, key=lambda d: -d["strength"])
+
+def _measurements(measurements) -> Measurements:
+    if isinstance(measurements, Measurements):
+        return measurements
+    if isinstance(measurements, pd.DataFrame):
+        return validate_measurements(measurements)
+    return read_measurements(measurements)
+
+
+def _modal_measurements(measurements) -> ModalMeasurements:
+    if isinstance(measurements, ModalMeasurements):
+        return measurements
+    if isinstance(measurements, pd.DataFrame):
+        return validate_modal(measurements)
+    return read_modal_measurements(measurements)
 
 
 # -- refits, cross-validation, selection ---------------------------------------------------------------
@@ -157,17 +156,17 @@ class Candidate:
     """A refit model version: effects, its calibration, delta BIC and relative delta CV against the reference."""
 
     effects: tuple
-    cal: Calibration
+    cal: object
     delta_bic: float
-    cv: float
-    delta_cv: float
-    plausible: bool
+    cv: float = np.nan
+    delta_cv: float = np.nan
+    plausible: bool = True
 
 
-def _plausible(cal: Calibration, fw_info) -> bool:
+def _plausible(cal: Calibration, fw) -> bool:
     """Effect parameters off their upper bounds (within 1 % of the range)."""
-    for p, v in zip(fw_info, cal.theta):
-        if p.kind == "effect" and v > p.bounds[1] - 0.01 * (p.bounds[1] - p.bounds[0]):
+    for p, is_effect, v in zip(fw.vector.parameters, fw.vector.is_effect, cal.theta):
+        if is_effect and v > p.bounds[1] - 0.01 * (p.bounds[1] - p.bounds[0]):
             return False
     return True
 
@@ -182,60 +181,23 @@ def _refit(meas, effects, ref: Calibration, ref_cv: float, folds, cv_above: floa
     with_cv = cv_above is not None and delta_bic > cv_above
     cv = grouped_cv(meas, effects, cal, folds, forward) if with_cv else np.nan
     return Candidate(tuple(e.name for e in effects), cal, delta_bic, cv, float((ref_cv - cv) / ref_cv),
-                     _plausible(cal, fw.info))
+                     _plausible(cal, fw))
 
 
-# -- the diagnosis ----------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Diagnosis:
-    """Result of :func:`diagnose`; ``to_dict()`` follows the ``twinrig diagnose`` JSON contract."""
+def rank_step(pool, selected: list, refit, steps: list, row) -> list[Candidate]:
+    """Refit every candidate not yet selected on top of ``selected``, best delta BIC first.
 
-    verdict: str
-    selected: tuple
-    ranking: list
-    where: list
-    ladder: list
-    threshold: float
-    identifiability: dict
-    smallest_detectable: dict
-    tied: tuple
-    discriminating_point: dict | None
-    steps: list
-    noise_source: str
-    note: str
-    measurements: Measurements = field(repr=False)
-    calibrations: dict = field(repr=False)
-    comparisons: dict = field(repr=False)
-    where_final: list = field(default_factory=list)
-
-    def to_dict(self) -> dict:
-        return {
-            "verdict": self.verdict,
-            "selected": list(self.selected),
-            "ranking": self.ranking,
-            "where": [{k: d[k] for k in ("output", "input", "strength", "p_value")} for d in self.where],
-            "ladder": self.ladder,
-            "null_threshold_delta_bic": self.threshold,
-            "identifiability": self.identifiability,
-            "smallest_detectable": self.smallest_detectable,
-            "tied": list(self.tied),
-            "discriminating_point": self.discriminating_point,
-            "where_after": [{k: d[k] for k in ("output", "input", "strength", "p_value")} for d in self.where_final],
-            "noise": {"source": self.noise_source, "note": self.note},
-            "steps": self.steps,
-            "source": self.measurements.source,
-            "rows": self.measurements.n,
-        }
-
-    def to_frame(self) -> pd.DataFrame:
-        """The ladder as a table."""
-        return pd.DataFrame([{**d, "effects": "+".join(d["effects"]) or "baseline"} for d in self.ladder])
+    ``refit(effect) -> Candidate``; the step is recorded in ``steps`` with ``row(candidate) -> dict``.
+    """
+    cands = sorted((refit(e) for e in pool if e.name not in selected), key=lambda c: -c.delta_bic)
+    if cands:
+        steps.append({"base": list(selected), "candidates": [row(c) for c in cands]})
+    return cands
 
 
-def _ladder_entry(effects, comp: Comparison) -> dict:
-    return {"effects": list(effects), "rmse_rel_stiffness": float(comp.rmse_rel[0]),
-            "rmse_rel_damping": float(comp.rmse_rel[1]), "chi2_per_dof": float(comp.chi2_per_dof),
-            "lack_of_fit_p": float(comp.lof_p)}
+def effect_params(cal, name: str) -> dict:
+    """The fitted parameters of the effect ``name`` by their short names."""
+    return {k.split(".", 1)[1]: v for k, v in cal.params().items() if k.startswith(name + ".")}
 
 
 def _discriminating_point(a: Calibration, b: Calibration, meas: Measurements, by_name: dict,
@@ -244,7 +206,7 @@ def _discriminating_point(a: Calibration, b: Calibration, meas: Measurements, by
     if forward is SupportForward:
         T, F, f = np.meshgrid(np.linspace(30, 100, 8), np.array([500, 1200, 2200, 3200.0]),
                               np.geomspace(20, 320, 9), indexing="ij")
-    else:  # shaker-force tests on the rig: below its resonance (uq.diagnosis.forward_rig.rig_test_matrix)
+    else:  # shaker-force tests on the rig: below its resonance (uq.diagnosis.synthetic.rig_test_matrix)
         T, F, f = np.meshgrid(np.linspace(30, 80, 6), np.array([500, 1200, 2200.0]),
                               np.linspace(15, 30, 4), indexing="ij")
     grid = pd.DataFrame({"temperature_C": T.ravel(), "force_N": F.ravel(), "frequency_Hz": f.ravel()})
@@ -262,53 +224,11 @@ def _discriminating_point(a: Calibration, b: Calibration, meas: Measurements, by
             "output": OUTPUTS[int(np.nanargmax(gap[i]))]}
 
 
-def catalogue_get(name):
-    from physics.effects.base import get
-
-    return get(name)
-
-
-def diagnose(measurements, model: str = "support", effects=None, max_effects: int = 3, n_boot: int = 1000,
-             rng=0) -> Diagnosis:
-    """Diagnose which effect the baseline misses (module docstring).
-
-    Parameters
-    ----------
-    measurements : DataFrame, Measurements or path to a CSV
-    model : "support", "rig" or "drivetrain"
-        The baseline: the force-controlled network model (force_N is the support's force), or
-        the rig's first-harmonic model (force_N is the shaker force on a rig whose shaft mass
-        amplifies the orbit; :mod:`uq.diagnosis.forward_rig`), both with the same effects.
-    effects : sequence of effects or names, optional
-        The candidates; default the whole registered catalogue (built-in and user effects).
-    max_effects : int
-        At most this many effects are added.
-    n_boot : int
-        Replicates of the (linearised) null bootstrap.
-    rng : seed of the bootstrap.
-    """
-    if model == "drivetrain":  # modal frequencies against torque: uq.diagnosis.drivetrain (a dict)
-        from uq.diagnosis.drivetrain import diagnose_drivetrain
-
-        return diagnose_drivetrain(measurements, effects=effects, max_effects=max_effects, n_boot=n_boot, rng=rng)
-    if model not in ("support", "rig"):
-        raise ValueError(f"model = {model!r}; the diagnosis supports: ['support', 'rig', 'drivetrain']")
-    if model == "rig":
-        from uq.diagnosis.forward_rig import RigForward, RigValidity
-
-        forward, validity = RigForward, RigValidity()
-    else:
-        forward, validity = SupportForward, reference_model()
-    if isinstance(measurements, Measurements):
-        meas = measurements
-    elif isinstance(measurements, pd.DataFrame):
-        meas = validate_measurements(measurements)
-    else:
-        meas = read_measurements(measurements)
-    pool = list(catalogue("support")) if effects is None else [catalogue_get(e) if isinstance(e, str) else e
-                                                            for e in effects]
+# -- the support's (and the rig's) diagnosis -------------------------------------------------------------
+def _diagnose_network(meas: Measurements, model: str, pool, max_effects: int, n_boot: int, seed) -> SupportDiagnosis:
+    forward, check = (RigForward, check_rig) if model == "rig" else (SupportForward, check_network)
     by_name = {e.name: e for e in pool}
-    check_validity(meas, validity)
+    check_validity(meas, check)
     folds = cv_folds(meas)
     base_fw = forward(meas.conditions, [])
     base = calibrate(meas, forward=base_fw)
@@ -321,32 +241,30 @@ def diagnose(measurements, model: str = "support", effects=None, max_effects: in
     sigs = {e.name: signature(meas, base, e, forward) for e in pool}
     iota = {e.name: {q.name: float(v) for q, v in zip(e.parameters, identifiability(sigs[e.name], J))} for e in pool}
     u_hat = (base.theta - base_fw.mean) / base_fw.sd
-    threshold, _ = null_threshold(J, u_hat, sigs, pool, base.n_obs, n_boot=n_boot, rng=rng)
+    threshold, _ = null_threshold(J, u_hat, sigs, pool, base.n_obs, n_boot=n_boot, seed=seed)
     threshold = max(threshold, MIN_DELTA_BIC)
     smallest = {e.name: {q.name: float(v) for q, v in
                          zip(e.parameters, smallest_detectable(sigs[e.name], J, threshold, base.n_obs,
                                                                len(e.parameters)))} for e in pool}
 
+    def row(c: Candidate) -> dict:
+        name = c.effects[-1]
+        return {"effect": name, "params": effect_params(c.cal, name),
+                "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv, "delta_bic": c.delta_bic,
+                "identifiability": max(iota[name].values()), "plausible": c.plausible}
+
     # forward selection with a backward check
     selected: list = []
     current, current_cv = base, base_cv
-    ladder = [_ladder_entry([], base_comp)]
+    ladder = [ladder_entry([], base_comp)]
     calibrations, comparisons = {"baseline": base}, {"baseline": base_comp}
     steps, tied, point, ranking = [], (), None, []
     for _ in range(max_effects):
-        remaining = [e for e in pool if e.name not in selected]
-        if not remaining:
+        cands = rank_step(pool, selected, lambda e: _refit(meas, [by_name[n] for n in selected] + [e], current,
+                                                           current_cv, folds, threshold, forward), steps, row)
+        if not cands:
             break
-        cands = [_refit(meas, [by_name[n] for n in selected] + [e], current, current_cv, folds, threshold, forward)
-                 for e in remaining]
-        cands.sort(key=lambda c: -c.delta_bic)
-        rows = [{"effect": c.effects[-1],
-                 "params": {k.split(".", 1)[1]: v for k, v in c.cal.params().items() if k.startswith(c.effects[-1] + ".")},
-                 "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv, "delta_bic": c.delta_bic,
-                 "identifiability": max(iota[c.effects[-1]].values()), "plausible": c.plausible} for c in cands]
-        steps.append({"base": list(selected), "candidates": rows})
-        if not ranking:
-            ranking = rows
+        ranking = ranking or steps[-1]["candidates"]
         good = [c for c in cands if c.delta_bic > threshold and c.delta_cv > 0 and c.plausible]
         if not good:
             break
@@ -367,17 +285,68 @@ def diagnose(measurements, model: str = "support", effects=None, max_effects: in
         comp = compare(meas, current)
         key = "+".join(selected)
         calibrations[key], comparisons[key] = current, comp
-        ladder.append(_ladder_entry(selected, comp))
+        ladder.append(ladder_entry(selected, comp))
 
     final_comp = compare(meas, current)
     where_final = where(meas, final_comp.standardized, alpha=ALPHA / 10)
-    if not selected:
-        verdict = "adequate" if base_comp.consistent else "unexplained"
-    elif tied:
-        verdict = "ambiguous"
-    elif final_comp.consistent and not where_final:
-        verdict = "explained"
-    else:
-        verdict = "incomplete"
-    return Diagnosis(verdict, tuple(selected), ranking, where_base, ladder, float(threshold), iota, smallest, tied,
-                     point, steps, meas.noise_source, meas.note, meas, calibrations, comparisons, where_final)
+    return SupportDiagnosis(
+        model=model, verdict=verdict(selected, base_comp.consistent, final_comp.consistent, where_final, tied),
+        selected=tuple(selected), ranking=ranking, where=where_base, ladder=ladder, threshold=float(threshold),
+        identifiability=iota, steps=steps, measurements=meas, calibrations=calibrations, where_final=where_final,
+        smallest_detectable=smallest, tied=tied, discriminating_point=point, comparisons=comparisons)
+
+
+# -- the drivetrain's diagnosis ----------------------------------------------------------------------------
+def _diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int, seed) -> DrivetrainDiagnosis:
+    by_name = {e.name: e for e in pool}
+    base = calibrate_modal(meas)
+    log_n = np.log(meas.n)
+    # screening at the baseline: signatures (standardized) of each effect's parameters
+    fw0 = DrivetrainForward(meas.torques, meas.mode.max() + 1, pool)
+    k0 = len(fw0.nuisances)
+    theta0 = np.r_[base.theta, fw0.mean[k0:]]
+    steps = fw0.vector.typical[k0:]
+    thetas = np.tile(theta0, (1 + len(steps), 1))
+    thetas[1:, k0:] += np.diag(steps)
+    preds = fw0.predict(thetas, sorted_only=True)
+    idx = assign_modes(meas, preds[0])
+    f = lambda p: p[meas.condition, idx[meas.condition, meas.mode]] / meas.sigma  # noqa: E731
+    sig_all = np.stack([(f(p) - f(preds[0])) / d for p, d in zip(preds[1:], steps)], axis=1)
+    J = base.jac[:, :k0]
+    sigs, iota, i = {}, {}, 0
+    for e in pool:
+        sigs[e.name] = sig_all[:, i : i + len(e.parameters)]
+        iota[e.name] = {q.name: float(v) for q, v in zip(e.parameters, identifiability(sigs[e.name], J))}
+        i += len(e.parameters)
+    u_hat = (base.theta - fw0.mean[:k0]) / fw0.sd[:k0]
+    threshold, _ = null_threshold(J, u_hat, sigs, pool, meas.n, n_boot=n_boot, seed=seed)
+    threshold = max(float(threshold), MIN_DELTA_BIC)
+
+    def refit(e, selected, current) -> Candidate:
+        cal = calibrate_modal(meas, [by_name[n] for n in selected] + [e])
+        return Candidate((*selected, e.name), cal, current.objective - cal.objective - len(e.parameters) * log_n)
+
+    def row(c: Candidate) -> dict:
+        name = c.effects[-1]
+        return {"effect": name, "params": effect_params(c.cal, name), "delta_bic": float(c.delta_bic),
+                "identifiability": max(iota[name].values())}
+
+    selected, current, ranking, history = [], base, [], []
+    ladder = [modal_ladder_entry(meas, base)]
+    for _ in range(max_effects):
+        cands = rank_step(pool, selected, lambda e: refit(e, selected, current), history, row)
+        if not cands:
+            break
+        ranking = ranking or history[-1]["candidates"]
+        if cands[0].delta_bic <= threshold:
+            break
+        selected.append(cands[0].effects[-1])
+        current = cands[0].cal
+        ladder.append(modal_ladder_entry(meas, current))
+    consistent = ladder[-1]["lack_of_fit_p"] > ALPHA
+    where_after = where_modal(meas, current.standardized, ALPHA / 10)
+    calibrations = {"baseline": base, "+".join(selected) or "baseline": current}
+    return DrivetrainDiagnosis(
+        verdict=verdict(selected, consistent, consistent, where_after), selected=tuple(selected), ranking=ranking,
+        where=where_modal(meas, base.standardized), ladder=ladder, threshold=threshold, identifiability=iota,
+        steps=history, measurements=meas, calibrations=calibrations, where_final=where_after)

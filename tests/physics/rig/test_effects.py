@@ -2,12 +2,15 @@
 import numpy as np
 import pytest
 
-from physics.effects.base import SUPPORT_CATALOGUE, get
-from physics.rig.identification import identify
+from physics.effects import EffectValues, catalogue, find_effect
 from physics.rig import Rig, harmonic_balance, simulate
-from uq.diagnosis.calibration import DEMO_MAGNITUDES
+from physics.rig.identification import identify
+from uq.diagnosis.synthetic import DEMO_MAGNITUDES
 
-COND = dict(temperature_C=np.array([30.0, 80.0]), force_N=np.array([1200.0, 2200.0]), frequency_Hz=np.array([30.0, 30.0]))
+SUPPORT_CATALOGUE = [e.name for e in catalogue("support")]
+
+COND = dict(temperature_C=np.array([30.0, 80.0]), force_N=np.array([1200.0, 2200.0]),
+            frequency_Hz=np.array([30.0, 30.0]))
 
 
 def _identified(rig, cond, duration=0.15):
@@ -25,7 +28,7 @@ def _hb(rig, cond):
 
 def test_neutral_effects_give_the_baseline_rig():
     base = Rig(settle_s=0.05, substeps=2)  # fixed steps: a film effect would otherwise double them
-    neutral = base.with_(effects=tuple((name, {}) for name in SUPPORT_CATALOGUE))
+    neutral = base.with_(effects=tuple(EffectValues(e) for e in catalogue("support")))
     short = {k: v[:1] for k, v in COND.items()}
     r0, r1 = simulate(base, short, 0.05), simulate(neutral, short, 0.05)
     # neutral values reduce every hook to the identity: the same orbit to round-off (the blend
@@ -43,7 +46,7 @@ def test_each_effect_in_the_time_domain_matches_its_harmonic_balance():
     spec = []
     for j, name in enumerate(SUPPORT_CATALOGUE):
         values = {}
-        for q in get(name).parameters:
+        for q in find_effect(name, catalogue("support")).parameters:
             v = np.full(2 * n, q.neutral)
             v[2 * j:2 * j + 2] = DEMO_MAGNITUDES[name][q.name]
             values[q.name] = v
@@ -73,7 +76,7 @@ def test_full_film_blend_is_the_2pi_film_force():
     mu = np.full(50, 0.02)
     motion = FilmMotion(x, y, vx, vy, mu, mu * 0 + 850, 0.10088, 0.019, c, 64)
     F = film_force(x, y, vx, vy, mu, 0.10088, 0.019, c, "pi", 64)
-    got = get("full_film").film_force({"film_blend": np.ones(50)}, F, motion)
+    got = find_effect("full_film", catalogue("support")).film_force({"film_blend": np.ones(50)}, F, motion)
     ref = film_force(x, y, vx, vy, mu, 0.10088, 0.019, c, "2pi", 400)
     # b = 1 is the short 2pi film of physics.support.sfd (the pi film on both halves); the two quadratures
     # (64 Gauss nodes per half, 400 over the circle) agree to ~1e-5 at these eps <= 0.9
@@ -98,7 +101,7 @@ def test_series_compliance_solves_the_series_spring():
 def test_effects_need_the_nonlinear_laws_and_a_time_domain_film_hook():
     from dataclasses import dataclass
 
-    from physics.effects.base import BaseEffect, Parameter
+    from physics.effects import BaseEffect, Parameter
 
     with pytest.raises(ValueError, match="film_law"):
         Rig(film_law="linear", effects=(("end_seals", {"seal_fraction": 1e-3}),))
@@ -112,4 +115,5 @@ def test_effects_need_the_nonlinear_laws_and_a_time_domain_film_hook():
             return K, C * (1 + p["a"])
 
     with pytest.raises(ValueError, match="film_force"):
-        simulate(Rig(effects=((OnlyCoefficients(), {"a": 0.1}),)), {k: v[:1] for k, v in COND.items()}, 0.05)
+        rig = Rig(effects=(EffectValues(OnlyCoefficients(), {"a": 0.1}),))
+        simulate(rig, {k: v[:1] for k, v in COND.items()}, 0.05)

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from studies.cli.main import main
-from uq.diagnosis.calibration import hidden_effect_measurements
+from uq.diagnosis.synthetic import hidden_effect_measurements
 
 
 def test_study_hidden_effect_writes_report(tmp_path, capsys):
@@ -23,7 +23,7 @@ def test_study_hidden_effect_writes_report(tmp_path, capsys):
 def test_diagnose_json_on_a_small_file(tmp_path):
     cond = pd.DataFrame({"temperature_C": [30, 30, 80, 80, 50, 65.0], "force_N": [1200, 3200, 1200, 3200, 2200, 1200.0],
                          "frequency_Hz": [40, 160, 40, 160, 80, 320.0]})
-    df = hidden_effect_measurements({}, conditions=cond, repeats=3, rng=0)
+    df = hidden_effect_measurements({}, conditions=cond, repeats=3, seed=0)
     csv = tmp_path / "m.csv"
     df.to_csv(csv, index=False)
     assert main(["diagnose", str(csv), "--json", str(tmp_path / "d.json")]) == 0

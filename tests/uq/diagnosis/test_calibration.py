@@ -2,9 +2,13 @@
 import numpy as np
 import pytest
 
-from physics.effects import base as fx
-from uq.diagnosis.calibration import DEFAULT_NUISANCES, SupportForward, calibrate, hidden_effect_measurements
-from uq.diagnosis.measurements import hidden_effect_matrix, validate_measurements
+from physics.effects import catalogue, find_effect
+from uq.diagnosis.calibration import calibrate
+from uq.diagnosis.forward_support import CAGE_STIFFNESS_N_PER_M, DEFAULT_NUISANCES, SupportForward
+from uq.diagnosis.measurements import validate_measurements
+from uq.diagnosis.synthetic import hidden_effect_matrix, hidden_effect_measurements
+
+END_SEALS = find_effect("end_seals", catalogue("support"))
 
 
 @pytest.fixture(scope="module")
@@ -13,8 +17,8 @@ def cond():
 
 
 def test_batch_prediction_equals_one_by_one(cond):
-    fw = SupportForward(cond, [fx.get("end_seals")])
-    theta = np.array([[q.nominal for q in DEFAULT_NUISANCES] + [s] for s in (0.0, 1e-3, 4e-3)])
+    fw = SupportForward(cond, [END_SEALS])
+    theta = np.array([[q.neutral for q in DEFAULT_NUISANCES] + [s] for s in (0.0, 1e-3, 4e-3)])
     batch = fw.predict(theta)
     for b in range(3):
         # each point converges independently: agreement to the solver tolerance
@@ -23,7 +27,7 @@ def test_batch_prediction_equals_one_by_one(cond):
 
 def test_rig_mass_shifts_stiffness_as_omega_squared(cond):
     fw = SupportForward(cond)
-    theta = np.array([q.nominal for q in DEFAULT_NUISANCES])
+    theta = np.array([q.neutral for q in DEFAULT_NUISANCES])
     heavier = theta.copy()
     heavier[3] += 1.0
     dK = fw.predict(heavier)[:, 0] - fw.predict(theta)[:, 0]
@@ -32,9 +36,9 @@ def test_rig_mass_shifts_stiffness_as_omega_squared(cond):
 
 
 def test_recovers_hidden_effect_within_laplace_sigma(cond):
-    df = hidden_effect_measurements({"end_seals": {"seal_fraction": 2e-3}}, rng=11)
+    df = hidden_effect_measurements({"end_seals": {"seal_fraction": 2e-3}}, seed=11)
     meas = validate_measurements(df)
-    cal = calibrate(meas, [fx.get("end_seals")])
+    cal = calibrate(meas, [END_SEALS])
     i = cal.names.index("end_seals.seal_fraction")
     # a Laplace 1-sigma band holds the truth 68 % of the time; 4 sigma makes a flake ~1e-4
     assert abs(cal.theta[i] - 2e-3) < 4 * cal.sd[i]
@@ -44,21 +48,21 @@ def test_recovers_hidden_effect_within_laplace_sigma(cond):
 
 def test_nuisance_recovered_and_prior_pulls(cond):
     conditions = cond.assign()
-    df = hidden_effect_measurements({}, rng=5)
+    df = hidden_effect_measurements({}, seed=5)
     # shift the cage stiffness of the data by 5 % (one prior sd): the fit follows, its sd below the prior's
     fw = SupportForward(conditions)
-    theta = np.array([q.nominal for q in DEFAULT_NUISANCES])
+    theta = np.array([q.neutral for q in DEFAULT_NUISANCES])
     theta[1] *= 1.05
     truth = fw.predict(theta)
     idx = np.repeat(np.arange(len(conditions)), 5)
     df[["stiffness_N_per_m", "damping_Ns_per_m"]] *= truth[idx] / fw.predict(theta / np.r_[1, 1.05, 1, 1])[idx]
     cal = calibrate(validate_measurements(df))
-    assert abs(cal.theta[1] / 2.27e7 - 1.05) < 3 * cal.sd[1] / 2.27e7
+    assert abs(cal.theta[1] / CAGE_STIFFNESS_N_PER_M - 1.05) < 3 * cal.sd[1] / CAGE_STIFFNESS_N_PER_M
     assert cal.sd[1] < DEFAULT_NUISANCES[1].prior_sd
 
 
 def test_rows_subset_for_cross_validation(cond):
-    meas = validate_measurements(hidden_effect_measurements({}, rng=2))
+    meas = validate_measurements(hidden_effect_measurements({}, seed=2))
     rows = meas.frame["temperature_C"].to_numpy() != 30.0
     cal = calibrate(meas, rows=rows)
     assert cal.n_obs == 2 * rows.sum()

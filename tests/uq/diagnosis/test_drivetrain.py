@@ -2,14 +2,17 @@
 import json
 
 import numpy as np
-import pandas as pd
 import pytest
 
-from physics.effects.drivetrain import DRIVETRAIN_CATALOGUE, effect_modes, get
 from physics.drivetrain.model import DrivetrainModel
-from uq.diagnosis.drivetrain import (DrivetrainForward, diagnose_drivetrain, drivetrain_measurements,
-                                     read_modal_measurements)
-from uq.diagnosis.measurements import MeasurementError
+from physics.effects import catalogue, find_effect
+
+# TODO(merge): effect_modes moves to the drivetrain package: `from physics.drivetrain import effect_modes`
+from physics.effects.drivetrain import effect_modes
+from uq.diagnosis import DrivetrainDiagnosis, diagnose
+from uq.diagnosis.forward_drivetrain import DrivetrainForward
+from uq.diagnosis.measurements import MeasurementError, read_modal_measurements
+from uq.diagnosis.synthetic import drivetrain_measurements
 
 TORQUES = np.geomspace(2.0, 100.0, 8)  # the 2-100 N m grid, kept short for the default suite
 HIDDEN = {"freewheel_lash": {"lash_torque_Nm": 5.0}, "housing_fixation": {"factor": 0.7},
@@ -22,12 +25,12 @@ def model():
 
 
 def _data(hidden, seed):
-    return drivetrain_measurements(hidden, torques=TORQUES, n_modes=6, noise=0.002, repeats=2, rng=seed)
+    return drivetrain_measurements(hidden, torques=TORQUES, n_modes=6, noise=0.002, repeats=2, seed=seed)
 
 
 def test_neutral_effects_give_the_baseline_exactly(model):
     lam0, _ = effect_modes(model, TORQUES)
-    lam, _ = effect_modes(model, TORQUES, [get(n) for n in DRIVETRAIN_CATALOGUE])
+    lam, _ = effect_modes(model, TORQUES, catalogue("drivetrain"))
     assert np.array_equal(lam, lam0)  # neutral values multiply by exactly 1: bit-identical
 
 
@@ -36,12 +39,12 @@ def test_effects_act_where_their_physics_says(model):
     the mesh softening grows with torque."""
     fw0 = DrivetrainForward(TORQUES, 6)
     base = fw0.predict(fw0.mean)[0]
-    lash = DrivetrainForward(TORQUES, 6, [get("freewheel_lash")])
+    lash = DrivetrainForward(TORQUES, 6, [find_effect("freewheel_lash", catalogue("drivetrain"))])
     f = lash.predict(np.r_[lash.mean[:-1], 5.0])[0]
     drop = 1 - f[:, 0] / base[:, 0]
     assert drop[0] > 0.2  # T = 2 N m << T_l: k_fw falls to T^2 / (T^2 + T_l^2) = 14 %
     assert drop[-1] < 0.01  # T = 100 N m: factor 0.9975, the frequency within 1 %
-    mesh = DrivetrainForward(TORQUES, 6, [get("mesh_softening")])
+    mesh = DrivetrainForward(TORQUES, 6, [find_effect("mesh_softening", catalogue("drivetrain"))])
     g = mesh.predict(np.r_[mesh.mean[:-1], 0.4])[0]
     rel = np.abs(1 - g / base).max(axis=1)
     assert rel[-1] > 5 * rel[0]  # drop grows as T / 100 N m: 50x from 2 to 100 N m
@@ -65,15 +68,19 @@ def test_hidden_freewheel_lash_found_and_cli(tmp_path, capsys):
 
 
 def test_null_data_adequate():
-    d = diagnose_drivetrain(_data(None, 4), n_boot=200, max_effects=1)
-    assert d["verdict"] == "adequate" and d["selected"] == []
-    assert 0.5 <= d["ladder"][0]["chi2_per_dof"] <= 2.0
+    d = diagnose(_data(None, 4), model="drivetrain", n_boot=200, max_effects=1)
+    assert isinstance(d, DrivetrainDiagnosis) and d.model == "drivetrain"
+    assert d.verdict == "adequate" and d.selected == ()
+    assert 0.5 <= d.ladder[0]["chi2_per_dof"] <= 2.0
+    out = json.loads(json.dumps(d.to_dict()))  # the JSON contract's keys, serialisable
+    assert {"verdict", "selected", "ranking", "where", "ladder", "null_threshold_delta_bic"} <= set(out)
+    assert out["model"] == "drivetrain" and out["selected"] == []
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["housing_fixation", "mesh_softening"])
 def test_hidden_effect_found_slow(name):
-    d = diagnose_drivetrain(_data({name: HIDDEN[name]}, 5), n_boot=200)
+    d = diagnose(_data({name: HIDDEN[name]}, 5), model="drivetrain", n_boot=200).to_dict()
     assert d["ranking"][0]["effect"] == name and d["selected"][0] == name
     assert 0.5 <= d["ladder"][-1]["chi2_per_dof"] <= 2.0
 
@@ -104,7 +111,8 @@ def test_reader_keeps_every_row(tmp_path):
     assert np.median(meas.sigma / meas.y) == pytest.approx(0.002, rel=0.35)  # pooled pure error, 48 dof
 
 
-from hypothesis import given, settings, strategies as st  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
 
 
 @settings(max_examples=25, deadline=None)

@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from uq.diagnosis.calibration import DEMO_MAGNITUDES
-from uq.diagnosis.selection import diagnose
-from uq.diagnosis.forward_rig import RigForward, rig_measurements, rig_test_matrix
+from uq.diagnosis import diagnose
+from uq.diagnosis.forward_rig import RigForward
 from uq.diagnosis.measurements import validate_measurements
+from uq.diagnosis.synthetic import DEMO_MAGNITUDES, rig_measurements, rig_test_matrix
 
 SMALL = pd.DataFrame([(T, F, f) for T in (30.0, 80.0) for F in (500.0, 2200.0) for f in (15.0, 30.0)],
                      columns=["temperature_C", "force_N", "frequency_Hz"])
@@ -44,7 +44,7 @@ def check_found(d, names, verdict=True, extra_ok=False):
 
 def test_rig_forward_is_the_identified_rig():
     """The forward model at the nominal nuisances gives the rig's identified K, C (sensor noise aside)."""
-    df = rig_measurements({}, SMALL, repeats=1, sensors=_ideal(), rng=0)
+    df = rig_measurements({}, SMALL, repeats=1, sensors=_ideal(), seed=0)
     meas = validate_measurements(df.drop(columns="repeat"))
     fw = RigForward(meas.conditions)
     pred = fw.predict(fw.start())[meas.condition]
@@ -60,8 +60,9 @@ def _ideal():
 
 
 def test_hidden_end_seals_in_rig_data_found_on_a_small_matrix():
-    df = rig_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, SMALL, repeats=4, rng=3)
-    d = diagnose(df, model="rig", effects=["end_seals", "full_film", "oring_support", "cage_softening"], n_boot=300)
+    df = rig_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, SMALL, repeats=4, seed=3)
+    d = diagnose(df, model="rig", candidates=["end_seals", "full_film", "oring_support", "cage_softening"],
+                 n_boot=300)
     out = check_found(d, ["end_seals"], verdict=False)
     # the seal fraction comes back within 10 % of the hidden 3e-3 (the noise's share on 8 conditions)
     assert out["ranking"][0]["params"]["seal_fraction"] == pytest.approx(3e-3, rel=0.1)
@@ -70,14 +71,14 @@ def test_hidden_end_seals_in_rig_data_found_on_a_small_matrix():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["end_seals", "full_film", "cage_softening", "interface_compliance"])
 def test_hidden_effect_in_rig_data_found_with_the_whole_catalogue(name):
-    df = rig_measurements({name: DEMO_MAGNITUDES[name]}, rig_test_matrix(), repeats=5, rng=11)
+    df = rig_measurements({name: DEMO_MAGNITUDES[name]}, rig_test_matrix(), repeats=5, seed=11)
     check_found(diagnose(df, model="rig"), [name], extra_ok=True)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("pair", [("end_seals", "cage_softening"), ("full_film", "interface_compliance")])
 def test_hidden_pair_in_rig_data_both_found(pair):
-    df = rig_measurements({n: DEMO_MAGNITUDES[n] for n in pair}, rig_test_matrix(), repeats=5, rng=11)
+    df = rig_measurements({n: DEMO_MAGNITUDES[n] for n in pair}, rig_test_matrix(), repeats=5, seed=11)
     out = diagnose(df, model="rig").to_dict()
     assert set(out["selected"][:2]) == set(pair) and len(out["selected"]) <= 3, out["selected"]
     two = out["ladder"][2]
@@ -89,7 +90,7 @@ def test_hidden_pair_in_rig_data_both_found(pair):
 
 @pytest.mark.slow
 def test_null_rig_data_is_adequate():
-    df = rig_measurements({}, rig_test_matrix(), repeats=5, rng=12)
+    df = rig_measurements({}, rig_test_matrix(), repeats=5, seed=12)
     d = diagnose(df, model="rig")
     assert d.verdict == "adequate" and not d.selected, d.to_dict()["ranking"][:2]
 
@@ -97,7 +98,7 @@ def test_null_rig_data_is_adequate():
 @pytest.mark.slow
 def test_the_network_model_misreads_rig_data():
     """Why the rig baseline: the force-controlled network calls the rig's own dynamics an effect."""
-    df = rig_measurements({}, rig_test_matrix(), repeats=5, rng=12)
+    df = rig_measurements({}, rig_test_matrix(), repeats=5, seed=12)
     assert diagnose(df, model="support").verdict != "adequate"
 
 

@@ -2,11 +2,18 @@
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from physics.support.model import SupportModel
-from uq.diagnosis.measurements import (MeasurementError, check_validity, hidden_effect_matrix, pure_error_sigma,
-                             read_measurements, synthetic_measurements, validate_measurements)
+from uq.diagnosis.forward_support import check_network
+from uq.diagnosis.measurements import (
+    MeasurementError,
+    check_validity,
+    pure_error_sigma,
+    read_measurements,
+    validate_measurements,
+)
+from uq.diagnosis.synthetic import hidden_effect_matrix, synthetic_measurements
 
 HEADER = "temperature_C,force_N,frequency_Hz,stiffness_N_per_m,damping_Ns_per_m"
 GOOD = ["30,1200,40,1.9e7,9700", "30,1200,40,1.91e7,9800", "50,1200,40,1.83e7,4250"]
@@ -49,7 +56,7 @@ def test_condition_outside_model_validity_names_the_row(tmp_path):
     # 140 degC, 3500 N, 2 Hz: the orbit reaches eccentricity 0.959
     meas = read_measurements(write(tmp_path, [HEADER, GOOD[0], "140,3500,2,2e7,9000"]))
     with pytest.raises(MeasurementError, match=r"m\.csv: row 3, columns .*outside the model's validity.*eccentricity"):
-        check_validity(meas, SupportModel.reference())
+        check_validity(meas, check_network)
 
 
 def test_sigmas_and_fallback(tmp_path):
@@ -61,7 +68,7 @@ def test_sigmas_and_fallback(tmp_path):
 
 def test_pure_error_recovers_the_noise():
     cond = hidden_effect_matrix()
-    df = synthetic_measurements(np.tile([[2e7, 5e3]], (len(cond), 1)), cond, repeats=5, rng=3)
+    df = synthetic_measurements(np.tile([[2e7, 5e3]], (len(cond), 1)), cond, repeats=5, seed=3)
     meas = validate_measurements(df)
     rel = np.median(meas.sigma / meas.y, axis=0)
     # pooled over 96 dof: the standard error of a sigma estimate is sigma/sqrt(2*96) = 7 %; allow 25 %

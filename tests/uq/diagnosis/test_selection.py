@@ -4,17 +4,21 @@ import json
 import numpy as np
 import pytest
 
-from physics.effects import base as fx
-from studies.cli.diagnose import OUTSIDE
-from uq.diagnosis.calibration import DEMO_MAGNITUDES, hidden_effect_measurements
-from uq.diagnosis.selection import diagnose, identifiability, where
-from uq.diagnosis.measurements import hidden_effect_matrix, validate_measurements
+from physics.effects import BaseEffect, EffectValues, Parameter, catalogue
+from uq.diagnosis import Diagnosis, diagnose
+from uq.diagnosis.adequacy import where
+from uq.diagnosis.measurements import validate_measurements
+from uq.diagnosis.screening import identifiability
+from uq.diagnosis.synthetic import DEMO_MAGNITUDES, DISTORTIONS, hidden_effect_matrix, hidden_effect_measurements
+
+SUPPORT_CATALOGUE = [e.name for e in catalogue("support")]
 
 CONTRACT = {"verdict", "selected", "ranking", "where", "ladder"}
 VERDICTS = {"adequate", "explained", "incomplete", "unexplained", "ambiguous"}
 
 
 def check_found(d, names):
+    assert isinstance(d, Diagnosis)
     out = d.to_dict()
     assert set(out["selected"]) == set(names), out["selected"]
     assert out["verdict"] == "explained"
@@ -26,7 +30,7 @@ def check_found(d, names):
 
 @pytest.fixture(scope="module")
 def seals():
-    return diagnose(hidden_effect_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, rng=21))
+    return diagnose(hidden_effect_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, seed=21))
 
 
 def test_hidden_end_seals_found_and_error_falls(seals):
@@ -46,7 +50,7 @@ def test_json_contract(seals):
         assert {"effect", "params", "delta_cv", "delta_bic", "identifiability"} <= set(row)
         assert 0.0 <= row["identifiability"] <= 1.0
         assert (row["delta_cv"] is None) == (row["delta_bic"] <= out["null_threshold_delta_bic"])
-    assert {r["effect"] for r in out["ranking"]} == set(fx.SUPPORT_CATALOGUE)
+    assert {r["effect"] for r in out["ranking"]} == set(SUPPORT_CATALOGUE)
     for w in out["where"]:
         assert w["output"] in ("stiffness", "damping") and 0 <= w["strength"] <= 1
     assert out["ladder"][0]["effects"] == [] and out["ladder"][1]["effects"] == ["end_seals"]
@@ -54,19 +58,19 @@ def test_json_contract(seals):
 
 
 def test_null_data_is_adequate():
-    d = diagnose(hidden_effect_measurements({}, rng=1001))
+    d = diagnose(hidden_effect_measurements({}, seed=1001))
     assert d.verdict == "adequate" and d.selected == ()
     assert 0.5 < d.ladder[0]["chi2_per_dof"] < 2.0
 
 
 def test_effect_outside_catalogue_is_named_by_where():
-    d = diagnose(hidden_effect_measurements({}, rng=3, distortion=OUTSIDE["rising_damping"]))
+    d = diagnose(hidden_effect_measurements({}, seed=3, distortion=DISTORTIONS["rising_damping"]))
     assert d.verdict in ("incomplete", "unexplained")
     assert (d.where[0]["output"], d.where[0]["input"]) == ("damping", "frequency_Hz")
 
 
 def test_where_finds_the_input():
-    meas = validate_measurements(hidden_effect_measurements({}, rng=0))
+    meas = validate_measurements(hidden_effect_measurements({}, seed=0))
     z = np.random.default_rng(0).standard_normal((meas.n, 2))
     z[:, 1] += np.log(meas.frame["force_N"].to_numpy() / 2000.0) * 3
     found = where(meas, z)
@@ -87,19 +91,19 @@ def test_identifiability_index():
 
 # -- slow: the acceptance sweep -------------------------------------------------------------------
 @pytest.mark.slow
-@pytest.mark.parametrize("name", fx.SUPPORT_CATALOGUE)
+@pytest.mark.parametrize("name", SUPPORT_CATALOGUE)
 def test_each_effect_found(name):
-    d = diagnose(hidden_effect_measurements({name: DEMO_MAGNITUDES[name]}, rng=7))
+    d = diagnose(hidden_effect_measurements({name: DEMO_MAGNITUDES[name]}, seed=7))
     out = check_found(d, [name])
     assert out["ranking"][0]["effect"] == name
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", fx.SUPPORT_CATALOGUE)
+@pytest.mark.parametrize("name", SUPPORT_CATALOGUE)
 def test_each_effect_found_at_twice_smallest_detectable(name):
-    probe = diagnose(hidden_effect_measurements({}, rng=8))
+    probe = diagnose(hidden_effect_measurements({}, seed=8))
     size = {k: 2 * v for k, v in probe.smallest_detectable[name].items()}
-    d = diagnose(hidden_effect_measurements({name: size}, rng=9))
+    d = diagnose(hidden_effect_measurements({name: size}, seed=9))
     out = check_found(d, [name])
     assert out["ranking"][0]["effect"] == name
 
@@ -109,7 +113,7 @@ def test_each_effect_found_at_twice_smallest_detectable(name):
                                   ("oring_support", "full_film"), ("cage_softening", "end_seals")])
 def test_pairs_both_found(pair):
     a, b = pair
-    d = diagnose(hidden_effect_measurements({a: DEMO_MAGNITUDES[a], b: DEMO_MAGNITUDES[b]}, rng=4))
+    d = diagnose(hidden_effect_measurements({a: DEMO_MAGNITUDES[a], b: DEMO_MAGNITUDES[b]}, seed=4))
     check_found(d, [a, b])
 
 
@@ -117,7 +121,7 @@ def test_pairs_both_found(pair):
 def test_false_alarm_rate_on_100_null_seeds():
     from benchmarks.null_study import clopper_pearson
 
-    alarms = sum(bool(diagnose(hidden_effect_measurements({}, rng=1000 + s)).selected) for s in range(100))
+    alarms = sum(bool(diagnose(hidden_effect_measurements({}, seed=1000 + s)).selected) for s in range(100))
     lo, hi = clopper_pearson(alarms, 100)
     print(f"false alarms {alarms}/100, 95 % CI [{lo:.3f}, {hi:.3f}]")
     assert alarms <= 5
@@ -127,11 +131,11 @@ def test_diagnose_refuses_bad_input():
     from uq.diagnosis.measurements import MeasurementError
 
     with pytest.raises(ValueError, match="model = 'gearbox'"):
-        diagnose(hidden_effect_measurements({}, rng=0), model="gearbox")
+        diagnose(hidden_effect_measurements({}, seed=0), model="gearbox")
     # support measurements handed to the drivetrain diagnosis: its reader names what is missing
     with pytest.raises(MeasurementError, match=r"missing column\(s\) \['torque_Nm', 'mode'\]"):
-        diagnose(hidden_effect_measurements({}, rng=0), model="drivetrain")
-    good = hidden_effect_measurements({}, conditions=hidden_effect_matrix().iloc[:3], repeats=2, rng=0).astype(object)
+        diagnose(hidden_effect_measurements({}, seed=0), model="drivetrain")
+    good = hidden_effect_measurements({}, conditions=hidden_effect_matrix().iloc[:3], repeats=2, seed=0).astype(object)
     for column in ["temperature_C", "force_N", "frequency_Hz", "stiffness_N_per_m", "damping_Ns_per_m"]:
         for value in ["x", "", "-1", "inf", "nan", "1e400"]:
             if column == "temperature_C" and value == "-1":
@@ -145,20 +149,20 @@ def test_diagnose_refuses_bad_input():
 @pytest.mark.slow
 def test_oring_stiffness_alone_is_hard_to_tell_from_cage_softening():
     # a softening parallel spring (K_o only) and a softening cage give nearly the same K(T): honest limits
-    d = diagnose(hidden_effect_measurements({"oring_support": {"K_o": 1.5e6}}, rng=2))
+    d = diagnose(hidden_effect_measurements({"oring_support": {"K_o": 1.5e6}}, seed=2))
     assert d.selected[0] in ("oring_support", "cage_softening")
     assert d.verdict == "ambiguous" and set(d.tied) == {"oring_support", "cage_softening"}
     assert d.discriminating_point is not None and d.discriminating_point["separation_sigma"] > 0
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", fx.SUPPORT_CATALOGUE)
+@pytest.mark.parametrize("name", SUPPORT_CATALOGUE)
 def test_each_effect_found_with_nuisances_drawn_from_their_priors(name):
-    from uq.diagnosis.calibration import DEFAULT_NUISANCES
+    from uq.diagnosis.forward_support import DEFAULT_NUISANCES
 
     rng = np.random.default_rng(sum(map(ord, name)))
-    nu = {q.name: float(np.clip(q.nominal + q.prior_sd * rng.standard_normal(), *q.bounds)) for q in DEFAULT_NUISANCES}
-    d = diagnose(hidden_effect_measurements({name: DEMO_MAGNITUDES[name]}, rng=12, nuisances=nu))
+    nu = {q.name: float(np.clip(q.neutral + q.prior_sd * rng.standard_normal(), *q.bounds)) for q in DEFAULT_NUISANCES}
+    d = diagnose(hidden_effect_measurements({name: DEMO_MAGNITUDES[name]}, seed=12, nuisances=nu))
     check_found(d, [name])
 
 
@@ -166,20 +170,31 @@ def test_user_effect_is_diagnosed_like_a_builtin():
     from dataclasses import dataclass
 
     @dataclass(frozen=True)
-    class WarmHousing(fx.BaseEffect):
+    class WarmHousing(BaseEffect):
         """A compliance in series with the bearing that grows with the supply temperature."""
 
         name: str = "warm_housing_test"
-        parameters: tuple = (fx.Parameter("h0", neutral=0.0, bounds=(0.0, 2e-8), prior_sd=1e-8, unit="m/N",
-                                          scale=2e-9),)
+        parameters: tuple = (Parameter("h0", neutral=0.0, bounds=(0.0, 2e-8), prior_sd=1e-8, unit="m/N",
+                                       scale=2e-9),)
 
         def bearing_stiffness(self, p, K_b, T_s):
             return K_b / (1.0 + K_b * p["h0"] * (T_s / 50.0))
 
-    fx.register(WarmHousing)
-    try:
-        df = hidden_effect_measurements({"warm_housing_test": {"h0": 4e-9}}, rng=5)
-        d = diagnose(df, effects=["warm_housing_test", "end_seals", "interface_compliance"])
-        assert d.selected == ("warm_housing_test",) and d.verdict == "explained"
-    finally:
-        fx.REGISTRY.pop("warm_housing_test", None)
+    warm = WarmHousing()
+    df = hidden_effect_measurements((EffectValues(warm, {"h0": 4e-9}),), seed=5)
+    d = diagnose(df, candidates=(warm, "end_seals", "interface_compliance"))
+    assert d.selected == ("warm_housing_test",) and d.verdict == "explained"
+    # composition leaves the catalogue as it was: nothing to clean up
+    assert "warm_housing_test" not in [e.name for e in catalogue("support")]
+
+
+def test_candidates_are_checked():
+    df = hidden_effect_measurements({}, conditions=hidden_effect_matrix().iloc[:3], repeats=2, seed=0)
+    with pytest.raises(ValueError, match="unknown effect 'nope'"):
+        diagnose(df, candidates=["nope"])
+    with pytest.raises(ValueError, match="given twice: \\['end_seals'\\]"):
+        diagnose(df, candidates=["end_seals", "end_seals"])
+    with pytest.raises(TypeError, match="Effect protocol"):
+        diagnose(df, candidates=[object()])
+    with pytest.raises(ValueError, match="give the candidate effects once"):
+        diagnose(df, candidates=["end_seals"], effects=["end_seals"])

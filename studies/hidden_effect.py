@@ -1,0 +1,84 @@
+"""The hidden-effect study: hide an effect in synthetic data, diagnose it, watch the error fall.
+
+The demo a new user runs first (``twinrig study hidden-effect``): it makes measurements with an
+effect hidden in the network model (1 % noise on K, 2 % on C, five repeats, the test matrix
+of :func:`uq.diagnosis.synthetic.hidden_effect_matrix`), diagnoses them and shows the error
+falling. ``effect`` also takes ``none`` (null data) and the two distortions outside the
+catalogue of :data:`uq.diagnosis.synthetic.DISTORTIONS`: ``rising_damping`` (damping growing
+with frequency) and ``force_squared`` (a stiffness offset growing as the square of the force).
+
+``source="rig"`` makes the data with the virtual rig instead: the effect acts inside its
+time-domain physics, the signals pass the sensor chain of [Flexible supports, Sec. 3] (five
+tests per condition) and are identified as on the real rig, over
+:func:`uq.diagnosis.synthetic.rig_test_matrix` (27 conditions below the rig's resonance); the
+diagnosis then uses the rig's first-harmonic model as the baseline (``model="rig"``), since
+the shaker force is not the support's force on the rig.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from physics.effects import EffectValues, catalogue, find_effect
+from physics.numerics.files import atomic_path, atomic_write
+from studies.diagnosis_report import write_report
+from uq.diagnosis import Diagnosis, diagnose
+from uq.diagnosis.synthetic import DISTORTIONS, demo_values, hidden_effect_measurements, rig_measurements
+
+OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
+
+
+@dataclass(frozen=True)
+class HiddenEffectResult:
+    """The study's diagnosis, what was hidden ({name: {parameter: value}}), and whether it came out as expected."""
+
+    diagnosis: Diagnosis
+    hidden: dict
+    as_expected: bool
+    expected: str
+
+
+def run(output, effect: str = "end_seals", seed: int = 0, source: str = "network", candidates=None,
+        progress: bool = True) -> HiddenEffectResult:
+    """Make the data, diagnose them, write measurements.csv, the report and diagnosis.json into ``output``.
+
+    ``candidates``: the effects to try and to hide from (default the support catalogue; a user's
+    effects are added by composition). ``effect`` is one of their names, ``"none"`` or a key of
+    :data:`uq.diagnosis.synthetic.DISTORTIONS`.
+    """
+    pool = catalogue("support") if candidates is None else tuple(candidates)
+    distortion = DISTORTIONS.get(effect)
+    if distortion is not None or effect == "none":
+        hidden = ()
+    else:
+        try:
+            chosen = find_effect(effect, pool)
+        except ValueError:
+            raise ValueError(f"effect {effect!r}: choose one of {sorted(e.name for e in pool)}, 'none' or "
+                             f"{sorted(DISTORTIONS)}") from None
+        hidden = (EffectValues(chosen, demo_values(chosen)),)
+    out = Path(output)
+    out.mkdir(parents=True, exist_ok=True)
+    if source == "rig":
+        df = rig_measurements(hidden, seed=seed, progress=progress)
+        if distortion is not None:  # applied to each test's identified values
+            df[list(OUTPUTS)] = distortion(df, df[list(OUTPUTS)].to_numpy())
+    else:
+        df = hidden_effect_measurements(hidden, seed=seed, distortion=distortion)
+    csv = out / "measurements.csv"
+    with atomic_path(csv) as tmp:
+        df.to_csv(tmp, index=False)
+    d = diagnose(csv, model="rig" if source == "rig" else "support", candidates=pool)
+    write_report(d, out)
+    shown = {h.effect.name: dict(h.values) for h in hidden}
+    payload = {"hidden": shown or effect, "seed": seed, "source_data": source, **d.to_dict()}
+    atomic_write(out / "diagnosis.json", json.dumps(payload, indent=2))
+    if distortion is not None:
+        expected = "outside the catalogue: expected incomplete or unexplained"
+        ok = d.verdict in ("incomplete", "unexplained")
+    elif effect == "none":
+        ok, expected = d.verdict == "adequate" and not d.selected, "null data: expected adequate"
+    else:
+        ok, expected = set(shown) == set(d.selected), f"expected {effect} selected"
+    return HiddenEffectResult(d, shown, ok, expected)
