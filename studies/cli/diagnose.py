@@ -24,6 +24,7 @@ from pathlib import Path
 from physics.effects import BaseEffect, DrivetrainEffect, Effect, catalogue
 from physics.numerics.files import atomic_write
 from studies.cli.main import UserError
+from uq.diagnosis.selection import resolve_candidates
 
 ENTRY_POINT_GROUP = "twinrig.effects"
 
@@ -110,12 +111,7 @@ def candidates_for(model: str, sources=(), entry_points: bool = True) -> tuple:
         if not effects:
             raise UserError(f"--effects {source}: no effect for the {model} model in it (docs/user-effects.md)")
         found += effects
-    pool = catalogue(model) + tuple(found)
-    names = [e.name for e in pool]
-    twice = sorted({n for n in names if names.count(n) > 1})
-    if twice:
-        raise UserError(f"effects named twice: {twice} (the catalogue has {[e.name for e in catalogue(model)]})")
-    return pool
+    return resolve_candidates(catalogue(model) + tuple(found), model)  # names unique, the protocol offered
 
 
 def load_source(source: str):

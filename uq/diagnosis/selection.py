@@ -91,8 +91,10 @@ def diagnose(measurements, model: str = "support", candidates=None, max_effects:
     pool = resolve_candidates(candidates, model)
     max_effects = MAX_EFFECTS[model] if max_effects is None else max_effects
     if model == "drivetrain":
-        return _diagnose_modal(_modal_measurements(measurements), pool, max_effects, n_boot, seed)
-    return _diagnose_network(_measurements(measurements), model, pool, max_effects, n_boot, seed)
+        meas = _as_measurements(measurements, ModalMeasurements, validate_modal, read_modal_measurements)
+        return _diagnose_modal(meas, pool, max_effects, n_boot, seed)
+    meas = _as_measurements(measurements, Measurements, validate_measurements, read_measurements)
+    return _diagnose_network(meas, model, pool, max_effects, n_boot, seed)
 
 
 def resolve_candidates(candidates, model: str) -> tuple:
@@ -111,20 +113,13 @@ def resolve_candidates(candidates, model: str) -> tuple:
     return pool
 
 
-def _measurements(measurements) -> Measurements:
-    if isinstance(measurements, Measurements):
+def _as_measurements(measurements, kind, validate, read):
+    """``measurements`` as ``kind``: as it is, validated from a DataFrame, or read from a file."""
+    if isinstance(measurements, kind):
         return measurements
     if isinstance(measurements, pd.DataFrame):
-        return validate_measurements(measurements)
-    return read_measurements(measurements)
-
-
-def _modal_measurements(measurements) -> ModalMeasurements:
-    if isinstance(measurements, ModalMeasurements):
-        return measurements
-    if isinstance(measurements, pd.DataFrame):
-        return validate_modal(measurements)
-    return read_modal_measurements(measurements)
+        return validate(measurements)
+    return read(measurements)
 
 
 # -- refits, cross-validation, selection ---------------------------------------------------------------

@@ -1,11 +1,15 @@
 """`twinrig diagnose` and `twinrig study hidden-effect` end to end."""
+import importlib.metadata
 import json
 
 import pandas as pd
 import pytest
 
-from studies.cli.main import main
-from uq.diagnosis.synthetic import hidden_effect_measurements
+from physics.effects import EffectValues, catalogue
+from studies.cli import diagnose as diagnose_cli
+from studies.cli.main import UserError, main
+from tests.paths import REPOSITORY
+from uq.diagnosis.synthetic import hidden_effect_matrix, hidden_effect_measurements
 
 
 def test_study_hidden_effect_writes_report(tmp_path, capsys):
@@ -49,3 +53,55 @@ def test_study_hidden_effect_from_the_virtual_rig(tmp_path, capsys):
     assert out["source_data"] == "rig" and out["selected"][0] == "end_seals"  # seed 0
     assert 0.5 <= out["ladder"][-1]["chi2_per_dof"] <= 2.0
     assert "hidden: end_seals" in capsys.readouterr().out
+
+
+# -- user effects: a file, a module, the entry-point group -------------------------------------------------
+EXAMPLE = REPOSITORY / "docs" / "examples" / "my_effects.py"
+
+
+def test_diagnose_finds_the_documented_user_effect(tmp_path, capsys):
+    """docs/examples/my_effects.py hidden in the data is found by `twinrig diagnose --effects`."""
+    warm = diagnose_cli.effects_of(diagnose_cli.load_source(str(EXAMPLE)), "example")[0]
+    df = hidden_effect_measurements((EffectValues(warm, {"h0": 4e-9}),), seed=5)
+    csv = tmp_path / "m.csv"
+    df.to_csv(csv, index=False)
+    argv = ["diagnose", str(csv), "--effects", str(EXAMPLE), "--only", "warm_housing,end_seals",
+            "--only", "interface_compliance", "--json", str(tmp_path / "d.json"), "-o", str(tmp_path / "report")]
+    assert main(argv) == 0
+    out = json.loads((tmp_path / "d.json").read_text())
+    assert out["selected"] == ["warm_housing"] and out["verdict"] == "explained"
+    assert {r["effect"] for r in out["ranking"]} == {"warm_housing", "end_seals", "interface_compliance"}
+    assert (tmp_path / "report" / "summary.md").exists() and (tmp_path / "report" / "ladder.png").exists()
+    assert "warm_housing** explains it" in capsys.readouterr().out
+
+
+def test_effects_from_a_module_and_the_entry_point_group(tmp_path, monkeypatch):
+    (tmp_path / "plugin_fx.py").write_text(EXAMPLE.read_text().replace("EFFECTS = (WarmHousing(),)\n", ""))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    # a module without EFFECTS: the effect classes defined in it (BaseEffect, imported, is not one)
+    assert [e.name for e in diagnose_cli.effects_of(diagnose_cli.load_source("plugin_fx"), "m")] == ["warm_housing"]
+    ep = importlib.metadata.EntryPoint(name="warm", value="plugin_fx:WarmHousing", group="twinrig.effects")
+    monkeypatch.setattr(diagnose_cli.importlib.metadata, "entry_points",
+                        lambda group: [ep] if group == "twinrig.effects" else [])
+    pool = diagnose_cli.candidates_for("support")
+    assert [e.name for e in pool] == [e.name for e in catalogue("support")] + ["warm_housing"]
+    assert [e.name for e in diagnose_cli.candidates_for("drivetrain")] == [e.name for e in catalogue("drivetrain")]
+    with pytest.raises(ValueError, match="given twice"):  # the entry point and the file offer the same name
+        diagnose_cli.candidates_for("support", [str(EXAMPLE)])
+    assert [e.name for e in diagnose_cli.select(pool, ["warm_housing"], [])] == ["warm_housing"]
+    assert "end_seals" not in [e.name for e in diagnose_cli.select(pool, [], ["end_seals,full_film"])]
+    with pytest.raises(UserError, match="unknown effect"):
+        diagnose_cli.select(pool, ["nope"], [])
+
+
+def test_bad_effect_sources_are_clean_errors(tmp_path, capsys):
+    csv = tmp_path / "m.csv"
+    hidden_effect_measurements({}, conditions=hidden_effect_matrix().iloc[:3], repeats=2, seed=0).to_csv(csv)
+    empty = tmp_path / "empty.py"
+    empty.write_text("X = 1\n")
+    for source, needle in ((str(empty), "no effect for the support model"), ("no_such_module_x", "neither a Python"),
+                           (str(tmp_path / "missing.py"), "no such file")):
+        assert main(["diagnose", str(csv), "--effects", source]) == 2
+        assert needle in capsys.readouterr().err
+    assert main(["diagnose", str(csv), "--exclude", "nope"]) == 2
+    assert "unknown effect(s) ['nope']" in capsys.readouterr().err
