@@ -1,4 +1,5 @@
-"""Identifiability iota of each catalogue effect on the seed matrix and on the hidden-effect matrix.
+"""Identifiability iota of each catalogue effect on the test matrix of [Flexible supports, Sec. 3] and on the
+hidden-effect matrix.
 
     python benchmarks/identifiability_table.py
 """
@@ -13,7 +14,7 @@ from uq.diagnosis.synthetic import SEED_CONDITIONS, hidden_effect_matrix, hidden
 
 
 def main() -> None:
-    for label, cond in [("seed matrix (7 conditions)", pd.DataFrame(SEED_CONDITIONS, columns=list(CONDITION_COLUMNS))),
+    for label, cond in [("paper matrix (7 conditions)", pd.DataFrame(SEED_CONDITIONS, columns=list(CONDITION_COLUMNS))),
                         ("seed + sweeps (24)", hidden_effect_matrix())]:
         meas = validate_measurements(hidden_effect_measurements({}, conditions=cond, seed=0))
         fw = SupportForward(meas.conditions)

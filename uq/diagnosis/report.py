@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 from scipy import stats
 
 from uq.diagnosis.adequacy import ALPHA
@@ -106,10 +107,8 @@ class SupportDiagnosis(Diagnosis):
             "rows": self.measurements.n,
         }
 
-    def to_frame(self):
+    def to_frame(self) -> pd.DataFrame:
         """The ladder as a table."""
-        import pandas as pd
-
         return pd.DataFrame([{**d, "effects": "+".join(d["effects"]) or "baseline"} for d in self.ladder])
 
     def describe_misfit(self, output: str) -> str:

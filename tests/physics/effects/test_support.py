@@ -31,7 +31,7 @@ def baseline(model):
 
 def test_baseline_reproduces_reference_with_hook(baseline):
     cols = [c for c in REF.columns if c not in POINTS.columns]
-    # the project's golden file, 0.5 % (reference/support-model.md)
+    # the project's golden file tests/data/support-reference.csv, 0.5 % (docs/support-model.md)
     assert np.max(np.abs(baseline[cols].to_numpy() / REF[cols].to_numpy() - 1.0)) < 5e-3
 
 

@@ -23,7 +23,7 @@ def check_found(d, names, verdict=True, extra_ok=False):
     ``extra_ok``: a second effect may follow if it is marginal (chi2/nu falls by under 5 %); on
     the whole catalogue thermal_clearance follows end_seals and cage_softening at seed 11
     (chi2/nu 1.08 -> 1.06 after end_seals): the rig's first-harmonic residue (C up to +1.3e-3
-    at 80 degC, 500 N, 15 Hz) with the seed's correlated gain noise reaches the floor bar 2.
+    at 80 degC, 500 N, 15 Hz) with the rig sensors' correlated gain noise reaches the floor bar 2.
     """
     out = d.to_dict()
     assert out["ranking"][0]["effect"] == names[0], out["ranking"][:3]  # ranked first
