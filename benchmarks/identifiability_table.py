@@ -10,12 +10,12 @@ from uq.diagnosis.calibration import calibrate
 from uq.diagnosis.forward_support import SupportForward
 from uq.diagnosis.measurements import CONDITION_COLUMNS, validate_measurements
 from uq.diagnosis.screening import identifiability, nuisance_jacobian, signature
-from uq.diagnosis.synthetic import SEED_CONDITIONS, hidden_effect_matrix, hidden_effect_measurements
+from uq.diagnosis.synthetic import PAPER_CONDITIONS, hidden_effect_matrix, hidden_effect_measurements
 
 
 def main() -> None:
-    for label, cond in [("paper matrix (7 conditions)", pd.DataFrame(SEED_CONDITIONS, columns=list(CONDITION_COLUMNS))),
-                        ("seed + sweeps (24)", hidden_effect_matrix())]:
+    paper = pd.DataFrame(PAPER_CONDITIONS, columns=list(CONDITION_COLUMNS))
+    for label, cond in [("paper matrix (7 conditions)", paper), ("paper matrix + sweeps (24)", hidden_effect_matrix())]:
         meas = validate_measurements(hidden_effect_measurements({}, conditions=cond, seed=0))
         fw = SupportForward(meas.conditions)
         base = calibrate(meas, forward=fw)

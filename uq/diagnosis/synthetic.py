@@ -52,7 +52,7 @@ def force_squared(conditions: pd.DataFrame, y: np.ndarray) -> np.ndarray:
 DISTORTIONS = {"rising_damping": rising_damping, "force_squared": force_squared}
 
 # the test matrix of the hidden-effect studies (docstring of hidden_effect_matrix)
-SEED_CONDITIONS = [(T, 1200.0, 40.0) for T in (30.0, 50.0, 65.0, 80.0, 100.0)] + [
+PAPER_CONDITIONS = [(T, 1200.0, 40.0) for T in (30.0, 50.0, 65.0, 80.0, 100.0)] + [
     (30.0, F, 40.0) for F in (2200.0, 3200.0)
 ]
 SWEEP_FREQUENCIES = (20.0, 40.0, 80.0, 160.0, 320.0)
@@ -74,7 +74,7 @@ def hidden_effect_matrix() -> pd.DataFrame:
     from the film, and the two temperatures the viscous from the thermal effects. Eccentricity
     stays below 0.8.
     """
-    rows = list(SEED_CONDITIONS)
+    rows = list(PAPER_CONDITIONS)
     for T, F in SWEEP_CONDITIONS:
         rows += [(T, F, f) for f in SWEEP_FREQUENCIES]
     unique = list(dict.fromkeys(rows))
