@@ -16,6 +16,7 @@ import time
 import numpy as np
 import pandas as pd
 
+from physics.support import network
 from physics.support.model import DEFAULT_RANGES, SupportModel
 
 
@@ -43,7 +44,7 @@ def main(argv: list[str] | None = None) -> None:
     batch_fixed = rate(lambda: model.evaluate(fixed), args.n)
     batch_gap = rate(lambda: model.evaluate(points), args.n)
     few = fixed.iloc[: args.loop]
-    loop = rate(lambda: [model.solve(*row) for row in few.itertuples(index=False)], args.loop, repeats=1)
+    loop = rate(lambda: [network.solve(model, *row) for row in few.itertuples(index=False)], args.loop, repeats=1)
     print(f"points: {args.n} random points of the default space")
     print(f"batched, fixed bearing geometry : {batch_fixed:12,.0f} points/s   (goal 1e6)")
     print(f"batched, gap varying per point  : {batch_gap:12,.0f} points/s   (goal 1e5)")

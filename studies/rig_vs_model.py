@@ -29,6 +29,7 @@ import pandas as pd  # noqa: E402
 from physics.rig.identification import amplitude_spectrum, identify  # noqa: E402
 from physics.rig import Rig, harmonic_balance, simulate  # noqa: E402
 from physics.rig.sensors import Sensors, measure  # noqa: E402
+from physics.support import network  # noqa: E402
 from physics.support.model import SupportModel  # noqa: E402
 from physics.rig.sweep import (mean_of_directions, model_natural_frequency, natural_frequency, sweep_test,  # noqa: E402
                           tracked_response, waterfall)
@@ -49,7 +50,7 @@ def compare(conditions: pd.DataFrame, rig: Rig, duration_s: float, sensors: Sens
     cond = {c: conditions[c].to_numpy(dtype=float) for c in ("temperature_C", "force_N", "frequency_Hz")}
     with tqdm(total=int(round(duration_s * rig.sample_rate_Hz)), desc="rig", unit="sample", disable=not progress) as bar:
         record = simulate(rig, cond, duration_s, progress=bar.update)
-    model = rig.support.solve(cond["temperature_C"], cond["force_N"], cond["frequency_Hz"])
+    model = network.solve(rig.support, cond["temperature_C"], cond["force_N"], cond["frequency_Hz"])
     hb = harmonic_balance(rig, cond)
     omega = 2 * np.pi * cond["frequency_Hz"]
     Z_hb = cond["force_N"] / hb.shaft_phasor

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from physics.rig.forces import BearingLaw, FilmLaw
+from physics.support import network
 from physics.support.model import SupportModel
 from physics.numerics.checks import require_in_range, require_positive
 
@@ -219,8 +220,8 @@ def linear_coefficients(rig: Rig, conditions) -> tuple:
         return tuple(require_positive(k, cond[k]) if k != "sfd_stiffness_N_per_m" else
                      require_in_range(k, cond[k], 0.0) for k in LINEAR_COLUMNS)
     p = condition_parameters(rig, cond)
-    state = rig.support.solve(p["T_s"], p["F"], cond["frequency_Hz"], clearance_m=p["c"],
-                              cage_stiffness_N_per_m=p["K_sc"], bearing_gap_m=gap_or_none(rig, p))
+    state = network.solve(rig.support, p["T_s"], p["F"], cond["frequency_Hz"], clearance_m=p["c"],
+                          cage_stiffness_N_per_m=p["K_sc"], bearing_gap_m=gap_or_none(rig, p))
     values = [state.bearing_secant_N_per_m, state.sfd_stiffness_N_per_m, state.sfd_damping_Ns_per_m]
     return tuple(cond.get(k, v) for k, v in zip(LINEAR_COLUMNS, values))
 

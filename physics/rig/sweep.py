@@ -27,6 +27,7 @@ import pandas as pd
 
 from physics.rig.model import LinearSweep, Rig
 from physics.rig.simulation import simulate
+from physics.support import network
 from physics.support.model import SupportModel
 from physics.numerics.checks import require_positive
 
@@ -198,7 +199,7 @@ def model_natural_frequency(model: SupportModel, temperature_C, force_N, iterati
     F = np.broadcast_to(np.asarray(force_N, dtype=float), T.shape)
     f = np.full(T.shape, 40.0)
     for _ in range(iterations):
-        K = model.solve(T, F, f).stiffness_N_per_m
+        K = network.solve(model, T, F, f).stiffness_N_per_m
         f_new = np.sqrt(K / model.mass) / (2 * np.pi)
         if np.all(np.abs(f_new - f) <= tol * f_new):
             return f_new

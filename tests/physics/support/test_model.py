@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 from hypothesis import given, settings, strategies as st
 
+from physics.support import network
 from physics.support.model import DEFAULT_RANGES, ConvergenceError, SupportModel
 from tests.paths import DATA, REPOSITORY
 
@@ -71,7 +72,7 @@ def test_the_seed_fixed_factor_fails_where_newton_converges(model):
 
 
 def test_converged_state_satisfies_the_network_equations(model):
-    state = model.solve([30.0, 90.0], [3200.0, 800.0], [40.0, 250.0])
+    state = network.solve(model, [30.0, 90.0], [3200.0, 800.0], [40.0, 250.0])
     e = state.sfd_orbit_m
     # force balance of the parallel branch and the thermal balance, to the solver tolerance
     np.testing.assert_allclose(e * state.parallel_stiffness_N_per_m, [3200.0, 800.0], rtol=1e-8)

@@ -1,0 +1,315 @@
+"""The branch solver of the coupled support: the force-controlled network at a batch of points.
+
+Force-controlled network of [Flexible supports, Sec. 2.4] as fixed in ``docs/support-model.md``:
+
+- the bearing carries F: delta_b solves F_b(delta_b) = F (tabulated orbit-mean curve);
+- the parallel branch carries F: e = F / K_par(e, T_f), K_par = K_sc + K_sfd, solved by Newton
+  on (e, T_f) or by the relaxed fixed point of [Flexible supports, Eq. 17] on K_sfd and the film
+  temperature T_f (thermal balance T_f = T_s + C_sfd (omega e)^2 / (rho(T_f) c_p Q)), to a
+  relative change of ``tol``;
+- the assembly's dynamic stiffness Z_s = K_b Z_p / (K_b + Z_p), Z_p = K_par + i omega C_sfd,
+  gives K = Re Z_s and C = Im Z_s / omega, what the rig's impedance identification sees.
+
+:func:`solve` takes arrays (broadcast against each other) and returns a :class:`SupportState`;
+users evaluate a DataFrame of points with :meth:`physics.support.model.SupportModel.evaluate`,
+which calls it. The configuration (components, rig mass, oil flow, solver settings, effects) is
+the ``model`` argument, a :class:`~physics.support.model.SupportModel`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+import pandas as pd
+
+from physics.effects.base import ComponentModifiers, FilmState
+from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.support import sfd as sfd_module
+from physics.support.lubricant import KELVIN
+
+# validity of the inputs: the bearing table reaches far beyond 1e5 N; above a few kHz the
+# squeeze-film Reynolds number of this damper exceeds 10 and the inertia-free film is wrong
+MAX_FORCE_N = 1e5
+MAX_FREQUENCY_HZ = 5000.0
+
+
+class ConvergenceError(RuntimeError):
+    """The network iteration did not converge at some operating points."""
+
+
+@dataclass(frozen=True)
+class SupportState:
+    """Converged state of the network at a batch of operating points (all arrays, batch shape).
+
+    Units: stiffness N/m, damping N s/m, lengths m, temperatures degC, frequency Hz.
+    """
+
+    temperature_C: np.ndarray
+    force_N: np.ndarray
+    frequency_Hz: np.ndarray
+    stiffness_N_per_m: np.ndarray
+    damping_Ns_per_m: np.ndarray
+    bearing_secant_N_per_m: np.ndarray
+    bearing_tangent_N_per_m: np.ndarray
+    bearing_deflection_m: np.ndarray
+    sfd_stiffness_N_per_m: np.ndarray
+    sfd_damping_Ns_per_m: np.ndarray
+    sfd_orbit_m: np.ndarray
+    eccentricity_ratio: np.ndarray
+    film_temperature_C: np.ndarray
+    parallel_stiffness_N_per_m: np.ndarray
+    series_stiffness_N_per_m: np.ndarray
+    bearing_share: np.ndarray
+    natural_frequency_Hz: np.ndarray
+    iterations: np.ndarray
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per point, one column per field (``support-reference.csv`` names first)."""
+        return pd.DataFrame({f.name: np.ravel(getattr(self, f.name)) for f in fields(self)})
+
+
+def solve(
+    model,
+    temperature_C: np.ndarray | float,
+    force_N: np.ndarray | float,
+    frequency_Hz: np.ndarray | float,
+    clearance_m: np.ndarray | float | None = None,
+    cage_stiffness_N_per_m: np.ndarray | float | None = None,
+    bearing_gap_m: np.ndarray | float | None = None,
+    mass_kg: np.ndarray | float | None = None,
+    oil_flow_m3_per_s: np.ndarray | float | None = None,
+) -> SupportState:
+    """Solve the network of ``model`` at broadcast operating points; see the module docstring.
+
+    Parameters
+    ----------
+    model : SupportModel
+        The configuration: components, rig mass, oil flow, solver settings and effects.
+    temperature_C, force_N, frequency_Hz : array_like
+        Oil supply temperature [degC], force amplitude [N] > 0, excitation frequency [Hz] > 0.
+    clearance_m, cage_stiffness_N_per_m, bearing_gap_m, mass_kg, oil_flow_m3_per_s : array_like, optional
+        Per-point values of the model's SFD clearance [m], cage stiffness [N/m], bearing gap [m],
+        rig mass [kg] and oil flow [m^3/s]; None takes the model's.
+
+    Returns
+    -------
+    SupportState
+        Arrays of the broadcast shape of the inputs.
+
+    Raises
+    ------
+    ValueError
+        Non-finite input, non-positive force or frequency, a temperature outside the
+        lubricant's range, or a converged eccentricity ratio of 0.95 or more.
+    ConvergenceError
+        Some point did not converge within ``model.max_iter`` iterations.
+    """
+    lub = model.lubricant
+    T_s = require_in_range("temperature_C", temperature_C, lub.T_min_C, lub.T_max_C, unit="degC")
+    F = require_in_range("force_N", force_N, 0.0, MAX_FORCE_N, low_open=True, unit="N")
+    f = require_in_range("frequency_Hz", frequency_Hz, 0.0, MAX_FREQUENCY_HZ, low_open=True, unit="Hz")
+    c = require_positive("clearance_m", model.sfd.c if clearance_m is None else clearance_m, "m")
+    K_sc = require_positive(
+        "cage_stiffness_N_per_m", model.cage.K_sc if cage_stiffness_N_per_m is None else cage_stiffness_N_per_m
+    )
+    m = require_positive("mass_kg", model.mass if mass_kg is None else mass_kg, "kg")
+    Q = require_positive("oil_flow_m3_per_s", model.oil_flow if oil_flow_m3_per_s is None else oil_flow_m3_per_s)
+    shape = np.broadcast_shapes(T_s.shape, F.shape, f.shape, c.shape, K_sc.shape, m.shape, Q.shape,
+                                np.shape(bearing_gap_m) if bearing_gap_m is not None else ())
+    T_s, F, f, c, K_sc, m, Q = (np.broadcast_to(a, shape).ravel() for a in (T_s, F, f, c, K_sc, m, Q))
+    omega = 2.0 * np.pi * f
+    mods = ComponentModifiers.from_spec(model.effects, shape).without_neutral() if model.effects else None
+    if mods is not None and not mods.effects:
+        mods = None  # only neutral effects: the baseline, on the baseline's path
+    if mods is not None:  # cage and parallel elements act before the parallel solve
+        K_x, C_x = mods.parallel(T_s, omega)
+        K_sc = mods.cage_stiffness(K_sc, T_s) + K_x
+
+    if bearing_gap_m is None:
+        delta_b, tangent = model.bearing.deflection(F)
+    else:
+        gap = np.broadcast_to(np.asarray(bearing_gap_m, dtype=float), shape).ravel()
+        require_finite(bearing_gap_m=gap)
+        delta_b, tangent = model.bearing.deflection(F, gap)
+    K_b = F / delta_b
+    if mods is not None:
+        K_b = mods.bearing_stiffness(K_b, T_s)
+
+    K_sfd, C_sfd, T_f, iterations = _solve_parallel(model, T_s, F, omega, c, K_sc, Q, mods)
+    K_par = K_sc + K_sfd
+    e = F / K_par
+    if mods is None:
+        eps = e / c
+        Z_p = K_par + 1j * omega * C_sfd
+    else:
+        c_f = mods.clearance(c, T_f)
+        eps = e / c_f
+        rho = lub.rho_unchecked(T_f)
+        film = FilmState(rho * lub.nu_unchecked(T_f), rho, omega, eps, model.sfd.R, model.sfd.L, c_f)
+        Z_p = K_par - mods.added_mass(film) * omega**2 + 1j * omega * (C_sfd + C_x)
+    sfd_module.check_eccentricity(eps.reshape(shape))
+    Z_s = K_b * Z_p / (K_b + Z_p)
+    K = Z_s.real
+    C = Z_s.imag / omega
+    values = dict(
+        temperature_C=T_s,
+        force_N=F,
+        frequency_Hz=f,
+        stiffness_N_per_m=K,
+        damping_Ns_per_m=C,
+        bearing_secant_N_per_m=K_b,
+        bearing_tangent_N_per_m=tangent,
+        bearing_deflection_m=delta_b,
+        sfd_stiffness_N_per_m=K_sfd,
+        sfd_damping_Ns_per_m=C_sfd,
+        sfd_orbit_m=e,
+        eccentricity_ratio=eps,
+        film_temperature_C=T_f,
+        parallel_stiffness_N_per_m=K_par,
+        series_stiffness_N_per_m=1.0 / (1.0 / K_par + 1.0 / K_b),
+        bearing_share=delta_b / (delta_b + e),
+        natural_frequency_Hz=np.sqrt(K / m) / (2.0 * np.pi),
+        iterations=iterations,
+    )
+    return SupportState(**{k: v.reshape(shape) for k, v in values.items()})
+
+
+def _parallel_residuals(model, e, T, T_s, F, omega, c, K_sc, Q, mods=None):
+    """Residuals of the parallel branch at orbit e [m] and film temperature T [degC].
+
+    Returns (R_force [N], R_temperature [K], K_sfd, C_sfd):
+    R_force = e (K_sc + K_sfd) - F and R_temperature = T - T_s - C_sfd (omega e)^2 / (rho c_p Q).
+    """
+    lub, geo = model.lubricant, model.sfd
+    # iterates may overshoot; only the converged state is checked (by the caller)
+    T_eval = np.clip(T, lub.T_min_C, lub.T_max_C)
+    rho = lub.rho_unchecked(T_eval)
+    mu = rho * lub.nu_unchecked(T_eval)
+    if mods is not None:  # effects on the clearance and the film coefficients
+        c = mods.clearance(c, T_eval)
+    K_sfd, C_sfd = sfd_module.coefficients(mu, omega, e / c, geo.R, geo.L, c, geo.flavour)
+    if mods is not None:
+        K_sfd, C_sfd = mods.film(K_sfd, C_sfd, FilmState(mu, rho, omega, e / c, geo.R, geo.L, c))
+    rise = sfd_module.film_temperature_rise(sfd_module.dissipated_power(C_sfd, omega, e), rho, lub.c_p, Q)
+    return e * (K_sc + K_sfd) - F, T - T_s - rise, K_sfd, C_sfd
+
+
+def _solve_parallel(
+    model, T_s: np.ndarray, F: np.ndarray, omega: np.ndarray, c: np.ndarray, K_sc: np.ndarray, Q: np.ndarray,
+    mods: ComponentModifiers | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Solve the parallel branch for (e, T_f); only unconverged points are iterated.
+
+    ``solver="relaxation"``: [Flexible supports, Eq. 17], x <- (1 - r) x + r G(x) on x = (K_sfd, T_f)
+    with the fixed factor ``relaxation``. ``solver="newton"`` (default): Newton on the residuals of
+    :func:`_parallel_residuals` with a forward-difference Jacobian, the orbit kept inside
+    (0, 0.999 c) and the step halved while the scaled residual grows. Both stop when the
+    relative change of the parallel stiffness and of the absolute film temperature is below
+    ``tol``; they agree to that tolerance. The fixed factor 0.5 stops contracting where
+    K_sfd(e) is steep (eccentricity above about 0.8), which Newton does not mind.
+    """
+    step = _relaxation_step if model.solver == "relaxation" else _newton_step
+    tol = model.tol
+    n = T_s.size
+    e = np.minimum(F / K_sc, 0.5 * c)
+    T = T_s.copy()
+    K_sfd = np.zeros(n)
+    C_sfd = np.zeros(n)
+    iterations = np.zeros(n, dtype=np.int64)
+    # residuals at the current iterate, known after a Newton step's line search (NaN: not yet)
+    residuals = np.full((2, n), np.nan)
+    active = np.arange(n)
+    for it in range(1, model.max_iter + 1):
+        args = tuple(a[active] for a in (T_s, F, omega, c, K_sc, Q))
+        args += (None if mods is None else mods.take(active),)
+        e_old, T_old, K_old = e[active], T[active], K_sfd[active]
+        known = None if it == 1 else residuals[:, active]
+        e_new, T_new, K_new, C_new, R_new = step(model, e_old, T_old, K_old, known, *args)
+        if R_new is not None:
+            residuals[:, active] = R_new
+        Kc = args[4]
+        done = (np.abs(K_new - K_old) <= tol * (Kc + K_new)) & (np.abs(e_new - e_old) <= tol * e_new) & (
+            np.abs(T_new - T_old) <= tol * (T_new + KELVIN)
+        )
+        e[active], T[active], K_sfd[active], C_sfd[active] = e_new, T_new, K_new, C_new
+        iterations[active[done]] = it
+        active = active[~done]
+        if active.size == 0:
+            break
+    if active.size:
+        first = int(active[0])
+        raise ConvergenceError(
+            f"the support network did not converge to {tol:g} in {model.max_iter} iterations "
+            f"(solver {model.solver!r}) at {active.size} points, first at point {first} "
+            f"(temperature_C={T_s[first]:g}, force_N={F[first]:g}, frequency_Hz={omega[first] / (2 * np.pi):g})"
+        )
+    lub = model.lubricant
+    require_in_range("film_temperature_C", T, lub.T_min_C, lub.T_max_C, unit="degC")
+    if model.solver == "relaxation":  # the relaxed K_sfd lags the state: make it consistent
+        _, _, K_sfd, C_sfd = _parallel_residuals(model, e, T, T_s, F, omega, c, K_sc, Q, mods)
+    return K_sfd, C_sfd, T, iterations
+
+
+def _relaxation_step(model, e, T, K_sfd, known, T_s, F, omega, c, K_sc, Q, mods=None):
+    """One step of [Flexible supports, Eq. 17] on (K_sfd, T_f); the orbit follows as e = F / K_par."""
+    r = model.relaxation
+    e_k = F / (K_sc + K_sfd)
+    e_eval = np.minimum(e_k, 0.999 * c)
+    _, R_T, K_new, C_new = _parallel_residuals(model, e_eval, T, T_s, F, omega, c, K_sc, Q, mods)
+    K_next = K_sfd + r * (K_new - K_sfd)
+    T_next = T - r * R_T
+    return F / (K_sc + K_next), T_next, K_next, C_new, None
+
+
+def _newton_step(model, e, T, K_sfd, known, T_s, F, omega, c, K_sc, Q, mods=None):
+    """One damped Newton step on (e, T_f) with a forward-difference Jacobian.
+
+    ``known`` holds the residuals at (e, T) from the previous step's line search (or None).
+    Returns the new state, its K_sfd and C_sfd and its residuals. The step is halved, point
+    by point, while the scaled residual grows; only those points are evaluated again.
+    """
+    args = (T_s, F, omega, c, K_sc, Q, mods)
+    if known is None or np.isnan(known).any():
+        R1, R2, K_sfd, _ = _parallel_residuals(model, e, T, *args)
+    else:
+        R1, R2 = known  # and K_sfd is the previous step's, at (e, T)
+    he = 1e-7 * e
+    R1e, R2e, _, _ = _parallel_residuals(model, e + he, T, *args)
+    a, d = (R1e - R1) / he, (R2e - R2) / he
+    if mods is None:
+        # the film coefficients are proportional to mu(T), the heating to nu(T): the
+        # temperature column of the Jacobian in closed form (Walther slopes)
+        lub = model.lubricant
+        d_ln_nu, d_ln_rho = lub.log_slopes(np.clip(T, lub.T_min_C, lub.T_max_C))
+        b = e * K_sfd * (d_ln_nu + d_ln_rho)
+        g = 1.0 - (T - T_s - R2) * d_ln_nu
+    else:  # effects may bring other temperature dependences: a difference quotient
+        hT = 1e-7 * (T + KELVIN)
+        R1T, R2T, _, _ = _parallel_residuals(model, e, T + hT, *args)
+        b, g = (R1T - R1) / hT, (R2T - R2) / hT
+    det = a * g - b * d
+    de = -(g * R1 - b * R2) / det
+    dT = -(a * R2 - d * R1) / det
+    # keep the orbit inside the clearance: at most halfway to either wall per step
+    lo, hi = -0.5 * e, 0.5 * (0.999 * c - e)
+    scale = np.ones_like(e)
+    np.divide(lo, de, out=scale, where=de < lo)
+    np.divide(hi, de, out=scale, where=de > hi)
+    size0 = np.abs(R1) / F + np.abs(R2) / (T + KELVIN)
+    e1, T1 = e + scale * de, T + scale * dT
+    R1n, R2n, K1, C1 = _parallel_residuals(model, e1, T1, *args)
+    worse = np.flatnonzero(np.abs(R1n) / F + np.abs(R2n) / (T1 + KELVIN) > size0)
+    for _ in range(8):
+        if worse.size == 0:
+            break
+        scale[worse] *= 0.5
+        e1[worse] = e[worse] + scale[worse] * de[worse]
+        T1[worse] = T[worse] + scale[worse] * dT[worse]
+        sub = tuple(x[worse] for x in args[:6]) + (None if mods is None else mods.take(worse),)
+        r1, r2, k1, c1 = _parallel_residuals(model, e1[worse], T1[worse], *sub)
+        R1n[worse], R2n[worse], K1[worse], C1[worse] = r1, r2, k1, c1
+        worse = worse[np.abs(r1) / sub[1] + np.abs(r2) / (T1[worse] + KELVIN) > size0[worse]]
+    return e1, T1, K1, C1, np.array([R1n, R2n])
+
+
+__all__ = ["MAX_FORCE_N", "MAX_FREQUENCY_HZ", "ConvergenceError", "SupportState", "solve"]
