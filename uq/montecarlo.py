@@ -8,7 +8,7 @@ input                          distribution    meaning
 ``temperature_error_C``        U(-0.1, 0.1)    oil-supply temperature control +-0.1 degC
 ``force_error``                N(0, 0.01)      relative shaker-force amplitude error (1 %)
 ``clearance_m``                U(147, 153) um  damper radial clearance, tolerance +-3 um (2 %)
-``cage_stiffness_N_per_m``     U(+-5 %)        squirrel-cage stiffness tolerance about 2.27e7
+``cage_stiffness_N_per_m``     U(+-5 %)        squirrel-cage stiffness tolerance about 2.27e7 N/m
 ``probe_sensitivity_error``    U(-0.01, 0.01)  eddy-current probe gain error (seed: below 1 %)
 ``lag_error_rad``              N(0, 1e-3)      residual error of the calibrated phase lag [rad]
 ``record_length_s``            U(0.225, 0.525) record length, taken to whole 256-sample DAQ
@@ -46,9 +46,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from physics.rig import SAMPLE_RATE_HZ, Rig, simulate
 from physics.rig.identification import identify
-from physics.rig import Rig, simulate
 from physics.rig.sensors import Sensors, measure
+from physics.support.reference import CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
 from uq.space import Parameter, ParameterSpace
 
 SEED_CONDITIONS = pd.DataFrame({
@@ -61,8 +62,13 @@ OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
 SURROGATE_INPUTS = ("temperature_C", "force_N", "clearance_m", "cage_stiffness_N_per_m", "record_length_s")
 
 
-def scatter_space(clearance_m: float = 150e-6, cage_stiffness_N_per_m: float = 2.27e7) -> ParameterSpace:
-    """The uncertainties of the test, with the distributions of the module docstring."""
+def scatter_space(clearance_m: float = CLEARANCE_M,
+                  cage_stiffness_N_per_m: float = CAGE_STIFFNESS_N_PER_M) -> ParameterSpace:
+    """The uncertainties of the test, with the distributions of the module docstring.
+
+    ``clearance_m`` and ``cage_stiffness_N_per_m``: the nominal values the tolerances scatter about
+    (default the reference's, :mod:`physics.support.reference`).
+    """
     P = Parameter
     return ParameterSpace((
         P("temperature_error_C", "uniform", "degC", low=-0.1, high=0.1),
@@ -356,8 +362,8 @@ def surrogate_space(X: pd.DataFrame) -> ParameterSpace:
     return ParameterSpace.uniform({c: (float(X[c].min()), float(X[c].max())) for c in SURROGATE_INPUTS})
 
 
-def surrogate_scatter(surrogate, inputs: pd.DataFrame, conditions: pd.DataFrame, mass_kg: float = 311.6,
-                      sample_rate_Hz: float = 5120.0, rng=None, model_evaluations: int = 0) -> Scatter:
+def surrogate_scatter(surrogate, inputs: pd.DataFrame, conditions: pd.DataFrame, mass_kg: float = RIG_MASS_KG,
+                      sample_rate_Hz: float = SAMPLE_RATE_HZ, rng=None, model_evaluations: int = 0) -> Scatter:
     """(b): the surrogate's clean K and C at the physical inputs, then the sensors by :func:`apply_sensors`."""
     actual = actual_conditions(inputs, sample_rate_Hz)
     clean = surrogate.predict(actual[list(SURROGATE_INPUTS)])

@@ -2,8 +2,8 @@
 
 Two planar degrees of freedom per body, two bodies per rig:
 
-- the non-rotating shaft with the bearing's inner ring, mass ``m`` (the model's rig mass
-  311.6 kg), driven by the two shakers F (cos phi(t), sin phi(t)) and held by the balls;
+- the non-rotating shaft with the bearing's inner ring, mass ``m`` (the support model's rig
+  mass, 311.6 kg in the reference), driven by the two shakers F (cos phi(t), sin phi(t)) and held by the balls;
 - the bearing's outer ring with the damper journal, a small mass ``m_j`` of its own
   (default 2.0 kg: a steel ring of 200/170 mm diameter and 30 mm width), held by the
   squirrel cage and the squeeze film.

@@ -27,6 +27,7 @@ from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
 from physics.numerics.checks import require_in_range, require_positive
+from physics.support.reference import BEARING
 
 HertzMethod = Literal["brewe-hamrock", "exact"]
 
@@ -114,7 +115,7 @@ def combined_load_constant(K_inner: float, K_outer: float) -> float:
 
 @dataclass(frozen=True)
 class FourPointContactBearing:
-    """Four-point-contact ball bearing, geometry of ``reference/support-model.md``.
+    """Four-point-contact ball bearing (defaults: the reference geometry of ``reference.toml``).
 
     Attributes
     ----------
@@ -138,16 +139,16 @@ class FourPointContactBearing:
         Samples of the load direction psi in one ball pitch for the orbit mean.
     """
 
-    Z: int = 22
-    D_w: float = 19.05e-3
-    d_m: float = 160e-3
-    f_i: float = 0.53
-    f_o: float = 0.53
-    alpha0_deg: float = 35.0
-    E: float = 2.08e11
-    nu: float = 0.3
-    gap: float = 6e-6
-    hertz: HertzMethod = "brewe-hamrock"
+    Z: int = BEARING["Z"]
+    D_w: float = BEARING["D_w"]
+    d_m: float = BEARING["d_m"]
+    f_i: float = BEARING["f_i"]
+    f_o: float = BEARING["f_o"]
+    alpha0_deg: float = BEARING["alpha0_deg"]
+    E: float = BEARING["E"]
+    nu: float = BEARING["nu"]
+    gap: float = BEARING["gap"]
+    hertz: HertzMethod = BEARING["hertz"]
     n_psi: int = 16
 
     def __post_init__(self) -> None:

@@ -30,8 +30,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from skfem import Basis, ElementHex2, MeshHex, condense
 
-from physics.support.cage_beam import beam_stiffness
 from physics.numerics.checks import require_in_range, require_positive
+from physics.support.cage_beam import beam_stiffness
 
 RIGID_FACTOR = 1.0e3
 REGIONS = ("fixed_ring", "loaded_ring", "roots")
@@ -371,9 +371,9 @@ def fe_stiffness(g: CageGeometry, spec: MeshSpec = MeshSpec(), rigid: tuple = ()
         D.append(on(0, 0.0)[:, None] + np.arange(1, 3))
     u = np.zeros(A.shape[0])
     u[loaded] = 1.0  # rigid translation (1, 0, 0) m of the loaded face
-    Ac, bc, _, I = condense(A, np.zeros(A.shape[0]), x=u,
+    Ac, bc, _, interior = condense(A, np.zeros(A.shape[0]), x=u,
                             D=np.unique(np.concatenate([d.ravel() for d in D])))
-    u[I] = spla.spsolve(Ac.tocsc(), bc, permc_spec="MMD_AT_PLUS_A")
+    u[interior] = spla.spsolve(Ac.tocsc(), bc, permc_spec="MMD_AT_PLUS_A")
     reaction = 2.0 * np.pi / sector_angle(g.n_bars) * (A @ u)[loaded].sum()
     result = CageFEResult(stiffness=float(reaction), n_dofs=int(A.shape[0]),
                           n_elements=int(mesh.nelements), level=float(spec.level),

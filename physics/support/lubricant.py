@@ -3,8 +3,9 @@
     log10(log10(nu + 0.7)) = A - B * log10(T),   nu in cSt, T in K
 
 A and B are fitted from two kinematic-viscosity points (ASTM D341's two-point
-construction). The defaults are ISO VG32 (32.0 cSt at 40 degC, 5.4 cSt at 100 degC),
-the test oil of seed 000 as fixed in ``reference/support-model.md``.
+construction). The defaults are the reference oil of ``reference.toml``, ISO VG32 (32.0 cSt
+at 40 degC, 5.4 cSt at 100 degC), the test oil of [Flexible supports] as fixed in
+``docs/support-model.md``.
 """
 from __future__ import annotations
 
@@ -13,9 +14,32 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.numerics.checks import require_finite, require_in_range
+from physics.support.reference import LUBRICANT
 
 KELVIN = 273.15
 WALTHER_OFFSET_CST = 0.7
+
+
+def walther_constants(T1_C: float, nu1_cSt: float, T2_C: float, nu2_cSt: float) -> tuple[float, float]:
+    """Walther constants (A, B) through two (temperature [degC], kinematic viscosity [cSt]) points.
+
+    The temperatures must differ and each viscosity lie above 2 cSt (ASTM D341's range).
+    """
+    require_finite(T1_C=T1_C, nu1_cSt=nu1_cSt, T2_C=T2_C, nu2_cSt=nu2_cSt)
+    if T1_C == T2_C:
+        raise ValueError(f"the two temperatures must differ, got T1_C = T2_C = {T1_C}")
+    for name, nu in (("nu1_cSt", nu1_cSt), ("nu2_cSt", nu2_cSt)):
+        if nu <= 2.0:
+            raise ValueError(f"{name} = {nu} cSt is outside ASTM D341's range (> 2 cSt)")
+    x1, x2 = np.log10(T1_C + KELVIN), np.log10(T2_C + KELVIN)
+    y1 = np.log10(np.log10(nu1_cSt + WALTHER_OFFSET_CST))
+    y2 = np.log10(np.log10(nu2_cSt + WALTHER_OFFSET_CST))
+    B = (y1 - y2) / (x2 - x1)
+    A = y1 + B * x1
+    return float(A), float(B)
+
+
+_REFERENCE_A, _REFERENCE_B = walther_constants(*LUBRICANT["viscosity_points"][0], *LUBRICANT["viscosity_points"][1])
 
 
 @dataclass(frozen=True)
@@ -39,14 +63,14 @@ class Lubricant:
         ASTM D341 holds for viscosities above about 2 cSt; the defaults stay well inside.
     """
 
-    A: float = 9.530815
-    B: float = 3.746578
-    rho_ref: float = 870.0
-    T_rho_ref_C: float = 15.0
-    alpha_rho: float = 6.5e-4
-    c_p: float = 1900.0
-    T_min_C: float = -10.0
-    T_max_C: float = 150.0
+    A: float = _REFERENCE_A
+    B: float = _REFERENCE_B
+    rho_ref: float = LUBRICANT["rho_ref"]
+    T_rho_ref_C: float = LUBRICANT["T_rho_ref_C"]
+    alpha_rho: float = LUBRICANT["alpha_rho"]
+    c_p: float = LUBRICANT["c_p"]
+    T_min_C: float = LUBRICANT["T_min_C"]
+    T_max_C: float = LUBRICANT["T_max_C"]
 
     @classmethod
     def from_two_points(
@@ -55,7 +79,13 @@ class Lubricant:
         nu1_cSt: float,
         T2_C: float,
         nu2_cSt: float,
-        **properties: float,
+        *,
+        rho_ref: float = LUBRICANT["rho_ref"],
+        T_rho_ref_C: float = LUBRICANT["T_rho_ref_C"],
+        alpha_rho: float = LUBRICANT["alpha_rho"],
+        c_p: float = LUBRICANT["c_p"],
+        T_min_C: float = LUBRICANT["T_min_C"],
+        T_max_C: float = LUBRICANT["T_max_C"],
     ) -> "Lubricant":
         """Fit the Walther constants through two (temperature, kinematic viscosity) points.
 
@@ -65,26 +95,19 @@ class Lubricant:
             Temperatures [degC], distinct.
         nu1_cSt, nu2_cSt : float
             Kinematic viscosities [cSt], each above 2 cSt (ASTM D341's range).
-        properties
-            Other fields of :class:`Lubricant` (density law, c_p, validity range).
+        rho_ref, T_rho_ref_C, alpha_rho, c_p, T_min_C, T_max_C : float
+            The other fields of :class:`Lubricant` (density law, c_p, validity range);
+            default the reference oil's.
         """
-        require_finite(T1_C=T1_C, nu1_cSt=nu1_cSt, T2_C=T2_C, nu2_cSt=nu2_cSt)
-        if T1_C == T2_C:
-            raise ValueError(f"the two temperatures must differ, got T1_C = T2_C = {T1_C}")
-        for name, nu in (("nu1_cSt", nu1_cSt), ("nu2_cSt", nu2_cSt)):
-            if nu <= 2.0:
-                raise ValueError(f"{name} = {nu} cSt is outside ASTM D341's range (> 2 cSt)")
-        x1, x2 = np.log10(T1_C + KELVIN), np.log10(T2_C + KELVIN)
-        y1 = np.log10(np.log10(nu1_cSt + WALTHER_OFFSET_CST))
-        y2 = np.log10(np.log10(nu2_cSt + WALTHER_OFFSET_CST))
-        B = (y1 - y2) / (x2 - x1)
-        A = y1 + B * x1
-        return cls(A=float(A), B=float(B), **properties)
+        A, B = walther_constants(T1_C, nu1_cSt, T2_C, nu2_cSt)
+        return cls(A=A, B=B, rho_ref=rho_ref, T_rho_ref_C=T_rho_ref_C, alpha_rho=alpha_rho, c_p=c_p,
+                   T_min_C=T_min_C, T_max_C=T_max_C)
 
     @classmethod
     def iso_vg32(cls) -> "Lubricant":
-        """ISO VG32 as in the reference: 32.0 cSt at 40 degC, 5.4 cSt at 100 degC."""
-        return cls.from_two_points(40.0, 32.0, 100.0, 5.4)
+        """ISO VG32 as in the reference: 32.0 cSt at 40 degC, 5.4 cSt at 100 degC (the defaults)."""
+        (T1, nu1), (T2, nu2) = LUBRICANT["viscosity_points"]
+        return cls.from_two_points(T1, nu1, T2, nu2)
 
     def _check(self, T_C: np.ndarray) -> np.ndarray:
         T_C = np.asarray(T_C, dtype=float)

@@ -23,6 +23,7 @@ from physics.support.bearing import FourPointContactBearing
 from physics.support.cage import SquirrelCage
 from physics.support.lubricant import Lubricant
 from physics.support.network import ConvergenceError, SupportState
+from physics.support.reference import OIL_FLOW_M3_PER_S, RIG_MASS_KG, SAMPLING_RANGES
 from physics.support.sfd import SqueezeFilmDamper
 
 # the columns of a batch of points: the operating point, and parameters that override the model's per point
@@ -34,15 +35,8 @@ PARAMETER_COLUMNS = {
     "mass_kg": "kg",
     "oil_flow_m3_per_s": "m^3/s",
 }
-# the six sampled inputs and their reference ranges
-DEFAULT_RANGES = {
-    "temperature_C": (30.0, 100.0),
-    "force_N": (500.0, 3200.0),
-    "frequency_Hz": (20.0, 320.0),
-    "clearance_m": (0.85 * 0.15e-3, 1.15 * 0.15e-3),
-    "cage_stiffness_N_per_m": (0.8 * 2.27e7, 1.2 * 2.27e7),
-    "bearing_gap_m": (0.0, 12e-6),
-}
+# the six sampled inputs and their reference ranges (``reference.toml``), in the column order of a (n, 6) array
+DEFAULT_RANGES = SAMPLING_RANGES
 UNITS = {"temperature_C": "degC", "force_N": "N", "frequency_Hz": "Hz", **PARAMETER_COLUMNS}
 
 
@@ -76,8 +70,8 @@ class SupportModel:
     sfd: SqueezeFilmDamper = field(default_factory=SqueezeFilmDamper)
     bearing: FourPointContactBearing = field(default_factory=FourPointContactBearing)
     cage: SquirrelCage = field(default_factory=SquirrelCage)
-    mass: float = 311.6
-    oil_flow: float = 0.5e-3 / 60.0
+    mass: float = RIG_MASS_KG
+    oil_flow: float = OIL_FLOW_M3_PER_S
     relaxation: float = 0.5
     tol: float = 1e-9
     max_iter: int = 500
@@ -114,7 +108,7 @@ class SupportModel:
 
     @classmethod
     def reference(cls) -> "SupportModel":
-        """The reference configuration of ``docs/support-model.md``."""
+        """The reference configuration of ``docs/support-model.md`` (``physics/support/reference.toml``)."""
         return cls()
 
     def with_(self, **changes) -> "SupportModel":

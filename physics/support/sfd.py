@@ -23,6 +23,7 @@ from typing import Literal
 import numpy as np
 
 from physics.numerics.checks import require_in_range
+from physics.support.reference import SFD
 
 Flavour = Literal["pi", "2pi", "paper"]
 FLAVOURS: tuple[str, ...] = ("pi", "2pi", "paper")
@@ -31,7 +32,7 @@ ECCENTRICITY_LIMIT = 0.95
 
 @dataclass(frozen=True)
 class SqueezeFilmDamper:
-    """Geometry of a short open-ended SFD.
+    """Geometry of a short open-ended SFD (defaults: the reference of ``reference.toml``).
 
     Attributes
     ----------
@@ -45,10 +46,10 @@ class SqueezeFilmDamper:
         Film model for the linear coefficients (see module docstring).
     """
 
-    R: float = 0.10088
-    L: float = 0.019
-    c: float = 0.15e-3
-    flavour: Flavour = "pi"
+    R: float = SFD["R"]
+    L: float = SFD["L"]
+    c: float = SFD["c"]
+    flavour: Flavour = SFD["flavour"]
 
     def __post_init__(self) -> None:
         if self.flavour not in FLAVOURS:
