@@ -1,7 +1,7 @@
 """Component force laws of the virtual rig (``physics.rig.simulation``), batch-vectorised, parameters explicit.
 
 Each law takes its physical parameters as arguments (clearance, gap, stiffness, viscosity, film
-type), so an effect (issue 7) changes one argument or wraps one function:
+type), so an effect (:mod:`physics.rig.effects`) changes one argument or wraps one function:
 
 - :func:`ball_force`: the four-point-contact bearing's 2-D Hertz ball forces (or a linear spring);
 - :func:`cage_force`: the squirrel-cage spring;
@@ -13,6 +13,7 @@ Forces are those ON the body named first, in N; arrays of shape (batch,).
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -26,34 +27,20 @@ FilmLaw = Literal["pi", "2pi", "linear"]
 def ball_force(dx, dy, bearing, gap, law: BearingLaw = "hertz", K_lin=None):
     """Restoring force of the balls along the inner-ring displacement (dx, dy) relative to the outer ring.
 
-    ``law="hertz"``: the 2-D Hertz ball forces of :meth:`FourPointContactBearing.force_2d`
-    (each ball's two diagonal contact pairs, clearance ``gap`` [m], scalar or (batch,)), written
-    here without the stiffness terms that method also computes (the rig's hot path;
-    ``tests/test_rig.py`` checks the two agree). ``law="linear"``: K_lin (dx, dy) [N/m].
+    ``law="hertz"``: the 2-D Hertz ball forces of :meth:`FourPointContactBearing.force_2d` (each
+    ball's two diagonal contact pairs, :meth:`~FourPointContactBearing.pair_forces`; clearance
+    ``gap`` [m], scalar or (batch,)). ``law="linear"``: K_lin (dx, dy) [N/m].
     """
     if law == "linear":
         return K_lin * dx, K_lin * dy
-    directions = ball_directions(bearing.Z)  # (2, Z): cos, sin of the ball angles
-    gap = np.asarray(gap, dtype=float)
-    gap = gap[..., None] if gap.ndim else gap
-    A, a0 = bearing.A, bearing.alpha0
-    radial = A * np.cos(a0) + np.stack([dx, dy], axis=-1) @ directions
-    length = np.sqrt((A * np.sin(a0)) ** 2 + radial * radial)
-    deformation = np.maximum(length - (A + gap), 0.0)
-    # 2 Q cos(alpha) per ball, Q = K_n delta^1.5, cos(alpha) = radial / length
-    load = deformation * np.sqrt(deformation) * radial / length
-    force = (2.0 * bearing.K_n) * (load @ directions.T)  # the sums over the balls as one product
-    return force[..., 0], force[..., 1]
+    return bearing.force_2d(dx, dy, gap)
 
 
-_BALLS = {}
-
-
-def ball_directions(Z: int):
-    if Z not in _BALLS:
-        phi = 2.0 * np.pi * np.arange(Z) / Z
-        _BALLS[Z] = np.stack([np.cos(phi), np.sin(phi)])
-    return _BALLS[Z]
+@lru_cache(maxsize=8)
+def ball_directions(Z: int) -> np.ndarray:
+    """cos and sin of the angles of Z equally spaced balls, (2, Z) (:attr:`FourPointContactBearing.ball_directions`)."""
+    phi = 2.0 * np.pi * np.arange(Z) / Z
+    return np.stack([np.cos(phi), np.sin(phi)])
 
 
 def cage_force(x, y, K_sc):
@@ -79,7 +66,7 @@ def film_force(x, y, vx, vy, mu, R, L, c, film: FilmLaw = "pi", n_theta=24, K_li
     ``film="pi"``: the short-bearing pressure of :mod:`physics.support.sfd` integrated over the half
     facing the velocity (where dh/dt < 0), as :func:`physics.support.sfd.film_forces` but with cached
     Gauss nodes and the angles built from the velocity direction without trigonometric calls
-    (the rig's hot path; ``tests/test_rig.py`` checks the two agree). ``film="2pi"`` uses
+    (the rig's hot path; ``tests/physics/rig/test_simulation.py`` checks the two agree). ``film="2pi"`` uses
     :func:`physics.support.sfd.film_forces`. ``film="linear"``: -K_lin (x, y) - C_lin (vx, vy) with
     constant coefficients [N/m], [N s/m]. ``c`` is a scalar or an array (batch,).
     """

@@ -13,8 +13,8 @@ Two planar degrees of freedom per body, two bodies per rig:
     T_f'     = (T_s + P_film(t) / (rho c_p Q) - T_f) / tau_T
 
 The force law is composed of named component functions with explicit parameters
-(:func:`ball_force`, :func:`cage_force`, :func:`film_force`), so other physics (issue 7's
-effects) can be added by changing one function or one parameter. The oil-film temperature
+(:func:`ball_force`, :func:`cage_force`, :func:`film_force`), so other physics (the
+effects of :mod:`physics.rig.effects`) can be added by changing one function or one parameter. The oil-film temperature
 follows the thermal balance of the dissipated film power through a first-order lag ``tau_T``
 (much shorter than the real rig's, so that it settles inside the simulated start-up).
 

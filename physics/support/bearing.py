@@ -3,7 +3,7 @@
 Hertz point contact: Q = K delta^1.5 for a curvature sum with principal radii R_x < R_y,
 from Brewe & Hamrock's curve fits (default) or the exact elliptic-integral solution.
 
-Four-point-contact bearing (``reference/support-model.md``): Z balls, two diagonal contact
+Four-point-contact bearing (``docs/support-model.md``): Z balls, two diagonal contact
 pairs each; the inner ring displaced radially by delta along psi gives ball j (at phi_j)
 u_r = delta cos(phi_j - psi) and, per pair,
 
@@ -190,7 +190,14 @@ class FourPointContactBearing:
 
     @property
     def ball_angles(self) -> np.ndarray:
+        """Angles phi_j = 2 pi j / Z of the balls [rad], (Z,)."""
         return 2.0 * np.pi * np.arange(self.Z) / self.Z
+
+    @cached_property
+    def ball_directions(self) -> np.ndarray:
+        """cos and sin of the ball angles, (2, Z): u_r = (x, y) @ ball_directions."""
+        phi = self.ball_angles
+        return np.stack([np.cos(phi), np.sin(phi)])
 
     def contact_onset(self, gap: np.ndarray | float | None = None) -> np.ndarray:
         """Radial displacement [m] at which the first ball pair closes its gap (0 under preload)."""
@@ -199,8 +206,16 @@ class FourPointContactBearing:
         onset = np.sqrt(np.maximum((A + g) ** 2 - (A * np.sin(a0)) ** 2, 0.0)) - A * np.cos(a0)
         return np.where(g > 0, onset, 0.0)
 
-    def _ball_terms(self, u_r: np.ndarray, gap: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """Per ball pair: radial force component 2 Q cos(a) and its derivative d/du_r."""
+    def pair_forces(self, u_r: np.ndarray, gap: np.ndarray | float, tangent: bool = False):
+        """The Hertz ball law: per ball, the radial force of its two diagonal contact pairs.
+
+        For a radial displacement u_r [m] of the inner ring at the ball (any shape, the ball axis
+        last) and the clearance ``gap`` [m] along each contact normal (broadcasting against u_r):
+        L = sqrt((A sin a0)^2 + (A cos a0 + u_r)^2), delta = max(L - A - gap, 0), Q = K_n delta^1.5,
+        cos a = (A cos a0 + u_r) / L; returns 2 Q cos a [N] and, with ``tangent``, also its
+        derivative d/du_r [N/m]. Every ball force of the project (:meth:`force_2d`,
+        :meth:`radial_force`, the rig's balls) is this function.
+        """
         A, a0 = self.A, self.alpha0
         axial = A * np.sin(a0)
         radial = A * np.cos(a0) + u_r
@@ -209,23 +224,39 @@ class FourPointContactBearing:
         deformation = np.maximum(L - A - gap, 0.0)
         root = np.sqrt(deformation)
         force = 2.0 * self.K_n * deformation * root * cos_a
+        if not tangent:
+            return force
         stiffness = 2.0 * self.K_n * (1.5 * root * cos_a * cos_a + deformation * root * (1.0 - cos_a * cos_a) / L)
         return force, stiffness
 
-    def force_2d(self, x: np.ndarray, y: np.ndarray, gap: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def _radial_displacements(self, x, y, gap):
+        """u_r (..., Z) of the balls for the inner-ring displacement (x, y), and the gap broadcast against it."""
+        gap = self.gap if gap is None else np.asarray(gap, dtype=float)
+        gap = gap[..., None] if np.ndim(gap) else gap
+        u_r = np.stack([np.asarray(x, dtype=float), np.asarray(y, dtype=float)], axis=-1) @ self.ball_directions
+        return u_r, gap
+
+    def force_2d(
+        self, x: np.ndarray, y: np.ndarray, gap: np.ndarray | float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Restoring force (Fx, Fy) [N] of the balls for an inner-ring displacement (x, y) [m].
 
         Positive along the displacement (the force the displaced ring feels is its negative).
-        Any batch shape; the ball axis is internal.
+        Any batch shape; ``gap`` a scalar or of the batch shape; the ball axis is internal.
         """
-        gap = self.gap if gap is None else np.asarray(gap, dtype=float)[..., None]
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        phi = self.ball_angles
-        cos_p, sin_p = np.cos(phi), np.sin(phi)
-        u_r = x[..., None] * cos_p + y[..., None] * sin_p
-        force, _ = self._ball_terms(u_r, gap)
-        return np.sum(force * cos_p, axis=-1), np.sum(force * sin_p, axis=-1)
+        u_r, gap = self._radial_displacements(x, y, gap)
+        force = self.pair_forces(u_r, gap) @ self.ball_directions.T  # the sums over the balls as one product
+        return force[..., 0], force[..., 1]
+
+    def tangent_2d(self, x: np.ndarray, y: np.ndarray, gap: np.ndarray | float | None = None) -> np.ndarray:
+        """Tangent stiffness matrix d(Fx, Fy)/d(x, y) [N/m] of :meth:`force_2d`, shape (batch..., 2, 2)."""
+        u_r, gap = self._radial_displacements(x, y, gap)
+        _, k = self.pair_forces(u_r, gap, tangent=True)
+        c, s = self.ball_directions
+        K = np.empty(np.shape(u_r)[:-1] + (2, 2))
+        K[..., 0, 0], K[..., 1, 1] = k @ (c * c), k @ (s * s)
+        K[..., 0, 1] = K[..., 1, 0] = k @ (c * s)
+        return K
 
     def radial_force(
         self, delta: np.ndarray, psi: np.ndarray | float = 0.0, gap: np.ndarray | float | None = None
@@ -234,7 +265,7 @@ class FourPointContactBearing:
         gap = self.gap if gap is None else np.asarray(gap, dtype=float)[..., None]
         delta = np.asarray(delta, dtype=float)[..., None]
         projection = np.cos(self.ball_angles - np.asarray(psi, dtype=float)[..., None])
-        force, stiffness = self._ball_terms(delta * projection, gap)
+        force, stiffness = self.pair_forces(delta * projection, gap, tangent=True)
         return np.sum(force * projection, axis=-1), np.sum(stiffness * projection**2, axis=-1)
 
     def orbit_force(self, delta: np.ndarray, gap: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray]:
