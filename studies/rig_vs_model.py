@@ -26,14 +26,21 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from physics.rig.identification import amplitude_spectrum, identify  # noqa: E402
+from physics.numerics.spectra import amplitude_spectrum  # noqa: E402
 from physics.rig import Rig, harmonic_balance, simulate  # noqa: E402
+from physics.rig.identification import identify  # noqa: E402
+from physics.rig.raw_files import write_frame  # noqa: E402
 from physics.rig.sensors import Sensors, measure  # noqa: E402
+from physics.rig.sweep import (  # noqa: E402
+    mean_of_directions,
+    model_natural_frequency,
+    natural_frequency,
+    sweep_test,
+    tracked_response,
+    waterfall,
+)
 from physics.support import network  # noqa: E402
 from physics.support.model import SupportModel  # noqa: E402
-from physics.rig.sweep import (mean_of_directions, model_natural_frequency, natural_frequency, sweep_test,  # noqa: E402
-                          tracked_response, waterfall)
-from physics.rig.raw_files import write_frame  # noqa: E402
 
 SEED_MATRIX = pd.DataFrame({
     "temperature_C": [30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 30.0, 30.0],

@@ -1,4 +1,4 @@
-"""Impedance identification of seed Sec. 3.3: K and C from force and displacement records.
+"""Impedance identification of [Flexible supports, Sec. 3.3]: K and C from force and displacement records.
 
 For each test and axis:
 
@@ -6,7 +6,8 @@ For each test and axis:
    displacement amplitude at the excitation frequency stays within ``stability_tol`` of the
    run's median (stable-segment selection);
 2. Hann-window that run and take its FFT; the force peak within +-``search_half_width_Hz``
-   of the nominal excitation frequency gives a first frequency estimate (the seed's search);
+   of the nominal excitation frequency gives a first frequency estimate (the paper's search;
+   :func:`physics.numerics.spectra.peak_frequency`);
 3. refine the frequency off the FFT bins: maximise the weighted least-squares power of a
    sinusoid (cos, sin and a constant, Hann weights) fitted to the force channels, by a
    vectorised golden-section search over +-1 bin around the peak;
@@ -17,12 +18,12 @@ For each test and axis:
    at the same frequency still carries (the image of each channel leaks with its own phase);
    the harmonic terms keep the nonlinear rig's harmonics out of the fundamental;
 5. correct the displacement for the calibrated lag of its channel, z <- z exp(i phi), and
-   identify K = Re(F/z) + m w^2, C = Im(F/z) / w (seed Eqs. 18-22), on both axes.
+   identify K = Re(F/z) + m w^2, C = Im(F/z) / w ([Flexible supports, Eqs. 18-22]), on both axes.
 
 Window amplitude correction: the least-squares amplitudes need none. For the FFT spectra
-(:func:`amplitude_spectrum`, the peak search and the sweep's waterfall) the coherent
+(:func:`physics.numerics.spectra.amplitude_spectrum`, the peak search and the sweep's waterfall) the coherent
 (amplitude) correction 2 / sum(w) is used, which gives a sinusoid's amplitude on its bin; the
-energy correction sqrt(N / sum(w^2)) that the seed names is the right one for the RMS of
+energy correction sqrt(N / sum(w^2)) that the paper names is the right one for the RMS of
 broadband signals (noise, power spectra), not for a line's amplitude. For the ratio F/z
 either correction cancels, since both channels share the window.
 
@@ -36,6 +37,7 @@ import numpy as np
 import pandas as pd
 
 from physics.numerics.checks import require_finite, require_positive
+from physics.numerics.spectra import peak_frequency
 
 GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
 
@@ -58,7 +60,7 @@ class Identification:
     stable_segments: np.ndarray
 
     def to_frame(self) -> pd.DataFrame:
-        """The identified CSV columns of ``reference/measurements.md`` (x axis) plus the y axis and details."""
+        """The identified CSV columns of ``docs/measurements.md`` (x axis) plus the y axis and details."""
         return pd.DataFrame(
             {
                 "stiffness_N_per_m": self.stiffness_N_per_m[:, 0],
@@ -74,21 +76,6 @@ class Identification:
                 "stable_segments": self.stable_segments,
             }
         )
-
-
-def amplitude_spectrum(signal: np.ndarray, sample_rate_Hz: float, axis: int = -1) -> tuple[np.ndarray, np.ndarray]:
-    """Hann-windowed one-sided complex spectrum with the coherent correction 2 / sum(w).
-
-    Returns (frequencies [Hz] (n//2+1,), spectrum of the signal's units): a sinusoid of
-    amplitude A on a bin reads A there.
-    """
-    signal = np.asarray(signal, dtype=float)
-    n = signal.shape[axis]
-    w = np.hanning(n)
-    shape = [1] * signal.ndim
-    shape[axis] = n
-    spectrum = np.fft.rfft(signal * w.reshape(shape), axis=axis) * (2.0 / w.sum())
-    return np.fft.rfftfreq(n, 1.0 / sample_rate_Hz), spectrum
 
 
 def _hann_weights(n: int, start: np.ndarray, stop: np.ndarray) -> np.ndarray:
@@ -228,7 +215,7 @@ def identify(
     omega = 2 * np.pi * f0
     if refine_frequency:
         width = (stop - start) / fs
-        omega = _peak_frequency(force, w, fs, f0, search_half_width_Hz)
+        omega = 2 * np.pi * peak_frequency(force, fs, f0, search_half_width_Hz, weights=w)
         bin_w = 2 * np.pi / width
         omega = _refine_frequency(force, t, w, omega - bin_w, omega + bin_w, 48)
     F, _ = _fit(force, t, w, omega, n_harm)
@@ -265,16 +252,4 @@ def _longest_run(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return best_end - best_len + 1, best_len
 
 
-def _peak_frequency(force, w, fs, f0, half_width):
-    """Angular frequency of the largest windowed force bin within f0 +- half_width (at least the nearest bin)."""
-    n = force.shape[1]
-    n_fft = int(2 ** np.ceil(np.log2(n)))
-    spec = np.fft.rfft(force * w[..., None], n=n_fft, axis=1)
-    power = np.sum(np.abs(spec) ** 2, axis=2)
-    freqs = np.fft.rfftfreq(n_fft, 1.0 / fs)
-    band = np.abs(freqs[None, :] - f0[:, None]) <= max(half_width, 0.5 * fs / n_fft)
-    masked = np.where(band, power, -np.inf)
-    return 2 * np.pi * freqs[np.argmax(masked, axis=1)]
-
-
-__all__ = ["Identification", "amplitude_spectrum", "identify"]
+__all__ = ["Identification", "identify"]

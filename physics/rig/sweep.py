@@ -1,9 +1,10 @@
-"""Swept-sine test of seed Sec. 3.2 / 4.1: the rig driven by a linear sweep, its waterfall and f_n.
+"""Swept-sine test of [Flexible supports, Secs. 3.2, 4.1]: the rig driven by a linear sweep, its waterfall and f_n.
 
-The shakers sweep linearly from f0 to f1 (seed: 20-320 Hz at 1200 N). Three read-outs:
+The shakers sweep linearly from f0 to f1 (the paper: 20-320 Hz at 1200 N). Three read-outs:
 
-- :func:`waterfall`: the amplitude-frequency-time map of the displacement (seed Fig. 10),
-  Hann frames with the coherent correction 2 / sum(w), so a line reads its amplitude;
+- :func:`waterfall`: the amplitude-frequency-time map of the displacement ([Flexible supports,
+  Fig. 10]), periodic-Hann frames with the coherent correction 2 / sum(w), so a line reads its
+  amplitude (:func:`physics.numerics.spectra.stft_amplitude`, ``scipy.signal.ShortTimeFFT``);
 - :func:`tracked_response`: the quasi-steady dynamic stiffness F/z along the sweep, one
   Hann-weighted least-squares fit per frame on the sweep's own phase (cos phi(t), sin phi(t)),
   valid when the sweep is slow against the decay time of the resonance;
@@ -13,7 +14,7 @@ The shakers sweep linearly from f0 to f1 (seed: 20-320 Hz at 1200 N). Three read
   and a down sweep (``both_directions``) and :func:`mean_of_directions` cancel that to first
   order. The nonlinear rig hardens and jumps (the first-harmonic balance has two stable
   orbits just above resonance): the up sweep rides the large orbit to its crossing, the down
-  sweep comes in on the small one and jumps; so its f_n is the up sweep's (the seed's protocol)
+  sweep comes in on the small one and jumps; so its f_n is the up sweep's (the paper's protocol)
   and the down sweep shows the hysteresis.
 
 :func:`model_natural_frequency` is the network model's: the fixed point f = sqrt(K(f)/m) / 2 pi.
@@ -25,11 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import require_positive
+from physics.numerics.spectra import frame_starts, hann, stft_amplitude
 from physics.rig.model import LinearSweep, Rig
 from physics.rig.simulation import simulate
 from physics.support import network
 from physics.support.model import SupportModel
-from physics.numerics.checks import require_positive
 
 
 @dataclass(frozen=True)
@@ -103,24 +105,16 @@ def sweep_test(rig: Rig, conditions, f0: float = 20.0, f1: float = 320.0, durati
                        sample_rate_Hz=record.sample_rate_Hz, mass_kg=record.mass_kg)
 
 
-def _frames(n: int, frame: int, hop: int) -> np.ndarray:
-    starts = np.arange(0, n - frame + 1, hop)
-    if starts.size == 0:
-        raise ValueError(f"the record ({n} samples) is shorter than one frame ({frame} samples)")
-    return starts
+def _framing(record: SweepRecord, frame_s: float, overlap: float) -> tuple[int, int]:
+    """Samples per frame and per hop for frames of ``frame_s`` seconds overlapping by ``overlap``."""
+    frame = int(round(frame_s * record.sample_rate_Hz))
+    return frame, max(1, int(round(frame * (1.0 - overlap))))
 
 
 def waterfall(record: SweepRecord, frame_s: float = 0.25, overlap: float = 0.5, f_max: float = 400.0) -> Waterfall:
-    """Hann-framed amplitude spectra of the x displacement (coherent correction 2 / sum(w))."""
-    fs = record.sample_rate_Hz
-    frame = int(round(frame_s * fs))
-    hop = max(1, int(round(frame * (1.0 - overlap))))
-    starts = _frames(record.time_s.size, frame, hop)
-    idx = starts[:, None] + np.arange(frame)[None, :]
-    w = np.hanning(frame)
-    x = record.disp_m[:, :, 0][:, idx] * w  # (batch, frames, frame)
-    spectrum = np.abs(np.fft.rfft(x, axis=-1)) * (2.0 / w.sum())
-    freqs = np.fft.rfftfreq(frame, 1.0 / fs)
+    """Hann-framed amplitude spectra of the x displacement (coherent correction 2 / sum(w)), by the STFT."""
+    frame, hop = _framing(record, frame_s, overlap)
+    freqs, starts, spectrum = stft_amplitude(record.disp_m[:, :, 0], record.sample_rate_Hz, frame, hop)
     keep = freqs <= f_max
     centre = starts + frame // 2
     return Waterfall(time_s=record.time_s[centre], frequency_Hz=freqs[keep], amplitude_m=spectrum[..., keep],
@@ -129,12 +123,10 @@ def waterfall(record: SweepRecord, frame_s: float = 0.25, overlap: float = 0.5, 
 
 def tracked_response(record: SweepRecord, frame_s: float = 0.2, overlap: float = 0.5) -> TrackedResponse:
     """Dynamic stiffness F/z per frame from Hann-weighted least squares on the sweep's phase."""
-    fs = record.sample_rate_Hz
-    frame = int(round(frame_s * fs))
-    hop = max(1, int(round(frame * (1.0 - overlap))))
-    starts = _frames(record.time_s.size, frame, hop)
+    frame, hop = _framing(record, frame_s, overlap)
+    starts = frame_starts(record.time_s.size, frame, hop)
     idx = starts[:, None] + np.arange(frame)[None, :]
-    w = np.hanning(frame)
+    w = hann(frame)
     ph = record.phase_rad[:, idx]  # (batch, frames, frame)
     A = np.stack([np.ones_like(ph), np.cos(ph), np.sin(ph)], axis=-1)  # (b, f, n, 3)
     Aw = A * w[:, None]

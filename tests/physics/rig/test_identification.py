@@ -1,9 +1,10 @@
 """Impedance identification: exact on clean off-bin sinusoids, unbiased under noise, clear errors."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from physics.rig.identification import amplitude_spectrum, identify
+from physics.rig.identification import identify
 
 FS = 5120.0
 M = 311.6
@@ -39,15 +40,6 @@ def test_clean_sinusoids_off_bin_recover_the_ratio_to_1e_6():
     assert np.allclose(result.stiffness_N_per_m / K[:, None], 1.0, atol=1e-6)
     assert np.allclose(result.damping_Ns_per_m / C[:, None], 1.0, atol=1e-6)
     assert np.allclose(result.frequency_Hz, f, rtol=1e-8)
-
-
-def test_coherent_amplitude_correction_reads_a_line_amplitude():
-    n = 4096
-    f = 40 * FS / n  # on a bin
-    t = np.arange(n) / FS
-    freqs, spec = amplitude_spectrum(3.0 * np.cos(2 * np.pi * f * t), FS)
-    # coherent gain 2/sum(w): the line reads its amplitude to the Hann's symmetric-window error (~1/n)
-    assert np.abs(spec[40]) == pytest.approx(3.0, rel=1e-3)
 
 
 def test_phase_lag_correction():
