@@ -4,7 +4,7 @@
 
 Throughput = batch x simulated seconds (start-up included) / wall seconds. The baseline is the same
 integrator run one condition at a time (a Python loop over conditions), timed in the same run
-on a few conditions. Goal of issue 3: 10 rig-seconds per wall-second or more.
+on a few conditions. Goal: 10 rig-seconds per wall-second or more.
 """
 from __future__ import annotations
 

@@ -1,21 +1,19 @@
-"""Seed 000, Figs. 12-18, on the reference configuration, and the seed's figures beside the model's.
+"""[Flexible supports, Figs. 12-18] on the reference configuration, and the paper's figures beside the model's.
 
-``run(out_dir)`` writes one PNG per figure and ``claims.csv`` / ``claims.md``: every figure the
-seed states next to this model's value, with the disagreements shown plainly.
+``run(output)`` writes one PNG per figure and ``claims.csv`` / ``claims.md``: every figure the
+paper states next to this model's value, with the disagreements shown plainly.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from physics.support.model import SupportModel  # noqa: E402
+from physics.numerics.files import atomic_write
+from physics.support.model import SupportModel
+from studies.figures import figure, save
 
 TEMPERATURES_C = np.linspace(30.0, 100.0, 36)
 FORCES_N = np.linspace(1200.0, 3200.0, 41)
@@ -24,7 +22,7 @@ TEST_FREQUENCY_HZ = 40.0
 
 @dataclass(frozen=True)
 class PaperSweeps:
-    """The two sweeps of the seed's test matrix: temperature at 1200 N and force at 30 degC (40 Hz)."""
+    """The two sweeps of the paper's test matrix: temperature at 1200 N and force at 30 degC (40 Hz)."""
 
     temperature: pd.DataFrame
     force: pd.DataFrame
@@ -47,7 +45,7 @@ def _change(series: pd.Series) -> float:
 
 
 def claims(model: SupportModel, data: PaperSweeps) -> pd.DataFrame:
-    """Every figure the seed states, this model's value, and whether they agree."""
+    """Every figure the paper states, this model's value, and whether they agree."""
     T, F = data.temperature, data.force
     base = T.iloc[0]
     rows = [
@@ -79,7 +77,7 @@ def claims(model: SupportModel, data: PaperSweeps) -> pd.DataFrame:
 
 def plot_versus(data: pd.DataFrame, x: str, columns: dict[str, str], ylabel: str, ax=None, scale: float = 1.0):
     """Line plot of several output columns against one input; returns the axes."""
-    ax = ax or plt.subplots(figsize=(6, 4))[1]
+    ax = ax or figure(figsize=(6, 4))[1]
     for column, label in columns.items():
         ax.plot(data[x], data[column] * scale, label=label, lw=2)
     ax.set_xlabel(x.replace("_", " "))
@@ -91,7 +89,7 @@ def plot_versus(data: pd.DataFrame, x: str, columns: dict[str, str], ylabel: str
 
 def plot_change(data: pd.DataFrame, x: str, columns: dict[str, str], ax=None):
     """Relative change (%) of each column from the sweep's first point; returns the axes."""
-    ax = ax or plt.subplots(figsize=(6, 4))[1]
+    ax = ax or figure(figsize=(6, 4))[1]
     for column, label in columns.items():
         ax.plot(data[x], 100 * (data[column] / data[column].iloc[0] - 1), label=label, lw=2)
     ax.axhline(0, color="k", lw=0.5)
@@ -102,13 +100,13 @@ def plot_change(data: pd.DataFrame, x: str, columns: dict[str, str], ax=None):
     return ax
 
 
-def figures(data: PaperSweeps) -> dict[str, plt.Figure]:
-    """Analogues of seed Figs. 12-18, by name."""
+def figures(data: PaperSweeps) -> dict:
+    """Analogues of [Flexible supports, Figs. 12-18], by name: matplotlib figures."""
     T, F = data.temperature, data.force
-    out: dict[str, plt.Figure] = {}
+    out: dict = {}
 
     def new(name: str, title: str):
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        fig, ax = figure(figsize=(6.4, 4.2))
         ax.set_title(title, fontsize=10)
         out[name] = fig
         return ax
@@ -118,7 +116,7 @@ def figures(data: PaperSweeps) -> dict[str, plt.Figure]:
     ax.set_ylim(0, None)
     ax = plot_versus(T, "temperature_C", {"damping_Ns_per_m": "model C"}, "damping (kN s/m)",
                      new("fig13_damping_vs_temperature", "Fig. 13: C against oil temperature, 40 Hz, 1200 N"), 1e-3)
-    ax.plot([30, 100], [49.0, 24.0], "o", color="goldenrod", label="seed test (4.9e4, 2.4e4)")
+    ax.plot([30, 100], [49.0, 24.0], "o", color="goldenrod", label="paper's test (4.9e4, 2.4e4)")
     ax.legend()
     ax = plot_versus(F, "force_N", {"stiffness_N_per_m": "model K"}, "stiffness (MN/m)",
                      new("fig14_stiffness_vs_force", "Fig. 14: K against force, 40 Hz, 30 degC"), 1e-6)
@@ -153,18 +151,17 @@ def _markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(out_dir: str | Path, model: SupportModel | None = None) -> pd.DataFrame:
-    """Run the study into ``out_dir``; return the claims table."""
+def run(output: str | Path, model: SupportModel | None = None) -> pd.DataFrame:
+    """Run the study into the folder ``output``; return the claims table."""
     model = model or SupportModel.reference()
-    out = Path(out_dir)
+    out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     data = sweeps(model)
     table = claims(model, data)
     for name, fig in figures(data).items():
-        fig.savefig(out / f"{name}.png", dpi=110)
-        plt.close(fig)
-    data.temperature.to_csv(out / "sweep_temperature.csv", index=False)
-    data.force.to_csv(out / "sweep_force.csv", index=False)
-    table.to_csv(out / "claims.csv", index=False)
-    (out / "claims.md").write_text(_markdown(table))
+        save(fig, out / f"{name}.png")
+    atomic_write(out / "sweep_temperature.csv", data.temperature.to_csv(index=False))
+    atomic_write(out / "sweep_force.csv", data.force.to_csv(index=False))
+    atomic_write(out / "claims.csv", table.to_csv(index=False))
+    atomic_write(out / "claims.md", _markdown(table))
     return table

@@ -1,7 +1,8 @@
-"""Study: the virtual rig's identified K and C beside the network model over the seed's test matrix.
+"""Study: the virtual rig's identified K and C beside the network model over the paper's test matrix.
 
-Matrix (seed Table 1): 30-100 degC at 1200 N, and 1200 / 2200 / 3200 N at 30 degC, all at 40 Hz,
-five repeats with the seed-like sensor chain. Three numbers per condition:
+Matrix ([Flexible supports, Table 1]): 30-100 degC at 1200 N, and 1200 / 2200 / 3200 N at 30 degC,
+all at 40 Hz, five repeats with the paper-like sensor chain (:meth:`Sensors.seed_rig`). Three numbers per
+condition:
 
 - the network model (``SupportModel``): force controlled, the support carries the shaker force F;
 - the rig's first-harmonic balance (``physics.rig.simulation.harmonic_balance``): the same components at
@@ -12,26 +13,22 @@ The difference model -> harmonic balance is the dynamic amplification of the orb
 next to the 39.25 Hz resonance, the support carries about three times F, the journal runs at
 eps ~ 0.7-0.9, and the film's K and C grow with eps); harmonic balance -> rig is what the
 first harmonic leaves out (ball-pass ripple, harmonics of the nonlinear film and balls, the
-sensors). ``run_sweep`` runs the seed's 20-320 Hz swept-sine test (waterfall, seed Fig. 10).
+sensors). ``run_sweep`` runs the paper's 20-320 Hz swept-sine test (waterfall, [Flexible supports, Fig. 10]).
 """
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from physics.numerics.spectra import amplitude_spectrum  # noqa: E402
-from physics.rig import Rig, harmonic_balance, simulate  # noqa: E402
-from physics.rig.identification import identify  # noqa: E402
-from physics.rig.raw_files import write_frame  # noqa: E402
-from physics.rig.sensors import Sensors, measure  # noqa: E402
-from physics.rig.sweep import (  # noqa: E402
+from physics.numerics.files import atomic_write
+from physics.numerics.spectra import amplitude_spectrum
+from physics.rig import Rig, harmonic_balance, simulate
+from physics.rig.identification import identify
+from physics.rig.sensors import Sensors, measure
+from physics.rig.sweep import (
     mean_of_directions,
     model_natural_frequency,
     natural_frequency,
@@ -39,8 +36,8 @@ from physics.rig.sweep import (  # noqa: E402
     tracked_response,
     waterfall,
 )
-from physics.support import network  # noqa: E402
-from physics.support.model import SupportModel  # noqa: E402
+from physics.support import network
+from studies.figures import figure, save
 
 SEED_MATRIX = pd.DataFrame({
     "temperature_C": [30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 30.0, 30.0],
@@ -52,11 +49,8 @@ SEED_MATRIX = pd.DataFrame({
 def compare(conditions: pd.DataFrame, rig: Rig, duration_s: float, sensors: Sensors, repeats: int = 5,
             seed: int = 0, progress: bool = True) -> tuple[pd.DataFrame, object]:
     """One row per condition: model, harmonic balance, rig (mean and std over sensor repeats), harmonics."""
-    from tqdm import tqdm
-
     cond = {c: conditions[c].to_numpy(dtype=float) for c in ("temperature_C", "force_N", "frequency_Hz")}
-    with tqdm(total=int(round(duration_s * rig.sample_rate_Hz)), desc="rig", unit="sample", disable=not progress) as bar:
-        record = simulate(rig, cond, duration_s, progress=bar.update)
+    record = simulate(rig, cond, duration_s, progress=progress)
     model = network.solve(rig.support, cond["temperature_C"], cond["force_N"], cond["frequency_Hz"])
     hb = harmonic_balance(rig, cond)
     omega = 2 * np.pi * cond["frequency_Hz"]
@@ -107,7 +101,7 @@ def compare(conditions: pd.DataFrame, rig: Rig, duration_s: float, sensors: Sens
 
 def plot_against(table: pd.DataFrame, x: str, y: str, ax=None):
     """Model, harmonic balance and rig (mean +- 1 sigma) of output ``y`` ('stiffness' or 'damping') against ``x``."""
-    ax = ax or plt.subplots(figsize=(5, 3.5))[1]
+    ax = ax or figure(figsize=(5, 3.5))[1]
     unit = "N_per_m" if y == "stiffness" else "Ns_per_m"
     ax.plot(table[x], table[f"model_{y}_{unit}"], "o-", label="network model (force controlled)")
     ax.plot(table[x], table[f"hb_{y}_{unit}"], "s--", label="network at the rig's orbit (harmonic balance)")
@@ -121,8 +115,8 @@ def plot_against(table: pd.DataFrame, x: str, y: str, ax=None):
 
 
 def plot_signals(record, k: int = 0, ax=None):
-    """Force and displacement of one test (seed Fig. 11)."""
-    ax = ax or plt.subplots(figsize=(6, 3.5))[1]
+    """Force and displacement of one test ([Flexible supports, Fig. 11])."""
+    ax = ax or figure(figsize=(6, 3.5))[1]
     n = min(record.time_s.size, int(0.1 * record.sample_rate_Hz))
     ax.plot(record.time_s[:n], record.force_N[k, :n, 0], label="force x [N]")
     ax2 = ax.twinx()
@@ -134,41 +128,42 @@ def plot_signals(record, k: int = 0, ax=None):
 
 
 def plot_waterfall(wf, k: int = 0, ax=None):
-    """Amplitude-frequency-time map (seed Fig. 10), log colour scale."""
-    ax = ax or plt.subplots(figsize=(6, 4))[1]
+    """Amplitude-frequency-time map ([Flexible supports, Fig. 10]), log colour scale."""
+    ax = ax or figure(figsize=(6, 4))[1]
     amp = np.maximum(wf.amplitude_m[k] * 1e6, 1e-6)
     mesh = ax.pcolormesh(wf.frequency_Hz, wf.time_s, np.log10(amp), shading="auto")
     ax.plot(wf.excitation_Hz[k], wf.time_s, "w:", lw=0.8, label="excitation")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("time [s]")
-    plt.colorbar(mesh, ax=ax, label="log10 amplitude [um]")
+    ax.figure.colorbar(mesh, ax=ax, label="log10 amplitude [um]")
     return ax
 
 
-def run_study(output: Path, duration_s: float = 0.5, sweep_duration_s: float = 0.0, progress: bool = True,
-              conditions: pd.DataFrame | None = None) -> pd.DataFrame:
-    """Write the comparison table, figures and a summary into ``output``; returns the table."""
+def run(output: str | Path, duration_s: float = 0.5, sweep_duration_s: float = 0.0, progress: bool = True,
+        conditions: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Write the comparison table, figures and a summary into the folder ``output``; returns the table.
+
+    ``sweep_duration_s`` > 0 adds the swept-sine test of :func:`run_sweep` (up and down).
+    """
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
     conditions = SEED_MATRIX if conditions is None else conditions
     rig = Rig()
     table, record = compare(conditions, rig, duration_s, Sensors.seed_rig(), progress=progress)
-    write_frame(table, output / "rig_vs_model.csv")
+    atomic_write(output / "rig_vs_model.csv", table.to_csv(index=False))
     thermal = table[table.force_N == 1200.0]
     load = table[table.temperature_C == 30.0]
     for name, frame, x in (("temperature", thermal, "temperature_C"), ("force", load, "force_N")):
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+        fig, axes = figure(1, 2, figsize=(10, 3.8))
         plot_against(frame, x, "stiffness", axes[0])
         plot_against(frame, x, "damping", axes[1])
         fig.tight_layout()
-        fig.savefig(output / f"rig_vs_model_{name}.png", dpi=120)
-        plt.close(fig)
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+        save(fig, output / f"rig_vs_model_{name}.png")
+    fig, ax = figure(figsize=(6, 3.5))
     plot_signals(record, 0, ax)
     fig.tight_layout()
-    fig.savefig(output / "signals_40Hz_1200N.png", dpi=120)
-    plt.close(fig)
-    (output / "README.md").write_text(summary_text(table))
+    save(fig, output / "signals_40Hz_1200N.png")
+    atomic_write(output / "README.md", summary_text(table))
     if sweep_duration_s > 0:
         run_sweep(output, 30.0, 1200.0, 20.0, 320.0, sweep_duration_s, progress=progress)
     return table
@@ -195,24 +190,20 @@ def summary_text(table: pd.DataFrame) -> str:
     )
 
 
-def run_sweep(output: Path, temperature_C: float = 30.0, force_N: float = 1200.0, f0: float = 20.0, f1: float = 320.0,
-              duration_s: float = 30.0, progress: bool = True, rig: Rig | None = None) -> dict:
+def run_sweep(output: str | Path, temperature_C: float = 30.0, force_N: float = 1200.0, f0: float = 20.0,
+              f1: float = 320.0, duration_s: float = 30.0, progress: bool = True, rig: Rig | None = None) -> dict:
     """The swept-sine test: waterfall figure, tracked K and C, f_n beside the model's; returns the summary."""
-    from tqdm import tqdm
-
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
     rig = rig or Rig()
-    with tqdm(total=int(round(duration_s * rig.sample_rate_Hz)), desc="sweep", unit="sample",
-              disable=not progress) as bar:
-        record = sweep_test(rig, dict(temperature_C=[temperature_C], force_N=[force_N]), f0, f1, duration_s,
-                            both_directions=True, progress=bar.update)
+    record = sweep_test(rig, dict(temperature_C=[temperature_C], force_N=[force_N]), f0, f1, duration_s,
+                        both_directions=True, progress=progress)
     wf = waterfall(record)
     response = tracked_response(record)
     per_direction = natural_frequency(response)
-    fn = mean_of_directions(per_direction).iloc[0]  # up_Hz: the seed's protocol; down_Hz: the hysteresis
-    write_frame(response.to_frame(), output / "sweep_response.csv")
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fn = mean_of_directions(per_direction).iloc[0]  # up_Hz: the paper's protocol; down_Hz: the hysteresis
+    atomic_write(output / "sweep_response.csv", response.to_frame().to_csv(index=False))
+    fig, axes = figure(1, 2, figsize=(11, 4))
     plot_waterfall(wf, 0, axes[0])
     axes[1].semilogy(response.frequency_Hz[0], 1e6 * response.amplitude_m[0], label="up")
     axes[1].semilogy(response.frequency_Hz[1], 1e6 * response.amplitude_m[1], label="down")
@@ -221,8 +212,7 @@ def run_sweep(output: Path, temperature_C: float = 30.0, force_N: float = 1200.0
     axes[1].set_ylabel("orbit amplitude [um]")
     axes[1].legend()
     fig.tight_layout()
-    fig.savefig(output / "sweep_waterfall.png", dpi=120)
-    plt.close(fig)
+    save(fig, output / "sweep_waterfall.png")
     model = rig.support
     # the support force at the rig's resonance: harmonic balance at the rig's f_n
     hb = harmonic_balance(rig, dict(temperature_C=temperature_C, force_N=force_N, frequency_Hz=fn.up_Hz))
@@ -237,9 +227,9 @@ def run_sweep(output: Path, temperature_C: float = 30.0, force_N: float = 1200.0
         "model_natural_frequency_at_support_force_Hz": float(model_natural_frequency(model, temperature_C,
                                                                                       support_force)[0]),
     }
-    (output / "sweep_summary.json").write_text(json.dumps(summary, indent=2))
+    atomic_write(output / "sweep_summary.json", json.dumps(summary, indent=2))
     return summary
 
 
-__all__ = ["SEED_MATRIX", "compare", "run_study", "run_sweep", "plot_against", "plot_waterfall", "plot_signals",
-           "SupportModel"]
+__all__ = ["SEED_MATRIX", "compare", "plot_against", "plot_signals", "plot_waterfall", "run", "run_sweep",
+           "summary_text"]

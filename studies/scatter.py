@@ -1,6 +1,6 @@
-"""How much the identified K and C of the seed's protocol scatter (issue 5, scope 3 and 4).
+"""How much the identified K and C of the paper's protocol scatter ([Flexible supports, Sec. 3.3]).
 
-At the seed's conditions (40 Hz; 30, 50, 65, 80, 100 degC at 1200 N; 1200, 2200, 3200 N at
+At the paper's test conditions (40 Hz; 30, 50, 65, 80, 100 degC at 1200 N; 1200, 2200, 3200 N at
 30 degC), the uncertainties of :func:`uq.montecarlo.scatter_space` are propagated
 
 - through the whole chain (virtual rig in the time domain, sensors, identification), ``n_chain``
@@ -20,19 +20,25 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from scipy import stats
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from scipy import stats  # noqa: E402
-
-from physics.rig import Rig  # noqa: E402
-from physics.rig.raw_files import write_frame  # noqa: E402
-from surrogates import GPSurrogate  # noqa: E402
-from uq.montecarlo import (OUTPUTS, SEED_CONDITIONS, Scatter, draw, record_samples, scatter_space,  # noqa: E402
-                           surrogate_scatter, surrogate_space, training_runs, whole_chain_scatter)
+from physics.numerics.files import atomic_write
+from physics.rig import Rig
+from studies.figures import figure, save
+from surrogates import GPSurrogate
+from uq.montecarlo import (
+    OUTPUTS,
+    SEED_CONDITIONS,
+    Scatter,
+    draw,
+    scatter_space,
+    surrogate_scatter,
+    surrogate_space,
+    training_runs,
+    whole_chain_scatter,
+)
 
 
 def ellipse(values: np.ndarray, level: float = 0.95, n_points: int = 100) -> np.ndarray:
@@ -47,7 +53,7 @@ def plot_clouds(scatters: list[Scatter], axes=None):
     """One panel per condition: K-C samples and the 95 % ellipse of each method [MN/m, kN s/m]."""
     n_cond = scatters[0].values.shape[0]
     if axes is None:
-        axes = plt.subplots(2, (n_cond + 1) // 2, figsize=(3.6 * ((n_cond + 1) // 2), 7))[1].ravel()
+        axes = figure(2, (n_cond + 1) // 2, figsize=(3.6 * ((n_cond + 1) // 2), 7))[1].ravel()
     cond = scatters[0].conditions
     for i in range(n_cond):
         ax = axes[i]
@@ -71,7 +77,7 @@ def plot_clouds(scatters: list[Scatter], axes=None):
 def plot_convergence(conv: pd.DataFrame, reference: pd.DataFrame, axes=None):
     """Mean and std against the sample count, relative to the surrogate's largest-n values, per method."""
     if axes is None:
-        axes = plt.subplots(2, 2, figsize=(11, 7))[1]
+        axes = figure(2, 2, figsize=(11, 7))[1]
     for j, out in enumerate(OUTPUTS):
         ref = reference[reference.output == out].set_index("condition")
         for (method, condition), rows in conv[conv.output == out].groupby(["method", "condition"]):
@@ -91,39 +97,31 @@ def plot_convergence(conv: pd.DataFrame, reference: pd.DataFrame, axes=None):
     return axes
 
 
-def run(out_dir: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate: int = 20000, seed: int = 0,
+def run(output: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate: int = 20000, seed: int = 0,
         conditions: pd.DataFrame = SEED_CONDITIONS, rig: Rig | None = None, progress: bool = True) -> dict:
-    """Run the study into ``out_dir``; returns the tables (``summary``, ``comparison``, ...) and timings."""
-    from tqdm import tqdm
-
-    out = Path(out_dir)
+    """Run the study into the folder ``output``; returns the tables (``summary``, ``comparison``, ...) and timings."""
+    out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     rig = rig or Rig()
     space = scatter_space(rig.support.sfd.c, rig.support.cage.K_sc)
     timing = {}
-
-    def bar(desc: str, seconds: float):
-        return tqdm(total=int(round(seconds * rig.sample_rate_Hz)), desc=desc, unit="sample", disable=not progress)
-
     t0 = time.perf_counter()
-    with bar("rig: training runs", 0.6) as b:
-        X, y = training_runs(space, conditions, n_train, rig=rig, rng=seed + 1, progress=b.update)
+    X, y = training_runs(space, conditions, n_train, rig=rig, seed=seed + 1, progress=progress)
     gp = GPSurrogate().fit(X, y, space=surrogate_space(X))
     timing["surrogate_training_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    inputs = draw(space, conditions, n_chain, rng=seed + 2)
-    longest = record_samples(inputs.record_length_s, rig.sample_rate_Hz).max() / rig.sample_rate_Hz
-    with bar("rig: whole chain", longest) as b:
-        chain = whole_chain_scatter(inputs, conditions, rig=rig, rng=seed + 3, progress=b.update)
+    inputs = draw(space, conditions, n_chain, seed=seed + 2)
+    chain = whole_chain_scatter(inputs, conditions, rig=rig, seed=seed + 3, progress=progress)
     timing["whole_chain_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     mass = rig.support.mass
-    big = surrogate_scatter(gp, draw(space, conditions, n_surrogate, rng=seed + 4), conditions, mass,
-                            rig.sample_rate_Hz, rng=seed + 5, model_evaluations=len(X))
+    big = surrogate_scatter(gp, draw(space, conditions, n_surrogate, seed=seed + 4), conditions, mass,
+                            rig.sample_rate_Hz, seed=seed + 5, model_evaluations=len(X))
     timing["surrogate_mc_s"] = time.perf_counter() - t0
-    same = surrogate_scatter(gp, inputs, conditions, mass, rig.sample_rate_Hz, rng=seed + 3, model_evaluations=len(X))
+    same = surrogate_scatter(gp, inputs, conditions, mass, rig.sample_rate_Hz, seed=seed + 3,
+                             model_evaluations=len(X))
 
     summary = pd.concat([chain.to_frame(), big.to_frame()], ignore_index=True)
     c, b_, s = chain.to_frame(), big.to_frame(), same.to_frame()
@@ -145,16 +143,14 @@ def run(out_dir: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate:
               "timing": pd.DataFrame([{**timing, "rig_runs_chain": chain.model_evaluations,
                                        "rig_runs_training": len(X)}])}
     for name, frame in tables.items():
-        write_frame(frame, out / f"{name}.csv")
+        atomic_write(out / f"{name}.csv", frame.to_csv(index=False))
 
-    fig = plt.figure(figsize=(15, 7))
-    plot_clouds([chain, big], fig.subplots(2, (len(conditions) + 1) // 2).ravel())
+    fig, axes = figure(2, (len(conditions) + 1) // 2, figsize=(15, 7))
+    plot_clouds([chain, big], axes.ravel())
     fig.tight_layout()
-    fig.savefig(out / "scatter_clouds.png", dpi=110)
-    plt.close(fig)
-    fig = plt.figure(figsize=(11, 7))
-    plot_convergence(conv, big.to_frame(), fig.subplots(2, 2))
+    save(fig, out / "scatter_clouds.png")
+    fig, axes = figure(2, 2, figsize=(11, 7))
+    plot_convergence(conv, big.to_frame(), axes)
     fig.tight_layout()
-    fig.savefig(out / "convergence.png", dpi=110)
-    plt.close(fig)
+    save(fig, out / "convergence.png")
     return tables

@@ -1,6 +1,6 @@
-"""Monte Carlo scatter of the identified K and C at the seed's test conditions.
+"""Monte Carlo scatter of the identified K and C at the paper's test conditions.
 
-What five repeats of the seed's protocol should scatter by, from the uncertainties of the test:
+What five repeats of the paper's protocol should scatter by, from the uncertainties of the test:
 
 =============================  ==============  ================================================
 input                          distribution    meaning
@@ -17,7 +17,9 @@ input                          distribution    meaning
 ``disp_noise_m``               fixed 0.2 um    white-noise level of the probes
 =============================  ==============  ================================================
 
-The noise levels are fixed; each test draws its own noise realisation (from ``rng``).
+The noise levels are fixed; each test draws its own noise realisation (from ``seed``).
+
+Every stochastic function takes ``seed`` (an int, a numpy Generator or None).
 
 Two propagations, both vectorised over all samples of all conditions:
 
@@ -84,14 +86,14 @@ def scatter_space(clearance_m: float = CLEARANCE_M,
     ))
 
 
-def draw(space: ParameterSpace, conditions: pd.DataFrame, n: int, rng=None, sampler: str = "random") -> pd.DataFrame:
+def draw(space: ParameterSpace, conditions: pd.DataFrame, n: int, seed=None, sampler: str = "random") -> pd.DataFrame:
     """``n`` independent draws of ``space`` per condition: (n_conditions n) rows.
 
     Columns: ``condition`` (row of ``conditions``), the condition's columns and the space's.
     """
     if n < 2:
         raise ValueError(f"n = {n}: a scatter needs at least 2 samples per condition")
-    X = space.sample(n * len(conditions), sampler=sampler, rng=rng)
+    X = space.sample(n * len(conditions), sampler, seed)
     which = np.repeat(np.arange(len(conditions)), n)
     cond = conditions.reset_index(drop=True).iloc[which].reset_index(drop=True)
     return pd.concat([pd.DataFrame({"condition": which}), cond, X], axis=1)
@@ -116,8 +118,8 @@ def actual_conditions(inputs: pd.DataFrame, sample_rate_Hz: float) -> pd.DataFra
     })
 
 
-def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = None, rng=None,
-                 progress=None) -> pd.DataFrame:
+def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = None, seed=None,
+                 progress: bool = False) -> pd.DataFrame:
     """Simulate one batch of rig tests and identify K and C (x axis) on each record.
 
     Parameters
@@ -127,8 +129,10 @@ def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = 
     sensors : DataFrame (batch,), optional
         Columns ``probe_sensitivity_error``, ``lag_error_rad``, ``force_noise_N``,
         ``disp_noise_m`` (noise levels equal over the batch); None: ideal sensors.
-    progress : callable, optional
-        Called with the number of output samples simulated.
+    seed : int, Generator or None
+        Seed of the sensor noise.
+    progress : bool
+        Show a progress bar of the rig's simulation.
 
     Returns
     -------
@@ -146,7 +150,7 @@ def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = 
         gain = 1.0 + sensors["probe_sensitivity_error"].to_numpy()[:, None, None]
         chain = Sensors(force_noise_N=float(levels["force_noise_N"][0]), disp_noise_m=float(levels["disp_noise_m"][0]))
         meas = measure(chain, record.time_s, force, gain * disp, gain * record.velocity_m_per_s, cond["frequency_Hz"],
-                       rng)
+                       seed)
         force, disp = meas.force_N, meas.disp_m
         lag = meas.phase_lag_rad + sensors["lag_error_rad"].to_numpy()
     K, C = np.empty(len(actual)), np.empty(len(actual))
@@ -158,14 +162,14 @@ def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = 
 
 
 def apply_sensors(K: np.ndarray, C: np.ndarray, actual: pd.DataFrame, inputs: pd.DataFrame, mass_kg: float,
-                  sample_rate_Hz: float, rng=None) -> tuple[np.ndarray, np.ndarray]:
+                  sample_rate_Hz: float, seed=None) -> tuple[np.ndarray, np.ndarray]:
     """K and C as the sensor chain lets the identification see them (module docstring, (b)).
 
     Z = K - m w^2 + i w C; z = F / Z; the identification reads
     Z' = (F + dF) / (g z + dz) exp(-i e) with dF, dz complex normal of std sigma sqrt(3 / N) per
     quadrature (the Hann-weighted least-squares error of a phasor from white noise over N samples).
     """
-    rng = np.random.default_rng(rng)
+    rng = np.random.default_rng(seed)
     omega = 2.0 * np.pi * actual["frequency_Hz"].to_numpy()
     Z = np.asarray(K) - mass_kg * omega**2 + 1j * omega * np.asarray(C)
     F = actual["force_N"].to_numpy()
@@ -292,7 +296,7 @@ class Scatter:
         return pd.DataFrame(rows)
 
     def repeats(self, size: int = 5) -> Repeats:
-        """Split each condition's samples into groups of ``size`` (the seed's repeats)."""
+        """Split each condition's samples into groups of ``size`` (the paper's repeats)."""
         n_groups = self.n // size
         if n_groups < 1:
             raise ValueError(f"size = {size}: the scatter has only {self.n} samples per condition")
@@ -323,19 +327,19 @@ class Scatter:
 
 
 # -- the two propagations ---------------------------------------------------------------------
-def whole_chain_scatter(inputs: pd.DataFrame, conditions: pd.DataFrame, rig: Rig | None = None, rng=None,
-                        progress=None) -> Scatter:
+def whole_chain_scatter(inputs: pd.DataFrame, conditions: pd.DataFrame, rig: Rig | None = None, seed=None,
+                        progress: bool = False) -> Scatter:
     """(a): rig + sensors + identification for every row of ``inputs`` (:func:`draw`), in one batch."""
     rig = rig or Rig()
     actual = actual_conditions(inputs, rig.sample_rate_Hz)
-    out = rig_identify(actual, rig, sensors=inputs, rng=rng, progress=progress)
+    out = rig_identify(actual, rig, sensors=inputs, seed=seed, progress=progress)
     n = len(inputs) // len(conditions)
     return Scatter("whole-chain", conditions.reset_index(drop=True), inputs,
                    out[list(OUTPUTS)].to_numpy().reshape(len(conditions), n, 2), model_evaluations=len(inputs))
 
 
-def training_runs(space: ParameterSpace, conditions: pd.DataFrame, n: int, rig: Rig | None = None, rng=None,
-                  widen: float = 1.5, progress=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+def training_runs(space: ParameterSpace, conditions: pd.DataFrame, n: int, rig: Rig | None = None, seed=None,
+                  widen: float = 1.5, progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Clean rig runs (ideal sensors) for a surrogate: ``n`` per condition, one batch.
 
     The physical inputs are drawn from a Sobol design over their ranges widened by ``widen``
@@ -351,7 +355,7 @@ def training_runs(space: ParameterSpace, conditions: pd.DataFrame, n: int, rig: 
         box[name] = (mid - half, mid + half)
     if box["record_length_s"][0] < BLOCK_SAMPLES / rig.sample_rate_Hz:
         box["record_length_s"] = (BLOCK_SAMPLES / rig.sample_rate_Hz, box["record_length_s"][1])
-    design = draw(ParameterSpace.uniform(box), conditions, n, rng=rng, sampler="sobol")
+    design = draw(ParameterSpace.uniform(box), conditions, n, seed=seed, sampler="sobol")
     actual = actual_conditions(design, rig.sample_rate_Hz)
     y = rig_identify(actual, rig, progress=progress)
     return actual[list(SURROGATE_INPUTS)], y
@@ -363,12 +367,12 @@ def surrogate_space(X: pd.DataFrame) -> ParameterSpace:
 
 
 def surrogate_scatter(surrogate, inputs: pd.DataFrame, conditions: pd.DataFrame, mass_kg: float = RIG_MASS_KG,
-                      sample_rate_Hz: float = SAMPLE_RATE_HZ, rng=None, model_evaluations: int = 0) -> Scatter:
+                      sample_rate_Hz: float = SAMPLE_RATE_HZ, seed=None, model_evaluations: int = 0) -> Scatter:
     """(b): the surrogate's clean K and C at the physical inputs, then the sensors by :func:`apply_sensors`."""
     actual = actual_conditions(inputs, sample_rate_Hz)
     clean = surrogate.predict(actual[list(SURROGATE_INPUTS)])
     K, C = apply_sensors(clean["stiffness_N_per_m"].to_numpy(), clean["damping_Ns_per_m"].to_numpy(), actual, inputs,
-                         mass_kg, sample_rate_Hz, rng)
+                         mass_kg, sample_rate_Hz, seed)
     n = len(inputs) // len(conditions)
     return Scatter("surrogate", conditions.reset_index(drop=True), inputs,
                    np.stack([K, C], axis=-1).reshape(len(conditions), n, 2), model_evaluations=model_evaluations)

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from physics.support import sfd as sfd_module
 from physics.effects.base import FilmState
 from physics.rig.forces import film_force
 from physics.rig.model import Rig, as_batch, condition_parameters, linear_coefficients
+from physics.support import sfd as sfd_module
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,11 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
     return force, (K_b, K_sfd, C_sfd, T, z1, z2, Z_p)
 
 
+def _column(a):
+    """(batch,) -> (batch, 1) for the grid over the orbit, None kept."""
+    return None if a is None else a[:, None]
+
+
 def harmonic_balance(rig: Rig, conditions, n_grid: int = 160, bisections: int = 45) -> LinearCoefficients:
     """First-harmonic steady state of the rig for a centred circular orbit (describing function).
 
@@ -126,11 +131,10 @@ def harmonic_balance(rig: Rig, conditions, n_grid: int = 160, bisections: int = 
     p = condition_parameters(rig, cond)
     omega = 2.0 * np.pi * cond["frequency_Hz"]
     K_b0, K_sfd0, C_sfd0 = linear_coefficients(rig, cond)
-    col = (lambda a: None if a is None else a[:, None])
     pc = {k: (v[:, None] if isinstance(v, np.ndarray) else v) for k, v in p.items()}  # effects: reshaped there
     logit = np.linspace(-9.0, np.log(0.995 / 0.005), n_grid)
     grid = 1.0 / (1.0 + np.exp(-logit))
-    force, _ = _journal_balance(rig, pc, omega[:, None], grid[None, :], col(K_b0), col(K_sfd0), col(C_sfd0))
+    force, _ = _journal_balance(rig, pc, omega[:, None], grid[None, :], _column(K_b0), _column(K_sfd0), _column(C_sfd0))
     above = force >= p["F"][:, None]
     converged = above.any(axis=1)
     first = np.argmax(above, axis=1)
@@ -185,7 +189,7 @@ def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, c
     # ETDRK4: the damping is integrated exactly; what is left is the oscillation of the journal on
     # its springs and the change of D over a step, D turning with the orbit at omega:
     # |lambda_res| ~ omega h lambda_D, so h <= sqrt(limit / (omega lambda_D)). Checked: stable with
-    # this step on the seed matrix and on 256 random seed-range conditions up to eps = 0.9
+    # this step on the paper's test matrix and on 256 random paper-range conditions up to eps = 0.9
     # (the film's sharper change near h_min, ~3 eps / (1 - eps), did not need a shorter step).
     lam_osc = np.abs(np.linalg.eigvals(A)).max(axis=1)
     lam_D = np.linalg.eigvalsh(-J[:, :, 2:] if rig.film_law != "linear" else

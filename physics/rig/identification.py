@@ -86,7 +86,8 @@ def _hann_weights(n: int, start: np.ndarray, stop: np.ndarray) -> np.ndarray:
     return np.where((u > 0) & (u < 1), np.sin(np.pi * u) ** 2, 0.0)
 
 
-def _fit(y: np.ndarray, t: np.ndarray, w: np.ndarray, omega: np.ndarray, n_harmonics: int) -> tuple[np.ndarray, np.ndarray]:
+def _fit(y: np.ndarray, t: np.ndarray, w: np.ndarray, omega: np.ndarray,
+         n_harmonics: int) -> tuple[np.ndarray, np.ndarray]:
     """Weighted least-squares sinusoid fit per row.
 
     y (batch, n, c) channels, t (n,), w (batch, n) weights, omega (batch,).
@@ -202,7 +203,8 @@ def identify(
         w = _hann_weights(n, np.full(n_batch, s0), np.full(n_batch, s0 + seg))
         z, _ = _fit(disp[:, s0:s0 + seg], t[s0:s0 + seg], w[:, s0:s0 + seg], 2 * np.pi * f0, 1)
         amp[:, j] = np.sqrt(np.sum(np.abs(z) ** 2, axis=1))
-    stable = np.abs(amp - np.median(amp, axis=1, keepdims=True)) <= stability_tol * np.median(amp, axis=1, keepdims=True)
+    median = np.median(amp, axis=1, keepdims=True)
+    stable = np.abs(amp - median) <= stability_tol * median
     run_start, run_len = _longest_run(stable)
     if np.any(run_len == 0):
         k = int(np.argmax(run_len == 0))
@@ -224,18 +226,22 @@ def identify(
     Z = F / z
     K = Z.real + m[:, None] * omega[:, None] ** 2
     C = Z.imag / omega[:, None]
-    pad = (lambda a: a if n_axes == 2 else np.concatenate([a, np.full_like(a, np.nan)], axis=1))
     return Identification(
         frequency_Hz=omega / (2 * np.pi),
-        force_phasor_N=pad(F),
-        disp_phasor_m=pad(z),
-        dynamic_stiffness_N_per_m=pad(Z),
-        stiffness_N_per_m=pad(K),
-        damping_Ns_per_m=pad(C),
+        force_phasor_N=_pad_axes(F, n_axes),
+        disp_phasor_m=_pad_axes(z, n_axes),
+        dynamic_stiffness_N_per_m=_pad_axes(Z, n_axes),
+        stiffness_N_per_m=_pad_axes(K, n_axes),
+        damping_Ns_per_m=_pad_axes(C, n_axes),
         window_start_s=start / fs,
         window_end_s=stop / fs,
         stable_segments=run_len,
     )
+
+
+def _pad_axes(a: np.ndarray, n_axes: int) -> np.ndarray:
+    """(batch, 2) as given; a single axis (batch, 1) gets a NaN y column."""
+    return a if n_axes == 2 else np.concatenate([a, np.full_like(a, np.nan)], axis=1)
 
 
 def _longest_run(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -5,10 +5,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from physics.numerics.checks import require_in_range, require_positive
 from physics.rig.forces import BearingLaw, FilmLaw
 from physics.support import network
 from physics.support.model import SupportModel
-from physics.numerics.checks import require_in_range, require_positive
 
 SAMPLE_RATE_HZ = 5120.0
 
@@ -93,7 +93,7 @@ class Rig:
         empty (default): the baseline rig, unchanged. They need the nonlinear laws (hertz, pi).
     min_substeps : int
         Fewest steps per output sample. The frozen D costs accuracy at high eccentricity (order
-        reduction): at 40 Hz on the seed matrix (eps 0.68-0.89) K and C agree with the harmonic
+        reduction): at 40 Hz on the paper's test matrix (eps 0.68-0.89) K and C agree with the harmonic
         balance to 1e-3 with 2 steps per sample, 2.5e-4 with 4, 5e-5 with 8 (RK4 needs 16 to be stable).
     """
 

@@ -1,22 +1,22 @@
-"""Raw rig files of ``reference/measurements.md``: one CSV per test and a JSON sidecar.
+"""Raw rig files of ``docs/measurements.md``: one CSV per test and a JSON sidecar.
 
 CSV header ``time_s,force_x_N,force_y_N,disp_x_m,disp_y_m``; the sidecar ``<stem>.json`` holds
 ``temperature_C``, ``force_N``, ``frequency_Hz``, ``sample_rate_Hz``, ``mass_kg`` and optionally
 ``phase_lag_rad`` and ``repeat``. Reading checks every file and names the file and the column
 (or key) at fault: a missing channel, a non-numeric or non-finite sample, a time column whose
 spacing disagrees with ``sample_rate_Hz``, a record too short for the identification window.
-Files are written to a temporary name and renamed, so an interrupted run leaves no half file.
+Files are written atomically (:mod:`physics.numerics.files`), so an interrupted run leaves no half file.
 """
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from physics.numerics.files import atomic_write
 from physics.rig.identification import identify
 
 CHANNELS = ("time_s", "force_x_N", "force_y_N", "disp_x_m", "disp_y_m")
@@ -39,12 +39,6 @@ class RawTest:
     meta: dict
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def write_test(directory: Path, stem: str, time_s, force_N, disp_m, meta: dict) -> Path:
     """Write ``<stem>.csv`` and ``<stem>.json`` into ``directory``; returns the CSV path."""
     directory = Path(directory)
@@ -54,11 +48,9 @@ def write_test(directory: Path, stem: str, time_s, force_N, disp_m, meta: dict) 
          "disp_x_m": disp_m[:, 0], "disp_y_m": disp_m[:, 1]}
     )
     csv = directory / f"{stem}.csv"
-    tmp = csv.with_name(csv.name + ".tmp")
-    frame.to_csv(tmp, index=False, float_format="%.10e")
-    os.replace(tmp, csv)
+    atomic_write(csv, frame.to_csv(index=False, float_format="%.10e"))
     clean = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in meta.items()}
-    _atomic_write_text(directory / f"{stem}.json", json.dumps(clean, indent=2))
+    atomic_write(directory / f"{stem}.json", json.dumps(clean, indent=2))
     return csv
 
 
@@ -121,7 +113,7 @@ def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = 
     directory = Path(directory)
     if not directory.is_dir():
         raise FileNotFoundError(f"{directory}: no such directory")
-    files = sorted(p for p in directory.glob("*.csv") if not p.name.endswith(".tmp"))
+    files = sorted(directory.glob("*.csv"))  # temporary names (.NAME.tmp-PID) do not end in .csv
     if not files:
         raise RawFileError(f"{directory}: no raw test files (*.csv) found")
     rows = []
@@ -150,9 +142,7 @@ def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = 
 
 
 def write_frame(frame: pd.DataFrame, path: Path) -> None:
-    """CSV written to a temporary name, then renamed."""
+    """An identified table (or any frame) as CSV, written atomically; the folder is created."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    frame.to_csv(tmp, index=False)
-    os.replace(tmp, path)
+    atomic_write(path, frame.to_csv(index=False))

@@ -1,19 +1,19 @@
-"""Sensor chain of the rig (seed Sec. 3.1): force transducers, eddy-current probes, DAQ.
+"""Sensor chain of the rig ([Flexible supports, Sec. 3.1]): force transducers, eddy-current probes, DAQ.
 
 Each channel reads  gain * signal(t - delay) + noise,  optionally quantised:
 
 - white Gaussian noise of settable standard deviation (force [N], displacement [m]);
 - sensitivity (gain) errors 1 + u, u uniform in +-``*_sensitivity_error`` per channel and test
-  (the seed's calibration: linearity error below 1 %);
+  (the paper's calibration: linearity error below 1 %);
 - a time lag of the displacement channels behind the force channels (``disp_delay_s``, e.g. the
   probe driver's group delay), read as the phase lag phi = w * delay at the test frequency; the
   pre-calibration knows phi up to a residual error (normal, ``lag_residual_rad``), which is what a
   raw file's ``phase_lag_rad`` carries. The lag is applied by cubic Hermite interpolation of the
   rig's displacement with its velocity (error ~ (w dt)^4 / 384, 1e-7 at 40 Hz and 5120 Hz);
 - optional quantisation of an ADC with ``adc_bits`` over +-``force_range_N`` / +-``disp_range_m``
-  (the seed's transducers: +-5 kN, +-5 mm).
+  (the paper's transducers: +-5 kN, +-5 mm).
 
-Everything stochastic draws from the ``rng`` argument.
+Everything stochastic draws from the ``seed`` argument (an int, a numpy Generator or None).
 """
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ class Sensors:
 
     @classmethod
     def seed_rig(cls) -> "Sensors":
-        """A chain like the seed's: 1 % linearity, 24-bit DAQ, small noise and a calibrated lag."""
+        """A chain like the paper's rig: 1 % linearity, 24-bit DAQ, small noise and a calibrated lag."""
         return cls(force_noise_N=2.0, disp_noise_m=0.2e-6, force_sensitivity_error=0.01,
                    disp_sensitivity_error=0.01, disp_delay_s=50e-6, lag_residual_rad=1e-3, adc_bits=24)
 
@@ -88,13 +88,14 @@ def measure(
     disp_m: np.ndarray,
     velocity_m_per_s: np.ndarray,
     frequency_Hz: np.ndarray,
-    rng: int | np.random.Generator | None = None,
+    seed: int | np.random.Generator | None = None,
 ) -> Measurement:
     """Pass true signals (batch, n, 2) through the sensor chain; see the module docstring.
 
-    ``frequency_Hz`` (batch,) turns the delay into the phase lag reported for calibration.
+    ``frequency_Hz`` (batch,) turns the delay into the phase lag reported for calibration; ``seed``
+    (int, Generator or None) draws the gains, the noise and the lag's calibration error.
     """
-    rng = np.random.default_rng(rng)
+    rng = np.random.default_rng(seed)
     force_N = np.asarray(force_N, dtype=float)
     disp_m = np.asarray(disp_m, dtype=float)
     n_batch = force_N.shape[0]

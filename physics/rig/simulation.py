@@ -1,4 +1,4 @@
-"""The virtual bidirectional-excitation test rig of seed Sec. 3.1, in the time domain.
+"""The virtual bidirectional-excitation test rig of [Flexible supports, Sec. 3.1], in the time domain.
 
 Two planar degrees of freedom per body, two bodies per rig:
 
@@ -39,18 +39,26 @@ steady state of :func:`harmonic_balance` and then discarded (``settle_s``).
 from __future__ import annotations
 
 import numpy as np
+from tqdm import tqdm
 
-from physics.numerics.exponential import LIMITS_AT_ZERO, eigen_2x2, etd_functions
-from physics.rig.harmonic_balance import LinearCoefficients, harmonic_balance, linear_impedance, stable_substeps
-from physics.rig.forces import BearingLaw, FilmLaw, ball_force, cage_force, film_damping_matrix, film_force
-from physics.rig.model import (LINEAR_COLUMNS, SAMPLE_RATE_HZ, LinearSweep, Rig, RigRecord, Sine, as_batch,
-                               gap_or_none, condition_parameters, linear_coefficients)
 from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.exponential import LIMITS_AT_ZERO, eigen_2x2, etd_functions
+from physics.rig.forces import ball_force, cage_force, film_damping_matrix, film_force
+from physics.rig.harmonic_balance import harmonic_balance, stable_substeps
+from physics.rig.model import (
+    Rig,
+    RigRecord,
+    Sine,
+    as_batch,
+    condition_parameters,
+    gap_or_none,
+    linear_coefficients,
+)
 
 __all__ = ["simulate"]
 
 
-def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress=None) -> RigRecord:
+def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress: bool = False) -> RigRecord:
     """Integrate a batch of rigs and return ``duration_s`` of signals after the start-up.
 
     Parameters
@@ -64,8 +72,8 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress=
     excitation : Sine or LinearSweep, optional
         Phase law of the shakers; default ``Sine(frequency_Hz)``. A sweep starts at t = 0 of the
         output (the start-up runs at its start frequency).
-    progress : callable, optional
-        Called with the number of output samples done (e.g. a tqdm ``update``).
+    progress : bool
+        Show a progress bar (tqdm) over the output samples.
 
     Raises
     ------
@@ -197,25 +205,28 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress=
     n_settle = int(round(rig.settle_s * rig.sample_rate_Hz))
     n_out = int(round(duration_s * rig.sample_rate_Hz))
     out = np.empty((n_out, 9, n_batch))
-    for i in range(n_settle + n_out):  # a loop over time; every step is vectorised over the batch
-        if i >= n_settle:  # the state at t = (i - n_settle) / fs
-            out[i - n_settle] = y
-            if progress is not None:
-                progress(1)
-        for j in range(n_sub):
-            t = t0 + (i * n_sub + j) * h
-            rho, mu = viscosity(y[8])  # the film temperature moves on tau_T >> h: frozen over a step
-            y = step(t, y, rho, mu)
-        r2 = np.hypot(y[2], y[3])
-        c_now = c if journal is None else journal.clearance(y[8])
-        bad = ~np.isfinite(r2) | ((r2 >= c_now) & (rig.film_law != "linear"))  # a linear film has no wall
-        if bad.any():
-            k = int(np.argmax(bad))
-            raise ValueError(
-                f"the damper journal touches the housing at condition {k} (temperature_C={p['T_s'][k]:g}, "
-                f"force_N={p['F'][k]:g}, frequency_Hz={cond['frequency_Hz'][k]:g}) at t = {t + h:.4f} s: "
-                f"the orbit exceeds the clearance {c[k]:g} m"
-            )
+    bar = tqdm(total=n_out, desc="rig", unit="sample", disable=not progress)
+    try:
+        for i in range(n_settle + n_out):  # a loop over time; every step is vectorised over the batch
+            if i >= n_settle:  # the state at t = (i - n_settle) / fs
+                out[i - n_settle] = y
+                bar.update(1)
+            for j in range(n_sub):
+                t = t0 + (i * n_sub + j) * h
+                rho, mu = viscosity(y[8])  # the film temperature moves on tau_T >> h: frozen over a step
+                y = step(t, y, rho, mu)
+            r2 = np.hypot(y[2], y[3])
+            c_now = c if journal is None else journal.clearance(y[8])
+            bad = ~np.isfinite(r2) | ((r2 >= c_now) & (rig.film_law != "linear"))  # a linear film has no wall
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise ValueError(
+                    f"the damper journal touches the housing at condition {k} (temperature_C={p['T_s'][k]:g}, "
+                    f"force_N={p['F'][k]:g}, frequency_Hz={cond['frequency_Hz'][k]:g}) at t = {t + h:.4f} s: "
+                    f"the orbit exceeds the clearance {c[k]:g} m"
+                )
+    finally:
+        bar.close()
     out = np.moveaxis(out, 2, 0)  # (batch, n, 9)
     time = np.arange(n_out) / rig.sample_rate_Hz
     ph = np.stack([excitation.phase(tk) for tk in time], axis=1) if n_out else np.zeros((n_batch, 0))

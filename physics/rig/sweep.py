@@ -72,12 +72,13 @@ class TrackedResponse:
         omega = 2 * np.pi * self.frequency_Hz
         return pd.DataFrame({
             "condition": b.ravel(), "frequency_Hz": self.frequency_Hz.ravel(), "amplitude_m": self.amplitude_m.ravel(),
-            "stiffness_N_per_m": (Z.real + self.mass_kg * omega**2).ravel(), "damping_Ns_per_m": (Z.imag / omega).ravel(),
+            "stiffness_N_per_m": (Z.real + self.mass_kg * omega**2).ravel(),
+            "damping_Ns_per_m": (Z.imag / omega).ravel(),
         })
 
 
 def sweep_test(rig: Rig, conditions, f0: float = 20.0, f1: float = 320.0, duration_s: float = 15.0,
-               both_directions: bool = False, progress=None) -> SweepRecord:
+               both_directions: bool = False, progress: bool = False) -> SweepRecord:
     """Run the linear sweep f0 -> f1 over ``duration_s`` for a batch of (temperature_C, force_N).
 
     The start-up (``rig.settle_s``) runs at the start frequency from its harmonic-balance orbit and

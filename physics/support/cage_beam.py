@@ -1,6 +1,6 @@
-"""Squirrel-cage radial stiffness by beam theory: seed Eq. 5 generalised and corrected.
+"""Squirrel-cage radial stiffness by beam theory: [Flexible supports, Eq. 5] generalised and corrected.
 
-Seed Eq. 5 is the Euler-Bernoulli stiffness of n bars clamped in one ring and guided in the
+[Flexible supports, Eq. 5] is the Euler-Bernoulli stiffness of n bars clamped in one ring and guided in the
 other, summed over the bars with cos^2 / sin^2 of their angle. Here each compliance that
 the 3-D FE model (:mod:`physics.support.cage_fe`) shows can be switched in: shear deformation,
 rotation of the bar ends in the rings, and bending of the ring strips.
@@ -22,7 +22,7 @@ def beam_stiffness(n_bars, bar_width, bar_thickness, bar_length, ring_thickness,
     other. Its compliance along its radial (depth d = h, width w = b) and tangential (d = b,
     w = h) direction is the sum of
 
-    - bending:  L^3 / (12 E I),  I = w d^3 / 12  (alone: seed Eq. 5 with k = 1);
+    - bending:  L^3 / (12 E I),  I = w d^3 / 12  (alone: [Flexible supports, Eq. 5] with k = 1);
     - shear (Timoshenko):  L / (kappa G b h),  kappa = 10 (1 + nu) / (12 + 11 nu) (Cowper);
     - root rotation at both ends:  L^2 / (2 k_theta),  k_theta = E w d^2 / ODONNELL, the
       rotation of a beam built into an elastic continuation (O'Donnell 1960);

@@ -11,7 +11,7 @@ quarter for an even number of bars, a half for an odd one.
 
 Boundary conditions: the outer end face of the fixed ring (z = 0) is clamped; the outer end
 face of the loaded ring (z = H) is a rigid ring translated radially by ``u_x = delta``,
-``u_y = u_z = 0`` (no tilt: the guided-fixed condition that seed Eq. 5 assumes). The radial
+``u_y = u_z = 0`` (no tilt: the guided-fixed condition that [Flexible supports, Eq. 5] assumes). The radial
 stiffness is the reaction over delta.
 
 Switches: the modulus of the fixed ring, the loaded ring or only the "root blocks" (the ring
@@ -41,9 +41,9 @@ REGIONS = ("fixed_ring", "loaded_ring", "roots")
 class CageGeometry:
     """Geometry and material of a squirrel cage (SI units).
 
-    The defaults are this project's stand-in for the seed's cage, whose dimensions the seed
+    The defaults are this project's stand-in for the paper's cage, whose dimensions the paper
     does not give: 24 steel bars (ANSYS structural steel, E = 200 GPa, nu = 0.3) on a 200 mm
-    bore, 8 x 6 mm, and the length for which seed Eq. 5 gives its 4.06e7 N/m (65.68 mm).
+    bore, 8 x 6 mm, and the length for which [Flexible supports, Eq. 5] gives its 4.06e7 N/m (65.68 mm).
 
     Attributes
     ----------
@@ -70,7 +70,7 @@ class CageGeometry:
     n_bars: int = 24
     bar_width: float = 8.0e-3
     bar_thickness: float = 6.0e-3
-    bar_length: float = 65.68e-3  # seed Eq. 5 gives 4.06e7 N/m
+    bar_length: float = 65.68e-3  # [Flexible supports, Eq. 5] gives 4.06e7 N/m
     ring_thickness: float = 10.0e-3
     ring_length: float = 12.0e-3
     inner_radius: float = 0.100

@@ -1,19 +1,19 @@
 """Short, open-ended squeeze film damper (SFD): film forces, linear coefficients, heating.
 
-Short-bearing Reynolds equation with squeeze only (no journal rotation, seed Eq. 1):
+Short-bearing Reynolds equation with squeeze only (no journal rotation, [Flexible supports, Eq. 1]):
 
     p(theta, z) = 6 mu / h^3 * (z^2 - L^2/4) * dh/dt,   h = c - x cos(theta) - y sin(theta)
 
 for the journal centre at (x, y) inside the clearance c. The pi film (Guembel) keeps the
 positive pressures only; the 2pi film keeps all. For a centred circular orbit of radius
-e = eps * c at whirl speed omega the forces reduce to the closed forms (``reference/support-model.md``)
+e = eps * c at whirl speed omega the forces reduce to the closed forms (``docs/support-model.md``)
 
     pi film:  K = 2 mu R L^3 omega eps / (c^3 (1 - eps^2)^2),   C = pi mu R L^3 / (2 c^3 (1 - eps^2)^1.5)
     2pi film: K = 0,                                            C = pi mu R L^3 / (c^3 (1 - eps^2)^1.5)
 
-The ``paper`` flavour is seed Eq. 3, the small-motion damping about a static eccentricity,
+The ``paper`` flavour is [Flexible supports, Eq. 3], the small-motion damping about a static eccentricity,
 C = pi mu R L^3 (1 + 2 eps^2) / (2 c^3 (1 - eps^2)^2.5), with the pi-film stiffness above
-(the seed's Eq. 2 drops the omega, which leaves it without the units of a stiffness).
+([Flexible supports, Eq. 2] drops the omega, which leaves it without the units of a stiffness).
 """
 from __future__ import annotations
 
@@ -121,7 +121,7 @@ def pressure(
     c: float,
     film: Literal["pi", "2pi"] = "pi",
 ) -> np.ndarray:
-    """Film pressure [Pa] of seed Eq. 1 for journal position (x, y) [m] and velocity (vx, vy) [m/s].
+    """Film pressure [Pa] of [Flexible supports, Eq. 1] for journal position (x, y) [m] and velocity (vx, vy) [m/s].
 
     ``theta`` [rad] is measured from the x axis, ``z`` [m] in [-L/2, L/2]; all arguments broadcast.
     The pi film sets the negative gauge pressures to zero (cavitated half).

@@ -18,9 +18,9 @@ import numpy as np
 import pandas as pd
 
 from physics.rig import LINEAR_COLUMNS, Rig, simulate
+from physics.rig.raw_files import identify_directory, write_frame, write_test
 from physics.rig.sensors import Sensors, measure
 from studies.cli.main import UserError
-from physics.rig.raw_files import identify_directory, write_frame, write_test
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
 OPTIONAL_COLUMNS = ("clearance_m", "cage_stiffness_N_per_m", "bearing_gap_m", "repeat", *LINEAR_COLUMNS)
@@ -45,7 +45,8 @@ def read_conditions(path: Path) -> pd.DataFrame:
         bad = ~np.isfinite(values.to_numpy(dtype=float))
         if bad.any():
             row = int(np.argmax(bad))
-            raise UserError(f"{path}: column {column!r} row {row + 1} holds {frame[column].iloc[row]!r}, not a finite number")
+            raise UserError(f"{path}: column {column!r} row {row + 1} holds {frame[column].iloc[row]!r}, "
+                            "not a finite number")
         frame[column] = values.astype(float)
     return frame
 
@@ -62,12 +63,8 @@ def sensors_from_args(args) -> Sensors:
 def simulate_to_directory(conditions: pd.DataFrame, directory: Path, rig: Rig, sensors: Sensors, duration_s: float,
                           repeats: int = 1, seed: int | None = 0, progress: bool = True) -> list[Path]:
     """Simulate every condition (one batch), pass it ``repeats`` times through the sensors, write raw files."""
-    from tqdm import tqdm
-
     cond = {c: conditions[c].to_numpy() for c in conditions.columns if c != "repeat"}
-    n_out = int(round(duration_s * rig.sample_rate_Hz))
-    with tqdm(total=n_out, desc="rig", unit="sample", disable=not progress) as bar:
-        record = simulate(rig, cond, duration_s, progress=bar.update)
+    record = simulate(rig, cond, duration_s, progress=progress)
     rng = np.random.default_rng(seed)
     paths = []
     for r in range(1, repeats + 1):  # repeats of the whole batch: independent sensor draws
@@ -110,9 +107,9 @@ def _sweep(args) -> int:
 
 
 def _study(args) -> int:
-    from studies.rig_vs_model import run_study
+    from studies.rig_vs_model import run
 
-    table = run_study(Path(args.output), duration_s=args.duration, sweep_duration_s=args.sweep_duration)
+    table = run(Path(args.output), duration_s=args.duration, sweep_duration_s=args.sweep_duration)
     print(table.to_string(index=False))
     return 0
 
@@ -128,12 +125,13 @@ def register(commands, studies) -> None:
     sim.add_argument("--duration", type=float, default=1.0, help="recorded seconds per test (default 1.0)")
     sim.add_argument("--settle", type=float, default=0.3, help="discarded start-up seconds (default 0.3)")
     sim.add_argument("--preset", choices=("ideal", "seed"), default="ideal",
-                     help="sensor chain: ideal, or like the seed's (1 %% linearity, noise, lag, 24 bit)")
+                     help="sensor chain: ideal, or like the paper's rig (1 %% linearity, noise, lag, 24 bit)")
     sim.add_argument("--force-noise", dest="force_noise_N", type=float, help="force noise std per sample [N]")
     sim.add_argument("--disp-noise", dest="disp_noise_m", type=float, help="displacement noise std per sample [m]")
     sim.add_argument("--sensitivity-error", type=float, help="bound of the uniform gain error of every channel [-]")
     sim.add_argument("--disp-delay", dest="disp_delay_s", type=float, help="lag of the probes behind the force [s]")
-    sim.add_argument("--lag-residual", dest="lag_residual_rad", type=float, help="calibration error std of the lag [rad]")
+    sim.add_argument("--lag-residual", dest="lag_residual_rad", type=float,
+                     help="calibration error std of the lag [rad]")
     sim.add_argument("--adc-bits", type=int, help="ADC resolution (quantisation); default none")
     sim.add_argument("--repeats", type=int, default=1, help="sensor repeats of every condition (default 1)")
     sim.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
@@ -155,7 +153,8 @@ def register(commands, studies) -> None:
     ident.add_argument("--discard", type=float, default=0.0, help="start-up seconds to drop (default 0)")
     ident.set_defaults(func=_identify)
 
-    st = studies.add_parser("rig-vs-model", help="rig-identified K and C beside the network model (seed matrix)")
+    st = studies.add_parser("rig-vs-model",
+                            help="rig-identified K and C beside the network model (paper's test matrix)")
     st.add_argument("-o", "--output", required=True, help="output directory")
     st.add_argument("--duration", type=float, default=0.5, help="recorded seconds per test (default 0.5)")
     st.add_argument("--sweep-duration", type=float, default=30.0,

@@ -3,12 +3,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import pandas as pd
 
+from physics.numerics.files import atomic_write
 from studies.cli.main import UserError
 
 
@@ -29,8 +28,10 @@ def register(commands, studies) -> None:
     support.set_defaults(func=predict_support)
     predict.set_defaults(func=lambda args: (predict.print_help(), 2)[1])
 
-    paper = studies.add_parser("paper-support", help="seed 000 Figs. 12-18 and its figures beside the model's")
-    paper.add_argument("-o", "--out", type=Path, default=Path("out/paper-support"), help="output folder")
+    paper = studies.add_parser("paper-support", help="Flexible supports, Figs. 12-18: the paper's figures beside "
+                               "the model's")
+    paper.add_argument("-o", "--output", type=Path, default=Path("out/paper-support"), help="output folder")
+    paper.add_argument("--out", dest="output", type=Path, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     paper.set_defaults(func=study_paper_support)
 
 
@@ -47,15 +48,8 @@ def _read_points(args: argparse.Namespace) -> pd.DataFrame:
             raise UserError(f"{args.points}: cannot read as CSV ({error})") from error
     if any(v is None for v in one):
         raise UserError("give a points CSV, or all of --temperature, --force and --frequency")
-    return pd.DataFrame({"temperature_C": [args.temperature], "force_N": [args.force], "frequency_Hz": [args.frequency]})
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
+    return pd.DataFrame({"temperature_C": [args.temperature], "force_N": [args.force],
+                         "frequency_Hz": [args.frequency]})
 
 
 def predict_support(args: argparse.Namespace) -> int:
@@ -64,21 +58,24 @@ def predict_support(args: argparse.Namespace) -> int:
     points = _read_points(args)
     out = SupportModel.reference().evaluate(points)
     result = pd.concat([points.reset_index(drop=True), out.reset_index(drop=True)], axis=1)
-    if args.output is None:
+    suffix = None if args.output is None else args.output.suffix.lower()
+    if suffix is None:
         print(result.to_string(index=False))
-    elif args.output.suffix.lower() == ".json":
-        _write_atomically(args.output, json.dumps(result.to_dict(orient="records"), indent=2) + "\n")
-    elif args.output.suffix.lower() == ".csv":
-        _write_atomically(args.output, result.to_csv(index=False))
-    else:
+        return 0
+    if suffix not in (".csv", ".json"):
         raise UserError(f"{args.output}: the output must end in .csv or .json")
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".json":
+        atomic_write(args.output, json.dumps(result.to_dict(orient="records"), indent=2) + "\n")
+    else:
+        atomic_write(args.output, result.to_csv(index=False))
     return 0
 
 
 def study_paper_support(args: argparse.Namespace) -> int:
     from studies.paper_support import run
 
-    table = run(args.out)
+    table = run(args.output)
     print(table[["quantity", "unit", "seed", "model", "verdict"]].to_string(index=False))
-    print(f"\nfigures and tables in {args.out}/")
+    print(f"\nfigures and tables in {args.output}/")
     return 0

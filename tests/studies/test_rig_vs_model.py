@@ -1,12 +1,12 @@
 """Study rig-vs-model: runs, writes its files, and its explanation holds (harmonic balance = rig)."""
 import pandas as pd
 
-from studies.rig_vs_model import run_study
+from studies.rig_vs_model import run
 
 
 def test_study_on_one_condition(tmp_path):
     conditions = pd.DataFrame({"temperature_C": [30.0], "force_N": [1200.0], "frequency_Hz": [40.0]})
-    table = run_study(tmp_path, duration_s=0.2, progress=False, conditions=conditions)
+    table = run(tmp_path, duration_s=0.2, progress=False, conditions=conditions)
     for name in ("rig_vs_model.csv", "rig_vs_model_temperature.png", "signals_40Hz_1200N.png", "README.md"):
         assert (tmp_path / name).exists()
     row = table.iloc[0]

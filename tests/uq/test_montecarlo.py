@@ -5,12 +5,23 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
-from physics.rig.identification import identify
 from physics.rig import Rig
+from physics.rig.identification import identify
 from surrogates import GPSurrogate
-from uq.montecarlo import (SEED_CONDITIONS, Scatter, actual_conditions, apply_sensors, draw, record_samples,
-                           rig_identify, scatter_space, surrogate_scatter, surrogate_space, training_runs,
-                           whole_chain_scatter)
+from uq.montecarlo import (
+    SEED_CONDITIONS,
+    Scatter,
+    actual_conditions,
+    apply_sensors,
+    draw,
+    record_samples,
+    rig_identify,
+    scatter_space,
+    surrogate_scatter,
+    surrogate_space,
+    training_runs,
+    whole_chain_scatter,
+)
 
 SPACE = scatter_space()
 FS = 5120.0
@@ -26,7 +37,7 @@ def test_the_space_holds_the_documented_distributions():
 
 
 def test_record_lengths_are_six_equally_likely_whole_blocks():
-    X = SPACE.sample(6000, "random", rng=0)
+    X = SPACE.sample(6000, "random", 0)
     lengths = record_samples(X.record_length_s, FS) / FS
     values, counts = np.unique(lengths, return_counts=True)
     np.testing.assert_allclose(values, [0.25, 0.30, 0.35, 0.40, 0.45, 0.50], rtol=1e-12)
@@ -35,7 +46,7 @@ def test_record_lengths_are_six_equally_likely_whole_blocks():
 
 
 def test_draw_repeats_each_condition():
-    X = draw(SPACE, SEED_CONDITIONS, 4, rng=1)
+    X = draw(SPACE, SEED_CONDITIONS, 4, seed=1)
     assert len(X) == 28 and list(X.condition[:5]) == [0, 0, 0, 0, 1]
     assert (X.groupby("condition").temperature_C.first().to_numpy() == SEED_CONDITIONS.temperature_C.to_numpy()).all()
     a = actual_conditions(X, FS)
@@ -51,13 +62,13 @@ def test_draw_refuses_too_few_samples(n):
 
 def test_analytic_sensors_match_the_chain_on_the_same_records():
     # noise off: gain and lag errors act on the identified Z exactly as apply_sensors says
-    X = draw(SPACE, SEED_CONDITIONS.iloc[[0, 4, 6]], 1 + 1, rng=2).assign(force_noise_N=0.0, disp_noise_m=0.0)
+    X = draw(SPACE, SEED_CONDITIONS.iloc[[0, 4, 6]], 1 + 1, seed=2).assign(force_noise_N=0.0, disp_noise_m=0.0)
     X["record_length_s"] = 0.25
     X["probe_sensitivity_error"] = [0.01, -0.01, 0.005, -0.004, 0.0, 0.008]
     X["lag_error_rad"] = [2e-3, -1e-3, 0.0, 3e-3, -2e-3, 1e-3]
     rig = Rig(settle_s=0.15)
     a = actual_conditions(X, FS)
-    chain = rig_identify(a, rig, sensors=X, rng=0)
+    chain = rig_identify(a, rig, sensors=X, seed=0)
     clean = rig_identify(a, rig)
     K, C = apply_sensors(clean.stiffness_N_per_m, clean.damping_Ns_per_m, a, X, rig.support.mass, FS)
     # the identification is linear in the gain and the lag: agreement to round-off (measured 1e-12)
@@ -78,21 +89,21 @@ def test_the_noise_term_has_the_least_squares_std():
     z = F / Z
     force = F * np.stack([np.cos(w * t), np.sin(w * t)], axis=-1)
     disp = np.stack([(z * np.exp(1j * w * t)).real, (z * np.exp(1j * w * t)).imag], axis=-1)
-    sigma_F, sigma_z = 20.0, 2e-6  # ten times the seed rig's, so the noise shows
+    sigma_F, sigma_z = 20.0, 2e-6  # ten times the paper rig's, so the noise shows
     f_meas = force + sigma_F * rng.standard_normal((n_rec, n, 2))
     z_meas = disp + sigma_z * rng.standard_normal((n_rec, n, 2))
     ident = identify(f_meas, z_meas, FS, f, m, refine_frequency=False)
     frame = pd.DataFrame({"frequency_Hz": np.full(n_rec, f), "force_N": F, "record_length_s": n / FS})
     inputs = pd.DataFrame({"probe_sensitivity_error": np.zeros(n_rec), "lag_error_rad": 0.0,
                            "force_noise_N": sigma_F, "disp_noise_m": sigma_z})
-    K_a, C_a = apply_sensors(np.full(n_rec, K), np.full(n_rec, C), frame, inputs, m, FS, rng=4)
+    K_a, C_a = apply_sensors(np.full(n_rec, K), np.full(n_rec, C), frame, inputs, m, FS, seed=4)
     # the std of a std from 1000 samples has 2.2 %, their ratio 3.2 %: 10 % is 3 sigma
     np.testing.assert_allclose(np.std(K_a), np.std(ident.stiffness_N_per_m[:, 0]), rtol=0.10)
     np.testing.assert_allclose(np.std(C_a), np.std(ident.damping_Ns_per_m[:, 0]), rtol=0.10)
 
 
 def _synthetic(values_of) -> Scatter:
-    X = draw(SPACE, SEED_CONDITIONS.iloc[:2], 20000, rng=5)
+    X = draw(SPACE, SEED_CONDITIONS.iloc[:2], 20000, seed=5)
     v = values_of(X).reshape(2, 20000, 2)
     return Scatter("synthetic", SEED_CONDITIONS.iloc[:2], X, v, 0)
 
@@ -129,12 +140,12 @@ def test_dominance_finds_the_input_that_drives_the_output():
 
 
 def _scatter_pair(conditions, n_chain, n_train, n_surrogate, seed=0):
-    X, y = training_runs(SPACE, conditions, n_train, rng=seed + 1)
+    X, y = training_runs(SPACE, conditions, n_train, seed=seed + 1)
     gp = GPSurrogate().fit(X, y, space=surrogate_space(X))
-    inputs = draw(SPACE, conditions, n_chain, rng=seed + 2)
-    chain = whole_chain_scatter(inputs, conditions, rng=seed + 3)
-    same = surrogate_scatter(gp, inputs, conditions, rng=seed + 3)
-    big = surrogate_scatter(gp, draw(SPACE, conditions, n_surrogate, rng=seed + 4), conditions, rng=seed + 5)
+    inputs = draw(SPACE, conditions, n_chain, seed=seed + 2)
+    chain = whole_chain_scatter(inputs, conditions, seed=seed + 3)
+    same = surrogate_scatter(gp, inputs, conditions, seed=seed + 3)
+    big = surrogate_scatter(gp, draw(SPACE, conditions, n_surrogate, seed=seed + 4), conditions, seed=seed + 5)
     return chain, same, big
 
 

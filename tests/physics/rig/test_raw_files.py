@@ -4,13 +4,14 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from physics.rig import Rig
+from physics.rig.raw_files import CHANNELS, RawFileError, identify_directory, read_test, write_test
 from physics.rig.sensors import Sensors
 from studies.cli.main import main
 from studies.cli.rig import simulate_to_directory
-from physics.rig.raw_files import CHANNELS, RawFileError, identify_directory, read_test, write_test
 
 FS = 5120.0
 
@@ -56,7 +57,7 @@ def test_cli_rig_simulate_end_to_end(tmp_path):
     assert main(["rig", "simulate", str(conditions), "-o", str(out), "--duration", "0.1", "--settle", "0.02",
                  "--preset", "seed", "--seed", "3", "--quiet"]) == 0
     frame = identify_directory(out)
-    # a 0.1 s record through the seed-like chain (1 % gains): K within a few % of the rig's 2.75e7 N/m
+    # a 0.1 s record through the paper-like chain (1 % gains): K within a few % of the rig's 2.75e7 N/m
     assert frame.stiffness_N_per_m.iloc[0] == pytest.approx(2.75e7, rel=0.05)
 
 

@@ -1,11 +1,12 @@
 """Virtual rig: component forces, harmonic balance, linear limit against the closed form, nonlinear run."""
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from physics.support.bearing import FourPointContactBearing
+from physics.rig import Rig, ball_force, film_force, harmonic_balance, linear_coefficients, linear_impedance, simulate
 from physics.rig.identification import identify
-from physics.rig import (Rig, ball_force, film_force, harmonic_balance, linear_coefficients, linear_impedance,
-                         simulate)
+from physics.support.bearing import FourPointContactBearing
 from physics.support.sfd import coefficients, film_forces
 
 SEED = dict(temperature_C=np.array([30.0, 65.0, 100.0, 30.0, 30.0]), force_N=np.array([1200.0, 1200, 1200, 2200, 3200]),
@@ -59,8 +60,8 @@ def test_harmonic_balance_on_the_seed_matrix_is_self_consistent():
     w = 2 * np.pi * 40.0
     rho = lub.density(hb.film_temperature_C)
     # thermal balance T_f = T_s + C (w e)^2 / (rho c_p Q), to the fixed-point iterations' ~1e-9 K
-    assert np.allclose(hb.film_temperature_C, SEED["temperature_C"] + hb.C_sfd * (w * e) ** 2 / (rho * lub.c_p * s.oil_flow),
-                       atol=1e-6)
+    rise = hb.C_sfd * (w * e) ** 2 / (rho * lub.c_p * s.oil_flow)
+    assert np.allclose(hb.film_temperature_C, SEED["temperature_C"] + rise, atol=1e-6)
     # near resonance the orbit is amplified: the support carries more than the shaker force
     support_force = np.abs(hb.K_b * (hb.shaft_phasor - hb.journal_phasor))
     assert np.all(support_force > 1.8 * SEED["force_N"])
@@ -137,7 +138,6 @@ def test_film_damping_matrix_is_minus_the_velocity_jacobian():
     assert np.allclose((Fp - F) / step, -D[:, :, 0], rtol=1e-5, atol=1e-6 * np.abs(D).max())
 
 
-from hypothesis import given, settings, strategies as st  # noqa: E402
 
 _bad = st.one_of(st.just(np.nan), st.just(np.inf), st.floats(-1e4, 0.0))
 

@@ -4,13 +4,19 @@ import pytest
 from scipy.optimize import brentq
 
 from physics.rig import Rig, harmonic_balance, linear_coefficients, linear_impedance
+from physics.rig.sweep import (
+    mean_of_directions,
+    model_natural_frequency,
+    natural_frequency,
+    sweep_test,
+    tracked_response,
+    waterfall,
+)
 from physics.support.model import SupportModel
-from physics.rig.sweep import (mean_of_directions, model_natural_frequency, natural_frequency, sweep_test, tracked_response,
-                           waterfall)
 
 
 def test_model_natural_frequency_is_the_reference_39p25_Hz():
-    # reference/support-model.md: m chosen so that f_n = 39.25 Hz at 1200 N, 30 degC (K evaluated at 40 Hz);
+    # docs/support-model.md: m chosen so that f_n = 39.25 Hz at 1200 N, 30 degC (K evaluated at 40 Hz);
     # the self-consistent fixed point sits a few hundredths of a hertz lower (K_sfd grows with omega)
     f = model_natural_frequency(SupportModel.reference(), 30.0, 1200.0)
     assert f[0] == pytest.approx(39.25, rel=2e-3)
@@ -46,7 +52,7 @@ def test_linear_rig_sweep_finds_the_analytic_natural_frequency():
 def test_nonlinear_sweep_natural_frequency_within_2_percent_of_the_model_at_the_same_amplitude():
     rig = Rig(settle_s=0.1)
     # 5 Hz/s up across the rig's resonance (~53 Hz: the amplified orbit stiffens the film); the up
-    # sweep is the seed's protocol: the nonlinear rig jumps, so a down sweep meets another branch
+    # sweep is the paper's protocol: the nonlinear rig jumps, so a down sweep meets another branch
     record = sweep_test(rig, dict(temperature_C=[30.0], force_N=[1200.0]), 45.0, 62.0, 3.4)
     found = natural_frequency(tracked_response(record)).natural_frequency_Hz.iloc[0]
     hb = harmonic_balance(rig, dict(temperature_C=30.0, force_N=1200.0, frequency_Hz=found))

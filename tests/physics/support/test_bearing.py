@@ -35,7 +35,7 @@ def test_exact_hertz_sphere_on_flat_is_the_textbook_closed_form():
 
 
 def test_ball_constant_of_the_reference_bearing():
-    # reference/support-model.md: K_n = 1.26167e10 N/m^1.5
+    # docs/support-model.md: K_n = 1.26167e10 N/m^1.5
     assert FourPointContactBearing().K_n == pytest.approx(1.26167e10, rel=1e-5)
 
 

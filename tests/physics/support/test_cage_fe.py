@@ -6,11 +6,18 @@ from hypothesis import strategies as st
 from skfem import Basis, ElementHex2, ElementVector, MeshHex
 from skfem.models.elasticity import lame_parameters, linear_elasticity
 
+from physics.numerics.richardson import richardson
 from physics.support.cage import beam_formula_stiffness
 from physics.support.cage_beam import beam_stiffness
-from physics.support.cage_fe import (UNIFORM_FAMILY, CageGeometry, MeshSpec, assemble_elasticity,
-                             build_mesh, fe_stiffness, sector_angle)
-from physics.numerics.richardson import richardson
+from physics.support.cage_fe import (
+    UNIFORM_FAMILY,
+    CageGeometry,
+    MeshSpec,
+    assemble_elasticity,
+    build_mesh,
+    fe_stiffness,
+    sector_angle,
+)
 
 SEED = CageGeometry()
 # a slender cage: L/h = 30, L/b = 20 (the switches of the study use the same)
@@ -42,7 +49,7 @@ def test_mesh_volume_matches_geometry():
 
 
 def test_euler_bernoulli_is_seed_eq5_without_k():
-    # guided-fixed bending of n bars summed with cos^2/sin^2 is seed Eq. 5 with k = 1; in SI
+    # guided-fixed bending of n bars summed with cos^2/sin^2 is [Flexible supports, Eq. 5] with k = 1; in SI
     # units 2 b h / L is ~1e-3 m so k differs from 1 by that much (the formula is not
     # dimensionally consistent; see the report)
     g = SEED
@@ -51,7 +58,7 @@ def test_euler_bernoulli_is_seed_eq5_without_k():
         2 * g.bar_length**3)
     assert eb == pytest.approx(closed, rel=1e-12)
     assert float(beam_formula_stiffness(g.n_bars, g.E, g.bar_width, g.bar_thickness, g.bar_length)) == \
-        pytest.approx(4.06e7, rel=2e-3)  # the seed geometry chosen for 4.06e7 N/m
+        pytest.approx(4.06e7, rel=2e-3)  # the paper geometry chosen for 4.06e7 N/m
 
 
 def test_shear_correction_closed_form():

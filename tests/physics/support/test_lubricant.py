@@ -1,12 +1,13 @@
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from physics.support.lubricant import Lubricant
 
 
 def test_vg32_walther_constants_match_the_reference():
-    # reference/support-model.md quotes A and B to 7 significant digits
+    # docs/support-model.md quotes A and B to 7 significant digits
     lub = Lubricant.iso_vg32()
     assert lub.A == pytest.approx(9.530815, abs=5e-7)
     assert lub.B == pytest.approx(3.746578, abs=5e-7)

@@ -1,9 +1,9 @@
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from physics.support import network
 from physics.support.model import DEFAULT_RANGES, ConvergenceError, SupportModel
@@ -49,7 +49,7 @@ def test_solvers_agree_to_the_tolerance(model):
     n = 400
     points = pd.DataFrame({name: rng.uniform(*DEFAULT_RANGES[name], n) for name in DEFAULT_RANGES})
     points = points.drop(columns=["bearing_gap_m"])
-    # the seed's fixed factor 0.5 stops contracting at large eccentricity (see the next test)
+    # the paper's fixed factor 0.5 stops contracting at large eccentricity (see the next test)
     points["force_N"] = rng.uniform(500.0, 2000.0, n)
     newton = model.evaluate(points)
     relaxed = model.with_(solver="relaxation", max_iter=5000).evaluate(points)
@@ -147,7 +147,8 @@ def test_bad_columns_are_refused(model):
 
 def test_non_convergence_is_raised(model):
     with pytest.raises(ConvergenceError, match="did not converge"):
-        model.with_(max_iter=2).evaluate(pd.DataFrame({"temperature_C": [30.0], "force_N": [3200.0], "frequency_Hz": [40.0]}))
+        one = pd.DataFrame({"temperature_C": [30.0], "force_N": [3200.0], "frequency_Hz": [40.0]})
+        model.with_(max_iter=2).evaluate(one)
 
 
 @settings(max_examples=60, deadline=None)

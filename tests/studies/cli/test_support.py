@@ -8,14 +8,16 @@ from studies.cli.main import main
 
 def test_predict_one_point_to_json(tmp_path):
     out = tmp_path / "one.json"
-    assert main(["predict", "support", "--temperature", "30", "--force", "1200", "--frequency", "40", "-o", str(out)]) == 0
+    argv = ["predict", "support", "--temperature", "30", "--force", "1200", "--frequency", "40", "-o", str(out)]
+    assert main(argv) == 0
     row = json.loads(out.read_text())[0]
     assert row["stiffness_N_per_m"] == pytest.approx(1.8952e7, rel=5e-3)  # support-reference.csv, first row
 
 
 def test_predict_points_csv_keeps_the_inputs(tmp_path):
     points = tmp_path / "points.csv"
-    pd.DataFrame({"temperature_C": [30, 100], "force_N": [1200, 3200], "frequency_Hz": [40, 40]}).to_csv(points, index=False)
+    frame = pd.DataFrame({"temperature_C": [30, 100], "force_N": [1200, 3200], "frequency_Hz": [40, 40]})
+    frame.to_csv(points, index=False)
     out = tmp_path / "out.csv"
     assert main(["predict", "support", str(points), "-o", str(out)]) == 0
     result = pd.read_csv(out)
@@ -39,6 +41,6 @@ def test_paper_support_study_writes_figures_and_the_claims_table(tmp_path):
     table = pd.read_csv(tmp_path / "claims.csv")
     by_name = table.set_index("quantity")
     assert by_name.loc["first natural frequency (1200 N, 30 degC)", "verdict"] == "agrees"
-    # the seed's +240 % is out of reach of this physics: the table must say so, not hide it
+    # the paper's +240 % is out of reach of this physics: the table must say so, not hide it
     assert by_name.loc["bearing stiffness change 1200 -> 3200 N (secant)", "verdict"] == "DISAGREES"
     assert by_name.loc["SFD stiffness change 30 -> 100 degC", "model"] == pytest.approx(-88.6, abs=0.2)
