@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -44,3 +45,11 @@ def test_paper_support_study_writes_figures_and_the_claims_table(tmp_path):
     # the paper's +240 % is out of reach of this physics: the table must say so, not hide it
     assert by_name.loc["bearing stiffness change 1200 -> 3200 N (secant)", "verdict"] == "DISAGREES"
     assert by_name.loc["SFD stiffness change 30 -> 100 degC", "model"] == pytest.approx(-88.6, abs=0.2)
+
+
+def test_paper_support_output_option_keeps_the_old_spelling():
+    from studies.cli.main import build_parser
+
+    parser = build_parser()
+    for option in ("-o", "--output", "--out"):
+        assert parser.parse_args(["study", "paper-support", option, "somewhere"]).output == Path("somewhere")
