@@ -5,7 +5,8 @@
 Prints operating points per second for ``n`` random points of the default space (fixed bearing
 geometry, then the bearing gap varying per point) and for a loop that calls the same model one
 point at a time (on ``loop`` of the points, the rate extrapolates), and their ratio. Goals:
-1e6 points/s with fixed bearing geometry, 1e5 points/s with the gap varying, on one core. Pin one core with OMP_NUM_THREADS=1 (numpy's element-wise kernels use one anyway).
+1e6 points/s with fixed bearing geometry, 1e5 points/s with the gap varying, on one core.
+Pin one core with OMP_NUM_THREADS=1 (numpy's element-wise kernels use one anyway).
 """
 from __future__ import annotations
 
