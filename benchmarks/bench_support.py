@@ -4,9 +4,9 @@
 
 Prints operating points per second for ``n`` random points of the default space (fixed bearing
 geometry, then the bearing gap varying per point) and for a loop that calls the same model one
-point at a time (on ``loop`` of the points, the rate extrapolates), and their ratio. Goals
-(issue 2): 1e6 points/s with fixed bearing geometry, 1e5 points/s with the gap varying, on one
-core. Pin one core with OMP_NUM_THREADS=1 (numpy's element-wise kernels use one anyway).
+point at a time (on ``loop`` of the points, the rate extrapolates), and their ratio. Goals:
+1e6 points/s with fixed bearing geometry, 1e5 points/s with the gap varying, on one core.
+Pin one core with OMP_NUM_THREADS=1 (numpy's element-wise kernels use one anyway).
 """
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ import time
 import numpy as np
 import pandas as pd
 
+from physics.support import network
 from physics.support.model import DEFAULT_RANGES, SupportModel
 
 
@@ -43,7 +44,7 @@ def main(argv: list[str] | None = None) -> None:
     batch_fixed = rate(lambda: model.evaluate(fixed), args.n)
     batch_gap = rate(lambda: model.evaluate(points), args.n)
     few = fixed.iloc[: args.loop]
-    loop = rate(lambda: [model.solve(*row) for row in few.itertuples(index=False)], args.loop, repeats=1)
+    loop = rate(lambda: [network.solve(model, *row) for row in few.itertuples(index=False)], args.loop, repeats=1)
     print(f"points: {args.n} random points of the default space")
     print(f"batched, fixed bearing geometry : {batch_fixed:12,.0f} points/s   (goal 1e6)")
     print(f"batched, gap varying per point  : {batch_gap:12,.0f} points/s   (goal 1e5)")

@@ -1,6 +1,6 @@
-"""Monte Carlo scatter of the identified K and C at the seed's test conditions.
+"""Monte Carlo scatter of the identified K and C at the paper's test conditions.
 
-What five repeats of the seed's protocol should scatter by, from the uncertainties of the test:
+What five repeats of the paper's protocol should scatter by, from the uncertainties of the test:
 
 =============================  ==============  ================================================
 input                          distribution    meaning
@@ -8,7 +8,7 @@ input                          distribution    meaning
 ``temperature_error_C``        U(-0.1, 0.1)    oil-supply temperature control +-0.1 degC
 ``force_error``                N(0, 0.01)      relative shaker-force amplitude error (1 %)
 ``clearance_m``                U(147, 153) um  damper radial clearance, tolerance +-3 um (2 %)
-``cage_stiffness_N_per_m``     U(+-5 %)        squirrel-cage stiffness tolerance about 2.27e7
+``cage_stiffness_N_per_m``     U(+-5 %)        squirrel-cage stiffness tolerance about 2.27e7 N/m
 ``probe_sensitivity_error``    U(-0.01, 0.01)  eddy-current probe gain error (seed: below 1 %)
 ``lag_error_rad``              N(0, 1e-3)      residual error of the calibrated phase lag [rad]
 ``record_length_s``            U(0.225, 0.525) record length, taken to whole 256-sample DAQ
@@ -17,7 +17,9 @@ input                          distribution    meaning
 ``disp_noise_m``               fixed 0.2 um    white-noise level of the probes
 =============================  ==============  ================================================
 
-The noise levels are fixed; each test draws its own noise realisation (from ``rng``).
+The noise levels are fixed; each test draws its own noise realisation (from ``seed``).
+
+Every stochastic function takes ``seed`` (an int, a numpy Generator or None).
 
 Two propagations, both vectorised over all samples of all conditions:
 
@@ -46,9 +48,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from physics.rig import SAMPLE_RATE_HZ, Rig, simulate
 from physics.rig.identification import identify
-from physics.rig import Rig, simulate
 from physics.rig.sensors import Sensors, measure
+from physics.support.reference import CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
 from uq.space import Parameter, ParameterSpace
 
 SEED_CONDITIONS = pd.DataFrame({
@@ -61,8 +64,13 @@ OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
 SURROGATE_INPUTS = ("temperature_C", "force_N", "clearance_m", "cage_stiffness_N_per_m", "record_length_s")
 
 
-def scatter_space(clearance_m: float = 150e-6, cage_stiffness_N_per_m: float = 2.27e7) -> ParameterSpace:
-    """The uncertainties of the test, with the distributions of the module docstring."""
+def scatter_space(clearance_m: float = CLEARANCE_M,
+                  cage_stiffness_N_per_m: float = CAGE_STIFFNESS_N_PER_M) -> ParameterSpace:
+    """The uncertainties of the test, with the distributions of the module docstring.
+
+    ``clearance_m`` and ``cage_stiffness_N_per_m``: the nominal values the tolerances scatter about
+    (default the reference's, :mod:`physics.support.reference`).
+    """
     P = Parameter
     return ParameterSpace((
         P("temperature_error_C", "uniform", "degC", low=-0.1, high=0.1),
@@ -78,14 +86,14 @@ def scatter_space(clearance_m: float = 150e-6, cage_stiffness_N_per_m: float = 2
     ))
 
 
-def draw(space: ParameterSpace, conditions: pd.DataFrame, n: int, rng=None, sampler: str = "random") -> pd.DataFrame:
+def draw(space: ParameterSpace, conditions: pd.DataFrame, n: int, seed=None, sampler: str = "random") -> pd.DataFrame:
     """``n`` independent draws of ``space`` per condition: (n_conditions n) rows.
 
     Columns: ``condition`` (row of ``conditions``), the condition's columns and the space's.
     """
     if n < 2:
         raise ValueError(f"n = {n}: a scatter needs at least 2 samples per condition")
-    X = space.sample(n * len(conditions), sampler=sampler, seed=rng)
+    X = space.sample(n * len(conditions), sampler=sampler, seed=seed)
     which = np.repeat(np.arange(len(conditions)), n)
     cond = conditions.reset_index(drop=True).iloc[which].reset_index(drop=True)
     return pd.concat([pd.DataFrame({"condition": which}), cond, X], axis=1)
@@ -110,8 +118,8 @@ def actual_conditions(inputs: pd.DataFrame, sample_rate_Hz: float) -> pd.DataFra
     })
 
 
-def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = None, rng=None,
-                 progress=None) -> pd.DataFrame:
+def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = None, seed=None,
+                 progress: bool = False) -> pd.DataFrame:
     """Simulate one batch of rig tests and identify K and C (x axis) on each record.
 
     Parameters
@@ -121,8 +129,10 @@ def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = 
     sensors : DataFrame (batch,), optional
         Columns ``probe_sensitivity_error``, ``lag_error_rad``, ``force_noise_N``,
         ``disp_noise_m`` (noise levels equal over the batch); None: ideal sensors.
-    progress : callable, optional
-        Called with the number of output samples simulated.
+    seed : int, Generator or None
+        Seed of the sensor noise.
+    progress : bool
+        Show a progress bar of the rig's simulation.
 
     Returns
     -------
@@ -140,7 +150,7 @@ def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = 
         gain = 1.0 + sensors["probe_sensitivity_error"].to_numpy()[:, None, None]
         chain = Sensors(force_noise_N=float(levels["force_noise_N"][0]), disp_noise_m=float(levels["disp_noise_m"][0]))
         meas = measure(chain, record.time_s, force, gain * disp, gain * record.velocity_m_per_s, cond["frequency_Hz"],
-                       rng)
+                       seed)
         force, disp = meas.force_N, meas.disp_m
         lag = meas.phase_lag_rad + sensors["lag_error_rad"].to_numpy()
     K, C = np.empty(len(actual)), np.empty(len(actual))
@@ -152,14 +162,14 @@ def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = 
 
 
 def apply_sensors(K: np.ndarray, C: np.ndarray, actual: pd.DataFrame, inputs: pd.DataFrame, mass_kg: float,
-                  sample_rate_Hz: float, rng=None) -> tuple[np.ndarray, np.ndarray]:
+                  sample_rate_Hz: float, seed=None) -> tuple[np.ndarray, np.ndarray]:
     """K and C as the sensor chain lets the identification see them (module docstring, (b)).
 
     Z = K - m w^2 + i w C; z = F / Z; the identification reads
     Z' = (F + dF) / (g z + dz) exp(-i e) with dF, dz complex normal of std sigma sqrt(3 / N) per
     quadrature (the Hann-weighted least-squares error of a phasor from white noise over N samples).
     """
-    rng = np.random.default_rng(rng)
+    rng = np.random.default_rng(seed)
     omega = 2.0 * np.pi * actual["frequency_Hz"].to_numpy()
     Z = np.asarray(K) - mass_kg * omega**2 + 1j * omega * np.asarray(C)
     F = actual["force_N"].to_numpy()
@@ -286,7 +296,7 @@ class Scatter:
         return pd.DataFrame(rows)
 
     def repeats(self, size: int = 5) -> Repeats:
-        """Split each condition's samples into groups of ``size`` (the seed's repeats)."""
+        """Split each condition's samples into groups of ``size`` (the paper's repeats)."""
         n_groups = self.n // size
         if n_groups < 1:
             raise ValueError(f"size = {size}: the scatter has only {self.n} samples per condition")
@@ -317,19 +327,19 @@ class Scatter:
 
 
 # -- the two propagations ---------------------------------------------------------------------
-def whole_chain_scatter(inputs: pd.DataFrame, conditions: pd.DataFrame, rig: Rig | None = None, rng=None,
-                        progress=None) -> Scatter:
+def whole_chain_scatter(inputs: pd.DataFrame, conditions: pd.DataFrame, rig: Rig | None = None, seed=None,
+                        progress: bool = False) -> Scatter:
     """(a): rig + sensors + identification for every row of ``inputs`` (:func:`draw`), in one batch."""
     rig = rig or Rig()
     actual = actual_conditions(inputs, rig.sample_rate_Hz)
-    out = rig_identify(actual, rig, sensors=inputs, rng=rng, progress=progress)
+    out = rig_identify(actual, rig, sensors=inputs, seed=seed, progress=progress)
     n = len(inputs) // len(conditions)
     return Scatter("whole-chain", conditions.reset_index(drop=True), inputs,
                    out[list(OUTPUTS)].to_numpy().reshape(len(conditions), n, 2), model_evaluations=len(inputs))
 
 
-def training_runs(space: ParameterSpace, conditions: pd.DataFrame, n: int, rig: Rig | None = None, rng=None,
-                  widen: float = 1.5, progress=None) -> tuple[pd.DataFrame, pd.DataFrame]:
+def training_runs(space: ParameterSpace, conditions: pd.DataFrame, n: int, rig: Rig | None = None, seed=None,
+                  widen: float = 1.5, progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Clean rig runs (ideal sensors) for a surrogate: ``n`` per condition, one batch.
 
     The physical inputs are drawn from a Sobol design over their ranges widened by ``widen``
@@ -345,7 +355,7 @@ def training_runs(space: ParameterSpace, conditions: pd.DataFrame, n: int, rig: 
         box[name] = (mid - half, mid + half)
     if box["record_length_s"][0] < BLOCK_SAMPLES / rig.sample_rate_Hz:
         box["record_length_s"] = (BLOCK_SAMPLES / rig.sample_rate_Hz, box["record_length_s"][1])
-    design = draw(ParameterSpace.uniform(box), conditions, n, rng=rng, sampler="sobol")
+    design = draw(ParameterSpace.uniform(box), conditions, n, seed=seed, sampler="sobol")
     actual = actual_conditions(design, rig.sample_rate_Hz)
     y = rig_identify(actual, rig, progress=progress)
     return actual[list(SURROGATE_INPUTS)], y
@@ -356,13 +366,13 @@ def surrogate_space(X: pd.DataFrame) -> ParameterSpace:
     return ParameterSpace.uniform({c: (float(X[c].min()), float(X[c].max())) for c in SURROGATE_INPUTS})
 
 
-def surrogate_scatter(surrogate, inputs: pd.DataFrame, conditions: pd.DataFrame, mass_kg: float = 311.6,
-                      sample_rate_Hz: float = 5120.0, rng=None, model_evaluations: int = 0) -> Scatter:
+def surrogate_scatter(surrogate, inputs: pd.DataFrame, conditions: pd.DataFrame, mass_kg: float = RIG_MASS_KG,
+                      sample_rate_Hz: float = SAMPLE_RATE_HZ, seed=None, model_evaluations: int = 0) -> Scatter:
     """(b): the surrogate's clean K and C at the physical inputs, then the sensors by :func:`apply_sensors`."""
     actual = actual_conditions(inputs, sample_rate_Hz)
     clean = surrogate.predict(actual[list(SURROGATE_INPUTS)])
     K, C = apply_sensors(clean["stiffness_N_per_m"].to_numpy(), clean["damping_Ns_per_m"].to_numpy(), actual, inputs,
-                         mass_kg, sample_rate_Hz, rng)
+                         mass_kg, sample_rate_Hz, seed)
     n = len(inputs) // len(conditions)
     return Scatter("surrogate", conditions.reset_index(drop=True), inputs,
                    np.stack([K, C], axis=-1).reshape(len(conditions), n, 2), model_evaluations=model_evaluations)

@@ -35,7 +35,7 @@ import numpy as np
 
 from physics.effects.base import FilmState
 from physics.effects.modifiers import ComponentModifiers
-from physics.rig.forces import ball_directions, ball_force, film_damping_matrix, film_force
+from physics.rig.forces import ball_force, film_damping_matrix, film_force
 
 
 @dataclass(frozen=True)
@@ -125,23 +125,7 @@ class RigEffects:
 
 def ball_tangent(dx, dy, bearing, gap):
     """Tangent stiffness matrix dF/d(dx, dy) (batch, 2, 2) [N/m] of :func:`physics.rig.forces.ball_force` (hertz)."""
-    directions = ball_directions(bearing.Z)
-    gap = np.asarray(gap, dtype=float)
-    gap = gap[..., None] if gap.ndim else gap
-    A, a0 = bearing.A, bearing.alpha0
-    radial = A * np.cos(a0) + np.stack([dx, dy], axis=-1) @ directions
-    length = np.sqrt((A * np.sin(a0)) ** 2 + radial * radial)
-    deformation = np.maximum(length - (A + gap), 0.0)
-    root = np.sqrt(deformation)
-    cos_a = radial / length
-    # d/d(radial) of delta^1.5 radial / length
-    slope = 1.5 * root * cos_a * cos_a + deformation * root * (1.0 - cos_a * cos_a) / length
-    k = 2.0 * bearing.K_n * slope  # (batch, Z)
-    cc, cs, ss = directions[0] ** 2, directions[0] * directions[1], directions[1] ** 2
-    K = np.empty(np.shape(dx) + (2, 2))
-    K[..., 0, 0], K[..., 1, 1] = k @ cc, k @ ss
-    K[..., 0, 1] = K[..., 1, 0] = k @ cs
-    return K
+    return bearing.tangent_2d(dx, dy, gap)
 
 
 def series_ball_force(dx, dy, h, bearing, gap, u0=None, iterations: int = 4):

@@ -5,9 +5,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from physics.rig.forces import BearingLaw, FilmLaw
-from physics.support.model import SupportModel
 from physics.numerics.checks import require_in_range, require_positive
+from physics.rig.forces import BearingLaw, FilmLaw
+from physics.support import network
+from physics.support.model import SupportModel
 
 SAMPLE_RATE_HZ = 5120.0
 
@@ -92,7 +93,7 @@ class Rig:
         empty (default): the baseline rig, unchanged. They need the nonlinear laws (hertz, pi).
     min_substeps : int
         Fewest steps per output sample. The frozen D costs accuracy at high eccentricity (order
-        reduction): at 40 Hz on the seed matrix (eps 0.68-0.89) K and C agree with the harmonic
+        reduction): at 40 Hz on the paper's test matrix (eps 0.68-0.89) K and C agree with the harmonic
         balance to 1e-3 with 2 steps per sample, 2.5e-4 with 4, 5e-5 with 8 (RK4 needs 16 to be stable).
     """
 
@@ -219,8 +220,8 @@ def linear_coefficients(rig: Rig, conditions) -> tuple:
         return tuple(require_positive(k, cond[k]) if k != "sfd_stiffness_N_per_m" else
                      require_in_range(k, cond[k], 0.0) for k in LINEAR_COLUMNS)
     p = condition_parameters(rig, cond)
-    state = rig.support.solve(p["T_s"], p["F"], cond["frequency_Hz"], clearance_m=p["c"],
-                              cage_stiffness_N_per_m=p["K_sc"], bearing_gap_m=gap_or_none(rig, p))
+    state = network.solve(rig.support, p["T_s"], p["F"], cond["frequency_Hz"], clearance_m=p["c"],
+                          cage_stiffness_N_per_m=p["K_sc"], bearing_gap_m=gap_or_none(rig, p))
     values = [state.bearing_secant_N_per_m, state.sfd_stiffness_N_per_m, state.sfd_damping_Ns_per_m]
     return tuple(cond.get(k, v) for k, v in zip(LINEAR_COLUMNS, values))
 

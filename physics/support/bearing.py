@@ -3,7 +3,7 @@
 Hertz point contact: Q = K delta^1.5 for a curvature sum with principal radii R_x < R_y,
 from Brewe & Hamrock's curve fits (default) or the exact elliptic-integral solution.
 
-Four-point-contact bearing (``reference/support-model.md``): Z balls, two diagonal contact
+Four-point-contact bearing (``docs/support-model.md``): Z balls, two diagonal contact
 pairs each; the inner ring displaced radially by delta along psi gives ball j (at phi_j)
 u_r = delta cos(phi_j - psi) and, per pair,
 
@@ -12,21 +12,23 @@ u_r = delta cos(phi_j - psi) and, per pair,
     F_b(delta, psi) = sum_j 2 Q_j cos a_j cos(phi_j - psi).
 
 A circular orbit sweeps psi, so the force-deflection curve is the mean over psi. That curve
-depends on the geometry alone: :class:`ForceDeflectionTable` tabulates it once and inverts it
-by cubic Hermite interpolation in log coordinates, so a batch of any size costs no loop.
+depends on the geometry alone: :class:`~physics.support.bearing_table.ForceDeflectionTable`
+tabulates it once and inverts it by cubic Hermite interpolation in log coordinates, so a batch of
+any size costs no loop.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from typing import Literal
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, RectBivariateSpline
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
 from physics.numerics.checks import require_in_range, require_positive
+from physics.support.bearing_table import ForceDeflectionTable, GapForceDeflectionTable
+from physics.support.reference import BEARING
 
 HertzMethod = Literal["brewe-hamrock", "exact"]
 
@@ -114,7 +116,7 @@ def combined_load_constant(K_inner: float, K_outer: float) -> float:
 
 @dataclass(frozen=True)
 class FourPointContactBearing:
-    """Four-point-contact ball bearing, geometry of ``reference/support-model.md``.
+    """Four-point-contact ball bearing (defaults: the reference geometry of ``reference.toml``).
 
     Attributes
     ----------
@@ -138,16 +140,16 @@ class FourPointContactBearing:
         Samples of the load direction psi in one ball pitch for the orbit mean.
     """
 
-    Z: int = 22
-    D_w: float = 19.05e-3
-    d_m: float = 160e-3
-    f_i: float = 0.53
-    f_o: float = 0.53
-    alpha0_deg: float = 35.0
-    E: float = 2.08e11
-    nu: float = 0.3
-    gap: float = 6e-6
-    hertz: HertzMethod = "brewe-hamrock"
+    Z: int = BEARING["Z"]
+    D_w: float = BEARING["D_w"]
+    d_m: float = BEARING["d_m"]
+    f_i: float = BEARING["f_i"]
+    f_o: float = BEARING["f_o"]
+    alpha0_deg: float = BEARING["alpha0_deg"]
+    E: float = BEARING["E"]
+    nu: float = BEARING["nu"]
+    gap: float = BEARING["gap"]
+    hertz: HertzMethod = BEARING["hertz"]
     n_psi: int = 16
 
     def __post_init__(self) -> None:
@@ -189,7 +191,14 @@ class FourPointContactBearing:
 
     @property
     def ball_angles(self) -> np.ndarray:
+        """Angles phi_j = 2 pi j / Z of the balls [rad], (Z,)."""
         return 2.0 * np.pi * np.arange(self.Z) / self.Z
+
+    @cached_property
+    def ball_directions(self) -> np.ndarray:
+        """cos and sin of the ball angles, (2, Z): u_r = (x, y) @ ball_directions."""
+        phi = self.ball_angles
+        return np.stack([np.cos(phi), np.sin(phi)])
 
     def contact_onset(self, gap: np.ndarray | float | None = None) -> np.ndarray:
         """Radial displacement [m] at which the first ball pair closes its gap (0 under preload)."""
@@ -198,8 +207,16 @@ class FourPointContactBearing:
         onset = np.sqrt(np.maximum((A + g) ** 2 - (A * np.sin(a0)) ** 2, 0.0)) - A * np.cos(a0)
         return np.where(g > 0, onset, 0.0)
 
-    def _ball_terms(self, u_r: np.ndarray, gap: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """Per ball pair: radial force component 2 Q cos(a) and its derivative d/du_r."""
+    def pair_forces(self, u_r: np.ndarray, gap: np.ndarray | float, tangent: bool = False):
+        """The Hertz ball law: per ball, the radial force of its two diagonal contact pairs.
+
+        For a radial displacement u_r [m] of the inner ring at the ball (any shape, the ball axis
+        last) and the clearance ``gap`` [m] along each contact normal (broadcasting against u_r):
+        L = sqrt((A sin a0)^2 + (A cos a0 + u_r)^2), delta = max(L - A - gap, 0), Q = K_n delta^1.5,
+        cos a = (A cos a0 + u_r) / L; returns 2 Q cos a [N] and, with ``tangent``, also its
+        derivative d/du_r [N/m]. Every ball force of the project (:meth:`force_2d`,
+        :meth:`radial_force`, the rig's balls) is this function.
+        """
         A, a0 = self.A, self.alpha0
         axial = A * np.sin(a0)
         radial = A * np.cos(a0) + u_r
@@ -208,23 +225,39 @@ class FourPointContactBearing:
         deformation = np.maximum(L - A - gap, 0.0)
         root = np.sqrt(deformation)
         force = 2.0 * self.K_n * deformation * root * cos_a
+        if not tangent:
+            return force
         stiffness = 2.0 * self.K_n * (1.5 * root * cos_a * cos_a + deformation * root * (1.0 - cos_a * cos_a) / L)
         return force, stiffness
 
-    def force_2d(self, x: np.ndarray, y: np.ndarray, gap: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def _radial_displacements(self, x, y, gap):
+        """u_r (..., Z) of the balls for the inner-ring displacement (x, y), and the gap broadcast against it."""
+        gap = self.gap if gap is None else np.asarray(gap, dtype=float)
+        gap = gap[..., None] if np.ndim(gap) else gap
+        u_r = np.stack([np.asarray(x, dtype=float), np.asarray(y, dtype=float)], axis=-1) @ self.ball_directions
+        return u_r, gap
+
+    def force_2d(
+        self, x: np.ndarray, y: np.ndarray, gap: np.ndarray | float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Restoring force (Fx, Fy) [N] of the balls for an inner-ring displacement (x, y) [m].
 
         Positive along the displacement (the force the displaced ring feels is its negative).
-        Any batch shape; the ball axis is internal.
+        Any batch shape; ``gap`` a scalar or of the batch shape; the ball axis is internal.
         """
-        gap = self.gap if gap is None else np.asarray(gap, dtype=float)[..., None]
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        phi = self.ball_angles
-        cos_p, sin_p = np.cos(phi), np.sin(phi)
-        u_r = x[..., None] * cos_p + y[..., None] * sin_p
-        force, _ = self._ball_terms(u_r, gap)
-        return np.sum(force * cos_p, axis=-1), np.sum(force * sin_p, axis=-1)
+        u_r, gap = self._radial_displacements(x, y, gap)
+        force = self.pair_forces(u_r, gap) @ self.ball_directions.T  # the sums over the balls as one product
+        return force[..., 0], force[..., 1]
+
+    def tangent_2d(self, x: np.ndarray, y: np.ndarray, gap: np.ndarray | float | None = None) -> np.ndarray:
+        """Tangent stiffness matrix d(Fx, Fy)/d(x, y) [N/m] of :meth:`force_2d`, shape (batch..., 2, 2)."""
+        u_r, gap = self._radial_displacements(x, y, gap)
+        _, k = self.pair_forces(u_r, gap, tangent=True)
+        c, s = self.ball_directions
+        K = np.empty(np.shape(u_r)[:-1] + (2, 2))
+        K[..., 0, 0], K[..., 1, 1] = k @ (c * c), k @ (s * s)
+        K[..., 0, 1] = K[..., 1, 0] = k @ (c * s)
+        return K
 
     def radial_force(
         self, delta: np.ndarray, psi: np.ndarray | float = 0.0, gap: np.ndarray | float | None = None
@@ -233,7 +266,7 @@ class FourPointContactBearing:
         gap = self.gap if gap is None else np.asarray(gap, dtype=float)[..., None]
         delta = np.asarray(delta, dtype=float)[..., None]
         projection = np.cos(self.ball_angles - np.asarray(psi, dtype=float)[..., None])
-        force, stiffness = self._ball_terms(delta * projection, gap)
+        force, stiffness = self.pair_forces(delta * projection, gap, tangent=True)
         return np.sum(force * projection, axis=-1), np.sum(stiffness * projection**2, axis=-1)
 
     def orbit_force(self, delta: np.ndarray, gap: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -245,12 +278,12 @@ class FourPointContactBearing:
         return force.mean(axis=-1), tangent.mean(axis=-1)
 
     @property
-    def table(self) -> "ForceDeflectionTable":
+    def table(self) -> ForceDeflectionTable:
         """The orbit-mean force-deflection curve of this geometry, tabulated once per geometry."""
         return _table_of(self)
 
     @property
-    def gap_table(self) -> "GapForceDeflectionTable":
+    def gap_table(self) -> GapForceDeflectionTable:
         """The curve over a grid of gaps, for batches whose gap varies per point (once per geometry)."""
         return _gap_table_of(self)
 
@@ -276,108 +309,11 @@ class FourPointContactBearing:
 
 
 @lru_cache(maxsize=32)
-def _table_of(bearing: FourPointContactBearing) -> "ForceDeflectionTable":
+def _table_of(bearing: FourPointContactBearing) -> ForceDeflectionTable:
     # keyed by the frozen geometry: equal bearings share one table across model instances
     return ForceDeflectionTable.build(bearing)
 
 
 @lru_cache(maxsize=8)
-def _gap_table_of(bearing: FourPointContactBearing) -> "GapForceDeflectionTable":
+def _gap_table_of(bearing: FourPointContactBearing) -> GapForceDeflectionTable:
     return GapForceDeflectionTable.build(bearing)
-
-
-def _log_grid(n: int) -> np.ndarray:
-    """Relative displacement offsets (delta - onset) / D_w: 1e-9 ... 5e-3, log-spaced."""
-    return np.logspace(-9.0, np.log10(5e-3), n)
-
-
-@dataclass(frozen=True)
-class ForceDeflectionTable:
-    """Orbit-mean force-deflection curve of one geometry, inverted in log coordinates.
-
-    Stores u = log(delta - onset) against v = log F with the exact slope du/dv, so the cubic
-    Hermite interpolant is accurate to about 1e-9 relative on the default grid.
-    """
-
-    onset: float
-    v: np.ndarray
-    u: np.ndarray
-    log_tangent: np.ndarray
-    u_of_v: CubicHermiteSpline = field(repr=False)
-    t_of_v: CubicHermiteSpline = field(repr=False)
-
-    @classmethod
-    def build(cls, bearing: FourPointContactBearing, n: int = 1500, gap: float | None = None) -> "ForceDeflectionTable":
-        gap = bearing.gap if gap is None else gap
-        onset = float(bearing.contact_onset(gap))
-        offset = _log_grid(n) * bearing.D_w
-        force, tangent = bearing.orbit_force(onset + offset, gap)
-        keep = force > 0
-        offset, force, tangent = offset[keep], force[keep], tangent[keep]
-        v, u = np.log(force), np.log(offset)
-        du_dv = force / (offset * tangent)
-        log_t = np.log(tangent)
-        t_slope = np.gradient(log_t, v)
-        return cls(
-            onset=onset,
-            v=v,
-            u=u,
-            log_tangent=log_t,
-            u_of_v=CubicHermiteSpline(v, u, du_dv),
-            t_of_v=CubicHermiteSpline(v, log_t, t_slope),
-        )
-
-    def deflection(self, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """delta_b [m] and tangent [N/m] at force F [N] (positive, inside the table)."""
-        v = np.log(force)
-        if np.any(v > self.v[-1]) or np.any(v < self.v[0]):
-            raise ValueError(
-                f"force_N outside the tabulated range [{np.exp(self.v[0]):.3g}, {np.exp(self.v[-1]):.3g}] N"
-            )
-        return self.onset + np.exp(self.u_of_v(v)), np.exp(self.t_of_v(v))
-
-
-@dataclass(frozen=True)
-class GapForceDeflectionTable:
-    """The orbit-mean curve over a grid of gaps [0, gap_max]: bicubic in (gap, log F)."""
-
-    gap_min: float
-    gap_max: float
-    v_min: float
-    v_max: float
-    _u: RectBivariateSpline = field(repr=False)
-    _t: RectBivariateSpline = field(repr=False)
-    _onset_of: "FourPointContactBearing" = field(repr=False)
-
-    @classmethod
-    def build(
-        cls, bearing: FourPointContactBearing, gap_max: float = 30e-6, n_gap: int = 61, n_v: int = 400
-    ) -> "GapForceDeflectionTable":
-        gaps = np.linspace(0.0, gap_max, n_gap)
-        tables = [ForceDeflectionTable.build(bearing, gap=float(g)) for g in gaps]
-        v_min = max(t.v[0] for t in tables)
-        v_max = min(t.v[-1] for t in tables)
-        v = np.linspace(v_min, v_max, n_v)
-        u = np.array([t.u_of_v(v) for t in tables])
-        log_t = np.array([t.t_of_v(v) for t in tables])
-        return cls(
-            gap_min=0.0,
-            gap_max=gap_max,
-            v_min=float(v_min),
-            v_max=float(v_max),
-            _u=RectBivariateSpline(gaps, v, u, kx=3, ky=3),
-            _t=RectBivariateSpline(gaps, v, log_t, kx=3, ky=3),
-            _onset_of=bearing,
-        )
-
-    def deflection(self, force: np.ndarray, gap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        require_in_range("bearing_gap_m", gap, self.gap_min, self.gap_max, unit="m")
-        force, gap = np.broadcast_arrays(np.asarray(force, dtype=float), gap)
-        v = np.log(force)
-        if np.any(v > self.v_max) or np.any(v < self.v_min):
-            raise ValueError(
-                f"force_N outside the tabulated range [{np.exp(self.v_min):.3g}, {np.exp(self.v_max):.3g}] N"
-            )
-        u = self._u.ev(gap, v)
-        t = self._t.ev(gap, v)
-        return self._onset_of.contact_onset(gap) + np.exp(u), np.exp(t)

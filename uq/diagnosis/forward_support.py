@@ -21,17 +21,12 @@ import numpy as np
 import pandas as pd
 
 from physics.effects import Parameter
-from physics.support import ConvergenceError, SupportModel
+from physics.support import ConvergenceError, SupportModel, network
+from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
 from uq.diagnosis.measurements import CONDITION_COLUMNS
 from uq.diagnosis.parameters import ParameterisedForward
 
-# Reference constants of the support and its rig, written once in this package.
-# TODO(reference.toml): point these at the support package's reference constants
-# (physics/support/reference.toml) when it exposes them.
-CLEARANCE_M = 0.15e-3  # SFD radial clearance of the reference support [m]
-CAGE_STIFFNESS_N_PER_M = 2.27e7  # finite-element squirrel-cage stiffness [N/m]
-BEARING_GAP_M = 6e-6  # fit clearance of the reference bearing [m]
-RIG_MASS_KG = 311.6  # the moving mass the rig's identification assumes [kg]
+BEARING_GAP_M = BEARING["gap"]  # fit clearance of the reference bearing [m]
 
 DEFAULT_NUISANCES = (
     Parameter("clearance_m", CLEARANCE_M, (0.10e-3, 0.20e-3), 0.03 * CLEARANCE_M, "m"),  # +-4.5 um machining
@@ -50,7 +45,7 @@ def reference_model() -> SupportModel:
 
 def solve_network(model: SupportModel, temperature_C, force_N, frequency_Hz, **params):
     """The network's converged state at arrays of conditions (the one solver call of the diagnosis)."""
-    return model.solve(temperature_C, force_N, frequency_Hz, **params)
+    return network.solve(model, temperature_C, force_N, frequency_Hz, **params)
 
 
 def check_network(temperature_C, force_N, frequency_Hz) -> None:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from tqdm import tqdm
 
 from physics.effects import catalogue, effect_values
 from physics.rig import simulate
@@ -194,10 +193,7 @@ def rig_measurements(hidden, conditions: pd.DataFrame | None = None, repeats: in
     sensors = Sensors.seed_rig() if sensors is None else sensors
     rig = reference_rig().with_(effects=effect_values(hidden, catalogue("rig")), settle_s=settle_s)
     cond = {k: conditions[k].to_numpy(float) for k in CONDITION_COLUMNS}
-    bar = tqdm(total=int(round(duration_s * rig.sample_rate_Hz)), desc="rig", unit="sample") if progress else None
-    record = simulate(rig, cond, duration_s, progress=None if bar is None else bar.update)
-    if bar is not None:
-        bar.close()
+    record = simulate(rig, cond, duration_s, progress=progress)
     frames = []
     for r in range(repeats):  # a handful of sensor passes; each is vectorised over the conditions
         meas = measure(sensors, record.time_s, record.force_N, record.disp_m, record.velocity_m_per_s,
