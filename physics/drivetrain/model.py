@@ -15,6 +15,7 @@ next to this module; docs/drivetrain-model.md has the topology and the targets i
 """
 from __future__ import annotations
 
+import tomllib
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
@@ -22,7 +23,6 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
-import tomllib
 
 from physics.drivetrain import loads, torsion
 from physics.drivetrain.components import BallBearing

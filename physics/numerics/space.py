@@ -23,12 +23,12 @@ fixed          ``value``
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import tomllib
 from scipy import stats
 
 from physics.numerics.frames import require_columns, require_finite

@@ -10,10 +10,9 @@ the named values below instead of writing the numbers again.
 """
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 from types import MappingProxyType
-
-import tomllib
 
 REFERENCE_TOML = Path(__file__).with_name("reference.toml")
 
