@@ -59,7 +59,7 @@ def claims(model: SupportModel, data: PaperSweeps) -> pd.DataFrame:
         ("bearing stiffness change 1200 -> 3200 N (secant)", "%", 240.0, 100 * _change(F.bearing_secant_N_per_m), 0.1,
          "a secant cannot exceed the force ratio, +167 %: out of reach of Hertz contact"),
         ("bearing stiffness change 1200 -> 3200 N (tangent)", "%", 240.0, 100 * _change(F.bearing_tangent_N_per_m), 0.1,
-         "the tangent (seed Eq. 13) grows less still"),
+         "the tangent ([Flexible supports, Eq. 13]) grows less still"),
         ("SFD stiffness change 1200 -> 3200 N", "%", 15.0, 100 * _change(F.sfd_stiffness_N_per_m), 0.1,
          "the orbit doubles and K_sfd ~ eps / (1 - eps^2)^2"),
         ("damping at 30 degC (test)", "N s/m", 4.9e4, base.damping_Ns_per_m, 0.1,

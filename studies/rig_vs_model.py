@@ -186,7 +186,7 @@ def summary_text(table: pd.DataFrame) -> str:
         f"(2nd / 3rd harmonic {r.harmonic_2:.1e} / {r.harmonic_3:.1e} of the fundamental, ball-pass ripple "
         f"{r.ball_pass_ripple:.1e}). The journal mass (2 kg) is part of the rig, not of the network model.\n\n"
         "Columns of rig_vs_model.csv: model_* (force-controlled network), hb_* (network at the rig's orbit), "
-        "rig_clean_* (rig, ideal sensors), rig_* (mean of 5 repeats through the seed-like sensor chain, with sigma).\n"
+        "rig_clean_* (rig, ideal sensors), rig_* (mean of 5 repeats through the paper-like sensor chain, with sigma).\n"
     )
 
 

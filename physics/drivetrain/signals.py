@@ -1,6 +1,6 @@
 """Signal analyses of run-ups [E-bike drive units, Sec. 2.4], physics free, with scipy.signal.
 
-* :func:`campbell`: spectrogram (Hann window, resolution fs / nperseg, 25 Hz in the seed) against time and speed;
+* :func:`campbell`: spectrogram (Hann window, resolution fs / nperseg, 25 Hz in [E-bike drive units]) against time and speed;
 * :func:`order_spectrum`: the averaged order spectrum: the signal resampled to constant
   increments of the shaft angle (rotor = order 1; oversampled so that no time sample is skipped,
   then decimated with an anti-alias filter), Welch-averaged in the angle domain with segments of
@@ -133,7 +133,7 @@ def order_spectrum(
     angle_rad : array (n,)
         Rotor angle [rad], non-decreasing.
     order_resolution : float
-        Order resolution 1 / (revolutions per segment) (the seed: 0.005, segments of 200 revolutions).
+        Order resolution 1 / (revolutions per segment) ([E-bike drive units]: 0.005, segments of 200 revolutions).
     max_order : float
         Highest order kept (the angle-domain rate is above 2.5 max_order samples per revolution).
     min_speed_rpm : float, optional

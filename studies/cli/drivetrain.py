@@ -6,6 +6,7 @@ import argparse
 import pandas as pd
 
 from physics.numerics.files import atomic_write
+from studies.cli.common import output_parser
 
 
 def register(commands, studies) -> None:
@@ -21,10 +22,7 @@ def register(commands, studies) -> None:
     p.add_argument("-o", "--output", help="also write the full table to this CSV file")
     p.add_argument("--csv", dest="output", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     p.set_defaults(func=_modal)
-    s = studies.add_parser(
-        "veering", help="load-dependent modes, veering surrogates, Sobol of the first torsional mode"
-    )
-    s.add_argument("-o", "--output", required=True, help="output folder")
+    s = output_parser(studies, "veering", "load-dependent modes, veering surrogates, Sobol of the first torsional mode")
     s.add_argument("--n-train", type=int, default=64,
                    help="training parameter sets (default 64; a power of 2 for Sobol balance)")
     s.add_argument("--n-test", type=int, default=16, help="held-out parameter sets (default 16)")

@@ -20,6 +20,7 @@ import pandas as pd
 from physics.rig import LINEAR_COLUMNS, Rig, simulate
 from physics.rig.raw_files import identify_directory, write_frame, write_test
 from physics.rig.sensors import Sensors, measure
+from studies.cli.common import output_parser
 from studies.cli.main import UserError
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
@@ -138,8 +139,7 @@ def register(commands, studies) -> None:
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
     sim.set_defaults(func=_simulate)
 
-    sw = sub.add_parser("sweep", help="swept-sine test: waterfall figure and first natural frequency")
-    sw.add_argument("-o", "--output", required=True, help="output directory")
+    sw = output_parser(sub, "sweep", "swept-sine test: waterfall figure and first natural frequency")
     sw.add_argument("--temperature", type=float, default=30.0, help="oil supply temperature [degC]")
     sw.add_argument("--force", type=float, default=1200.0, help="force amplitude [N]")
     sw.add_argument("--f0", type=float, default=20.0, help="start frequency [Hz]")
@@ -153,9 +153,7 @@ def register(commands, studies) -> None:
     ident.add_argument("--discard", type=float, default=0.0, help="start-up seconds to drop (default 0)")
     ident.set_defaults(func=_identify)
 
-    st = studies.add_parser("rig-vs-model",
-                            help="rig-identified K and C beside the network model (paper's test matrix)")
-    st.add_argument("-o", "--output", required=True, help="output directory")
+    st = output_parser(studies, "rig-vs-model", "rig-identified K and C beside the network model (paper's test matrix)")
     st.add_argument("--duration", type=float, default=0.5, help="recorded seconds per test (default 0.5)")
     st.add_argument("--sweep-duration", type=float, default=30.0,
                     help="duration of the 20-320 Hz sweep at 30 degC, 1200 N, up and down (default 30 s: "

@@ -121,7 +121,7 @@ def steady_peaks_match_modes(drive, f, zeta, shapes, fs, duration, noise, f_max,
     A steady run at 1000 rpm with white motor-torque noise. Each mode is looked for in the signal
     where its own FRF term is largest relative to all other modes' together (:func:`dominance`),
     if that ratio is at least 10 (elsewhere a peak is pulled by, or merged with, its neighbours)
-    and no excited order line lies within two resolution bandwidths (25 Hz, the seed's F_res).
+    and no excited order line lies within two resolution bandwidths (25 Hz, F_res of [E-bike drive units]).
     """
     run = simulate_runup(drive, Ramp.steady(1000.0, duration), Excitation(noise_Nm=noise), fs_Hz=fs, seed=3)
     lines = 1000.0 / 60 * run.orders.order.to_numpy()
@@ -192,7 +192,7 @@ def test_drivetrain_crossings_at_predicted_speeds(drivetrain_runups):
         torsion = table[(table["mode"] == 0) & (table.order == 1.0)]
         assert len(torsion)  # the first torsional mode crossed by order 1 is seen
         first[torque] = torsion.measured_rpm.mean()
-    # the resonance moves up with load (seed Fig. 7b): 30 Hz at 5 N m, 61 Hz at 80 N m
+    # the resonance moves up with load ([E-bike drive units, Fig. 7b]): 30 Hz at 5 N m, 61 Hz at 80 N m
     assert first[80.0] > 1.5 * first[5.0]
 
 
@@ -245,7 +245,7 @@ def test_bad_excitation_and_drive_rejected():
 
 @pytest.mark.slow
 def test_seed_runup_at_20kHz_is_fast_and_crosses_where_predicted():
-    # the acceptance at the seed's settings: 10 s, 20 kHz output, well under 5 minutes
+    # the acceptance at the settings of [E-bike drive units]: 10 s, 20 kHz output, well under 5 minutes
     import time
 
     ramp = Ramp(0.0, 5000.0, 0.0, 10.0)

@@ -30,7 +30,7 @@ def test_campbell_follows_a_chirp():
     f_inst = 200 + 300 * t  # Hz
     x = np.cos(2 * np.pi * (200 * t + 150 * t**2))
     cb = campbell(x, FS, speed_rpm=60 * f_inst / 5)
-    assert cb.resolution_Hz == pytest.approx(25.0)  # the seed's resolution
+    assert cb.resolution_Hz == pytest.approx(25.0)  # the resolution of [E-bike drive units]
     ridge = cb.frequency_Hz[np.argmax(cb.power, axis=0)]
     expected = 200 + 300 * cb.time_s
     assert np.max(np.abs(ridge - expected)) <= cb.resolution_Hz  # within one bin
