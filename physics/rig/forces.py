@@ -13,7 +13,6 @@ Forces are those ON the body named first, in N; arrays of shape (batch,).
 """
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -36,7 +35,6 @@ def ball_force(dx, dy, bearing, gap, law: BearingLaw = "hertz", K_lin=None):
     return bearing.force_2d(dx, dy, gap)
 
 
-@lru_cache(maxsize=8)
 def cage_force(x, y, K_sc):
     """Squirrel-cage force on the journal at (x, y) [m]: -K_sc (x, y), K_sc [N/m] (scalar or (batch,))."""
     return -K_sc * x, -K_sc * y
