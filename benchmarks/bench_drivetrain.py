@@ -12,23 +12,14 @@ standard-form batch against a loop of scipy.linalg.eigh(K, M) calls. Goal: >= 20
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
+from timing import best_rate  # noqa: E402  (benchmarks/timing.py)
 
 from physics.drivetrain import DrivetrainModel
 from physics.drivetrain.modal import modal_analysis
-
-
-def _rate(fn, n_steps: int, repeat: int = 3) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return n_steps / best
 
 
 def main(argv=None) -> None:
@@ -42,23 +33,25 @@ def main(argv=None) -> None:
     with threadpool_limits(args.threads):
         modal_analysis(model, T[:2], damped=False)  # warm the caches (reduction, springs)
         rows = [
-            ("modal, batched, modal-projection damping", _rate(lambda: modal_analysis(model, T, damped=False), T.size)),
+            ("modal, batched, modal-projection damping",
+             best_rate(lambda: modal_analysis(model, T, damped=False), T.size)),
             (
                 "modal, loop of single load steps (baseline)",
-                _rate(lambda: [modal_analysis(model, t, damped=False) for t in T[:40]], 40),
+                best_rate(lambda: [modal_analysis(model, t, damped=False) for t in T[:40]], 40),
             ),
-            ("modal, batched, state-space damping", _rate(lambda: modal_analysis(model, T[:40], damped=True), 40, 1)),
+            ("modal, batched, state-space damping",
+             best_rate(lambda: modal_analysis(model, T[:40], damped=True), 40, 1)),
         ]
         asm = model.assemble(T)
         L = np.linalg.cholesky(asm.M)
         Linv = sla.solve_triangular(L, np.eye(model.n_dof), lower=True)
         Kt = Linv @ asm.K @ Linv.T
         eig = [
-            ("numpy.linalg.eigh on the stacked batch", _rate(lambda: np.linalg.eigh(Kt), T.size)),
-            ("loop of scipy.linalg.eigh(K_t) (standard form)", _rate(lambda: [sla.eigh(k) for k in Kt], T.size)),
+            ("numpy.linalg.eigh on the stacked batch", best_rate(lambda: np.linalg.eigh(Kt), T.size)),
+            ("loop of scipy.linalg.eigh(K_t) (standard form)", best_rate(lambda: [sla.eigh(k) for k in Kt], T.size)),
             (
                 "loop of scipy.linalg.eigh(K, M) (generalised, baseline)",
-                _rate(lambda: [sla.eigh(k, asm.M) for k in asm.K], T.size),
+                best_rate(lambda: [sla.eigh(k, asm.M) for k in asm.K], T.size),
             ),
         ]
     print(f"reference drivetrain, {model.n_dof} DOF, {args.steps} load steps, {args.threads} BLAS thread(s)")

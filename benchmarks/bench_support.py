@@ -11,23 +11,13 @@ Pin one core with OMP_NUM_THREADS=1 (numpy's element-wise kernels use one anyway
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 import pandas as pd
+from timing import best_rate  # noqa: E402  (benchmarks/timing.py)
 
 from physics.support import network
 from physics.support.model import DEFAULT_RANGES, SupportModel
-
-
-def rate(fn, n_points: int, repeats: int = 3) -> float:
-    """Best-of-``repeats`` points per second."""
-    best = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return n_points / best
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -41,10 +31,10 @@ def main(argv: list[str] | None = None) -> None:
     model = SupportModel.reference()
     model.evaluate(points.iloc[:10])  # build the bearing tables once (cached per geometry)
 
-    batch_fixed = rate(lambda: model.evaluate(fixed), args.n)
-    batch_gap = rate(lambda: model.evaluate(points), args.n)
+    batch_fixed = best_rate(lambda: model.evaluate(fixed), args.n)
+    batch_gap = best_rate(lambda: model.evaluate(points), args.n)
     few = fixed.iloc[: args.loop]
-    loop = rate(lambda: [network.solve(model, *row) for row in few.itertuples(index=False)], args.loop, repeats=1)
+    loop = best_rate(lambda: [network.solve(model, *row) for row in few.itertuples(index=False)], args.loop, repeats=1)
     print(f"points: {args.n} random points of the default space")
     print(f"batched, fixed bearing geometry : {batch_fixed:12,.0f} points/s   (goal 1e6)")
     print(f"batched, gap varying per point  : {batch_gap:12,.0f} points/s   (goal 1e5)")
