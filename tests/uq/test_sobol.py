@@ -127,3 +127,12 @@ def test_models_and_surrogates_follow_the_declared_interfaces():
     assert not isinstance(ishigami, Model)
     with pytest.raises(ValueError, match="surrogate_draws needs a fitted surrogate"):
         sobol_indices(ishigami, BOX, n=64, surrogate_draws=2)
+
+
+def test_confidence_intervals_are_reproducible_at_seed_zero():
+    # SALib reads seed=0 as "unseeded": the bootstrap must be seeded all the same
+    space = ParameterSpace.uniform({"a": (0.0, 1.0), "b": (0.0, 1.0)})
+    f = lambda X: X[:, 0] + X[:, 1] ** 2  # noqa: E731
+    first, again = (sobol_indices(f, space, n=64, seed=0) for _ in range(2))
+    np.testing.assert_array_equal(first.S1_conf, again.S1_conf)
+    np.testing.assert_array_equal(first.ST_conf, again.ST_conf)
