@@ -1,6 +1,7 @@
 """Signal analyses of run-ups [E-bike drive units, Sec. 2.4], physics free, with scipy.signal.
 
-* :func:`campbell`: spectrogram (Hann window, resolution fs / nperseg, 25 Hz in [E-bike drive units]) against time and speed;
+* :func:`campbell`: spectrogram (Hann window, resolution fs / nperseg, 25 Hz in [E-bike drive units])
+  against time and speed;
 * :func:`order_spectrum`: the averaged order spectrum: the signal resampled to constant
   increments of the shaft angle (rotor = order 1; oversampled so that no time sample is skipped,
   then decimated with an anti-alias filter), Welch-averaged in the angle domain with segments of
