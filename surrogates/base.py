@@ -22,7 +22,7 @@ import pandas as pd
 from sklearn.base import BaseEstimator
 
 from physics.numerics.files import atomic_write, temporary_name
-from physics.numerics.frames import require_columns, require_finite
+from physics.numerics.frames import finite_values, require_columns
 from surrogates.provenance import frame_hash, jsonable, library_versions
 
 FORMAT_VERSION = 1
@@ -278,7 +278,7 @@ def _numeric_frame(name: str, frame) -> pd.DataFrame:
     for column in frame.columns:
         if not pd.api.types.is_numeric_dtype(frame[column]) or pd.api.types.is_bool_dtype(frame[column]):
             raise ValueError(f"{name} column {column!r} is not numeric (dtype {frame[column].dtype})")
-    require_finite(frame, f"{name} ", "remove or repair those rows")
+    finite_values(frame, f"{name} ", "remove or repair those rows")
     return frame
 
 

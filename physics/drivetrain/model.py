@@ -15,11 +15,9 @@ next to this module; docs/drivetrain-model.md has the topology and the targets i
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
@@ -32,17 +30,10 @@ from physics.drivetrain.modal import ModalResult, modal_analysis
 from physics.drivetrain.topology import Layout, Springs, bearing_of, build_layout, build_springs
 from physics.drivetrain.torsion import TorsionalRelations
 from physics.numerics.checks import require_positive
+from physics.numerics.files import read_toml
 
 REFERENCE_TOML = Path(__file__).with_name("reference.toml")
 __all__ = ["Assembly", "DrivetrainModel", "REFERENCE_TOML", "SCALES", "SHAFTS"]
-
-
-def _freeze(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return MappingProxyType({k: _freeze(v) for k, v in obj.items()})
-    if isinstance(obj, list):
-        return tuple(_freeze(v) for v in obj)
-    return obj
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,8 +89,7 @@ class DrivetrainModel:
     # ---------------------------------------------------------------- construction
     @classmethod
     def from_toml(cls, path: str | Path) -> "DrivetrainModel":
-        with open(path, "rb") as handle:
-            return cls(config=_freeze(tomllib.load(handle)))
+        return cls(config=read_toml(path))
 
     @classmethod
     def reference(cls) -> "DrivetrainModel":

@@ -1,4 +1,5 @@
-"""Atomic file writes: every file the project writes appears whole or not at all.
+"""Files: atomic writes (every file the project writes appears whole or not at all) and
+read-only configuration read from TOML.
 
 A writer writes to a temporary name beside the target (same folder, hence the same file
 system) and renames it into place with ``os.replace``, which is atomic on POSIX and Windows.
@@ -12,9 +13,11 @@ An interrupted run leaves at most a hidden ``.NAME.tmp-PID`` file, never a half-
 from __future__ import annotations
 
 import os
+import tomllib
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from types import MappingProxyType
+from typing import Any, Iterator
 
 
 def temporary_name(path: str | Path) -> Path:
@@ -49,3 +52,17 @@ def atomic_write(path: str | Path, data: bytes | str, *, encoding: str = "utf-8"
             handle.flush()
             os.fsync(handle.fileno())
     return Path(path)
+
+
+def frozen(value: Any) -> Any:
+    """A read-only view of parsed TOML or JSON: tables as mapping proxies, arrays as tuples."""
+    if isinstance(value, dict):
+        return MappingProxyType({key: frozen(item) for key, item in value.items()})
+    if isinstance(value, list):
+        return tuple(frozen(item) for item in value)
+    return value
+
+
+def read_toml(path: str | Path) -> MappingProxyType:
+    """The TOML file at ``path`` as a read-only mapping (see :func:`frozen`)."""
+    return frozen(tomllib.loads(Path(path).read_text(encoding="utf-8")))

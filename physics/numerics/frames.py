@@ -30,7 +30,7 @@ def require_columns(name: str, frame, columns: Sequence[str], owner: str) -> pd.
     return frame[columns]
 
 
-def require_finite(frame: pd.DataFrame, label: str, advice: str) -> np.ndarray:
+def finite_values(frame: pd.DataFrame, label: str, advice: str) -> np.ndarray:
     """The values of a numeric ``frame`` as floats (n, k), refusing NaN and infinities.
 
     The message names the column and the row label of the first bad value and the count:

@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from physics.numerics.frames import require_columns, require_finite
+from physics.numerics.frames import finite_values, require_columns
 
 DISTRIBUTIONS = {
     "uniform": ("low", "high"),
@@ -326,7 +326,7 @@ class ParameterSpace:
             if not pd.api.types.is_numeric_dtype(frame[name]):
                 raise ValueError(f"column {name!r} is not numeric (dtype {frame[name].dtype})")
         frame = frame.astype(float)
-        require_finite(frame, "", "give finite numbers")
+        finite_values(frame, "", "give finite numbers")
         if within_bounds:
             for p in self.parameters:
                 low, high = p.bounds

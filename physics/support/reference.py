@@ -10,23 +10,15 @@ the named values below instead of writing the numbers again.
 """
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from types import MappingProxyType
+
+from physics.numerics.files import read_toml
 
 REFERENCE_TOML = Path(__file__).with_name("reference.toml")
 
 
-def _frozen(value):
-    """Read-only view of a TOML value: tables as mapping proxies, arrays as tuples."""
-    if isinstance(value, dict):
-        return MappingProxyType({key: _frozen(item) for key, item in value.items()})
-    if isinstance(value, list):
-        return tuple(_frozen(item) for item in value)
-    return value
-
-
-REFERENCE = _frozen(tomllib.loads(REFERENCE_TOML.read_text(encoding="utf-8")))
+REFERENCE = read_toml(REFERENCE_TOML)
 """The whole file, read only: one mapping per table."""
 
 LUBRICANT = REFERENCE["lubricant"]

@@ -30,3 +30,14 @@ def test_files_get_ordinary_permissions(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~umask  # not mkstemp's 0600
+
+
+def test_read_toml_is_read_only(tmp_path):
+    from physics.numerics.files import read_toml
+
+    path = tmp_path / "c.toml"
+    path.write_text('mass_kg = 311.6\n[cage]\nbars = [1, 2]\n')
+    config = read_toml(path)
+    assert config["mass_kg"] == 311.6 and config["cage"]["bars"] == (1, 2)
+    with pytest.raises(TypeError):
+        config["cage"]["bars"] = (3,)
