@@ -82,11 +82,9 @@ def richardson_or_none(sizes, values):
     """The Richardson estimate of three meshes, or None where they do not converge monotonically
     or the observed order comes out undefined (too coarse or too close levels)."""
     try:
-        with np.errstate(all="ignore"):  # an order that diverges overflows on its way to NaN
-            estimate = richardson(sizes, values)
+        return richardson(sizes, values)
     except ValueError:
         return None
-    return estimate if np.isfinite(estimate.order) and np.isfinite(estimate.extrapolated) else None
 
 
 def switches(g: CageGeometry = CageGeometry(), spec: MeshSpec = MeshSpec(), progress: bool = True):

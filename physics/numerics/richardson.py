@@ -39,8 +39,9 @@ class RichardsonEstimate:
 def richardson(sizes, values, max_iter: int = 200) -> RichardsonEstimate:
     """Observed order and extrapolated value from three meshes (any order of the inputs).
 
-    Raises ValueError when the three solutions do not converge monotonically (the estimate
-    is then meaningless).
+    Raises ValueError when the three solutions do not converge monotonically, or when the
+    fixed-point iteration for the order does not reach a finite value (meshes too close in
+    size, or outside the asymptotic range): the estimate is then meaningless.
     """
     sizes, values = np.asarray(sizes, float), np.asarray(values, float)
     if sizes.shape != (3,) or values.shape != (3,):
@@ -54,11 +55,18 @@ def richardson(sizes, values, max_iter: int = 200) -> RichardsonEstimate:
         raise ValueError(f"richardson: the solutions {values[order]} on sizes {sizes[order]} do not "
                          "converge monotonically")
     p = np.log(abs(e32 / e21)) / np.log(r21)
-    for _ in range(max_iter):
-        p_new = abs(np.log(abs(e32 / e21)) + np.log((r21**p - 1.0) / (r32**p - 1.0))) / np.log(r21)
-        if abs(p_new - p) < 1e-10:
-            break
-        p = p_new
-    f_ext = (r21**p * f1 - f2) / (r21**p - 1.0)
+    converged = False
+    with np.errstate(all="ignore"):  # a diverging order overflows on its way to NaN: refused below
+        for _ in range(max_iter):
+            p_new = abs(np.log(abs(e32 / e21)) + np.log((r21**p - 1.0) / (r32**p - 1.0))) / np.log(r21)
+            converged = abs(p_new - p) < 1e-10
+            p = p_new
+            if converged or not np.isfinite(p):
+                break
+        f_ext = (r21**p * f1 - f2) / (r21**p - 1.0)
+    if not (converged and np.isfinite(p) and np.isfinite(f_ext)):
+        raise ValueError(f"richardson: no finite observed order from the solutions {values[order]} on sizes "
+                         f"{sizes[order]} (refinement ratios {r21:.4g}, {r32:.4g}): the meshes are too close in "
+                         "size or outside the asymptotic range")
     return RichardsonEstimate(sizes=sizes[order], values=values[order], order=float(p),
                               extrapolated=float(f_ext), relative_error=(values[order] - f_ext) / f_ext)

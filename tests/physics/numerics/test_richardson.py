@@ -20,3 +20,9 @@ def test_richardson_rejects_bad_shapes():
         richardson([0.1, 0.2], [1.0, 2.0])
     with pytest.raises(ValueError, match="sizes"):
         richardson([0.1, -0.2, 0.3], [1.0, 2.0, 3.0])
+
+
+def test_richardson_refuses_an_order_that_does_not_converge():
+    # Meshes 1e-4 apart in size: the order iteration overflows to NaN; it must say so, not return NaN
+    with pytest.raises(ValueError, match="no finite observed order"):
+        richardson([1.0, 1.0001, 2.0], [1.0, 1.00001, 1.5])
