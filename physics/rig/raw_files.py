@@ -145,12 +145,18 @@ def _require_signal(csv: Path, column: str, values: np.ndarray) -> None:
 
 
 def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = None, discard_s: float = 0.0,
-                       progress: bool = False) -> pd.DataFrame:
-    """Identify every ``*.csv`` test in ``directory``; one row per test (x axis, y in extra columns)."""
+                       progress: bool = False, exclude: Path | None = None) -> pd.DataFrame:
+    """Identify every ``*.csv`` test in ``directory``; one row per test (x axis, y in extra columns).
+
+    ``exclude``: a file not to read as a test (the identified table itself, when it is written
+    into the same directory).
+    """
     directory = Path(directory)
     if not directory.is_dir():
         raise FileNotFoundError(f"{directory}: no such directory")
     files = sorted(directory.glob("*.csv"))  # temporary names (.NAME.tmp-PID) do not end in .csv
+    if exclude is not None:
+        files = [f for f in files if f.resolve() != Path(exclude).resolve()]
     if not files:
         raise RawFileError(f"{directory}: no raw test files (*.csv) found")
     rows = []

@@ -89,7 +89,7 @@ def _simulate(args) -> int:
 
 
 def _identify(args) -> int:
-    frame = identify_directory(Path(args.directory), discard_s=args.discard)
+    frame = identify_directory(Path(args.directory), discard_s=args.discard, exclude=Path(args.output))
     write_frame(frame, Path(args.output))
     print(f"identified {len(frame)} tests -> {args.output}")
     return 0

@@ -61,6 +61,21 @@ def test_cli_rig_simulate_end_to_end(tmp_path):
     assert frame.stiffness_N_per_m.iloc[0] == pytest.approx(2.75e7, rel=0.05)
 
 
+def test_cli_identify_twice_into_the_raw_folder(tmp_path):
+    conditions = tmp_path / "conditions.csv"
+    pd.DataFrame({"temperature_C": [30.0], "force_N": [1200.0], "frequency_Hz": [40.0]}).to_csv(conditions, index=False)
+    out = tmp_path / "raw"
+    assert main(["rig", "simulate", str(conditions), "-o", str(out), "--duration", "0.1", "--settle", "0.02",
+                 "--preset", "seed", "--seed", "3", "--quiet"]) == 0
+    table = out / "identified.csv"
+    for _ in range(2):  # the second run must not read the first run's table as a raw test
+        assert main(["identify", str(out), "-o", str(table), "--overwrite"]) == 0
+    frame = pd.read_csv(table)
+    # one raw test in, one identified row out; same chain as above: K within 5 % of the rig's 2.75e7 N/m
+    assert len(frame) == 1
+    assert frame.stiffness_N_per_m.iloc[0] == pytest.approx(2.75e7, rel=0.05)
+
+
 def _copy(raw_dir, tmp_path):
     src = sorted(raw_dir.glob("*.csv"))[0]
     dst = tmp_path / src.name
