@@ -12,6 +12,7 @@ from importlib import import_module
 _EXPORTS = {
     "GPSurrogate": "surrogates.gp",
     "EnsembleSurrogate": "surrogates.ensemble",
+    "MultiFidelitySurrogate": "surrogates.multifidelity",
     "load": "surrogates.io",
     "Surrogate": "surrogates.base",
     "FORMAT_VERSION": "surrogates.base",

@@ -1,0 +1,154 @@
+"""Rig runs over the rig's operating box, and the learning curves of the multi-fidelity acceptance.
+
+The box (:func:`rig_space`) covers the paper's test conditions with the scatter of
+:func:`uq.montecarlo.scatter_space` (temperature 29.5-100.5 degC, shaker force 1140-3360 N at
+40 Hz, clearance +-3 %, cage stiffness +-7.5 %, record length 0.225-0.525 s), so one surrogate
+serves the Sobol indices over the box and the Monte Carlo scatter at every condition.
+
+Acceptance of issue 16, item 4 (:func:`learning_curves`, :func:`matching_ratios`): per seed a
+scrambled Sobol sequence of ``n_pool`` clean rig runs (the first ``n`` of it are the design of
+size ``n``, nested); a fixed test set of random rig runs, the same for every seed. The rig-only
+GP (:class:`surrogates.gp.GPSurrogate`) at ``n_H`` runs and each multi-fidelity variant at
+``n_H'`` runs are scored by the held-out RMSE of ln K and ln C (the relative error). The smallest
+``n_H'`` whose RMSE is at most the rig-only GP's for both K and C matches it; the ratio
+``n_H / n_H'`` is the saving in rig runs. The low fidelity's own evaluations (one per training
+run and per prediction point) are counted apart: they cost microseconds.
+"""
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+import pandas as pd
+
+from physics.rig import Rig
+from surrogates import GPSurrogate
+from surrogates.multifidelity import MultiFidelitySurrogate
+from uq.datasets import Dataset
+from uq.montecarlo import OUTPUTS, SURROGATE_INPUTS, record_samples, rig_identify
+from uq.space import Parameter, ParameterSpace
+
+FREQUENCY_HZ = 40.0
+RIG_SIZES = (16, 32, 64, 128)
+MF_SIZES = (3, 4, 5, 6, 8, 10, 12, 16, 24, 32, 48, 64, 96, 128)
+# name -> (low fidelity, method); None: the rig-only GP
+VARIANTS = {
+    "rig-only GP": None,
+    "AR(1), harmonic balance": ("rig-harmonic-balance", "ar1"),
+    "NARGP, harmonic balance": ("rig-harmonic-balance", "nargp"),
+    "AR(1), support network": ("support-network", "ar1"),
+    "NARGP, support network": ("support-network", "nargp"),
+}
+
+
+def rig_space(rig: Rig | None = None) -> ParameterSpace:
+    """Uniform box of :data:`uq.montecarlo.SURROGATE_INPUTS` about the rig's nominal clearance and cage."""
+    rig = rig or Rig()
+    c, k = rig.support.sfd.c, rig.support.cage.K_sc
+    P = Parameter
+    return ParameterSpace((
+        P("temperature_C", "uniform", "degC", low=29.5, high=100.5),
+        P("force_N", "uniform", "N", low=1140.0, high=3360.0),
+        P("clearance_m", "uniform", "m", low=0.97 * c, high=1.03 * c),
+        P("cage_stiffness_N_per_m", "uniform", "N/m", low=0.925 * k, high=1.075 * k),
+        P("record_length_s", "uniform", "s", low=0.225, high=0.525),
+    ))
+
+
+def rig_runs(space: ParameterSpace, n: int, seed: int = 0, sampler: str = "sobol", rig: Rig | None = None,
+             progress: bool = False) -> tuple[Dataset, float]:
+    """``n`` clean rig runs (ideal sensors, time domain plus identification) over ``space``, one batch.
+
+    The record length is taken to whole 256-sample blocks before the run (the input recorded is
+    the length run). Returns the dataset (inputs :data:`SURROGATE_INPUTS`, outputs K and C) and
+    the wall time of the runs [s].
+    """
+    rig = rig or Rig()
+    with warnings.catch_warnings():  # scipy's Sobol balance note for n not a power of two
+        warnings.simplefilter("ignore", UserWarning)
+        X = space.sample(n, sampler=sampler, seed=seed)
+    X["record_length_s"] = record_samples(X["record_length_s"], rig.sample_rate_Hz) / rig.sample_rate_Hz
+    start = time.perf_counter()
+    y = rig_identify(X.assign(frequency_Hz=FREQUENCY_HZ), rig, progress=progress)
+    wall = time.perf_counter() - start
+    meta = {"space": space.to_dict(), "model": {"name": "rig chain (time domain + identification, ideal sensors)",
+                                                "frequency_Hz": FREQUENCY_HZ},
+            "n": n, "sampler": sampler, "seed": seed}
+    return Dataset(X[list(SURROGATE_INPUTS)].reset_index(drop=True), y[list(OUTPUTS)].reset_index(drop=True),
+                   meta), wall
+
+
+def make(variant, seed: int = 0):
+    """An unfitted surrogate of a :data:`VARIANTS` entry (a name or its value)."""
+    spec = VARIANTS[variant] if isinstance(variant, str) else variant
+    if spec is None:
+        return GPSurrogate(random_state=seed)
+    return MultiFidelitySurrogate(low_fidelity=spec[0], method=spec[1], random_state=seed)
+
+
+def log_rmse(surrogate, test: Dataset) -> np.ndarray:
+    """Held-out RMSE of ln y per output (a relative error), shape (k,)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        mean = surrogate.predict(test.inputs)[list(OUTPUTS)].to_numpy()
+    return np.sqrt(np.mean(np.log(mean / test.outputs[list(OUTPUTS)].to_numpy()) ** 2, axis=0))
+
+
+def learning_curves(pools: dict[int, Dataset], test: Dataset, space: ParameterSpace, variants=tuple(VARIANTS),
+                    rig_sizes=RIG_SIZES, mf_sizes=MF_SIZES) -> pd.DataFrame:
+    """Held-out RMSE of ln K and ln C per seed (``pools``: seed -> Sobol runs), variant and size."""
+    rows = []
+    for seed, pool in pools.items():
+        for name in variants:
+            sizes = rig_sizes if VARIANTS[name] is None else mf_sizes
+            for n in (s for s in sizes if s <= len(pool)):
+                start = time.perf_counter()
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", UserWarning)
+                    model = make(name, seed).fit(pool.inputs.iloc[:n], pool.outputs.iloc[:n], space=space)
+                fit_s = time.perf_counter() - start
+                err = log_rmse(model, test)
+                rows.append({"seed": seed, "variant": name, "rig_runs": n, "rmse_lnK": err[0], "rmse_lnC": err[1],
+                             "fit_s": fit_s})
+    return pd.DataFrame(rows)
+
+
+def matching_ratios(curves: pd.DataFrame) -> pd.DataFrame:
+    """Per seed, multi-fidelity variant and rig-only size n_H: the smallest n_H' that matches, and n_H / n_H'."""
+    rows = []
+    reference = curves[curves.variant == "rig-only GP"]
+    for (seed, name), mf in curves[curves.variant != "rig-only GP"].groupby(["seed", "variant"], sort=False):
+        for _, ref in reference[reference.seed == seed].iterrows():
+            ok = mf[(mf.rmse_lnK <= ref.rmse_lnK) & (mf.rmse_lnC <= ref.rmse_lnC)]
+            n_mf = int(ok.rig_runs.min()) if len(ok) else np.nan
+            rows.append({"seed": seed, "variant": name, "rig_only_runs": int(ref.rig_runs),
+                         "rig_only_rmse_lnK": ref.rmse_lnK, "rig_only_rmse_lnC": ref.rmse_lnC,
+                         "mf_runs_to_match": n_mf, "ratio": ref.rig_runs / n_mf})
+    return pd.DataFrame(rows)
+
+
+def ratio_summary(ratios: pd.DataFrame) -> pd.DataFrame:
+    """Mean, std, min and max over seeds of the ratio per variant and n_H (NaN: not matched)."""
+    g = ratios.groupby(["variant", "rig_only_runs"], sort=False)
+    return g.agg(seeds=("seed", "nunique"), mf_runs_median=("mf_runs_to_match", "median"),
+                 ratio_mean=("ratio", "mean"), ratio_std=("ratio", "std"), ratio_min=("ratio", "min"),
+                 ratio_max=("ratio", "max"), unmatched=("ratio", lambda r: int(r.isna().sum()))).reset_index()
+
+
+def acceptance(seeds=(0, 1, 2, 3, 4), n_pool: int = 128, n_test: int = 256, variants=tuple(VARIANTS),
+               rig: Rig | None = None) -> dict[str, pd.DataFrame]:
+    """The whole acceptance: rig runs, learning curves, ratios (tables ``curves``, ``ratios``,
+    ``summary``, ``costs``)."""
+    rig = rig or Rig()
+    space = rig_space(rig)
+    test, test_s = rig_runs(space, n_test, seed=10_000, sampler="random", rig=rig)
+    pools, wall = {}, test_s
+    for seed in seeds:
+        pools[seed], seconds = rig_runs(space, n_pool, seed=seed, rig=rig)
+        wall += seconds
+    curves = learning_curves(pools, test, space, variants, mf_sizes=tuple(s for s in MF_SIZES if s <= n_pool))
+    ratios = matching_ratios(curves)
+    runs = n_test + n_pool * len(seeds)
+    costs = pd.DataFrame([{"rig_runs": runs, "rig_wall_s": wall, "rig_s_per_run": wall / runs}])
+    return {"curves": curves, "ratios": ratios, "summary": ratio_summary(ratios), "costs": costs}
