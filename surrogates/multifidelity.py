@@ -14,10 +14,12 @@ when fast approximations are available", Biometrika 87, 1-13, eq. 2, with a cons
 
     t_H(x) = a + rho t_L(x) + delta(x),    delta ~ GP (ARD Matern 5/2 or RBF, white noise)
 
-``a`` and ``rho`` per output by least squares of ``t_H`` on ``[1, t_L]`` at the training runs
-(the generalised least-squares step of Kennedy & O'Hagan with the identity for the GP's
-correlation: the GP then takes up the correlated residual); the GP ``delta`` is fitted to the
-residual. With ``t_L`` known exactly, the predictive std is delta's.
+``rho`` per output by maximum likelihood, the GP's hyper-parameters refitted at each ``rho``
+(profile likelihood; a golden-section search from the least-squares ``rho`` of ``t_H`` on
+``[1, t_L]``, which is kept where it is as likely, e.g. for exact data). Least squares alone is
+biased where the discrepancy correlates with ``t_L`` (a factor of the temperature on a model that
+also depends on it). ``a`` is the residual's mean, ``delta`` the GP on what is left. With ``t_L``
+known exactly, the predictive std is delta's.
 
 ``method="nargp"`` (Perdikaris et al. 2017, "Nonlinear information fusion algorithms for
 data-efficient multi-fidelity modelling", Proc. R. Soc. A 473, 20160751): one ARD GP on the
@@ -51,6 +53,8 @@ METHODS = ("ar1", "nargp")
 WEIGHTS = "multifidelity.npz"
 NETWORK_COLUMNS = ("temperature_C", "force_N", "frequency_Hz", "clearance_m", "cage_stiffness_N_per_m",
                    "bearing_gap_m")
+RHO_ESTIMATES = ("likelihood", "least-squares")
+RHO_HALF_WIDTH, RHO_TOLERANCE = 1.0, 2e-3  # golden-section bracket about the least-squares rho, and its end width
 HB_GRID = 40  # bracketing grid of the harmonic balance (as uq.diagnosis.forward_rig: unique root on the rig's box)
 
 
@@ -119,25 +123,30 @@ class MultiFidelitySurrogate(Surrogate):
         ``f(X: DataFrame, frequency_Hz) -> DataFrame`` holding the outputs (not saveable).
     method : {"ar1", "nargp"}
         See the module docstring.
+    rho_estimate : {"likelihood", "least-squares"}
+        AR(1)'s rho: maximum profile likelihood (default) or least squares of t_H on [1, t_L].
     kernel : {"matern", "rbf"}
         Kernel of the inner GP (:class:`surrogates.gp.GPSurrogate`).
     frequency_Hz : float
         Excitation frequency given to the low fidelity when the inputs have no ``frequency_Hz``.
     transforms : "auto" or dict
         As :class:`surrogates.gp.GPSurrogate` (log for positive outputs such as K and C).
-    random_state, n_threads
+    n_restarts_optimizer, random_state, n_threads
         Passed to the inner GP.
     """
 
     kind = "multifidelity"
 
     def __init__(self, low_fidelity="rig-harmonic-balance", method: str = "ar1", kernel: str = "matern",
-                 frequency_Hz: float = 40.0, transforms="auto", random_state: int = 0, n_threads: int | None = 1):
+                 rho_estimate: str = "likelihood", frequency_Hz: float = 40.0, transforms="auto",
+                 n_restarts_optimizer: int = 0, random_state: int = 0, n_threads: int | None = 1):
         self.low_fidelity = low_fidelity
         self.method = method
+        self.rho_estimate = rho_estimate
         self.kernel = kernel
         self.frequency_Hz = frequency_Hz
         self.transforms = transforms
+        self.n_restarts_optimizer = n_restarts_optimizer
         self.random_state = random_state
         self.n_threads = n_threads
 
@@ -198,21 +207,59 @@ class MultiFidelitySurrogate(Surrogate):
         """
         if self.method not in METHODS:
             raise ValueError(f"method = {self.method!r}; choose one of {METHODS}")
+        if self.rho_estimate not in RHO_ESTIMATES:
+            raise ValueError(f"rho_estimate = {self.rho_estimate!r}; choose one of {RHO_ESTIMATES}")
         self._low_function()
         Z, T = self._prepare(X, y, space, self.transforms)
         t_low = self._low_standardised(self._inputs_of(Z))
         k = T.shape[1]
         self.offset_, self.rho_ = np.zeros(k), np.zeros(k)
-        target = T
-        if self.method == "ar1":
-            for j in range(k):
-                A = np.column_stack([np.ones(len(T)), t_low[:, j]])
-                self.offset_[j], self.rho_[j] = np.linalg.lstsq(A, T[:, j], rcond=None)[0]
-            target = T - self.offset_ - self.rho_ * t_low
-        self.inner_ = GPSurrogate(kernel=self.kernel, transforms={name: "none" for name in self.output_names_},
-                                  random_state=self.random_state, n_threads=self.n_threads)
-        self.inner_.fit(self._inner_inputs(Z, t_low), pd.DataFrame(target, columns=self.output_names_))
+        features = self._inner_inputs(Z, t_low)
+        if self.method == "nargp":
+            self.inner_ = self._delta_gp(features, T)
+            return self
+        for j in range(k):  # least squares of t_H on [1, t_L]: the start, and exact where delta = 0
+            A = np.column_stack([np.ones(len(T)), t_low[:, j]])
+            self.offset_[j], self.rho_[j] = np.linalg.lstsq(A, T[:, j], rcond=None)[0]
+        if self.rho_estimate == "likelihood":
+            self.rho_ = self._likelihood_rho(features, T, t_low, self.rho_)
+            self.offset_ = np.mean(T - self.rho_ * t_low, axis=0)
+        self.inner_ = self._delta_gp(features, T - self.offset_ - self.rho_ * t_low)
         return self
+
+    def _delta_gp(self, features: pd.DataFrame, target: np.ndarray) -> GPSurrogate:
+        gp = GPSurrogate(kernel=self.kernel, transforms={name: "none" for name in self.output_names_},
+                         n_restarts_optimizer=self.n_restarts_optimizer, random_state=self.random_state,
+                         n_threads=self.n_threads)
+        return gp.fit(features, pd.DataFrame(target, columns=self.output_names_))
+
+    def _profile(self, features: pd.DataFrame, T: np.ndarray, t_low: np.ndarray, rho: np.ndarray) -> np.ndarray:
+        """-log p(t_H - rho t_L) per output at the delta GP's optimum, in the units of t_H (the
+        inner GP standardises its targets by s, which adds n log s to its likelihood)."""
+        residual = T - rho * t_low
+        gp = self._delta_gp(features, residual - residual.mean(axis=0))
+        return gp.nll_ + len(T) * np.log(np.maximum(residual.std(axis=0), 1e-300))
+
+    def _likelihood_rho(self, features, T, t_low, start: np.ndarray) -> np.ndarray:
+        """Maximum profile likelihood rho per output (Kennedy & O'Hagan's estimate, with the GP's
+        hyper-parameters refitted at each rho): a golden-section search, all outputs in one batch,
+        over start +- RHO_HALF_WIDTH to RHO_TOLERANCE; the least-squares start is kept where it is
+        at least as likely (so exact data keep their exact rho)."""
+        g = (np.sqrt(5.0) - 1.0) / 2.0
+        a, b = start - RHO_HALF_WIDTH, start + RHO_HALF_WIDTH
+        c, d = b - g * (b - a), a + g * (b - a)
+        fc, fd = self._profile(features, T, t_low, c), self._profile(features, T, t_low, d)
+        while np.max(b - a) > RHO_TOLERANCE:
+            left = fc < fd  # the minimum lies in [a, d]
+            a, b = np.where(left, a, c), np.where(left, d, b)
+            c_new, d_new = np.where(left, b - g * (b - a), d), np.where(left, c, a + g * (b - a))
+            probe = np.where(left, c_new, d_new)
+            fp = self._profile(features, T, t_low, probe)
+            fc, fd = np.where(left, fp, fd), np.where(left, fc, fp)
+            c, d = c_new, d_new
+        best = np.where(fc < fd, c, d)
+        keep = self._profile(features, T, t_low, start) <= self._profile(features, T, t_low, best)
+        return np.where(keep, start, best)
 
     def _trend(self, t_low: np.ndarray) -> np.ndarray:
         return self.offset_ + self.rho_ * t_low if self.method == "ar1" else np.zeros_like(t_low)

@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "studies.cli.drivetrain",
     "studies.cli.diagnose",
     "studies.cli.uq",
+    "studies.cli.multifidelity",
     "studies.cli.runup",
     "studies.cli.cage",
 )

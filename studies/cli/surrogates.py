@@ -2,6 +2,7 @@
 
     twinrig dataset generate --model support --n 500 --sampler sobol --seed 0 -o ds.parquet
     twinrig surrogate train --kind gp ds.parquet -o gp_dir [--outputs stiffness_N_per_m ...]
+    twinrig surrogate train --kind multifidelity rig_runs.parquet -o mf_dir [--low-fidelity ...] [--method ...]
     twinrig surrogate predict gp_dir points.csv -o predictions.csv
     twinrig surrogate validate gp_dir test.parquet [--plot calibration.png] [--save]
 """
@@ -19,6 +20,7 @@ from studies.cli.common import add_output, declare_outputs
 from studies.cli.progress import Steps
 
 DEFAULT_OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
+KIND_WORDS = {"gp": "GP", "nn": "NN ensemble", "multifidelity": "multi-fidelity surrogate"}
 
 
 def _support_model():
@@ -53,8 +55,14 @@ def register(commands, studies) -> None:
     surrogate.set_defaults(func=lambda args: _usage(surrogate))
     train = surrogate_commands.add_parser("train", help="fit a GP or NN-ensemble surrogate on a dataset")
     train.add_argument("dataset", type=Path, help="Parquet dataset of `twinrig dataset generate`")
-    train.add_argument("--kind", choices=("gp", "nn"), default="gp",
-                       help="gp: Gaussian process (up to a few thousand points); nn: neural-network ensemble")
+    train.add_argument("--kind", choices=("gp", "nn", "multifidelity"), default="gp",
+                       help="gp: Gaussian process (up to a few thousand points); nn: neural-network ensemble; "
+                            "multifidelity: a cheap model evaluated directly plus a GP of what it misses, for "
+                            "rig-chain datasets (e.g. rig_runs.parquet of `twinrig study multifidelity`)")
+    train.add_argument("--low-fidelity", choices=("rig-harmonic-balance", "support-network"),
+                       default="rig-harmonic-balance", help="multifidelity: the cheap model (docs/surrogate-costs.md)")
+    train.add_argument("--method", choices=("ar1", "nargp"), default="ar1",
+                       help="multifidelity: AR(1) co-kriging (y_H = a + rho y_L + delta) or NARGP (GP on [x, y_L])")
     train.add_argument("--outputs", nargs="+", help=f"outputs to learn (default: {' '.join(DEFAULT_OUTPUTS)})")
     train.add_argument("--kernel", choices=("matern", "rbf"), default="matern",
                        help="GP kernel (matern: nu = 5/2; rbf: the squared exponential, better calibrated "
@@ -114,7 +122,7 @@ def _train(args) -> int:
     from surrogates import EnsembleSurrogate, GPSurrogate
     from uq.datasets import load as load_dataset
 
-    fit = f"fit the {'GP' if args.kind == 'gp' else 'NN ensemble'}"
+    fit = f"fit the {KIND_WORDS[args.kind]}"
     with Steps("surrogate train", {"read the dataset": 1, fit: 20, "save": 1}, not args.no_progress) as step:
         step("read the dataset")
         dataset = load_dataset(args.dataset)
@@ -124,8 +132,15 @@ def _train(args) -> int:
         if unknown:
             raise ValueError(f"the dataset has no outputs {unknown}; it has {list(dataset.outputs.columns)}")
         step(fit)
-        surrogate = GPSurrogate(kernel=args.kernel, random_state=args.seed) if args.kind == "gp" else EnsembleSurrogate(
-            seed=args.seed)
+        if args.kind == "gp":
+            surrogate = GPSurrogate(kernel=args.kernel, random_state=args.seed)
+        elif args.kind == "multifidelity":
+            from surrogates.multifidelity import MultiFidelitySurrogate
+
+            surrogate = MultiFidelitySurrogate(low_fidelity=args.low_fidelity, method=args.method,
+                                               kernel=args.kernel, random_state=args.seed)
+        else:
+            surrogate = EnsembleSurrogate(seed=args.seed)
         surrogate.fit(dataset.inputs, dataset.outputs[outputs], space=dataset.space)
         step("save")
         surrogate.save(args.output, overwrite=args.overwrite)
@@ -177,7 +192,7 @@ def _validate(args) -> int:
         names = list(result.metrics.index)
         mean = surrogate.predict(dataset.inputs)
         lower, upper = interval(surrogate, dataset.inputs, 0.95)
-        kind = {"gp": "GP", "nn": "NN-ensemble"}.get(surrogate.kind, surrogate.kind)
+        kind = {"gp": "GP", "nn": "NN-ensemble", "multifidelity": "multi-fidelity"}.get(surrogate.kind, surrogate.kind)
         title = (f"{kind} surrogate '{args.surrogate.name}' ({surrogate.n_train_} training points) "
                  f"on {len(dataset)} held-out points of {args.dataset.name}")
         figure = validation_figure(result, dataset.outputs[names], mean[names], lower[names], upper[names], title)
