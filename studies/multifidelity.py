@@ -34,7 +34,7 @@ from physics.numerics.files import atomic_write
 from physics.rig import Rig
 from studies import html_report
 from studies.figures import figure, label, save
-from studies.multifidelity_runs import FREQUENCY_HZ, rig_runs, rig_space
+from studies.multifidelity_runs import FREQUENCY_HZ, rig_batches, rig_space
 from studies.scatter import plot_clouds
 from studies.sobol_support import plot_indices
 from studies.surrogate_costs import verdict
@@ -113,6 +113,7 @@ def scatter_table(chain, mc, same) -> pd.DataFrame:
     table["surrogate_mean"], table["surrogate_std"] = m["mean"].to_numpy(), m["std"].to_numpy()
     table["mean_ratio"] = table.surrogate_mean / table.chain_mean
     table["std_ratio"] = table.surrogate_std / table.chain_std
+    table["same_samples_mean_ratio"] = s["mean"].to_numpy() / table.chain_mean
     table["same_samples_std_ratio"] = s["std"].to_numpy() / table.chain_std
     table["chain_std_rel_error"] = 1.0 / np.sqrt(2.0 * (chain.n - 1))  # of a std from n samples
     return table
@@ -120,21 +121,24 @@ def scatter_table(chain, mc, same) -> pd.DataFrame:
 
 def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str = "rig-harmonic-balance",
         method: str = "ar1", n_sobol: int = 1024, n_mc: int = 5000, n_chain: int = 20, seed: int = 0,
-        rig: Rig | None = None, progress: bool = True) -> dict:
+        conditions: pd.DataFrame = SEED_CONDITIONS, space=None, rig: Rig | None = None, progress: bool = True) -> dict:
     """Run the study into the folder ``output``; returns its tables (``holdout``, ``indices``, ``scatter``,
-    ``costs``, ``coefficients``)."""
-    for name, value, least in (("n_rig", n_rig, 3), ("n_test", n_test, 4), ("n_mc", n_mc, 5), ("n_chain", n_chain, 5)):
+    ``costs``, ``coefficients``). ``conditions``: those of the Monte Carlo scatter (default the paper's);
+    ``space``: the box of the rig runs and the Sobol indices (default :func:`rig_space`), which must
+    hold the scatter's inputs at ``conditions``. ``n_chain = 0`` leaves the whole-chain check out."""
+    for name, value, least in (("n_rig", n_rig, 3), ("n_test", n_test, 4), ("n_mc", n_mc, 5)):
         if int(value) < least:
             raise ValueError(f"{name} = {value}: give at least {least}")
+    if n_chain != 0 and n_chain < 5:
+        raise ValueError(f"n_chain = {n_chain}: give at least 5, or 0 to leave the whole-chain check out")
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     rig = rig or Rig()
-    space = rig_space(rig)
-    train, train_s = rig_runs(space, n_rig, seed=seed, rig=rig, progress=progress)
-    test, test_s = rig_runs(space, n_test, seed=seed + 1, sampler="random", rig=rig, progress=progress)
+    space = space if space is not None else rig_space(rig)
+    (train, test), rig_s = rig_batches(space, [(n_rig, seed, "sobol"), (n_test, seed + 1, "random")], rig, progress)
     train.save(out / "rig_runs.parquet")
     test.save(out / "rig_test_runs.parquet")
-    c_rig = (train_s + test_s) / (n_rig + n_test)
+    c_rig = rig_s / (n_rig + n_test)  # per run in this batch (the rig's cost per call barely grows with the batch)
 
     start = time.perf_counter()
     mf = MultiFidelitySurrogate(low_fidelity=low_fidelity, method=method, random_state=seed)
@@ -162,19 +166,21 @@ def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str
 
     sspace = scatter_space(rig.support.sfd.c, rig.support.cage.K_sc)
     mass, fs = rig.support.mass, rig.sample_rate_Hz
-    mc = replace(surrogate_scatter(mf, draw(sspace, SEED_CONDITIONS, n_mc, seed=seed + 2), SEED_CONDITIONS, mass,
+    mc = replace(surrogate_scatter(mf, draw(sspace, conditions, n_mc, seed=seed + 2), conditions, mass,
                                    fs, seed=seed + 3, model_evaluations=n_rig), method="multi-fidelity surrogate")
-    chain_inputs = draw(sspace, SEED_CONDITIONS, n_chain, seed=seed + 4)
-    start = time.perf_counter()
-    chain = whole_chain_scatter(chain_inputs, SEED_CONDITIONS, rig=rig, seed=seed + 5, progress=progress)
-    chain_s = time.perf_counter() - start
-    same = surrogate_scatter(mf, chain_inputs, SEED_CONDITIONS, mass, fs, seed=seed + 5, model_evaluations=n_rig)
-    scatter = scatter_table(chain, mc, same)
+    scatter, chain, chain_s = mc.to_frame(), None, np.nan
+    if n_chain:
+        chain_inputs = draw(sspace, conditions, n_chain, seed=seed + 4)
+        start = time.perf_counter()
+        chain = whole_chain_scatter(chain_inputs, conditions, rig=rig, seed=seed + 5, progress=progress)
+        chain_s = time.perf_counter() - start
+        same = surrogate_scatter(mf, chain_inputs, conditions, mass, fs, seed=seed + 5, model_evaluations=n_rig)
+        scatter = scatter_table(chain, mc, same)
 
-    n_eval = through_mf.n_evaluations + n_mc * len(SEED_CONDITIONS)
+    n_eval = through_mf.n_evaluations + n_mc * len(conditions)
     decision = verdict("rig chain", n_eval, c_rig, n_rig, t_fit, c_pred)
-    costs = pd.DataFrame([{**decision.to_dict(), "rig_runs_test": n_test, "whole_chain_runs": len(chain_inputs),
-                           "whole_chain_s_per_run": chain_s / len(chain_inputs),
+    costs = pd.DataFrame([{**decision.to_dict(), "rig_runs_test": n_test, "whole_chain_runs": n_chain * len(conditions),
+                           "whole_chain_s_per_run": chain_s / max(n_chain * len(conditions), 1),
                            "low_fidelity": low_fidelity, "method": method}])
     tables = {"holdout": holdout, "indices": indices, "scatter": scatter, "costs": costs,
               "coefficients": pd.DataFrame(mf.coefficients_).T.rename_axis("output").reset_index()}
@@ -193,20 +199,26 @@ def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str
                      fontsize=9)
     fig.tight_layout()
     save(fig, out / "sobol.png")
-    fig, axes = figure(2, (len(SEED_CONDITIONS) + 1) // 2, figsize=(15, 7))
-    plot_clouds([chain, mc], axes.ravel())
-    fig.suptitle(f"identified K and C, Monte Carlo of the test's uncertainties: whole chain against the "
-                 f"multi-fidelity surrogate ({n_rig} rig runs)", fontsize=10)
+    columns = (len(conditions) + 1) // 2
+    fig, axes = figure(2, columns, figsize=(3.8 * columns + 0.5, 7), squeeze=False)
+    plot_clouds([mc] if chain is None else [chain, mc], axes.ravel())
+    against = "" if chain is None else "whole chain against "
+    fig.suptitle(f"identified K and C, Monte Carlo of the test's uncertainties: {against}the multi-fidelity "
+                 f"surrogate ({n_rig} rig runs)", fontsize=10)
     fig.tight_layout()
     save(fig, out / "scatter_clouds.png")
 
     mf_row = holdout[holdout.model == mf_name].set_index("output")
     gp_row = holdout[holdout.model == gp_name].set_index("output")
-    worst = scatter.loc[(scatter.same_samples_std_ratio - 1).abs().idxmax()]
+    if chain is None:
+        check = "no whole-chain check of the scatter (n_chain = 0)"
+    else:
+        worst = scatter.loc[(scatter.same_samples_std_ratio - 1).abs().idxmax()]
+        off = abs(worst.same_samples_std_ratio - 1)
+        check = f"the scatter's std on the whole chain's own samples within {off:.0%} of the chain's"
     headline = (f"{mf_name}: held-out relative RMSE of K {mf_row.rel_rmse.iloc[0]:.1e} and C "
                 f"{mf_row.rel_rmse.iloc[1]:.1e} (rig-only GP on the same runs: {gp_row.rel_rmse.iloc[0]:.1e}, "
-                f"{gp_row.rel_rmse.iloc[1]:.1e}); the scatter's std on the whole chain's own samples within "
-                f"{abs(worst.same_samples_std_ratio - 1):.0%} of the chain's. {decision.sentence()}.")
+                f"{gp_row.rel_rmse.iloc[1]:.1e}); {check}. {decision.sentence()}.")
     html_report.write(out, "Multi-fidelity surrogate of the rig chain: Sobol indices and Monte Carlo scatter",
                       headline, tables=["holdout.csv", "coefficients.csv", "scatter.csv", "costs.csv", "indices.csv"],
                       inputs=dict(n_rig=n_rig, n_test=n_test, low_fidelity=low_fidelity, method=method,

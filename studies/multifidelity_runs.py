@@ -64,19 +64,38 @@ def rig_runs(space: ParameterSpace, n: int, seed: int = 0, sampler: str = "sobol
     the length run). Returns the dataset (inputs :data:`SURROGATE_INPUTS`, outputs K and C) and
     the wall time of the runs [s].
     """
+    (dataset,), wall = rig_batches(space, [(n, seed, sampler)], rig, progress)
+    return dataset, wall
+
+
+def rig_batches(space: ParameterSpace, designs, rig: Rig | None = None,
+                progress: bool = False) -> tuple[list[Dataset], float]:
+    """Several designs ``(n, seed, sampler)`` of :func:`rig_runs` simulated in one batch.
+
+    The rig's time integration costs about the same per call up to a hundred or so conditions
+    (a fixed number of time steps, each vectorised over the batch), so one call for all designs
+    is cheaper than one each. Returns the datasets and the wall time of the one call [s].
+    """
     rig = rig or Rig()
-    with warnings.catch_warnings():  # scipy's Sobol balance note for n not a power of two
-        warnings.simplefilter("ignore", UserWarning)
-        X = space.sample(n, sampler=sampler, seed=seed)
-    X["record_length_s"] = record_samples(X["record_length_s"], rig.sample_rate_Hz) / rig.sample_rate_Hz
+    frames = []
+    for n, seed, sampler in designs:
+        with warnings.catch_warnings():  # scipy's Sobol balance note for n not a power of two
+            warnings.simplefilter("ignore", UserWarning)
+            X = space.sample(n, sampler=sampler, seed=seed)
+        X["record_length_s"] = record_samples(X["record_length_s"], rig.sample_rate_Hz) / rig.sample_rate_Hz
+        frames.append(X[list(SURROGATE_INPUTS)])
+    X = pd.concat(frames, ignore_index=True)
     start = time.perf_counter()
-    y = rig_identify(X.assign(frequency_Hz=FREQUENCY_HZ), rig, progress=progress)
+    y = rig_identify(X.assign(frequency_Hz=FREQUENCY_HZ), rig, progress=progress)[list(OUTPUTS)]
     wall = time.perf_counter() - start
-    meta = {"space": space.to_dict(), "model": {"name": "rig chain (time domain + identification, ideal sensors)",
-                                                "frequency_Hz": FREQUENCY_HZ},
-            "n": n, "sampler": sampler, "seed": seed}
-    return Dataset(X[list(SURROGATE_INPUTS)].reset_index(drop=True), y[list(OUTPUTS)].reset_index(drop=True),
-                   meta), wall
+    out, first = [], 0
+    for (n, seed, sampler), frame in zip(designs, frames):
+        meta = {"space": space.to_dict(), "model": {"name": "rig chain (time domain + identification, ideal "
+                                                            "sensors)", "frequency_Hz": FREQUENCY_HZ},
+                "n": n, "sampler": sampler, "seed": seed}
+        out.append(Dataset(frame.reset_index(drop=True), y.iloc[first:first + n].reset_index(drop=True), meta))
+        first += n
+    return out, wall
 
 
 def make(variant, seed: int = 0):
@@ -95,27 +114,42 @@ def log_rmse(surrogate, test: Dataset) -> np.ndarray:
     return np.sqrt(np.mean(np.log(mean / test.outputs[list(OUTPUTS)].to_numpy()) ** 2, axis=0))
 
 
+def _score(name: str, seed: int, pool: Dataset, n: int, test: Dataset, space: ParameterSpace) -> dict:
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        model = make(name, seed).fit(pool.inputs.iloc[:n], pool.outputs.iloc[:n], space=space)
+    fit_s = time.perf_counter() - start
+    err = log_rmse(model, test)
+    return {"seed": seed, "variant": name, "rig_runs": n, "rmse_lnK": err[0], "rmse_lnC": err[1], "fit_s": fit_s}
+
+
 def learning_curves(pools: dict[int, Dataset], test: Dataset, space: ParameterSpace, variants=tuple(VARIANTS),
                     rig_sizes=RIG_SIZES, mf_sizes=MF_SIZES) -> pd.DataFrame:
-    """Held-out RMSE of ln K and ln C per seed (``pools``: seed -> Sobol runs), variant and size."""
+    """Held-out RMSE of ln K and ln C per seed (``pools``: seed -> Sobol runs), variant and size.
+
+    The rig-only GP runs at every ``rig_sizes``; a multi-fidelity variant runs up ``mf_sizes``
+    (at most half the largest rig-only size) and stops at the first size that matches the
+    rig-only GP at its largest size for both outputs: the sizes above cannot change the ratios.
+    """
     rows = []
     for seed, pool in pools.items():
-        for name in variants:
-            sizes = rig_sizes if VARIANTS[name] is None else mf_sizes
-            for n in (s for s in sizes if s <= len(pool)):
-                start = time.perf_counter()
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", UserWarning)
-                    model = make(name, seed).fit(pool.inputs.iloc[:n], pool.outputs.iloc[:n], space=space)
-                fit_s = time.perf_counter() - start
-                err = log_rmse(model, test)
-                rows.append({"seed": seed, "variant": name, "rig_runs": n, "rmse_lnK": err[0], "rmse_lnC": err[1],
-                             "fit_s": fit_s})
+        reference = [_score("rig-only GP", seed, pool, n, test, space) for n in rig_sizes if n <= len(pool)]
+        best = reference[-1]
+        rows += reference
+        for name in (v for v in variants if VARIANTS[v] is not None):
+            for n in (s for s in mf_sizes if s <= min(len(pool), max(rig_sizes) // 2)):
+                rows.append(_score(name, seed, pool, n, test, space))
+                if rows[-1]["rmse_lnK"] <= best["rmse_lnK"] and rows[-1]["rmse_lnC"] <= best["rmse_lnC"]:
+                    break
     return pd.DataFrame(rows)
 
 
 def matching_ratios(curves: pd.DataFrame) -> pd.DataFrame:
-    """Per seed, multi-fidelity variant and rig-only size n_H: the smallest n_H' that matches, and n_H / n_H'."""
+    """Per seed, multi-fidelity variant and rig-only size n_H: the smallest n_H' that matches, and n_H / n_H'.
+
+    Unmatched (NaN) where no tried size matched; ``ratio_below`` then bounds its ratio from above
+    (n_H over the largest size tried)."""
     rows = []
     reference = curves[curves.variant == "rig-only GP"]
     for (seed, name), mf in curves[curves.variant != "rig-only GP"].groupby(["seed", "variant"], sort=False):
@@ -124,7 +158,8 @@ def matching_ratios(curves: pd.DataFrame) -> pd.DataFrame:
             n_mf = int(ok.rig_runs.min()) if len(ok) else np.nan
             rows.append({"seed": seed, "variant": name, "rig_only_runs": int(ref.rig_runs),
                          "rig_only_rmse_lnK": ref.rmse_lnK, "rig_only_rmse_lnC": ref.rmse_lnC,
-                         "mf_runs_to_match": n_mf, "ratio": ref.rig_runs / n_mf})
+                         "mf_runs_to_match": n_mf, "ratio": ref.rig_runs / n_mf,
+                         "ratio_below": ref.rig_runs / mf.rig_runs.max() if np.isnan(n_mf) else np.nan})
     return pd.DataFrame(rows)
 
 
@@ -133,7 +168,8 @@ def ratio_summary(ratios: pd.DataFrame) -> pd.DataFrame:
     g = ratios.groupby(["variant", "rig_only_runs"], sort=False)
     return g.agg(seeds=("seed", "nunique"), mf_runs_median=("mf_runs_to_match", "median"),
                  ratio_mean=("ratio", "mean"), ratio_std=("ratio", "std"), ratio_min=("ratio", "min"),
-                 ratio_max=("ratio", "max"), unmatched=("ratio", lambda r: int(r.isna().sum()))).reset_index()
+                 ratio_max=("ratio", "max"), unmatched=("ratio", lambda r: int(r.isna().sum())),
+                 ratio_below=("ratio_below", "max")).reset_index()
 
 
 def acceptance(seeds=(0, 1, 2, 3, 4), n_pool: int = 128, n_test: int = 256, variants=tuple(VARIANTS),
@@ -142,11 +178,9 @@ def acceptance(seeds=(0, 1, 2, 3, 4), n_pool: int = 128, n_test: int = 256, vari
     ``summary``, ``costs``)."""
     rig = rig or Rig()
     space = rig_space(rig)
-    test, test_s = rig_runs(space, n_test, seed=10_000, sampler="random", rig=rig)
-    pools, wall = {}, test_s
-    for seed in seeds:
-        pools[seed], seconds = rig_runs(space, n_pool, seed=seed, rig=rig)
-        wall += seconds
+    designs = [(n_test, 10_000, "random")] + [(n_pool, seed, "sobol") for seed in seeds]
+    (test, *pools), wall = rig_batches(space, designs, rig)
+    pools = dict(zip(seeds, pools))
     curves = learning_curves(pools, test, space, variants, mf_sizes=tuple(s for s in MF_SIZES if s <= n_pool))
     ratios = matching_ratios(curves)
     runs = n_test + n_pool * len(seeds)
