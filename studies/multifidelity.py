@@ -121,11 +121,10 @@ def scatter_table(chain, mc, same) -> pd.DataFrame:
 
 def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str = "rig-harmonic-balance",
         method: str = "ar1", n_sobol: int = 1024, n_mc: int = 5000, n_chain: int = 20, seed: int = 0,
-        conditions: pd.DataFrame = SEED_CONDITIONS, space=None, rig: Rig | None = None, progress: bool = True) -> dict:
+        conditions: pd.DataFrame = SEED_CONDITIONS, rig: Rig | None = None, progress: bool = True) -> dict:
     """Run the study into the folder ``output``; returns its tables (``holdout``, ``indices``, ``scatter``,
     ``costs``, ``coefficients``). ``conditions``: those of the Monte Carlo scatter (default the paper's);
-    ``space``: the box of the rig runs and the Sobol indices (default :func:`rig_space`), which must
-    hold the scatter's inputs at ``conditions``. ``n_chain = 0`` leaves the whole-chain check out."""
+    ``n_chain = 0`` leaves the whole-chain check out."""
     for name, value, least in (("n_rig", n_rig, 3), ("n_test", n_test, 4), ("n_mc", n_mc, 5)):
         if int(value) < least:
             raise ValueError(f"{name} = {value}: give at least {least}")
@@ -134,7 +133,7 @@ def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     rig = rig or Rig()
-    space = space if space is not None else rig_space(rig)
+    space = rig_space(rig)
     (train, test), rig_s = rig_batches(space, [(n_rig, seed, "sobol"), (n_test, seed + 1, "random")], rig, progress)
     train.save(out / "rig_runs.parquet")
     test.save(out / "rig_test_runs.parquet")
@@ -215,7 +214,7 @@ def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str
     else:
         worst = scatter.loc[(scatter.same_samples_std_ratio - 1).abs().idxmax()]
         off = abs(worst.same_samples_std_ratio - 1)
-        check = f"the scatter's std on the whole chain's own samples within {off:.0%} of the chain's"
+        check = f"the scatter's std on the whole chain's own samples within {off:.1%} of the chain's"
     headline = (f"{mf_name}: held-out relative RMSE of K {mf_row.rel_rmse.iloc[0]:.1e} and C "
                 f"{mf_row.rel_rmse.iloc[1]:.1e} (rig-only GP on the same runs: {gp_row.rel_rmse.iloc[0]:.1e}, "
                 f"{gp_row.rel_rmse.iloc[1]:.1e}); {check}. {decision.sentence()}.")

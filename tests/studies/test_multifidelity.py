@@ -3,7 +3,6 @@ and (slow) the acceptance of issue 16, item 4."""
 import json
 import math
 import warnings
-from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -12,20 +11,12 @@ import pytest
 from studies.cli.main import main
 from studies.figures import problems
 from studies.multifidelity import plot_holdout, run
-from studies.multifidelity_runs import acceptance, rig_space
+from studies.multifidelity_runs import acceptance
 from studies.surrogate_costs import break_even, verdict
 from surrogates import load
 from surrogates.multifidelity import MultiFidelitySurrogate
 from uq.datasets import load as load_dataset
 from uq.montecarlo import SEED_CONDITIONS
-from uq.space import ParameterSpace
-
-
-def tiny_space():
-    """The rig box with short records only (0.25 s: the rig's time integration is half the default's)."""
-    box = rig_space()
-    return ParameterSpace(tuple(p if p.name != "record_length_s" else replace(p, low=0.225, high=0.275)
-                                for p in box.parameters))
 
 
 def tiny_run(out, **kwargs):
@@ -40,7 +31,7 @@ def tiny_run(out, **kwargs):
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("mf") / "study"
-    return out, tiny_run(out, n_chain=0, space=tiny_space())
+    return out, tiny_run(out, n_chain=0)
 
 
 def test_the_study_writes_its_report_figures_and_tables(study):

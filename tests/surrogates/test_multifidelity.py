@@ -106,7 +106,8 @@ def network_data(n: int, seed: int):
 def test_save_load_round_trip(tmp_path, method):
     X, y = network_data(12, 4)
     Xt = network_data(30, 5)[0].clip(X.min(), X.max(), axis=1)
-    mf = MultiFidelitySurrogate(low_fidelity="support-network", method=method).fit(X, y)
+    # least-squares rho: the persistence is the point here (the likelihood path is tested above)
+    mf = MultiFidelitySurrogate(low_fidelity="support-network", method=method, rho_estimate="least-squares").fit(X, y)
     folder = mf.save(tmp_path / "mf")
     back = load(folder)
     assert type(back) is MultiFidelitySurrogate and back.method == method
