@@ -30,6 +30,7 @@ from physics.numerics.files import atomic_write
 from physics.rig import Rig
 from studies import html_report
 from studies.figures import condition, figure, label, save
+from studies.surrogate_costs import verdict
 from surrogates import GPSurrogate
 from uq.montecarlo import (
     OUTPUTS,
@@ -126,7 +127,9 @@ def run(output: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate: 
     timing = {}
     t0 = time.perf_counter()
     X, y = training_runs(space, conditions, n_train, rig=rig, seed=seed + 1, progress=progress)
+    t1 = time.perf_counter()
     gp = GPSurrogate().fit(X, y, space=surrogate_space(X))
+    timing["surrogate_fit_s"] = time.perf_counter() - t1
     timing["surrogate_training_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -159,6 +162,10 @@ def run(output: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate: 
                            big.dominance(space, n_bins=20).to_frame().assign(method=big.method)], ignore_index=True)
     named = conditions.reset_index(drop=True)[["temperature_C", "force_N"]].rename_axis("condition").reset_index()
     dominance = dominance.merge(named, on="condition", how="left")  # the condition by its values, not its number
+    # surrogate or whole chain for the big Monte Carlo (docs/surrogate-costs.md), from this run's costs
+    decision = verdict("rig chain", n_surrogate * len(conditions), timing["whole_chain_s"] / chain.model_evaluations,
+                       len(X), timing["surrogate_fit_s"], timing["surrogate_mc_s"] / (n_surrogate * len(conditions)))
+    timing.update(verdict=decision.use, break_even=decision.break_even)
     tables = {"summary": summary, "comparison": comparison, "convergence": conv, "repeats": repeats,
               "dominance": dominance, "samples_whole_chain": chain.samples_frame(),
               "timing": pd.DataFrame([{**timing, "rig_runs_chain": chain.model_evaluations,
@@ -178,7 +185,7 @@ def run(output: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate: 
     html_report.write(out, "Monte Carlo scatter of the identified K and C",
                       f"the surrogate's std of K and C lies within {abs(worst.std_ratio - 1):.0%} of the whole chain's "
                       f"(worst: {worst.output} at {worst.temperature_C:g} °C, {worst.force_N:g} N; the chain's own "
-                      f"std is uncertain by ±{worst.chain_std_rel_error:.0%})",
+                      f"std is uncertain by ±{worst.chain_std_rel_error:.0%}). {decision.sentence()}",
                       tables=["summary.csv", "comparison.csv", "dominance.csv", "timing.csv"],
                       inputs=dict(n_chain=n_chain, n_train=n_train, n_surrogate=n_surrogate), seed=seed)
     return tables

@@ -7,6 +7,7 @@ and the damping's indices per temperature slice (what dominates cold and hot).
 """
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from physics.numerics.files import atomic_write
 from physics.support.model import SupportModel
 from studies import html_report
 from studies.figures import figure, label, save
+from studies.surrogate_costs import verdict
 from surrogates import EnsembleSurrogate, GPSurrogate
 from uq.datasets import generate
 from uq.sobol import SobolResult, convergence, sobol_indices
@@ -111,7 +113,14 @@ def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn
         bar.update(cost)
         cost = step("GP: train, Sobol")
         train = generate(model, space, n=n_gp, sampler="sobol", seed=seed + 1, progress=False)
+        start = time.perf_counter()
         gp = GPSurrogate().fit(train.inputs, train.outputs[OUTPUTS], space=space)
+        fit_s = time.perf_counter() - start
+        # direct model or GP, whichever costs less (docs/surrogate-costs.md), timed on the same points
+        probe = space.sample(min(saltelli, 4096), seed=seed)
+        c_model, c_pred = (_seconds_per_point(f, probe) for f in (model.evaluate,
+                                                                    lambda X: gp.predict(X, return_std=True)))
+        decision = verdict("support network", direct.n_evaluations, c_model, n_gp, fit_s, c_pred)
         through_gp = sobol_indices(gp, space, n=n, seed=seed, n_resamples=100, surrogate_draws=draws)
         tables.append(_tagged(through_gp, f"GP ({n_gp} runs)", n_gp))
         bar.update(cost)
@@ -154,10 +163,18 @@ def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn
     top = direct.to_frame().loc[lambda f: f.output == "stiffness_N_per_m"].set_index("input").ST
     html_report.write(out, "Sobol indices of the support's K, C and f_n",
                       f"the {words(top.idxmax())} drives the stiffness "
-                      f"(direct model: ST = {top.max():.2f}; next {top.drop(top.idxmax()).max():.2f})",
+                      f"(direct model: ST = {top.max():.2f}; next {top.drop(top.idxmax()).max():.2f}). "
+                      f"Headline from the direct model, the surrogates beside it for comparison: "
+                      f"{decision.sentence()}",
                       tables=["indices.csv", "damping_by_temperature.csv"],
                       inputs=dict(n=n, n_gp=n_gp, n_nn=n_nn if nn else 0, surrogate_draws=draws), seed=seed)
     return indices
+
+
+def _seconds_per_point(function, points: pd.DataFrame) -> float:
+    start = time.perf_counter()
+    function(points)
+    return (time.perf_counter() - start) / len(points)
 
 
 def plot_slices(slices: pd.DataFrame, ax=None):

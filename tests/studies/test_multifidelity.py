@@ -40,7 +40,7 @@ def test_the_study_writes_its_report_figures_and_tables(study):
                  "scatter.csv", "costs.csv", "rig_runs.parquet", "rig_test_runs.parquet"):
         assert (out / name).is_file(), name
     report = json.loads((out / "report.json").read_text())
-    assert "surrogate used" in report["headline"] and "rig chain" in report["headline"]
+    assert "Surrogate used" in report["headline"] and "rig chain" in report["headline"]
     costs = tables["costs"].iloc[0]
     # 32 * 7 Saltelli points and 40 * 2 Monte Carlo samples through a surrogate of 6 rig runs:
     # the rig chain (>= 0.05 s a run) would take >= 15 s, the surrogate a few seconds
@@ -108,7 +108,7 @@ def test_break_even_closed_form():
     assert break_even(10, 1.0, 5.0, 0.0) == pytest.approx(15.0, rel=1e-15)
     assert math.isinf(break_even(10, 1e-5, 1.0, 5e-5))  # a surrogate slower than the model never pays
     v = verdict("support network", 10_000, 1e-5, 500, 3.0, 5e-5)
-    assert v.use == "direct model" and "never" in v.sentence()
+    assert v.use == "direct model" and v.sentence().startswith("Direct model used") and "never pays" in v.sentence()
     v = verdict("rig chain", 10_000, 0.1, 16, 1.0, 1e-4)
     assert v.use == "surrogate" and v.surrogate_s == pytest.approx(16 * 0.1 + 1.0 + 1.0, rel=1e-12)
     with pytest.raises(ValueError, match="c_model = nan s must be a finite cost"):
