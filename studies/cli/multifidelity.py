@@ -15,7 +15,8 @@ def register(commands, studies) -> None:
     study.add_argument("--n-rig", type=int, default=16, help="rig runs (Sobol design) the surrogate is trained on")
     study.add_argument("--n-test", type=int, default=64, help="random held-out rig runs of the check")
     study.add_argument("--low-fidelity", choices=("rig-harmonic-balance", "support-network"),
-                       default="rig-harmonic-balance", help="the cheap model, evaluated directly")
+                       default="rig-harmonic-balance",
+                       help="the cheap model, evaluated directly (default rig-harmonic-balance; see the docs)")
     study.add_argument("--method", choices=("ar1", "nargp"), default="ar1",
                        help="AR(1) co-kriging or NARGP (benchmarks/bench_multifidelity.py compares them)")
     study.add_argument("--n-sobol", type=int, default=1024, help="Saltelli base sample size, a power of two")

@@ -60,7 +60,8 @@ def register(commands, studies) -> None:
                             "multifidelity: a cheap model evaluated directly plus a GP of what it misses, for "
                             "rig-chain datasets (e.g. rig_runs.parquet of `twinrig study multifidelity`)")
     train.add_argument("--low-fidelity", choices=("rig-harmonic-balance", "support-network"),
-                       default="rig-harmonic-balance", help="multifidelity: the cheap model (docs/surrogate-costs.md)")
+                       default="rig-harmonic-balance",
+                       help="multifidelity: the cheap model (default rig-harmonic-balance; docs/surrogate-costs.md)")
     train.add_argument("--method", choices=("ar1", "nargp"), default="ar1",
                        help="multifidelity: AR(1) co-kriging (y_H = a + rho y_L + delta) or NARGP (GP on [x, y_L])")
     train.add_argument("--outputs", nargs="+", help=f"outputs to learn (default: {' '.join(DEFAULT_OUTPUTS)})")
