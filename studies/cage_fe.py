@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 
 import matplotlib.ticker
@@ -31,6 +32,7 @@ from physics.support.cage_fe import UNIFORM_FAMILY, CageGeometry, MeshSpec, fe_s
 from studies import html_report
 from studies.figures import figure, save
 from studies.figures import label as axis_label
+from studies.surrogate_costs import verdict
 from surrogates.cage_gp import CAGE_INPUTS, CAGE_OUTPUT, CageStiffnessGP, q2
 
 # geometry box of the surrogate (SI): bars, width, thickness, length, ring thickness
@@ -236,9 +238,15 @@ def run(output: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(
 
     rng = np.random.default_rng(seed)
     train = fe_runs(sample_geometries(n_train, rng), out / "fe-train.csv", progress=progress)
+    fe_s = float(train["seconds"].mean())  # each FE solve's own time, recorded also for cached runs
     test = fe_runs(sample_geometries(n_test, rng), out / "fe-test.csv", progress=progress)
+    start = time.perf_counter()
     gp = CageStiffnessGP(seed=seed).fit(train, train[CAGE_OUTPUT], bounds=GEOMETRY_RANGES)
+    fit_s = time.perf_counter() - start
+    start = time.perf_counter()
     pred = gp.predict(test)
+    # where the cage GP pays (docs/surrogate-costs.md): a study of 10 n_train geometries, this run's costs
+    decision = verdict("cage FE", 10 * n_train, fe_s, n_train, fit_s, (time.perf_counter() - start) / n_test)
     score = q2(test[CAGE_OUTPUT], pred)
     gp.save(out / "cage-gp", dict(q2_test=score, n_test=len(test), mesh_level=1.0,
                                   fixed_geometry={k: v for k, v in g.to_dict().items() if k not in CAGE_INPUTS}))
@@ -260,6 +268,7 @@ def run(output: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(
             / slender.set_index("model").loc["+ shear + root rotation + ring strips", "K_N_per_m"] - 1.0),
         compliance_shares=decomposition(table), slender_compliance_shares=decomposition(slender),
         surrogate_q2_test=score, n_train=len(train), n_test=len(test), kernel=gp.kernel_,
+        surrogate_verdict=decision.to_dict(),
         warnings=[w for w in (q2_warning(score, len(train), len(test)),
                               None if est is not None else "no Richardson estimate: the mesh levels "
                               f"{list(levels)} do not converge monotonically (or give no finite order)") if w],
@@ -269,7 +278,8 @@ def run(output: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(
                       f"FE K_sc = {summary['fe_N_per_m']:.4g} N/m, "
                       f"{summary['fe_N_per_m'] / summary['seed_eq5_N_per_m'] - 1:+.1%} against Eq. 5 of [Flexible "
                       "supports]; "
-                      f"cage GP Q2 = {score:.3f} on {len(test)} held-out runs",
+                      f"cage GP Q2 = {score:.3f} on {len(test)} held-out runs. For a study of {10 * n_train} "
+                      f"geometries: {decision.sentence()}",
                       status="warning" if summary["warnings"] else "ok", warnings=summary["warnings"],
                       inputs=dict(n_train=n_train, n_test=n_test, levels=list(levels)), seed=seed)
     return summary
