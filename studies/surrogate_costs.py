@@ -35,14 +35,17 @@ class Verdict:
     surrogate_s: float
 
     def sentence(self) -> str:
-        """The verdict in words, for a report's headline or warnings."""
+        """The verdict in words, for a report's headline: ``"Surrogate used: ..."``."""
+        return f"{self.use.capitalize()} used: {self.reason()}"
+
+    def reason(self) -> str:
+        """Why, in words: both costs of the study and the break-even."""
         n_star = "never pays (it predicts no faster than the model)" if math.isinf(self.break_even) else (
             f"pays after N* = {self.break_even:.3g} evaluations")
-        return (f"{self.use.capitalize()} used: {self.n_evaluations} evaluations of the {self.model} would take "
-                f"{_duration(self.direct_s)} directly ({self.c_model_s:.3g} s each) against "
-                f"{_duration(self.surrogate_s)} "
-                f"through the surrogate ({self.n_train} model runs, a {self.t_fit_s:.2g} s fit, "
-                f"{self.c_pred_s * 1e6:.3g} µs per prediction); the surrogate {n_star}")
+        return (f"{self.n_evaluations} evaluations of the {self.model} would take {_duration(self.direct_s)} "
+                f"directly ({self.c_model_s:.3g} s each) against {_duration(self.surrogate_s)} through the surrogate "
+                f"({self.n_train} model runs, a {self.t_fit_s:.2g} s fit, {self.c_pred_s * 1e6:.3g} µs per "
+                f"prediction); the surrogate {n_star}")
 
     def to_dict(self) -> dict:
         return asdict(self)
