@@ -62,7 +62,7 @@ def main(argv=None) -> int:
     result = acceptance(seeds=tuple(range(args.seeds)), n_pool=args.pool, n_test=args.test, variants=variants)
     c = result["costs"].iloc[0]
     print(f"rig chain: {int(c.rig_runs)} clean runs in {c.rig_wall_s:.1f} s, {c.rig_s_per_run:.3f} s per run "
-          f"(batches of {args.pool} and {args.test}; the machine is shared, times carry the load)\n")
+          f"(one batch; the machine is shared, times carry the load)\n")
     curves = result["curves"]
     table = curves.groupby(["variant", "rig_runs"], sort=False).agg(
         seeds=("seed", "nunique"), rmse_lnK_mean=("rmse_lnK", "mean"), rmse_lnK_max=("rmse_lnK", "max"),

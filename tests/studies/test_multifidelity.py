@@ -97,8 +97,9 @@ def test_cli_train_predict_validate_round_trip(study, tmp_path, capsys):
     assert load(mf_dir).kind == "multifidelity"
     capsys.readouterr()
     assert main(["surrogate", "validate", str(mf_dir), str(out / "rig_test_runs.parquet"), "--json",
-                 "--no-progress"]) == 0
-    metrics = json.loads(capsys.readouterr().out)
+                 "--no-progress", "--plot", str(tmp_path / "parity.png")]) == 0
+    assert (tmp_path / "parity.png").stat().st_size > 10_000  # the parity and calibration panels
+    metrics = json.loads(capsys.readouterr().out.split("\nwrote ")[0])
     # the study measured the same surrogate's Q2 above 0.9999 on these runs (relative RMSE ~1e-4)
     assert all(m["q2"] > 0.999 for m in metrics.values()), metrics
 

@@ -58,6 +58,18 @@ def test_predictions_reproduce_the_training_runs_within_the_noise(method):
     assert np.max(np.abs(mean.y - truth)) < 1e-3 * truth.std()
 
 
+def test_draws_follow_the_predictive_mean_and_std():
+    X, Xt = points(10, 10), points(4, 11).clip(0.1, 0.8)
+    truth = 1.5 * bumpy(X).y + 0.3 * np.sin(5.0 * X.a) * X.b
+    mf = MultiFidelitySurrogate(low_fidelity=bumpy, transforms=NONE, rho_estimate="least-squares")
+    mf.fit(X, pd.DataFrame({"y": truth}))
+    mean, std = mf.predict(Xt, return_std=True)
+    draws = mf.sample_predictions(Xt, 4000, seed=0)[:, :, 0]
+    # 4000 draws: the sample mean is within 4 std / sqrt(4000) of the mean, the sample std within 10 %
+    assert np.all(np.abs(draws.mean(axis=0) - mean.y.to_numpy()) < 4 * std.y.to_numpy() / np.sqrt(4000))
+    np.testing.assert_allclose(draws.std(axis=0), std.y.to_numpy(), rtol=0.1)
+
+
 def test_nargp_learns_a_nonlinear_map_ar1_cannot():
     """Perdikaris et al. 2017 (Proc. R. Soc. A 473, 20160751), Sec. 3a: f_L = sin(8 pi x),
     f_H = (x - sqrt 2) f_L^2, 15 high-fidelity points; NARGP recovers f_H, AR(1) (linear in f_L) cannot."""
