@@ -24,7 +24,9 @@ known exactly, the predictive std is delta's.
 ``method="nargp"`` (Perdikaris et al. 2017, "Nonlinear information fusion algorithms for
 data-efficient multi-fidelity modelling", Proc. R. Soc. A 473, 20160751): one ARD GP on the
 inputs augmented by the low fidelity's latent outputs ``[x, t_L(x)]``, which can learn a
-non-linear, input-dependent map from ``y_L`` to ``y_H``.
+non-linear, input-dependent map from ``y_L`` to ``y_H`` (the plain ARD kernel on the augmented
+inputs, not the paper's structured ``k_rho(x) k_f(t_L) + k_delta(x)``; with ``t_L`` exact there
+is no uncertainty of the low fidelity to propagate).
 
 Which wins is measured (benchmarks/bench_multifidelity.py): with the rig's harmonic balance as
 the low fidelity AR(1) is the more accurate (the discrepancy is a few 1e-4 and smooth); with the
