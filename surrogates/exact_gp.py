@@ -30,14 +30,16 @@ from scipy.optimize import minimize
 from threadpoolctl import threadpool_limits
 
 KERNELS = ("matern", "rbf")
-NUS = (0.5, 1.5, 2.5)
+NUS = (0.5, 1.5, 2.5, 3.5)
 JITTER = 1e-10  # added to the training diagonal, as scikit-learn's alpha
 AMPLITUDE_BOUNDS = (1e-3, 1e6)  # s^2 of the standardised output
 LENGTH_SCALE_BOUNDS = (1e-2, 1e3)  # on the unit cube
 NOISE_BOUNDS = (1e-10, 1e-1)  # sigma^2 of the standardised output
 WARM_SUBSET = 128  # points of the warm-start fit (see fit_hyperparameters)
 FAILED_NLL = 1e6  # per point, where a covariance is not positive definite
-FTOL, GTOL = 1e-10, 1e-6  # L-BFGS-B on the likelihood per point: changes of 1e-10 n in log p are noise
+NLL_TOL = 1e-4  # per member: L-BFGS-B stops when an iteration lowers -log p by less (see optimise)
+GTOL = 1e-6  # projected gradient of -log p per point
+SCALE_RANGE = (1e-2, 1e2)  # of the variable scaling of the next stage (log parameters)
 CHUNK = 512  # prediction points per batched solve (CHUNK * n * outputs * 8 bytes: a few MB, cache-sized)
 
 
@@ -81,9 +83,13 @@ def correlation(r: torch.Tensor, nu: float, inplace: bool = False) -> torch.Tens
     if nu == 1.5:
         a.mul_(math.sqrt(3.0))
         return torch.exp(-a).mul_(a.add_(1.0))
-    a.mul_(math.sqrt(5.0))
+    if nu == 2.5:
+        a.mul_(math.sqrt(5.0))
+        e = torch.exp(-a)
+        return a.mul(a).div_(3.0).add_(a).add_(1.0).mul_(e)
+    a.mul_(math.sqrt(7.0))  # nu = 7/2: (1 + a + 2 a^2 / 5 + a^3 / 15) exp(-a)
     e = torch.exp(-a)
-    return a.mul(a).div_(3.0).add_(a).add_(1.0).mul_(e)
+    return a.div(15.0).add_(0.4).mul_(a).add_(1.0).mul_(a).add_(1.0).mul_(e)
 
 
 def unpack(theta: torch.Tensor):
@@ -106,45 +112,63 @@ def negative_log_likelihood(theta: torch.Tensor, Z: torch.Tensor, T: torch.Tenso
 
     ``T`` (B, n) are the members' targets. A member whose covariance is not numerically positive
     definite gets +inf. The gradient is analytic (R&W eq. 5.9):
-    d nll / d theta = 1/2 sum_ab W_ab dK_ab / d theta with W = K^-1 - alpha alpha^T, and for a log
-    length scale dK_ab / d log ell_j = s^2 g(r_ab) ((x_aj - x_bj) / ell_j)^2, g = -rho'(r) / r,
+    d nll / d theta = 1/2 sum_ab W_ab dK_ab / d theta with W = K^-1 - alpha alpha^T. With
+    c = sigma^2 + JITTER and dK / d log s^2 = K - c I, the amplitude's term is
+    1/2 (n - t.alpha - c tr K^-1 + c |alpha|^2) (no pass over W); the noise's is
+    1/2 sigma^2 (tr K^-1 - |alpha|^2); for a log length scale
+    dK_ab / d log ell_j = s^2 g(r_ab) ((x_aj - x_bj) / ell_j)^2, g = -rho'(r) / r,
     so that sum_ab M_ab (u_aj - u_bj)^2 = 2 (u_j^2 . M 1 - u_j . M u_j) for symmetric M."""
     amplitude, ell, noise = unpack(theta)
     n = Z.shape[0]
+    c = noise + JITTER
     scaled = Z.unsqueeze(0) / ell.unsqueeze(1)
     r = distance(scaled, scaled)
-    rho = correlation(r, nu)
-    eye = torch.eye(n, dtype=Z.dtype)
-    K = amplitude[:, None, None] * rho + (noise + JITTER)[:, None, None] * eye
+    if gradient:
+        K, slope = correlation_and_slope(r, nu)
+    else:
+        K = correlation(r, nu, inplace=True)
+    K.mul_(amplitude[:, None, None]).diagonal(dim1=-2, dim2=-1).add_(c[:, None])
     L, info = torch.linalg.cholesky_ex(K)
+    del K
     ok = info == 0
-    L = torch.where(ok[:, None, None], L, eye)
+    if not ok.all():
+        L = torch.where(ok[:, None, None], L, torch.eye(n, dtype=Z.dtype))
     alpha = torch.cholesky_solve(T.unsqueeze(-1), L).squeeze(-1)
-    nll = 0.5 * (T * alpha).sum(-1) + torch.log(torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1)
+    t_alpha = (T * alpha).sum(-1)
+    nll = 0.5 * t_alpha + torch.log(torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1)
     nll = torch.where(ok, nll + 0.5 * n * math.log(2 * math.pi), torch.full_like(nll, math.inf))
     if not gradient:
         return nll
-    W = torch.cholesky_inverse(L) - alpha.unsqueeze(-1) * alpha.unsqueeze(-2)
-    M = radial_slope(r, nu).mul_(W).mul_(amplitude[:, None, None])
+    W = torch.cholesky_inverse(L)
+    trace_inverse = torch.diagonal(W, dim1=-2, dim2=-1).sum(-1)
+    alpha_2 = (alpha * alpha).sum(-1)
+    W.sub_(alpha.unsqueeze(-1) * alpha.unsqueeze(-2))
+    M = slope.mul_(W).mul_(amplitude[:, None, None])
     ell_grad = (scaled * scaled * M.sum(-1, keepdim=True)).sum(1) - (scaled * (M @ scaled)).sum(1)
     grad = torch.empty_like(theta)
-    grad[:, 0] = 0.5 * amplitude * (W * rho).sum((-2, -1))
+    grad[:, 0] = 0.5 * (n - t_alpha - c * trace_inverse + c * alpha_2)
     grad[:, 1:-1] = ell_grad
-    grad[:, -1] = 0.5 * noise * torch.diagonal(W, dim1=-2, dim2=-1).sum(-1)
+    grad[:, -1] = 0.5 * noise * (trace_inverse - alpha_2)
     return nll, grad
 
 
-def radial_slope(r: torch.Tensor, nu: float) -> torch.Tensor:
-    """g(r) = -rho'(r) / r, finite at r = 0 except for nu = 1/2 (set to 0 there: no off-diagonal pair
-    of distinct points has r = 0, and on the diagonal the differences vanish)."""
+def correlation_and_slope(r: torch.Tensor, nu: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """(rho(r), g(r) = -rho'(r) / r) from one exponential; g is set to 0 at r = 0 for nu = 1/2 (no
+    off-diagonal pair of distinct points has r = 0, and on the diagonal the differences vanish)."""
     if math.isinf(nu):
-        return torch.exp(-0.5 * r * r)
+        rho = torch.exp(r * r * -0.5)
+        return rho, rho.clone()
+    a = r * math.sqrt(2 * nu)
+    e = torch.exp(-a)
     if nu == 0.5:
-        return torch.where(r > 0, torch.exp(-r) / r.clamp_min(1e-300), torch.zeros_like(r))
+        return e, torch.where(r > 0, e / r.clamp_min(1e-300), torch.zeros_like(r))
     if nu == 1.5:
-        return 3.0 * torch.exp(-math.sqrt(3.0) * r)
-    a = math.sqrt(5.0) * r
-    return torch.exp(-a).mul_(a.add_(1.0)).mul_(5.0 / 3.0)
+        return (a + 1.0).mul_(e), e.mul(3.0)
+    if nu == 2.5:  # rho = (1 + a + a^2 / 3) e, g = 5/3 (1 + a) e
+        return a.div(3.0).add_(1.0).mul_(a).add_(1.0).mul_(e), (a + 1.0).mul_(e).mul_(5.0 / 3.0)
+    # nu = 7/2: rho = (1 + a + 2 a^2 / 5 + a^3 / 15) e, g = 7/15 (3 + 3 a + a^2) e
+    slope = (a + 3.0).mul_(a).add_(3.0).mul_(e).mul_(7.0 / 15.0)
+    return a.div(15.0).add_(0.4).mul_(a).add_(1.0).mul_(a).add_(1.0).mul_(e), slope
 
 
 def starting_points(d: int, k: int, n_restarts: int, noise: float, rng: np.random.Generator) -> np.ndarray:
@@ -162,29 +186,48 @@ def starting_points(d: int, k: int, n_restarts: int, noise: float, rng: np.rando
     return theta.reshape(k * R, d + 2)
 
 
+def warm_sizes(n: int, warm_subset: int | None) -> list[int]:
+    """Nested subset sizes of the warm-start stages: ``warm_subset``, then x3 while at most n / 2."""
+    sizes = [int(warm_subset)] if warm_subset and n > 2 * warm_subset else []
+    while sizes and 3 * sizes[-1] <= n // 2:
+        sizes.append(3 * sizes[-1])
+    return sizes
+
+
 def fit_hyperparameters(Z: np.ndarray, T: np.ndarray, nu: float, n_restarts: int = 0, noise: float = 1e-6,
                         seed=0, max_iter: int = 500, warm_subset: int | None = WARM_SUBSET):
     """Maximum-likelihood log parameters (k, d + 2) and their negative log-likelihoods (k,).
 
     ``Z`` (n, d) scaled inputs, ``T`` (n, k) standardised targets: one GP per column of ``T``,
     ``1 + n_restarts`` starts each, all ``k (1 + n_restarts)`` members optimised in one batch.
-    Above ``2 warm_subset`` points the starts are first optimised on a random subset of
-    ``warm_subset`` points (each evaluation ~(n / warm_subset)^3 times cheaper) and the full
-    likelihood is then maximised from each output's best subset optimum: the restarts cost
-    little and the full fit starts near its optimum (about a third fewer evaluations measured at
-    n = 500 on the support model)."""
+    Above ``2 warm_subset`` points the starts are first optimised on nested random subsets
+    (:func:`warm_sizes`: 128 and 384 points for n = 1000; an evaluation costs ~(m / n)^3 of a full
+    one), each output keeping its best start; each stage starts from the previous optimum with
+    its variables scaled by the square root of the diagonal of the previous stage's L-BFGS
+    inverse Hessian (the objective is per point, so its curvature changes little with n): the
+    full-size run starts near its optimum with well-sized first steps (measured at n = 1000 on
+    the support model: 15-30 full evaluations instead of 50-70)."""
     n, d = Z.shape
-    k = T.shape[1]
     rng = np.random.default_rng(seed)
-    x0 = starting_points(d, k, n_restarts, noise, rng)
-    if warm_subset and n > 2 * warm_subset:
-        rows = np.sort(rng.choice(n, int(warm_subset), replace=False))
-        x0, _ = optimise(Z[rows], T[rows], nu, x0, max_iter)
-    return optimise(Z, T, nu, x0, max_iter)
+    x0 = starting_points(d, T.shape[1], n_restarts, noise, rng)
+    order, scale = rng.permutation(n), None
+    for m in warm_sizes(n, warm_subset):
+        rows = np.sort(order[:m])
+        x0, _, scale = optimise(Z[rows], T[rows], nu, x0, max_iter, scale)
+    theta, nll, _ = optimise(Z, T, nu, x0, max_iter, scale)
+    return theta, nll
 
 
-def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: int):
-    """L-BFGS-B from the starts ``x0`` (k R, d + 2, output-major): best (theta (k, d + 2), nll (k,))."""
+def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: int, scale=None):
+    """L-BFGS-B from the starts ``x0`` (k R, d + 2, output-major): best (theta (k, d + 2), nll (k,)) and
+    the square root of the diagonal of the inverse Hessian at each best member (k, d + 2).
+
+    ``scale`` (k, d + 2) or None: the optimiser works on theta / scale (the same for every start of
+    an output). The run stops when an iteration lowers the summed -log p by less than about
+    ``NLL_TOL`` per member (scipy's relative test on the per-point objective, whose size is 1-5):
+    near an ill-conditioned optimum (Matern 5/2 at n = 1000: s^2 ~ 6e4 with the noise at its lower
+    bound) -log p carries rounding noise of ~3e-4, and a tighter test spent 30-40 evaluations on
+    line searches in that noise after the optimum was reached to 1e-3."""
     n, d = Z.shape
     k = T.shape[1]
     R = len(x0) // k
@@ -193,24 +236,29 @@ def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: 
     bounds = [np.log(AMPLITUDE_BOUNDS)] + [np.log(LENGTH_SCALE_BOUNDS)] * d + [np.log(NOISE_BOUNDS)]
     lower, upper = np.array(bounds).T
     x0 = np.clip(x0, lower, upper)
+    D = np.ones((k * R, d + 2)) if scale is None else np.repeat(scale, R, axis=0)
+    D = D.ravel()
 
-    def objective(flat: np.ndarray):
-        nll, grad = negative_log_likelihood(torch.as_tensor(flat.reshape(k * R, d + 2)), Zt, Tt, nu, gradient=True)
+    def objective(u: np.ndarray):
+        theta = torch.as_tensor((u * D).reshape(k * R, d + 2))
+        nll, grad = negative_log_likelihood(theta, Zt, Tt, nu, gradient=True)
         if not torch.isfinite(nll).all():  # a finite wall (inf breaks the line search's interpolation)
-            return FAILED_NLL * k * R, np.zeros_like(flat)
-        return float(nll.sum()) / n, grad.numpy().ravel() / n  # per point: tolerances independent of n
+            return FAILED_NLL * k * R, np.zeros_like(u)
+        return float(nll.sum()) / n, grad.numpy().ravel() * D / n  # per point: tolerances independent of n
 
     with threadpool_limits(limits=1, user_api="blas"):  # L-BFGS-B's tiny BLAS calls: threads only wait
-        result = minimize(objective, x0.ravel(), jac=True, method="L-BFGS-B",
-                          bounds=list(zip(np.tile(lower, k * R), np.tile(upper, k * R))),
-                          options={"maxiter": int(max_iter), "ftol": FTOL, "gtol": GTOL})
-    theta = np.stack([result.x, x0.ravel()]).reshape(2, k, R, d + 2)
+        result = minimize(objective, x0.ravel() / D, jac=True, method="L-BFGS-B",
+                          bounds=list(zip(np.tile(lower, k * R) / D, np.tile(upper, k * R) / D)),
+                          options={"maxiter": int(max_iter), "ftol": NLL_TOL * k * R / n, "gtol": GTOL})
+    curvature = np.sqrt(np.clip(np.diag(result.hess_inv.todense()), 1e-12, None)) * D
+    theta = np.stack([result.x * D, x0.ravel()]).reshape(2, k, R, d + 2)
     with torch.no_grad():  # each member keeps the better of its end and its start (a failed run: its start)
         nll = negative_log_likelihood(torch.as_tensor(theta.reshape(2 * k * R, d + 2)), Zt, Tt.repeat(2, 1), nu).numpy()
     theta = theta.transpose(1, 0, 2, 3).reshape(k, 2 * R, d + 2)
     nll = nll.reshape(2, k, R).transpose(1, 0, 2).reshape(k, 2 * R)
     best = np.argmin(nll, axis=1)
-    return theta[np.arange(k), best], nll[np.arange(k), best]
+    curvature = np.tile(curvature.reshape(k, R, d + 2), (1, 2, 1))[np.arange(k), best]
+    return theta[np.arange(k), best], nll[np.arange(k), best], np.clip(curvature, SCALE_RANGE[0], SCALE_RANGE[1])
 
 
 class Posterior:

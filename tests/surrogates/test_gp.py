@@ -40,7 +40,8 @@ def test_gp_recovers_a_closed_form_and_its_std_is_lognormal():
     assert list(mean.columns) == ["f"] and mean.index.equals(Xt.index)
 
 
-@pytest.mark.parametrize("kernel, nu", [("matern", 2.5), ("rbf", 2.5), ("matern", 1.5), ("matern", 0.5)])
+@pytest.mark.parametrize("kernel, nu", [("matern", 2.5), ("rbf", 2.5), ("matern", 1.5), ("matern", 0.5),
+                                        ("matern", 3.5)])
 def test_torch_gp_predicts_as_scikit_learn_with_the_same_hyper_parameters(kernel, nu):
     X, y = support_data(60, "sobol", 0)
     Xt, _ = support_data(200, "random", 2026)
@@ -61,18 +62,23 @@ def test_torch_gp_predicts_as_scikit_learn_with_the_same_hyper_parameters(kernel
 
 def test_the_batched_fit_finds_each_outputs_own_optimum():
     # two outputs fitted in one batch have the hyper-parameters of two separate fits
-    # (independent members of the summed likelihood; L-BFGS-B to ftol 1e-12: 1e-6 on the likelihood)
+    # (independent members of the summed likelihood). L-BFGS-B stops when an iteration gains less
+    # than about exact_gp.NLL_TOL = 1e-4 per member, so the two runs stop at different points of
+    # the same optimum: measured 1.7e-4 apart; 1e-3 (ten times the stopping test) bounds it
     X, y = support_data(60, "sobol", 0)
     both = GPSurrogate(kernel="rbf").fit(X, y, space=SPACE)
     alone = GPSurrogate(kernel="rbf").fit(X, y[["damping_Ns_per_m"]], space=SPACE)
-    assert both.nll_[1] == pytest.approx(alone.nll_[0], abs=1e-6 * abs(alone.nll_[0]))
+    assert both.nll_[1] == pytest.approx(alone.nll_[0], abs=1e-3)
+    # and the length scales agree to the optimum's flatness (measured 0.15 % apart)
+    np.testing.assert_allclose(both.theta_[1, 1:-1], alone.theta_[0, 1:-1], atol=0.02)
 
 
 def test_bad_kernel_settings_are_named():
     X, y = support_data(10, "sobol", 0)
     with pytest.raises(ValueError, match="kernel = 'cubic'"):
         GPSurrogate(kernel="cubic").fit(X, y, space=SPACE)
-    with pytest.raises(ValueError, match=r"nu = 2.0: the Matern kernel has closed forms for nu in \(0.5, 1.5, 2.5\)"):
+    closed_forms = r"nu = 2.0: the Matern kernel has closed forms for nu in \(0.5, 1.5, 2.5, 3.5\)"
+    with pytest.raises(ValueError, match=closed_forms):
         GPSurrogate(nu=2.0).fit(X, y, space=SPACE)
     with pytest.raises(ValueError, match="noise_level = 0.5 must be in"):
         GPSurrogate(noise_level=0.5).fit(X, y, space=SPACE)
@@ -103,3 +109,26 @@ def test_acceptance_rbf_gp_intervals_on_500_sobol_points():
     assert m["coverage_68"].between(0.60, 0.76).all()
     assert m["coverage_95"].between(0.90, 0.99).all()
     assert (m["q2_latent"] >= 0.9998).all()  # measured 0.99983 (ln K), 0.99986 (ln C)
+
+
+@pytest.mark.parametrize("nu", [0.5, 1.5, 2.5, 3.5, np.inf])
+def test_the_analytic_gradient_of_the_likelihood_is_its_finite_difference(nu):
+    # central differences of -log p in each log parameter (step 1e-5: truncation ~1e-10, rounding
+    # ~1e-16 |nll| / 1e-5 ~ 1e-9 at n = 40): agreement to 1e-5 relative checks every term
+    import torch
+
+    from surrogates import exact_gp
+
+    rng = np.random.default_rng(3)
+    Z = torch.as_tensor(rng.uniform(size=(40, 3)))
+    T = torch.as_tensor(np.sin(3 * Z.numpy() @ [1.0, 0.5, -0.7])[None, :].repeat(2, 0))
+    theta = torch.as_tensor([[0.3, -0.5, 0.2, 0.8, np.log(1e-3)], [-0.2, 0.1, -1.0, 0.4, np.log(3e-2)]])
+    _, grad = exact_gp.negative_log_likelihood(theta, Z, T, nu, gradient=True)
+    step = 1e-5
+    for j in range(theta.shape[1]):
+        up, down = theta.clone(), theta.clone()
+        up[:, j] += step
+        down[:, j] -= step
+        nll = exact_gp.negative_log_likelihood
+        fd = (nll(up, Z, T, nu) - nll(down, Z, T, nu)) / (2 * step)
+        np.testing.assert_allclose(grad[:, j].numpy(), fd.numpy(), rtol=1e-5, atol=1e-7)
