@@ -6,15 +6,16 @@ For each training size (Sobol points of the support model's six-input space, K a
 ln C standardised, inputs on the unit cube: the same arrays for every library) it prints the fit
 time of
 
-- twinrig's GPSurrogate (both outputs in one batch, one torch thread), Matern 5/2 and RBF;
+- twinrig's GPSurrogate (both outputs in one batch, one torch thread), Matern 7/2 (the default),
+  Matern 5/2 and RBF;
 - OpenTURNS Kriging (``GaussianProcessFitter`` + ``GaussianProcessRegression``, constant trend,
-  its default optimiser and bounds), MaternModel nu = 2.5 and SquaredExponential, one fit per
+  its default optimiser and bounds), MaternModel of the same nu and SquaredExponential, one fit per
   output (its API fits one covariance model per output);
 - GPyTorch's batched ExactGP (batch of the two outputs, ScaleKernel * MaternKernel(2.5, ARD) and a
   Gaussian likelihood, torch.optim.LBFGS with a strong-Wolfe line search, exact Cholesky);
 
 with the held-out Q2 of ln K and ln C (``--n-test`` random points) and the coverage of the 68 % and
-95 % intervals, then the GP's prediction throughput with std at the largest size (2 outputs).
+95 % intervals, then the GP's prediction throughput with std at the largest size (2 outputs), on 1 and 2 threads.
 Acceptance: fit time <= 1/4 of OpenTURNS's with Q2 >= OpenTURNS's - 1e-4 (same kernel family);
 prediction >= 1e5 points/s at n = 1000; coverage 0.60-0.76 (68 %) and 0.90-0.99 (95 %).
 OpenTURNS and GPyTorch are optional: their rows are skipped when the import fails.
@@ -33,6 +34,7 @@ from surrogates import GPSurrogate
 from uq.datasets import generate
 
 KC = ["stiffness_N_per_m", "damping_Ns_per_m"]
+KERNELS = {"matern": ("matern", 3.5), "matern52": ("matern", 2.5), "rbf": ("rbf", 2.5)}  # name: (kernel, nu)
 
 
 def scores(latent_true, mean, std):
@@ -42,14 +44,14 @@ def scores(latent_true, mean, std):
     return q2, (z <= 1.0).mean(0), (z <= 1.959964).mean(0)
 
 
-def openturns_fit(Z, T, Zt, kernel):
+def openturns_fit(Z, T, Zt, kernel, nu=3.5):
     import openturns as ot
 
     ot.Log.Show(ot.Log.NONE)
     mean, std = [], []
     d = Z.shape[1]
     for j in range(T.shape[1]):
-        cov = ot.MaternModel([1.0] * d, [1.0], 2.5) if kernel == "matern" else ot.SquaredExponential([1.0] * d, [1.0])
+        cov = ot.MaternModel([1.0] * d, [1.0], nu) if kernel == "matern" else ot.SquaredExponential([1.0] * d, [1.0])
         fitter = ot.GaussianProcessFitter(ot.Sample(Z), ot.Sample(T[:, [j]]), cov, ot.ConstantBasisFactory(d).build())
         fitter.run()
         regression = ot.GaussianProcessRegression(fitter.getResult())
@@ -110,7 +112,7 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[500, 1000])
     parser.add_argument("--n-test", type=int, default=2000)
     parser.add_argument("--n-predict", type=int, default=20000)
-    parser.add_argument("--kernels", nargs="+", choices=("matern", "rbf"), default=["matern", "rbf"])
+    parser.add_argument("--kernels", nargs="+", choices=KERNELS, default=list(KERNELS))
     parser.add_argument("--no-gpytorch", action="store_true", help="skip the GPyTorch row")
     parser.add_argument("--quick", action="store_true", help="sizes 100 200, 500 test points")
     args = parser.parse_args()
@@ -126,37 +128,41 @@ def main() -> None:
           f"{'c68 K':>6} {'c68 C':>6} {'c95 K':>6} {'c95 C':>6}")
     for n in args.sizes:
         train = generate(model, space, n, sampler="sobol", seed=0, progress=False)
-        rows = {}
         for kernel in args.kernels:
-            gp, t_fit = timed(GPSurrogate(kernel=kernel).fit, train.inputs, train.outputs[KC], space)
+            gp, t_fit = timed(GPSurrogate(*KERNELS[kernel]).fit, train.inputs, train.outputs[KC], space)
             Z, T = gp.train_features_, gp.train_targets_
             Zt = (test.inputs[gp.features_].to_numpy() - gp.input_low_) / (gp.input_high_ - gp.input_low_)
             latent = (np.log(test.outputs[KC].to_numpy()) - gp.y_mean_) / gp.y_scale_
             mean, std = gp.predict_latent(test.inputs)
             mean, std = (mean[KC].to_numpy() - gp.y_mean_) / gp.y_scale_, std[KC].to_numpy() / gp.y_scale_
-            rows[f"twinrig torch {kernel}"] = (t_fit, *scores(latent, mean, std))
-        try:
-            for kernel in args.kernels:
-                (mean, std), t_fit = timed(openturns_fit, Z, T, Zt, kernel)
-                rows[f"OpenTURNS {kernel}"] = (t_fit, *scores(latent, mean, std))
-        except ImportError:
-            print("openturns is not installed: its rows are skipped")
-        try:
-            if not args.no_gpytorch:
-                (mean, std), t_fit = timed(gpytorch_fit, Z, T, Zt)
-                rows["GPyTorch matern"] = (t_fit, *scores(latent, mean, std))
-        except ImportError:
-            print("gpytorch is not installed: its row is skipped")
-        for name, (t_fit, q2, c68, c95) in rows.items():
-            ot_time = rows.get(f"OpenTURNS {name.split()[-1]}", (np.nan,))[0]
-            print(f"{n:>5} {name:<24} {t_fit:>7.2f} {t_fit / ot_time:>6.3f} {q2[0]:>9.6f} {q2[1]:>9.6f} "
-                  f"{c68[0]:>6.3f} {c68[1]:>6.3f} {c95[0]:>6.3f} {c95[1]:>6.3f}")
+            rows = {f"twinrig torch {kernel}": (t_fit, *scores(latent, mean, std))}
+            try:
+                (mean, std), t_ot = timed(openturns_fit, Z, T, Zt, *KERNELS[kernel])
+                rows[f"OpenTURNS {kernel}"] = (t_ot, *scores(latent, mean, std))
+            except ImportError:
+                t_ot = np.nan
+                print("openturns is not installed: its row is skipped")
+            if kernel == "matern52" and not args.no_gpytorch:
+                try:
+                    (mean, std), t_gpt = timed(gpytorch_fit, Z, T, Zt)
+                    rows["GPyTorch matern52"] = (t_gpt, *scores(latent, mean, std))
+                except ImportError:
+                    print("gpytorch is not installed: its row is skipped")
+            for name, (t, q2, c68, c95) in rows.items():
+                print(f"{n:>5} {name:<24} {t:>7.2f} {t / t_ot:>6.3f} {q2[0]:>9.6f} {q2[1]:>9.6f} "
+                      f"{c68[0]:>6.3f} {c68[1]:>6.3f} {c95[0]:>6.3f} {c95[1]:>6.3f}", flush=True)
+        print(f"load average after n = {n}:", open("/proc/loadavg").read().split()[:3], flush=True)
 
     points = generate(model, space, args.n_predict, sampler="random", seed=7, progress=False).inputs
     for kernel in args.kernels:
-        gp = GPSurrogate(kernel=kernel).fit(train.inputs, train.outputs[KC], space=space)
-        rate = best_rate(lambda: gp.predict(points, return_std=True), len(points), repeats=2)
-        print(f"predict with std, n = {args.sizes[-1]}, 2 outputs, {kernel}: {rate:,.0f} points/s (1 thread)")
+        gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
+        for threads in (1, 2):
+            gp.n_threads = threads
+            rate = best_rate(lambda: gp.predict(points, return_std=True), len(points), repeats=2)
+            mean_rate = best_rate(lambda: gp.predict(points), len(points), repeats=2)
+            print(f"predict, n = {args.sizes[-1]}, 2 outputs, {kernel}, {threads} thread(s): with std "
+                  f"{rate:,.0f} points/s, mean only {mean_rate:,.0f} points/s")
+    print("load average", open("/proc/loadavg").read().split()[:3])
 
 
 if __name__ == "__main__":

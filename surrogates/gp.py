@@ -40,9 +40,16 @@ class GPSurrogate(Surrogate):
     ----------
     kernel : {"matern", "rbf"}
     nu : float
-        Smoothness of the Matérn kernel (0.5, 1.5 or 2.5; inf means the RBF).
+        Smoothness of the Matérn kernel (0.5, 1.5, 2.5 or 3.5; inf means the RBF). The default 7/2:
+        on the support model's six inputs Matern 5/2 over-covered the 68 % interval (0.79-0.83 on
+        held-out points at n = 500 and 1000: its |z| are heavy-tailed, median 0.33-0.39 against a
+        Gaussian's 0.67, with no hyper-parameter at a bound but the noise, which is 1e-6 of the
+        posterior variance), while 7/2 gives 0.70-0.77 and 0.90-0.92 for the 95 % interval.
     n_restarts_optimizer : int
-        Extra random starts of the marginal-likelihood optimiser, run in the same batch.
+        Extra random starts of the marginal-likelihood optimiser, run in the same batch (on the
+        128-point warm subset above 256 points, so they cost little). Default 2: with one start a
+        Matern 7/2 on 24 points of sin(4 x) z found a local optimum of held-out Q2 0.67 (0.999
+        with two restarts; tests/surrogates/test_validation.py).
     optimizer_subset : int or None
         Fit the hyper-parameters on a random subset of at most this many points, then condition
         the GP on all points with them (the O(n^3) optimisation dominates above ~1000 points).
@@ -64,8 +71,8 @@ class GPSurrogate(Surrogate):
     def __init__(
         self,
         kernel: str = "matern",
-        nu: float = 2.5,
-        n_restarts_optimizer: int = 0,
+        nu: float = 3.5,
+        n_restarts_optimizer: int = 2,
         optimizer_subset: int | None = 1000,
         noise_level: float = 1e-6,
         transforms="auto",
