@@ -30,6 +30,7 @@ from surrogates.exact_gp import torch_threads
 
 ACTIVATIONS = {"silu": functional.silu, "tanh": torch.tanh, "relu": functional.relu, "gelu": functional.gelu}
 ADAM = (0.9, 0.999, 1e-8)  # torch.optim.Adam's defaults: beta1, beta2, eps
+DTYPES = {"float32": torch.float32, "float64": torch.float64}
 
 
 class EnsembleSurrogate(Surrogate):
@@ -57,6 +58,11 @@ class EnsembleSurrogate(Surrogate):
         Seed of the split, the initial weights and the batch order (same seed, same result).
     n_threads : int
         torch threads used while fitting and predicting (restored afterwards).
+    dtype : {"float32", "float64"}
+        Precision of the weights and of training. float32 (default) halves the arithmetic of the
+        batched products; the members' accuracy is set by the optimisation, not by rounding
+        (Q2 of ln K and ln C on the support model unchanged to 1e-5 against float64, see
+        benchmarks/bench_ensemble.py). A saved float64 ensemble still predicts in float64.
     """
 
     kind = "nn"
@@ -77,6 +83,7 @@ class EnsembleSurrogate(Surrogate):
         transforms="auto",
         seed: int = 0,
         n_threads: int = 1,
+        dtype: str = "float32",
     ):
         self.n_members = n_members
         self.hidden = hidden
@@ -92,6 +99,7 @@ class EnsembleSurrogate(Surrogate):
         self.transforms = transforms
         self.seed = seed
         self.n_threads = n_threads
+        self.dtype = dtype
 
     # -- network -----------------------------------------------------------------------------
     def _widths(self, d: int, k: int) -> list[int]:
@@ -104,7 +112,7 @@ class EnsembleSurrogate(Surrogate):
             bound = 1.0 / np.sqrt(a)
             out.append(torch.empty(M, a, b, dtype=torch.float64).uniform_(-bound, bound, generator=generator))
             out.append(torch.empty(M, 1, b, dtype=torch.float64).uniform_(-bound, bound, generator=generator))
-        return out
+        return [w.to(DTYPES[self.dtype]) for w in out]
 
     def _forward(self, weights: list[torch.Tensor], x: torch.Tensor) -> torch.Tensor:
         """Outputs (M, n, k or 2k) of every member for inputs x (n, d) or (M, n, d)."""
@@ -133,13 +141,15 @@ class EnsembleSurrogate(Surrogate):
             raise ValueError(f"val_fraction = {self.val_fraction!r} must be in (0, 0.5)")
         if self.activation not in ACTIVATIONS:
             raise ValueError(f"activation = {self.activation!r}; choose one of {sorted(ACTIVATIONS)}")
+        if self.dtype not in DTYPES:
+            raise ValueError(f"dtype = {self.dtype!r}; choose one of {sorted(DTYPES)}")
         Z, T = self._prepare(X, y, space, self.transforms)
         rng = np.random.default_rng(self.seed)
         order = rng.permutation(len(Z))
         n_val = max(2, int(round(self.val_fraction * len(Z))))
         val, train = order[:n_val], order[n_val:]
-        x = torch.as_tensor(2.0 * Z - 1.0)
-        t = torch.as_tensor(T)
+        x = torch.as_tensor(2.0 * Z - 1.0, dtype=DTYPES[self.dtype])
+        t = torch.as_tensor(T, dtype=DTYPES[self.dtype])
         with torch_threads(self.n_threads):
             generator = torch.Generator().manual_seed(int(rng.integers(2**62)))
             self.weights_, self.epochs_ = self._train(x[train], t[train], x[val], t[val], generator)
@@ -164,8 +174,8 @@ class EnsembleSurrogate(Surrogate):
             return [part.reshape(M, *shape) for part, shape in zip(values.split(sizes, dim=1), shapes)]
 
         m, v = torch.zeros_like(flat), torch.zeros_like(flat)
-        lr = torch.full((M, 1), float(self.learning_rate), dtype=torch.float64)
-        best = torch.full((M,), np.inf, dtype=torch.float64)
+        lr = torch.full((M, 1), float(self.learning_rate), dtype=flat.dtype)
+        best = torch.full((M,), np.inf, dtype=flat.dtype)
         best_flat = flat.detach().clone()
         waited = torch.zeros(M, dtype=torch.long)
         plateau_best, plateau_wait = best.clone(), torch.zeros(M, dtype=torch.long)
@@ -211,7 +221,8 @@ class EnsembleSurrogate(Surrogate):
     def member_predictions(self, Z: np.ndarray) -> np.ndarray:
         """Every member's raw outputs (M, n, k or 2k) at scaled features ``Z`` (unit cube)."""
         with torch_threads(self.n_threads), torch.no_grad():
-            return self._forward(self.weights_, torch.as_tensor(2.0 * Z - 1.0)).numpy()
+            x = torch.as_tensor(2.0 * Z - 1.0, dtype=self.weights_[0].dtype)
+            return self._forward(self.weights_, x).double().numpy()
 
     def _predict_standardised(self, Z: np.ndarray, return_std: bool):
         k = len(self.output_names_)

@@ -59,11 +59,13 @@ def test_bad_hyper_parameters():
         tiny(activation="swish!")
 
 
-def test_the_stacked_network_is_each_members_mlp():
-    # member j of the batch is the plain torch MLP Linear-SiLU-Linear with its weights (to rounding)
+@pytest.mark.parametrize("dtype, atol", [("float64", 1e-12), ("float32", 1e-5)])
+def test_the_stacked_network_is_each_members_mlp(dtype, atol):
+    # member j of the batch is the plain torch MLP Linear-SiLU-Linear with its weights (to rounding:
+    # 1e-12 in float64; in float32 eps 6e-8 times sums of ~20 terms of size ~1: 1e-5)
     import torch
 
-    nn, Xt = tiny(n_members=3)
+    nn, Xt = tiny(n_members=3, dtype=dtype)
     Z = (Xt[nn.features_].to_numpy() - nn.input_low_) / (nn.input_high_ - nn.input_low_)
     batched = nn.member_predictions(Z)
     for j in range(3):
@@ -72,7 +74,7 @@ def test_the_stacked_network_is_each_members_mlp():
             for layer, (W, b) in zip(mlp[::2], zip(nn.weights_[::2], nn.weights_[1::2])):
                 layer.weight.copy_(W[j].T)
                 layer.bias.copy_(b[j, 0])
-            np.testing.assert_allclose(batched[j], mlp(torch.as_tensor(2 * Z - 1)).numpy(), rtol=0, atol=1e-12)
+            np.testing.assert_allclose(batched[j], mlp(torch.as_tensor(2 * Z - 1)).numpy(), rtol=0, atol=atol)
     assert len(set(nn.epochs_)) >= 1 and all(1 <= e <= 15 for e in nn.epochs_)
 
 
@@ -83,3 +85,16 @@ def test_acceptance_ensemble_on_2000_sobol_points():
     assert m.loc["damping_Ns_per_m", "q2_latent"] >= 0.995
     assert m.loc["damping_Ns_per_m", "q2"] >= 0.995
     assert m["coverage_95"].between(0.90, 0.99).all()
+
+
+def test_float32_training_follows_the_float64_one():
+    # the same seed gives the same initial weights (drawn in float64, rounded) and batches; the
+    # rounding of float32 (6e-8) has moved the latent predictions by 2e-8 (measured) after 15 epochs
+    # of Adam; 1e-6 bounds it with a margin for other BLAS summation orders
+    a, Xt = tiny(dtype="float32")
+    b, _ = tiny(dtype="float64")
+    mean_32, mean_64 = a.predict_latent(Xt)[0].to_numpy(), b.predict_latent(Xt)[0].to_numpy()
+    np.testing.assert_allclose(mean_32, mean_64, rtol=0, atol=1e-6)
+    assert a.weights_[0].dtype != b.weights_[0].dtype and a.epochs_ == b.epochs_
+    with pytest.raises(ValueError, match="dtype = 'float16'"):
+        tiny(dtype="float16")
