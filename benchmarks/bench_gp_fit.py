@@ -101,6 +101,93 @@ def gpytorch_fit(Z, T, Zt, max_iter=200):
             return post.mean.numpy().T, post.variance.sqrt().numpy().T
 
 
+def approximate_std_errors(gp, Zs: np.ndarray, ranks=(100, 300, 500, 700, 900), neighbours=(50, 100, 200),
+                           love=(100, 300, 1000)) -> None:
+    """Relative error of approximate predictive std against the exact one at points ``Zs`` (unit cube).
+
+    - rank r of the eigendecomposition of the noisy K (the r largest eigenpairs, computed once),
+      what a truncated or Lanczos (LOVE) cache of K^-1 keeps: var = s^2 + sigma^2 - sum_i (q_i.k*)^2 / lambda_i;
+    - the m nearest training points (local kriging: conditioning on fewer points, an upper bound);
+    - GPyTorch's LOVE (``fast_pred_var``, root decomposition of size k), where gpytorch is installed.
+    The posterior std of these GPs is 1e-5-1e-3 of the prior std, so the quadratic form has to be
+    right to ~1e-9 of itself for a 1 % std: every low-rank cache loses that to cancellation."""
+    import torch
+
+    from surrogates import exact_gp
+
+    post = gp.posterior_
+    _, exact = post.predict(Zs, return_std=True)
+    prior = (post.amplitude + post.noise).numpy()
+    print(f"posterior std / prior std: median {np.median(exact / np.sqrt(prior), axis=0).round(7).tolist()}")
+
+    def report(name, approx):
+        rel = np.abs(approx / exact - 1)
+        print(f"  {name:<34} max rel std error {rel.max():9.3g}, median {np.median(rel):9.3g}")
+
+    with torch.no_grad():
+        K = exact_gp.covariance(post.Z, post.theta, post.nu)
+        lam, Q = torch.linalg.eigh(K)
+        projections = Q.transpose(1, 2) @ post.cross(torch.as_tensor(Zs)).transpose(1, 2)  # (k, n, m)
+        contribution = projections**2 / lam[:, :, None]  # eigenvalues ascending
+        for r in ranks:
+            var = torch.as_tensor(prior)[:, None] - contribution[:, -r:].sum(1)
+            report(f"rank {r} of {len(lam[0])} (eigen / LOVE-type)", var.clamp_min(0).sqrt().numpy().T)
+        scaled = torch.as_tensor(Zs).unsqueeze(0) / post.ell.unsqueeze(1)
+        D = torch.cdist(scaled, post.scaled_train)  # (k, m, n)
+        for m in neighbours:
+            rows = D.argsort(-1)[..., :m]  # (k, points, m)
+            local = np.empty_like(exact)
+            for j in range(len(prior)):
+                near = post.scaled_train[j][rows[j]]
+                Kmm = post.amplitude[j] * exact_gp.correlation(torch.cdist(near, near), post.nu)
+                Kmm = Kmm + (post.noise[j] + exact_gp.JITTER) * torch.eye(m, dtype=torch.float64)
+                km = post.amplitude[j] * exact_gp.correlation(torch.gather(D[j], 1, rows[j]), post.nu)
+                v = torch.linalg.solve_triangular(torch.linalg.cholesky(Kmm), km.unsqueeze(-1), upper=False)
+                local[:, j] = (prior[j] - (v.squeeze(-1) ** 2).sum(-1)).clamp_min(0).sqrt().numpy()
+            report(f"{m} nearest training points", local)
+    try:
+        import gpytorch
+    except ImportError:
+        print("  gpytorch is not installed: LOVE skipped")
+        return
+    if post.nu not in (0.5, 1.5, 2.5, np.inf):
+        print(f"  GPyTorch has no Matern nu = {post.nu}: LOVE skipped")
+        return
+    xs = torch.as_tensor(Zs)
+    for k in love:
+        stds = []
+        for j in range(len(prior)):
+            noise = gpytorch.constraints.GreaterThan(1e-12)
+            likelihood = gpytorch.likelihoods.GaussianLikelihood(noise_constraint=noise)
+            base = (gpytorch.kernels.RBFKernel(ard_num_dims=Zs.shape[1]) if np.isinf(post.nu)
+                    else gpytorch.kernels.MaternKernel(nu=post.nu, ard_num_dims=Zs.shape[1]))
+            kernel = gpytorch.kernels.ScaleKernel(base)
+            model = _gpytorch_exact()(post.Z, K[j] @ post.alpha[j], likelihood, kernel).double()
+            model.covar_module.outputscale = post.amplitude[j]
+            model.covar_module.base_kernel.lengthscale = post.ell[j]
+            likelihood.noise = post.noise[j] + exact_gp.JITTER
+            model.eval()
+            likelihood.eval()
+            with (torch.no_grad(), gpytorch.settings.fast_pred_var(), gpytorch.settings.max_cholesky_size(0),
+                  gpytorch.settings.max_root_decomposition_size(k)):
+                stds.append(likelihood(model(xs)).variance.sqrt().numpy())
+        report(f"GPyTorch LOVE, root size {k}", np.column_stack(stds))
+
+
+def _gpytorch_exact():
+    import gpytorch
+
+    class Exact(gpytorch.models.ExactGP):
+        def __init__(self, x, t, likelihood, kernel):
+            super().__init__(x, t, likelihood)
+            self.mean_module, self.covar_module = gpytorch.means.ZeroMean(), kernel
+
+        def forward(self, inputs):
+            return gpytorch.distributions.MultivariateNormal(self.mean_module(inputs), self.covar_module(inputs))
+
+    return Exact
+
+
 def timed(function, *args):
     start = time.perf_counter()
     out = function(*args)
@@ -115,6 +202,8 @@ def main() -> None:
     parser.add_argument("--kernels", nargs="+", choices=KERNELS, default=list(KERNELS))
     parser.add_argument("--no-gpytorch", action="store_true", help="skip the GPyTorch row")
     parser.add_argument("--quick", action="store_true", help="sizes 100 200, 500 test points")
+    parser.add_argument("--approximations", action="store_true",
+                        help="also the error of low-rank, local and LOVE predictive std at the largest size")
     args = parser.parse_args()
     if args.quick:
         args.sizes, args.n_test, args.n_predict = [100, 200], 500, 2000
@@ -163,6 +252,11 @@ def main() -> None:
             print(f"predict, n = {args.sizes[-1]}, 2 outputs, {kernel}, {threads} thread(s): with std "
                   f"{rate:,.0f} points/s, mean only {mean_rate:,.0f} points/s")
     print("load average", open("/proc/loadavg").read().split()[:3])
+    if args.approximations:
+        for kernel in args.kernels:
+            gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
+            print(f"approximate std against the exact one, {kernel}, n = {args.sizes[-1]}, 2000 random points:")
+            approximate_std_errors(gp, np.random.default_rng(1).uniform(size=(2000, gp.train_features_.shape[1])))
 
 
 if __name__ == "__main__":
