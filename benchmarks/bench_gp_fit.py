@@ -201,6 +201,7 @@ def main() -> None:
     parser.add_argument("--n-predict", type=int, default=20000)
     parser.add_argument("--kernels", nargs="+", choices=KERNELS, default=list(KERNELS))
     parser.add_argument("--no-gpytorch", action="store_true", help="skip the GPyTorch row")
+    parser.add_argument("--no-openturns", action="store_true", help="skip the OpenTURNS rows (no ratio)")
     parser.add_argument("--quick", action="store_true", help="sizes 100 200, 500 test points")
     parser.add_argument("--approximations", action="store_true",
                         help="also the error of low-rank, local and LOVE predictive std at the largest size")
@@ -226,11 +227,13 @@ def main() -> None:
             mean, std = (mean[KC].to_numpy() - gp.y_mean_) / gp.y_scale_, std[KC].to_numpy() / gp.y_scale_
             rows = {f"twinrig torch {kernel}": (t_fit, *scores(latent, mean, std))}
             try:
+                if args.no_openturns:
+                    raise ImportError
                 (mean, std), t_ot = timed(openturns_fit, Z, T, Zt, *KERNELS[kernel])
                 rows[f"OpenTURNS {kernel}"] = (t_ot, *scores(latent, mean, std))
             except ImportError:
                 t_ot = np.nan
-                print("openturns is not installed: its row is skipped")
+                print("openturns is not installed or --no-openturns: its row is skipped")
             if kernel == "matern52" and not args.no_gpytorch:
                 try:
                     (mean, std), t_gpt = timed(gpytorch_fit, Z, T, Zt)

@@ -4,11 +4,11 @@ One batch member ``b`` is a zero-mean GP on inputs scaled to the unit cube with 
 
     k_b(x, x') = s_b^2 rho(r) + (sigma_b^2 + JITTER) [x = x'],   r = |(x - x') / ell_b|
 
-where ``rho`` is the Matern correlation (nu = 1/2, 3/2, 5/2, closed forms, Rasmussen & Williams
-2006, eq. 4.17) or the squared exponential ``exp(-r^2 / 2)``; ``ell_b`` holds one length scale per
-input (ARD). This is scikit-learn's ``ConstantKernel * Matern + WhiteKernel`` with
-``alpha = JITTER`` term for term, so the same hyper-parameters give the same predictions
-(tests/surrogates/test_gp.py checks it to 1e-8).
+where ``rho`` is the Matern correlation (nu = 1/2, 3/2, 5/2, 7/2, closed forms, Rasmussen &
+Williams 2006, eq. 4.17 and the half-integer form of eq. 4.16) or the squared exponential
+``exp(-r^2 / 2)``; ``ell_b`` holds one length scale per input (ARD). This is scikit-learn's
+``ConstantKernel * Matern + WhiteKernel`` with ``alpha = JITTER`` term for term, so the same
+hyper-parameters give the same predictions (tests/surrogates/test_gp.py checks it to 1e-8).
 
 Fitting maximises the exact log marginal likelihood (R&W eq. 2.30) of every member at once: the
 negative log-likelihoods of the ``B`` independent members are summed, so that one L-BFGS-B run
@@ -18,6 +18,15 @@ optimises all outputs and all restarts together; each output keeps its best rest
 Prediction: ``mean = K_* alpha`` and ``var = s^2 + sigma^2 - |L^-1 k_*|^2``, the one triangular
 solve per chunk of points (R&W Algorithm 2.1). Distances are computed from differences (not the
 ``|a|^2 + |b|^2 - 2 a.b`` expansion, which loses ~1e-11 near the data).
+
+The variance is exact, O(n^2) per point and output; no approximate variance is offered, because
+none tried is accurate here (``benchmarks/bench_gp_fit.py --approximations``, support model,
+n = 1000): the posterior std is 1e-5-1e-3 of the prior std, so ``k_*^T K^-1 k_*`` must be right to
+1e-8-1e-11 of itself for a 1 % std, and a rank-r cache of K^-1 (truncated eigendecomposition; LOVE,
+Pleiss et al. 2018, GPyTorch's ``fast_pred_var``) or conditioning on the nearest training points
+misses by 10-100x unless r or m approaches n (measured: RBF, max relative std error 132 at
+r = 50, 1.8 at r = 400, 0.085 at r = 700 of 1000; LOVE 166 at k = 50, 5.4 at k = 300, 0.09 at
+k = 1000; the 200 nearest points 2.5). float32 fails for the same reason (cond K ~ 1e10).
 """
 from __future__ import annotations
 
@@ -40,7 +49,7 @@ FAILED_NLL = 1e6  # per point, where a covariance is not positive definite
 NLL_TOL = 1e-4  # per member: L-BFGS-B stops when an iteration lowers -log p by less (see optimise)
 GTOL = 1e-6  # projected gradient of -log p per point
 SCALE_RANGE = (1e-2, 1e2)  # of the variable scaling of the next stage (log parameters)
-CHUNK = 512  # prediction points per batched solve (CHUNK * n * outputs * 8 bytes: a few MB, cache-sized)
+CHUNK = 256  # prediction points per block (CHUNK * n * outputs * 8 bytes: ~4 MB at n = 1000; 512 and 1024 were slower)
 
 
 @contextmanager

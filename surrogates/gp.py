@@ -3,7 +3,7 @@
 Kernel (on inputs scaled to the unit cube, outputs transformed and standardised, see
 :mod:`surrogates.base`)::
 
-    k(x, x') = s^2 * Matern_nu(x, x'; ell_1..ell_d)  (or RBF)  +  white noise sigma_n^2
+    k(x, x') = s^2 * Matern_nu(x, x'; ell_1..ell_d)  (nu = 7/2 by default, or RBF)  +  white noise sigma_n^2
 
 with one length scale per input (ARD), one set of hyper-parameters per output. The
 hyper-parameters maximise the exact log marginal likelihood, all outputs and all restarts in one
