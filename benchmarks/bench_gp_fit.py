@@ -30,7 +30,7 @@ import numpy as np
 
 from benchmarks.timing import best_rate
 from physics.support.model import SupportModel
-from surrogates import GPSurrogate
+from surrogates import GPSurrogate, exact_gp
 from uq.datasets import generate
 
 KC = ["stiffness_N_per_m", "damping_Ns_per_m"]
@@ -113,7 +113,6 @@ def approximate_std_errors(gp, Zs: np.ndarray, ranks=(100, 300, 500, 700, 900), 
     right to ~1e-9 of itself for a 1 % std: every low-rank cache loses that to cancellation."""
     import torch
 
-    from surrogates import exact_gp
 
     post = gp.posterior_
     _, exact = post.predict(Zs, return_std=True)
@@ -251,9 +250,11 @@ def main() -> None:
         for threads in (1, 2):
             gp.n_threads = threads
             rate = best_rate(lambda: gp.predict(points, return_std=True), len(points), repeats=2)
-            mean_rate = best_rate(lambda: gp.predict(points), len(points), repeats=2)
+            Zp = (points[gp.features_].to_numpy() - gp.input_low_) / (gp.input_high_ - gp.input_low_)
+            with exact_gp.torch_threads(threads):  # the latent mean alone (predict needs the std of a log output)
+                mean_rate = best_rate(lambda: gp.posterior_.predict(Zp, return_std=False), len(points), repeats=2)
             print(f"predict, n = {args.sizes[-1]}, 2 outputs, {kernel}, {threads} thread(s): with std "
-                  f"{rate:,.0f} points/s, mean only {mean_rate:,.0f} points/s")
+                  f"{rate:,.0f} points/s, latent mean only {mean_rate:,.0f} points/s")
     print("load average", open("/proc/loadavg").read().split()[:3])
     if args.approximations:
         for kernel in args.kernels:
