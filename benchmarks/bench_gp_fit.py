@@ -128,12 +128,12 @@ def approximate_std_errors(gp, Zs: np.ndarray, ranks=(100, 300, 500, 700, 900), 
         lam, Q = torch.linalg.eigh(K)
         projections = Q.transpose(1, 2) @ post.cross(torch.as_tensor(Zs)).transpose(1, 2)  # (k, n, m)
         contribution = projections**2 / lam[:, :, None]  # eigenvalues ascending
-        for r in ranks:
+        for r in [r for r in ranks if r < len(lam[0])]:
             var = torch.as_tensor(prior)[:, None] - contribution[:, -r:].sum(1)
             report(f"rank {r} of {len(lam[0])} (eigen / LOVE-type)", var.clamp_min(0).sqrt().numpy().T)
         scaled = torch.as_tensor(Zs).unsqueeze(0) / post.ell.unsqueeze(1)
         D = torch.cdist(scaled, post.scaled_train)  # (k, m, n)
-        for m in neighbours:
+        for m in [m for m in neighbours if m < len(lam[0])]:
             rows = D.argsort(-1)[..., :m]  # (k, points, m)
             local = np.empty_like(exact)
             for j in range(len(prior)):
