@@ -48,7 +48,6 @@ WARM_SUBSET = 128  # points of the warm-start fit (see fit_hyperparameters)
 FAILED_NLL = 1e6  # per point, where a covariance is not positive definite
 NLL_TOL = 1e-4  # per member: L-BFGS-B stops when an iteration lowers -log p by less (see optimise)
 GTOL = 1e-6  # projected gradient of -log p per point
-SCALE_RANGE = (1e-2, 1e2)  # of the variable scaling of the next stage (log parameters)
 CHUNK = 256  # prediction points per block (CHUNK * n * outputs * 8 bytes: ~4 MB at n = 1000; 512 and 1024 were slower)
 
 
@@ -196,9 +195,9 @@ def starting_points(d: int, k: int, n_restarts: int, noise: float, rng: np.rando
 
 
 def warm_sizes(n: int, warm_subset: int | None) -> list[int]:
-    """Nested subset sizes of the warm-start stages: ``warm_subset``, then x3 while at most n / 2."""
+    """Nested subset sizes of the warm-start stages: ``warm_subset``, then x3 while below n."""
     sizes = [int(warm_subset)] if warm_subset and n > 2 * warm_subset else []
-    while sizes and 3 * sizes[-1] <= n // 2:
+    while sizes and 3 * sizes[-1] < n:
         sizes.append(3 * sizes[-1])
     return sizes
 
@@ -210,33 +209,26 @@ def fit_hyperparameters(Z: np.ndarray, T: np.ndarray, nu: float, n_restarts: int
     ``Z`` (n, d) scaled inputs, ``T`` (n, k) standardised targets: one GP per column of ``T``,
     ``1 + n_restarts`` starts each, all ``k (1 + n_restarts)`` members optimised in one batch.
     Above ``2 warm_subset`` points the starts are first optimised on nested random subsets
-    (:func:`warm_sizes`: 128 and 384 points for n = 1000; an evaluation costs ~(m / n)^3 of a full
-    one), each output keeping its best start; each stage starts from the previous optimum with
-    its variables scaled by the square root of the diagonal of the previous stage's L-BFGS
-    inverse Hessian (the objective is per point, so its curvature changes little with n): the
-    full-size run starts near its optimum with well-sized first steps (measured at n = 1000 on
-    the support model: 15-30 full evaluations instead of 50-70)."""
+    (:func:`warm_sizes`: 128 and 384 points for n = 500 to 1151; an evaluation costs ~(m / n)^3 of
+    a full one), each output keeping its best start for the next stage: the restarts cost little
+    and the full-size run starts near its optimum."""
     n, d = Z.shape
     rng = np.random.default_rng(seed)
     x0 = starting_points(d, T.shape[1], n_restarts, noise, rng)
-    order, scale = rng.permutation(n), None
+    order = rng.permutation(n)
     for m in warm_sizes(n, warm_subset):
-        rows = np.sort(order[:m])
-        x0, _, scale = optimise(Z[rows], T[rows], nu, x0, max_iter, scale)
-    theta, nll, _ = optimise(Z, T, nu, x0, max_iter, scale)
-    return theta, nll
+        x0, _ = optimise(Z[np.sort(order[:m])], T[np.sort(order[:m])], nu, x0, max_iter)
+    return optimise(Z, T, nu, x0, max_iter)
 
 
-def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: int, scale=None):
-    """L-BFGS-B from the starts ``x0`` (k R, d + 2, output-major): best (theta (k, d + 2), nll (k,)) and
-    the square root of the diagonal of the inverse Hessian at each best member (k, d + 2).
+def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: int):
+    """L-BFGS-B from the starts ``x0`` (k R, d + 2, output-major): best (theta (k, d + 2), nll (k,)).
 
-    ``scale`` (k, d + 2) or None: the optimiser works on theta / scale (the same for every start of
-    an output). The run stops when an iteration lowers the summed -log p by less than about
-    ``NLL_TOL`` per member (scipy's relative test on the per-point objective, whose size is 1-5):
-    near an ill-conditioned optimum (Matern 5/2 at n = 1000: s^2 ~ 6e4 with the noise at its lower
-    bound) -log p carries rounding noise of ~3e-4, and a tighter test spent 30-40 evaluations on
-    line searches in that noise after the optimum was reached to 1e-3."""
+    The run stops when an iteration lowers the summed -log p by less than about ``NLL_TOL`` per
+    member (scipy's relative test on the per-point objective, whose size is 1-5): near an
+    ill-conditioned optimum (Matern 5/2 at n = 1000: s^2 ~ 6e4 with the noise at its lower bound)
+    -log p carries rounding noise of ~3e-4, and a tighter test spent 30-40 evaluations on line
+    searches in that noise after the optimum was reached to 1e-3."""
     n, d = Z.shape
     k = T.shape[1]
     R = len(x0) // k
@@ -245,29 +237,24 @@ def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: 
     bounds = [np.log(AMPLITUDE_BOUNDS)] + [np.log(LENGTH_SCALE_BOUNDS)] * d + [np.log(NOISE_BOUNDS)]
     lower, upper = np.array(bounds).T
     x0 = np.clip(x0, lower, upper)
-    D = np.ones((k * R, d + 2)) if scale is None else np.repeat(scale, R, axis=0)
-    D = D.ravel()
 
-    def objective(u: np.ndarray):
-        theta = torch.as_tensor((u * D).reshape(k * R, d + 2))
-        nll, grad = negative_log_likelihood(theta, Zt, Tt, nu, gradient=True)
+    def objective(flat: np.ndarray):
+        nll, grad = negative_log_likelihood(torch.as_tensor(flat.reshape(k * R, d + 2)), Zt, Tt, nu, gradient=True)
         if not torch.isfinite(nll).all():  # a finite wall (inf breaks the line search's interpolation)
-            return FAILED_NLL * k * R, np.zeros_like(u)
-        return float(nll.sum()) / n, grad.numpy().ravel() * D / n  # per point: tolerances independent of n
+            return FAILED_NLL * k * R, np.zeros_like(flat)
+        return float(nll.sum()) / n, grad.numpy().ravel() / n  # per point: tolerances independent of n
 
     with threadpool_limits(limits=1, user_api="blas"):  # L-BFGS-B's tiny BLAS calls: threads only wait
-        result = minimize(objective, x0.ravel() / D, jac=True, method="L-BFGS-B",
-                          bounds=list(zip(np.tile(lower, k * R) / D, np.tile(upper, k * R) / D)),
+        result = minimize(objective, x0.ravel(), jac=True, method="L-BFGS-B",
+                          bounds=list(zip(np.tile(lower, k * R), np.tile(upper, k * R))),
                           options={"maxiter": int(max_iter), "ftol": NLL_TOL * k * R / n, "gtol": GTOL})
-    curvature = np.sqrt(np.clip(np.diag(result.hess_inv.todense()), 1e-12, None)) * D
-    theta = np.stack([result.x * D, x0.ravel()]).reshape(2, k, R, d + 2)
+    theta = np.stack([result.x, x0.ravel()]).reshape(2, k, R, d + 2)
     with torch.no_grad():  # each member keeps the better of its end and its start (a failed run: its start)
         nll = negative_log_likelihood(torch.as_tensor(theta.reshape(2 * k * R, d + 2)), Zt, Tt.repeat(2, 1), nu).numpy()
     theta = theta.transpose(1, 0, 2, 3).reshape(k, 2 * R, d + 2)
     nll = nll.reshape(2, k, R).transpose(1, 0, 2).reshape(k, 2 * R)
     best = np.argmin(nll, axis=1)
-    curvature = np.tile(curvature.reshape(k, R, d + 2), (1, 2, 1))[np.arange(k), best]
-    return theta[np.arange(k), best], nll[np.arange(k), best], np.clip(curvature, SCALE_RANGE[0], SCALE_RANGE[1])
+    return theta[np.arange(k), best], nll[np.arange(k), best]
 
 
 class Posterior:
