@@ -57,8 +57,8 @@ def register(commands, studies) -> None:
                        help="gp: Gaussian process (up to a few thousand points); nn: neural-network ensemble")
     train.add_argument("--outputs", nargs="+", help=f"outputs to learn (default: {' '.join(DEFAULT_OUTPUTS)})")
     train.add_argument("--kernel", choices=("matern", "rbf"), default="matern",
-                       help="GP kernel (matern: nu = 5/2; rbf: the squared exponential, better calibrated "
-                            "on smooth models such as the support network, see docs/surrogate-costs.md)")
+                       help="GP kernel (matern: nu = 7/2; rbf: the squared exponential; their calibration "
+                            "on the support network is in docs/surrogate-costs.md)")
     train.add_argument("--seed", type=int, default=0, help="seed of the optimiser restarts / network weights")
     train.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     add_output(train, "folder to write the surrogate to", kind="surrogate")
