@@ -44,7 +44,8 @@ class GPSurrogate(Surrogate):
         on the support model's six inputs Matern 5/2 over-covered the 68 % interval (0.79-0.83 on
         held-out points at n = 500 and 1000: its |z| are heavy-tailed, median 0.33-0.39 against a
         Gaussian's 0.67, with no hyper-parameter at a bound but the noise, which is 1e-6 of the
-        posterior variance), while 7/2 gives 0.70-0.77 and 0.90-0.92 for the 95 % interval.
+        posterior variance), while 7/2 gives 0.70-0.77 and 0.895-0.92 for the 95 % interval (below
+        ~250 points 7/2 is over-confident: 95 % coverage 0.875 at 150 points, 5/2 0.94).
     n_restarts_optimizer : int
         Extra random starts of the marginal-likelihood optimiser, run in the same batch (on the
         128-point warm subset above 256 points, so they cost little). Default 2: with one start a
