@@ -195,9 +195,10 @@ def starting_points(d: int, k: int, n_restarts: int, noise: float, rng: np.rando
 
 
 def warm_sizes(n: int, warm_subset: int | None) -> list[int]:
-    """Nested subset sizes of the warm-start stages: ``warm_subset``, then x3 while below n."""
+    """Nested subset sizes of the warm-start stages: ``warm_subset``, then x3 while at most 0.8 n
+    (a stage close to n would cost nearly a full evaluation per step)."""
     sizes = [int(warm_subset)] if warm_subset and n > 2 * warm_subset else []
-    while sizes and 3 * sizes[-1] < n:
+    while sizes and 3 * sizes[-1] <= 0.8 * n:
         sizes.append(3 * sizes[-1])
     return sizes
 
@@ -209,7 +210,7 @@ def fit_hyperparameters(Z: np.ndarray, T: np.ndarray, nu: float, n_restarts: int
     ``Z`` (n, d) scaled inputs, ``T`` (n, k) standardised targets: one GP per column of ``T``,
     ``1 + n_restarts`` starts each, all ``k (1 + n_restarts)`` members optimised in one batch.
     Above ``2 warm_subset`` points the starts are first optimised on nested random subsets
-    (:func:`warm_sizes`: 128 and 384 points for n = 500 to 1151; an evaluation costs ~(m / n)^3 of
+    (:func:`warm_sizes`: 128 and 384 points for 480 <= n < 1440; an evaluation costs ~(m / n)^3 of
     a full one), each output keeping its best start for the next stage: the restarts cost little
     and the full-size run starts near its optimum."""
     n, d = Z.shape
