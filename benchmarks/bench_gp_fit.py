@@ -6,15 +6,16 @@ For each training size (Sobol points of the support model's six-input space, K a
 ln C standardised, inputs on the unit cube: the same arrays for every library) it prints the fit
 time of
 
-- twinrig's GPSurrogate (both outputs in one batch, one torch thread), Matern 5/2 and RBF;
+- twinrig's GPSurrogate (both outputs in one batch, one torch thread), Matern 7/2 (the default),
+  Matern 5/2 and RBF;
 - OpenTURNS Kriging (``GaussianProcessFitter`` + ``GaussianProcessRegression``, constant trend,
-  its default optimiser and bounds), MaternModel nu = 2.5 and SquaredExponential, one fit per
+  its default optimiser and bounds), MaternModel of the same nu and SquaredExponential, one fit per
   output (its API fits one covariance model per output);
 - GPyTorch's batched ExactGP (batch of the two outputs, ScaleKernel * MaternKernel(2.5, ARD) and a
   Gaussian likelihood, torch.optim.LBFGS with a strong-Wolfe line search, exact Cholesky);
 
 with the held-out Q2 of ln K and ln C (``--n-test`` random points) and the coverage of the 68 % and
-95 % intervals, then the GP's prediction throughput with std at the largest size (2 outputs).
+95 % intervals, then the GP's prediction throughput with std at the largest size (2 outputs), on 1 and 2 threads.
 Acceptance: fit time <= 1/4 of OpenTURNS's with Q2 >= OpenTURNS's - 1e-4 (same kernel family);
 prediction >= 1e5 points/s at n = 1000; coverage 0.60-0.76 (68 %) and 0.90-0.99 (95 %).
 OpenTURNS and GPyTorch are optional: their rows are skipped when the import fails.
@@ -29,10 +30,11 @@ import numpy as np
 
 from benchmarks.timing import best_rate
 from physics.support.model import SupportModel
-from surrogates import GPSurrogate
+from surrogates import GPSurrogate, exact_gp
 from uq.datasets import generate
 
 KC = ["stiffness_N_per_m", "damping_Ns_per_m"]
+KERNELS = {"matern": ("matern", 3.5), "matern52": ("matern", 2.5), "rbf": ("rbf", 2.5)}  # name: (kernel, nu)
 
 
 def scores(latent_true, mean, std):
@@ -42,14 +44,14 @@ def scores(latent_true, mean, std):
     return q2, (z <= 1.0).mean(0), (z <= 1.959964).mean(0)
 
 
-def openturns_fit(Z, T, Zt, kernel):
+def openturns_fit(Z, T, Zt, kernel, nu=3.5):
     import openturns as ot
 
     ot.Log.Show(ot.Log.NONE)
     mean, std = [], []
     d = Z.shape[1]
     for j in range(T.shape[1]):
-        cov = ot.MaternModel([1.0] * d, [1.0], 2.5) if kernel == "matern" else ot.SquaredExponential([1.0] * d, [1.0])
+        cov = ot.MaternModel([1.0] * d, [1.0], nu) if kernel == "matern" else ot.SquaredExponential([1.0] * d, [1.0])
         fitter = ot.GaussianProcessFitter(ot.Sample(Z), ot.Sample(T[:, [j]]), cov, ot.ConstantBasisFactory(d).build())
         fitter.run()
         regression = ot.GaussianProcessRegression(fitter.getResult())
@@ -99,6 +101,92 @@ def gpytorch_fit(Z, T, Zt, max_iter=200):
             return post.mean.numpy().T, post.variance.sqrt().numpy().T
 
 
+def approximate_std_errors(gp, Zs: np.ndarray, ranks=(100, 300, 500, 700, 900), neighbours=(50, 100, 200),
+                           love=(100, 300, 1000)) -> None:
+    """Relative error of approximate predictive std against the exact one at points ``Zs`` (unit cube).
+
+    - rank r of the eigendecomposition of the noisy K (the r largest eigenpairs, computed once),
+      what a truncated or Lanczos (LOVE) cache of K^-1 keeps: var = s^2 + sigma^2 - sum_i (q_i.k*)^2 / lambda_i;
+    - the m nearest training points (local kriging: conditioning on fewer points, an upper bound);
+    - GPyTorch's LOVE (``fast_pred_var``, root decomposition of size k), where gpytorch is installed.
+    The posterior std of these GPs is 1e-5-1e-3 of the prior std, so the quadratic form has to be
+    right to ~1e-9 of itself for a 1 % std: every low-rank cache loses that to cancellation."""
+    import torch
+
+
+    post = gp.posterior_
+    _, exact = post.predict(Zs, return_std=True)
+    prior = (post.amplitude + post.noise).numpy()
+    print(f"posterior std / prior std: median {np.median(exact / np.sqrt(prior), axis=0).round(7).tolist()}")
+
+    def report(name, approx):
+        rel = np.abs(approx / exact - 1)
+        print(f"  {name:<34} max rel std error {rel.max():9.3g}, median {np.median(rel):9.3g}")
+
+    with torch.no_grad():
+        K = exact_gp.covariance(post.Z, post.theta, post.nu)
+        lam, Q = torch.linalg.eigh(K)
+        projections = Q.transpose(1, 2) @ post.cross(torch.as_tensor(Zs)).transpose(1, 2)  # (k, n, m)
+        contribution = projections**2 / lam[:, :, None]  # eigenvalues ascending
+        for r in [r for r in ranks if r < len(lam[0])]:
+            var = torch.as_tensor(prior)[:, None] - contribution[:, -r:].sum(1)
+            report(f"rank {r} of {len(lam[0])} (eigen / LOVE-type)", var.clamp_min(0).sqrt().numpy().T)
+        scaled = torch.as_tensor(Zs).unsqueeze(0) / post.ell.unsqueeze(1)
+        D = torch.cdist(scaled, post.scaled_train)  # (k, m, n)
+        for m in [m for m in neighbours if m < len(lam[0])]:
+            rows = D.argsort(-1)[..., :m]  # (k, points, m)
+            local = np.empty_like(exact)
+            for j in range(len(prior)):
+                near = post.scaled_train[j][rows[j]]
+                Kmm = post.amplitude[j] * exact_gp.correlation(torch.cdist(near, near), post.nu)
+                Kmm = Kmm + (post.noise[j] + exact_gp.JITTER) * torch.eye(m, dtype=torch.float64)
+                km = post.amplitude[j] * exact_gp.correlation(torch.gather(D[j], 1, rows[j]), post.nu)
+                v = torch.linalg.solve_triangular(torch.linalg.cholesky(Kmm), km.unsqueeze(-1), upper=False)
+                local[:, j] = (prior[j] - (v.squeeze(-1) ** 2).sum(-1)).clamp_min(0).sqrt().numpy()
+            report(f"{m} nearest training points", local)
+    try:
+        import gpytorch
+    except ImportError:
+        print("  gpytorch is not installed: LOVE skipped")
+        return
+    if post.nu not in (0.5, 1.5, 2.5, np.inf):
+        print(f"  GPyTorch has no Matern nu = {post.nu}: LOVE skipped")
+        return
+    xs = torch.as_tensor(Zs)
+    for k in love:
+        stds = []
+        for j in range(len(prior)):
+            noise = gpytorch.constraints.GreaterThan(1e-12)
+            likelihood = gpytorch.likelihoods.GaussianLikelihood(noise_constraint=noise)
+            base = (gpytorch.kernels.RBFKernel(ard_num_dims=Zs.shape[1]) if np.isinf(post.nu)
+                    else gpytorch.kernels.MaternKernel(nu=post.nu, ard_num_dims=Zs.shape[1]))
+            kernel = gpytorch.kernels.ScaleKernel(base)
+            model = _gpytorch_exact()(post.Z, K[j] @ post.alpha[j], likelihood, kernel).double()
+            model.covar_module.outputscale = post.amplitude[j]
+            model.covar_module.base_kernel.lengthscale = post.ell[j]
+            likelihood.noise = post.noise[j] + exact_gp.JITTER
+            model.eval()
+            likelihood.eval()
+            with (torch.no_grad(), gpytorch.settings.fast_pred_var(), gpytorch.settings.max_cholesky_size(0),
+                  gpytorch.settings.max_root_decomposition_size(k)):
+                stds.append(likelihood(model(xs)).variance.sqrt().numpy())
+        report(f"GPyTorch LOVE, root size {k}", np.column_stack(stds))
+
+
+def _gpytorch_exact():
+    import gpytorch
+
+    class Exact(gpytorch.models.ExactGP):
+        def __init__(self, x, t, likelihood, kernel):
+            super().__init__(x, t, likelihood)
+            self.mean_module, self.covar_module = gpytorch.means.ZeroMean(), kernel
+
+        def forward(self, inputs):
+            return gpytorch.distributions.MultivariateNormal(self.mean_module(inputs), self.covar_module(inputs))
+
+    return Exact
+
+
 def timed(function, *args):
     start = time.perf_counter()
     out = function(*args)
@@ -110,9 +198,12 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[500, 1000])
     parser.add_argument("--n-test", type=int, default=2000)
     parser.add_argument("--n-predict", type=int, default=20000)
-    parser.add_argument("--kernels", nargs="+", choices=("matern", "rbf"), default=["matern", "rbf"])
+    parser.add_argument("--kernels", nargs="+", choices=KERNELS, default=list(KERNELS))
     parser.add_argument("--no-gpytorch", action="store_true", help="skip the GPyTorch row")
+    parser.add_argument("--no-openturns", action="store_true", help="skip the OpenTURNS rows (no ratio)")
     parser.add_argument("--quick", action="store_true", help="sizes 100 200, 500 test points")
+    parser.add_argument("--approximations", action="store_true",
+                        help="also the error of low-rank, local and LOVE predictive std at the largest size")
     args = parser.parse_args()
     if args.quick:
         args.sizes, args.n_test, args.n_predict = [100, 200], 500, 2000
@@ -126,37 +217,50 @@ def main() -> None:
           f"{'c68 K':>6} {'c68 C':>6} {'c95 K':>6} {'c95 C':>6}")
     for n in args.sizes:
         train = generate(model, space, n, sampler="sobol", seed=0, progress=False)
-        rows = {}
         for kernel in args.kernels:
-            gp, t_fit = timed(GPSurrogate(kernel=kernel).fit, train.inputs, train.outputs[KC], space)
+            gp, t_fit = timed(GPSurrogate(*KERNELS[kernel]).fit, train.inputs, train.outputs[KC], space)
             Z, T = gp.train_features_, gp.train_targets_
             Zt = (test.inputs[gp.features_].to_numpy() - gp.input_low_) / (gp.input_high_ - gp.input_low_)
             latent = (np.log(test.outputs[KC].to_numpy()) - gp.y_mean_) / gp.y_scale_
             mean, std = gp.predict_latent(test.inputs)
             mean, std = (mean[KC].to_numpy() - gp.y_mean_) / gp.y_scale_, std[KC].to_numpy() / gp.y_scale_
-            rows[f"twinrig torch {kernel}"] = (t_fit, *scores(latent, mean, std))
-        try:
-            for kernel in args.kernels:
-                (mean, std), t_fit = timed(openturns_fit, Z, T, Zt, kernel)
-                rows[f"OpenTURNS {kernel}"] = (t_fit, *scores(latent, mean, std))
-        except ImportError:
-            print("openturns is not installed: its rows are skipped")
-        try:
-            if not args.no_gpytorch:
-                (mean, std), t_fit = timed(gpytorch_fit, Z, T, Zt)
-                rows["GPyTorch matern"] = (t_fit, *scores(latent, mean, std))
-        except ImportError:
-            print("gpytorch is not installed: its row is skipped")
-        for name, (t_fit, q2, c68, c95) in rows.items():
-            ot_time = rows.get(f"OpenTURNS {name.split()[-1]}", (np.nan,))[0]
-            print(f"{n:>5} {name:<24} {t_fit:>7.2f} {t_fit / ot_time:>6.3f} {q2[0]:>9.6f} {q2[1]:>9.6f} "
-                  f"{c68[0]:>6.3f} {c68[1]:>6.3f} {c95[0]:>6.3f} {c95[1]:>6.3f}")
+            rows = {f"twinrig torch {kernel}": (t_fit, *scores(latent, mean, std))}
+            try:
+                if args.no_openturns:
+                    raise ImportError
+                (mean, std), t_ot = timed(openturns_fit, Z, T, Zt, *KERNELS[kernel])
+                rows[f"OpenTURNS {kernel}"] = (t_ot, *scores(latent, mean, std))
+            except ImportError:
+                t_ot = np.nan
+                print("openturns is not installed or --no-openturns: its row is skipped")
+            if kernel == "matern52" and not args.no_gpytorch:
+                try:
+                    (mean, std), t_gpt = timed(gpytorch_fit, Z, T, Zt)
+                    rows["GPyTorch matern52"] = (t_gpt, *scores(latent, mean, std))
+                except ImportError:
+                    print("gpytorch is not installed: its row is skipped")
+            for name, (t, q2, c68, c95) in rows.items():
+                print(f"{n:>5} {name:<24} {t:>7.2f} {t / t_ot:>6.3f} {q2[0]:>9.6f} {q2[1]:>9.6f} "
+                      f"{c68[0]:>6.3f} {c68[1]:>6.3f} {c95[0]:>6.3f} {c95[1]:>6.3f}", flush=True)
+        print(f"load average after n = {n}:", open("/proc/loadavg").read().split()[:3], flush=True)
 
     points = generate(model, space, args.n_predict, sampler="random", seed=7, progress=False).inputs
     for kernel in args.kernels:
-        gp = GPSurrogate(kernel=kernel).fit(train.inputs, train.outputs[KC], space=space)
-        rate = best_rate(lambda: gp.predict(points, return_std=True), len(points), repeats=2)
-        print(f"predict with std, n = {args.sizes[-1]}, 2 outputs, {kernel}: {rate:,.0f} points/s (1 thread)")
+        gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
+        for threads in (1, 2):
+            gp.n_threads = threads
+            rate = best_rate(lambda: gp.predict(points, return_std=True), len(points), repeats=2)
+            Zp = (points[gp.features_].to_numpy() - gp.input_low_) / (gp.input_high_ - gp.input_low_)
+            with exact_gp.torch_threads(threads):  # the latent mean alone (predict needs the std of a log output)
+                mean_rate = best_rate(lambda: gp.posterior_.predict(Zp, return_std=False), len(points), repeats=2)
+            print(f"predict, n = {args.sizes[-1]}, 2 outputs, {kernel}, {threads} thread(s): with std "
+                  f"{rate:,.0f} points/s, latent mean only {mean_rate:,.0f} points/s")
+    print("load average", open("/proc/loadavg").read().split()[:3])
+    if args.approximations:
+        for kernel in args.kernels:
+            gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
+            print(f"approximate std against the exact one, {kernel}, n = {args.sizes[-1]}, 2000 random points:")
+            approximate_std_errors(gp, np.random.default_rng(1).uniform(size=(2000, gp.train_features_.shape[1])))
 
 
 if __name__ == "__main__":
