@@ -208,6 +208,24 @@ def generate(
         return _generate(model, space, n, sampler, seed, scheduler, chunk_size, path, progress, output_names)
 
 
+def evaluate(model, inputs: pd.DataFrame, scheduler=None, chunk_size: int = 1000,
+             output_names: list[str] | None = None) -> pd.DataFrame:
+    """The outputs of ``model`` at the given ``inputs`` (rows in order), chunk by chunk in this
+    process or on a dask.distributed ``scheduler``, as :func:`generate` evaluates its design."""
+    require_model(model)
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise ValueError(f"chunk_size = {chunk_size!r} must be a positive integer")
+    call = ModelCall(model, tuple(output_names) if output_names else None)
+    chunks = {i: inputs.iloc[start : start + chunk_size] for i, start in enumerate(range(0, len(inputs), chunk_size))}
+    results: dict[int, pd.DataFrame] = {}
+    if scheduler is None:
+        for i, frame in chunks.items():
+            results[i] = _chunk_outputs(call, frame)
+    else:
+        _run_on_dask(scheduler, call, chunks, results.__setitem__)
+    return pd.concat([results[i] for i in range(len(chunks))], ignore_index=True)
+
+
 def require_memory(n: int, columns: int) -> None:
     """Refuse a dataset of ``n`` points x ``columns`` that would not fit in the memory available now."""
     need = n * columns * BYTES_PER_VALUE

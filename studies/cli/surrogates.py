@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from studies.cli.adaptive import add_adaptive_options, generate_adaptive
 from studies.cli.common import add_output, declare_outputs
 from studies.cli.progress import Steps
 
@@ -37,7 +38,7 @@ def register(commands, studies) -> None:
     dataset.set_defaults(func=lambda args: _usage(dataset))
     gen = dataset_commands.add_parser("generate", help="sample a model over its space and save a Parquet dataset")
     gen.add_argument("--model", choices=sorted(MODELS), default="support", help="the model to sample")
-    gen.add_argument("--n", type=int, required=True, help="number of points, at least 1")
+    gen.add_argument("--n", type=int, help="number of points, at least 1 (with --adaptive: of the initial design)")
     gen.add_argument("--sampler", choices=("sobol", "lhs", "random"), default="sobol",
                      help="scrambled Sobol, Latin hypercube or plain random")
     gen.add_argument("--seed", type=int, default=0, help="seed of the sampler")
@@ -45,6 +46,7 @@ def register(commands, studies) -> None:
     gen.add_argument("--scheduler", help="dask.distributed scheduler address tcp://host:port (default: in-process)")
     gen.add_argument("--chunk-size", type=int, default=1000, help="points per chunk (default 1000)")
     gen.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_adaptive_options(gen)
     add_output(gen, "Parquet file to write")
     gen.set_defaults(func=_generate)
 
@@ -93,6 +95,10 @@ def _generate(args) -> int:
 
     model = MODELS[args.model]()
     space = ParameterSpace.from_toml(args.space) if args.space else model.default_space()
+    if args.adaptive:
+        return generate_adaptive(args, model, space, DEFAULT_OUTPUTS)
+    if args.n is None:
+        raise ValueError("give the number of points --n (or --adaptive to grow the design to a target Q2)")
     dataset = generate(
         model,
         space,

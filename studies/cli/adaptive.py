@@ -1,0 +1,66 @@
+"""``twinrig dataset generate --adaptive``: a dataset grown in batches until a GP's Q2 reaches a target.
+
+    twinrig dataset generate --adaptive --target-q2 0.999 --batch 8 --budget 200 -o ds.parquet
+
+The file has the format of the plain ``dataset generate`` (:class:`uq.datasets.Dataset`), with
+``sampler = "adaptive-imse"`` and the settings and history (runs, leave-one-out Q2 per batch)
+under ``adaptive`` in its metadata. It is rewritten (atomically) after every batch, so an
+interrupted run leaves a usable dataset of every batch finished. ``--n`` is the size of the
+initial Sobol design (default ``max(4, 2 d)``).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_adaptive_options(parser: argparse.ArgumentParser) -> None:
+    """The adaptive options of ``dataset generate``."""
+    group = parser.add_argument_group("adaptive design (--adaptive)")
+    group.add_argument("--adaptive", action="store_true",
+                       help="grow the design in batches where a GP's integrated variance falls most (IMSE), until "
+                            "its leave-one-out Q2 reaches --target-q2 or --budget runs are spent; --n is then the "
+                            "initial Sobol design")
+    group.add_argument("--target-q2", type=float, default=0.999,
+                       help="stop when the smallest leave-one-out Q2 of the learnt outputs reaches it")
+    group.add_argument("--batch", type=int, default=8, help="points per batch")
+    group.add_argument("--budget", type=int, default=200, help="most model runs, the initial design included")
+    group.add_argument("--outputs", nargs="+",
+                       help="outputs the GP learns and the stopping rule watches (default: the stiffness and "
+                            "damping where the model has them, else all)")
+    group.add_argument("--kernel", choices=("matern", "rbf"), default="matern", help="kernel of the design's GP")
+
+
+def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> int:
+    """Run the adaptive design of ``args`` and write it to ``args.output`` after every batch; the GP
+    learns ``args.outputs``, else those of ``default_outputs`` the model has, else all its outputs."""
+    from surrogates.provenance import code_version
+    from uq.adaptive import adaptive_design
+    from uq.protocols import ModelCall
+
+    probe = ModelCall(model)(space.from_unit([[0.5] * space.dim]))
+    outputs = list(args.outputs or [c for c in default_outputs if c in probe.columns] or
+                   [c for c in probe.columns if c != "iterations"])
+    description, version = ModelCall(model).describe(), code_version()
+    written = {"runs": 0}
+
+    def save(result) -> None:
+        result.dataset(description, version).save(args.output)
+        written["runs"] = len(result.inputs)
+
+    try:
+        result = adaptive_design(model, space, target_q2=args.target_q2, batch=args.batch, budget=args.budget,
+                                 seed=args.seed, n_initial=args.n, outputs=outputs, kernel=args.kernel,
+                                 scheduler=args.scheduler, chunk_size=args.chunk_size,
+                                 progress=not args.no_progress, on_batch=save)
+    except KeyboardInterrupt:
+        if written["runs"]:
+            print(f"interrupted: {args.output} holds the {written['runs']} runs of the batches finished "
+                  "(a complete dataset)", file=sys.stderr)
+        raise
+    last = result.history.iloc[-1]
+    reason = "the target Q2 was reached" if result.stopped == "target" else "the budget was spent"
+    print(f"wrote {args.output}: {len(result.inputs)} points ({reason}: leave-one-out Q2 {last['q2_loo']:.6f} "
+          f"of {outputs}, target {args.target_q2}), {result.inputs.shape[1]} inputs, "
+          f"{result.outputs.shape[1]} outputs")
+    return 0

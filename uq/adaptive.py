@@ -1,0 +1,254 @@
+"""Adaptive design: a GP's training set grown in batches where its integrated variance falls most.
+
+>>> result = adaptive_design(model, space, target_q2=0.999, batch=8, budget=200, seed=0)
+>>> result.inputs, result.outputs, result.history      # doctest: +SKIP
+
+The loop (:func:`adaptive_design`):
+
+1. a scrambled Sobol design of ``n_initial`` points is run;
+2. a :class:`surrogates.GPSurrogate` is fitted to the outputs learnt (all of them in one batch);
+3. its leave-one-out Q2 is computed in closed form from ``K^-1`` (:func:`uq.adaptive_imse.loo_residuals`,
+   hyper-parameters of the full fit; residuals taken back to the outputs' units): the estimate
+   of the generalisation error. The run stops when the smallest over the outputs reaches
+   ``target_q2``, or when ``budget`` runs are spent;
+4. otherwise the next ``batch`` points are chosen greedily among random candidates in the box,
+   each maximising the fall of the integrated posterior variance over a fixed Sobol set of
+   integration points, the hyper-parameters held over the batch and the variance updated in
+   closed form (:class:`uq.adaptive_imse.VariancePlan`); the batch is run (in this process or on a
+   Dask scheduler, :func:`uq.datasets.evaluate`) and the loop returns to 2.
+
+The history has one row per fit: ``runs``, the leave-one-out Q2 per output (``q2_loo_<name>``)
+and its minimum ``q2_loo``, with a held-out ``test`` set the true Q2 (``q2_test_<name>``,
+``q2_test``), the integrated variance ``imse`` (standardised units, summed over the outputs) and
+the seconds spent in the GP fit, the design of the next batch and the model.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
+
+from physics.numerics.sampling import unit_sample
+from surrogates import GPSurrogate
+from surrogates.validation import q2
+from uq.adaptive_imse import VariancePlan, kernel_of, loo_residuals
+from uq.datasets import Dataset, evaluate
+from uq.protocols import require_model
+from uq.space import ParameterSpace
+
+SAMPLER = "adaptive-imse"
+N_INTEGRATION = 1024  # integration points: the IMSE of a smooth GP to ~1 / sqrt(1024) of itself, or better (QMC)
+WEIGHTINGS = ("output", "latent")
+CANDIDATES_PER_DIM = 256  # random candidates per input (at least 1024) drawn afresh for each batch
+
+
+@dataclass(frozen=True)
+class AdaptiveResult:
+    """An adaptive design: its points, the model's outputs there, the history and the last GP.
+
+    ``stopped`` is ``"target"`` (the estimated Q2 reached ``target_q2``) or ``"budget"``.
+    """
+
+    inputs: pd.DataFrame
+    outputs: pd.DataFrame
+    history: pd.DataFrame
+    surrogate: GPSurrogate
+    settings: dict
+    stopped: str | None = None
+
+    def dataset(self, model_description: dict | None = None, code_version: str | None = None) -> Dataset:
+        """The points and outputs as a :class:`uq.datasets.Dataset`, the settings and history in its metadata."""
+        meta = {"space": self.settings["space"], "model": model_description or {}, "n": len(self.inputs),
+                "sampler": SAMPLER, "seed": self.settings["seed"], "chunk_size": self.settings["chunk_size"],
+                "adaptive": {**{k: v for k, v in self.settings.items() if k not in ("space", "seed", "chunk_size")},
+                             "stopped": self.stopped, "history": self.history.to_dict(orient="list")}}
+        if code_version is not None:
+            meta["code_version"] = code_version
+        return Dataset(self.inputs, self.outputs, meta)
+
+
+def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batch: int = 8, budget: int = 200,
+                    seed: int = 0, n_initial: int | None = None, outputs: list[str] | None = None, test=None,
+                    kernel: str = "matern", n_restarts: int = 2, scheduler=None, chunk_size: int = 1000,
+                    n_integration: int = N_INTEGRATION, n_candidates: int | None = None, weighting: str = "output",
+                    progress: bool = True, on_batch=None) -> AdaptiveResult:
+    """Grow a design batch by batch until the GP's leave-one-out Q2 reaches ``target_q2`` (module docstring).
+
+    Parameters
+    ----------
+    model
+        ``evaluate(DataFrame) -> DataFrame`` or a callable ``f(X (n, d)) -> (n,) or (n, k)``, as
+        :func:`uq.datasets.generate` takes.
+    space : ParameterSpace
+        Uniform or fixed parameters (the variance is integrated uniformly over the box).
+    target_q2 : float
+        Stop when the smallest leave-one-out Q2 over ``outputs`` reaches it (in (0, 1]; above 1:
+        never, run the whole budget).
+    batch : int
+        Points per batch (the last one may be smaller, to end on the budget).
+    budget : int
+        Most model runs, the initial design included.
+    seed : int
+        Seed of the initial Sobol design, the candidates, the integration points and the GP.
+    n_initial : int, optional
+        Points of the initial design (default ``max(4, 2 d)``, at most the budget).
+    outputs : list of str, optional
+        The outputs the GP learns and the stopping rule watches (default: all the model returns,
+        but an ``iterations`` count); the dataset keeps every output.
+    test : Dataset or (DataFrame, DataFrame), optional
+        Held-out inputs and outputs: the history then holds the true Q2 after each fit.
+    kernel : {"matern", "rbf"}, n_restarts : int
+        The GP (:class:`surrogates.GPSurrogate`, Matern nu = 5/2 or squared exponential, restarts).
+    scheduler, chunk_size
+        Where and in what chunks the batches run (:func:`uq.datasets.evaluate`).
+    n_integration, n_candidates : int
+        Integration points (fixed Sobol set) and random candidates per batch.
+    weighting : {"output", "latent"}
+        ``"output"``: integrate each output's predictive variance in its own units over its
+        variance in the box (:func:`output_weights`), so that the criterion is the expected
+        ``sum (1 - Q2)`` the stopping rule watches; ``"latent"``: the GP's standardised
+        variance as it is (the two agree for an output without a log transform).
+    progress : bool
+        A tqdm bar over the runs, the estimated Q2 beside it.
+    on_batch : callable, optional
+        ``on_batch(result)`` after each fit with the :class:`AdaptiveResult` so far (the command
+        line saves the dataset there, so an interrupted run keeps every finished batch).
+    """
+    require_model(model)
+    check_space(space)
+    budget, batch = positive_int("budget", budget), positive_int("batch", batch)
+    n_initial = positive_int("n_initial", n_initial if n_initial is not None else min(budget, max(4, 2 * space.dim)))
+    if not 3 <= n_initial <= budget:
+        raise ValueError(f"n_initial = {n_initial} must be between 3 (a GP needs three points) and budget = {budget}")
+    if not 0.0 < float(target_q2):
+        raise ValueError(f"target_q2 = {target_q2!r} must be positive (at most 1 to stop before the budget)")
+    if weighting not in WEIGHTINGS:
+        raise ValueError(f"weighting = {weighting!r}; choose one of {WEIGHTINGS}")
+    rng = np.random.default_rng(seed)
+    U = unit_sample(int(n_integration), space.dim, "sobol", seed=rng)
+    n_candidates = int(n_candidates or max(1024, CANDIDATES_PER_DIM * space.dim))
+    X_test, y_test = split_test(test)
+    settings = {"space": space.to_dict(), "seed": seed, "chunk_size": int(chunk_size), "target_q2": float(target_q2),
+                "batch": batch, "budget": budget, "n_initial": n_initial, "kernel": kernel,
+                "n_restarts": int(n_restarts), "n_integration": int(n_integration), "n_candidates": n_candidates,
+                "weighting": weighting}
+
+    start = time.perf_counter()
+    inputs = space.from_unit(unit_sample(n_initial, space.dim, "sobol", seed=rng))
+    results = [evaluate(model, inputs, scheduler, chunk_size)]
+    model_s, rows = time.perf_counter() - start, []
+    names = list(outputs or [c for c in results[0].columns if c != "iterations"])
+    missing = [c for c in names if c not in results[0].columns]
+    if missing:
+        raise ValueError(f"the model has no outputs {missing}; it has {list(results[0].columns)}")
+    gp_seed = int(rng.integers(2**31 - 1))
+    with tqdm(total=budget, initial=n_initial, unit="run", desc="adaptive design", disable=not progress) as bar:
+        while True:
+            y = pd.concat(results, ignore_index=True)
+            start = time.perf_counter()
+            gp = GPSurrogate(kernel=kernel, n_restarts_optimizer=n_restarts, random_state=gp_seed)
+            gp.fit(inputs, y[names], space=space)
+            fit_s = time.perf_counter() - start
+            row = {"runs": len(inputs), **scores(gp, inputs, y[names], "loo")}
+            if X_test is not None:
+                row.update(scores(gp, X_test, y_test[names], "test"))
+            Z = gp_features(gp, inputs)
+            done = row["q2_loo"] >= target_q2 or len(inputs) >= budget
+            start = time.perf_counter()
+            q = min(batch, budget - len(inputs))
+            weights = output_weights(gp, space.from_unit(U)) if weighting == "output" else None
+            plan = VariancePlan(kernel_of(gp), Z, U, rng.random((n_candidates, space.dim)), weights)
+            row["imse"] = float(plan.imse.sum())
+            chosen = [] if done else plan.greedy(q)[0]
+            row.update(fit_s=fit_s, design_s=time.perf_counter() - start, model_s=model_s)
+            rows.append(row)
+            result = AdaptiveResult(inputs, y, pd.DataFrame(rows), gp, settings,
+                                    ("target" if row["q2_loo"] >= target_q2 else "budget") if done else None)
+            bar.set_postfix_str(f"Q2 LOO {row['q2_loo']:.5f}" + (f", test {row['q2_test']:.5f}" if X_test is not None
+                                                                 else ""))
+            if on_batch is not None:
+                on_batch(result)
+            if done:
+                return result
+            start = time.perf_counter()
+            new = space.from_unit(plan.C[chosen])  # a uniform box: the GP's unit cube
+            results.append(evaluate(model, new, scheduler, chunk_size))
+            model_s = time.perf_counter() - start
+            inputs = pd.concat([inputs, new], ignore_index=True)
+            bar.update(len(new))
+
+
+def output_weights(gp: GPSurrogate, points: pd.DataFrame) -> np.ndarray:
+    """Weights (k, m) that turn the GP's standardised variance at ``points`` into each output's
+    variance in its own units over that output's variance across the points.
+
+    A log output ``y = exp(m + s t)`` (latent mean ``m``, scale ``s``) has the predictive variance
+    ``(s y)^2 var(t)`` to first order; an untransformed one ``s^2 var(t)``. Divided by the
+    variance of the predicted output over the points, the integral is the expected ``1 - Q2``."""
+    mean, _ = gp.predict_latent(points)
+    weights = []
+    for j, name in enumerate(gp.output_names_):
+        y = np.exp(mean[name].to_numpy()) if gp.transforms_[name] == "log" else mean[name].to_numpy()
+        slope = gp.y_scale_[j] * (y if gp.transforms_[name] == "log" else np.ones_like(y))
+        weights.append(slope**2 / max(float(np.var(y)), 1e-300))
+    return np.array(weights)
+
+
+def scores(gp: GPSurrogate, X: pd.DataFrame, y: pd.DataFrame, kind: str) -> dict:
+    """Q2 per output and its minimum: ``"loo"`` leave-one-out on the training data (closed form),
+    ``"test"`` on held-out points."""
+    if kind == "test":
+        values = q2(y.to_numpy(dtype=float), gp.predict(X)[list(y.columns)].to_numpy())
+    else:
+        T = latent(gp, y)
+        mu = (T - loo_residuals(kernel_of(gp), gp_features(gp, X), T)) * gp.y_scale_ + gp.y_mean_
+        for j, name in enumerate(gp.output_names_):
+            if gp.transforms_[name] == "log":
+                mu[:, j] = np.exp(mu[:, j])
+        values = q2(y.to_numpy(dtype=float), mu)
+    per_output = {f"q2_{kind}_{name}": float(v) for name, v in zip(y.columns, values)}
+    return {**per_output, f"q2_{kind}": float(np.min(values))}
+
+
+def latent(gp: GPSurrogate, y: pd.DataFrame) -> np.ndarray:
+    """The GP's standardised targets (n, k) of outputs ``y``."""
+    T = np.column_stack([np.log(y[c]) if gp.transforms_[c] == "log" else y[c] for c in gp.output_names_])
+    return (T - gp.y_mean_) / gp.y_scale_
+
+
+def gp_features(gp: GPSurrogate, X: pd.DataFrame) -> np.ndarray:
+    """Inputs on the GP's unit cube (its varying inputs scaled by its box)."""
+    return (X[gp.features_].to_numpy(dtype=float) - gp.input_low_) / (gp.input_high_ - gp.input_low_)
+
+
+def check_space(space: ParameterSpace) -> None:
+    """Refuse a space that is not a uniform box (with at least one varying parameter)."""
+    if not isinstance(space, ParameterSpace):
+        raise ValueError(f"space must be a ParameterSpace, got {type(space).__name__}")
+    if space.dim < 1:
+        raise ValueError("the space has no varying parameter: nothing to design")
+    bad = [f"{name} ({space[name].distribution})" for name in space.varying if space[name].distribution != "uniform"]
+    if bad:
+        raise ValueError(f"an adaptive design integrates the variance uniformly over a box; the parameters {bad} "
+                         "are not uniform: give them uniform bounds")
+
+
+def positive_int(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} = {value!r} must be a positive integer")
+    return int(value)
+
+
+def split_test(test) -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
+    """(inputs, outputs) of a held-out set given as a Dataset or a pair of DataFrames (or None)."""
+    if test is None:
+        return None, None
+    if isinstance(test, Dataset):
+        return test.inputs, test.outputs
+    X, y = test
+    if len(X) != len(y) or len(X) < 2:
+        raise ValueError(f"the test set needs at least 2 rows and as many outputs as inputs; got {len(X)}, {len(y)}")
+    return X.reset_index(drop=True), y.reset_index(drop=True)
