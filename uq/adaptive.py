@@ -95,9 +95,10 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         Seed of the initial Sobol design, the candidates, the integration points and the GP.
     n_initial : int, optional
         Points of the initial design (default ``max(4, 2 d)``, at most the budget).
-    outputs : list of str, optional
+    outputs : list of str or callable, optional
         The outputs the GP learns and the stopping rule watches (default: all the model returns,
-        but an ``iterations`` count); the dataset keeps every output.
+        but an ``iterations`` count), or ``f(names the model returns) -> names``; the dataset
+        keeps every output.
     test : Dataset or (DataFrame, DataFrame), optional
         Held-out inputs and outputs: the history then holds the true Q2 after each fit.
     kernel : {"matern", "rbf"}, n_restarts : int
@@ -140,7 +141,8 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     inputs = space.from_unit(unit_sample(n_initial, space.dim, "sobol", seed=rng))
     results = [evaluate(model, inputs, scheduler, chunk_size)]
     model_s, rows = time.perf_counter() - start, []
-    names = list(outputs or [c for c in results[0].columns if c != "iterations"])
+    names = list(outputs(list(results[0].columns)) if callable(outputs) else
+                 outputs or [c for c in results[0].columns if c != "iterations"])
     missing = [c for c in names if c not in results[0].columns]
     if missing:
         raise ValueError(f"the model has no outputs {missing}; it has {list(results[0].columns)}")

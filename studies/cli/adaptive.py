@@ -38,9 +38,9 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
     from uq.adaptive import adaptive_design
     from uq.protocols import ModelCall
 
-    probe = ModelCall(model)(space.from_unit([[0.5] * space.dim]))
-    outputs = list(args.outputs or [c for c in default_outputs if c in probe.columns] or
-                   [c for c in probe.columns if c != "iterations"])
+    def outputs(names: list[str]) -> list[str]:
+        preferred = [c for c in default_outputs if c in names]
+        return list(args.outputs or preferred or [c for c in names if c != "iterations"])
     description, version = ModelCall(model).describe(), code_version()
     written = {"runs": 0}
 
@@ -58,9 +58,9 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
             print(f"interrupted: {args.output} holds the {written['runs']} runs of the batches finished "
                   "(a complete dataset)", file=sys.stderr)
         raise
-    last = result.history.iloc[-1]
+    last, learnt = result.history.iloc[-1], list(result.surrogate.output_names_)
     reason = "the target Q2 was reached" if result.stopped == "target" else "the budget was spent"
     print(f"wrote {args.output}: {len(result.inputs)} points ({reason}: leave-one-out Q2 {last['q2_loo']:.6f} "
-          f"of {outputs}, target {args.target_q2}), {result.inputs.shape[1]} inputs, "
+          f"of {learnt}, target {args.target_q2}), {result.inputs.shape[1]} inputs, "
           f"{result.outputs.shape[1]} outputs")
     return 0

@@ -1,0 +1,200 @@
+"""Benchmark: model runs an adaptive (IMSE) design needs to reach the held-out Q2 of a Sobol design.
+
+The comparison, per case and seed:
+
+1. Sobol designs (scrambled, the seed's) of n = 16, 32, 64 (and 128 with ``--full``) points are run,
+   a :class:`surrogates.GPSurrogate` is fitted to each (Matern 5/2, two restarts) and scored on one
+   held-out random test set (the same for every seed): ``Q2(n)``, the smallest over the outputs.
+2. One adaptive design of the same seed (:func:`uq.adaptive.adaptive_design`: 8 initial Sobol
+   points, batches of ``--batch``, the same GP class and settings, no stopping before the budget
+   = the largest n) records the held-out Q2 after every batch.
+3. ``runs(n)``: the first number of runs at which the adaptive GP's held-out Q2 reaches ``Q2(n)``;
+   the ratio ``n / runs(n)``. A design that does not reach it within the budget counts as
+   ``runs = inf`` (ratio 0 in the mean).
+
+Cases (``--case``):
+
+- ``support``: the support network (:class:`physics.support.model.SupportModel`), K and C over
+  its six-input default space (microseconds a point: the cheap stand-in);
+- ``rig``: the rig's whole chain on clean runs (:func:`uq.montecarlo.rig_identify`, time domain and
+  identification), K and C over temperature 30-100 degC, force 1200-3200 N, clearance
+  150 um +- 3 %, cage stiffness 2.27e7 N/m +- 7.5 %, record length 0.25-0.5 s at 40 Hz
+  (about 8-13 s a batch of up to 128 conditions, whatever its size);
+- ``cage``: the cage FE stiffness (:func:`physics.support.cage_fe.fe_stiffness`) over bar width,
+  thickness, length and ring thickness (24 bars) in the box of ``studies.cage_fe``, on the coarse
+  mesh ``MeshSpec(level=0.5)`` (0.25 s a solve against about 3-4 s at the default mesh).
+
+Printed: per case and n the Sobol Q2 (mean over seeds), the runs the adaptive design needed and
+the ratio (mean, std and min over seeds), and the GP costs (the adaptive loop's fits and designs
+summed, against one Sobol fit). Run ``python benchmarks/bench_adaptive.py --case all`` (small
+sizes, 5 seeds; ``--full`` adds n = 128). Timings are noisy on the shared machine.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from surrogates import GPSurrogate
+from surrogates.validation import q2
+from uq.adaptive import adaptive_design
+from uq.datasets import evaluate
+from uq.space import Parameter, ParameterSpace
+
+KERNEL, RESTARTS, N_INITIAL = "matern", 2, 8
+TEST_SEED = 20261216
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    model: Callable[[], object]
+    space: ParameterSpace
+    outputs: tuple[str, ...]
+    n_test: int
+
+
+class RigChain:
+    """The rig's whole chain on clean runs: ``evaluate(conditions) -> K, C`` (one batch per call)."""
+
+    name = "rig chain"
+
+    def __init__(self):
+        from physics.rig import Rig
+
+        self.rig = Rig()
+
+    def evaluate(self, frame: pd.DataFrame) -> pd.DataFrame:
+        from uq.montecarlo import rig_identify
+
+        return rig_identify(frame.reset_index(drop=True), self.rig)
+
+
+class CageFE:
+    """The cage FE radial stiffness of each geometry (one solve a row: each is its own mesh)."""
+
+    name = "cage FE (MeshSpec(level=0.5))"
+
+    def evaluate(self, frame: pd.DataFrame) -> pd.DataFrame:
+        from physics.support.cage_fe import CageGeometry, MeshSpec, fe_stiffness
+
+        spec, fields = MeshSpec(level=0.5), ("bar_width", "bar_thickness", "bar_length", "ring_thickness")
+        K = [fe_stiffness(CageGeometry(**{f: float(row[f]) for f in fields}), spec).stiffness
+             for _, row in frame.iterrows()]  # one FE solve per geometry
+        return pd.DataFrame({"cage_stiffness_N_per_m": K})
+
+
+def _support():
+    from physics.support.model import SupportModel
+
+    return SupportModel.reference()
+
+
+def cases() -> dict[str, Case]:
+    P = Parameter
+    rig_space = ParameterSpace((
+        P("temperature_C", "uniform", "degC", low=30.0, high=100.0),
+        P("force_N", "uniform", "N", low=1200.0, high=3200.0),
+        P("frequency_Hz", "fixed", "Hz", value=40.0),
+        P("clearance_m", "uniform", "m", low=150e-6 * 0.97, high=150e-6 * 1.03),
+        P("cage_stiffness_N_per_m", "uniform", "N/m", low=2.27e7 * 0.925, high=2.27e7 * 1.075),
+        P("record_length_s", "uniform", "s", low=0.25, high=0.5),
+    ))
+    cage_space = ParameterSpace.uniform({"bar_width": (5.0e-3, 10.0e-3), "bar_thickness": (4.0e-3, 8.0e-3),
+                                         "bar_length": (50.0e-3, 90.0e-3), "ring_thickness": (8.0e-3, 14.0e-3)})
+    KC = ("stiffness_N_per_m", "damping_Ns_per_m")
+    return {"support": Case("support", _support, _support().default_space(), KC, 2000),
+            "rig": Case("rig", RigChain, rig_space, KC, 256),
+            "cage": Case("cage", CageFE, cage_space, ("cage_stiffness_N_per_m",), 200)}
+
+
+def fit_score(case: Case, X, y, test, seed: int) -> tuple[float, float]:
+    """Held-out Q2 (smallest over the outputs) of the GP fitted on (X, y), and the fit's seconds."""
+    start = time.perf_counter()
+    gp = GPSurrogate(kernel=KERNEL, n_restarts_optimizer=RESTARTS, random_state=seed)
+    gp.fit(X, y[list(case.outputs)], space=case.space)
+    fit_s = time.perf_counter() - start
+    X_test, y_test = test
+    return float(np.min(q2(y_test[list(case.outputs)].to_numpy(), gp.predict(X_test).to_numpy()))), fit_s
+
+
+def runs_to_reach(history: pd.DataFrame, target: float) -> float:
+    """First number of runs whose held-out Q2 reaches ``target`` (inf if none)."""
+    reached = history.loc[history["q2_test"] >= target, "runs"]
+    return float(reached.iloc[0]) if len(reached) else np.inf
+
+
+def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, progress: bool = False) -> pd.DataFrame:
+    """One row per seed and Sobol size: Sobol Q2, runs the adaptive design needed, ratio, costs."""
+    model = case.model()
+    if test is None:
+        X_test = case.space.sample(case.n_test, sampler="random", seed=TEST_SEED)
+        test = (X_test, evaluate(model, X_test))
+    rows = []
+    for seed in seeds:
+        designs = {n: case.space.sample(n, sampler="sobol", seed=seed) for n in sizes}
+        start = time.perf_counter()
+        outputs = evaluate(model, pd.concat(designs.values(), ignore_index=True))  # one batch
+        sobol_model_s = time.perf_counter() - start
+        start = time.perf_counter()
+        result = adaptive_design(model, case.space, target_q2=2.0, batch=batch, budget=max(sizes), seed=seed,
+                                 n_initial=N_INITIAL, outputs=list(case.outputs), test=test, kernel=KERNEL,
+                                 n_restarts=RESTARTS, progress=progress)
+        adaptive_s = time.perf_counter() - start
+        h = result.history
+        offset = 0
+        for n, X in designs.items():
+            y = outputs.iloc[offset : offset + n].reset_index(drop=True)
+            offset += n
+            target, fit_s = fit_score(case, X, y, test, seed)
+            runs = runs_to_reach(h, target)
+            upto = h[h["runs"] <= min(runs, max(sizes))]
+            rows.append(dict(case=case.name, seed=seed, n=n, sobol_q2=target, runs=runs, ratio=n / runs,
+                             sobol_fit_s=fit_s, adaptive_gp_s=float((upto["fit_s"] + upto["design_s"]).sum()),
+                             adaptive_model_s=float(upto["model_s"].sum()), adaptive_total_s=adaptive_s,
+                             sobol_model_s=sobol_model_s, final_q2=float(h["q2_test"].iloc[-1])))
+    return pd.DataFrame(rows)
+
+
+def summary(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per case and n: Sobol Q2, runs and ratio (mean, std, min over seeds), GP seconds."""
+    g = frame.groupby(["case", "n"])
+    return pd.DataFrame({
+        "seeds": g.size(), "sobol_q2": g["sobol_q2"].mean(), "runs_mean": g["runs"].mean(),
+        "runs_std": g["runs"].std(), "ratio_mean": g["ratio"].mean(), "ratio_std": g["ratio"].std(),
+        "ratio_min": g["ratio"].min(), "sobol_fit_s": g["sobol_fit_s"].mean(),
+        "adaptive_gp_s": g["adaptive_gp_s"].mean()})
+
+
+def main(argv=None) -> pd.DataFrame:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--case", choices=("support", "rig", "cage", "all"), default="support")
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--batch", type=int, default=8)
+    parser.add_argument("--full", action="store_true", help="Sobol sizes up to 128 (default 16, 32, 64)")
+    parser.add_argument("--csv", help="write the per-seed rows to this CSV")
+    args = parser.parse_args(argv)
+    sizes = (16, 32, 64, 128) if args.full else (16, 32, 64)
+    names = ("support", "rig", "cage") if args.case == "all" else (args.case,)
+    frames = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the test set's points on the box edge
+        for name in names:
+            start = time.perf_counter()
+            frames.append(experiment(cases()[name], range(args.seeds), sizes, args.batch))
+            print(f"{name}: {time.perf_counter() - start:.0f} s", flush=True)
+    frame = pd.concat(frames, ignore_index=True)
+    if args.csv:
+        frame.to_csv(args.csv, index=False)
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(summary(frame).round(5).to_string())
+    return frame
+
+
+if __name__ == "__main__":
+    main()

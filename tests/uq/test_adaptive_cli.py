@@ -1,0 +1,77 @@
+"""`twinrig dataset generate --adaptive` end to end: the dataset format, the history, an interruption."""
+import numpy as np
+import pytest
+
+from physics.support.model import SupportModel
+from studies.cli import surrogates as cli_surrogates
+from studies.cli.main import main
+from uq.datasets import load as load_dataset
+
+# the support model over temperature and force at 40 Hz, the rest at nominal values (two inputs: a quick design)
+SPACE_TOML = """
+[parameters.temperature_C]
+distribution = "uniform"
+unit = "degC"
+low = 30.0
+high = 100.0
+[parameters.force_N]
+distribution = "uniform"
+unit = "N"
+low = 1200.0
+high = 3200.0
+[parameters.frequency_Hz]
+distribution = "fixed"
+value = 40.0
+"""
+
+
+@pytest.fixture()
+def space_file(tmp_path):
+    path = tmp_path / "space.toml"
+    path.write_text(SPACE_TOML)
+    return path
+
+
+def test_adaptive_generate_writes_a_dataset_with_its_history(tmp_path, space_file, capsys):
+    out = tmp_path / "adaptive.parquet"
+    assert main(["dataset", "generate", "--adaptive", "--target-q2", "0.999", "--batch", "4", "--budget", "40",
+                 "--space", str(space_file), "--seed", "3", "-o", str(out), "--no-progress"]) == 0
+    ds = load_dataset(out)
+    history = ds.metadata["adaptive"]["history"]
+    assert ds.metadata["sampler"] == "adaptive-imse" and ds.metadata["seed"] == 3
+    assert history["runs"][0] == 4 and history["runs"][-1] == len(ds) <= 40  # n_initial = max(4, 2 d) = 4
+    assert ds.metadata["adaptive"]["stopped"] == "target" and history["q2_loo"][-1] >= 0.999
+    assert "the target Q2 was reached" in capsys.readouterr().out
+    # the same format as the plain path: every model output, the model's values at the points
+    truth = SupportModel.reference().evaluate(ds.inputs)
+    np.testing.assert_array_equal(ds.outputs["stiffness_N_per_m"], truth["stiffness_N_per_m"])
+    assert list(ds.outputs.columns) == list(truth.columns) and ds.space.names == ["temperature_C", "force_N",
+                                                                                  "frequency_Hz"]
+    # and a surrogate trains on it as on any dataset
+    assert main(["surrogate", "train", str(out), "-o", str(tmp_path / "gp")]) == 0
+
+
+def test_an_interrupted_run_keeps_every_finished_batch(tmp_path, space_file, monkeypatch, capsys):
+    class Interrupted(SupportModel):
+        calls = 0
+
+        def evaluate(self, points):
+            type(self).calls += 1
+            if type(self).calls == 3:  # the second batch after the initial design: Ctrl-C
+                raise KeyboardInterrupt
+            return super().evaluate(points)
+
+    monkeypatch.setitem(cli_surrogates.MODELS, "support", Interrupted)  # the reference configuration
+    out = tmp_path / "cut.parquet"
+    code = main(["dataset", "generate", "--adaptive", "--target-q2", "0.99999", "--batch", "3", "--budget", "30",
+                 "--space", str(space_file), "-o", str(out), "--no-progress"])
+    assert code == 130
+    assert "cut.parquet holds the 7 runs of the batches finished" in capsys.readouterr().err
+    ds = load_dataset(out)  # the initial design (4) and the first batch (3), a usable dataset
+    assert len(ds) == 7 and ds.metadata["adaptive"]["history"]["runs"] == [4, 7]
+
+
+def test_plain_generate_still_needs_n(tmp_path, capsys):
+    assert main(["dataset", "generate", "-o", str(tmp_path / "x.parquet")]) == 2
+    assert "give the number of points --n" in capsys.readouterr().err
+    assert not (tmp_path / "x.parquet").exists()
