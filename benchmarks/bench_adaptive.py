@@ -137,27 +137,26 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, progress: bo
         test = (X_test, evaluate(model, X_test))
     rows = []
     for seed in seeds:
-        designs = {n: case.space.sample(n, sampler="sobol", seed=seed) for n in sizes}
-        start = time.perf_counter()
-        outputs = evaluate(model, pd.concat(designs.values(), ignore_index=True))  # one batch
-        sobol_model_s = time.perf_counter() - start
+        designs, sobol_model_s = {}, {}
+        for n in sizes:  # each design one batch, timed
+            X = case.space.sample(n, sampler="sobol", seed=seed)
+            start = time.perf_counter()
+            designs[n] = (X, evaluate(model, X))
+            sobol_model_s[n] = time.perf_counter() - start
         start = time.perf_counter()
         result = adaptive_design(model, case.space, target_q2=2.0, batch=batch, budget=max(sizes), seed=seed,
                                  n_initial=N_INITIAL, outputs=list(case.outputs), test=test, kernel=KERNEL,
                                  n_restarts=RESTARTS, progress=progress)
         adaptive_s = time.perf_counter() - start
         h = result.history
-        offset = 0
-        for n, X in designs.items():
-            y = outputs.iloc[offset : offset + n].reset_index(drop=True)
-            offset += n
+        for n, (X, y) in designs.items():
             target, fit_s = fit_score(case, X, y, test, seed)
             runs = runs_to_reach(h, target)
             upto = h[h["runs"] <= min(runs, max(sizes))]
             rows.append(dict(case=case.name, seed=seed, n=n, sobol_q2=target, runs=runs, ratio=n / runs,
                              sobol_fit_s=fit_s, adaptive_gp_s=float((upto["fit_s"] + upto["design_s"]).sum()),
                              adaptive_model_s=float(upto["model_s"].sum()), adaptive_total_s=adaptive_s,
-                             sobol_model_s=sobol_model_s, final_q2=float(h["q2_test"].iloc[-1])))
+                             sobol_model_s=sobol_model_s[n], final_q2=float(h["q2_test"].iloc[-1])))
     return pd.DataFrame(rows)
 
 
@@ -168,7 +167,8 @@ def summary(frame: pd.DataFrame) -> pd.DataFrame:
         "seeds": g.size(), "sobol_q2": g["sobol_q2"].mean(), "runs_mean": g["runs"].mean(),
         "runs_std": g["runs"].std(), "ratio_mean": g["ratio"].mean(), "ratio_std": g["ratio"].std(),
         "ratio_min": g["ratio"].min(), "sobol_fit_s": g["sobol_fit_s"].mean(),
-        "adaptive_gp_s": g["adaptive_gp_s"].mean()})
+        "adaptive_gp_s": g["adaptive_gp_s"].mean(), "sobol_model_s": g["sobol_model_s"].mean(),
+        "adaptive_model_s": g["adaptive_model_s"].mean()})
 
 
 def main(argv=None) -> pd.DataFrame:

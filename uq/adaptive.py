@@ -162,7 +162,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
             start = time.perf_counter()
             q = min(batch, budget - len(inputs))
             weights = output_weights(gp, space.from_unit(U)) if weighting == "output" else None
-            plan = VariancePlan(kernel_of(gp), Z, U, rng.random((n_candidates, space.dim)), weights)
+            plan = VariancePlan(kernel_of(gp), Z, U, candidate_points(rng, n_candidates, space.dim), weights)
             row["imse"] = float(plan.imse.sum())
             chosen = [] if done else plan.greedy(q)[0]
             row.update(fit_s=fit_s, design_s=time.perf_counter() - start, model_s=model_s)
@@ -181,6 +181,19 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
             model_s = time.perf_counter() - start
             inputs = pd.concat([inputs, new], ignore_index=True)
             bar.update(len(new))
+
+
+def candidate_points(rng: np.random.Generator, n: int, d: int, on_faces: float = 0.5) -> np.ndarray:
+    """``n`` random candidates in the unit cube, a share ``on_faces`` of them on its faces.
+
+    The IMSE's best next point often lies on a face or an edge of the box (the variance is
+    largest there), where uniform candidates never fall: in each of those rows every
+    coordinate is put on the face 0 or 1 with probability 1 / d."""
+    u = rng.random((n, d))
+    rows = rng.random(n) < on_faces
+    snap = rows[:, None] & (rng.random((n, d)) < 1.0 / d)
+    u[snap] = rng.integers(0, 2, int(snap.sum()))
+    return u
 
 
 def output_weights(gp: GPSurrogate, points: pd.DataFrame) -> np.ndarray:

@@ -9,7 +9,7 @@ from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
 from surrogates import GPSurrogate
 from surrogates.validation import q2
-from uq.adaptive import adaptive_design, output_weights, scores
+from uq.adaptive import adaptive_design, candidate_points, output_weights, scores
 from uq.adaptive_imse import Kernel, VariancePlan, batch_reduction, kernel_of, loo_residuals
 from uq.space import ParameterSpace
 
@@ -181,3 +181,23 @@ def test_a_space_that_is_not_a_uniform_box_is_refused():
     space = ParameterSpace.from_dict({"parameters": {"a": {"distribution": "normal", "mean": 0.0, "std": 1.0}}})
     with pytest.raises(ValueError, match=r"\['a \(normal\)'\] are not uniform"):
         adaptive_design(lambda X: X[:, 0], space, progress=False)
+
+
+def test_batches_on_dask_give_the_in_process_design():
+    distributed = pytest.importorskip("distributed")
+    kwargs = dict(target_q2=2.0, batch=4, budget=14, seed=2, n_initial=6, progress=False, chunk_size=3)
+    local = adaptive_design(branin_like, SPACE_2D, **kwargs)
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+        remote = adaptive_design(branin_like, SPACE_2D, scheduler=client, **kwargs)
+    # the same points and the same numbers: the design does not depend on where the batches run
+    pd.testing.assert_frame_equal(remote.inputs, local.inputs, check_exact=True)
+    pd.testing.assert_frame_equal(remote.outputs, local.outputs, check_exact=True)
+
+
+def test_candidates_put_a_share_on_the_faces_of_the_box():
+    u = candidate_points(np.random.default_rng(7), 4000, 2, on_faces=0.5)
+    on_face = ((u == 0.0) | (u == 1.0)).any(axis=1)
+    assert u.min() >= 0.0 and u.max() <= 1.0
+    # half the rows may snap, each coordinate with probability 1/2: 0.5 (1 - 0.5^2) = 0.375 of the rows
+    # on a face (binomial std 0.008 at 4000 rows: 4 std allowed)
+    assert on_face.mean() == pytest.approx(0.375, abs=0.032)
