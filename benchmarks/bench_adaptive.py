@@ -47,6 +47,7 @@ from uq.datasets import evaluate
 from uq.space import Parameter, ParameterSpace
 
 KERNEL, RESTARTS, N_INITIAL = "matern", 2, 8
+STOP_TARGETS = (0.99, 0.999, 0.9999)  # targets of the stopping-rule check
 TEST_SEED = 20261216
 
 
@@ -129,13 +130,25 @@ def runs_to_reach(history: pd.DataFrame, target: float) -> float:
     return float(reached.iloc[0]) if len(reached) else np.inf
 
 
-def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, progress: bool = False) -> pd.DataFrame:
-    """One row per seed and Sobol size: Sobol Q2, runs the adaptive design needed, ratio, costs."""
+def stopping(history: pd.DataFrame) -> list[dict]:
+    """Where the leave-one-out Q2 first reached each of STOP_TARGETS: runs, and the held-out Q2 there."""
+    rows = []
+    for target in STOP_TARGETS:
+        hit = history[history["q2_loo"] >= target]
+        rows.append(dict(target=target, runs=float(hit["runs"].iloc[0]) if len(hit) else np.nan,
+                         q2_test=float(hit["q2_test"].iloc[0]) if len(hit) else np.nan))
+    return rows
+
+
+def experiment(case: Case, seeds, sizes, batch: int = 8, test=None,
+               progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """One row per seed and Sobol size (Sobol Q2, runs the adaptive design needed, ratio, costs),
+    and one per seed and stopping target (:func:`stopping`)."""
     model = case.model()
     if test is None:
         X_test = case.space.sample(case.n_test, sampler="random", seed=TEST_SEED)
         test = (X_test, evaluate(model, X_test))
-    rows = []
+    rows, stops = [], []
     for seed in seeds:
         designs, sobol_model_s = {}, {}
         for n in sizes:  # each design one batch, timed
@@ -149,6 +162,7 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, progress: bo
                                  n_restarts=RESTARTS, progress=progress)
         adaptive_s = time.perf_counter() - start
         h = result.history
+        stops += [dict(case=case.name, seed=seed, **row) for row in stopping(h)]
         for n, (X, y) in designs.items():
             target, fit_s = fit_score(case, X, y, test, seed)
             runs = runs_to_reach(h, target)
@@ -157,7 +171,7 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, progress: bo
                              sobol_fit_s=fit_s, adaptive_gp_s=float((upto["fit_s"] + upto["design_s"]).sum()),
                              adaptive_model_s=float(upto["model_s"].sum()), adaptive_total_s=adaptive_s,
                              sobol_model_s=sobol_model_s[n], final_q2=float(h["q2_test"].iloc[-1])))
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows), pd.DataFrame(stops)
 
 
 def summary(frame: pd.DataFrame) -> pd.DataFrame:
@@ -181,18 +195,24 @@ def main(argv=None) -> pd.DataFrame:
     args = parser.parse_args(argv)
     sizes = (16, 32, 64, 128) if args.full else (16, 32, 64)
     names = ("support", "rig", "cage") if args.case == "all" else (args.case,)
-    frames = []
+    frames, stop_frames = [], []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the test set's points on the box edge
         for name in names:
             start = time.perf_counter()
-            frames.append(experiment(cases()[name], range(args.seeds), sizes, args.batch))
+            frame, stops = experiment(cases()[name], range(args.seeds), sizes, args.batch)
+            frames.append(frame), stop_frames.append(stops)
             print(f"{name}: {time.perf_counter() - start:.0f} s", flush=True)
-    frame = pd.concat(frames, ignore_index=True)
+    frame, stops = pd.concat(frames, ignore_index=True), pd.concat(stop_frames, ignore_index=True)
     if args.csv:
         frame.to_csv(args.csv, index=False)
+        stops.to_csv(args.csv.replace(".csv", "-stops.csv"), index=False)
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(summary(frame).round(5).to_string())
+        print("stopping rule: runs at which the leave-one-out Q2 first reached the target, held-out Q2 there")
+        g = stops.groupby(["case", "target"])
+        print(pd.DataFrame({"runs_mean": g["runs"].mean(), "q2_test_min": g["q2_test"].min(),
+                            "q2_test_mean": g["q2_test"].mean(), "reached": g["runs"].count()}).to_string())
     return frame
 
 

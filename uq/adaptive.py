@@ -11,16 +11,19 @@ The loop (:func:`adaptive_design`):
    hyper-parameters of the full fit; residuals taken back to the outputs' units): the estimate
    of the generalisation error. The run stops when the smallest over the outputs reaches
    ``target_q2``, or when ``budget`` runs are spent;
-4. otherwise the next ``batch`` points are chosen greedily among random candidates in the box,
-   each maximising the fall of the integrated posterior variance over a fixed Sobol set of
-   integration points, the hyper-parameters held over the batch and the variance updated in
-   closed form (:class:`uq.adaptive_imse.VariancePlan`); the batch is run (in this process or on a
-   Dask scheduler, :func:`uq.datasets.evaluate`) and the loop returns to 2.
+4. otherwise the next ``batch`` points are chosen greedily among random candidates in the box
+   (half of them on its faces, :func:`candidate_points`), each maximising the fall of the
+   integrated posterior variance over a fixed Sobol set of integration points (each output's
+   variance in its own units over its spread, :func:`output_weights`), the hyper-parameters held
+   over the batch and the variance updated in closed form (:class:`uq.adaptive_imse.VariancePlan`);
+   the batch is run (in this process or on a Dask scheduler, :func:`uq.datasets.evaluate`) and
+   the loop returns to 2.
 
 The history has one row per fit: ``runs``, the leave-one-out Q2 per output (``q2_loo_<name>``)
 and its minimum ``q2_loo``, with a held-out ``test`` set the true Q2 (``q2_test_<name>``,
-``q2_test``), the integrated variance ``imse`` (standardised units, summed over the outputs) and
-the seconds spent in the GP fit, the design of the next batch and the model.
+``q2_test``), the integrated variance ``imse`` (the criterion, summed over the outputs: with the
+default weighting the GP's own estimate of ``sum (1 - Q2)``) and the seconds spent in the GP fit,
+the design of the next batch and the model.
 """
 from __future__ import annotations
 
@@ -40,7 +43,7 @@ from uq.protocols import require_model
 from uq.space import ParameterSpace
 
 SAMPLER = "adaptive-imse"
-N_INTEGRATION = 1024  # integration points: the IMSE of a smooth GP to ~1 / sqrt(1024) of itself, or better (QMC)
+N_INTEGRATION = 1024  # scrambled Sobol integration points: the IMSE is their mean (a QMC estimate of the integral)
 WEIGHTINGS = ("output", "latent")
 CANDIDATES_PER_DIM = 256  # random candidates per input (at least 1024) drawn afresh for each batch
 
