@@ -140,10 +140,12 @@ def stopping(history: pd.DataFrame) -> list[dict]:
     return rows
 
 
-def experiment(case: Case, seeds, sizes, batch: int = 8, test=None,
+def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, budget: int | None = None,
                progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
     """One row per seed and Sobol size (Sobol Q2, runs the adaptive design needed, ratio, costs),
-    and one per seed and stopping target (:func:`stopping`)."""
+    and one per seed and stopping target (:func:`stopping`). The adaptive budget is ``budget``
+    (default the largest size)."""
+    budget = budget or max(sizes)
     model = case.model()
     if test is None:
         X_test = case.space.sample(case.n_test, sampler="random", seed=TEST_SEED)
@@ -157,7 +159,7 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None,
             designs[n] = (X, evaluate(model, X))
             sobol_model_s[n] = time.perf_counter() - start
         start = time.perf_counter()
-        result = adaptive_design(model, case.space, target_q2=2.0, batch=batch, budget=max(sizes), seed=seed,
+        result = adaptive_design(model, case.space, target_q2=2.0, batch=batch, budget=budget, seed=seed,
                                  n_initial=N_INITIAL, outputs=list(case.outputs), test=test, kernel=KERNEL,
                                  n_restarts=RESTARTS, progress=progress)
         adaptive_s = time.perf_counter() - start
@@ -166,7 +168,7 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None,
         for n, (X, y) in designs.items():
             target, fit_s = fit_score(case, X, y, test, seed)
             runs = runs_to_reach(h, target)
-            upto = h[h["runs"] <= min(runs, max(sizes))]
+            upto = h[h["runs"] <= min(runs, budget)]
             rows.append(dict(case=case.name, seed=seed, n=n, sobol_q2=target, runs=runs, ratio=n / runs,
                              sobol_fit_s=fit_s, adaptive_gp_s=float((upto["fit_s"] + upto["design_s"]).sum()),
                              adaptive_model_s=float(upto["model_s"].sum()), adaptive_total_s=adaptive_s,

@@ -201,3 +201,13 @@ def test_candidates_put_a_share_on_the_faces_of_the_box():
     # half the rows may snap, each coordinate with probability 1/2: 0.5 (1 - 0.5^2) = 0.375 of the rows
     # on a face (binomial std 0.008 at 4000 rows: 4 std allowed)
     assert on_face.mean() == pytest.approx(0.375, abs=0.032)
+
+
+def test_datasets_evaluate_runs_given_points_in_chunks_in_order():
+    from uq.datasets import evaluate
+
+    points = SPACE_2D.sample(20, sampler="random", seed=8)
+    out = evaluate(branin_like, points, chunk_size=7)  # three chunks, the last of six rows
+    np.testing.assert_array_equal(out["y"], branin_like(points.to_numpy()))  # same code, same numbers
+    with pytest.raises(ValueError, match="chunk_size = 0 must be a positive integer"):
+        evaluate(branin_like, points, chunk_size=0)

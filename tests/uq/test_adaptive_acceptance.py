@@ -1,0 +1,44 @@
+"""Issue 16 item 3's experiment (slow): runs an adaptive design needs to reach a Sobol design's
+held-out Q2, over five seeds (benchmarks/bench_adaptive.py; the measured tables are in its docstring).
+
+The issue asks for 2x fewer runs; measured, the IMSE design saves 1.3x (support network, n = 64) to
+1.7x (coarse cage FE, n = 64) and none at n = 16-32. These tests hold what was measured, so that
+a change that loses it fails; they do not claim the 2x.
+"""
+import warnings
+
+import numpy as np
+import pytest
+
+from benchmarks.bench_adaptive import cases, experiment, summary
+
+pytestmark = pytest.mark.slow
+SEEDS = range(5)
+
+
+def run(name: str, sizes, budget=None):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # test points on the box's edge
+        frame, stops = experiment(cases()[name], SEEDS, sizes, budget=budget)
+    return summary(frame).loc[name], frame, stops
+
+
+def test_support_network_adaptive_needs_fewer_runs_at_n_64():
+    table, frame, stops = run("support", (16, 32, 64))
+    # measured (2026-12-16): ratio n / runs 0.87, 0.92, 1.28 +- 0.23 at n = 16, 32, 64; every seed
+    # reached the 64-point Sobol Q2 (0.987) within 64 runs. The mean of five seeds has a standard
+    # error of ~0.10: 1.0 is 2.8 of them below the measured 1.28
+    assert table.loc[64, "ratio_mean"] >= 1.0
+    assert np.isfinite(frame.loc[frame["n"] == 64, "runs"]).all()
+    # the leave-one-out estimate is pessimistic: where it first passed 0.99 the held-out Q2 was at least 0.99 - 0.005
+    reached = stops[(stops["target"] == 0.99) & stops["runs"].notna()]
+    assert (reached["q2_test"] >= 0.985).all()
+
+
+def test_cage_fe_adaptive_needs_fewer_runs_at_n_32():
+    table, frame, _ = run("cage", (32,), budget=48)
+    # measured (2026-12-16, sizes 16-64): ratio 1.16 +- 0.25 at n = 32 (runs 24-40), 1.71 +- 0.29 at
+    # n = 64 (0.25 s a coarse solve: 64 are too dear for a test); the Sobol design and the adaptive run's
+    # first 48 runs are those of that run. Standard error of the mean ~0.11: 0.9 is 2.4 of them below 1.16
+    assert table.loc[32, "ratio_mean"] >= 0.9
+    assert (frame["runs"] <= 40).all()
