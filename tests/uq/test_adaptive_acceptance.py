@@ -42,3 +42,17 @@ def test_cage_fe_adaptive_needs_fewer_runs_at_n_32():
     # first 48 runs are those of that run. Standard error of the mean ~0.11: 0.9 is 2.4 of them below 1.16
     assert table.loc[32, "ratio_mean"] >= 0.9
     assert (frame["runs"] <= 40).all()
+
+
+def test_rig_chain_adaptive_reaches_the_16_point_sobol_q2_and_its_estimate_holds():
+    """The rig's whole chain (about 10-20 s a batch: some 5 min for the 25 batches here)."""
+    table, frame, stops = run("rig", (16,), budget=24)
+    # measured (2026-12-16, sizes 16-64): ratio 0.80 +- 0.18, 0.96 +- 0.09 and 0.79 +- 0.75 at n = 16, 32,
+    # 64 (two seeds short of the 64-point Q2 0.99999 within 64 runs): no saving on this smooth chain.
+    # At n = 16 every seed reached the Sobol Q2 (0.9979-0.9995) within 24 runs
+    assert (frame["runs"] <= 24).all()
+    # stopping rule: where the leave-one-out Q2 first passed 0.99 (16 runs, every seed) the held-out Q2
+    # was 0.9969-0.9997
+    reached = stops[stops["target"] == 0.99]
+    assert reached["runs"].notna().all() and (reached["q2_test"] >= 0.99).all()
+    assert table.loc[16, "sobol_q2"] > 0.99
