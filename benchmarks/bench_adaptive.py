@@ -26,8 +26,37 @@ Cases (``--case``):
 
 Printed: per case and n the Sobol Q2 (mean over seeds), the runs the adaptive design needed and
 the ratio (mean, std and min over seeds), and the GP costs (the adaptive loop's fits and designs
-summed, against one Sobol fit). Run ``python benchmarks/bench_adaptive.py --case all`` (small
+summed, against one Sobol fit) and model seconds (the adaptive batches up to ``runs(n)``, against
+the Sobol design as one batch). Run ``python benchmarks/bench_adaptive.py --case all`` (small
 sizes, 5 seeds; ``--full`` adds n = 128). Timings are noisy on the shared machine.
+
+Measured on 2026-12-16 (two shared cores, load 5-7; batches of 8; ratio = n / runs(n), mean +- std
+over seeds 0-4, min; ``inf`` runs count as ratio 0):
+
+    case     n    Sobol Q2  runs (adaptive)   ratio         min   GP s Sobol / ad.  model s Sobol / ad.
+    support  16   0.7773    19.2 +- 4.4       0.87 +- 0.18  0.67  0.30 / 2.4        0.01 / 0.04
+    support  32   0.9599    35.2 +- 4.4       0.92 +- 0.11  0.80  0.37 / 3.9        0.01 / 0.07
+    support  64   0.98687   51.2 +- 9.1       1.28 +- 0.23  1.00  0.55 / 6.0        0.01 / 0.10
+    support  128  0.99612   4 of 5: 80-128    1.08 +- 0.64  0     1.66 / 15.9       0.01 / 0.24
+    rig      16   0.99894   20.8 +- 4.4       0.80 +- 0.18  0.67  0.50 / 3.6        17 / 35
+    rig      32   0.99992   33.6 +- 3.6       0.96 +- 0.09  0.80  0.74 / 6.0        18 / 58
+    rig      64   0.99999   3 of 5: 40-64     0.79 +- 0.75  0     0.99 / 11.1       21 / 116
+    cage     16   0.99786   19.2 +- 4.4       0.87 +- 0.18  0.67  0.13 / 0.97       8 / 12
+    cage     32   0.99871   28.8 +- 7.2       1.16 +- 0.25  0.80  0.17 / 1.4        17 / 17
+    cage     64   0.99950   38.4 +- 6.7       1.71 +- 0.29  1.33  0.19 / 1.9        33 / 22
+
+So the issue's 2x is not reached: the IMSE design saves 1.3x (support, n = 64) to 1.7x (cage, n = 64)
+and nothing at n <= 32 or on the rig chain. Why: under one kernel the IMSE design's integrated
+variance is only 14 % (n = 32) to 35 % (n = 64) below the Sobol design's (support network at the
+rig's conditions, seed 0), while the held-out error 1 - Q2 of the Sobol designs falls 3-6x per
+doubling of n on the support network and 8-13x on the rig chain: halving the runs would need that
+much smaller an error at equal n. The saving is largest on the coarse cage FE, whose error falls
+only 1.6-2.6x per doubling (its mesh changes with the geometry: a rough response). And the rig
+chain is vectorised over conditions (8-13 s a batch of 1 to 128 unloaded): one Sobol batch of 64
+costs about what one adaptive batch of 8 costs, so in wall time the adaptive design loses there.
+
+Stopping rule (rig, 5 seeds): the leave-one-out Q2 first passed 0.99 / 0.999 / 0.9999 at 16 / 24 /
+43 runs (mean), where the held-out Q2 was at least 0.9969 / 0.9979 / 0.99997.
 """
 from __future__ import annotations
 
