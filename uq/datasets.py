@@ -241,6 +241,12 @@ def require_memory(n: int, columns: int) -> None:
         )
 
 
+def output_lock(path: str | Path):
+    """A context manager holding ``path``'s lock file for one run, as :func:`generate` does: another
+    live run's lock is an :class:`OutputError` (for writers of a dataset other than generate)."""
+    return _lock(check_parent(path))
+
+
 @contextmanager
 def _lock(path: Path):
     """Hold ``.<name>.lock`` beside ``path`` for one run; another live run's lock is an error."""

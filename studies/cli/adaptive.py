@@ -36,6 +36,7 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
     learns ``args.outputs``, else those of ``default_outputs`` the model has, else all its outputs."""
     from surrogates.provenance import code_version
     from uq.adaptive import adaptive_design
+    from uq.datasets import output_lock
     from uq.protocols import ModelCall
 
     def outputs(names: list[str]) -> list[str]:
@@ -49,10 +50,11 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
         written["runs"] = len(result.inputs)
 
     try:
-        result = adaptive_design(model, space, target_q2=args.target_q2, batch=args.batch, budget=args.budget,
-                                 seed=args.seed, n_initial=args.n, outputs=outputs, kernel=args.kernel,
-                                 scheduler=args.scheduler, chunk_size=args.chunk_size,
-                                 progress=not args.no_progress, on_batch=save)
+        with output_lock(args.output):  # a second run on the same file stops before it writes
+            result = adaptive_design(model, space, target_q2=args.target_q2, batch=args.batch, budget=args.budget,
+                                     seed=args.seed, n_initial=args.n, outputs=outputs, kernel=args.kernel,
+                                     scheduler=args.scheduler, chunk_size=args.chunk_size,
+                                     progress=not args.no_progress, on_batch=save)
     except KeyboardInterrupt:
         if written["runs"]:
             print(f"interrupted: {args.output} holds the {written['runs']} runs of the batches finished "

@@ -1,4 +1,6 @@
 """`twinrig dataset generate --adaptive` end to end: the dataset format, the history, an interruption."""
+import os
+
 import numpy as np
 import pytest
 
@@ -75,3 +77,12 @@ def test_plain_generate_still_needs_n(tmp_path, capsys):
     assert main(["dataset", "generate", "-o", str(tmp_path / "x.parquet")]) == 2
     assert "give the number of points --n" in capsys.readouterr().err
     assert not (tmp_path / "x.parquet").exists()
+
+
+def test_a_second_run_on_the_same_output_stops_on_its_lock(tmp_path, space_file, capsys):
+    out = tmp_path / "d.parquet"
+    (tmp_path / ".d.parquet.lock").write_text(str(os.getppid()))  # a live process holds the output
+    assert main(["dataset", "generate", "--adaptive", "--budget", "8", "--space", str(space_file), "-o", str(out),
+                 "--no-progress"]) == 2
+    assert f"another twinrig run (process {os.getppid()})" in capsys.readouterr().err
+    assert not out.exists()
