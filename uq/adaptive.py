@@ -5,7 +5,8 @@
 
 The loop (:func:`adaptive_design`):
 
-1. a scrambled Sobol design of ``n_initial`` points is run;
+1. a scrambled Sobol design of ``n_initial`` points is run (or the ``initial`` points and outputs
+   of an earlier run are taken: an interrupted design goes on from its last batch);
 2. a :class:`surrogates.GPSurrogate` is fitted to the outputs learnt (all of them in one batch);
 3. its leave-one-out Q2 is computed in closed form from ``K^-1`` (:func:`uq.adaptive_imse.loo_residuals`,
    hyper-parameters of the full fit; residuals taken back to the outputs' units): the estimate
@@ -77,7 +78,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
                     seed: int = 0, n_initial: int | None = None, outputs: list[str] | None = None, test=None,
                     kernel: str = "matern", n_restarts: int = 2, scheduler=None, chunk_size: int = 1000,
                     n_integration: int = N_INTEGRATION, n_candidates: int | None = None, weighting: str = "output",
-                    progress: bool = True, on_batch=None) -> AdaptiveResult:
+                    initial=None, progress: bool = True, on_batch=None) -> AdaptiveResult:
     """Grow a design batch by batch until the GP's leave-one-out Q2 reaches ``target_q2`` (module docstring).
 
     Parameters
@@ -115,6 +116,9 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         variance in the box (:func:`output_weights`), so that the criterion is the expected
         ``sum (1 - Q2)`` the stopping rule watches; ``"latent"``: the GP's standardised
         variance as it is (the two agree for an output without a log transform).
+    initial : Dataset or (DataFrame, DataFrame), optional
+        Points already run and their outputs (an earlier design's dataset), in place of the initial
+        Sobol design; they count towards the budget.
     progress : bool
         A tqdm bar over the runs, the estimated Q2 beside it.
     on_batch : callable, optional
@@ -141,8 +145,16 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
                 "weighting": weighting}
 
     start = time.perf_counter()
-    inputs = space.from_unit(unit_sample(n_initial, space.dim, "sobol", seed=rng))
-    results = [evaluate(model, inputs, scheduler, chunk_size)]
+    if initial is None:
+        inputs = space.from_unit(unit_sample(n_initial, space.dim, "sobol", seed=rng))
+        results = [evaluate(model, inputs, scheduler, chunk_size)]
+    else:
+        inputs, first = split_test(initial, "initial")
+        inputs = space.check(inputs)  # the space's columns, within its bounds
+        if not 3 <= len(inputs) <= budget:
+            raise ValueError(f"the initial design has {len(inputs)} points; give 3 to budget = {budget}")
+        results = [first]
+        settings["n_initial"] = len(inputs)
     model_s, rows = time.perf_counter() - start, []
     names = list(outputs(list(results[0].columns)) if callable(outputs) else
                  outputs or [c for c in results[0].columns if c != "iterations"])
@@ -150,7 +162,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     if missing:
         raise ValueError(f"the model has no outputs {missing}; it has {list(results[0].columns)}")
     gp_seed = int(rng.integers(2**31 - 1))
-    with tqdm(total=budget, initial=n_initial, unit="run", desc="adaptive design", disable=not progress) as bar:
+    with tqdm(total=budget, initial=len(inputs), unit="run", desc="adaptive design", disable=not progress) as bar:
         while True:
             y = pd.concat(results, ignore_index=True)
             start = time.perf_counter()
@@ -260,13 +272,11 @@ def positive_int(name: str, value) -> int:
     return int(value)
 
 
-def split_test(test) -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
-    """(inputs, outputs) of a held-out set given as a Dataset or a pair of DataFrames (or None)."""
-    if test is None:
+def split_test(data, what: str = "test") -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
+    """(inputs, outputs) of a set given as a Dataset or a pair of DataFrames (or None)."""
+    if data is None:
         return None, None
-    if isinstance(test, Dataset):
-        return test.inputs, test.outputs
-    X, y = test
+    X, y = (data.inputs, data.outputs) if isinstance(data, Dataset) else data
     if len(X) != len(y) or len(X) < 2:
-        raise ValueError(f"the test set needs at least 2 rows and as many outputs as inputs; got {len(X)}, {len(y)}")
+        raise ValueError(f"the {what} set needs at least 2 rows and as many outputs as inputs; got {len(X)}, {len(y)}")
     return X.reset_index(drop=True), y.reset_index(drop=True)

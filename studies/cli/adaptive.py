@@ -5,13 +5,14 @@
 The file has the format of the plain ``dataset generate`` (:class:`uq.datasets.Dataset`), with
 ``sampler = "adaptive-imse"`` and the settings and history (runs, leave-one-out Q2 per batch)
 under ``adaptive`` in its metadata. It is rewritten (atomically) after every batch, so an
-interrupted run leaves a usable dataset of every batch finished. ``--n`` is the size of the
-initial Sobol design (default ``max(4, 2 d)``).
+interrupted run leaves a usable dataset of every batch finished, and ``--resume-from`` goes on
+from it. ``--n`` is the size of the initial Sobol design (default ``max(4, 2 d)``).
 """
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def add_adaptive_options(parser: argparse.ArgumentParser) -> None:
@@ -29,6 +30,10 @@ def add_adaptive_options(parser: argparse.ArgumentParser) -> None:
                        help="outputs the GP learns and the stopping rule watches (default: the stiffness and "
                             "damping where the model has them, else all)")
     group.add_argument("--kernel", choices=("matern", "rbf"), default="matern", help="kernel of the design's GP")
+    group.add_argument("--resume-from", type=Path, metavar="DATASET",
+                       help="go on from the points and outputs of this dataset (an interrupted adaptive run, or any "
+                            "dataset of the same space) instead of an initial design; they count towards --budget. "
+                            "To write back to the same file, add --overwrite")
 
 
 def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> int:
@@ -44,9 +49,14 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
         return list(args.outputs or preferred or [c for c in names if c != "iterations"])
     description, version = ModelCall(model).describe(), code_version()
     written = {"runs": 0}
+    initial = resumed(args.resume_from, space) if args.resume_from else None
 
     def save(result) -> None:
-        result.dataset(description, version).save(args.output)
+        dataset = result.dataset(description, version)
+        if initial is not None:
+            dataset.metadata["adaptive"]["resumed_from"] = {"path": str(args.resume_from),
+                                                            "metadata": initial.metadata.get("adaptive")}
+        dataset.save(args.output)
         written["runs"] = len(result.inputs)
 
     try:
@@ -54,7 +64,7 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
             result = adaptive_design(model, space, target_q2=args.target_q2, batch=args.batch, budget=args.budget,
                                      seed=args.seed, n_initial=args.n, outputs=outputs, kernel=args.kernel,
                                      scheduler=args.scheduler, chunk_size=args.chunk_size,
-                                     progress=not args.no_progress, on_batch=save)
+                                     initial=initial, progress=not args.no_progress, on_batch=save)
     except KeyboardInterrupt:
         if written["runs"]:
             print(f"interrupted: {args.output} holds the {written['runs']} runs of the batches finished "
@@ -66,3 +76,14 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
           f"of {learnt}, target {args.target_q2}), {result.inputs.shape[1]} inputs, "
           f"{result.outputs.shape[1]} outputs")
     return 0
+
+
+def resumed(path: Path, space):
+    """The dataset at ``path``, refused unless it was sampled over ``space``."""
+    from uq.datasets import load
+
+    dataset = load(path)
+    if dataset.space is None or dataset.space.to_dict() != space.to_dict():
+        raise ValueError(f"{path} was not sampled over this space (--space or the model's default); "
+                         "resume only a dataset of the same space")
+    return dataset

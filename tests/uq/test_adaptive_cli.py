@@ -71,6 +71,22 @@ def test_an_interrupted_run_keeps_every_finished_batch(tmp_path, space_file, mon
     assert "cut.parquet holds the 7 runs of the batches finished" in capsys.readouterr().err
     ds = load_dataset(out)  # the initial design (4) and the first batch (3), a usable dataset
     assert len(ds) == 7 and ds.metadata["adaptive"]["history"]["runs"] == [4, 7]
+    # and the run goes on from there, into the same file
+    assert main(["dataset", "generate", "--adaptive", "--target-q2", "0.99999", "--batch", "3", "--budget", "15",
+                 "--space", str(space_file), "--resume-from", str(out), "-o", str(out), "--overwrite",
+                 "--no-progress"]) == 0
+    more = load_dataset(out)
+    assert len(more) == 15 and more.metadata["adaptive"]["history"]["runs"] == [7, 10, 13, 15]
+    assert more.metadata["adaptive"]["resumed_from"]["metadata"]["history"]["runs"] == [4, 7]
+    np.testing.assert_array_equal(more.inputs.head(7), ds.inputs)  # the earlier points kept, in order
+
+
+def test_resume_refuses_a_dataset_of_another_space(tmp_path, space_file, capsys):
+    other = tmp_path / "plain.parquet"
+    assert main(["dataset", "generate", "--n", "8", "-o", str(other), "--no-progress"]) == 0  # the default space
+    assert main(["dataset", "generate", "--adaptive", "--space", str(space_file), "--resume-from", str(other),
+                 "-o", str(tmp_path / "a.parquet"), "--no-progress"]) == 2
+    assert "was not sampled over this space" in capsys.readouterr().err
 
 
 def test_plain_generate_still_needs_n(tmp_path, capsys):
