@@ -106,9 +106,10 @@ class VariancePlan:
         self.weights = np.ones((k, len(U))) if weights is None else np.broadcast_to(weights, (k, len(U)))
         KZ = kernel(Z, Z) + kernel.noise[:, None, None] * np.eye(len(Z))
         self.L = np.linalg.cholesky(KZ)  # (k, n, n)
-        kZU, self.kZC = kernel(Z, U), kernel(Z, self.C)
+        kZU, kZC = kernel(Z, U), kernel(Z, self.C)
+        # V = L^-1 k(Z, .), one triangular solve per output (one or two): the points are the columns
         VU = np.stack([solve_triangular(self.L[j], kZU[j], lower=True) for j in range(k)])
-        self.VC = np.stack([solve_triangular(self.L[j], self.kZC[j], lower=True) for j in range(k)])
+        self.VC = np.stack([solve_triangular(self.L[j], kZC[j], lower=True) for j in range(k)])
         self.cov_UC = kernel(U, self.C) - np.einsum("knm,knc->kmc", VU, self.VC)  # (k, m, c)
         self.var_U = kernel.amplitude[:, None] - np.einsum("knm,knm->km", VU, VU)  # (k, m)
         self.var_C = kernel.amplitude[:, None] - np.einsum("knc,knc->kc", self.VC, self.VC)  # (k, c)
