@@ -55,8 +55,17 @@ only 1.6-2.6x per doubling (its mesh changes with the geometry: a rough response
 chain is vectorised over conditions (8-13 s a batch of 1 to 128 unloaded): one Sobol batch of 64
 costs about what one adaptive batch of 8 costs, so in wall time the adaptive design loses there.
 
-Stopping rule (rig, 5 seeds): the leave-one-out Q2 first passed 0.99 / 0.999 / 0.9999 at 16 / 24 /
-43 runs (mean), where the held-out Q2 was at least 0.9969 / 0.9979 / 0.99997.
+Stopping rule, where it would stop (held-out Q2 there, min over 5 seeds):
+
+- rig, the estimate passing the target once (patience 1): 0.99 / 0.999 / 0.9999 at 16 / 24 / 43
+  runs (mean), held-out Q2 at least 0.9969 / 0.9979 / 0.99997;
+- cage, patience 1: 0.99 / 0.999 at 11 / 13 runs, held-out Q2 down to 0.9735 / 0.9836 (the
+  leave-one-out Q2 of the 8-point initial design passed by luck); patience 2 (the default):
+  0.99 at 19 runs, held-out at least 0.9954; 0.999 (one seed within 40 runs) at 24, held-out 0.99927.
+
+With ``--full`` the cage adds n = 128 (5 seeds, 2178 s under load): Sobol Q2 0.99960 (hardly above
+n = 64's 0.99950: the coarse mesh's roughness), adaptive runs 52.8 +- 20.9, ratio 2.78 +- 1.14,
+min 1.60; GP s 0.95 / 3.8, model s 115 / 41.
 """
 from __future__ import annotations
 
@@ -159,12 +168,14 @@ def runs_to_reach(history: pd.DataFrame, target: float) -> float:
     return float(reached.iloc[0]) if len(reached) else np.inf
 
 
-def stopping(history: pd.DataFrame) -> list[dict]:
-    """Where the leave-one-out Q2 first reached each of STOP_TARGETS: runs, and the held-out Q2 there."""
+def stopping(history: pd.DataFrame, patience: int = 2) -> list[dict]:
+    """Where the stopping rule would stop for each of STOP_TARGETS (the leave-one-out Q2 at or above
+    the target in ``patience`` fits in a row): runs, and the held-out Q2 there."""
     rows = []
     for target in STOP_TARGETS:
-        hit = history[history["q2_loo"] >= target]
-        rows.append(dict(target=target, runs=float(hit["runs"].iloc[0]) if len(hit) else np.nan,
+        above = (history["q2_loo"] >= target).astype(int)
+        hit = history[above.rolling(patience).sum() == patience]
+        rows.append(dict(target=target, patience=patience, runs=float(hit["runs"].iloc[0]) if len(hit) else np.nan,
                          q2_test=float(hit["q2_test"].iloc[0]) if len(hit) else np.nan))
     return rows
 
@@ -193,7 +204,7 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, budget: int 
                                  n_restarts=RESTARTS, progress=progress)
         adaptive_s = time.perf_counter() - start
         h = result.history
-        stops += [dict(case=case.name, seed=seed, **row) for row in stopping(h)]
+        stops += [dict(case=case.name, seed=seed, **row) for p in (1, 2) for row in stopping(h, p)]
         for n, (X, y) in designs.items():
             target, fit_s = fit_score(case, X, y, test, seed)
             runs = runs_to_reach(h, target)
@@ -241,7 +252,7 @@ def main(argv=None) -> pd.DataFrame:
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(summary(frame).round(5).to_string())
         print("stopping rule: runs at which the leave-one-out Q2 first reached the target, held-out Q2 there")
-        g = stops.groupby(["case", "target"])
+        g = stops.groupby(["case", "patience", "target"])
         print(pd.DataFrame({"runs_mean": g["runs"].mean(), "q2_test_min": g["q2_test"].min(),
                             "q2_test_mean": g["q2_test"].mean(), "reached": g["runs"].count()}).to_string())
     return frame

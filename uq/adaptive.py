@@ -78,7 +78,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
                     seed: int = 0, n_initial: int | None = None, outputs: list[str] | None = None, test=None,
                     kernel: str = "matern", n_restarts: int = 2, scheduler=None, chunk_size: int = 1000,
                     n_integration: int = N_INTEGRATION, n_candidates: int | None = None, weighting: str = "output",
-                    initial=None, progress: bool = True, on_batch=None) -> AdaptiveResult:
+                    initial=None, patience: int = 2, progress: bool = True, on_batch=None) -> AdaptiveResult:
     """Grow a design batch by batch until the GP's leave-one-out Q2 reaches ``target_q2`` (module docstring).
 
     Parameters
@@ -90,7 +90,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         Uniform or fixed parameters (the variance is integrated uniformly over the box).
     target_q2 : float
         Stop when the smallest leave-one-out Q2 over ``outputs`` reaches it (in (0, 1]; above 1:
-        never, run the whole budget).
+        never, run the whole budget) in ``patience`` fits in a row.
     batch : int
         Points per batch (the last one may be smaller, to end on the budget).
     budget : int
@@ -116,6 +116,10 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         variance in the box (:func:`output_weights`), so that the criterion is the expected
         ``sum (1 - Q2)`` the stopping rule watches; ``"latent"``: the GP's standardised
         variance as it is (the two agree for an output without a log transform).
+    patience : int
+        Fits in a row whose estimate must reach the target (default 2: the leave-one-out Q2 of a
+        few points in a rough response can pass a target by luck, e.g. 8 cage FE runs in 4-D
+        estimated 0.999 where the held-out Q2 was 0.984; one batch more guards against it).
     initial : Dataset or (DataFrame, DataFrame), optional
         Points already run and their outputs (an earlier design's dataset), in place of the initial
         Sobol design; they count towards the budget.
@@ -133,6 +137,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         raise ValueError(f"n_initial = {n_initial} must be between 3 (a GP needs three points) and budget = {budget}")
     if not 0.0 < float(target_q2):
         raise ValueError(f"target_q2 = {target_q2!r} must be positive (at most 1 to stop before the budget)")
+    patience = positive_int("patience", patience)
     if weighting not in WEIGHTINGS:
         raise ValueError(f"weighting = {weighting!r}; choose one of {WEIGHTINGS}")
     rng = np.random.default_rng(seed)
@@ -142,7 +147,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     settings = {"space": space.to_dict(), "seed": seed, "chunk_size": int(chunk_size), "target_q2": float(target_q2),
                 "batch": batch, "budget": budget, "n_initial": n_initial, "kernel": kernel,
                 "n_restarts": int(n_restarts), "n_integration": int(n_integration), "n_candidates": n_candidates,
-                "weighting": weighting}
+                "weighting": weighting, "patience": patience}
 
     start = time.perf_counter()
     if initial is None:
@@ -173,7 +178,9 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
             if X_test is not None:
                 row.update(scores(gp, X_test, y_test[names], "test"))
             Z = gp_features(gp, inputs)
-            done = row["q2_loo"] >= target_q2 or len(inputs) >= budget
+            estimates = [r["q2_loo"] for r in rows] + [row["q2_loo"]]
+            reached = len(estimates) >= patience and min(estimates[len(estimates) - patience :]) >= target_q2
+            done = reached or len(inputs) >= budget
             start = time.perf_counter()
             q = min(batch, budget - len(inputs))
             weights = output_weights(gp, space.from_unit(U)) if weighting == "output" else None
@@ -183,7 +190,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
             row.update(fit_s=fit_s, design_s=time.perf_counter() - start, model_s=model_s)
             rows.append(row)
             result = AdaptiveResult(inputs, y, pd.DataFrame(rows), gp, settings,
-                                    ("target" if row["q2_loo"] >= target_q2 else "budget") if done else None)
+                                    ("target" if reached else "budget") if done else None)
             bar.set_postfix_str(f"Q2 LOO {row['q2_loo']:.5f}" + (f", test {row['q2_test']:.5f}" if X_test is not None
                                                                  else ""))
             if on_batch is not None:

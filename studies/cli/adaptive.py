@@ -25,6 +25,8 @@ def add_adaptive_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--target-q2", type=float, default=0.999,
                        help="stop when the smallest leave-one-out Q2 of the learnt outputs reaches it")
     group.add_argument("--batch", type=int, default=8, help="points per batch")
+    group.add_argument("--patience", type=int, default=2,
+                       help="fits in a row whose leave-one-out Q2 must reach the target before the run stops")
     group.add_argument("--budget", type=int, default=200, help="most model runs, the initial design included")
     group.add_argument("--outputs", nargs="+",
                        help="outputs the GP learns and the stopping rule watches (default: the stiffness and "
@@ -63,7 +65,7 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
         with output_lock(args.output):  # a second run on the same file stops before it writes
             result = adaptive_design(model, space, target_q2=args.target_q2, batch=args.batch, budget=args.budget,
                                      seed=args.seed, n_initial=args.n, outputs=outputs, kernel=args.kernel,
-                                     scheduler=args.scheduler, chunk_size=args.chunk_size,
+                                     patience=args.patience, scheduler=args.scheduler, chunk_size=args.chunk_size,
                                      initial=initial, progress=not args.no_progress, on_batch=save)
     except KeyboardInterrupt:
         if written["runs"]:

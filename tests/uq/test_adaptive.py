@@ -146,16 +146,22 @@ def test_the_design_stops_at_the_target_q2_and_the_estimate_is_honest():
     test_y = pd.DataFrame({"y": branin_like(test_X.to_numpy())})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        result = adaptive_design(branin_like, SPACE_2D, target_q2=0.999, batch=4, budget=60, seed=0, n_initial=6,
-                                 test=(test_X, test_y), progress=False)
-    h = result.history
-    assert result.stopped == "target" and len(result.inputs) == h["runs"].iloc[-1] < 60
+        first, result = (adaptive_design(branin_like, SPACE_2D, target_q2=0.999, batch=4, budget=60, seed=0,
+                                         n_initial=6, test=(test_X, test_y), patience=p, progress=False)
+                         for p in (1, 2))
+    h = first.history  # patience 1: the first fit whose estimate reaches the target stops
+    assert first.stopped == "target" and len(first.inputs) == h["runs"].iloc[-1] < 60
     assert h["q2_loo"].iloc[-1] >= 0.999 and (h["q2_loo"].iloc[:-1] < 0.999).all()
-    assert list(h["runs"]) == list(range(6, len(result.inputs) + 1, 4))
+    assert list(h["runs"]) == list(range(6, len(first.inputs) + 1, 4))
     # the leave-one-out estimate is close to the held-out truth (measured truth 0.99996 when the
     # estimate passed 0.999: the LOO of a space-filling design is pessimistic, holes where a point is left out)
     assert h["q2_test"].iloc[-1] >= 0.999
-    np.testing.assert_array_equal(result.outputs["y"], branin_like(result.inputs.to_numpy()))
+    np.testing.assert_array_equal(first.outputs["y"], branin_like(first.inputs.to_numpy()))
+    # patience 2 (the default): two fits in a row at the target, one batch more, the same design before it
+    h2 = result.history
+    assert result.stopped == "target" and len(result.inputs) == len(first.inputs) + 4
+    assert (h2["q2_loo"].iloc[-2:] >= 0.999).all() and (h2["q2_loo"].iloc[:-2] < 0.999).all()
+    pd.testing.assert_frame_equal(result.inputs.head(len(first.inputs)), first.inputs)
 
 
 def test_the_design_ends_on_the_budget_with_a_smaller_last_batch():

@@ -31,7 +31,7 @@ def test_support_network_adaptive_needs_fewer_runs_at_n_64():
     assert table.loc[64, "ratio_mean"] >= 1.0
     assert np.isfinite(frame.loc[frame["n"] == 64, "runs"]).all()
     # the leave-one-out estimate is pessimistic: where it first passed 0.99 the held-out Q2 was at least 0.99 - 0.005
-    reached = stops[(stops["target"] == 0.99) & stops["runs"].notna()]
+    reached = stops[(stops["target"] == 0.99) & (stops["patience"] == 1) & stops["runs"].notna()]
     assert (reached["q2_test"] >= 0.985).all()
 
 
@@ -53,6 +53,6 @@ def test_rig_chain_adaptive_reaches_the_16_point_sobol_q2_and_its_estimate_holds
     assert (frame["runs"] <= 24).all()
     # stopping rule: where the leave-one-out Q2 first passed 0.99 (16 runs, every seed) the held-out Q2
     # was 0.9969-0.9997
-    reached = stops[stops["target"] == 0.99]
+    reached = stops[(stops["target"] == 0.99) & (stops["patience"] == 1)]
     assert reached["runs"].notna().all() and (reached["q2_test"] >= 0.99).all()
     assert table.loc[16, "sobol_q2"] > 0.99
