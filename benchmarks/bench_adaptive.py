@@ -44,14 +44,17 @@ over seeds 0-4, min; ``inf`` runs count as ratio 0):
     cage     16   0.99786   19.2 +- 4.4       0.87 +- 0.18  0.67  0.13 / 0.97       8 / 12
     cage     32   0.99871   28.8 +- 7.2       1.16 +- 0.25  0.80  0.17 / 1.4        17 / 17
     cage     64   0.99950   38.4 +- 6.7       1.71 +- 0.29  1.33  0.19 / 1.9        33 / 22
+    cage     128  0.99960   52.8 +- 20.9      2.78 +- 1.14  1.60  0.95 / 3.8        115 / 41   (--full)
 
-So the issue's 2x is not reached: the IMSE design saves 1.3x (support, n = 64) to 1.7x (cage, n = 64)
-and nothing at n <= 32 or on the rig chain. Why: under one kernel the IMSE design's integrated
+So the issue's 2x is reached only on the cage at n = 128 (mean 2.78, every seed at least 1.6),
+where the Sobol designs stall on the coarse mesh's roughness (Q2 0.99950 at 64, 0.99960 at 128);
+elsewhere the IMSE design saves 1.3x (support, n = 64) to 1.7x (cage, n = 64) and nothing at
+n <= 32 or on the rig chain. Why: under one kernel the IMSE design's integrated
 variance is only 14 % (n = 32) to 35 % (n = 64) below the Sobol design's (support network at the
 rig's conditions, seed 0), while the held-out error 1 - Q2 of the Sobol designs falls 3-6x per
 doubling of n on the support network and 8-13x on the rig chain: halving the runs would need that
 much smaller an error at equal n. The saving is largest on the coarse cage FE, whose error falls
-only 1.6-2.6x per doubling (its mesh changes with the geometry: a rough response). And the rig
+only 1.25-2.6x per doubling (its mesh changes with the geometry: a rough response). And the rig
 chain is vectorised over conditions (8-13 s a batch of 1 to 128 unloaded): one Sobol batch of 64
 costs about what one adaptive batch of 8 costs, so in wall time the adaptive design loses there.
 
@@ -62,10 +65,6 @@ Stopping rule, where it would stop (held-out Q2 there, min over 5 seeds):
 - cage, patience 1: 0.99 / 0.999 at 11 / 13 runs, held-out Q2 down to 0.9735 / 0.9836 (the
   leave-one-out Q2 of the 8-point initial design passed by luck); patience 2 (the default):
   0.99 at 19 runs, held-out at least 0.9954; 0.999 (one seed within 40 runs) at 24, held-out 0.99927.
-
-With ``--full`` the cage adds n = 128 (5 seeds, 2178 s under load): Sobol Q2 0.99960 (hardly above
-n = 64's 0.99950: the coarse mesh's roughness), adaptive runs 52.8 +- 20.9, ratio 2.78 +- 1.14,
-min 1.60; GP s 0.95 / 3.8, model s 115 / 41.
 """
 from __future__ import annotations
 

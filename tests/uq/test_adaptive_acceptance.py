@@ -2,8 +2,9 @@
 held-out Q2, over five seeds (benchmarks/bench_adaptive.py; the measured tables are in its docstring).
 
 The issue asks for 2x fewer runs; measured, the IMSE design saves 1.3x (support network, n = 64) to
-1.7x (coarse cage FE, n = 64) and none at n = 16-32. These tests hold what was measured, so that
-a change that loses it fails; they do not claim the 2x.
+1.7x (coarse cage FE, n = 64), 2.8x only on the cage at n = 128 (too dear for a test), and none at
+n = 16-32 or on the rig chain. These tests hold what was measured at affordable sizes, so that a
+change that loses it fails; they do not claim the 2x.
 """
 import warnings
 
