@@ -32,8 +32,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 from scipy.linalg import cho_solve, solve_triangular
 from scipy.spatial.distance import cdist
+
+from surrogates import exact_gp
 
 JITTER = 1e-10  # on the training diagonal, as the GP's (surrogates.exact_gp.JITTER)
 
@@ -47,7 +50,7 @@ class Kernel:
     amplitude : ndarray (k,), s^2
     length_scales : ndarray (k, d), ell
     noise : ndarray (k,), s_n^2 of the observations (the GP's white noise plus its jitter)
-    nu : float, Matern smoothness (0.5, 1.5, 2.5) or inf for the squared exponential
+    nu : float, Matern smoothness (0.5, 1.5, 2.5, 3.5) or inf for the squared exponential
     """
 
     amplitude: np.ndarray
@@ -64,18 +67,9 @@ class Kernel:
 
 
 def correlation(r: np.ndarray, nu: float) -> np.ndarray:
-    """Matern correlation for nu in (0.5, 1.5, 2.5) (R&W eq. 4.17), squared exponential for nu = inf."""
-    if math.isinf(nu):
-        return np.exp(-0.5 * r * r)
-    if nu == 0.5:
-        return np.exp(-r)
-    if nu == 1.5:
-        a = math.sqrt(3.0) * r
-        return (1.0 + a) * np.exp(-a)
-    if nu == 2.5:
-        a = math.sqrt(5.0) * r
-        return (1.0 + a + a * a / 3.0) * np.exp(-a)
-    raise ValueError(f"nu = {nu!r}: closed forms exist for nu in (0.5, 1.5, 2.5) or inf")
+    """The GP's own correlation rho(r) (:func:`surrogates.exact_gp.correlation`: Matern nu in
+    1/2, 3/2, 5/2, 7/2, or the squared exponential for nu = inf), on numpy arrays."""
+    return exact_gp.correlation(torch.from_numpy(np.ascontiguousarray(r, dtype=float)), nu, inplace=True).numpy()
 
 
 def kernel_of(gp) -> Kernel:

@@ -119,7 +119,7 @@ def test_leave_one_out_q2_of_the_gp_matches_refits(fitted_gp):
     kern = kernel_of(gp)
     expected = []
     for j, name in enumerate(["f", "g"]):
-        sk = ConstantKernel(kern.amplitude[j], "fixed") * Matern(kern.length_scales[j], "fixed", nu=2.5)
+        sk = ConstantKernel(kern.amplitude[j], "fixed") * Matern(kern.length_scales[j], "fixed", nu=kern.nu)
         t = ((np.log(y[name]) if gp.transforms_[name] == "log" else y[name]) - gp.y_mean_[j]) / gp.y_scale_[j]
         Z = space.to_unit(X)
         pred = []
