@@ -50,23 +50,24 @@ def test_cli_identify_writes_the_identified_csv(raw_dir, tmp_path):
         assert 0 < group.stiffness_N_per_m.std() / group.stiffness_N_per_m.mean() < 1e-2
 
 
-def test_cli_rig_simulate_end_to_end(tmp_path):
+def simulate_one_test(tmp_path):
+    """``twinrig rig simulate`` of one 0.1 s test (30 degC, 1200 N, 40 Hz, paper-like sensors) into tmp/raw."""
     conditions = tmp_path / "conditions.csv"
     pd.DataFrame({"temperature_C": [30.0], "force_N": [1200.0], "frequency_Hz": [40.0]}).to_csv(conditions, index=False)
     out = tmp_path / "raw"
     assert main(["rig", "simulate", str(conditions), "-o", str(out), "--duration", "0.1", "--settle", "0.02",
                  "--preset", "seed", "--seed", "3", "--quiet"]) == 0
-    frame = identify_directory(out)
+    return out
+
+
+def test_cli_rig_simulate_end_to_end(tmp_path):
+    frame = identify_directory(simulate_one_test(tmp_path))
     # a 0.1 s record through the paper-like chain (1 % gains): K within a few % of the rig's 2.75e7 N/m
     assert frame.stiffness_N_per_m.iloc[0] == pytest.approx(2.75e7, rel=0.05)
 
 
 def test_cli_identify_twice_into_the_raw_folder(tmp_path):
-    conditions = tmp_path / "conditions.csv"
-    pd.DataFrame({"temperature_C": [30.0], "force_N": [1200.0], "frequency_Hz": [40.0]}).to_csv(conditions, index=False)
-    out = tmp_path / "raw"
-    assert main(["rig", "simulate", str(conditions), "-o", str(out), "--duration", "0.1", "--settle", "0.02",
-                 "--preset", "seed", "--seed", "3", "--quiet"]) == 0
+    out = simulate_one_test(tmp_path)
     table = out / "identified.csv"
     for _ in range(2):  # the second run must not read the first run's table as a raw test
         assert main(["identify", str(out), "-o", str(table), "--overwrite"]) == 0
