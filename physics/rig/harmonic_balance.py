@@ -74,6 +74,7 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
     e = eps * p["c"]
     T = p["T_s"] * np.ones_like(e)
     wall = np.zeros(np.shape(e), dtype=bool)
+    previous = None  # (T, T_new - T) of the last iterate, for the secant step
     for _ in range(thermal_iterations if rig.thermal else 1):  # contracting: C falls as T rises
         Tc = np.clip(T, lub.T_min_C, lub.T_max_C)
         rho = lub.rho_unchecked(Tc)
@@ -92,9 +93,10 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
         if rig.thermal:
             T_new = p["T_s"] + C_sfd * (omega * e) ** 2 / (rho * lub.c_p * p["Q"])
             settled = np.all(np.abs(T_new - T) <= THERMAL_TOL_K)
-            T = T_new
             if settled:  # the coefficients above are those of T to within THERMAL_TOL_K
+                T = T_new
                 break
+            T, previous = _secant_step(T, T_new, previous)
     m_j = rig.journal_mass
     if mods is not None and mods.uses("added_mass"):
         m_j = m_j + mods.added_mass(FilmState(mu, rho, omega, eps_f, s.sfd.R, s.sfd.L, c_f))
@@ -113,6 +115,26 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
     return force, (K_b, K_sfd, C_sfd, T, z1, z2, Z_p)
 
 
+def _secant_step(T, T_new, previous):
+    """The next film temperature of the fixed point T = g(T): the secant root of g(T) - T through this iterate
+    and the last (Steffensen's acceleration of the plain step T_new = g(T)), kept between T and T_new.
+
+    For a falling g (the damping falls as the film heats) the fixed point lies between T and g(T), so the
+    clipped step never overshoots it; where g does not fall or the last change is at rounding it is the
+    plain step. About 4 iterations to 1e-9 K where the plain step took 10 (same fixed point).
+    Returns (next T, (T, g(T) - T)).
+    """
+    h = T_new - T
+    if previous is None:
+        return T_new, (T, h)
+    T_old, h_old = previous
+    dh = h - h_old
+    ok = np.abs(dh) > 1e-12 * (np.abs(T) + 1.0)
+    secant = T - h * (T - T_old) / np.where(ok, dh, 1.0)
+    step = np.where(ok, np.clip(secant, np.minimum(T, T_new), np.maximum(T, T_new)), T_new)
+    return step, (T, h)
+
+
 def _column(a):
     """(batch,) -> (batch, 1) for the grid over the orbit, None kept."""
     return None if a is None else a[:, None]
@@ -128,16 +150,23 @@ def _illinois(g, lo, hi, g_lo, g_hi, max_iter: int, scale, width: float = 1e-12,
     A bracket also closes where |g| <= ``rtol`` ``scale`` (the residual is at rounding).
 
     Where the bracket holds no sign change or a value is not finite, the step is the midpoint
-    (bisection), and every third step too. About 7 evaluations where 45 bisections were used.
+    (bisection), and so is the step of a bracket that neither halved over the last two steps nor
+    saw |g| fall tenfold in the last step (a bracket stuck at one end, at a kink such as the
+    contact onset, still halves; one converging superlinearly is left to converge). About 8
+    evaluations where 45 bisections were used.
     """
     side = np.zeros(lo.shape, dtype=np.int8)  # which end moved last: -1 lo, +1 hi
-    for k in range(max_iter):
+    widths = [np.full(lo.shape, np.inf)] * 2  # the bracket widths of the last two steps
+    g_before = g_last = np.full(lo.shape, np.inf)  # |g| at the last two iterates
+    for _ in range(max_iter):
         if np.all(hi - lo <= width):
             break
-        # every third step bisects, so a bracket stuck at one end (a kink: the contact onset) still halves
-        ok = np.isfinite(g_lo) & np.isfinite(g_hi) & (g_lo < 0) & (g_hi >= 0) & (k % 3 != 2)
+        slow = (hi - lo > 0.5 * widths[0]) & ~(g_last < 0.1 * g_before)
+        widths = [widths[1], hi - lo]
+        ok = np.isfinite(g_lo) & np.isfinite(g_hi) & (g_lo < 0) & (g_hi >= 0) & ~slow
         x = np.where(ok, hi - g_hi * (hi - lo) / np.where(ok, g_hi - g_lo, 1.0), 0.5 * (lo + hi))
         g_x = g(x)
+        g_before, g_last = g_last, np.abs(g_x)
         up = g_x >= 0
         g_lo = np.where(up & (side == 1), 0.5 * g_lo, g_lo)  # Illinois: halve the stale end's value
         g_hi = np.where(~up & (side == -1), 0.5 * g_hi, g_hi)

@@ -31,7 +31,8 @@ def _cell_polynomials(spline: RectBivariateSpline, x: np.ndarray, y: np.ndarray)
     fine_y = np.linspace(y[0], y[-1], 3 * (y.size - 1) + 1)
     values = spline(fine_x, fine_y)
     cells = np.lib.stride_tricks.sliding_window_view(values, (4, 4))[::3, ::3]
-    return np.einsum("mp,ijpq,nq->ijmn", _VANDERMONDE_INV, cells, _VANDERMONDE_INV)
+    # contiguous, so the per-call gather in _evaluate_cells does not copy the whole table first
+    return np.ascontiguousarray(np.einsum("mp,ijpq,nq->ijmn", _VANDERMONDE_INV, cells, _VANDERMONDE_INV))
 
 
 def _evaluate_cells(cells: np.ndarray, x0: float, dx: float, y0: float, dy: float, x, y) -> np.ndarray:

@@ -276,6 +276,10 @@ CASES = {
         [_ev(FilmFactors(), {"cf": 1.5})], rig=True), ("end_seals", "full_film"), ("film_C",)),
     "rig: O-ring damping 4e4 > bound": Case("rig", "other size", _support_case(
         [_ev(ViscousRing(), {"C": 4e4})], rig=True), ("oring_support",), ("parallel_C",)),
+    "rig: hysteretic O-ring K(1+0.3i)": Case("rig", "other form", _support_case(
+        [_ev(HystereticRing(), {"K": 3e6, "eta": 0.3})], rig=True), ("oring_support",), ("parallel_K", "parallel_C")),
+    "rig: end seals as a pure factor": Case("rig", "other form", _support_case(
+        [_ev(FilmFactors(), {"kf": 1.2, "cf": 1.4})], rig=True), ("end_seals",), ("film_C", "film_K")),
     "rig: cage stiffness falling with force": Case("rig", "outside", _support_case(
         arrays=_cage_falling,
         rig=True), (), ("cage_stiffness",)),

@@ -107,3 +107,35 @@ def test_unknown_model_refused():
     with pytest.raises(ValueError, match="rig"):
         diagnose(pd.DataFrame({"temperature_C": [30.0], "force_N": [1e3], "frequency_Hz": [20.0],
                                "stiffness_N_per_m": [2e7], "damping_Ns_per_m": [1e4]}), model="drive")
+
+
+def test_rig_film_temperature_is_the_thermal_fixed_point():
+    """The harmonic balance's film temperature against the fixed point T = T_s + C(T) (omega e)^2 / (rho c_p Q)
+    solved here by 100 bisections at its orbit, where the film heats most (cold oil, 60 Hz, 2.8-3.2 kN,
+    journal orbit eps 0.8-0.86, about 10 K of heating): within 1e-10 K.
+
+    The plain iteration that stopped at a 1e-9 K change was up to 6.4e-8 K off here (its contraction rate is
+    near 1 at these orbits); the secant-accelerated one is 5e-12 K off (measured).
+    """
+    from physics.rig import Rig, harmonic_balance
+    from physics.support import sfd
+
+    T, F = np.meshgrid([20.0, 23.5, 27.0], [2800.0, 3000.0, 3200.0], indexing="ij")
+    T_s = T.ravel()
+    rig = Rig()
+    out = harmonic_balance(rig, {"temperature_C": T_s, "force_N": F.ravel(), "frequency_Hz": np.full(T.size, 60.0)})
+    s, lub, omega, e = rig.support, rig.support.lubricant, 2 * np.pi * 60.0, np.abs(out.journal_phasor)
+
+    def excess(T_f):  # g(T_f) - T_f: positive below the fixed point (the damping falls as the film heats)
+        rho = lub.rho_unchecked(T_f)
+        _, C = sfd.coefficients(rho * lub.nu_unchecked(T_f), omega, e / s.sfd.c, s.sfd.R, s.sfd.L, s.sfd.c,
+                                rig.film_law)
+        return T_s + C * (omega * e) ** 2 / (rho * lub.c_p * s.oil_flow) - T_f
+
+    lo, hi = T_s.copy(), T_s + 100.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        up = excess(mid) > 0
+        lo, hi = np.where(up, mid, lo), np.where(up, hi, mid)
+    assert np.all(out.film_temperature_C - T_s > 9.0)  # the film does heat here (9.9-10.8 K)
+    assert np.max(np.abs(out.film_temperature_C - 0.5 * (lo + hi))) < 1e-10

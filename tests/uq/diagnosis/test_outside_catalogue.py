@@ -145,7 +145,7 @@ def test_hit_table(name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", [n for n in CASES if n.startswith("rig")])
-def test_hit_table_rig(name):  # about 6 min a case on 2 loaded cores (the harmonic balance)
+def test_hit_table_rig(name):  # 10-40 s a case on 2 loaded cores (about 6 min before the faster harmonic balance)
     case = CASES[name]
     hit, why = judge(case, diagnose(case.make(0), model=case.model).to_dict())
     assert hit, why

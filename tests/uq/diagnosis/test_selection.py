@@ -110,14 +110,54 @@ def test_each_effect_found_at_twice_smallest_detectable(name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("pair", [("end_seals", "fluid_inertia"), ("thermal_clearance", "interface_compliance"),
-                                  pytest.param(("oring_support", "full_film"), marks=pytest.mark.xfail(
-                                      strict=True, reason="issue 13 known limit: one free film-damping correction "
-                                      "beats each of the two by more than 10 in BIC, so neither is taken")),
-                                  ("cage_softening", "end_seals")])
+                                  ("oring_support", "full_film")])
 def test_pairs_both_found(pair):
     a, b = pair
     d = diagnose(hidden_effect_measurements({a: DEMO_MAGNITUDES[a], b: DEMO_MAGNITUDES[b]}, seed=4))
     check_found(d, [a, b])
+
+
+@pytest.mark.slow
+def test_cage_softening_beside_end_seals_is_at_the_edge_of_the_data():
+    """(cage_softening, end_seals), no longer "both found": the softening is bounded by steel's modulus drop
+    (3.5e-4/K, ASME TM-1) and its demo 3e-4/K is 1.8 times its smallest detectable size alone (1.6e-4/K, seed 8).
+    Its level goes into the cage-stiffness nuisance; what is left, a 2 % slope over 30-100 degC, is mostly
+    taken by end_seals' own temperature dependence. After end_seals the model is consistent with the noise
+    (chi2/nu 1.04, lack of fit p = 0.19), so no second step can lower chi2/nu by the 5 % a step needs. Seen on
+    seeds 4, 5, 6 at 3e-4/K: the cage was taken once (seed 5); at 3.5e-4/K twice.
+    """
+    d = diagnose(hidden_effect_measurements({n: DEMO_MAGNITUDES[n] for n in ("cage_softening", "end_seals")},
+                                            seed=4))
+    out = d.to_dict()
+    assert out["selected"] == ["end_seals"] and out["verdict"] == "explained"
+    assert out["ladder"][1]["chi2_per_dof"] < 1.1 and out["ladder"][1]["lack_of_fit_p"] > 0.05  # the noise
+    cage = {r["effect"]: r for r in out["steps"][1]["candidates"]}["cage_softening"]
+    # the cage's second-step evidence is under the bar; its fit points the right way (softening > 0)
+    assert cage["delta_bic"] < out["null_threshold_delta_bic"] and 0 < cage["params"]["softening"] < 3.5e-4
+
+
+@pytest.mark.slow
+def test_a_viscous_ring_with_a_full_film_is_left_to_the_discrepancy():
+    """The known limit behind the former xfail of (oring_support, full_film), with the ring's viscous option.
+
+    The hysteretic ring (the catalogue's default) adds C = K_q / omega, a 1/f signature no film effect has, so
+    the pair is found (test_pairs_both_found). A viscous ring's constant C_o and a full film together are a
+    film damping raised by a temperature-dependent factor: one free film_C(T) correction fits it better (delta
+    BIC 204) than the ring (168) or the full film (61) alone, so the first step takes neither and the verdict
+    names the film damping instead of a wrong single effect.
+    """
+    from physics.effects.support import ORingSupport
+
+    ring = ORingSupport(form="viscous")
+    pool = [ring if e.name == "oring_support" else e for e in catalogue("support")]
+    full_film = next(e for e in pool if e.name == "full_film")
+    hidden = [EffectValues(ring, {"K_o": 3e6, "C_o": 2e3}), EffectValues(full_film, {"film_blend": 0.3})]
+    out = diagnose(hidden_effect_measurements(hidden, seed=4), candidates=pool).to_dict()
+    assert out["selected"] == [] and out["verdict"] in ("incomplete", "unexplained")
+    assert out["discrepancy"][0]["hook"] == "film_C"
+    first = {r["effect"]: r for r in out["steps"][0]["candidates"]}["oring_support"]
+    # the ring alone is strong evidence (delta BIC well above the bar) but a free correction is stronger by > 10
+    assert first["delta_bic"] > 100 and "explains the data far better" in first["reason"]
 
 
 @pytest.mark.slow
