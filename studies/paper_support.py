@@ -252,6 +252,11 @@ def _notes(levels: dict[str, Level], diagnosis, sweep_mass: Level | None) -> lis
                   if c.notes["parameters"] else
                   f"selects no effect (verdict {c.notes['verdict']}: no candidate clears the evidence bar on "
                   f"two numbers), so level (c) is level (b) with the calibrated nuisances")
+        if not c.notes["parameters"] and c.notes.get("best_fit"):
+            name, chi2_nu = c.notes["best_fit"]
+            chosen += (f". Two numbers support no effect: the closest single candidate, {name}, still leaves "
+                       f"chi2/nu {chi2_nu:.3g} (baseline {c.notes['baseline_chi2_per_dof']:.3g}), and the candidates "
+                       f"cannot be told apart. Best supported: {c.notes['explanation']}")
         notes += ["", f"Level (c): diagnose(model='rig') {chosen}; calibrated nuisances {nuis}.", "",
                   f"Ranking of the candidates on these two points: {ranking}."]
     if sweep_mass is not None:

@@ -51,7 +51,8 @@ def test_paper_support_study_writes_figures_and_the_claims_table(tmp_path):
     assert by_name.loc["damping at 100 degC (test)", "verdict_c"] == "DISAGREES"
     steps = pd.read_csv(tmp_path / "ladder.csv")
     assert steps.error_30C_pct.iloc[2] == pytest.approx(-40.2, abs=1.0)  # the measured ladder, 1 point
-    assert "selects no effect" in (tmp_path / "claims.md").read_text()
+    claims = (tmp_path / "claims.md").read_text()
+    assert "selects no effect" in claims and "Two numbers support no effect" in claims
     assert (tmp_path / "error_ladder.png").stat().st_size > 10_000
 
 
