@@ -121,7 +121,8 @@ def _secant_step(T, T_new, previous):
 
     For a falling g (the damping falls as the film heats) the fixed point lies between T and g(T), so the
     clipped step never overshoots it; where g does not fall or the last change is at rounding it is the
-    plain step. About 4 iterations to 1e-9 K where the plain step took 10 (same fixed point).
+    plain step. Half the iterations of the plain step to a 1e-9 K change, and 5e-12 K from the fixed point
+    where the plain step stopped up to 6e-8 K from it (slow contraction at the largest orbits).
     Returns (next T, (T, g(T) - T)).
     """
     h = T_new - T
