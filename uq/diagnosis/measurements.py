@@ -31,10 +31,11 @@ FALLBACK_NOISE = (0.01, 0.02)  # relative one-sigma noise on K and C when neithe
 # the largest stiffness and damping a support measurement can hold: 1e10 N/m (10 kN/um, a rigid steel
 # housing) and 1e7 N s/m are 500 and 1000 times the seed rig's largest K and C; beyond is a typo or a unit
 MAX_STIFFNESS, MAX_DAMPING = 1e10, 1e7
-# a repeat deviating from its condition's median by more than this many robust sigmas (1.4826 MAD of the
-# pooled non-zero relative deviations) is an outlier: with Gaussian noise the largest ratio over 10 000
-# simulated conditions of 3, 4 or 5 repeats was 5.8, 6.7, 4.8 (rows equal to the median left out of the MAD:
-# with them, 3 repeats reached 13.5)
+# a repeat deviating from its condition's median by more than this many robust sigmas is an outlier. The
+# scale is 1.4826 MAD of the pooled non-zero relative deviations, or the spread of the condition's other
+# repeats where that is larger. With Gaussian noise the largest ratio to the pooled scale over 10 000
+# simulated conditions of 3, 4 or 5 repeats was 5.8, 6.7, 4.8 (rows equal to the median left out of the
+# MAD: with them, 3 repeats reached 13.5); the second scale only ever lowers the ratio.
 OUTLIER_SIGMAS = 10.0
 MIN_RELATIVE_NOISE = 1e-9  # a pure error below this (round-off of equal repeats) counts as zero
 
@@ -246,16 +247,33 @@ def check_repeats(frame, clean, y, condition, source, first_line, outliers) -> N
         deviations = deviations[deviations > 0]  # the median row of an odd number of repeats deviates by 0
         if deviations.size == 0:
             continue
-        scale = 1.4826 * np.median(deviations)
-        bad = np.abs(rel) > OUTLIER_SIGMAS * scale
+        pooled = 1.4826 * np.median(deviations)
+        # a condition whose repeats scatter more than the others (the damping at a small loss angle, where
+        # the phase calibration dominates) is judged by the spread of its own other repeats
+        scale = np.maximum(pooled, spread_of_the_others(rel, condition, counts, several))
+        ratio = np.abs(rel) / scale
+        bad = ratio > OUTLIER_SIGMAS
         if bad.any():
             i = int(np.argmax(bad))
             text = (f"{source}: {row_name(frame, i, first_line)}, column {column!r}: {y[i, k]:g} is "
-                    f"{abs(rel[i]) / scale:.3g} robust sigmas off the median {median[condition[i]]:g} of its "
+                    f"{ratio[i]:.3g} robust sigmas off the median {median[condition[i]]:g} of its "
                     f"condition's repeats ({int(bad.sum())} such rows)")
             if outliers == "refuse":
                 raise MeasurementError(text + "; remove or repair it, or keep it on purpose (--keep-outliers)")
             warnings.warn(text + "; kept as asked", UserWarning, stacklevel=3)
+
+
+def spread_of_the_others(rel: np.ndarray, condition: np.ndarray, counts: np.ndarray, several: np.ndarray) -> np.ndarray:
+    """Standard deviation of the other repeats of each row's condition (0 where fewer than 3 repeats).
+
+    Leave-one-out sums per condition (vectorised with bincount): a gross error does not inflate the
+    scale it is judged by."""
+    s1 = np.bincount(condition, weights=rel, minlength=len(counts))[condition] - rel
+    s2 = np.bincount(condition, weights=rel * rel, minlength=len(counts))[condition] - rel * rel
+    others = counts[condition] - 1.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        var = (s2 - s1 * s1 / others) / (others - 1.0)
+    return np.where(several, np.sqrt(np.clip(var, 0.0, None)), 0.0)
 
 
 def pure_error_sigma(y: np.ndarray, condition: np.ndarray) -> np.ndarray:

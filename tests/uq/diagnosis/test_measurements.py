@@ -89,3 +89,24 @@ def test_garbage_in_a_number_is_refused_with_its_row(value):
         return
     with pytest.raises(MeasurementError, match=r"row 0 .*column 'force_N'"):
         validate_measurements(frame)
+
+
+def test_a_condition_that_scatters_more_is_judged_by_its_own_repeats():
+    # nine conditions whose damping repeats agree to about 1 %, and one at a small loss angle where the phase
+    # calibration scatters C by 20-40 % (as the rig does at 80 degC, 500 N, 15 Hz): its widest repeat, +41 %, is
+    # about 34 pooled robust sigmas off but about 3 of its own condition's: kept. A 3x slip at a quiet condition is
+    # still refused (over 100 of either scale).
+    rng = np.random.default_rng(3)
+    rows = []
+    for T in np.linspace(30.0, 100.0, 9):
+        for r in range(5):
+            rows.append([T, 1200.0, 40.0, 2e7 * (1 + 0.01 * rng.standard_normal()),
+                         5e3 * (1 + 0.01 * rng.standard_normal())])
+    for dev in (0.41, -0.25, -0.10, 0.0, 0.05):
+        rows.append([80.0, 500.0, 15.0, 1.6e7, 1031.0 * (1 + dev)])
+    frame = pd.DataFrame(rows, columns=HEADER.split(","))
+    assert validate_measurements(frame).n == 50
+    slipped = frame.copy()
+    slipped.loc[0, "damping_Ns_per_m"] *= 3.0
+    with pytest.raises(MeasurementError, match="robust sigmas"):
+        validate_measurements(slipped)
