@@ -83,7 +83,7 @@ from uq.adaptive import adaptive_design
 from uq.datasets import evaluate
 from uq.space import Parameter, ParameterSpace
 
-KERNEL, RESTARTS, N_INITIAL = "matern", 2, 8
+KERNEL, NU, RESTARTS, N_INITIAL = "matern", 2.5, 2, 8  # Matern 5/2: the kernel the tables above were measured with
 STOP_TARGETS = (0.99, 0.999, 0.9999)  # targets of the stopping-rule check
 TEST_SEED = 20261216
 
@@ -154,7 +154,7 @@ def cases() -> dict[str, Case]:
 def fit_score(case: Case, X, y, test, seed: int) -> tuple[float, float]:
     """Held-out Q2 (smallest over the outputs) of the GP fitted on (X, y), and the fit's seconds."""
     start = time.perf_counter()
-    gp = GPSurrogate(kernel=KERNEL, n_restarts_optimizer=RESTARTS, random_state=seed)
+    gp = GPSurrogate(kernel=KERNEL, nu=NU, n_restarts_optimizer=RESTARTS, random_state=seed)
     gp.fit(X, y[list(case.outputs)], space=case.space)
     fit_s = time.perf_counter() - start
     X_test, y_test = test
@@ -199,7 +199,7 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, budget: int 
             sobol_model_s[n] = time.perf_counter() - start
         start = time.perf_counter()
         result = adaptive_design(model, case.space, target_q2=2.0, batch=batch, budget=budget, seed=seed,
-                                 n_initial=N_INITIAL, outputs=list(case.outputs), test=test, kernel=KERNEL,
+                                 n_initial=N_INITIAL, outputs=list(case.outputs), test=test, kernel=KERNEL, nu=NU,
                                  n_restarts=RESTARTS, progress=progress)
         adaptive_s = time.perf_counter() - start
         h = result.history

@@ -76,7 +76,8 @@ class AdaptiveResult:
 
 def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batch: int = 8, budget: int = 200,
                     seed: int = 0, n_initial: int | None = None, outputs: list[str] | None = None, test=None,
-                    kernel: str = "matern", n_restarts: int = 2, scheduler=None, chunk_size: int = 1000,
+                    kernel: str = "matern", nu: float | None = None, n_restarts: int = 2, scheduler=None,
+                    chunk_size: int = 1000,
                     n_integration: int = N_INTEGRATION, n_candidates: int | None = None, weighting: str = "output",
                     initial=None, patience: int = 2, progress: bool = True, on_batch=None) -> AdaptiveResult:
     """Grow a design batch by batch until the GP's leave-one-out Q2 reaches ``target_q2`` (module docstring).
@@ -105,8 +106,9 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         keeps every output.
     test : Dataset or (DataFrame, DataFrame), optional
         Held-out inputs and outputs: the history then holds the true Q2 after each fit.
-    kernel : {"matern", "rbf"}, n_restarts : int
-        The GP (:class:`surrogates.GPSurrogate`, Matern nu = 5/2 or squared exponential, restarts).
+    kernel : {"matern", "rbf"}, nu : float, optional, n_restarts : int
+        The GP (:class:`surrogates.GPSurrogate`: Matern of smoothness ``nu``, default the GP's own
+        7/2, or the squared exponential; L-BFGS restarts).
     scheduler, chunk_size
         Where and in what chunks the batches run (:func:`uq.datasets.evaluate`).
     n_integration, n_candidates : int
@@ -171,7 +173,8 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         while True:
             y = pd.concat(results, ignore_index=True)
             start = time.perf_counter()
-            gp = GPSurrogate(kernel=kernel, n_restarts_optimizer=n_restarts, random_state=gp_seed)
+            gp = GPSurrogate(kernel=kernel, n_restarts_optimizer=n_restarts, random_state=gp_seed,
+                             **({} if nu is None else {"nu": nu}))
             gp.fit(inputs, y[names], space=space)
             fit_s = time.perf_counter() - start
             row = {"runs": len(inputs), **scores(gp, inputs, y[names], "loo")}
