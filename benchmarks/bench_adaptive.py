@@ -46,6 +46,16 @@ over seeds 0-4, min; ``inf`` runs count as ratio 0):
     cage     64   0.99950   38.4 +- 6.7       1.71 +- 0.29  1.33  0.19 / 1.9        33 / 22
     cage     128  0.99960   52.8 +- 20.9      2.78 +- 1.14  1.60  0.95 / 3.8        115 / 41   (--full)
 
+Re-measured after the GP's staged fit and 1e-4 stopping test (same Matern 5/2, same seeds, load 2):
+
+    case     n    Sobol Q2  runs (adaptive)   ratio         min
+    support  16   0.77745   19.2 +- 4.4       0.87 +- 0.18  0.67
+    support  32   0.95926   33.6 +- 3.6       0.96 +- 0.09  0.80
+    support  64   0.98695   4 of 5 within 64  1.12 +- 0.64  0
+    cage     16   0.99795   19.2 +- 4.4       0.87 +- 0.18  0.67
+    cage     32   0.99856   20.8 +- 4.4       1.60 +- 0.37  1.33
+    cage     64   0.99950   40.0 +- 15.0      1.77 +- 0.61  1.00
+
 So the issue's 2x is reached only on the cage at n = 128 (mean 2.78, every seed at least 1.6),
 where the Sobol designs stall on the coarse mesh's roughness (Q2 0.99950 at 64, 0.99960 at 128);
 elsewhere the IMSE design saves 1.3x (support, n = 64) to 1.7x (cage, n = 64) and nothing at
