@@ -56,6 +56,9 @@ def nominal_entry(meas, pred: np.ndarray) -> dict:
             "chi2_per_dof": float(np.sum(z**2) / z.size), "lack_of_fit_p": None}
 
 
+CV_DOES_NOT_FALL = "the cross-validated error does not fall"
+
+
 def step_gates(c, threshold: float, chi2_nu_ref: float, best_disc: dict | None) -> str | None:
     """Why candidate ``c`` (a :class:`uq.diagnosis.steps.Candidate`) is not taken; None when it earns its place.
 
@@ -66,7 +69,7 @@ def step_gates(c, threshold: float, chi2_nu_ref: float, best_disc: dict | None) 
     if c.delta_bic <= threshold:
         return f"delta BIC {c.delta_bic:.1f} does not beat the null threshold {threshold:.1f}"
     if not c.delta_cv > 0:
-        return "the cross-validated error does not fall"
+        return CV_DOES_NOT_FALL
     if c.chi2_nu > (1.0 - MATERIAL) * chi2_nu_ref:
         return f"chi2/nu does not fall materially ({chi2_nu_ref:.3g} -> {c.chi2_nu:.3g})"
     if c.at_limit:

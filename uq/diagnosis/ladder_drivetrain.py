@@ -21,10 +21,17 @@ from uq.diagnosis.forward_drivetrain import DrivetrainForward, assign_modes
 from uq.diagnosis.measurements import ModalMeasurements
 from uq.diagnosis.report import DrivetrainDiagnosis
 from uq.diagnosis.screening import identifiability, null_threshold, smallest_detectable
-from uq.diagnosis.steps import Candidate, effect_params, misfit_scale, rank_step
+from uq.diagnosis.steps import (
+    Candidate,
+    best_of_step,
+    effect_params,
+    first_selected_bic,
+    misfit_scale,
+    rank_step,
+    rejected_candidates,
+)
 
 MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence (Kass & Raftery)
-TIE_BIC = 2.0  # candidates closer than this in BIC explain the data equally well (Kass & Raftery)
 N_FOLDS = 4  # blocks of neighbouring torques left out in turn
 CV_MAX_NFEV = 6
 
@@ -137,13 +144,11 @@ def diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int,
         if not cands:
             break
         ranking = ranking or history[-1]["candidates"]
-        good = [c for c in cands if reasons[c.effects[-1]] is None]
-        if not good:
+        best, runner_up, ties = best_of_step(cands, reasons, first=not selected)
+        if best is None:
             break
-        best = good[0]
-        if not selected and len(good) > 1 and good[1].delta_bic > best.delta_bic - TIE_BIC:
-            tied = tuple(c.effects[-1] for c in good if c.delta_bic > best.delta_bic - TIE_BIC)
-            point = discriminating_torque(meas, best.cal, good[1].cal, by_name)
+        if runner_up is not None:
+            tied, point = ties, discriminating_torque(meas, best.cal, runner_up.cal, by_name)
         selected.append(best.effects[-1])
         current, current_cv = best.cal, best.cv
         calibrations["+".join(selected)] = current
@@ -157,10 +162,8 @@ def diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int,
                                        misfit_scale(_chi2_nu(meas, current)))
     hook_dirs = {}
     nuisances = nuisance_table(fw0, base, current, J, sigs, hook_dirs)
-    first_bic = next((r["delta_bic"] for r in ranking if selected and r["effect"] == selected[0]), 0.0)
-    rejected = [{"effect": r["effect"], "step": i + 1, "delta_bic": r["delta_bic"], "reason": r["reason"]}
-                for i, step in enumerate(history) for r in step["candidates"]
-                if not r["taken"] and r["delta_bic_noise"] > threshold]
+    first_bic = first_selected_bic(ranking, selected)
+    rejected = rejected_candidates(history, threshold)
     return DrivetrainDiagnosis(
         verdict=v, selected=tuple(selected), ranking=ranking, where=where_modal(meas, base.standardized),
         ladder=ladder, threshold=threshold, identifiability=iota, steps=history, measurements=meas,

@@ -17,16 +17,18 @@ from uq.diagnosis.report import SupportDiagnosis
 from uq.diagnosis.screening import identifiability, nuisance_jacobian, null_threshold, signature, smallest_detectable
 from uq.diagnosis.steps import (
     Candidate,
+    best_of_step,
     cv_folds,
     discriminating_point,
     effect_params,
+    first_selected_bic,
     grouped_cv,
     misfit_scale,
     rank_step,
     refit,
+    rejected_candidates,
 )
 
-TIE_BIC = 2.0  # candidates closer than this in BIC explain the data equally well (Kass & Raftery)
 MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence (Kass & Raftery)
 
 
@@ -90,13 +92,12 @@ def diagnose_network(meas: Measurements, model: str, pool, max_effects: int, n_b
             break
         steps[-1]["misfit_scale"] = scale
         ranking = ranking or steps[-1]["candidates"]
-        good = [c for c in cands if reasons[c.effects[-1]] is None]
-        if not good:
+        best, runner_up, ties = best_of_step(cands, reasons, first=not selected)
+        if best is None:
             break
-        best = good[0]
-        if not selected and len(good) > 1 and good[1].delta_bic > best.delta_bic - TIE_BIC:
-            tied = tuple(c.effects[-1] for c in good if c.delta_bic > best.delta_bic - TIE_BIC)
-            point = discriminating_point(best.cal, good[1].cal, meas, by_name, forward)
+        if runner_up is not None:
+            fitted_with = {**by_name, **{e.name: e for e in (*best.used, *runner_up.used)}}  # as fitted (limits)
+            tied, point = ties, discriminating_point(best.cal, runner_up.cal, meas, fitted_with, forward)
         selected.append(best.effects[-1])
         by_name[best.effects[-1]] = best.used[-1]  # with its physical limit where it needed it
         previous = ladder[-1]
@@ -127,10 +128,8 @@ def diagnose_network(meas: Measurements, model: str, pool, max_effects: int, n_b
         disc_final, _ = hook_discrepancy(meas, current, [by_name[n] for n in selected], J_f, u_f,
                                          misfit_scale(final_comp.chi2_per_dof), forward)
     nuisances = nuisance_table(base_fw, base, current, J, sigs, hook_dirs)
-    first_bic = next((r["delta_bic"] for r in ranking if selected and r["effect"] == selected[0]), 0.0)
-    rejected = [{"effect": r["effect"], "step": i + 1, "delta_bic": r["delta_bic"], "reason": r["reason"]}
-                for i, step in enumerate(steps) for r in step["candidates"]
-                if not r["taken"] and r["delta_bic_noise"] > threshold]
+    first_bic = first_selected_bic(ranking, selected)
+    rejected = rejected_candidates(steps, threshold)
     return SupportDiagnosis(
         model=model, verdict=v, selected=tuple(selected), ranking=ranking, where=where_base, ladder=ladder,
         threshold=float(threshold), identifiability=iota, steps=steps, measurements=meas, calibrations=calibrations,

@@ -15,11 +15,13 @@ import pandas as pd
 
 from uq.diagnosis.adequacy import OUTPUTS
 from uq.diagnosis.calibration import Calibration, calibrate
+from uq.diagnosis.explain import CV_DOES_NOT_FALL
 from uq.diagnosis.forward_support import SupportForward
 from uq.diagnosis.limits import on_bound, widened
 from uq.diagnosis.measurements import Measurements
 
 CV_MAX_NFEV = 6  # the fold refits start at the full fit: a few trust-region steps suffice
+TIE_BIC = 2.0  # candidates closer than this in BIC explain the data equally well (Kass & Raftery)
 
 
 # -- refits, cross-validation, selection ---------------------------------------------------------------
@@ -118,6 +120,37 @@ def rank_step(pool, selected: list, refit, steps: list, row) -> list[Candidate]:
     if cands:
         steps.append({"base": list(selected), "candidates": [row(c) for c in cands]})
     return cands
+
+
+def best_of_step(cands: list[Candidate], reasons: dict, first: bool):
+    """(best, runner-up, tied names): the best candidate that passed its gates (``reasons`` None).
+
+    ``best`` is None when none passed. On the ``first`` step, a candidate within :data:`TIE_BIC` of the
+    best that passed too, or failed only because its cross-validated error did not fall (it fits the
+    data as well; a spare parameter can cost it the held-out check), is tied with it: ``runner_up``
+    is then the first of them (else None) and ``tied`` the names, the best first.
+    """
+    good = [c for c in cands if reasons[c.effects[-1]] is None]
+    if not good:
+        return None, None, ()
+    best = good[0]
+    near = [c for c in cands if c is not best and reasons[c.effects[-1]] in (None, CV_DOES_NOT_FALL)
+            and c.delta_bic > best.delta_bic - TIE_BIC] if first else []
+    if not near:
+        return best, None, ()
+    return best, near[0], (best.effects[-1],) + tuple(c.effects[-1] for c in near)
+
+
+def rejected_candidates(steps: list, threshold: float) -> list[dict]:
+    """Candidates with evidence above ``threshold`` (against the noise alone) that a step did not take."""
+    return [{"effect": r["effect"], "step": i + 1, "delta_bic": r["delta_bic"], "reason": r["reason"]}
+            for i, step in enumerate(steps) for r in step["candidates"]
+            if not r["taken"] and r["delta_bic_noise"] > threshold]
+
+
+def first_selected_bic(ranking: list, selected: list) -> float:
+    """The delta BIC of the first selected effect in the first step's ranking (0 when none is selected)."""
+    return next((r["delta_bic"] for r in ranking if selected and r["effect"] == selected[0]), 0.0)
 
 
 def effect_params(cal, name: str) -> dict:
