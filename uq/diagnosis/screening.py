@@ -12,6 +12,7 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from uq.diagnosis.calibration import Calibration
+from uq.diagnosis.explain import MATERIAL
 from uq.diagnosis.forward_support import SupportForward
 from uq.diagnosis.measurements import Measurements
 
@@ -116,14 +117,19 @@ def _box_quadratic_min(S: np.ndarray, sd: np.ndarray, lo: np.ndarray, hi: np.nda
 
 
 def smallest_detectable(s: np.ndarray, J: np.ndarray, threshold: float, n_obs: int, k: int) -> np.ndarray:
-    """Size of each parameter (alone) whose expected delta BIC reaches the threshold.
+    """Size of each parameter (alone) whose expected chi2 fall earns a step.
 
     The information on phi after the nuisances (with their priors) is I = s.s - s.J (J.J + I)^-1 J.s;
-    an effect of size phi shifts chi2 by phi^2 I, detected when phi^2 I >= threshold + k ln N.
+    an effect of size phi shifts chi2 by phi^2 I. A step needs both gates of
+    :func:`uq.diagnosis.explain.step_gates` that depend on the size: delta BIC above the threshold
+    (phi^2 I >= threshold + k ln N) and chi2/nu falling by :data:`uq.diagnosis.explain.MATERIAL` of a
+    baseline consistent with the noise (phi^2 I >= MATERIAL (N - nuisances)). On data near the noise
+    the second is the larger for a few hundred observations.
     """
     G = J.T @ J + np.eye(J.shape[1])
     Js = J.T @ s
     info = np.sum(s * s, axis=0) - np.sum(Js * np.linalg.solve(G, Js), axis=0)
-    return np.sqrt(max(threshold, 0.0) + k * np.log(n_obs)) / np.sqrt(np.maximum(info, 1e-300))
+    needed = max(max(threshold, 0.0) + k * np.log(n_obs), MATERIAL * (n_obs - J.shape[1]))
+    return np.sqrt(needed) / np.sqrt(np.maximum(info, 1e-300))
 
 

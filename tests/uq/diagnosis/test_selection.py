@@ -102,7 +102,11 @@ def test_each_effect_found(name):
 @pytest.mark.parametrize("name", SUPPORT_CATALOGUE)
 def test_each_effect_found_at_twice_smallest_detectable(name):
     probe = diagnose(hidden_effect_measurements({}, seed=8))
-    size = {k: 2 * v for k, v in probe.smallest_detectable[name].items()}
+    # twice the smallest detectable size, but within the physical bound: the cage softening's smallest
+    # detectable 2.1e-4/K (the 5 % chi2/nu gate counted) doubled passes its bound 3.5e-4/K and makes the
+    # network invalid; it is hidden at 95 % of the bound instead (1.6x its smallest detectable)
+    upper = {q.name: q.bounds[1] for q in next(e for e in catalogue("support") if e.name == name).parameters}
+    size = {k: min(2 * v, 0.95 * upper[k]) for k, v in probe.smallest_detectable[name].items()}
     d = diagnose(hidden_effect_measurements({name: size}, seed=9))
     out = check_found(d, [name])
     assert out["ranking"][0]["effect"] == name
