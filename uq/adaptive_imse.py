@@ -69,7 +69,7 @@ class Kernel:
 def correlation(r: np.ndarray, nu: float) -> np.ndarray:
     """The GP's own correlation rho(r) (:func:`surrogates.exact_gp.correlation`: Matern nu in
     1/2, 3/2, 5/2, 7/2, or the squared exponential for nu = inf), on numpy arrays."""
-    return exact_gp.correlation(torch.from_numpy(np.ascontiguousarray(r, dtype=float)), nu, inplace=True).numpy()
+    return exact_gp.correlation(torch.from_numpy(np.ascontiguousarray(r, dtype=float)), nu).numpy()
 
 
 def kernel_of(gp) -> Kernel:
