@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 from sklearn.base import BaseEstimator
 
 from physics.numerics.files import MARKER, atomic_write, check_output, mark_folder, replace_folder, temporary_name
@@ -130,6 +131,16 @@ class Surrogate(BaseEstimator):
         mean = pd.DataFrame(mean * self.y_scale_ + self.y_mean_, columns=self.output_names_, index=index)
         std = pd.DataFrame(std * self.y_scale_, columns=self.output_names_, index=index)
         return mean, std
+
+    def interval_multipliers(self, level: float) -> np.ndarray:
+        """Half-widths (k,) of the central ``level`` predictive interval, in latent stds per output.
+
+        The Gaussian's ``z_{(1 + level) / 2}`` (1.0 at 68.27 %, 1.96 at 95 %) here; a kind whose
+        intervals are calibrated on its own data (:class:`surrogates.gp.GPSurrogate`) overrides it.
+        The interval is ``m +- multiplier * s`` in the latent space (``exp`` of it for a log output)."""
+        if not 0.0 < float(level) < 1.0:
+            raise ValueError(f"level = {level!r}: give the interval's probability in (0, 1), e.g. 0.95")
+        return np.full(len(self.output_names_), stats.norm.ppf(0.5 + 0.5 * float(level)))
 
     def predict(self, X: pd.DataFrame, return_std: bool = False):
         """Predict the outputs at ``X`` (DataFrame with the training input columns).

@@ -31,6 +31,25 @@ from surrogates.base import Surrogate
 
 EXACT_DRAW_POINTS = 4096
 WEIGHTS = "gp.npz"
+CALIBRATION_MIN_POINTS = 50  # fewer: the Gaussian intervals (a 95 % quantile of < 50 residuals rests on < 3 of them)
+
+
+def leave_one_out_z(posterior: exact_gp.Posterior) -> np.ndarray:
+    """Standardised leave-one-out residuals (n, k) of each output's GP, in closed form.
+
+    With the hyper-parameters kept, deleting point i gives the residual ``t_i - m_-i(x_i) =
+    alpha_i / [K^-1]_ii`` and the predictive variance ``s_-i^2 = 1 / [K^-1]_ii`` (Rasmussen &
+    Williams 2006, eq. 5.12), less the jitter that K carries but a prediction's variance does not
+    (it matters where the fitted noise sits at its 1e-10 bound). ``[K^-1]_ii`` is the squared norm of
+    column i of ``L^-1``; O(n^3 / 3) once, no refit."""
+    import torch
+
+    with torch.no_grad():
+        eye = torch.eye(posterior.L.shape[-1], dtype=posterior.L.dtype).expand_as(posterior.L)
+        L_inverse = torch.linalg.solve_triangular(posterior.L, eye, upper=False)
+        diagonal = (L_inverse * L_inverse).sum(-2)  # [K^-1]_ii = sum_j (L^-1)_ji^2
+        residual, variance = posterior.alpha / diagonal, 1.0 / diagonal - exact_gp.JITTER
+        return (residual / variance.sqrt()).numpy().T
 
 
 class GPSurrogate(Surrogate):
@@ -65,6 +84,15 @@ class GPSurrogate(Surrogate):
         torch threads while fitting and predicting (restored afterwards); None leaves the
         library default. One thread is fastest on a shared machine (oversubscribed threads
         slowed a 500-point fit tenfold on the two-core CI machine under load).
+    calibrate_intervals : bool
+        State predictive intervals with multipliers calibrated on the closed-form leave-one-out
+        residuals (:meth:`interval_multipliers`) instead of the Gaussian's 1.0 / 1.96 (from
+        ``CALIBRATION_MIN_POINTS`` training points on). The std, the mean and the posterior draws
+        are the GP's either way. Why: on the support model the standardised errors are
+        heavy-tailed (the model is rougher at low frequency than at high, which one stationary
+        kernel averages), so the Gaussian 68 % interval over-covers (0.75-0.77 on held-out points
+        at n = 1000) while the 95 % one under-covers (0.89 at n = 500); no single scale of the std
+        fixes both.
     """
 
     kind = "gp"
@@ -79,6 +107,7 @@ class GPSurrogate(Surrogate):
         transforms="auto",
         random_state: int = 0,
         n_threads: int | None = 1,
+        calibrate_intervals: bool = True,
     ):
         self.kernel = kernel
         self.nu = nu
@@ -88,6 +117,7 @@ class GPSurrogate(Surrogate):
         self.transforms = transforms
         self.random_state = random_state
         self.n_threads = n_threads
+        self.calibrate_intervals = calibrate_intervals
 
     def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> "GPSurrogate":
         """Fit on inputs ``X`` (n, d) and outputs ``y`` (n, k) DataFrames.
@@ -110,8 +140,29 @@ class GPSurrogate(Surrogate):
                 Z[fit_rows], T[fit_rows], nu, int(self.n_restarts_optimizer), float(self.noise_level),
                 seed=int(rng.integers(2**31 - 1)))
             self.posterior_ = exact_gp.Posterior(Z, T, self.theta_, nu)
+            self.loo_abs_z_ = np.sort(np.abs(leave_one_out_z(self.posterior_)), axis=0)
         self.train_features_, self.train_targets_ = Z, T
         return self
+
+    def interval_multipliers(self, level: float) -> np.ndarray:
+        """Half-widths (k,) of the central ``level`` interval in latent stds: split-conformal
+        quantiles of the leave-one-out residuals (Vovk et al. 2005; the jackknife form of Barber et
+        al. 2021 with residuals normalised by the predictive std), or the Gaussian's.
+
+        With ``calibrate_intervals`` and at least ``CALIBRATION_MIN_POINTS`` training points, the
+        multiplier of output j is the ``ceil((n + 1) level)``-th smallest of the n values
+        ``|y_i - m_-i(x_i)| / s_-i(x_i)`` (the GP conditioned on all points but i, same
+        hyper-parameters, closed form: :func:`leave_one_out_z`), the
+        largest one where that rank passes n. Measured on the support model (Matern 7/2, Sobol
+        designs, 4000 random held-out points, 3 seeds): at n = 1000 the 68 % / 95 % coverage
+        moves from 0.748-0.770 / 0.909-0.928 (Gaussian) to 0.663-0.696 / 0.926-0.956; at
+        n = 500 from 0.688-0.758 / 0.892-0.932 to 0.590-0.710 / 0.916-0.958."""
+        gaussian = super().interval_multipliers(level)
+        z = getattr(self, "loo_abs_z_", None)
+        if not self.calibrate_intervals or z is None or len(z) < CALIBRATION_MIN_POINTS:
+            return gaussian
+        rank = min(int(np.ceil((len(z) + 1) * float(level))), len(z))
+        return z[rank - 1].copy()
 
     def _predict_standardised(self, Z: np.ndarray, return_std: bool):
         with exact_gp.torch_threads(self.n_threads):
@@ -202,7 +253,7 @@ class GPSurrogate(Surrogate):
     def save_weights(self, folder: Path) -> None:
         post = self.posterior_
         np.savez(folder / WEIGHTS, features=self.train_features_, targets=self.train_targets_, theta=self.theta_,
-                 nll=self.nll_, L=post.L.numpy(), alpha=post.alpha.numpy())
+                 nll=self.nll_, L=post.L.numpy(), alpha=post.alpha.numpy(), loo_abs_z=self.loo_abs_z_)
 
     def load_weights(self, folder: Path, meta: dict) -> None:
         if not (folder / WEIGHTS).exists():
@@ -212,5 +263,8 @@ class GPSurrogate(Surrogate):
             self.train_features_, self.train_targets_ = w["features"], w["targets"]
             self.theta_, self.nll_ = w["theta"], w["nll"]
             factor = (w["L"], w["alpha"])
+            saved_z = w["loo_abs_z"] if "loo_abs_z" in w.files else None
         nu = exact_gp.check_kernel(self.kernel, self.nu)
         self.posterior_ = exact_gp.Posterior(self.train_features_, self.train_targets_, self.theta_, nu, factor)
+        # a GP saved before the calibration: its residuals from the restored factor (the same numbers)
+        self.loo_abs_z_ = saved_z if saved_z is not None else np.sort(np.abs(leave_one_out_z(self.posterior_)), axis=0)

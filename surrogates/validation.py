@@ -6,9 +6,13 @@ Metrics per output (:func:`validate`):
 - ``q2_latent``: the same in the surrogate's transformed space (Q^2 of ln C for a log output);
 - ``rmse``, ``max_abs_error`` (original units) and ``max_rel_error``;
 - ``coverage_68``, ``coverage_95``: share of points inside the central 68.27 % / 95 % predictive
-  intervals. A :class:`surrogates.base.Surrogate` has a Gaussian in its latent space
-  (``predict_latent``), so its interval is exact there (``exp`` of it for a log output); for
-  any other object with ``predict(X, return_std=True)`` mean +- z std is used.
+  intervals the surrogate states. A :class:`surrogates.base.Surrogate` states them in its latent
+  space as ``m +- multiplier * s`` (``exp`` of it for a log output), the multiplier from its
+  :meth:`~surrogates.base.Surrogate.interval_multipliers` (the Gaussian's 1.0 / 1.96, or a GP's
+  leave-one-out calibrated ones); for any other object with ``predict(X, return_std=True)``
+  mean +- z std is used;
+- ``coverage_68_gaussian``, ``coverage_95_gaussian``: the same for the plain Gaussian intervals
+  ``m +- 1.0 s`` and ``m +- 1.96 s`` (equal to the above unless the surrogate calibrates).
 """
 from __future__ import annotations
 
@@ -38,13 +42,15 @@ def rmse(y_true: np.ndarray, y_pred: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean((np.asarray(y_true, float) - np.asarray(y_pred, float)) ** 2, axis=0))
 
 
-def coverage(z: np.ndarray, level: float) -> np.ndarray:
-    """Share of standardised residuals ``z = (y - mu) / sigma`` inside the central ``level`` interval."""
-    half = stats.norm.ppf(0.5 + 0.5 * level)
+def coverage(z: np.ndarray, level: float, multipliers=None) -> np.ndarray:
+    """Share of standardised residuals ``z = (y - mu) / sigma`` inside the central ``level`` interval,
+    ``|z| <= multiplier``: the Gaussian's ``z_{(1 + level) / 2}`` unless ``multipliers`` (one per
+    column of ``z``) are given."""
+    half = stats.norm.ppf(0.5 + 0.5 * level) if multipliers is None else np.asarray(multipliers, float)
     return np.mean(np.abs(np.asarray(z, float)) <= half, axis=0)
 
 
-def calibration_curve(z: np.ndarray, levels: np.ndarray | None = None) -> pd.DataFrame:
+def calibration_curve(z: np.ndarray, levels: np.ndarray | None = None, multipliers=None) -> pd.DataFrame:
     """Observed against nominal coverage of central intervals (data of a calibration plot).
 
     Parameters
@@ -53,6 +59,9 @@ def calibration_curve(z: np.ndarray, levels: np.ndarray | None = None) -> pd.Dat
         Standardised residuals.
     levels : ndarray, optional
         Nominal levels in (0, 1); default 0.05, 0.10, ..., 0.95 and 0.99.
+    multipliers : callable, optional
+        ``level -> (k,)`` half-widths in stds (a surrogate's ``interval_multipliers``); default
+        the Gaussian's.
 
     Returns
     -------
@@ -60,18 +69,20 @@ def calibration_curve(z: np.ndarray, levels: np.ndarray | None = None) -> pd.Dat
     """
     levels = np.append(np.arange(0.05, 0.951, 0.05), 0.99) if levels is None else np.asarray(levels, float)
     z = np.asarray(z, float).reshape(len(z), -1)
-    observed = np.array([coverage(z, level) for level in levels])
+    observed = np.array([coverage(z, level, None if multipliers is None else multipliers(level)) for level in levels])
     return pd.DataFrame(observed, index=pd.Index(levels, name="nominal"))
 
 
 def interval(surrogate, X: pd.DataFrame, level: float = 0.95) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(lower, upper) bounds of the central ``level`` predictive interval at ``X``, original units.
 
-    Exact for a :class:`Surrogate` (Gaussian in its latent space: ``exp`` of the latent bounds for a
+    For a :class:`Surrogate`, ``m +- multiplier * s`` in its latent space with the surrogate's
+    :meth:`~surrogates.base.Surrogate.interval_multipliers` (``exp`` of the latent bounds for a
     log output); mean +- z std for any other object with ``predict(X, return_std=True)``."""
     half = stats.norm.ppf(0.5 + 0.5 * level)
     if isinstance(surrogate, Surrogate):
         m, s = surrogate.predict_latent(X)
+        half = surrogate.interval_multipliers(level)
         lower, upper = m - half * s, m + half * s
         for name in lower.columns:
             if surrogate.transforms_[name] == "log":
@@ -88,7 +99,8 @@ class ValidationResult:
     Attributes
     ----------
     metrics : DataFrame, one row per output: q2, q2_latent, rmse, max_abs_error, max_rel_error,
-        coverage_68, coverage_95, n
+        coverage_68, coverage_95 (of the surrogate's intervals), coverage_68_gaussian,
+        coverage_95_gaussian (of the plain Gaussian ones), n
     calibration : DataFrame, :func:`calibration_curve` with the output names as columns
     z : DataFrame (n, k), standardised residuals in the latent space
     """
@@ -122,11 +134,14 @@ def validate(surrogate, X: pd.DataFrame, y: pd.DataFrame) -> ValidationResult:
         m, sd = surrogate.predict_latent(X)
         latent, latent_mean = _latent_truth(y, names, surrogate.transforms_), m[names].to_numpy()
         z = (latent - latent_mean) / sd[names].to_numpy()
+        order = [surrogate.output_names_.index(c) for c in names]
+        multipliers = lambda level: surrogate.interval_multipliers(level)[order]  # noqa: E731
     else:
         _, sd = surrogate.predict(X, return_std=True)
         latent, latent_mean = truth, mean
         z = (truth - mean) / sd[names].to_numpy()
-    return _result(names, truth, mean, latent, latent_mean, z, y.index)
+        multipliers = None
+    return _result(names, truth, mean, latent, latent_mean, z, y.index, multipliers)
 
 
 def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 5, seed=None, space=None):
@@ -134,7 +149,8 @@ def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 
 
     Each fold fits a clone of ``surrogate`` on the other folds; the out-of-fold predictions are
     scored together with :func:`validate`'s metrics. ``seed`` (int, Generator or None) shuffles
-    the k folds.
+    the k folds. The coverages are those of the Gaussian intervals (each fold's model would
+    calibrate its own, so one set of multipliers does not hold for the pooled residuals).
 
     Returns
     -------
@@ -163,8 +179,10 @@ def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 
                    y.index)
 
 
-def _result(names, truth, mean, latent_true, latent_mean, z, index) -> ValidationResult:
-    """Assemble the metrics table from truth and predictions (arrays (n, k))."""
+def _result(names, truth, mean, latent_true, latent_mean, z, index, multipliers=None) -> ValidationResult:
+    """Assemble the metrics table from truth and predictions (arrays (n, k)); ``multipliers``:
+    ``level -> (k,)`` interval half-widths in stds (None: the Gaussian's)."""
+    stated = (lambda level: None) if multipliers is None else multipliers  # noqa: E731
     error = np.abs(truth - mean)
     metrics = pd.DataFrame(
         {
@@ -173,13 +191,15 @@ def _result(names, truth, mean, latent_true, latent_mean, z, index) -> Validatio
             "rmse": rmse(truth, mean),
             "max_abs_error": error.max(axis=0),
             "max_rel_error": (error / np.abs(truth).clip(np.finfo(float).tiny)).max(axis=0),
-            "coverage_68": coverage(z, LEVELS[0]),
-            "coverage_95": coverage(z, LEVELS[1]),
+            "coverage_68": coverage(z, LEVELS[0], stated(LEVELS[0])),
+            "coverage_95": coverage(z, LEVELS[1], stated(LEVELS[1])),
+            "coverage_68_gaussian": coverage(z, LEVELS[0]),
+            "coverage_95_gaussian": coverage(z, LEVELS[1]),
             "n": float(len(truth)),
         },
         index=pd.Index(names, name="output"),
     )
-    calibration = calibration_curve(z)
+    calibration = calibration_curve(z, multipliers=multipliers)
     calibration.columns = names
     return ValidationResult(metrics, calibration, pd.DataFrame(z, columns=names, index=index))
 

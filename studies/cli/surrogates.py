@@ -227,6 +227,14 @@ def with_nominal_inputs(points: pd.DataFrame, inputs) -> pd.DataFrame:
     return points.assign(**filled)
 
 
+def _gaussian_coverage(m: pd.Series) -> str:
+    """The plain Gaussian intervals' coverage, where the surrogate states calibrated ones."""
+    gaussian = (m.get("coverage_68_gaussian", m.coverage_68), m.get("coverage_95_gaussian", m.coverage_95))
+    if np.allclose(gaussian, (m.coverage_68, m.coverage_95)):
+        return ""
+    return f" (calibrated; the Gaussian mean +- 1 / 1.96 std: {gaussian[0]:.1%} / {gaussian[1]:.1%})"
+
+
 def metrics_text(metrics: pd.DataFrame, outputs: pd.DataFrame) -> str:
     """The validation metrics per output in words, errors in the output's unit and relative to its mean."""
     from studies.figures import label
@@ -242,7 +250,8 @@ def metrics_text(metrics: pd.DataFrame, outputs: pd.DataFrame) -> str:
                      f"  Q2 = {m.q2:.4f}   Q2 latent = {m.q2_latent:.4f}\n"
                      f"  RMSE = {m.rmse:.4g} {unit} ({m.rmse / mean:.2%} of the mean |y|), "
                      f"max |error| = {m.max_abs_error:.4g} {unit}, max relative error = {m.max_rel_error:.2%}\n"
-                     f"  coverage of the central 68 % / 95 % intervals: {m.coverage_68:.1%} / {m.coverage_95:.1%}")
+                     f"  coverage of the central 68 % / 95 % intervals: {m.coverage_68:.1%} / {m.coverage_95:.1%}"
+                     + _gaussian_coverage(m))
     lines.append("Q2 = 1 - SSE / SST of the predictions; Q2 latent: the same in the space the surrogate fits "
                  "(ln y for a log-transformed output), the score of its Gaussian.")
     return "\n".join(lines)

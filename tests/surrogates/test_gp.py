@@ -18,10 +18,11 @@ def test_gp_on_150_sobol_points_of_the_support_model():
     # measured 0.998 (K) and 0.999 (ln C) at n = 150; the acceptance run (slow) uses 500 points
     assert m.loc["stiffness_N_per_m", "q2"] >= 0.99
     assert m.loc["damping_Ns_per_m", "q2_latent"] >= 0.99
-    # a GP with fitted hyper-parameters on a smooth function is roughly calibrated: measured 0.875 (K)
-    # and 0.912 (ln C) with the default Matern 7/2, which is slightly over-confident at 150 points
-    # (Matern 5/2: 0.937 / 0.936) and in the issue's 0.90-0.99 band from ~250 points on
-    assert (m["coverage_95"].between(0.85, 1.0)).all()
+    # a GP with fitted hyper-parameters on a smooth function is roughly calibrated: the Gaussian 95 %
+    # interval of the default Matern 7/2 covered 0.875 (K) and 0.912 (ln C), slightly over-confident
+    # at 150 points; the leave-one-out calibrated one (the default) 0.923 and 0.968 (68 %: 0.605 / 0.712)
+    assert (m["coverage_95_gaussian"].between(0.85, 1.0)).all()
+    assert (m["coverage_95"].between(0.90, 0.99)).all()
 
 
 def test_gp_recovers_a_closed_form_and_its_std_is_lognormal():
@@ -96,25 +97,27 @@ def test_identity_transform_for_signed_outputs():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("n, q2_min, c68_max, c95_min", [(500, 0.9997, 0.76, 0.885), (1000, 0.9998, 0.775, 0.90)])
-def test_acceptance_default_gp_intervals(n, q2_min, c68_max, c95_min):
-    # issue 16: 68 % coverage in 0.60-0.76 and 95 % in 0.90-0.99 on held-out points (2000 random).
-    # Matern 7/2 (the default), measured: n = 500: Q2 0.99983 / 0.99986, 68 % 0.696 / 0.737,
-    # 95 % 0.895 / 0.914; n = 1000: Q2 0.99995 / 0.99994, 68 % 0.744 / 0.765, 95 % 0.915 / 0.912.
-    # Two values miss the band by 0.005 (95 % of K at 500, 68 % of C at 1000): the support model is
-    # rougher at low frequency and force than at high (68 % coverage 0.47 in the lowest fifth of
-    # the frequency range, 0.82-0.89 in the highest), which a stationary kernel averages; the
-    # bounds below are the band widened by those misses, so that a regression shows
+@pytest.mark.parametrize("n, q2_min", [(500, 0.9997), (1000, 0.9998)])
+def test_acceptance_default_gp_intervals(n, q2_min):
+    # issue 16: 68 % coverage in 0.60-0.76 and 95 % in 0.90-0.99 on held-out points (2000 random),
+    # Matern 7/2 (the default) with the leave-one-out calibrated intervals (see GPSurrogate).
+    # Measured (K / C): n = 500: Q2 0.99983 / 0.99986, 68 % 0.675 / 0.655, 95 % 0.927 / 0.944;
+    # n = 1000: Q2 0.99995 / 0.99994, 68 % 0.657 / 0.667, 95 % 0.928 / 0.941.
+    # The plain Gaussian intervals missed the band by 0.005-0.008 (95 % of K at 500: 0.895; 68 % of C
+    # at 1000: 0.765): the support model is rougher at low frequency than at high (68 % coverage
+    # 0.47 in the lowest fifth of the frequency range, 0.82-0.89 in the highest), which a stationary
+    # kernel averages into heavy-tailed errors
     m = acceptance_metrics(GPSurrogate(), n)
     assert (m["q2_latent"] >= q2_min).all()
-    assert m["coverage_68"].between(0.60, c68_max).all()
-    assert m["coverage_95"].between(c95_min, 0.99).all()
+    assert m["coverage_68"].between(0.60, 0.76).all()
+    assert m["coverage_95"].between(0.90, 0.99).all()
 
 
 @pytest.mark.slow
 def test_acceptance_rbf_gp_intervals_on_500_sobol_points():
     # issue 16: coverage of the 68 % interval in 0.60-0.76 and of the 95 % one in 0.90-0.99 on
-    # held-out points (2000 random); measured 0.723 / 0.739 and 0.915 / 0.917 with the RBF kernel
+    # held-out points (2000 random); measured with the RBF kernel and calibrated intervals 0.730 / 0.713
+    # and 0.937 / 0.947 (the Gaussian ones 0.724 / 0.739 and 0.917 / 0.917)
     m = acceptance_metrics(GPSurrogate(kernel="rbf"), 500)
     assert m["coverage_68"].between(0.60, 0.76).all()
     assert m["coverage_95"].between(0.90, 0.99).all()

@@ -101,10 +101,12 @@ def test_the_validation_figure_has_parity_and_calibration(workdir):
     assert "Q² = " in parity.get_title() and "coverage 68 %" in parity.get_title()
     assert [t.get_text() for t in parity.get_legend().get_texts()] == ["predicted = true", "prediction ± 95 % interval"]
     assert calibration.get_ylabel().startswith("observed coverage") and fig.get_suptitle() == "gp on 200 points"
-    # the error bars span the 95 % interval, exp(m +- z s) of the latent Gaussian of ln K (in MN/m)
+    # the error bars span the 95 % interval the GP states, exp(m +- z s) of ln K (in MN/m), with z its
+    # leave-one-out calibrated multiplier (200 training points: calibrated, not the Gaussian's 1.96)
     segments = parity.collections[0].get_segments()
     m, s = gp.predict_latent(test.inputs)
-    z = 1.959963984540054  # the 97.5 % quantile of the standard normal
+    z = gp.interval_multipliers(0.95)[gp.output_names_.index("stiffness_N_per_m")]
+    assert abs(z - 1.959963984540054) > 1e-3
     np.testing.assert_allclose([seg[0][1] for seg in segments], np.exp(m - z * s)["stiffness_N_per_m"] / 1e6,
                                rtol=1e-9)
     np.testing.assert_allclose([seg[1][1] for seg in segments], np.exp(m + z * s)["stiffness_N_per_m"] / 1e6,
