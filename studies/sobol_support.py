@@ -47,7 +47,11 @@ def _tagged(result: SobolResult, method: str, model_evaluations: int) -> pd.Data
 
 
 def plot_indices(frame: pd.DataFrame, output: str, ax=None):
-    """Grouped bars of ST (filled) and S1 (hatched) with their intervals, one group per input."""
+    """Grouped bars of ST (filled) and S1 (hatched) with their intervals, one group per input.
+
+    The error bar of ST is the half-width of its bootstrap 95 % interval (SALib's ``ST_conf``),
+    combined in quadrature with twice the spread over the surrogate's posterior draws where the
+    frame has it (``ST_draw_std``); the legend says which."""
     ax = ax if ax is not None else figure(figsize=(7, 4))[1]
     data = frame[frame.output == output]
     methods = list(dict.fromkeys(data.method))
@@ -56,10 +60,11 @@ def plot_indices(frame: pd.DataFrame, output: str, ax=None):
     x = np.arange(len(inputs))
     for i, method in enumerate(methods):
         rows = data[data.method == method].set_index("input").loc[inputs]
-        error = rows.ST_conf.to_numpy()
+        error, bars = rows.ST_conf.to_numpy(), "bootstrap 95 %"
         if "ST_draw_std" in rows and rows.ST_draw_std.notna().any():
             error = np.hypot(error, 2 * rows.ST_draw_std.fillna(0).to_numpy())
-        ax.bar(x + i * width, rows.ST, width, yerr=error, capsize=2, label=f"ST {method}", alpha=0.85)
+            bars = "bootstrap 95 % and 2 std over surrogate draws, in quadrature"
+        ax.bar(x + i * width, rows.ST, width, yerr=error, capsize=2, label=f"ST {method} (bars: {bars})", alpha=0.85)
         ax.bar(x + i * width, rows.S1, width * 0.5, hatch="//", fill=False, edgecolor="k")
     ax.set_xticks(x + 0.4 - width / 2, [SHORT.get(name, name) for name in inputs])
     ax.set_xlabel("input")
