@@ -129,7 +129,10 @@ def test_sobol_indices_title_names_the_output():
                            "ST_conf": 0.02} for i in ("temperature_C", "force_N")])
     ax = sobol_support.plot_indices(frame, "damping_Ns_per_m")
     assert problems(ax.figure) == [] and "damping C" in ax.get_title()
-    assert legend_texts(ax) == ["ST direct"]
+    assert legend_texts(ax) == ["ST direct (bars: bootstrap 95 %)"]  # the error bars are named
+    frame["ST_draw_std"] = 0.01
+    ax = sobol_support.plot_indices(frame, "damping_Ns_per_m")
+    assert legend_texts(ax) == ["ST direct (bars: bootstrap 95 % and 2 std over surrogate draws, in quadrature)"]
 
 
 def test_rig_signals_say_which_trace_is_which():
