@@ -1,6 +1,7 @@
 """The torch GP against OpenTURNS Kriging (and GPyTorch), same points, same run (issue 16, item 1).
 
     python benchmarks/bench_gp_fit.py [--sizes 500 1000] [--n-test 2000] [--n-predict 20000] [--quick]
+    python benchmarks/bench_gp_fit.py --predict-only [--sizes 1000] [--kernels matern]   # the prediction table alone
 
 For each training size (Sobol points of the support model's six-input space, K and C as ln K,
 ln C standardised, inputs on the unit cube: the same arrays for every library) it prints the fit
@@ -15,7 +16,13 @@ time of
   Gaussian likelihood, torch.optim.LBFGS with a strong-Wolfe line search, exact Cholesky);
 
 with the held-out Q2 of ln K and ln C (``--n-test`` random points) and the coverage of the 68 % and
-95 % intervals, then the GP's prediction throughput with std at the largest size (2 outputs), on 1 and 2 threads.
+95 % intervals, then the GP's prediction throughput with std at the largest size (2 outputs), on 1 and 2 threads,
+beside what bounds it, measured in the same run: the triangular solves alone (the same blocks and threads
+as predict; also one block at a time on all threads in MKL), the DGEMM rate of a 2000 x 2000 product and
+the ceiling it implies for an exact std, DGEMM flop/s / (k n^2) points/s (|L^-1 k_*|^2 costs n^2 flops
+a point and output, so no exact std runs faster than the machine multiplies), the fraction of that
+ceiling reached, and the previous predict (one batched solve per 256 points on torch's own threads)
+as the baseline.
 Acceptance: fit time <= 1/4 of OpenTURNS's with Q2 >= OpenTURNS's - 1e-4 (same kernel family);
 prediction >= 1e5 points/s at n = 1000; coverage 0.60-0.76 (68 %) and 0.90-0.99 (95 %).
 OpenTURNS and GPyTorch are optional: their rows are skipped when the import fails.
@@ -187,31 +194,84 @@ def _gpytorch_exact():
     return Exact
 
 
+def previous_predict(post, Zs: np.ndarray) -> np.ndarray:
+    """The baseline: Posterior.predict before its blocks were shared among threads (blocks of 256
+    points, one batched triangular solve each on torch's own threads); returns the std."""
+    import torch
+
+    stds = []
+    with torch.no_grad():
+        for part in torch.as_tensor(Zs).split(256):
+            rho = post.cross(part, scaled=False)
+            torch.einsum("kcn,kn->ck", rho, post.scaled_alpha)
+            V = torch.linalg.solve_triangular(post.L, rho.transpose(1, 2), upper=False)
+            stds.append(((post.amplitude + post.noise)[:, None] - post.amplitude[:, None] ** 2 * (V * V).sum(1)).T)
+    return torch.cat(stds).clamp_min(0.0).sqrt().numpy()
+
+
+def solve_rates(post, n_points: int, threads: int, repeats: int) -> tuple[float, float]:
+    """Points/s of the triangular solves alone: (blocks of exact_gp.CHUNK points shared among ``threads``
+    one-thread workers, as predict runs them; one block at a time on ``threads`` MKL threads)."""
+    import torch
+
+    rho = post.cross(torch.rand(exact_gp.CHUNK, post.Z.shape[1], dtype=torch.float64), scaled=False)
+    rho = rho.transpose(1, 2)  # (k, n, c), the layout predict hands to the solve
+    blocks = range(n_points // exact_gp.CHUNK)
+
+    def solve(_=None):
+        return torch.linalg.solve_triangular(post.L, rho, upper=False)
+
+    def shared():
+        with exact_gp.one_thread_workers(threads) as pool:
+            list(pool.map(solve, blocks))
+
+    with exact_gp.torch_threads(threads):
+        one_call = best_rate(lambda: [solve() for _ in blocks], len(blocks) * exact_gp.CHUNK, repeats)
+    return (best_rate(shared, len(blocks) * exact_gp.CHUNK, repeats) if threads > 1 else one_call), one_call
+
+
+def dgemm_gflops(threads: int, size: int = 2000, repeats: int = 5) -> float:
+    """GFLOP/s of a float64 size x size matrix product on ``threads`` torch threads (best of ``repeats``)."""
+    import torch
+
+    A = torch.rand(size, size, dtype=torch.float64)
+    with exact_gp.torch_threads(threads):
+        return best_rate(lambda: A @ A, 2 * size**3, repeats) / 1e9
+
+
+def prediction_table(gp, points, kernel: str, repeats: int) -> None:
+    """Prediction with std on 1 and 2 threads beside its bounds, measured in the same run (module doc)."""
+    post = gp.posterior_
+    Zp = (points[gp.features_].to_numpy() - gp.input_low_) / (gp.input_high_ - gp.input_low_)
+    k, n = post.L.shape[:2]
+    print(f"predict, n = {n}, {k} outputs, {kernel}, {len(Zp)} points; points/s, best of {repeats}; "
+          f"ceiling = DGEMM flop/s / (k n^2 = {k * n * n:.3g} flops a point)")
+    print(f"  {'thr':>3} {'GPSurrogate':>11} {'Posterior':>9} {'previous':>9} {'mean only':>9} {'solves':>8} "
+          f"{'MKL-thr':>8} {'DGEMM GF/s':>10} {'ceiling':>8} {'of ceiling':>10} {'solves/ceil':>11}")
+    for threads in (1, 2):
+        gp.n_threads = threads
+        surrogate = best_rate(lambda: gp.predict(points, return_std=True), len(Zp), repeats)
+        with exact_gp.torch_threads(threads):
+            rate = best_rate(lambda: post.predict(Zp, return_std=True), len(Zp), repeats)
+            previous = best_rate(lambda: previous_predict(post, Zp), len(Zp), repeats)
+            mean_rate = best_rate(lambda: post.predict(Zp, return_std=False), len(Zp), repeats)
+        solves, one_call = solve_rates(post, len(Zp), threads, repeats)
+        gflops = dgemm_gflops(threads)
+        ceiling = gflops * 1e9 / (k * n * n)
+        print(f"  {threads:>3} {surrogate:>11,.0f} {rate:>9,.0f} {previous:>9,.0f} {mean_rate:>9,.0f} {solves:>8,.0f} "
+              f"{one_call:>8,.0f} {gflops:>10.1f} {ceiling:>8,.0f} {rate / ceiling:>10.2f} {solves / ceiling:>11.2f}",
+              flush=True)
+    gp.n_threads = 1
+
+
 def timed(function, *args):
     start = time.perf_counter()
     out = function(*args)
     return out, time.perf_counter() - start
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--sizes", type=int, nargs="+", default=[500, 1000])
-    parser.add_argument("--n-test", type=int, default=2000)
-    parser.add_argument("--n-predict", type=int, default=20000)
-    parser.add_argument("--kernels", nargs="+", choices=KERNELS, default=list(KERNELS))
-    parser.add_argument("--no-gpytorch", action="store_true", help="skip the GPyTorch row")
-    parser.add_argument("--no-openturns", action="store_true", help="skip the OpenTURNS rows (no ratio)")
-    parser.add_argument("--quick", action="store_true", help="sizes 100 200, 500 test points")
-    parser.add_argument("--approximations", action="store_true",
-                        help="also the error of low-rank, local and LOVE predictive std at the largest size")
-    args = parser.parse_args()
-    if args.quick:
-        args.sizes, args.n_test, args.n_predict = [100, 200], 500, 2000
-    import torch
-
-    torch.set_num_threads(1)
-    model = SupportModel.reference()
-    space = model.default_space()
+def fit_table(args, model, space) -> None:
+    """Fit time, Q2 and coverage of every library and kernel at every size (see the module doc)."""
     test = generate(model, space, args.n_test, sampler="random", seed=2026, progress=False)
     print(f"{'n':>5} {'library':<24} {'fit s':>7} {'/OT':>6} {'Q2 lnK':>9} {'Q2 lnC':>9} "
           f"{'c68 K':>6} {'c68 C':>6} {'c95 K':>6} {'c95 C':>6}")
@@ -244,21 +304,39 @@ def main() -> None:
                       f"{c68[0]:>6.3f} {c68[1]:>6.3f} {c95[0]:>6.3f} {c95[1]:>6.3f}", flush=True)
         print(f"load average after n = {n}:", open("/proc/loadavg").read().split()[:3], flush=True)
 
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[500, 1000])
+    parser.add_argument("--n-test", type=int, default=2000)
+    parser.add_argument("--n-predict", type=int, default=20000)
+    parser.add_argument("--kernels", nargs="+", choices=KERNELS, default=list(KERNELS))
+    parser.add_argument("--no-gpytorch", action="store_true", help="skip the GPyTorch row")
+    parser.add_argument("--no-openturns", action="store_true", help="skip the OpenTURNS rows (no ratio)")
+    parser.add_argument("--quick", action="store_true", help="sizes 100 200, 500 test points")
+    parser.add_argument("--approximations", action="store_true",
+                        help="also the error of low-rank, local and LOVE predictive std at the largest size")
+    parser.add_argument("--predict-only", action="store_true",
+                        help="only the prediction table (one fit per kernel at the largest size, no fit table)")
+    parser.add_argument("--repeats", type=int, default=5, help="timing repeats of the prediction table (best of)")
+    args = parser.parse_args()
+    if args.quick:
+        args.sizes, args.n_test, args.n_predict = [100, 200], 500, 2000
+    import torch
+
+    torch.set_num_threads(1)
+    model = SupportModel.reference()
+    space = model.default_space()
+    print("load average at start", open("/proc/loadavg").read().split()[:3])
+    if not args.predict_only:
+        fit_table(args, model, space)
+    train = generate(model, space, args.sizes[-1], sampler="sobol", seed=0, progress=False)
     points = generate(model, space, args.n_predict, sampler="random", seed=7, progress=False).inputs
     for kernel in args.kernels:
         gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
-        for threads in (1, 2):
-            gp.n_threads = threads
-            rate = best_rate(lambda: gp.predict(points, return_std=True), len(points), repeats=2)
-            Zp = (points[gp.features_].to_numpy() - gp.input_low_) / (gp.input_high_ - gp.input_low_)
-            with exact_gp.torch_threads(threads):  # the latent mean alone (predict needs the std of a log output)
-                mean_rate = best_rate(lambda: gp.posterior_.predict(Zp, return_std=False), len(points), repeats=2)
-            print(f"predict, n = {args.sizes[-1]}, 2 outputs, {kernel}, {threads} thread(s): with std "
-                  f"{rate:,.0f} points/s, latent mean only {mean_rate:,.0f} points/s")
-    print("load average", open("/proc/loadavg").read().split()[:3])
-    if args.approximations:
-        for kernel in args.kernels:
-            gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
+        prediction_table(gp, points, kernel, args.repeats)
+        print("load average", open("/proc/loadavg").read().split()[:3], flush=True)
+        if args.approximations:
             print(f"approximate std against the exact one, {kernel}, n = {args.sizes[-1]}, 2000 random points:")
             approximate_std_errors(gp, np.random.default_rng(1).uniform(size=(2000, gp.train_features_.shape[1])))
 

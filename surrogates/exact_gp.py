@@ -31,7 +31,9 @@ k = 1000; the 200 nearest points 2.5). float32 fails for the same reason (cond K
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
+from itertools import repeat
 
 import numpy as np
 import torch
@@ -48,7 +50,7 @@ WARM_SUBSET = 128  # points of the warm-start fit (see fit_hyperparameters)
 FAILED_NLL = 1e6  # per point, where a covariance is not positive definite
 NLL_TOL = 1e-4  # per member: L-BFGS-B stops when an iteration lowers -log p by less (see optimise)
 GTOL = 1e-6  # projected gradient of -log p per point
-CHUNK = 256  # prediction points per block (CHUNK * n * outputs * 8 bytes: ~4 MB at n = 1000; 512 and 1024 were slower)
+CHUNK = 128  # prediction points per block (CHUNK * n * outputs * 8 bytes: 2 MB at n = 1000, one core's L2; see predict)
 
 
 @contextmanager
@@ -61,6 +63,14 @@ def torch_threads(n: int | None):
         yield
     finally:
         torch.set_num_threads(before)
+
+
+@contextmanager
+def one_thread_workers(n: int):
+    """A pool of ``n`` Python threads that each run torch on one thread (and torch's own count is 1
+    inside the block, so that no worker's BLAS call starts threads of its own)."""
+    with torch_threads(1), ThreadPoolExecutor(int(n), initializer=torch.set_num_threads, initargs=(1,)) as pool:
+        yield pool
 
 
 def check_kernel(kernel: str, nu: float) -> float:
@@ -90,13 +100,13 @@ def correlation(r: torch.Tensor, nu: float, inplace: bool = False) -> torch.Tens
         return a.neg_().exp_()
     if nu == 1.5:
         a.mul_(math.sqrt(3.0))
-        return torch.exp(-a).mul_(a.add_(1.0))
+        return a.neg().exp_().mul_(a.add_(1.0))
     if nu == 2.5:
         a.mul_(math.sqrt(5.0))
-        e = torch.exp(-a)
+        e = a.neg().exp_()
         return a.mul(a).div_(3.0).add_(a).add_(1.0).mul_(e)
     a.mul_(math.sqrt(7.0))  # nu = 7/2: (1 + a + 2 a^2 / 5 + a^3 / 15) exp(-a)
-    e = torch.exp(-a)
+    e = a.neg().exp_()
     return a.div(15.0).add_(0.4).mul_(a).add_(1.0).mul_(a).add_(1.0).mul_(e)
 
 
@@ -297,19 +307,33 @@ class Posterior:
         return rho.mul_(self.amplitude[:, None, None]) if scaled else rho
 
     def predict(self, Zs: np.ndarray, return_std: bool = True):
-        """Mean (m, k) and, with ``return_std``, std (m, k) including the noise term."""
-        Zs = torch.as_tensor(Zs, dtype=torch.float64)
-        means, stds = [], []
-        with torch.no_grad():
-            for part in Zs.split(CHUNK):
-                rho = self.cross(part, scaled=False)  # (k, c, n); k(x*, X) = s^2 rho
-                means.append(torch.einsum("kcn,kn->ck", rho, self.scaled_alpha))
-                if return_std:
-                    V = torch.linalg.solve_triangular(self.L, rho.transpose(1, 2), upper=False)  # (k, n, c)
-                    var = (self.amplitude + self.noise)[:, None] - self.amplitude[:, None] ** 2 * (V * V).sum(1)
-                    stds.append(var.clamp_min(0.0).sqrt().T)
-        mean = torch.cat(means).numpy()
-        return (mean, torch.cat(stds).numpy()) if return_std else (mean, None)
+        """Mean (m, k) and, with ``return_std``, std (m, k) including the noise term.
+
+        The points go in blocks of CHUNK, shared among ``torch.get_num_threads()`` Python threads,
+        each running torch on one thread (the torch calls release the GIL): MKL's triangular solve
+        of one block gains little from a second thread, two blocks at once use both cores. Every
+        block does the same arithmetic as on one thread, so the result does not depend on the
+        thread count (tests/surrogates/test_exact_gp_predict.py)."""
+        parts = torch.as_tensor(Zs, dtype=torch.float64).split(CHUNK)
+        workers = min(torch.get_num_threads(), len(parts))
+        if workers > 1:
+            with one_thread_workers(workers) as pool:
+                blocks = list(pool.map(self.predict_block, parts, repeat(return_std)))
+        else:
+            blocks = [self.predict_block(part, return_std) for part in parts]
+        mean = torch.cat([b[0] for b in blocks]).numpy()
+        return (mean, torch.cat([b[1] for b in blocks]).numpy()) if return_std else (mean, None)
+
+    def predict_block(self, part: torch.Tensor, return_std: bool = True):
+        """(mean (c, k), std (c, k) or None) of one block of points (R&W Algorithm 2.1)."""
+        with torch.no_grad():  # grad mode is per thread
+            rho = self.cross(part, scaled=False)  # (k, c, n); k(x*, X) = s^2 rho
+            mean = torch.einsum("kcn,kn->ck", rho, self.scaled_alpha)
+            if not return_std:
+                return mean, None
+            V = torch.linalg.solve_triangular(self.L, rho.transpose(1, 2), upper=False)  # (k, n, c)
+            var = (self.amplitude + self.noise)[:, None] - self.amplitude[:, None] ** 2 * V.square_().sum(1)
+            return mean, var.clamp_min_(0.0).sqrt_().T
 
     def joint(self, Zs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean (k, m) and posterior covariance (k, m, m) of the latent function (noise on the diagonal)."""
