@@ -262,6 +262,7 @@ def prediction_table(gp, points, kernel: str, repeats: int) -> None:
               f"{one_call:>8,.0f} {gflops:>10.1f} {ceiling:>8,.0f} {rate / ceiling:>10.2f} {solves / ceiling:>11.2f}",
               flush=True)
     gp.n_threads = 1
+    print(f"  the acceptance's 1e5 points/s is {1e5 / ceiling:.2f} x the 2-thread ceiling: no exact std reaches it")
 
 
 def timed(function, *args):

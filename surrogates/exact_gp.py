@@ -15,9 +15,29 @@ negative log-likelihoods of the ``B`` independent members are summed, so that on
 (scipy, bounds in log space, analytic gradients from the batched Cholesky factor)
 optimises all outputs and all restarts together; each output keeps its best restart.
 
-Prediction: ``mean = K_* alpha`` and ``var = s^2 + sigma^2 - |L^-1 k_*|^2``, the one triangular
-solve per chunk of points (R&W Algorithm 2.1). Distances are computed from differences (not the
-``|a|^2 + |b|^2 - 2 a.b`` expansion, which loses ~1e-11 near the data).
+Prediction: ``mean = K_* alpha`` and ``var = s^2 + sigma^2 - |L^-1 k_*|^2``, one triangular solve
+per block of CHUNK points (R&W Algorithm 2.1), the blocks shared among ``torch.get_num_threads()``
+one-thread workers. Distances are computed from differences (not the ``|a|^2 + |b|^2 - 2 a.b``
+expansion, which loses ~1e-11 near the data).
+
+Speed (``benchmarks/bench_gp_fit.py --predict-only``: n = 1000, d = 6, 2 outputs, Matern 7/2,
+20000 points, best of 5, load average 3.6-4.1 on this 2-core machine, all figures of one run):
+1 thread 18.6k points/s with std (the previous predict, blocks of 256 on torch's own threads,
+16.2k), the triangular solves alone 29.2k, the mean alone 53.8k. An exact std costs n^2 flops a
+point and output (|L^-1 k_*|^2), 2e6 here, so DGEMM's 78 GFLOP/s caps it at 39k points/s a core:
+predict reaches 0.48 of that ceiling, the solves 0.75, and the cross-covariance (cdist and the
+Matern polynomial, ~9 us a point) takes the rest. On 2 cores the ceiling is 2 x 78e9 / 2e6 = 78k
+points/s: 1e5 points/s is beyond the hardware for any exact std. MKL's solve of one block on 2
+threads gained little (measured by the lead on a quiet machine: 28.7k -> 31k points/s), hence the
+blocks shared among workers.
+
+Rounding: at n = 1000 K has cond ~1e10 and sum |s^2 alpha_i| ~ 1e9 (s^2 ~ 8000), so the mean
+sum_i k_i s^2 alpha_i carries ~1e-7 of rounding (standardised units) and the variance, which
+cancels to ~1e-9 of the prior, ~1e-5 of itself: changing k_* by one ulp moves the mean by up to
+8e-8 and the std by 8e-6 relative, and a cholesky_solve-based std differs from the triangular
+solve's by 9e-6 relative. predict therefore keeps the previous arithmetic bit for bit (same cdist,
+same operations on each block; tests/surrogates/test_exact_gp_predict.py states its tolerances
+against these sizes).
 
 The variance is exact, O(n^2) per point and output; no approximate variance is offered, because
 none tried is accurate here (``benchmarks/bench_gp_fit.py --approximations``, support model,
