@@ -21,15 +21,22 @@ one-thread workers. Distances are computed from differences (not the ``|a|^2 + |
 expansion, which loses ~1e-11 near the data).
 
 Speed (``benchmarks/bench_gp_fit.py --predict-only``: n = 1000, d = 6, 2 outputs, Matern 7/2,
-20000 points, best of 5, load average 3.6-4.1 on this 2-core machine, all figures of one run):
-1 thread 18.6k points/s with std (the previous predict, blocks of 256 on torch's own threads,
-16.2k), the triangular solves alone 29.2k, the mean alone 53.8k. An exact std costs n^2 flops a
-point and output (|L^-1 k_*|^2), 2e6 here, so DGEMM's 78 GFLOP/s caps it at 39k points/s a core:
-predict reaches 0.48 of that ceiling, the solves 0.75, and the cross-covariance (cdist and the
-Matern polynomial, ~9 us a point) takes the rest. On 2 cores the ceiling is 2 x 78e9 / 2e6 = 78k
-points/s: 1e5 points/s is beyond the hardware for any exact std. MKL's solve of one block on 2
-threads gained little (measured by the lead on a quiet machine: 28.7k -> 31k points/s), hence the
-blocks shared among workers.
+20000 points, best of 7, load average 0.9-1.3 with the benchmark itself, figures of one run):
+
+    threads                                1         2
+    predict with std, points/s          16.3k     33.4k   (previous predict, MKL's threads: 14.9k, 28.2k)
+    the triangular solves alone         29.8k     53.7k   (2 threads inside MKL's solve: 46.6k)
+    mean alone                          53.5k     82.4k
+    DGEMM 2000 x 2000, GFLOP/s           78.0     147.7
+    exact-std ceiling, points/s         39.0k     73.9k   (DGEMM flop/s / (k n^2): see below)
+    fraction of the ceiling reached      0.42      0.45   (the solves alone: 0.76, 0.73)
+
+|L^-1 k_*|^2 costs n^2 flops a point and output, which no exact std avoids, so the machine's
+float64 multiply rate bounds the rate of points.
+The cross-covariance (cdist and the Matern polynomial, 15-17 us a point and core) takes most of the rest.
+The acceptance's 1e5 points/s is 1.35 x the 2-core ceiling: no exact std reaches it on this
+machine. Under load (another process on one core, load 3.6) the previous predict fell to 7.4k on
+2 threads (MKL's threads wait for the busy core) and this one stayed at 16.3k.
 
 Rounding: at n = 1000 K has cond ~1e10 and sum |s^2 alpha_i| ~ 1e9 (s^2 ~ 8000), so the mean
 sum_i k_i s^2 alpha_i carries ~1e-7 of rounding (standardised units) and the variance, which
