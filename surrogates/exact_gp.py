@@ -360,7 +360,10 @@ class Posterior:
                 return mean, None
             V = torch.linalg.solve_triangular(self.L, rho.transpose(1, 2), upper=False)  # (k, n, c)
             var = (self.amplitude + self.noise)[:, None] - self.amplitude[:, None] ** 2 * V.square_().sum(1)
-            return mean, var.clamp_min_(0.0).sqrt_().T
+            # var >= sigma^2 exactly (the noise term plus a non-negative latent variance); where the
+            # cancellation of s^2 - s^4 |v|^2 rounds below it (cond K ~ 1e10 near the data), the floor
+            # keeps the std positive (a zero std made validate's z infinite)
+            return mean, torch.maximum(var, self.noise[:, None]).sqrt_().T
 
     def joint(self, Zs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean (k, m) and posterior covariance (k, m, m) of the latent function (noise on the diagonal)."""
