@@ -5,8 +5,9 @@
 
 The loop (:func:`adaptive_design`):
 
-1. a scrambled Sobol design of ``n_initial`` points is run (or the ``initial`` points and outputs
-   of an earlier run are taken: an interrupted design goes on from its last batch);
+1. an initial design of ``n_initial`` points is run (scrambled Sobol by default, ``sampler``), or the
+   ``initial`` points and outputs of an earlier run are taken (an interrupted design goes on from
+   its last batch);
 2. a :class:`surrogates.GPSurrogate` is fitted to the outputs learnt (all of them in one batch);
 3. its leave-one-out Q2 is computed in closed form from ``K^-1`` (:func:`uq.adaptive_imse.loo_residuals`,
    hyper-parameters of the full fit; residuals taken back to the outputs' units): the estimate
@@ -44,6 +45,7 @@ from uq.protocols import require_model
 from uq.space import ParameterSpace
 
 SAMPLER = "adaptive-imse"
+INITIAL_SAMPLERS = ("sobol", "lhs", "random")  # of physics.numerics.sampling.unit_sample
 N_INTEGRATION = 1024  # scrambled Sobol integration points: the IMSE is their mean (a QMC estimate of the integral)
 WEIGHTINGS = ("output", "latent")
 CANDIDATES_PER_DIM = 256  # random candidates per input (at least 1024) drawn afresh for each batch
@@ -79,7 +81,8 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
                     kernel: str = "matern", nu: float | None = None, n_restarts: int = 2, scheduler=None,
                     chunk_size: int = 1000,
                     n_integration: int = N_INTEGRATION, n_candidates: int | None = None, weighting: str = "output",
-                    initial=None, patience: int = 2, progress: bool = True, on_batch=None) -> AdaptiveResult:
+                    initial=None, patience: int = 2, progress: bool = True, on_batch=None,
+                    sampler: str = "sobol") -> AdaptiveResult:
     """Grow a design batch by batch until the GP's leave-one-out Q2 reaches ``target_q2`` (module docstring).
 
     Parameters
@@ -97,9 +100,12 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     budget : int
         Most model runs, the initial design included.
     seed : int
-        Seed of the initial Sobol design, the candidates, the integration points and the GP.
+        Seed of the initial design, the candidates, the integration points and the GP.
     n_initial : int, optional
         Points of the initial design (default ``max(4, 2 d)``, at most the budget).
+    sampler : {"sobol", "lhs", "random"}
+        Sampler of the initial design (:func:`physics.numerics.sampling.unit_sample`; default
+        scrambled Sobol). Not used with ``initial``.
     outputs : list of str or callable, optional
         The outputs the GP learns and the stopping rule watches (default: all the model returns,
         but an ``iterations`` count), or ``f(names the model returns) -> names``; the dataset
@@ -142,6 +148,8 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     patience = positive_int("patience", patience)
     if weighting not in WEIGHTINGS:
         raise ValueError(f"weighting = {weighting!r}; choose one of {WEIGHTINGS}")
+    if sampler not in INITIAL_SAMPLERS:
+        raise ValueError(f"sampler = {sampler!r}; choose one of {INITIAL_SAMPLERS} for the initial design")
     rng = np.random.default_rng(seed)
     U = unit_sample(int(n_integration), space.dim, "sobol", seed=rng)
     n_candidates = int(n_candidates or max(1024, CANDIDATES_PER_DIM * space.dim))
@@ -149,11 +157,12 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     settings = {"space": space.to_dict(), "seed": seed, "chunk_size": int(chunk_size), "target_q2": float(target_q2),
                 "batch": batch, "budget": budget, "n_initial": n_initial, "kernel": kernel,
                 "n_restarts": int(n_restarts), "n_integration": int(n_integration), "n_candidates": n_candidates,
-                "weighting": weighting, "patience": patience}
+                "weighting": weighting, "patience": patience,
+                "initial_sampler": sampler if initial is None else "given"}
 
     start = time.perf_counter()
     if initial is None:
-        inputs = space.from_unit(unit_sample(n_initial, space.dim, "sobol", seed=rng))
+        inputs = space.from_unit(unit_sample(n_initial, space.dim, sampler, seed=rng))
         results = [evaluate(model, inputs, scheduler, chunk_size)]
     else:
         inputs, first = split_test(initial, "initial")

@@ -6,7 +6,9 @@ The file has the format of the plain ``dataset generate`` (:class:`uq.datasets.D
 ``sampler = "adaptive-imse"`` and the settings and history (runs, leave-one-out Q2 per batch)
 under ``adaptive`` in its metadata. It is rewritten (atomically) after every batch, so an
 interrupted run leaves a usable dataset of every batch finished, and ``--resume-from`` goes on
-from it. ``--n`` is the size of the initial Sobol design (default ``max(4, 2 d)``).
+from it. ``--n`` is the size of the initial design (default ``max(4, 2 d)``), drawn by ``--sampler``
+(default scrambled Sobol); ``--resume-from`` takes its place, and refuses a ``--sampler`` other than
+the default, which it would not use.
 """
 from __future__ import annotations
 
@@ -20,8 +22,8 @@ def add_adaptive_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("adaptive design (--adaptive)")
     group.add_argument("--adaptive", action="store_true",
                        help="grow the design in batches where a GP's integrated variance falls most (IMSE), until "
-                            "its leave-one-out Q2 reaches --target-q2 or --budget runs are spent; --n is then the "
-                            "initial Sobol design")
+                            "its leave-one-out Q2 reaches --target-q2 or --budget runs are spent; --n and --sampler "
+                            "are then the initial design's")
     group.add_argument("--target-q2", type=float, default=0.999,
                        help="stop when the smallest leave-one-out Q2 of the learnt outputs reaches it")
     group.add_argument("--batch", type=int, default=8, help="points per batch")
@@ -49,6 +51,9 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
     def outputs(names: list[str]) -> list[str]:
         preferred = [c for c in default_outputs if c in names]
         return list(args.outputs or preferred or [c for c in names if c != "iterations"])
+    if args.resume_from and args.sampler != "sobol":
+        raise ValueError(f"--sampler {args.sampler} draws the initial design, which --resume-from replaces by the "
+                         f"points of {args.resume_from}: give one of the two")
     description, version = ModelCall(model).describe(), code_version()
     written = {"runs": 0}
     initial = resumed(args.resume_from, space) if args.resume_from else None
@@ -66,7 +71,8 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
             result = adaptive_design(model, space, target_q2=args.target_q2, batch=args.batch, budget=args.budget,
                                      seed=args.seed, n_initial=args.n, outputs=outputs, kernel=args.kernel,
                                      patience=args.patience, scheduler=args.scheduler, chunk_size=args.chunk_size,
-                                     initial=initial, progress=not args.no_progress, on_batch=save)
+                                     initial=initial, progress=not args.no_progress, on_batch=save,
+                                     sampler=args.sampler)
     except KeyboardInterrupt:
         if written["runs"]:
             print(f"interrupted: {args.output} holds the {written['runs']} runs of the batches finished "

@@ -177,6 +177,7 @@ def test_the_design_ends_on_the_budget_with_a_smaller_last_batch():
     ({"batch": 1.5}, "batch = 1.5 must be a positive integer"),
     ({"target_q2": -1.0}, "target_q2 = -1.0 must be positive"),
     ({"weighting": "x"}, "weighting = 'x'; choose one of"),
+    ({"sampler": "halton"}, "sampler = .halton.; choose one of"),
 ])
 def test_bad_settings_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):

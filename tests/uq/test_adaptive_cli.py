@@ -102,3 +102,35 @@ def test_a_second_run_on_the_same_output_stops_on_its_lock(tmp_path, space_file,
                  "--no-progress"]) == 2
     assert f"another twinrig run (process {os.getppid()})" in capsys.readouterr().err
     assert not out.exists()
+
+
+def strata(ds, n):
+    """Per input, the 1/n-strata its points fall in (a Latin hypercube: each stratum once)."""
+    low = np.array([ds.space[c].low for c in ("temperature_C", "force_N")])
+    high = np.array([ds.space[c].high for c in ("temperature_C", "force_N")])
+    u = (ds.inputs[["temperature_C", "force_N"]].to_numpy() - low) / (high - low)
+    return [sorted(np.floor(u[:, j] * n).astype(int)) for j in range(2)]
+
+
+def test_sampler_chooses_the_initial_design(tmp_path, space_file):
+    n = 6  # not a power of two: a Sobol design of 6 does not fill the six 1/6-strata of each input
+    for sampler in ("lhs", "sobol"):
+        assert main(["dataset", "generate", "--adaptive", "--sampler", sampler, "--n", str(n), "--budget", str(n),
+                     "--space", str(space_file), "--seed", "1", "-o", str(tmp_path / f"{sampler}.parquet"),
+                     "--no-progress"]) == 0
+    lhs, sobol = (load_dataset(tmp_path / f"{s}.parquet") for s in ("lhs", "sobol"))
+    # exact: a Latin hypercube has one point in each of the n strata of every input
+    assert strata(lhs, n) == [list(range(n))] * 2
+    assert strata(sobol, n) != [list(range(n))] * 2  # the check tells the two samplers apart
+    assert lhs.metadata["adaptive"]["initial_sampler"] == "lhs"
+    assert sobol.metadata["adaptive"]["initial_sampler"] == "sobol"
+
+
+def test_sampler_with_resume_is_refused(tmp_path, space_file, capsys):
+    first = tmp_path / "first.parquet"
+    assert main(["dataset", "generate", "--adaptive", "--budget", "4", "--space", str(space_file), "-o", str(first),
+                 "--no-progress"]) == 0
+    assert main(["dataset", "generate", "--adaptive", "--sampler", "lhs", "--space", str(space_file),
+                 "--resume-from", str(first), "-o", str(tmp_path / "b.parquet"), "--no-progress"]) == 2
+    assert "--sampler lhs draws the initial design, which --resume-from replaces" in capsys.readouterr().err
+    assert not (tmp_path / "b.parquet").exists()
