@@ -161,10 +161,10 @@ def cases() -> dict[str, Case]:
             "cage": Case("cage", CageFE, cage_space, ("cage_stiffness_N_per_m",), 200)}
 
 
-def fit_score(case: Case, X, y, test, seed: int) -> tuple[float, float]:
+def fit_score(case: Case, X, y, test, seed: int, nu: float = NU) -> tuple[float, float]:
     """Held-out Q2 (smallest over the outputs) of the GP fitted on (X, y), and the fit's seconds."""
     start = time.perf_counter()
-    gp = GPSurrogate(kernel=KERNEL, nu=NU, n_restarts_optimizer=RESTARTS, random_state=seed)
+    gp = GPSurrogate(kernel=KERNEL, nu=nu, n_restarts_optimizer=RESTARTS, random_state=seed)
     gp.fit(X, y[list(case.outputs)], space=case.space)
     fit_s = time.perf_counter() - start
     X_test, y_test = test
@@ -189,11 +189,16 @@ def stopping(history: pd.DataFrame, patience: int = 2) -> list[dict]:
     return rows
 
 
+VARIANTS = {"imse": {}, "loo-imse": {"criterion": "loo-imse"}, "imse-nu3.5": {"nu": 3.5}}
+
+
 def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, budget: int | None = None,
-               progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """One row per seed and Sobol size (Sobol Q2, runs the adaptive design needed, ratio, costs),
-    and one per seed and stopping target (:func:`stopping`). The adaptive budget is ``budget``
-    (default the largest size)."""
+               progress: bool = False, variants=("imse",)) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """One row per variant, seed and Sobol size (Sobol Q2, runs the adaptive design needed, ratio,
+    costs), and one per variant, seed and stopping target (:func:`stopping`). The adaptive budget
+    is ``budget`` (default the largest size). The Sobol designs and the test set are run once and
+    shared by the variants (:data:`VARIANTS`: the adaptive design's settings; a variant's ``nu``
+    is also the Sobol GP's)."""
     budget = budget or max(sizes)
     model = case.model()
     if test is None:
@@ -207,27 +212,30 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, budget: int 
             start = time.perf_counter()
             designs[n] = (X, evaluate(model, X))
             sobol_model_s[n] = time.perf_counter() - start
-        start = time.perf_counter()
-        result = adaptive_design(model, case.space, target_q2=2.0, batch=batch, budget=budget, seed=seed,
-                                 n_initial=N_INITIAL, outputs=list(case.outputs), test=test, kernel=KERNEL, nu=NU,
-                                 n_restarts=RESTARTS, progress=progress)
-        adaptive_s = time.perf_counter() - start
-        h = result.history
-        stops += [dict(case=case.name, seed=seed, **row) for p in (1, 2) for row in stopping(h, p)]
-        for n, (X, y) in designs.items():
-            target, fit_s = fit_score(case, X, y, test, seed)
-            runs = runs_to_reach(h, target)
-            upto = h[h["runs"] <= min(runs, budget)]
-            rows.append(dict(case=case.name, seed=seed, n=n, sobol_q2=target, runs=runs, ratio=n / runs,
-                             sobol_fit_s=fit_s, adaptive_gp_s=float((upto["fit_s"] + upto["design_s"]).sum()),
-                             adaptive_model_s=float(upto["model_s"].sum()), adaptive_total_s=adaptive_s,
-                             sobol_model_s=sobol_model_s[n], final_q2=float(h["q2_test"].iloc[-1])))
+        for variant in variants:
+            settings = {"nu": NU, **VARIANTS[variant]}
+            start = time.perf_counter()
+            result = adaptive_design(model, case.space, target_q2=2.0, batch=batch, budget=budget, seed=seed,
+                                     n_initial=N_INITIAL, outputs=list(case.outputs), test=test, kernel=KERNEL,
+                                     n_restarts=RESTARTS, progress=progress, **settings)
+            adaptive_s = time.perf_counter() - start
+            h = result.history
+            stops += [dict(case=case.name, variant=variant, seed=seed, **row) for p in (1, 2) for row in stopping(h, p)]
+            for n, (X, y) in designs.items():
+                target, fit_s = fit_score(case, X, y, test, seed, settings["nu"])
+                runs = runs_to_reach(h, target)
+                upto = h[h["runs"] <= min(runs, budget)]
+                rows.append(dict(case=case.name, variant=variant, seed=seed, n=n, sobol_q2=target, runs=runs,
+                                 ratio=n / runs, sobol_fit_s=fit_s,
+                                 adaptive_gp_s=float((upto["fit_s"] + upto["design_s"]).sum()),
+                                 adaptive_model_s=float(upto["model_s"].sum()), adaptive_total_s=adaptive_s,
+                                 sobol_model_s=sobol_model_s[n], final_q2=float(h["q2_test"].iloc[-1])))
     return pd.DataFrame(rows), pd.DataFrame(stops)
 
 
 def summary(frame: pd.DataFrame) -> pd.DataFrame:
     """Per case and n: Sobol Q2, runs and ratio (mean, std, min over seeds), GP seconds."""
-    g = frame.groupby(["case", "n"])
+    g = frame.groupby(["case", "variant", "n"])
     return pd.DataFrame({
         "seeds": g.size(), "sobol_q2": g["sobol_q2"].mean(), "runs_mean": g["runs"].mean(),
         "runs_std": g["runs"].std(), "ratio_mean": g["ratio"].mean(), "ratio_std": g["ratio"].std(),
@@ -242,16 +250,19 @@ def main(argv=None) -> pd.DataFrame:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--batch", type=int, default=8)
     parser.add_argument("--full", action="store_true", help="Sobol sizes up to 128 (default 16, 32, 64)")
+    parser.add_argument("--variants", nargs="+", choices=sorted(VARIANTS), default=["imse"],
+                        help="adaptive designs to compare (one run: the Sobol designs and test set shared)")
+    parser.add_argument("--sizes", type=int, nargs="+", help="Sobol sizes (default 16 32 64, --full adds 128)")
     parser.add_argument("--csv", help="write the per-seed rows to this CSV")
     args = parser.parse_args(argv)
-    sizes = (16, 32, 64, 128) if args.full else (16, 32, 64)
+    sizes = tuple(args.sizes) if args.sizes else (16, 32, 64, 128) if args.full else (16, 32, 64)
     names = ("support", "rig", "cage") if args.case == "all" else (args.case,)
     frames, stop_frames = [], []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the test set's points on the box edge
         for name in names:
             start = time.perf_counter()
-            frame, stops = experiment(cases()[name], range(args.seeds), sizes, args.batch)
+            frame, stops = experiment(cases()[name], range(args.seeds), sizes, args.batch, variants=args.variants)
             frames.append(frame), stop_frames.append(stops)
             print(f"{name}: {time.perf_counter() - start:.0f} s", flush=True)
     frame, stops = pd.concat(frames, ignore_index=True), pd.concat(stop_frames, ignore_index=True)
@@ -261,7 +272,7 @@ def main(argv=None) -> pd.DataFrame:
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(summary(frame).round(5).to_string())
         print("stopping rule: runs at which the leave-one-out Q2 first reached the target, held-out Q2 there")
-        g = stops.groupby(["case", "patience", "target"])
+        g = stops.groupby(["case", "variant", "patience", "target"])
         print(pd.DataFrame({"runs_mean": g["runs"].mean(), "q2_test_min": g["q2_test"].min(),
                             "q2_test_mean": g["q2_test"].mean(), "reached": g["runs"].count()}).to_string())
     return frame

@@ -40,6 +40,7 @@ from physics.numerics.sampling import unit_sample
 from surrogates import GPSurrogate
 from surrogates.validation import q2
 from uq.adaptive_imse import VariancePlan, kernel_of, loo_residuals
+from uq.adaptive_loo import error_field, loo_z2
 from uq.datasets import Dataset, evaluate
 from uq.protocols import require_model
 from uq.space import ParameterSpace
@@ -48,6 +49,7 @@ SAMPLER = "adaptive-imse"
 INITIAL_SAMPLERS = ("sobol", "lhs", "random")  # of physics.numerics.sampling.unit_sample
 N_INTEGRATION = 1024  # scrambled Sobol integration points: the IMSE is their mean (a QMC estimate of the integral)
 WEIGHTINGS = ("output", "latent")
+CRITERIA = ("imse", "loo-imse")  # the integrated variance as it is, or recalibrated by uq.adaptive_loo's error field
 CANDIDATES_PER_DIM = 256  # random candidates per input (at least 1024) drawn afresh for each batch
 
 
@@ -82,7 +84,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
                     chunk_size: int = 1000,
                     n_integration: int = N_INTEGRATION, n_candidates: int | None = None, weighting: str = "output",
                     initial=None, patience: int = 2, progress: bool = True, on_batch=None,
-                    sampler: str = "sobol") -> AdaptiveResult:
+                    sampler: str = "sobol", criterion: str = "imse") -> AdaptiveResult:
     """Grow a design batch by batch until the GP's leave-one-out Q2 reaches ``target_q2`` (module docstring).
 
     Parameters
@@ -124,6 +126,11 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         variance in the box (:func:`output_weights`), so that the criterion is the expected
         ``sum (1 - Q2)`` the stopping rule watches; ``"latent"``: the GP's standardised
         variance as it is (the two agree for an output without a log transform).
+    criterion : {"imse", "loo-imse"}
+        ``"imse"``: the integrated posterior variance; ``"loo-imse"``: each integration point's
+        variance times the leave-one-out error field ``c(u)`` (:mod:`uq.adaptive_loo`: where the
+        GP's leave-one-out errors exceed its variance, the batch goes there). The history's
+        ``imse`` is then the recalibrated one.
     patience : int
         Fits in a row whose estimate must reach the target (default 2: the leave-one-out Q2 of a
         few points in a rough response can pass a target by luck, e.g. 8 cage FE runs in 4-D
@@ -148,6 +155,8 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     patience = positive_int("patience", patience)
     if weighting not in WEIGHTINGS:
         raise ValueError(f"weighting = {weighting!r}; choose one of {WEIGHTINGS}")
+    if criterion not in CRITERIA:
+        raise ValueError(f"criterion = {criterion!r}; choose one of {CRITERIA}")
     if sampler not in INITIAL_SAMPLERS:
         raise ValueError(f"sampler = {sampler!r}; choose one of {INITIAL_SAMPLERS} for the initial design")
     rng = np.random.default_rng(seed)
@@ -157,7 +166,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     settings = {"space": space.to_dict(), "seed": seed, "chunk_size": int(chunk_size), "target_q2": float(target_q2),
                 "batch": batch, "budget": budget, "n_initial": n_initial, "kernel": kernel,
                 "n_restarts": int(n_restarts), "n_integration": int(n_integration), "n_candidates": n_candidates,
-                "weighting": weighting, "patience": patience,
+                "weighting": weighting, "patience": patience, "criterion": criterion,
                 "initial_sampler": sampler if initial is None else "given"}
 
     start = time.perf_counter()
@@ -195,7 +204,9 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
             done = reached or len(inputs) >= budget
             start = time.perf_counter()
             q = min(batch, budget - len(inputs))
-            weights = output_weights(gp, space.from_unit(U)) if weighting == "output" else None
+            weights = output_weights(gp, space.from_unit(U)) if weighting == "output" else np.ones((len(names), len(U)))
+            if criterion == "loo-imse":
+                weights = weights * error_field(kernel_of(gp), Z, loo_z2(kernel_of(gp), Z, latent(gp, y[names])), U)
             plan = VariancePlan(kernel_of(gp), Z, U, candidate_points(rng, n_candidates, space.dim), weights)
             row["imse"] = float(plan.imse.sum())
             chosen = [] if done else plan.greedy(q)[0]

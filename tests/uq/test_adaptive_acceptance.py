@@ -21,7 +21,7 @@ def run(name: str, sizes, budget=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # test points on the box's edge
         frame, stops = experiment(cases()[name], SEEDS, sizes, budget=budget)
-    return summary(frame).loc[name], frame, stops
+    return summary(frame).loc[(name, "imse")], frame, stops  # the default variant: the IMSE design
 
 
 def test_support_network_adaptive_needs_fewer_runs_at_n_64():
