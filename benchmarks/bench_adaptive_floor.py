@@ -1,0 +1,105 @@
+"""The rig chain's numerical floor: how rough its K and C are at the level a GP's Q2 would see.
+
+A Sobol design's held-out Q2 stalls where the response is rough at the level of its error (the
+coarse cage FE's mesh changes with the geometry: ``benchmarks/bench_adaptive.py``). Whether the
+rig's whole chain (:func:`uq.montecarlo.rig_identify` over ``bench_adaptive``'s rig space) has
+such a floor is measured here directly, every figure relative to the output's standard deviation
+over the box (63 random conditions), so that its square is the floor on ``1 - Q2``:
+
+1. record length: the physical K and C do not depend on it; the chain's spread over 65 record
+   lengths 0.25-0.5 s (every 20th sample count at 5120 Hz) at the box's centre is the
+   identification's record-length error (leakage, the start-up transient, the fit window);
+2. smoothness: 64 conditions on a line through the centre along the temperature and along the
+   force; the residual of a Chebyshev fit of degree 12-20 (where it stops falling) is the
+   roughness of the chain (tolerances of the thermal fixed point and the Newton steps, round-off);
+3. ``--substeps``: the integration error, K and C at the default steps (the batch's stiffest
+   condition decides; two per sample over this box) against 16 steps per sample. The same step
+   count for every condition of the box makes it a smooth bias, no roughness, but it says how
+   close the chain is to its converged values.
+
+Run ``python benchmarks/bench_adaptive_floor.py [--substeps]`` (two batches, ~30 s; with
+``--substeps`` about 4 min more).
+
+Measured on 2026-12-16 (two shared cores, load 3-7):
+
+    test                                      K (stiffness)   C (damping)     ratio to the box std
+    record length 0.25-0.5 s, std             2.0e-8          6.0e-9
+    line in temperature, Chebyshev residual   1.2e-8          3.1e-8          (degree 16; 5e-7 / 4e-6 at 8)
+    line in force, Chebyshev residual         1.6e-8          2.4e-8
+    substeps 2 (default) vs 16, rms           4.1e-3          5.0e-3          (max 6.9e-4 / 2.7e-3 of K / C)
+    substeps 4 vs 16, rms                     1.3e-3          1.5e-3
+    substeps 8 vs 16, rms                     2.4e-4          2.8e-4
+
+So the chain is smooth to about 3e-8 of its spread: a floor on ``1 - Q2`` near 1e-15, against the
+1e-5 a 64-point Sobol design reaches. The rig chain has no floor that would make a Sobol design
+stall, unlike the coarse cage FE. Its default two steps per sample leave a smooth bias of
+0.4-0.5 % of the spread (7e-4 of K at most) against converged integration, which the GP learns
+as part of the function.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import pandas as pd
+from numpy.polynomial import chebyshev
+
+from benchmarks.bench_adaptive import cases
+
+FS = 5120.0  # the rig's sample rate (physics.rig.model.SAMPLE_RATE_HZ)
+DEGREES = (8, 12, 16, 20)
+
+
+def centre(space) -> dict:
+    return {n: (space[n].value if space[n].distribution == "fixed" else 0.5 * (space[n].low + space[n].high))
+            for n in space.names}
+
+
+def chebyshev_residual(x: np.ndarray, y: np.ndarray, degree: int) -> float:
+    """RMS residual of a least-squares Chebyshev fit of ``degree`` to y(x)."""
+    u = 2.0 * (x - x.min()) / np.ptp(x) - 1.0
+    return float(np.sqrt(np.mean((y - chebyshev.chebval(u, chebyshev.chebfit(u, y, degree))) ** 2)))
+
+
+def main(argv=None) -> pd.DataFrame:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--substeps", action="store_true", help="also the integration error (about 4 min)")
+    args = parser.parse_args(argv)
+    case = cases()["rig"]
+    model, space, outputs = case.model(), case.space, list(case.outputs)
+    mid = centre(space)
+    lengths = np.arange(1280, 2561, 20) / FS  # 65 record lengths 0.25-0.5 s
+    box = space.sample(63, sampler="random", seed=1).reset_index(drop=True)
+    first = pd.concat([pd.DataFrame([{**mid, "record_length_s": v} for v in lengths]), box], ignore_index=True)
+    start = time.perf_counter()
+    out = model.evaluate(first)
+    along_L, at_box = out.iloc[: len(lengths)], out.iloc[len(lengths):].reset_index(drop=True)
+    std = at_box[outputs].std()
+    rows = [dict(test="record length std", **{c: along_L[c].std() / std[c] for c in outputs})]
+    lines = {name: np.linspace(space[name].low, space[name].high, 64) for name in ("temperature_C", "force_N")}
+    second = pd.DataFrame([{**mid, name: v} for name, x in lines.items() for v in x])
+    out = model.evaluate(second)
+    for i, (name, x) in enumerate(lines.items()):
+        part = out.iloc[64 * i: 64 * (i + 1)]
+        for degree in DEGREES:
+            rows.append(dict(test=f"line {name}, Chebyshev {degree}",
+                             **{c: chebyshev_residual(x, part[c].to_numpy(), degree) / std[c] for c in outputs}))
+    if args.substeps:
+        from uq.montecarlo import rig_identify
+
+        runs = {s: rig_identify(box, model.rig.with_(substeps=s)) for s in (4, 8, 16)}
+        for s in (4, 8):
+            rows.append(dict(test=f"substeps {s} vs 16, rms",
+                             **{c: np.sqrt(np.mean((runs[s][c] - runs[16][c]) ** 2)) / std[c] for c in outputs}))
+        rows.append(dict(test="substeps default vs 16, rms",
+                         **{c: np.sqrt(np.mean((at_box[c] - runs[16][c]) ** 2)) / std[c] for c in outputs}))
+    table = pd.DataFrame(rows).set_index("test")
+    print(f"rig chain: {time.perf_counter() - start:.0f} s; each figure over the output's std over the box "
+          f"(K {std[outputs[0]]:.4g} N/m, C {std[outputs[1]]:.4g} N s/m)")
+    print(table.to_string(float_format=lambda v: f"{v:.2e}"))
+    return table
+
+
+if __name__ == "__main__":
+    main()
