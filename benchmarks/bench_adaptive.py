@@ -107,15 +107,22 @@ class Case:
     n_test: int
 
 
+RIG_SUBSTEPS = 3  # the most integration steps per sample any condition of the rig box needs (two corners: hot,
+# high force, soft cage); the chain's own choice is the batch's stiffest condition's (2 or 3), so that a point's K
+# changed with its batch by up to 4.5e-3 of the spread (benchmarks/bench_adaptive_floor.py): fixed, K is a
+# function of the conditions alone
+
+
 class RigChain:
-    """The rig's whole chain on clean runs: ``evaluate(conditions) -> K, C`` (one batch per call)."""
+    """The rig's whole chain on clean runs: ``evaluate(conditions) -> K, C`` (one batch per call), at
+    ``substeps`` integration steps per sample (None: the chain's own, batch-dependent choice)."""
 
     name = "rig chain"
 
-    def __init__(self):
+    def __init__(self, substeps: int | None = RIG_SUBSTEPS):
         from physics.rig import Rig
 
-        self.rig = Rig()
+        self.rig = Rig(substeps=substeps)
 
     def evaluate(self, frame: pd.DataFrame) -> pd.DataFrame:
         from uq.montecarlo import rig_identify
@@ -158,6 +165,7 @@ def cases() -> dict[str, Case]:
     KC = ("stiffness_N_per_m", "damping_Ns_per_m")
     return {"support": Case("support", _support, _support().default_space(), KC, 2000),
             "rig": Case("rig", RigChain, rig_space, KC, 256),
+            "rig-auto": Case("rig-auto", lambda: RigChain(None), rig_space, KC, 256),
             "cage": Case("cage", CageFE, cage_space, ("cage_stiffness_N_per_m",), 200)}
 
 
@@ -246,7 +254,7 @@ def summary(frame: pd.DataFrame) -> pd.DataFrame:
 
 def main(argv=None) -> pd.DataFrame:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--case", choices=("support", "rig", "cage", "all"), default="support")
+    parser.add_argument("--case", choices=("support", "rig", "rig-auto", "cage", "all"), default="support")
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--batch", type=int, default=8)
     parser.add_argument("--full", action="store_true", help="Sobol sizes up to 128 (default 16, 32, 64)")

@@ -12,29 +12,39 @@ over the box (63 random conditions), so that its square is the floor on ``1 - Q2
 2. smoothness: 64 conditions on a line through the centre along the temperature and along the
    force; the residual of a Chebyshev fit of degree 12-20 (where it stops falling) is the
    roughness of the chain (tolerances of the thermal fixed point and the Newton steps, round-off);
-3. ``--substeps``: the integration error, K and C at the default steps (the batch's stiffest
+3. batch company: the chain takes its integration steps per sample from the batch's stiffest
+   condition (two over most of the box, three at its hot, high-force, soft-cage corners); the 63
+   box conditions run again together with one such corner give each condition's K and C at three
+   steps instead of two: what a condition's value changes by with the batch it runs in;
+4. ``--substeps``: the integration error, K and C at the default steps (the batch's stiffest
    condition decides; two per sample over this box) against 16 steps per sample. The same step
    count for every condition of the box makes it a smooth bias, no roughness, but it says how
    close the chain is to its converged values.
 
-Run ``python benchmarks/bench_adaptive_floor.py [--substeps]`` (two batches, ~30 s; with
+Run ``python benchmarks/bench_adaptive_floor.py [--substeps]`` (three batches, about 1 min; with
 ``--substeps`` about 4 min more).
 
-Measured on 2026-12-16 (two shared cores, load 3-7):
+Measured on 2026-12-16 (two shared cores, load 3-7; each figure over the box std, K 3.55e6 N/m,
+C 5866 N s/m):
 
-    test                                      K (stiffness)   C (damping)     ratio to the box std
-    record length 0.25-0.5 s, std             2.0e-8          6.0e-9
-    line in temperature, Chebyshev residual   1.2e-8          3.1e-8          (degree 16; 5e-7 / 4e-6 at 8)
+    test                                      K (stiffness)   C (damping)
+    record length 0.25-0.5 s, std             2.0e-8          6.1e-9
+    line in temperature, Chebyshev residual   1.2e-8          3.2e-8     (degree 16; 5e-7 / 4e-6 at degree 8)
     line in force, Chebyshev residual         1.6e-8          2.4e-8
-    substeps 2 (default) vs 16, rms           4.1e-3          5.0e-3          (max 6.9e-4 / 2.7e-3 of K / C)
+    batch with a stiff corner, rms (max)      2.0e-3 (3.4e-3) 2.4e-3 (4.3e-3)
+    substeps 2 (default here) vs 16, rms      4.1e-3          5.0e-3     (max 6.9e-4 / 2.7e-3 of K / C itself)
     substeps 4 vs 16, rms                     1.3e-3          1.5e-3
     substeps 8 vs 16, rms                     2.4e-4          2.8e-4
 
-So the chain is smooth to about 3e-8 of its spread: a floor on ``1 - Q2`` near 1e-15, against the
-1e-5 a 64-point Sobol design reaches. The rig chain has no floor that would make a Sobol design
-stall, unlike the coarse cage FE. Its default two steps per sample leave a smooth bias of
-0.4-0.5 % of the spread (7e-4 of K at most) against converged integration, which the GP learns
-as part of the function.
+So at fixed steps the chain is smooth to about 3e-8 of its spread (a floor on ``1 - Q2`` near
+1e-15). Its floor is the batch: a condition run beside a stiff corner is integrated at three
+steps, elsewhere at two, and moves by 2e-3 of the spread (rms): ``1 - Q2`` of 4e-6 (K) and 6e-6
+(C) between data run in different batches. That is where the Sobol designs of seeds 1 and 4 at
+n = 128 stalled (1 - Q2 5e-6 / 9e-6: their batch held a stiff corner, the test set's did not)
+and where the adaptive designs stalled (1-2e-6: batches of 8 at two or three steps). The
+benchmark therefore runs the chain at three steps for every batch (``bench_adaptive.RIG_SUBSTEPS``;
+the chain's own choice is the case ``rig-auto``). The integration error left (0.4-0.5 % of the
+spread at two steps against 16) is a smooth bias, which the GP learns as part of the function.
 """
 from __future__ import annotations
 
@@ -66,7 +76,7 @@ def main(argv=None) -> pd.DataFrame:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--substeps", action="store_true", help="also the integration error (about 4 min)")
     args = parser.parse_args(argv)
-    case = cases()["rig"]
+    case = cases()["rig-auto"]  # the chain's own choice of steps: what the floor is measured on
     model, space, outputs = case.model(), case.space, list(case.outputs)
     mid = centre(space)
     lengths = np.arange(1280, 2561, 20) / FS  # 65 record lengths 0.25-0.5 s
@@ -85,6 +95,13 @@ def main(argv=None) -> pd.DataFrame:
         for degree in DEGREES:
             rows.append(dict(test=f"line {name}, Chebyshev {degree}",
                              **{c: chebyshev_residual(x, part[c].to_numpy(), degree) / std[c] for c in outputs}))
+    stiff = {**mid, "temperature_C": space["temperature_C"].high, "force_N": space["force_N"].high,
+             "clearance_m": space["clearance_m"].low, "cage_stiffness_N_per_m": space["cage_stiffness_N_per_m"].low}
+    out = model.evaluate(pd.concat([box, pd.DataFrame([stiff])], ignore_index=True)).iloc[:-1]
+    diff = out[outputs] - at_box[outputs]
+    rows.append(dict(test="batch with a stiff corner, rms",
+                     **{c: np.sqrt(np.mean(diff[c] ** 2)) / std[c] for c in outputs}))
+    rows.append(dict(test="batch with a stiff corner, max", **{c: np.abs(diff[c]).max() / std[c] for c in outputs}))
     if args.substeps:
         from uq.montecarlo import rig_identify
 
