@@ -9,6 +9,7 @@ change that loses it fails; they do not claim the 2x.
 import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from benchmarks.bench_adaptive import cases, experiment, summary
@@ -58,3 +59,26 @@ def test_rig_chain_adaptive_reaches_the_16_point_sobol_q2_and_its_estimate_holds
     reached = stops[(stops["target"] == 0.99) & (stops["patience"] == 1)]
     assert reached["runs"].notna().all() and (reached["q2_test"] >= 0.99).all()
     assert table.loc[16, "sobol_q2"] > 0.99
+
+
+def test_the_benchmarks_rig_chain_gives_a_condition_one_value_whatever_its_batch():
+    """The chain's own step count is its batch's stiffest condition's (bench_adaptive_floor.py): a condition run
+    beside the box's stiff corner (hot, high force, soft cage) moved by ~2e-3 of K's spread over the box; at the
+    benchmark's fixed RIG_SUBSTEPS it does not move."""
+    case = cases()["rig"]
+    space = case.space
+    mid = {n: (space[n].value if space[n].distribution == "fixed" else 0.5 * (space[n].low + space[n].high))
+           for n in space.names}
+    mid["record_length_s"] = 0.25  # the shortest record: the cheapest runs
+    stiff = {**mid, "temperature_C": 100.0, "force_N": 3200.0, "clearance_m": space["clearance_m"].low,
+             "cage_stiffness_N_per_m": space["cage_stiffness_N_per_m"].low}
+    alone, beside = pd.DataFrame([mid]), pd.DataFrame([mid, stiff])
+    spread = 3.55e6  # N/m, K's std over the box (63 random conditions, bench_adaptive_floor.py)
+    fixed, auto = case.model(), cases()["rig-auto"].model()
+    # fixed steps: the same arithmetic for the condition in both batches (round-off, measured 0)
+    assert abs(fixed.evaluate(beside)["stiffness_N_per_m"][0] - fixed.evaluate(alone)["stiffness_N_per_m"][0]) \
+        < 1e-9 * spread
+    # the chain's own choice: 2 steps alone, 3 beside the corner; the condition moves by more than 1e-4 of the
+    # spread (the 63 box conditions moved by 2e-3 rms): the test can tell the two apart
+    moved = auto.evaluate(beside)["stiffness_N_per_m"][0] - auto.evaluate(alone)["stiffness_N_per_m"][0]
+    assert abs(moved) > 1e-4 * spread
