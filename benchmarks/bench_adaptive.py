@@ -12,6 +12,10 @@ The comparison, per case and seed:
    the ratio ``n / runs(n)``. A design that does not reach it within the budget counts as
    ``runs = inf`` (ratio 0 in the mean).
 
+Variants (``--variants``, run on the same Sobol designs and test set): ``imse`` (the default
+design), ``loo-imse`` (the IMSE recalibrated by the leave-one-out error field,
+:mod:`uq.adaptive_loo`) and ``imse-nu3.5`` (IMSE and both GPs under Matern 7/2).
+
 Cases (``--case``):
 
 - ``support``: the support network (:class:`physics.support.model.SupportModel`), K and C over
@@ -19,7 +23,10 @@ Cases (``--case``):
 - ``rig``: the rig's whole chain on clean runs (:func:`uq.montecarlo.rig_identify`, time domain and
   identification), K and C over temperature 30-100 degC, force 1200-3200 N, clearance
   150 um +- 3 %, cage stiffness 2.27e7 N/m +- 7.5 %, record length 0.25-0.5 s at 40 Hz
-  (about 8-13 s a batch of up to 128 conditions, whatever its size);
+  (about 8-13 s a batch of up to 128 conditions, whatever its size), at a fixed
+  :data:`RIG_SUBSTEPS` = 3 integration steps per sample; ``rig-auto``: the same at the chain's own
+  step count, which is its batch's stiffest condition's (2 or 3: a condition's K then moves by
+  2e-3 of the spread with its batch, ``benchmarks/bench_adaptive_floor.py``);
 - ``cage``: the cage FE stiffness (:func:`physics.support.cage_fe.fe_stiffness`) over bar width,
   thickness, length and ring thickness (24 bars) in the box of ``studies.cage_fe``, on the coarse
   mesh ``MeshSpec(level=0.5)`` (0.25 s a solve against about 3-4 s at the default mesh).
@@ -28,53 +35,83 @@ Printed: per case and n the Sobol Q2 (mean over seeds), the runs the adaptive de
 the ratio (mean, std and min over seeds), and the GP costs (the adaptive loop's fits and designs
 summed, against one Sobol fit) and model seconds (the adaptive batches up to ``runs(n)``, against
 the Sobol design as one batch). Run ``python benchmarks/bench_adaptive.py --case all`` (small
-sizes, 5 seeds; ``--full`` adds n = 128). Timings are noisy on the shared machine.
+sizes, 5 seeds; ``--full`` adds n = 128; ``--variants imse loo-imse imse-nu3.5``; ``--csv`` keeps
+the per-seed rows). Timings are noisy on the shared machine.
 
-Measured on 2026-12-16 (two shared cores, load 5-7; batches of 8; ratio = n / runs(n), mean +- std
-over seeds 0-4, min; ``inf`` runs count as ratio 0):
+Measured on 2026-12-16 (two shared cores, load 2.5-7; Matern 5/2 unless the variant says 7/2, two
+restarts; batches of 8; ratio = n / runs(n), mean +- std over seeds 0-4, and min; ``inf`` runs
+count as ratio 0; "k of 5: a-b" where only k seeds reached the Sobol Q2 within the budget):
 
-    case     n    Sobol Q2  runs (adaptive)   ratio         min   GP s Sobol / ad.  model s Sobol / ad.
-    support  16   0.7773    19.2 +- 4.4       0.87 +- 0.18  0.67  0.30 / 2.4        0.01 / 0.04
-    support  32   0.9599    35.2 +- 4.4       0.92 +- 0.11  0.80  0.37 / 3.9        0.01 / 0.07
-    support  64   0.98687   51.2 +- 9.1       1.28 +- 0.23  1.00  0.55 / 6.0        0.01 / 0.10
-    support  128  0.99612   4 of 5: 80-128    1.08 +- 0.64  0     1.66 / 15.9       0.01 / 0.24
-    rig      16   0.99894   20.8 +- 4.4       0.80 +- 0.18  0.67  0.50 / 3.6        17 / 35
-    rig      32   0.99992   33.6 +- 3.6       0.96 +- 0.09  0.80  0.74 / 6.0        18 / 58
-    rig      64   0.99999   3 of 5: 40-64     0.79 +- 0.75  0     0.99 / 11.1       21 / 116
-    cage     16   0.99786   19.2 +- 4.4       0.87 +- 0.18  0.67  0.13 / 0.97       8 / 12
-    cage     32   0.99871   28.8 +- 7.2       1.16 +- 0.25  0.80  0.17 / 1.4        17 / 17
-    cage     64   0.99950   38.4 +- 6.7       1.71 +- 0.29  1.33  0.19 / 1.9        33 / 22
-    cage     128  0.99960   52.8 +- 20.9      2.78 +- 1.14  1.60  0.95 / 3.8        115 / 41   (--full)
+    case      variant     n    Sobol Q2     runs (adaptive)   ratio         min
+    support   imse        16   0.77745      19.2 +- 4.4       0.87 +- 0.18  0.67
+    support   imse        32   0.95926      33.6 +- 3.6       0.96 +- 0.09  0.80
+    support   imse        64   0.98695      4 of 5: 40-48     1.12 +- 0.64  0
+    support   loo-imse    16   0.77745      16.0 +- 0.0       1.00 +- 0.00  1.00
+    support   loo-imse    32   0.95926      32.0 +- 5.7       1.03 +- 0.19  0.80
+    support   loo-imse    64   0.98695      4 of 5: 48-56     1.03 +- 0.58  0
+    support   imse-nu3.5  16   0.77005      19.2 +- 4.4       0.87 +- 0.18  0.67
+    support   imse-nu3.5  32   0.95816      30.4 +- 3.6       1.07 +- 0.15  1.00
+    support   imse-nu3.5  64   0.98457      46.4 +- 13.1      1.47 +- 0.40  1.00
+    cage      imse        16   0.99795      19.2 +- 4.4       0.87 +- 0.18  0.67
+    cage      imse        32   0.99856      20.8 +- 4.4       1.60 +- 0.37  1.33
+    cage      imse        64   0.99950      40.0 +- 15.0      1.77 +- 0.61  1.00
+    cage      imse        128  0.99960      52.8 +- 20.9      2.78 +- 1.14  1.60   (before the GP's staged fit)
+    cage      loo-imse    16   0.99795      24.0 +- 8.0       0.73 +- 0.25  0.50
+    cage      loo-imse    32   0.99856      27.2 +- 12.1      1.39 +- 0.60  0.80
+    cage      loo-imse    64   0.99950      48.0 +- 5.7       1.35 +- 0.16  1.14
+    cage      imse-nu3.5  16   0.99760      24.0 +- 13.9      0.80 +- 0.30  0.33
+    cage      imse-nu3.5  32   0.99870      36.8 +- 9.1       0.92 +- 0.26  0.67
+    cage      imse-nu3.5  64   0.99953      43.2 +- 7.2       1.52 +- 0.29  1.33
+    rig-auto  imse        16   1 - 9.9e-4   20.8 +- 4.4       0.80 +- 0.18  0.67
+    rig-auto  imse        32   1 - 7.5e-5   35.2 +- 4.4       0.92 +- 0.11  0.80
+    rig-auto  imse        64   1 - 1.25e-5  57.6 +- 15.4      1.18 +- 0.31  0.80
+    rig-auto  imse        128  1 - 4.2e-6   2 of 5: 56-56     0.91 +- 1.25  0
+    rig       imse        16   1 - 1.0e-3   20.8 +- 4.4       0.80 +- 0.18  0.67   (fixed 3 steps, load 1-3.5)
+    rig       imse        32   1 - 7.3e-5   35.2 +- 7.2       0.95 +- 0.23  0.80
+    rig       imse        64   1 - 1.1e-5   54.4 +- 10.4      1.22 +- 0.25  1.00
+    rig       imse        128  1 - 1.06e-6  102.4 +- 17.3     1.28 +- 0.23  1.07   (best seed 1.60: 80 runs)
 
-Re-measured after the GP's staged fit and 1e-4 stopping test (same Matern 5/2, same seeds, load 2):
+Costs (per seed, mean): GP seconds, Sobol fit / adaptive fits and designs up to runs(n): support
+0.2-0.3 / 2.8-8 (imse), cage 0.04-0.07 / 0.8-1.9; model seconds, Sobol batch / adaptive batches:
+rig 13-17 / 24-136 (n = 16-128; the chain is vectorised, a batch of 8 costs what one of 128
+does), cage 7-24 / 7-15.
 
-    case     n    Sobol Q2  runs (adaptive)   ratio         min
-    support  16   0.77745   19.2 +- 4.4       0.87 +- 0.18  0.67
-    support  32   0.95926   33.6 +- 3.6       0.96 +- 0.09  0.80
-    support  64   0.98695   4 of 5 within 64  1.12 +- 0.64  0
-    cage     16   0.99795   19.2 +- 4.4       0.87 +- 0.18  0.67
-    cage     32   0.99856   20.8 +- 4.4       1.60 +- 0.37  1.33
-    cage     64   0.99950   40.0 +- 15.0      1.77 +- 0.61  1.00
+Rig at n = 128 with the chain's own step count (``rig-auto``): the two seeds whose adaptive ratio
+is 2.29 (1 and 4) are those whose 128-point Sobol batch held a stiff corner and ran at three
+steps against the test set's two: their Sobol Q2 stalled at 1 - 8.5e-6 and 1 - 9.7e-6 (from
+1 - 7.6e-6 / 2.7e-5 at 64), where the other three reached 1 - 0.7-1.2e-6; and every adaptive
+design stalled at 1 - 1.4-2.0e-6 (its batches of 8 run at two or three steps). That is a floor
+of the chain (``bench_adaptive_floor.py``: 2e-3 of the spread rms, 1 - Q2 of 4-6e-6), not of
+the designs: neither ratio measures sampling. Fixed steps (``rig``) remove it: the chain is then
+smooth to 3e-8 of its spread, the Sobol designs' 1 - Q2 falls 7-14x per doubling down to
+1.06e-6 at n = 128 (no stall), the adaptive designs reach 2.6-5.4e-7 at 128 runs, and the ratio
+is 1.22 +- 0.25 (n = 64) and 1.28 +- 0.23 (n = 128): the rig chain's K and C are not sampled
+with 2x fewer runs.
 
-So the issue's 2x is reached only on the cage at n = 128 (mean 2.78, every seed at least 1.6),
-where the Sobol designs stall on the coarse mesh's roughness (Q2 0.99950 at 64, 0.99960 at 128);
-elsewhere the IMSE design saves 1.3x (support, n = 64) to 1.7x (cage, n = 64) and nothing at
-n <= 32 or on the rig chain. Why: under one kernel the IMSE design's integrated
-variance is only 14 % (n = 32) to 35 % (n = 64) below the Sobol design's (support network at the
-rig's conditions, seed 0), while the held-out error 1 - Q2 of the Sobol designs falls 3-6x per
-doubling of n on the support network and 8-13x on the rig chain: halving the runs would need that
-much smaller an error at equal n. The saving is largest on the coarse cage FE, whose error falls
-only 1.25-2.6x per doubling (its mesh changes with the geometry: a rough response). And the rig
-chain is vectorised over conditions (8-13 s a batch of 1 to 128 unloaded): one Sobol batch of 64
-costs about what one adaptive batch of 8 costs, so in wall time the adaptive design loses there.
+The leave-one-out-recalibrated IMSE (``loo-imse``) does not help: 1.00 / 1.03 / 1.03 on the
+support network (imse 0.87 / 0.96 / 1.12), 0.73 / 1.39 / 1.35 on the cage (imse 0.87 / 1.60 /
+1.77); it is kept as an option (``criterion="loo-imse"``), not the default. Matern 7/2 (design
+and both GPs) helps the support network at n = 64 (1.47 +- 0.40 against 1.12 +- 0.64) but costs
+the cage at n = 32 (0.92 against 1.60); the issue's 2x is reached by none of them.
+
+Why: under one kernel the IMSE design's integrated variance is only 14 % (n = 32) to 35 %
+(n = 64) below the Sobol design's (support network at the rig's conditions, seed 0), while the
+held-out error 1 - Q2 of the Sobol designs falls 3-6x per doubling of n on the support network
+and 7-14x on the rig chain: halving the runs would need that much smaller an error at equal n.
+The saving is largest on the coarse cage FE, whose error falls only 1.25-2.6x per doubling (its
+mesh changes with the geometry: a rough response): the 2.78 at n = 128 there, where the Sobol
+designs stall (0.99950 at 64, 0.99960 at 128). In wall time the adaptive design loses on the
+vectorised rig chain.
 
 Stopping rule, where it would stop (held-out Q2 there, min over 5 seeds):
 
-- rig, the estimate passing the target once (patience 1): 0.99 / 0.999 / 0.9999 at 16 / 24 / 43
-  runs (mean), held-out Q2 at least 0.9969 / 0.9979 / 0.99997;
-- cage, patience 1: 0.99 / 0.999 at 11 / 13 runs, held-out Q2 down to 0.9735 / 0.9836 (the
-  leave-one-out Q2 of the 8-point initial design passed by luck); patience 2 (the default):
-  0.99 at 19 runs, held-out at least 0.9954; 0.999 (one seed within 40 runs) at 24, held-out 0.99927.
+- rig (fixed steps), the estimate passing the target once (patience 1): 0.99 / 0.999 / 0.9999
+  at 16 / 26 / 42 runs (mean), held-out Q2 at least 0.9975 / 0.9994 / 0.99994; patience 2 (the
+  default): 24 / 34 / 50 runs, at least 0.99983 / 0.99987 / 0.99998 (rig-auto: within 0.0005);
+- cage (imse), patience 1: 0.99 / 0.999 at 10 / 26 runs, held-out Q2 down to 0.9736 / 0.9836
+  (the leave-one-out Q2 of the 8-point initial design passed by luck); patience 2 (the default):
+  0.99 at 18 runs, held-out at least 0.9967; 0.999 (four seeds within 64 runs) at 34, held-out
+  at least 0.9981.
 """
 from __future__ import annotations
 

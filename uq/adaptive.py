@@ -17,7 +17,9 @@ The loop (:func:`adaptive_design`):
    (half of them on its faces, :func:`candidate_points`), each maximising the fall of the
    integrated posterior variance over a fixed Sobol set of integration points (each output's
    variance in its own units over its spread, :func:`output_weights`), the hyper-parameters held
-   over the batch and the variance updated in closed form (:class:`uq.adaptive_imse.VariancePlan`);
+   over the batch and the variance updated in closed form (:class:`uq.adaptive_imse.VariancePlan`;
+   with ``criterion="loo-imse"`` each integration point's variance is first multiplied by the
+   leave-one-out error field of :mod:`uq.adaptive_loo`);
    the batch is run (in this process or on a Dask scheduler, :func:`uq.datasets.evaluate`) and
    the loop returns to 2.
 

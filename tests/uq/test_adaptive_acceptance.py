@@ -1,9 +1,9 @@
 """Issue 16 item 3's experiment (slow): runs an adaptive design needs to reach a Sobol design's
 held-out Q2, over five seeds (benchmarks/bench_adaptive.py; the measured tables are in its docstring).
 
-The issue asks for 2x fewer runs; measured, the IMSE design saves 1.3x (support network, n = 64) to
-1.7x (coarse cage FE, n = 64), 2.8x only on the cage at n = 128 (too dear for a test), and none at
-n = 16-32 or on the rig chain. These tests hold what was measured at affordable sizes, so that a
+The issue asks for 2x fewer runs; measured, the IMSE design saves 1.1x (support network, n = 64) to
+1.8x (coarse cage FE, n = 64), 2.8x only on the cage at n = 128 (too dear for a test), none at
+n = 16-32 and 1.2-1.3x on the rig chain at n = 64-128. These tests hold what was measured at affordable sizes, so that a
 change that loses it fails; they do not claim the 2x.
 """
 import warnings
@@ -50,12 +50,12 @@ def test_cage_fe_adaptive_needs_fewer_runs_at_n_32():
 def test_rig_chain_adaptive_reaches_the_16_point_sobol_q2_and_its_estimate_holds():
     """The rig's whole chain (about 10-20 s a batch: some 5 min for the 25 batches here)."""
     table, frame, stops = run("rig", (16,), budget=24)
-    # measured (2026-12-16, sizes 16-64): ratio 0.80 +- 0.18, 0.96 +- 0.09 and 0.79 +- 0.75 at n = 16, 32,
-    # 64 (two seeds short of the 64-point Q2 0.99999 within 64 runs): no saving on this smooth chain.
+    # measured (2026-12-16, the chain at a fixed 3 steps per sample, sizes 16-128): ratio 0.80 +- 0.18,
+    # 0.95 +- 0.23, 1.22 +- 0.25, 1.28 +- 0.23 at n = 16, 32, 64, 128: little saving on this smooth chain.
     # At n = 16 every seed reached the Sobol Q2 (0.9979-0.9995) within 24 runs
     assert (frame["runs"] <= 24).all()
     # stopping rule: where the leave-one-out Q2 first passed 0.99 (16 runs, every seed) the held-out Q2
-    # was 0.9969-0.9997
+    # was 0.9975-0.9997
     reached = stops[(stops["target"] == 0.99) & (stops["patience"] == 1)]
     assert reached["runs"].notna().all() and (reached["q2_test"] >= 0.99).all()
     assert table.loc[16, "sobol_q2"] > 0.99
