@@ -240,14 +240,15 @@ def harmonic_balance(rig: Rig, conditions, n_grid: int = 160, bisections: int = 
 
 
 def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, clearance: np.ndarray,
-                    omega: np.ndarray, limit: float = 2.5) -> int:
+                    omega: np.ndarray, limit: float = 2.5, per_condition: bool = False):
     """RK4 steps per output sample so that the fastest journal eigenvalue has |lambda| h <= ``limit``.
 
     The journal's local linearisation on its steady orbit: state (r2, r2'), stiffness
     (K_ball + K_sc) I - dF_film/dr, damping -dF_film/dv (both 2 x 2, by central differences of
     :func:`film_force` at the harmonic-balance orbit), mass m_j; the eigenvalues of that 4 x 4
     system (batch-vectorised) bound the step: RK4 is stable for |lambda| h below about 2.8 on
-    both the real and the imaginary axis. The worst condition of the batch decides.
+    both the real and the imaginary axis. Returns the worst condition's count (an int), or with
+    ``per_condition`` each condition's own (ndarray of int, (batch,)).
     """
     s, lub = rig.support, rig.support.lubricant
     n = K_ball_max.size
@@ -270,16 +271,16 @@ def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, c
     A[:, 2:, :2] = (spring + J[:, :, :2]) / rig.journal_mass
     if rig.integrator == "rk4" or rig.film_law == "2pi":
         A[:, 2:, 2:] = J[:, :, 2:] / rig.journal_mass
-        lam = np.abs(np.linalg.eigvals(A)).max(axis=1)
-        return max(rig.min_substeps, int(np.ceil(np.max(lam) / (limit * rig.sample_rate_Hz))))
-    # ETDRK4: the damping is integrated exactly; what is left is the oscillation of the journal on
-    # its springs and the change of D over a step, D turning with the orbit at omega:
-    # |lambda_res| ~ omega h lambda_D, so h <= sqrt(limit / (omega lambda_D)). Checked: stable with
-    # this step on the paper's test matrix and on 256 random paper-range conditions up to eps = 0.9
-    # (the film's sharper change near h_min, ~3 eps / (1 - eps), did not need a shorter step).
-    lam_osc = np.abs(np.linalg.eigvals(A)).max(axis=1)
-    lam_D = np.linalg.eigvalsh(-J[:, :, 2:] if rig.film_law != "linear" else
-                               np.broadcast_to(np.eye(2), (n, 2, 2)) * np.asarray(lin.C_sfd)[:, None, None]
-                               ).max(axis=1) / rig.journal_mass
-    h = np.minimum(limit / lam_osc, np.sqrt(limit / (omega * np.maximum(lam_D, 1e-30))))
-    return max(rig.min_substeps, int(np.ceil(1.0 / (rig.sample_rate_Hz * np.min(h)))))
+        h = limit / np.abs(np.linalg.eigvals(A)).max(axis=1)
+    else:  # ETDRK4: the damping is integrated exactly; what is left is the oscillation of the journal
+        # on its springs and the change of D over a step, D turning with the orbit at omega:
+        # |lambda_res| ~ omega h lambda_D, so h <= sqrt(limit / (omega lambda_D)). Checked: stable with
+        # this step on the paper's test matrix and on 256 random paper-range conditions up to eps = 0.9
+        # (the film's sharper change near h_min, ~3 eps / (1 - eps), did not need a shorter step).
+        lam_osc = np.abs(np.linalg.eigvals(A)).max(axis=1)
+        lam_D = np.linalg.eigvalsh(-J[:, :, 2:] if rig.film_law != "linear" else
+                                   np.broadcast_to(np.eye(2), (n, 2, 2)) * np.asarray(lin.C_sfd)[:, None, None]
+                                   ).max(axis=1) / rig.journal_mass
+        h = np.minimum(limit / lam_osc, np.sqrt(limit / (omega * np.maximum(lam_D, 1e-30))))
+    each = np.maximum(rig.min_substeps, np.ceil(1.0 / (rig.sample_rate_Hz * h)).astype(int))
+    return each if per_condition else int(each.max())

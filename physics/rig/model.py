@@ -42,8 +42,8 @@ class LinearSweep:
         t = np.minimum(t, self.duration_s)
         return self.f0 + (self.f1 - self.f0) * t / self.duration_s
 
-    def phase(self, t: float) -> np.ndarray:
-        tc = min(t, self.duration_s)
+    def phase(self, t) -> np.ndarray:
+        tc = np.minimum(t, self.duration_s)
         k = (self.f1 - self.f0) / self.duration_s
         return 2.0 * np.pi * (self.f0 * tc + 0.5 * k * tc * tc + self.f1 * (t - tc))
 
@@ -155,7 +155,9 @@ class RigRecord:
     sample_rate_Hz, mass_kg : float
         Output rate [Hz] and the shaft mass m [kg] (for K = Re(F/z) + m w^2).
     substeps : int
-        Integrator steps per output sample that were used.
+        The most integrator steps per output sample any condition used.
+    condition_substeps : ndarray of int (batch,) or None
+        Each condition's own steps per sample (its step is 1 / (sample_rate_Hz * that)).
     """
 
     time_s: np.ndarray
@@ -168,6 +170,7 @@ class RigRecord:
     sample_rate_Hz: float
     mass_kg: float
     substeps: int = 1
+    condition_substeps: np.ndarray | None = None
 
 
 def as_batch(conditions, n=None):

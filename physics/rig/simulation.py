@@ -99,18 +99,29 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
     start = dict(cond, frequency_Hz=omega0 / (2.0 * np.pi))
     lin = harmonic_balance(rig, start)
     K_b_lin, K_sfd_lin, C_sfd_lin = linear_coefficients(rig, cond)
-    n_sub = rig.substeps
-    if n_sub is None:  # the stiffest journal state the run passes through decides the step
-        n_sub = 1
+    if rig.substeps is None:  # each condition's stiffest journal state over the run decides its own step
+        n_each = np.ones(n_batch, dtype=int)
         for f in excitation.frequencies():
             f = np.broadcast_to(f, (n_batch,))
             at = lin if np.all(f == start["frequency_Hz"]) else harmonic_balance(rig, dict(cond, frequency_Hz=f))
             delta_max = 1.5 * np.abs(at.shaft_phasor - at.journal_phasor)
             K_ball = K_b_lin if rig.bearing_law == "linear" else s.bearing.orbit_force(delta_max, p["gap"])[1]
-            n_sub = max(n_sub, stable_substeps(rig, at, K_ball, p["c"], 2.0 * np.pi * f))
-    if rig.substeps is None and p["effects"] is not None and p["effects"].film_active:
-        n_sub *= 2  # the modified film changes faster over the orbit than the plain pi film (7e-3 -> 4e-4 at eps 0.88)
-    h = 1.0 / (rig.sample_rate_Hz * n_sub)
+            n_each = np.maximum(n_each, stable_substeps(rig, at, K_ball, p["c"], 2.0 * np.pi * f, per_condition=True))
+        if p["effects"] is not None and p["effects"].film_active:
+            # the modified film changes faster over the orbit than the plain pi film: the full-film
+            # blend at 80 degC, 2200 N, 30 Hz identifies C 2.0e-3 / 7.9e-4 / 3.8e-4 off its harmonic
+            # balance at 4 / 6 / 8 steps (2 for the plain film); three times the plain count keeps
+            # it under 1e-3 (twice sufficed only where a stiffer batch-mate raised the count of all)
+            n_each *= 3
+    else:
+        n_each = np.full(n_batch, rig.substeps)
+    # one loop of n_sub sub-steps per sample for the batch; condition k takes its first n_each[k] of
+    # them (step h[k]) and holds its state through the rest, so that its signals do not depend on the
+    # batch it runs in (the batch's worst condition used to set the step of all: 2e-3 of the spread
+    # of K over the rig box, benchmarks/bench_adaptive_floor.py)
+    n_sub = int(n_each.max())
+    h = 1.0 / (rig.sample_rate_Hz * n_each)
+    mixed = bool((n_each != n_sub).any())
     m, m_j, K_sc, c = p["m"], rig.journal_mass, p["K_sc"], p["c"]
     R, L = s.sfd.R, s.sfd.L
     heat = lub.c_p * p["Q"]
@@ -118,8 +129,10 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
     fx_eff = p["effects"]  # None: the baseline rig, its code path unchanged
     journal = _JournalEffects(rig, p, lin, omega0) if fx_eff is not None else None
 
-    def phase(t: float) -> np.ndarray:
-        return omega0 * t if t < 0.0 else excitation.phase(t)
+    def phase(t: np.ndarray) -> np.ndarray:  # t (batch,): the conditions' sub-step times
+        if np.all(t < 0.0):
+            return omega0 * t
+        return np.where(t < 0.0, omega0 * t, excitation.phase(np.maximum(t, 0.0)))
 
     def viscosity(T):
         Tc = np.clip(T, lub.T_min_C, lub.T_max_C)  # only the checked final state is reported
@@ -212,9 +225,9 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
                 out[i - n_settle] = y
                 bar.update(1)
             for j in range(n_sub):
-                t = t0 + (i * n_sub + j) * h
+                t = t0 + (i * n_each + j) * h
                 rho, mu = viscosity(y[8])  # the film temperature moves on tau_T >> h: frozen over a step
-                y = step(t, y, rho, mu)
+                y = np.where(j < n_each, step(t, y, rho, mu), y) if mixed else step(t, y, rho, mu)
             r2 = np.hypot(y[2], y[3])
             c_now = c if journal is None else journal.clearance(y[8])
             bad = ~np.isfinite(r2) | ((r2 >= c_now) & (rig.film_law != "linear"))  # a linear film has no wall
@@ -222,7 +235,7 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
                 k = int(np.argmax(bad))
                 raise ValueError(
                     f"the damper journal touches the housing at condition {k} (temperature_C={p['T_s'][k]:g}, "
-                    f"force_N={p['F'][k]:g}, frequency_Hz={cond['frequency_Hz'][k]:g}) at t = {t + h:.4f} s: "
+                    f"force_N={p['F'][k]:g}, frequency_Hz={cond['frequency_Hz'][k]:g}) at t = {t[k] + h[k]:.4f} s: "
                     f"the orbit exceeds the clearance {c[k]:g} m"
                 )
     finally:
@@ -244,6 +257,7 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
         sample_rate_Hz=rig.sample_rate_Hz,
         mass_kg=float(m[0]) if np.all(m == m[0]) else m,
         substeps=n_sub,
+        condition_substeps=n_each,
     )
 
 

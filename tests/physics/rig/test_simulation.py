@@ -163,3 +163,26 @@ def test_harmonic_balance_reports_the_zero_contact_state_above_resonance():
     assert hb.K_b[1] == 0.0 and hb.journal_phasor[1] == 0.0  # exactly: an open contact has no stiffness
     assert hb.shaft_phasor[1] == pytest.approx(-free, rel=1e-12)
     assert hb.K_b[0] > 1e8  # in contact at the test frequency
+
+
+def test_a_condition_runs_the_same_whatever_its_batch():
+    # each condition integrates with its own step count: a hot, high-force, soft-cage corner needs 3
+    # steps per sample, the others 2; the batch's worst condition used to set the step of all, which
+    # moved a batch-mate's orbit by 3e-4-5e-4 of its size (and K by 2e-3 of its spread over the box).
+    # Now a condition's signals in the batch equal its lone run to rounding (1e-15 measured; 1e-12
+    # allows for the batch-size-dependent order of the film's sums)
+    rig = Rig()
+    c, k = rig.support.sfd.c, rig.support.cage.K_sc
+    conditions = dict(temperature_C=np.array([100.0, 30.0, 60.0]), force_N=np.array([3200.0, 1200.0, 2000.0]),
+                      frequency_Hz=np.full(3, 40.0), clearance_m=np.array([0.97, 1.03, 1.0]) * c,
+                      cage_stiffness_N_per_m=np.array([0.925, 1.075, 1.0]) * k)
+    batch = simulate(rig, conditions, 0.05)
+    np.testing.assert_array_equal(batch.condition_substeps, [3, 2, 2])  # the mixed case is exercised
+    assert batch.substeps == 3
+    for j in range(3):
+        alone = simulate(rig, {name: value[j:j + 1] for name, value in conditions.items()}, 0.05)
+        assert alone.substeps == batch.condition_substeps[j]
+        scale = np.abs(alone.disp_m).max()
+        np.testing.assert_allclose(batch.disp_m[j], alone.disp_m[0], rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(batch.journal_disp_m[j], alone.journal_disp_m[0], rtol=0,
+                                   atol=1e-12 * np.abs(alone.journal_disp_m).max())
