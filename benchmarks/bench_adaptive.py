@@ -25,8 +25,9 @@ Cases (``--case``):
   150 um +- 3 %, cage stiffness 2.27e7 N/m +- 7.5 %, record length 0.25-0.5 s at 40 Hz
   (about 8-13 s a batch of up to 128 conditions, whatever its size), at a fixed
   :data:`RIG_SUBSTEPS` = 3 integration steps per sample; ``rig-auto``: the same at the chain's own
-  step count, which is its batch's stiffest condition's (2 or 3: a condition's K then moves by
-  2e-3 of the spread with its batch, ``benchmarks/bench_adaptive_floor.py``);
+  step count, each condition's own since commit a4c0951 (2 or 3; it was its batch's stiffest
+  condition's, and a condition's K then moved by 2e-3 of the spread with its batch,
+  ``benchmarks/bench_adaptive_floor.py``: the ``rig-auto`` table below was measured so);
 - ``cage``: the cage FE stiffness (:func:`physics.support.cage_fe.fe_stiffness`) over bar width,
   thickness, length and ring thickness (24 bars) in the box of ``studies.cage_fe``, on the coarse
   mesh ``MeshSpec(level=0.5)`` (0.25 s a solve against about 3-4 s at the default mesh).
@@ -76,7 +77,7 @@ Costs (per seed, mean): GP seconds, Sobol fit / adaptive fits and designs up to 
 rig 13-17 / 24-136 (n = 16-128; the chain is vectorised, a batch of 8 costs what one of 128
 does), cage 7-24 / 7-15.
 
-Rig at n = 128 with the chain's own step count (``rig-auto``): the two seeds whose adaptive ratio
+Rig at n = 128 with the chain's own, then batch-dependent, step count (``rig-auto``): the two seeds whose adaptive ratio
 is 2.29 (1 and 4) are those whose 128-point Sobol batch held a stiff corner and ran at three
 steps against the test set's two: their Sobol Q2 stalled at 1 - 8.5e-6 and 1 - 9.7e-6 (from
 1 - 7.6e-6 / 2.7e-5 at 64), where the other three reached 1 - 0.7-1.2e-6; and every adaptive
@@ -145,14 +146,14 @@ class Case:
 
 
 RIG_SUBSTEPS = 3  # the most integration steps per sample any condition of the rig box needs (two corners: hot,
-# high force, soft cage); the chain's own choice is the batch's stiffest condition's (2 or 3), so that a point's K
-# changed with its batch by up to 4.5e-3 of the spread (benchmarks/bench_adaptive_floor.py): fixed, K is a
-# function of the conditions alone
+# high force, soft cage); the chain's own choice was the batch's stiffest condition's (2 or 3), so that a point's K
+# changed with its batch by up to 4.5e-3 of the spread (benchmarks/bench_adaptive_floor.py); since a4c0951 each
+# condition takes its own count, and the tables above were measured at this fixed one
 
 
 class RigChain:
     """The rig's whole chain on clean runs: ``evaluate(conditions) -> K, C`` (one batch per call), at
-    ``substeps`` integration steps per sample (None: the chain's own, batch-dependent choice)."""
+    ``substeps`` integration steps per sample (None: the chain's own choice, per condition)."""
 
     name = "rig chain"
 

@@ -45,6 +45,13 @@ and where the adaptive designs stalled (1-2e-6: batches of 8 at two or three ste
 benchmark therefore runs the chain at three steps for every batch (``bench_adaptive.RIG_SUBSTEPS``;
 the chain's own choice is the case ``rig-auto``). The integration error left (0.4-0.5 % of the
 spread at two steps against 16) is a smooth bias, which the GP learns as part of the function.
+
+Since commit a4c0951 the chain takes each condition's own step count (``physics/rig/simulation.py``),
+so test 3 gives round-off (a condition in a batch equals its lone run to ~1e-15,
+``tests/physics/rig/test_simulation.py::test_a_condition_runs_the_same_whatever_its_batch``); the
+table above was measured before. The chain's own choice is still not smooth over the box: where the
+count steps from two to three (the hot corners), K and C jump by about the 2e-3 of the spread that
+test 3 measured, so surrogates of the chain are best trained at a fixed count (``RIG_SUBSTEPS``).
 """
 from __future__ import annotations
 

@@ -62,9 +62,10 @@ def test_rig_chain_adaptive_reaches_the_16_point_sobol_q2_and_its_estimate_holds
 
 
 def test_the_benchmarks_rig_chain_gives_a_condition_one_value_whatever_its_batch():
-    """The chain's own step count is its batch's stiffest condition's (bench_adaptive_floor.py): a condition run
-    beside the box's stiff corner (hot, high force, soft cage) moved by ~2e-3 of K's spread over the box; at the
-    benchmark's fixed RIG_SUBSTEPS it does not move."""
+    """The chain's own step count was its batch's stiffest condition's (bench_adaptive_floor.py): a condition run
+    beside the box's stiff corner (hot, high force, soft cage) moved by ~2e-3 of K's spread over the box. Each
+    condition now takes its own count (physics/rig/simulation.py), and at the benchmark's fixed RIG_SUBSTEPS
+    nothing changes either."""
     case = cases()["rig"]
     space = case.space
     mid = {n: (space[n].value if space[n].distribution == "fixed" else 0.5 * (space[n].low + space[n].high))
@@ -78,7 +79,8 @@ def test_the_benchmarks_rig_chain_gives_a_condition_one_value_whatever_its_batch
     # fixed steps: the same arithmetic for the condition in both batches (round-off, measured 0)
     assert abs(fixed.evaluate(beside)["stiffness_N_per_m"][0] - fixed.evaluate(alone)["stiffness_N_per_m"][0]) \
         < 1e-9 * spread
-    # the chain's own choice: 2 steps alone, 3 beside the corner; the condition moves by more than 1e-4 of the
-    # spread (the 63 box conditions moved by 2e-3 rms): the test can tell the two apart
+    # the chain's own choice: 2 steps for the condition alone and beside the corner (which takes 3). It used to
+    # move by more than 1e-4 of the spread (the 63 box conditions by 2e-3 rms); now round-off (the batch-size-
+    # dependent order of the film's sums, ~1e-15 relative)
     moved = auto.evaluate(beside)["stiffness_N_per_m"][0] - auto.evaluate(alone)["stiffness_N_per_m"][0]
-    assert abs(moved) > 1e-4 * spread
+    assert abs(moved) < 1e-9 * spread
