@@ -22,7 +22,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from physics.rig import Rig
+from physics.rig import Rig, step_counts
 from surrogates import GPSurrogate
 from surrogates.multifidelity import MultiFidelitySurrogate
 from uq.datasets import Dataset
@@ -56,6 +56,22 @@ def rig_space(rig: Rig | None = None) -> ParameterSpace:
     ))
 
 
+def fixed_step_rig(space: ParameterSpace, rig: Rig | None = None) -> Rig:
+    """``rig`` with its integrator steps per sample fixed at the most any corner of ``space`` needs
+    (:func:`physics.rig.step_counts`; the stiffest states lie at the corners: hot, high force, small
+    clearance, soft cage), unless the rig fixes them already. A rig of its own choice takes each
+    condition's count, an integer, so that K and C would jump where it steps (2 to 3 at this
+    box's hot corners, ~2e-3 of their spread): a jump no smooth surrogate fits."""
+    rig = rig or Rig()
+    if rig.substeps is not None:
+        return rig
+    ranges = {p.name: (p.low, p.high) for p in space.parameters if p.name in ("temperature_C", "force_N",
+                                                                             "clearance_m", "cage_stiffness_N_per_m")}
+    corners = np.array(np.meshgrid(*ranges.values(), indexing="ij")).reshape(len(ranges), -1)
+    conditions = dict(zip(ranges, corners), frequency_Hz=np.full(corners.shape[1], FREQUENCY_HZ))
+    return rig.with_(substeps=int(step_counts(rig, conditions).max()))
+
+
 def rig_runs(space: ParameterSpace, n: int, seed: int = 0, sampler: str = "sobol", rig: Rig | None = None,
              progress: bool = False) -> tuple[Dataset, float]:
     """``n`` clean rig runs (ideal sensors, time domain plus identification) over ``space``, one batch.
@@ -76,7 +92,7 @@ def rig_batches(space: ParameterSpace, designs, rig: Rig | None = None,
     (a fixed number of time steps, each vectorised over the batch), so one call for all designs
     is cheaper than one each. Returns the datasets and the wall time of the one call [s].
     """
-    rig = rig or Rig()
+    rig = fixed_step_rig(space, rig)
     frames = []
     for n, seed, sampler in designs:
         with warnings.catch_warnings():  # scipy's Sobol balance note for n not a power of two

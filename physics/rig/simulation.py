@@ -99,22 +99,8 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
     start = dict(cond, frequency_Hz=omega0 / (2.0 * np.pi))
     lin = harmonic_balance(rig, start)
     K_b_lin, K_sfd_lin, C_sfd_lin = linear_coefficients(rig, cond)
-    if rig.substeps is None:  # each condition's stiffest journal state over the run decides its own step
-        n_each = np.ones(n_batch, dtype=int)
-        for f in excitation.frequencies():
-            f = np.broadcast_to(f, (n_batch,))
-            at = lin if np.all(f == start["frequency_Hz"]) else harmonic_balance(rig, dict(cond, frequency_Hz=f))
-            delta_max = 1.5 * np.abs(at.shaft_phasor - at.journal_phasor)
-            K_ball = K_b_lin if rig.bearing_law == "linear" else s.bearing.orbit_force(delta_max, p["gap"])[1]
-            n_each = np.maximum(n_each, stable_substeps(rig, at, K_ball, p["c"], 2.0 * np.pi * f, per_condition=True))
-        if p["effects"] is not None and p["effects"].film_active:
-            # the modified film changes faster over the orbit than the plain pi film: the full-film
-            # blend at 80 degC, 2200 N, 30 Hz identifies C 2.0e-3 / 7.9e-4 / 3.8e-4 off its harmonic
-            # balance at 4 / 6 / 8 steps (2 for the plain film); three times the plain count keeps
-            # it under 1e-3 (twice sufficed only where a stiffer batch-mate raised the count of all)
-            n_each *= 3
-    else:
-        n_each = np.full(n_batch, rig.substeps)
+    n_each = _step_counts(rig, cond, p, excitation, start, lin, K_b_lin) if rig.substeps is None \
+        else np.full(n_batch, rig.substeps)
     # one loop of n_sub sub-steps per sample for the batch; condition k takes its first n_each[k] of
     # them (step h[k]) and holds its state through the rest, so that its signals do not depend on the
     # batch it runs in (the batch's worst condition used to set the step of all: 2e-3 of the spread
@@ -259,6 +245,43 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
         substeps=n_sub,
         condition_substeps=n_each,
     )
+
+
+def step_counts(rig: Rig, conditions, excitation=None) -> np.ndarray:
+    """The integrator steps per output sample :func:`simulate` gives each condition (ndarray of int,
+    (batch,)) when ``rig.substeps`` is None: its own stability bound (:func:`stable_substeps`) over
+    the frequencies the run passes through, times three where a film effect is active. A study that
+    fits a surrogate to rig runs fixes the largest count over its box (``Rig(substeps=...)``):
+    the count is an integer, so where it steps K and C jump (by ~2e-3 of their spread over the
+    multi-fidelity box, ``benchmarks/bench_adaptive_floor.py``)."""
+    cond = as_batch(conditions)
+    p = condition_parameters(rig, cond)
+    n_batch = p["F"].size
+    if excitation is None:
+        excitation = Sine(cond["frequency_Hz"])
+    start = dict(cond, frequency_Hz=2.0 * np.pi * excitation.start_frequency() * np.ones(n_batch) / (2.0 * np.pi))
+    lin = harmonic_balance(rig, start)
+    return _step_counts(rig, cond, p, excitation, start, lin, linear_coefficients(rig, cond)[0])
+
+
+def _step_counts(rig: Rig, cond: dict, p: dict, excitation, start: dict, lin, K_b_lin) -> np.ndarray:
+    """Each condition's stiffest journal state over the run decides its own step (see step_counts);
+    ``lin`` is the harmonic balance at the ``start`` conditions."""
+    n_batch = p["F"].size
+    n_each = np.ones(n_batch, dtype=int)
+    for f in excitation.frequencies():
+        f = np.broadcast_to(f, (n_batch,))
+        at = lin if np.all(f == start["frequency_Hz"]) else harmonic_balance(rig, dict(cond, frequency_Hz=f))
+        delta_max = 1.5 * np.abs(at.shaft_phasor - at.journal_phasor)
+        K_ball = K_b_lin if rig.bearing_law == "linear" else rig.support.bearing.orbit_force(delta_max, p["gap"])[1]
+        n_each = np.maximum(n_each, stable_substeps(rig, at, K_ball, p["c"], 2.0 * np.pi * f, per_condition=True))
+    if p["effects"] is not None and p["effects"].film_active:
+        # the modified film changes faster over the orbit than the plain pi film: the full-film
+        # blend at 80 degC, 2200 N, 30 Hz identifies C 2.0e-3 / 7.9e-4 / 3.8e-4 off its harmonic
+        # balance at 4 / 6 / 8 steps (2 for the plain film); three times the plain count keeps
+        # it under 1e-3 (twice sufficed only where a stiffer batch-mate raised the count of all)
+        n_each *= 3
+    return n_each
 
 
 class _JournalEffects:

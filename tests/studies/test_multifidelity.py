@@ -11,7 +11,7 @@ import pytest
 from studies.cli.main import main
 from studies.figures import problems
 from studies.multifidelity import plot_holdout, run
-from studies.multifidelity_runs import acceptance
+from studies.multifidelity_runs import acceptance, fixed_step_rig, rig_space
 from studies.surrogate_costs import break_even, verdict
 from surrogates import load
 from surrogates.multifidelity import MultiFidelitySurrogate
@@ -32,6 +32,15 @@ def tiny_run(out, **kwargs):
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("mf") / "study"
     return out, tiny_run(out, n_chain=0)
+
+
+def test_the_rig_runs_of_a_surrogate_take_one_step_count_over_the_box():
+    # the box's hot, high-force, soft-cage corners need 3 steps per sample, the rest 2 (physics/rig/simulation.py,
+    # step_counts): a chain of its own choice would jump where the count steps, so the runs fix the largest
+    from physics.rig import Rig
+
+    assert fixed_step_rig(rig_space()).substeps == 3
+    assert fixed_step_rig(rig_space(), Rig(substeps=5)).substeps == 5  # a rig that fixes its count keeps it
 
 
 def test_the_study_writes_its_report_figures_and_tables(study):

@@ -4,7 +4,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from physics.rig import Rig, ball_force, film_force, harmonic_balance, linear_coefficients, linear_impedance, simulate
+from physics.rig import (
+    Rig,
+    ball_force,
+    film_force,
+    harmonic_balance,
+    linear_coefficients,
+    linear_impedance,
+    simulate,
+    step_counts,
+)
 from physics.rig.identification import identify
 from physics.support.bearing import FourPointContactBearing
 from physics.support.sfd import coefficients, film_forces
@@ -178,6 +187,7 @@ def test_a_condition_runs_the_same_whatever_its_batch():
                       cage_stiffness_N_per_m=np.array([0.925, 1.075, 1.0]) * k)
     batch = simulate(rig, conditions, 0.05)
     np.testing.assert_array_equal(batch.condition_substeps, [3, 2, 2])  # the mixed case is exercised
+    np.testing.assert_array_equal(step_counts(rig, conditions), batch.condition_substeps)  # without integrating
     assert batch.substeps == 3
     for j in range(3):
         alone = simulate(rig, {name: value[j:j + 1] for name, value in conditions.items()}, 0.05)
