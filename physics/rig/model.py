@@ -80,7 +80,8 @@ class Rig:
     sample_rate_Hz : float
         Output sample rate [Hz].
     substeps : int or None
-        Integrator steps per output sample; None chooses them from :func:`stable_substeps`.
+        Integrator steps per output sample; None lets each condition take its own from
+        :func:`stable_substeps` (see :func:`physics.rig.simulation.step_counts`).
     settle_s : float
         Simulated start-up that is discarded before the output begins [s].
     integrator : {"etdrk4", "rk4"}
