@@ -52,6 +52,11 @@ def leave_one_out_z(posterior: exact_gp.Posterior) -> np.ndarray:
         return (residual / variance.sqrt()).numpy().T
 
 
+def sorted_abs_residuals(posterior: exact_gp.Posterior) -> np.ndarray:
+    """|z| of :func:`leave_one_out_z`, sorted per output (n, k): the calibration's order statistics."""
+    return np.sort(np.abs(leave_one_out_z(posterior)), axis=0)
+
+
 class GPSurrogate(Surrogate):
     """ARD Gaussian process per output, fitted and predicted as one batch.
 
@@ -140,7 +145,7 @@ class GPSurrogate(Surrogate):
                 Z[fit_rows], T[fit_rows], nu, int(self.n_restarts_optimizer), float(self.noise_level),
                 seed=int(rng.integers(2**31 - 1)))
             self.posterior_ = exact_gp.Posterior(Z, T, self.theta_, nu)
-            self.loo_abs_z_ = np.sort(np.abs(leave_one_out_z(self.posterior_)), axis=0)
+            self.loo_abs_z_ = sorted_abs_residuals(self.posterior_)
         self.train_features_, self.train_targets_ = Z, T
         return self
 
@@ -267,4 +272,4 @@ class GPSurrogate(Surrogate):
         nu = exact_gp.check_kernel(self.kernel, self.nu)
         self.posterior_ = exact_gp.Posterior(self.train_features_, self.train_targets_, self.theta_, nu, factor)
         # a GP saved before the calibration: its residuals from the restored factor (the same numbers)
-        self.loo_abs_z_ = saved_z if saved_z is not None else np.sort(np.abs(leave_one_out_z(self.posterior_)), axis=0)
+        self.loo_abs_z_ = saved_z if saved_z is not None else sorted_abs_residuals(self.posterior_)

@@ -37,7 +37,7 @@ def test_leave_one_out_z_is_the_gp_conditioned_without_the_point():
 def test_the_multipliers_are_the_conformal_quantiles_of_those_residuals():
     X = BOX.sample(80, "sobol", seed=0)
     gp = GPSurrogate().fit(X, smooth(X), space=BOX)
-    z = np.sort(np.abs(leave_one_out_z(gp.posterior_)), axis=0)
+    z = np.sort(np.abs(leave_one_out_z(gp.posterior_)), axis=0)  # not sorted_abs_residuals: checked independently
     # rank ceil(81 * 0.95) = 77 and ceil(81 * 0.6827) = 56 of 80, exactly (a copy of the sorted values)
     np.testing.assert_array_equal(gp.interval_multipliers(0.95), z[76])
     np.testing.assert_array_equal(gp.interval_multipliers(0.6827), z[55])
