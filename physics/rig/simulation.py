@@ -20,15 +20,16 @@ follows the thermal balance of the dissipated film power through a first-order l
 
 Integration: fixed steps, vectorised over the batch of conditions (arrays of shape (batch,)),
 ``substeps`` steps per output sample, or with ``substeps=None`` each condition's own count
-(:func:`step_counts`; a condition's signals then do not depend on its batch-mates). The journal
-is the stiff part: the balls (tangent up to ~1e9 N/m) and the film (radial squeeze damping up to
-~1e6 N s/m at eps ~ 0.9) act on m_j. The default integrator is exponential time differencing RK4
-(:mod:`physics.numerics.exponential`) with the film's velocity Jacobian D (:func:`film_damping_matrix`, frozen over a step) as the linear part, so
-the damping is integrated exactly and only the journal's oscillation on its springs and the
-change of D bound the step (:func:`stable_substeps`); classical RK4 needs about eight times as
-many steps there. A smaller m_j would be closer to the massless journal of the network model
-but stiffer still; at 2 kg the journal inertia changes K at 40 Hz by about 0.4 %, and the
-linear reference (:func:`linear_impedance`) includes it exactly.
+(:func:`step_counts`; a condition's signals then do not depend on its batch-mates). The journal is
+the stiff part: the balls (tangent up to ~1e9 N/m) and the film (radial squeeze damping up to ~1e6 N
+s/m at eps ~ 0.9) act on m_j. The default integrator is exponential time differencing RK4
+(:mod:`physics.numerics.exponential`) with the film's velocity Jacobian D
+(:func:`film_damping_matrix`, frozen over a step) as the linear part, so the damping is integrated
+exactly and only the journal's oscillation on its springs and the change of D bound the step
+(:func:`stable_substeps`); classical RK4 needs about eight times as many steps there. A smaller m_j
+would be closer to the massless journal of the network model but stiffer still; at 2 kg the journal
+inertia changes K at 40 Hz by about 0.4 %, and the linear reference (:func:`linear_impedance`)
+includes it exactly.
 
 Modules: :mod:`physics.rig.forces` (component laws), :mod:`physics.rig.model` (parameters,
 excitations, records), :mod:`physics.rig.harmonic_balance` (first-harmonic balance, linear limit, step
