@@ -166,11 +166,18 @@ def batch_reduction(kernel: Kernel, Z: np.ndarray, U: np.ndarray, B: np.ndarray,
 
 def loo_residuals(kernel: Kernel, Z: np.ndarray, T: np.ndarray) -> np.ndarray:
     """Leave-one-out residuals ``t_i - mu_{-i}`` (n, k) of standardised targets ``T`` (n, k), closed form."""
+    return leave_one_out(kernel, Z, T)[0]
+
+
+def leave_one_out(kernel: Kernel, Z: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Leave-one-out residuals ``e_i = [K^-1 t]_i / [K^-1]_ii`` and ``[K^-1]_ii`` (both (n, k)) of
+    standardised targets ``T`` (n, k); the predictive variance without point i is ``1 / [K^-1]_ii``."""
     n, k = T.shape
     KZ = kernel(Z, Z) + kernel.noise[:, None, None] * np.eye(n)
-    out = np.empty((n, k))
+    residual, diagonal = np.empty((n, k)), np.empty((n, k))
     for j in range(k):
         factor = (np.linalg.cholesky(KZ[j]), True)
         inverse = cho_solve(factor, np.eye(n))
-        out[:, j] = (inverse @ T[:, j]) / np.diag(inverse)
-    return out
+        diagonal[:, j] = np.diag(inverse)
+        residual[:, j] = (inverse @ T[:, j]) / diagonal[:, j]
+    return residual, diagonal

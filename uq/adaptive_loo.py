@@ -21,22 +21,15 @@ CV-Voronoi, Xu et al. 2014; MEPE, Liu et al. 2017).
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import cho_solve
 from scipy.spatial.distance import cdist
 
-from uq.adaptive_imse import Kernel
+from uq.adaptive_imse import Kernel, leave_one_out
 
 
 def loo_z2(kernel: Kernel, Z: np.ndarray, T: np.ndarray) -> np.ndarray:
     """Squared leave-one-out z-scores ``e_i^2 / s_{-i}^2`` (n, k) of standardised targets ``T`` (n, k)."""
-    n, k = T.shape
-    KZ = kernel(Z, Z) + kernel.noise[:, None, None] * np.eye(n)
-    out = np.empty((n, k))
-    for j in range(k):  # one or two outputs
-        inverse = cho_solve((np.linalg.cholesky(KZ[j]), True), np.eye(n))
-        d = np.diag(inverse)
-        out[:, j] = (inverse @ T[:, j]) ** 2 / d  # e^2 / s^2 = ([K^-1 t]_i / d_i)^2 d_i
-    return out
+    residual, diagonal = leave_one_out(kernel, Z, T)
+    return residual**2 * diagonal  # e^2 / s^2 with s^2 = 1 / [K^-1]_ii
 
 
 def error_field(kernel: Kernel, Z: np.ndarray, z2: np.ndarray, U: np.ndarray) -> np.ndarray:
