@@ -44,7 +44,8 @@ cancels to ~1e-9 of the prior, ~1e-5 of itself: changing k_* by one ulp moves th
 8e-8 and the std by 8e-6 relative, and a cholesky_solve-based std differs from the triangular
 solve's by 9e-6 relative. predict therefore keeps the previous arithmetic bit for bit (same cdist,
 same operations on each block; tests/surrogates/test_exact_gp_predict.py states its tolerances
-against these sizes).
+against these sizes), but for one floor: a variance that rounds below the noise variance it
+includes is set to it (it was set to 0, an infinite z in validation).
 
 The variance is exact, O(n^2) per point and output; no approximate variance is offered, because
 none tried is accurate here (``benchmarks/bench_gp_fit.py --approximations``, support model,
