@@ -171,3 +171,16 @@ def test_acceptance_surrogate_std_within_10_percent_of_the_whole_chain():
     # acceptance: within 10 % at each seed condition; the chain's own std carries 1 / sqrt(2 n) = 3.5 %
     np.testing.assert_allclose(b["std"] / c["std"], 1.0, atol=0.10)
     np.testing.assert_allclose(s["std"] / c["std"], 1.0, atol=0.10)
+
+
+def test_training_runs_take_one_step_count_for_the_whole_design():
+    # 100 degC at 3300 N needs 3 integration steps per sample, 30 degC at 1200 N 2 (physics.rig.step_counts): a
+    # surrogate's clean runs take the largest for every row, so that no jump sits between its training points
+    # where the count steps (~2e-3 of K's spread over the multi-fidelity box); bit for bit the fixed-count runs
+    from physics.rig import Rig
+
+    conditions = pd.DataFrame({"temperature_C": [100.0, 30.0], "force_N": [3300.0, 1200.0], "frequency_Hz": 40.0})
+    X, y = training_runs(SPACE, conditions, 2, seed=1)
+    X3, y3 = training_runs(SPACE, conditions, 2, rig=Rig(substeps=3), seed=1)
+    pd.testing.assert_frame_equal(X, X3, check_exact=True)
+    pd.testing.assert_frame_equal(y, y3, check_exact=True)
