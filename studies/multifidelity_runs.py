@@ -22,7 +22,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from physics.rig import Rig, step_counts
+from physics.rig import Rig, with_one_step_count
 from surrogates import GPSurrogate
 from surrogates.multifidelity import MultiFidelitySurrogate
 from uq.datasets import Dataset
@@ -63,13 +63,11 @@ def fixed_step_rig(space: ParameterSpace, rig: Rig | None = None) -> Rig:
     condition's count, an integer, so that K and C would jump where it steps (2 to 3 at this
     box's hot corners, ~2e-3 of their spread): a jump no smooth surrogate fits."""
     rig = rig or Rig()
-    if rig.substeps is not None:
-        return rig
     ranges = {p.name: (p.low, p.high) for p in space.parameters if p.name in ("temperature_C", "force_N",
                                                                              "clearance_m", "cage_stiffness_N_per_m")}
     corners = np.array(np.meshgrid(*ranges.values(), indexing="ij")).reshape(len(ranges), -1)
     conditions = dict(zip(ranges, corners), frequency_Hz=np.full(corners.shape[1], FREQUENCY_HZ))
-    return rig.with_(substeps=int(step_counts(rig, conditions).max()))
+    return with_one_step_count(rig, conditions)
 
 
 def rig_runs(space: ParameterSpace, n: int, seed: int = 0, sampler: str = "sobol", rig: Rig | None = None,

@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from physics.rig import SAMPLE_RATE_HZ, Rig, simulate, step_counts
+from physics.rig import SAMPLE_RATE_HZ, Rig, simulate, with_one_step_count
 from physics.rig.identification import identify
 from physics.rig.sensors import Sensors, measure
 from physics.support.reference import CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
@@ -357,9 +357,8 @@ def training_runs(space: ParameterSpace, conditions: pd.DataFrame, n: int, rig: 
         box["record_length_s"] = (BLOCK_SAMPLES / rig.sample_rate_Hz, box["record_length_s"][1])
     design = draw(ParameterSpace.uniform(box), conditions, n, seed=seed, sampler="sobol")
     actual = actual_conditions(design, rig.sample_rate_Hz)
-    if rig.substeps is None:  # one step count for the whole design: K and C jump where a condition's own count steps
-        cond = {c: actual[c].to_numpy(dtype=float) for c in actual.columns if c != "record_length_s"}
-        rig = rig.with_(substeps=int(step_counts(rig, cond).max()))
+    # one step count for the whole design: K and C jump where a condition's own count steps
+    rig = with_one_step_count(rig, {c: actual[c].to_numpy(float) for c in actual.columns if c != "record_length_s"})
     y = rig_identify(actual, rig, progress=progress)
     return actual[list(SURROGATE_INPUTS)], y
 

@@ -266,6 +266,15 @@ def step_counts(rig: Rig, conditions, excitation=None) -> np.ndarray:
     return _step_counts(rig, cond, p, excitation, start, lin, linear_coefficients(rig, cond)[0])
 
 
+def with_one_step_count(rig: Rig, conditions) -> Rig:
+    """``rig`` with its steps per sample fixed at the largest :func:`step_counts` of ``conditions``
+    (unchanged where it fixes them already): the rig for runs a surrogate will be fitted to, whose
+    K and C must not jump where a condition's own count steps."""
+    if rig.substeps is not None:
+        return rig
+    return rig.with_(substeps=int(step_counts(rig, conditions).max()))
+
+
 def _step_counts(rig: Rig, cond: dict, p: dict, excitation, start: dict, lin, K_b_lin) -> np.ndarray:
     """Each condition's stiffest journal state over the run decides its own step (see step_counts);
     ``lin`` is the harmonic balance at the ``start`` conditions."""
