@@ -57,6 +57,8 @@ count as ratio 0; "k of 5: a-b" where only k seeds reached the Sobol Q2 within t
     cage      imse        32   0.99856      20.8 +- 4.4       1.60 +- 0.37  1.33
     cage      imse        64   0.99950      40.0 +- 15.0      1.77 +- 0.61  1.00
     cage      imse        128  0.99960      52.8 +- 20.9      2.78 +- 1.14  1.60   (before the GP's staged fit)
+    cage      imse        128  0.99960      64.0 +- 38.4      2.58 +- 1.26  1.07   (re-run at 133a617, load 1-3: seeds
+                                                                               0-4 at 1.45 / 3.20 / 1.07 / 4.00 / 3.20)
     cage      loo-imse    16   0.99795      24.0 +- 8.0       0.73 +- 0.25  0.50
     cage      loo-imse    32   0.99856      27.2 +- 12.1      1.39 +- 0.60  0.80
     cage      loo-imse    64   0.99950      48.0 +- 5.7       1.35 +- 0.16  1.14
@@ -100,7 +102,7 @@ Why: under one kernel the IMSE design's integrated variance is only 14 % (n = 32
 held-out error 1 - Q2 of the Sobol designs falls 3-6x per doubling of n on the support network
 and 7-14x on the rig chain: halving the runs would need that much smaller an error at equal n.
 The saving is largest on the coarse cage FE, whose error falls only 1.25-2.6x per doubling (its
-mesh changes with the geometry: a rough response): the 2.78 at n = 128 there, where the Sobol
+mesh changes with the geometry: a rough response): the 2.58-2.78 at n = 128 there, where the Sobol
 designs stall (0.99950 at 64, 0.99960 at 128). In wall time the adaptive design loses on the
 vectorised rig chain.
 
