@@ -118,6 +118,12 @@ def actual_conditions(inputs: pd.DataFrame, sample_rate_Hz: float) -> pd.DataFra
     })
 
 
+def simulated_conditions(actual: pd.DataFrame) -> dict:
+    """The columns of :func:`actual_conditions` that the rig simulates, as float arrays (the record
+    length is the identification's, not the rig's)."""
+    return {c: actual[c].to_numpy(dtype=float) for c in actual.columns if c != "record_length_s"}
+
+
 def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = None, seed=None,
                  progress: bool = False) -> pd.DataFrame:
     """Simulate one batch of rig tests and identify K and C (x axis) on each record.
@@ -140,7 +146,7 @@ def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = 
     """
     fs = rig.sample_rate_Hz
     n_rec = np.round(actual["record_length_s"].to_numpy() * fs).astype(int)
-    cond = {c: actual[c].to_numpy(dtype=float) for c in actual.columns if c != "record_length_s"}
+    cond = simulated_conditions(actual)
     record = simulate(rig, cond, n_rec.max() / fs, progress=progress)
     force, disp, lag = record.force_N, record.disp_m, np.zeros(len(actual))
     if sensors is not None:
@@ -358,7 +364,7 @@ def training_runs(space: ParameterSpace, conditions: pd.DataFrame, n: int, rig: 
     design = draw(ParameterSpace.uniform(box), conditions, n, seed=seed, sampler="sobol")
     actual = actual_conditions(design, rig.sample_rate_Hz)
     # one step count for the whole design: K and C jump where a condition's own count steps
-    rig = with_one_step_count(rig, {c: actual[c].to_numpy(float) for c in actual.columns if c != "record_length_s"})
+    rig = with_one_step_count(rig, simulated_conditions(actual))
     y = rig_identify(actual, rig, progress=progress)
     return actual[list(SURROGATE_INPUTS)], y
 

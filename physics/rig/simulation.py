@@ -91,15 +91,9 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
     gravity or preload to centre it.
     """
     require_positive("duration_s", duration_s, "s")
-    cond = as_batch(conditions)
-    p = condition_parameters(rig, cond)
+    cond, p, excitation, omega0, start, lin = _starting_orbit(rig, conditions, excitation)
     s, lub = rig.support, p["lub"]
     n_batch = p["F"].size
-    if excitation is None:
-        excitation = Sine(cond["frequency_Hz"])
-    omega0 = 2.0 * np.pi * excitation.start_frequency() * np.ones(n_batch)
-    start = dict(cond, frequency_Hz=omega0 / (2.0 * np.pi))
-    lin = harmonic_balance(rig, start)
     K_b_lin, K_sfd_lin, C_sfd_lin = linear_coefficients(rig, cond)
     n_each = _step_counts(rig, cond, p, excitation, start, lin, K_b_lin) if rig.substeps is None \
         else np.full(n_batch, rig.substeps)
@@ -256,14 +250,21 @@ def step_counts(rig: Rig, conditions, excitation=None) -> np.ndarray:
     fits a surrogate to rig runs fixes the largest count over its box (``Rig(substeps=...)``):
     the count is an integer, so where it steps K and C jump (by ~2e-3 of their spread over the
     multi-fidelity box, ``benchmarks/bench_adaptive_floor.py``)."""
+    cond, p, excitation, _, start, lin = _starting_orbit(rig, conditions, excitation)
+    return _step_counts(rig, cond, p, excitation, start, lin, linear_coefficients(rig, cond)[0])
+
+
+def _starting_orbit(rig: Rig, conditions, excitation):
+    """(conditions as arrays, their parameters, the excitation (default a sine at each condition's
+    frequency), the start angular frequency omega0 (batch,), the start conditions, and the
+    harmonic balance there): what :func:`simulate` and :func:`step_counts` start from."""
     cond = as_batch(conditions)
     p = condition_parameters(rig, cond)
-    n_batch = p["F"].size
     if excitation is None:
         excitation = Sine(cond["frequency_Hz"])
-    start = dict(cond, frequency_Hz=2.0 * np.pi * excitation.start_frequency() * np.ones(n_batch) / (2.0 * np.pi))
-    lin = harmonic_balance(rig, start)
-    return _step_counts(rig, cond, p, excitation, start, lin, linear_coefficients(rig, cond)[0])
+    omega0 = 2.0 * np.pi * excitation.start_frequency() * np.ones(p["F"].size)
+    start = dict(cond, frequency_Hz=omega0 / (2.0 * np.pi))
+    return cond, p, excitation, omega0, start, harmonic_balance(rig, start)
 
 
 def with_one_step_count(rig: Rig, conditions) -> Rig:
