@@ -207,9 +207,10 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
             start = time.perf_counter()
             q = min(batch, budget - len(inputs))
             weights = output_weights(gp, space.from_unit(U)) if weighting == "output" else np.ones((len(names), len(U)))
+            fitted = kernel_of(gp)
             if criterion == "loo-imse":
-                weights = weights * error_field(kernel_of(gp), Z, loo_z2(kernel_of(gp), Z, latent(gp, y[names])), U)
-            plan = VariancePlan(kernel_of(gp), Z, U, candidate_points(rng, n_candidates, space.dim), weights)
+                weights = weights * error_field(fitted, Z, loo_z2(fitted, Z, latent(gp, y[names])), U)
+            plan = VariancePlan(fitted, Z, U, candidate_points(rng, n_candidates, space.dim), weights)
             row["imse"] = float(plan.imse.sum())
             chosen = [] if done else plan.greedy(q)[0]
             row.update(fit_s=fit_s, design_s=time.perf_counter() - start, model_s=model_s)
