@@ -30,6 +30,7 @@ from physics.drivetrain.modal import ModalResult, modal_analysis
 from physics.drivetrain.topology import MASS_BODIES, Layout, Springs, bearing_of, build_layout, build_springs
 from physics.drivetrain.torsion import TorsionalRelations
 from physics.numerics.checks import require_positive
+from physics.numerics.configuration import Configuration
 from physics.numerics.files import read_toml
 
 REFERENCE_TOML = Path(__file__).with_name("reference.toml")
@@ -72,6 +73,9 @@ class DrivetrainModel:
         stiffnesses [-] (1 = reference); arrays of these enter through ``assemble``.
     shaft_E_scale : float
         Multiplier of the shafts' Young's modulus (large values make the shafts rigid).
+    configuration : Configuration or None
+        Where the configuration came from (file, text, hash, keys taken from the reference);
+        None for a model built in Python. Not part of equality.
     """
 
     config: Mapping[str, Any] = field(repr=False)
@@ -81,6 +85,7 @@ class DrivetrainModel:
     chain_scale: float = 1.0
     housing_scale: float = 1.0
     shaft_E_scale: float = 1.0
+    configuration: Configuration | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in SCALES + ("shaft_E_scale",):

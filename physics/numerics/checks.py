@@ -5,6 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 
+class InputError(ValueError):
+    """A user's input (a value, a file, a configuration key) is invalid: the message says which and why.
+
+    A subclass of ``ValueError`` so that callers catching ``ValueError`` keep working; the command line
+    turns this one into a one-line error and exit code 2.
+    """
+
+
 def _first_bad(mask: np.ndarray) -> tuple[int, ...] | int:
     index = np.unravel_index(int(np.argmax(mask)), mask.shape) if mask.ndim else ()
     if len(index) == 1:
@@ -21,12 +29,12 @@ def _describe(name: str, values: np.ndarray, mask: np.ndarray) -> str:
 
 
 def require_finite(**arrays: np.ndarray | float) -> None:
-    """Raise ``ValueError`` if any of the named arrays holds NaN or an infinite value."""
+    """Raise :class:`InputError` if any of the named arrays holds NaN or an infinite value."""
     for name, values in arrays.items():
         values = np.asarray(values, dtype=float)
         bad = ~np.isfinite(values)
         if bad.any():
-            raise ValueError(f"{_describe(name, values, bad)} is not finite; give a finite number")
+            raise InputError(f"{_describe(name, values, bad)} is not finite; give a finite number")
 
 
 def require_in_range(
@@ -48,7 +56,7 @@ def require_in_range(
     if bad.any():
         left = "(" if low_open else "["
         right = ")" if high_open else "]"
-        raise ValueError(
+        raise InputError(
             f"{_describe(name, values, bad)} is outside the valid range "
             f"{left}{low:g}, {high:g}{right}{(' ' + unit) if unit else ''}"
         )

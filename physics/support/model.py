@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.configuration import Configuration
 from physics.numerics.space import ParameterSpace
 from physics.support import network
 from physics.support.bearing import FourPointContactBearing
@@ -25,6 +26,7 @@ from physics.support.lubricant import Lubricant
 from physics.support.network import ConvergenceError, SupportState
 from physics.support.reference import OIL_FLOW_M3_PER_S, RIG_MASS_KG, SAMPLING_RANGES
 from physics.support.sfd import SqueezeFilmDamper
+from physics.support.tolerances import NuisanceTolerances
 
 # the columns of a batch of points: the operating point, and parameters that override the model's per point
 POINT_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
@@ -64,6 +66,11 @@ class SupportModel:
     effects : tuple of (effect, {parameter: value or array}) pairs
         Effects the baseline leaves out (:mod:`physics.effects.base`), acting inside the components;
         parameter values broadcast against the points. Empty (default): the baseline, unchanged.
+    tolerances : NuisanceTolerances
+        Widths of the diagnosis' nuisance priors about this configuration's values.
+    configuration : Configuration or None
+        Where the configuration came from (file, text, hash, keys taken from the reference);
+        None for a model built in Python. Not part of equality.
     """
 
     lubricant: Lubricant = field(default_factory=Lubricant.iso_vg32)
@@ -77,6 +84,8 @@ class SupportModel:
     max_iter: int = 500
     solver: str = "newton"
     effects: tuple = ()
+    tolerances: NuisanceTolerances = field(default_factory=NuisanceTolerances)
+    configuration: Configuration | None = field(default=None, compare=False, repr=False)
 
     name = "support"
     input_names = POINT_COLUMNS
