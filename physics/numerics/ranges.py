@@ -6,7 +6,8 @@ kind has. :func:`check` refuses a value outside it with one line naming the para
 the range and, where a value looks like a unit slip (a length given in millimetres where metres
 are meant), what it would be in the intended unit:
 
-    sfd.c = 0.25 m is a 250 mm radial clearance, outside [1e-05, 0.005] m; in metres 0.25 mm is 0.00025
+    sfd.c = 0.25 m (radial clearance) is outside (1e-05, 0.005] m; a unit slip? 0.25 m is a 250 mm
+    radial clearance; 0.25 mm in m is 0.00025
 
 Each model keeps its table of ranges beside its reference configuration.
 """
@@ -73,18 +74,19 @@ class PhysicalRange:
         for wrong_unit, factor in _SLIPS.get(self.unit, ()):
             if bool(self.contains(value * factor)):
                 shown = _si_text(value, self.unit)
-                return (f" ({self.name} = {value:g} {self.unit} is {shown}; "
-                        f"in {self.unit} {value:g} {wrong_unit} is {value * factor:.6g})")
+                said = f"{value:g} {self.unit} is {shown} {self.meaning}; " if shown else ""
+                return (f"; a unit slip? {said}{value:g} {wrong_unit} in {self.unit} is "
+                        f"{value * factor:.6g}")
         return ""
 
 
 def _si_text(value: float, unit: str) -> str:
-    """A length or mass in the unit a person would say it in (0.25 m -> '250 mm')."""
-    if unit == "m":
-        return f"{value * 1e3:g} mm" if abs(value) < 10 else f"{value:g} m"
-    if unit == "kg":
-        return f"{value / 1e3:g} t" if abs(value) >= 1e3 else f"{value:g} kg"
-    return f"{value:g} {unit}"
+    """A length or mass in the unit a person would say it in (0.25 m -> 'a 250 mm'), else ``""``."""
+    if unit == "m" and abs(value) < 10:
+        return f"a {value * 1e3:g} mm"
+    if unit == "kg" and abs(value) >= 1e3:
+        return f"a {value / 1e3:g} t"
+    return ""
 
 
 def check(rng: PhysicalRange, value, *, where: str = "") -> np.ndarray:
