@@ -17,6 +17,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from physics.drivetrain import ranges
 from physics.drivetrain.components import Bushing, StiffnessCurve, contact_tangent_stiffness, mesh_stiffness_per_width
 from physics.drivetrain.geometry import SHAFTS, GearGeometry
 from physics.drivetrain.topology import Springs, bearing_of
@@ -63,9 +64,7 @@ def stiffness_curves(config: Mapping[str, Any]) -> tuple[StiffnessCurve, Stiffne
 
 def valid_torque_range(config: Mapping[str, Any]) -> tuple[float, float]:
     """Output torques [N m] covered by the freewheel curve and (through T / R) the chain curve."""
-    fw, ch = stiffness_curves(config)
-    R = config["chainring"]["radius"]
-    return max(fw.load[0], ch.load[0] * R), min(fw.load[-1], ch.load[-1] * R)
+    return ranges.valid_torque_range(config)
 
 
 def resolve_scales(

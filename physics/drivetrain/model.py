@@ -15,25 +15,27 @@ next to this module; docs/drivetrain-model.md has the topology and the targets i
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
-from physics.drivetrain import loads, torsion
+from physics.drivetrain import loads, ranges, torsion
 from physics.drivetrain.components import BallBearing
 from physics.drivetrain.geometry import SHAFTS, GearGeometry
 from physics.drivetrain.loads import SCALES, StaticLoads
 from physics.drivetrain.modal import ModalResult, modal_analysis
 from physics.drivetrain.topology import MASS_BODIES, Layout, Springs, bearing_of, build_layout, build_springs
 from physics.drivetrain.torsion import TorsionalRelations
-from physics.numerics.checks import require_positive
-from physics.numerics.configuration import Configuration
-from physics.numerics.files import read_toml
+from physics.numerics.checks import InputError, require_positive
+from physics.numerics.config_files import load_config, merge_over_reference
+from physics.numerics.configuration import Configuration, text_hash
+from physics.numerics.files import frozen
 
-REFERENCE_TOML = Path(__file__).with_name("reference.toml")
+REFERENCE_TOML = ranges.REFERENCE_TOML
 __all__ = ["Assembly", "DrivetrainModel", "REFERENCE_TOML", "SCALES", "SHAFTS"]
 
 
@@ -60,22 +62,30 @@ class Assembly:
     torque_Nm: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DrivetrainModel:
     """Reduced drivetrain at a load point; ``DrivetrainModel.reference()`` is the recorded configuration.
+
+    A model is built from a complete configuration (every table and key of ``reference.toml``) held to
+    the table of physical ranges of :mod:`physics.drivetrain.ranges`; :meth:`from_toml` takes a partial
+    file and merges it over the reference. Two models are equal when their configurations hold the same
+    values and their scales are equal; they hash by that content (:attr:`config_sha256`), so a model is
+    a cache key.
 
     Attributes
     ----------
     config : mapping
-        The geometry and curves (``reference.toml`` layout), read only.
+        The geometry and curves (``reference.toml`` layout), read only (tables as mapping proxies, arrays
+        as tuples; a plain dict given here is copied into that form).
     bearing_scale, mesh_scale, freewheel_scale, chain_scale, housing_scale : float
         Multipliers of the ball contact, tooth mesh, freewheel (with clutch), chain and bushing
         stiffnesses [-] (1 = reference); arrays of these enter through ``assemble``.
     shaft_E_scale : float
         Multiplier of the shafts' Young's modulus (large values make the shafts rigid).
     configuration : Configuration or None
-        Where the configuration came from (file, text, hash, keys taken from the reference);
-        None for a model built in Python. Not part of equality.
+        Where the configuration came from (file, text, hash, keys taken from the reference): set by
+        :meth:`from_toml` and by :meth:`reference` (source ``"reference"``, every key from the reference);
+        None for a model built in Python from a mapping. Not part of equality.
     """
 
     config: Mapping[str, Any] = field(repr=False)
@@ -88,20 +98,50 @@ class DrivetrainModel:
     configuration: Configuration | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "config", complete_config(self.config))
         for name in SCALES + ("shaft_E_scale",):
             require_positive(name, getattr(self, name))
+
+    # ---------------------------------------------------------------- identity
+    @cached_property
+    def config_sha256(self) -> str:
+        """SHA-256 of the configuration's values (not of a file's text: comments and key order do not count)."""
+        return content_hash(self.config)
+
+    def _identity(self) -> tuple:
+        return (self.config_sha256,) + tuple(float(getattr(self, name)) for name in SCALES + ("shaft_E_scale",))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, DrivetrainModel):
+            return NotImplemented
+        return self._identity() == other._identity()
+
+    def __hash__(self) -> int:
+        return hash(self._identity())
 
     # ---------------------------------------------------------------- construction
     @classmethod
     def from_toml(cls, path: str | Path) -> "DrivetrainModel":
-        return cls(config=read_toml(path))
+        """The model of a configuration file: any subset of the tables and keys of ``reference.toml``.
+
+        Keys the file leaves out take the reference value (listed in ``configuration.from_reference``).
+        A key or table the reference does not have, a wrong type or length, a value outside its physical
+        range (:mod:`physics.drivetrain.ranges`) or a curve that is not increasing is refused with a
+        :class:`~physics.numerics.checks.InputError` (a ``ValueError``) naming the file, the key and the fix.
+        """
+        merged = load_config(path, ranges.REFERENCE, free_length=frozenset(ranges.CURVES))
+        ranges.check_config(merged.values, where=f"{path}: ")
+        return cls(config=merged.values, configuration=merged.configuration)
 
     @classmethod
     def reference(cls) -> "DrivetrainModel":
         """The configuration of ``reference.toml`` (meets the targets of docs/drivetrain-model.md)."""
-        return cls.from_toml(REFERENCE_TOML)
+        return cls(config=ranges.REFERENCE, configuration=_reference_configuration())
 
     def with_(self, **changes: Any) -> "DrivetrainModel":
+        """A copy with some fields replaced; a new ``config`` drops the file's provenance (``configuration``)."""
+        if "config" in changes and "configuration" not in changes:
+            changes["configuration"] = None
         return replace(self, **changes)
 
     # ---------------------------------------------------------------- geometry and topology
@@ -222,3 +262,44 @@ class DrivetrainModel:
         if torque_Nm is None:
             raise ValueError("give torque_Nm, the output torque [N m] of the load point")
         return modal_analysis(self, torque_Nm, damped=damped, **scales)
+
+
+@lru_cache(maxsize=1)
+def _reference_configuration() -> Configuration:
+    text = REFERENCE_TOML.read_text(encoding="utf-8")
+    return Configuration.of_text("reference", text, [dotted for dotted, _ in ranges.leaves(ranges.REFERENCE)])
+
+
+def complete_config(config: Mapping[str, Any]) -> Mapping[str, Any]:
+    """``config`` checked and read only: every table and key of ``reference.toml`` (no more, no fewer), of the
+    reference's types and lengths, each value inside its range (:func:`physics.drivetrain.ranges.check_config`).
+
+    A partial configuration is refused here; :meth:`DrivetrainModel.from_toml` merges a partial file over the
+    reference.
+    """
+    if not isinstance(config, Mapping):
+        raise InputError(f"DrivetrainModel(config={type(config).__name__}): give a mapping of the tables of "
+                         "reference.toml, or build the model with DrivetrainModel.from_toml(path)")
+    merged, missing = merge_over_reference(config, ranges.REFERENCE, source="DrivetrainModel(config)",
+                                           free_length=frozenset(ranges.CURVES))
+    if missing:
+        more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+        raise InputError(f"DrivetrainModel(config): {', '.join(missing[:3])}{more} missing; give every key of "
+                         "reference.toml, or write the changed keys to a file and use DrivetrainModel.from_toml(path), "
+                         "which takes the others from the reference")
+    ranges.check_config(merged, where="DrivetrainModel(config): ")
+    return frozen(merged)
+
+
+def content_hash(config: Mapping[str, Any]) -> str:
+    """SHA-256 of a configuration's values as canonical JSON (sorted keys, numbers as floats)."""
+    def plain(value: Any) -> Any:
+        if isinstance(value, Mapping):
+            return {key: plain(item) for key, item in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [plain(item) for item in value]
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        return value
+
+    return text_hash(json.dumps(plain(config), sort_keys=True, separators=(",", ":")))
