@@ -108,16 +108,17 @@ class DrivetrainModel:
         """SHA-256 of the configuration's values (not of a file's text: comments and key order do not count)."""
         return content_hash(self.config)
 
-    def _identity(self) -> tuple:
+    def identity(self) -> tuple:
+        """What equality and the hash compare: the configuration's value hash and the scales."""
         return (self.config_sha256,) + tuple(float(getattr(self, name)) for name in SCALES + ("shaft_E_scale",))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, DrivetrainModel):
             return NotImplemented
-        return self._identity() == other._identity()
+        return self.identity() == other.identity()
 
     def __hash__(self) -> int:
-        return hash(self._identity())
+        return hash(self.identity())
 
     # ---------------------------------------------------------------- construction
     @classmethod
