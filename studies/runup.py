@@ -295,11 +295,12 @@ def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainM
         ],
         "resolved_crossings_within_2_percent": bool((np.abs(resolved.deviation) < 0.02).all()),
         "seed_wall_s_for_10_s": 19 * 3600 + 34 * 60,
+        "configuration": model.configuration.to_dict() if model.configuration else None,
     }
     atomic_write(out / "summary.json", json.dumps(summary, indent=2, default=float))
     html_report.write(out, "Drivetrain run-up at low and high torque",
                       f"{len(resolved)} resolved resonance crossings, "
                       f"{'all' if summary['resolved_crossings_within_2_percent'] else 'NOT all'} within 2 % of the "
                       "predicted speed", status="ok" if summary["resolved_crossings_within_2_percent"] else "warning",
-                      inputs=summary["config"])
+                      inputs=summary["config"] | {"configuration": model.configuration_label()})
     return summary

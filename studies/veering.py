@@ -38,6 +38,7 @@ from uq.veering import (
 )
 
 VEERING_PAIR = 4  # sorted modes 4 and 5 (about 1.2 kHz) veer inside the load range for all sampled sets
+VEERING_T0 = 20.0  # the surrogates' reference torque [N m], near that veering (18.9 N m)
 
 
 VALID_BAND_HZ = (0.0, 1.0e4)  # the reduced model's band: the seed's modes up to 10 kHz (docs/drivetrain-model.md)
@@ -58,6 +59,25 @@ def veering_events(model: DrivetrainModel, grid: np.ndarray | None = None):
     res = modal_analysis(model, grid, damped=False)  # frequencies and shapes only
     lam = (2 * np.pi * res.frequency_Hz) ** 2
     return res, detect_events(grid, lam, res.shapes, M=model.layout.M, band_Hz=VALID_BAND_HZ)
+
+
+def followed_veering(events, torque_range: tuple[float, float], margin: float = 0.1) -> tuple[int, float]:
+    """The veering the surrogates follow: (lower 0-based sorted mode index, reference torque T0 [N m]).
+
+    The veering with the widest gap among those at least ``margin`` of the load range inside either end (so
+    that the sampled stiffness scales keep it inside the range); T0 its torque to the nearest 5 N m. On the
+    reference drive unit this is :data:`VEERING_PAIR` at :data:`VEERING_T0`.
+    """
+    low, high = torque_range
+    inner = [e for e in events if e.kind == "veering"
+             and low + margin * (high - low) <= e.parameter <= high - margin * (high - low)]
+    if not inner:
+        raise ValueError(f"no veering of modes below 10 kHz between {low + margin * (high - low):g} and "
+                         f"{high - margin * (high - low):g} N m on this drive unit: nothing for the veering "
+                         "surrogates to follow (widen load.torque_range)")
+    best = max(inner, key=lambda e: e.gap_Hz)
+    T0 = min(max(5.0 * round(best.parameter / 5.0), low), high)
+    return best.mode - 1, float(T0)
 
 
 def events_frame(events, f_max: float | None = None) -> pd.DataFrame:
@@ -245,16 +265,25 @@ def sobol_first_torsional(
 
 
 def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 256, seed: int = 0,
-        progress: bool = True) -> dict:
-    """Run the study into the folder ``output``; returns the summary dictionary (also written to ``summary.json``)."""
+        progress: bool = True, model: DrivetrainModel | None = None) -> dict:
+    """Run the study into the folder ``output``; returns the summary dictionary (also written to ``summary.json``).
+
+    ``model``: the drivetrain to study (default the reference; ``DrivetrainModel.from_toml(path)`` for a user's
+    drive unit). Its configuration (source, hash, text, keys taken from the reference) goes into ``summary.json``
+    and the report. The targets of docs/drivetrain-model.md are the reference design's: on another configuration
+    they are shown for comparison, and ``targets_met`` is None.
+    """
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
-    model = DrivetrainModel.reference()
+    model = model or DrivetrainModel.reference()
+    configuration = model.configuration.to_dict() if model.configuration else None
+    is_reference = model == DrivetrainModel.reference()
     low, high = model.torque_range
 
     res, events = veering_events(model)  # the one event list of every output below
     targets = targets_table(model, res.torque_Nm, events)
-    print("targets of docs/drivetrain-model.md on the reference model:")
+    print("targets of docs/drivetrain-model.md on the reference model:" if is_reference else
+          f"targets of docs/drivetrain-model.md (the reference design's), on {_named(model)}:")
     print(targets.to_string(index=False))
     _write(targets, out / "targets.csv")
     table_events = events_frame(events, f_max=VALID_BAND_HZ[1])
@@ -264,7 +293,8 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     _write(table_events, out / "events.csv")
     save(plot_frequency_vs_torque(res, events, M=model.layout.M).figure, out / "frequency_vs_torque.png")
 
-    target = VeeringTarget(pair=VEERING_PAIR, T0=20.0)
+    pair, T0 = followed_veering(events, (low, high))
+    target = VeeringTarget(pair=pair, torque_grid=np.linspace(low, high, 50), T0=T0)
     train = sample_parameters(n_train, seed=seed)
     test = sample_parameters(n_test, seed=seed + 1, method="lhs")
     direct_train = veering_dataset(model, train, target, progress)
@@ -274,7 +304,7 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     with atomic_path(out / "veering_train.parquet") as tmp:
         dataset.to_parquet(tmp)
     reference = veering_dataset(model, pd.DataFrame({k: [1.0] for k in VEERING_RANGES}), target, False).iloc[0]
-    zoom = plot_veering_zoom(model, pd.concat([reference, pd.Series({"T0": target.T0})]), VEERING_PAIR)
+    zoom = plot_veering_zoom(model, pd.concat([reference, pd.Series({"T0": target.T0})]), pair)
     save(zoom.figure, out / "veering_pair.png")
     found = direct_test["torque_Nm"].notna()
     sur = VeeringSurrogate(T0=target.T0, seed=seed).fit(train, direct_train)
@@ -300,8 +330,9 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     _write(sobol_low.assign(torque=f"{low:g} N m"), out / "sobol_first_torsional_low_torque.csv")
 
     summary = {
-        "targets_met": bool(targets["met"].all()),
-        "veering_pair": [VEERING_PAIR, VEERING_PAIR + 1],
+        "targets_met": bool(targets["met"].all()) if is_reference else None,
+        "targets_met_by_this_configuration": bool(targets["met"].all()),
+        "veering_pair": [pair, pair + 1],
         "veerings_found": int(sum(e.kind == "veering" for e in events)),
         "crossings_found": int(sum(e.kind == "crossing" for e in events)),
         "unresolved_found": int(sum(e.kind == "unresolved" for e in events)),
@@ -314,6 +345,7 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
         "tracked_frequency_max_relative_error": {c: float(np.abs(f_err[:, j]).max()) for j, c in enumerate(fcols)},
         "sobol_first_torsional_ST": dict(zip(sobol["name"], sobol["ST"].round(4).tolist())),
         "sobol_first_torsional_ST_low_torque": dict(zip(sobol_low["name"], sobol_low["ST"].round(4).tolist())),
+        "configuration": configuration,
     }
     print("\nveering surrogate on held-out sets: max torque error "
           f"{100 * summary['veering_torque_max_error_of_range']:.2f} % of the load range (goal 5 %), "
@@ -327,10 +359,19 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     print(f"... at {low:g} N m:")
     print(sobol_low.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     _write(json.dumps(summary, indent=2), out / "summary.json")
+    met = summary["targets_met_by_this_configuration"]
+    verdict = (f"targets {'met' if met else 'NOT met'}" if is_reference
+               else f"{_named(model)}: the reference design's targets {'met' if met else 'not all met'}")
     html_report.write(out, "Drivetrain: load-dependent modes and veering",
-                      f"targets {'met' if summary['targets_met'] else 'NOT met'}; "
-                      f"{summary['veerings_found']} veerings, {summary['crossings_found']} crossings "
+                      f"{verdict}; {summary['veerings_found']} veerings, {summary['crossings_found']} crossings "
                       "over the load range",
-                      status="ok" if summary["targets_met"] else "failed",
-                      inputs=dict(n_train=n_train, n_test=n_test, n_sobol=n_sobol), seed=seed)
+                      status=("ok" if met else "failed") if is_reference else "info",
+                      inputs=dict(n_train=n_train, n_test=n_test, n_sobol=n_sobol,
+                                  configuration=model.configuration_label()), seed=seed)
     return summary
+
+
+def _named(model: DrivetrainModel) -> str:
+    conf = model.configuration
+    return f"the configuration {conf.source}" if conf and not conf.is_reference else "this configuration"
+

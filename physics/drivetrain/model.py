@@ -139,6 +139,18 @@ class DrivetrainModel:
         """The configuration of ``reference.toml`` (meets the targets of docs/drivetrain-model.md)."""
         return cls(config=ranges.REFERENCE, configuration=_reference_configuration())
 
+    def configuration_label(self) -> str:
+        """One line naming the configuration, for reports and consoles: the reference, or the file with its
+        text hash and how many keys it gave and took from the reference, or a model built in Python."""
+        conf = self.configuration
+        if conf is None:
+            return f"built in Python (values sha256 {self.config_sha256[:12]})"
+        if conf.is_reference:
+            return "the reference drive unit (physics/drivetrain/reference.toml)"
+        given = len(ranges.leaves(self.config)) - len(conf.from_reference)
+        return (f"{conf.source} (sha256 {conf.sha256[:12]}; {given} keys from the file, "
+                f"{len(conf.from_reference)} from the reference)")
+
     def with_(self, **changes: Any) -> "DrivetrainModel":
         """A copy with some fields replaced; a new ``config`` drops the file's provenance (``configuration``)."""
         if "config" in changes and "configuration" not in changes:

@@ -7,6 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from studies.cli.common import declare_outputs
+from studies.cli.drivetrain import add_config_option, describe_configuration, drivetrain_model
 from studies.cli.main import UserError
 
 
@@ -29,6 +30,7 @@ def register(commands, studies) -> None:
     runup.add_argument("--integrator", choices=("hht", "chung-hulbert"),
                        help="time integrator (default hht: the seed's HHT-alpha, alpha = 0.3)")
     runup.add_argument("--quick", action="store_true", help="a short check: 3 s at 10 kHz, order resolution 0.01")
+    add_config_option(runup)
     declare_outputs(runup, output="folder")
     runup.set_defaults(func=study_runup)
 
@@ -47,7 +49,9 @@ def study_runup(args) -> int:
     if cfg.signal not in known and not cfg.signal.startswith("bearing:"):
         raise UserError(f"--signal {cfg.signal!r}: use a sensor (P2/P3/P5 with :axial, :y, :z), a bearing force "
                         "or freewheel_torque")
-    summary = run(args.output, cfg)
+    model = drivetrain_model(args)
+    print(describe_configuration(model))
+    summary = run(args.output, cfg, model=model)
     print(json.dumps(summary["load_cases"], indent=2))
     print(f"figures and tables in {args.output}")
     return 0
