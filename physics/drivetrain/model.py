@@ -178,6 +178,12 @@ class DrivetrainModel:
         return float(low), float(high)
 
     @property
+    def tolerances(self) -> Mapping[str, float]:
+        """One standard deviation [-] of the diagnosis' nuisance prior on each of :data:`SCALES` (``[tolerances]``),
+        relative to the scale (whose nominal value is the model's field, 1 by default)."""
+        return self.config["tolerances"]
+
+    @property
     def valid_torque_range(self) -> tuple[float, float]:
         """Output torques [N m] covered by the freewheel curve and (through T / R) the chain curve."""
         return loads.valid_torque_range(self.config)

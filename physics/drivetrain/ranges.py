@@ -52,6 +52,7 @@ _TABLE_NOTES = {
     "chain": "tension -> axial stiffness (Akima spline through the points)",
     "damping": "stiffness-proportional damping C_e = beta_e K_e per element",
     "load": "the load point is the output (crank) torque",
+    "tolerances": "widths of the diagnosis' nuisance priors, centred on this configuration's scales (1)",
 }
 
 
@@ -128,6 +129,8 @@ KEYS: tuple[Key, ...] = (
        "[E-bike drive units, Fig. A1] style: slack take-up, then steel", low_open=True),
     _k("damping.*", "stiffness-proportional damping factor beta (C = beta K)", "s", 0.0, 1e-3,
        _TARGETS + " (0.2 % on the first torsional mode)"),
+    _k("tolerances.*", "one standard deviation of the diagnosis' nuisance prior on a stiffness scale", "-", 0.0, 1.0,
+       "how well a drive unit's stiffnesses are known (5 %)", low_open=True),
     _k("load.torque_range", "output (crank) torques the studies cover", "N m", 0.0, 1e4,
        "[E-bike drive units]: current drives give at least 100 N m", low_open=True),
 )

@@ -81,6 +81,14 @@ def test_python_construction_is_held_to_the_same_table():
         model.config["chainring"]["radius"] = 0.1
 
 
+def test_tolerances_come_from_the_file_and_default_to_the_reference(tmp_path):
+    from physics.drivetrain.loads import SCALES
+
+    assert tuple(REFERENCE_MODEL.tolerances) == SCALES and set(REFERENCE_MODEL.tolerances.values()) == {0.05}
+    model = DrivetrainModel.from_toml(write(tmp_path, "[tolerances]\nchain_scale = 0.2\n"))
+    assert model.tolerances["chain_scale"] == 0.2 and model.tolerances["mesh_scale"] == 0.05
+
+
 def test_a_new_config_drops_the_file_provenance(tmp_path):
     model = DrivetrainModel.from_toml(write(tmp_path, "[chainring]\nradius = 0.0889\n"))
     assert model.with_(mesh_scale=1.2).configuration is model.configuration
@@ -115,6 +123,7 @@ MALFORMED = {
     "balls do not fit": ("[bearings.rotor]\nZ = 20\n", r"bearings.rotor: Z = 20 balls .* do not fit"),
     "load beyond curves": ("[load]\ntorque_range = [2.0, 200.0]\n", r"load.torque_range = \[2, 200\] N m reaches"),
     "not TOML": ("[chainring\nradius = 0.07\n", r"not valid TOML"),
+    "negative tolerance": ("[tolerances]\nchain_scale = -0.1\n", r"tolerances.chain_scale = -0.1 - .*outside \(0, 1\]"),
     "whole number": ("[bearings.rotor]\nZ = 8.5\n", r"\[bearings.rotor\] Z = 8.5 must be a whole number"),
 }
 
