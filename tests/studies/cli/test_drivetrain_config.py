@@ -94,7 +94,7 @@ def test_veering_study_runs_on_the_example(tmp_path, capsys):
 
 def test_runup_study_runs_on_the_example(tmp_path, capsys):
     out = tmp_path / "runup"
-    assert main(["study", "runup", "--config", str(VARIANT), "-o", str(out), "--quick", "--duration", "1"]) == 0
+    assert main(["study", "runup", "--config", str(VARIANT), "-o", str(out), "--quick"]) == 0
     assert f"configuration: {VARIANT}" in capsys.readouterr().out
     summary = json.loads((out / "summary.json").read_text())
     assert summary["configuration"]["source"] == str(VARIANT)
