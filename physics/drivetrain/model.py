@@ -120,6 +120,12 @@ class DrivetrainModel:
     def __hash__(self) -> int:
         return hash(self.identity())
 
+    def __reduce__(self):
+        """Pickle the values (plain data) and rebuild, so that a model travels to worker processes; the cached
+        layout and springs are rebuilt there."""
+        fields = {name: getattr(self, name) for name in SCALES + ("shaft_E_scale", "configuration")}
+        return (_rebuild, (thawed(self.config), fields))
+
     # ---------------------------------------------------------------- construction
     @classmethod
     def from_toml(cls, path: str | Path) -> "DrivetrainModel":
@@ -308,6 +314,19 @@ def complete_config(config: Mapping[str, Any]) -> Mapping[str, Any]:
                          "which takes the others from the reference")
     ranges.check_config(merged, where="DrivetrainModel(config): ")
     return frozen(merged)
+
+
+def thawed(value: Any) -> Any:
+    """A read-only configuration as plain dicts and lists (for JSON, pickling and edits)."""
+    if isinstance(value, Mapping):
+        return {key: thawed(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [thawed(item) for item in value]
+    return value
+
+
+def _rebuild(config: dict, fields: dict) -> DrivetrainModel:
+    return DrivetrainModel(config=config, **fields)
 
 
 def content_hash(config: Mapping[str, Any]) -> str:

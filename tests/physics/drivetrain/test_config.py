@@ -65,6 +65,16 @@ def test_the_model_is_a_cache_key_by_content(tmp_path):
     assert len({softer, same, REFERENCE_MODEL}) == 2
 
 
+def test_a_model_pickles_by_its_values(tmp_path):
+    import pickle
+
+    model = DrivetrainModel.from_toml(write(tmp_path, "[chainring]\nradius = 0.0889\n")).with_(mesh_scale=1.1)
+    model.layout  # the cached matrices are not pickled; the copy rebuilds them
+    copy = pickle.loads(pickle.dumps(model))
+    assert copy == model and hash(copy) == hash(model) and copy.configuration == model.configuration
+    np.testing.assert_array_equal(copy.modal(20.0).frequency_Hz, model.modal(20.0).frequency_Hz)
+
+
 def test_python_construction_is_held_to_the_same_table():
     plain = {table: dict(body) for table, body in REFERENCE.items()}
     plain["chainring"] = dict(REFERENCE["chainring"], radius=-0.0769)
