@@ -184,19 +184,34 @@ def plot_discrepancy(d, ax=None, which: int = 0):
     return ax
 
 
-def write_report(d, directory) -> Path:
-    """Write summary.md, diagnosis.json and the plots to ``directory``."""
+def write_report(d, directory, *, title: str | None = None, truth: str | None = None, inputs: dict | None = None,
+                 files=(), seed=0, configuration=None) -> Path:
+    """Write summary.md, diagnosis.json, the plots and report.html to ``directory``.
+
+    ``title`` defaults to "Diagnosis of the MODEL model: FILE"; ``truth`` (what a study hid in the data),
+    ``inputs`` (settings), ``files`` (input files, hashed), ``seed`` (the bootstrap's: 0 by default) and
+    ``configuration`` (the model's, None for the reference) go into the report's run block.
+    """
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     write_plots(d, out)
     atomic_write(out / "summary.md", d.summary().rstrip("\n") + "\n")
     atomic_write(out / "diagnosis.json", json.dumps(d.to_dict(), indent=2))
     result = d.to_dict()
-    tables = html_report.records({"the error ladder": result["ladder"], "candidate effects": result["ranking"]})
-    html_report.write(out, f"Diagnosis of the {d.model} model", f"verdict: {d.verdict}; "
-                      f"selected: {', '.join(d.selected) or 'none'}", summary=None, frames=tables,
-                      status={"adequate": "ok", "explained": "ok"}.get(d.verdict, "warning"))
+    tables = html_report.records({"the error ladder": ladder_rows(result["ladder"]),
+                                  "candidate effects, first step": result["ranking"]})
+    source = Path(str(d.measurements.source)).name
+    html_report.write(out, title or f"Diagnosis of the {d.model} model: {source}",
+                      f"verdict: {d.verdict}; selected: {', '.join(d.selected) or 'none'}", summary=None,
+                      frames=tables, status={"adequate": "ok", "explained": "ok"}.get(d.verdict, "warning"),
+                      truth=truth, inputs=inputs, files=files, seed=seed, configuration=configuration)
     return out
+
+
+def ladder_rows(ladder: list) -> list[dict]:
+    """The ladder's rungs for a table: the model version in words first."""
+    return [{"model version": "baseline" if not r["effects"] else "+ " + " + ".join(r["effects"]),
+             **{k: v for k, v in r.items() if k != "effects"}} for r in ladder]
 
 
 def write_plots(d, out: Path) -> None:

@@ -14,7 +14,9 @@ The words on a figure come from here too, so that every study writes them alike:
   ``"output-shaft bearing 3, y force, RMS (N)"``);
 - :func:`condition` writes an operating condition for a title (``"30 °C, 1200 N, 40 Hz"``);
 - :func:`problems` lists what a reader would miss on a figure (an axis without a label or a
-  unit, a figure without a title, an ASCII unit such as ``um`` or ``degC``); tests call it.
+  unit, a figure without a title, an ASCII unit such as ``um`` or ``degC``) and what a reader
+  could not read (tick labels that overlap, a note that runs out of its axes or across a line
+  drawn in them); tests call it.
 """
 from __future__ import annotations
 
@@ -25,6 +27,8 @@ import matplotlib
 
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.transforms  # noqa: E402
+import numpy as np  # noqa: E402
 
 from physics.numerics.files import atomic_path  # noqa: E402
 
@@ -175,7 +179,63 @@ def problems(fig) -> list[str]:
     for text in fig.findobj(matplotlib.text.Text):
         if ASCII_UNITS.search(text.get_text()):
             found.append(f"ASCII unit in {text.get_text()!r}")
+    return found + layout_problems(fig)
+
+
+PIXELS = 1.0  # overlaps and overhangs of at most this many pixels are rounding, not a defect
+
+
+def layout_problems(fig) -> list[str]:
+    """What cannot be read on the drawn ``fig``: tick labels of one axis that overlap each other, a text
+    (note or annotation) of an axes that starts inside the axes' frame and runs past it, or one that a
+    line of the axes crosses."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    found = []
+    for i, ax in enumerate(a for a in fig.axes if a.get_visible() and a.get_label() != "<colorbar>"):
+        for which, axis in (("x", ax.xaxis), ("y", ax.yaxis)):
+            boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in axis.get_ticklabels()
+                     if t.get_visible() and t.get_text()]
+            for (a, box_a), (b, box_b) in zip(boxes, boxes[1:]):
+                if _overlap(box_a, box_b):
+                    found.append(f"axes {i}: {which} tick labels {a!r} and {b!r} overlap")
+        frame = ax.get_window_extent(renderer)
+        lines = [line for line in ax.lines if line.get_visible() and line.get_linestyle() not in ("None", "", " ")]
+        for text in ax.texts:
+            if not text.get_visible() or not text.get_text().strip():
+                continue
+            box = text.get_window_extent(renderer)
+            inside = (box.x0 >= frame.x0 - PIXELS and box.x1 <= frame.x1 + PIXELS and box.y0 >= frame.y0 - PIXELS
+                      and box.y1 <= frame.y1 + PIXELS)
+            if not inside and _overlap(box, frame):  # a note set wholly beside the axes is placed there
+                found.append(f"axes {i}: text {text.get_text()!r} runs past the axes")
+            inner = matplotlib.transforms.Bbox.from_extents(box.x0 + PIXELS, box.y0 + PIXELS, box.x1 - PIXELS,
+                                                            box.y1 - PIXELS)
+            for line in lines:
+                path = line.get_transform().transform_path(line.get_path())
+                if path.intersects_bbox(inner, filled=False):
+                    found.append(f"axes {i}: the line {line.get_label()!r} crosses the text {text.get_text()!r}")
     return found
+
+
+def _overlap(a, b) -> bool:
+    return min(a.x1, b.x1) - max(a.x0, b.x0) > PIXELS and min(a.y1, b.y1) - max(a.y0, b.y0) > PIXELS
+
+
+def close_lines(ax, fraction: float = 0.02) -> list[tuple[str, str]]:
+    """Pairs of labelled lines of ``ax`` on the same x values that lie within ``fraction`` of the y range of
+    each other everywhere: a reader sees one curve where there are two (a figure must say so)."""
+    lines = [line for line in ax.lines if not line.get_label().startswith("_") and len(line.get_xdata()) > 1]
+    low, high = ax.get_ylim()
+    pairs = []
+    for k, a in enumerate(lines):
+        for b in lines[k + 1:]:
+            xa, xb = np.asarray(a.get_xdata(), float), np.asarray(b.get_xdata(), float)
+            if xa.shape == xb.shape and np.allclose(xa, xb):
+                gap = np.abs(np.asarray(a.get_ydata(), float) - np.asarray(b.get_ydata(), float))
+                if np.all(gap <= fraction * abs(high - low)):
+                    pairs.append((a.get_label(), b.get_label()))
+    return pairs
 
 
 def _categorical(ax, which: str) -> bool:

@@ -56,6 +56,12 @@ class HiddenEffectResult:
     expected: str
 
 
+def hidden_words(hidden: dict) -> str:
+    """What was hidden in words: ``"end_seals (seal_fraction = 0.003)"``."""
+    return "; ".join(f"{name} (" + ", ".join(f"{k} = {v:.4g}" for k, v in values.items()) + ")"
+                     for name, values in hidden.items())
+
+
 def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidates=None) -> HiddenEffectResult:
     """The drivetrain's hidden-effect study: hide ``effect`` (or ``"none"``), diagnose, write the report."""
     pool = catalogue("drivetrain") if candidates is None else tuple(candidates)
@@ -75,8 +81,12 @@ def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidate
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
     d = diagnose(csv, model="drivetrain", candidates=pool)
-    write_report(d, out)
     shown = {h.effect.name: dict(h.values) for h in hidden}
+    truth = (f"{hidden_words(shown) or 'nothing (null data)'} hidden in the drivetrain's modal frequencies "
+             f"(0.2 % noise, two repeats at {len(DRIVETRAIN_TORQUES)} torques "
+             f"{DRIVETRAIN_TORQUES[0]:g}-{DRIVETRAIN_TORQUES[-1]:g} N m, seed {seed})")
+    write_report(d, out, title=f"Hidden-effect study, drivetrain: {effect} hidden", truth=truth, seed=seed,
+                 inputs={"effect": effect, "model": "drivetrain"}, files=[csv])
     atomic_write(out / "diagnosis.json", json.dumps({"hidden": shown or effect, "seed": seed, **d.to_dict()},
                                                     indent=2))
     if effect == "none":
@@ -117,8 +127,14 @@ def run(output, effect: str = "end_seals", seed: int = 0, source: str = "network
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
     d = diagnose(csv, model="rig" if source == "rig" else "support", candidates=pool)
-    write_report(d, out)
     shown = {h.effect.name: dict(h.values) for h in hidden}
+    what = (hidden_words(shown) if shown else "nothing (null data)" if effect == "none"
+            else f"{effect}, a distortion outside the catalogue")
+    data = ("the virtual rig's identified K and C (time domain, sensor chain, five tests per condition)"
+            if source == "rig" else "the network model's K and C (1 % noise on K, 2 % on C, five repeats)")
+    truth = f"{what} hidden in {data}, seed {seed}"
+    write_report(d, out, title=f"Hidden-effect study, support ({source} data): {effect} hidden", truth=truth,
+                 seed=seed, inputs={"effect": effect, "source": source, "model": d.model}, files=[csv])
     payload = {"hidden": shown or effect, "seed": seed, "source_data": source, **d.to_dict()}
     atomic_write(out / "diagnosis.json", json.dumps(payload, indent=2))
     if distortion is not None:

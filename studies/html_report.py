@@ -4,11 +4,14 @@ Every study's ``run()`` ends with :func:`write`, and so does a diagnosis report.
 in this order: the headline (the verdict of the run, in a box coloured by ``status``), the
 warnings, the figures of the folder (embedded as base64 PNG, so the page opens offline and can
 be mailed alone), the tables (CSV files of the folder, the first rows of long ones; the run's
-``summary.json`` as name/value pairs; a Markdown summary as text), and last the run's inputs,
-seed, code version and time. The page loads nothing from the network: no script, no font, no
-style sheet outside it.
+``summary.json`` as name/value pairs; a Markdown summary rendered as HTML), and last the run
+block: the command line, the settings, the input files with their SHA-256, the seed, the code
+version, the configuration and the time. Every value is written by its meaning
+(:mod:`studies.report_format`): no ``nan``, ``[]`` or 17-digit floats. A study that hid something in
+its data states it (``truth``) under the headline. The page loads nothing from the network: no
+script, no font, no style sheet outside it.
 
-A ``report.json`` beside it keeps the title, headline, status, inputs and seed, so that
+A ``report.json`` beside it keeps the title, headline, status, truth and the run block, so that
 :func:`write_index` (``twinrig report DIR...``) can join several runs into one index page.
 
 >>> write(out, "Sobol indices of the support", "the force drives the stiffness (ST = 0.55)",
@@ -17,15 +20,20 @@ A ``report.json`` beside it keeps the title, headline, status, inputs and seed, 
 from __future__ import annotations
 
 import base64
+import contextlib
 import datetime
+import hashlib
 import html
 import json
 import os
+import shlex
+import sys
 from pathlib import Path
 
 import pandas as pd
 
 from physics.numerics.files import atomic_write
+from studies.report_format import cell, header, markdown_html
 from surrogates.provenance import code_version, jsonable
 
 REPORT = "report.html"
@@ -33,6 +41,7 @@ METADATA = "report.json"
 MAX_ROWS = 25  # rows of a table shown; the whole table stays in its CSV
 MAX_COLUMNS = 24
 STATUSES = ("ok", "warning", "failed", "info")
+_COMMAND: list[str] = []  # the CLI's command line while it runs (:func:`invoked_as`)
 
 STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 1.5em auto;
@@ -45,6 +54,8 @@ td .headline { font-size: 1em; margin: 0; }
 .headline.warning { border-color: #c48a00; background: #fdf6e3; }
 .headline.failed { border-color: #b22222; background: #fbeaea; }
 .warnings li { color: #8a5a00; }
+.truth { padding: 0.5em 1em; border-left: 6px solid #4a5fa8; background: #eef1fa; }
+.markdown table { font-size: 0.85em; } .markdown td, .markdown th { text-align: left; }
 figure { margin: 1em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #555; }
 .scroll { overflow-x: auto; }
@@ -59,8 +70,9 @@ img.thumb { max-width: 320px; height: auto; border: 1px solid #ddd; }
 
 
 def write(folder, title: str, headline: str, *, status: str = "info", inputs: dict | None = None,
-          seed=None, warnings=(), figures=None, tables=None, frames: dict | None = None,
-          text_files=("summary.md", "README.md"), summary: str | None = "summary.json") -> Path:
+          seed=0, warnings=(), figures=None, tables=None, frames: dict | None = None,
+          text_files=("summary.md", "README.md"), summary: str | None = "summary.json", files=(),
+          configuration=None, truth: str | None = None) -> Path:
     """Write ``report.html`` (and ``report.json``) into ``folder``; return the page's path.
 
     Parameters
@@ -68,26 +80,41 @@ def write(folder, title: str, headline: str, *, status: str = "info", inputs: di
     folder : path of the run's output folder (it must exist)
     title, headline : the page's title and its first sentence (the verdict of the run)
     status : ``"ok"``, ``"warning"``, ``"failed"`` or ``"info"``: the colour of the headline
-    inputs : the run's settings (name -> value), shown in a table with ``seed``
+    inputs : the run's settings (name -> value), shown in the run block
+    seed : the random seed the run used (0 where the default seed 0 was used); a string says why
+        there is none (``"none: deterministic"``); None is refused
     warnings : sentences shown under the headline
     figures : file names of the PNGs to show, in order (default: every ``*.png`` of ``folder``)
-    tables : file names of the CSV files to show (default: every ``*.csv`` of ``folder``)
+    tables : file names of the CSV files to show (default: every ``*.csv`` of ``folder``); the
+        other CSV files are listed with links
     frames : tables held in memory (caption -> DataFrame), shown first
-    text_files : Markdown files of the folder shown as text where present
+    text_files : Markdown files of the folder rendered as HTML where present
     summary : a JSON file of the folder shown as name/value pairs where present (None: none)
+    files : the input files the run read (paths): listed with their SHA-256
+    configuration : the model's :class:`physics.numerics.configuration.Configuration`, or None for the
+        reference configuration
+    truth : what a study hid in its data (its hidden truth), shown under the headline
     """
     out = Path(folder)
     if not out.is_dir():
         raise ValueError(f"report folder {out}: no such folder")
     if status not in STATUSES:
         raise ValueError(f"status = {status!r}; choose one of {STATUSES}")
+    if seed is None:
+        raise ValueError("seed = None: give the seed the run used (0 for the default) or a string saying why "
+                         "there is none")
     figures = sorted(p.name for p in out.glob("*.png")) if figures is None else list(figures)
-    tables = sorted(p.name for p in out.glob("*.csv")) if tables is None else list(tables)
+    every_csv = sorted(p.name for p in out.glob("*.csv"))
+    tables = every_csv if tables is None else list(tables)
     meta = jsonable({"title": title, "headline": headline, "status": status, "warnings": list(warnings),
-                     "inputs": dict(inputs or {}), "seed": seed, "version": code_version(),
+                     "truth": truth, "command": command_line(), "inputs": dict(inputs or {}),
+                     "input_files": {str(f): file_hash(f) for f in files}, "seed": seed,
+                     "configuration": configuration_record(configuration), "version": code_version(),
                      "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
                      "figures": figures})
     body = [f"<h1>{_e(title)}</h1>", f'<p class="headline {status}">{_e(headline)}</p>']
+    if truth:
+        body.append(f'<p class="truth"><b>Hidden truth:</b> {_e(truth)}</p>')
     if meta["warnings"]:
         body.append('<ul class="warnings">' + "".join(f"<li>{_e(w)}</li>" for w in meta["warnings"]) + "</ul>")
     if figures:
@@ -98,6 +125,10 @@ def write(folder, title: str, headline: str, *, status: str = "info", inputs: di
     if summary and (out / summary).is_file():
         sections.append(_summary_table(out / summary))
     sections += [_csv_table(out / name) for name in tables]
+    others = [name for name in every_csv if name not in tables]
+    if others:
+        sections.append("<p>Also in the folder: " + ", ".join(f'<a href="{_e(n)}">{_e(n)}</a>' for n in others)
+                        + ".</p>")
     if sections:
         body.append("<h2>Tables</h2>")
         body += sections
@@ -108,9 +139,41 @@ def write(folder, title: str, headline: str, *, status: str = "info", inputs: di
     return atomic_write(out / REPORT, page)
 
 
+def command_line() -> str:
+    """The command that made the run: the ``twinrig`` command (set by the CLI), else the Python process's own."""
+    return _COMMAND[-1] if _COMMAND else "python " + shlex.join(sys.argv)
+
+
+@contextlib.contextmanager
+def invoked_as(argv):
+    """Within this block, reports state ``twinrig ARGV...`` as their command line (the CLI sets it)."""
+    _COMMAND.append(shlex.join(["twinrig", *map(str, argv)]))
+    try:
+        yield
+    finally:
+        _COMMAND.pop()
+
+
+def file_hash(path) -> dict:
+    """``{"path": absolute path, "sha256": hex digest}`` of an input file."""
+    path = Path(path)
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return {"path": str(path.resolve()), "sha256": digest.hexdigest()}
+
+
+def configuration_record(configuration) -> dict:
+    """The run block's configuration: source, sha256, text and keys taken from the reference (or the reference)."""
+    if configuration is None:
+        return {"source": "reference configuration", "sha256": None, "from_reference": []}
+    return configuration.to_dict()
+
+
 def write_index(folders, output) -> Path:
     """One index page at ``output`` (a file) that joins the reports of ``folders``: per run its
-    title, headline, seed and time, its first figure embedded, and a link to its page."""
+    title, headline (and hidden truth), seed and time, its first figure embedded, and a link to its page."""
     output = Path(output)
     rows = []
     for folder in map(Path, folders):
@@ -121,10 +184,11 @@ def write_index(folders, output) -> Path:
         link = Path(os.path.relpath((folder / REPORT).resolve(), output.resolve().parent)).as_posix()
         first = next((folder / f for f in meta.get("figures", []) if (folder / f).is_file()), None)
         thumb = f'<img class="thumb" alt="{_e(first.name)}" src="{_png_uri(first)}">' if first else ""
+        truth = f"<br><small>hidden truth: {_e(meta['truth'])}</small>" if meta.get("truth") else ""
         rows.append(f'<tr><td class="text"><a href="{_e(link)}">{_e(meta["title"])}</a><br>'
                     f"<small>{_e(str(folder))}</small></td>"
                     f'<td class="text"><div class="headline {_e(meta.get("status", "info"))}">'
-                    f'{_e(meta["headline"])}</div></td><td>{_e(str(meta.get("seed")))}</td>'
+                    f'{_e(meta["headline"])}</div>{truth}</td><td>{_e(_seed_text(meta.get("seed")))}</td>'
                     f'<td class="text">{_e(meta.get("created", ""))}</td><td>{thumb}</td></tr>')
     if not rows:
         raise ValueError("twinrig report: give at least one run folder")
@@ -137,13 +201,10 @@ def write_index(folders, output) -> Path:
 
 
 def records(named: dict) -> dict:
-    """Tables from lists of flat-ish dicts (caption -> list of dict): nested values become text,
-    e.g. ``records({"error ladder": d.to_dict()["ladder"]})`` for :func:`write`'s ``frames``."""
-    def cell(v):
-        return v if isinstance(v, (int, float, str, bool)) or v is None else json.dumps(jsonable(v))
-
-    return {caption: pd.DataFrame([{k: cell(v) for k, v in row.items()} for row in rows])
-            for caption, rows in named.items() if rows}
+    """Tables from lists of dicts (caption -> list of dict) for :func:`write`'s ``frames``: nested values
+    stay as they are and are written by their meaning (:func:`studies.report_format.cell`), e.g.
+    ``records({"error ladder": d.to_dict()["ladder"]})``."""
+    return {caption: pd.DataFrame([dict(row) for row in rows]) for caption, rows in named.items() if rows}
 
 
 # -- pieces of a page -------------------------------------------------------------------------------
@@ -171,21 +232,18 @@ def _figure(path: Path) -> str:
 
 
 def _frame_html(frame: pd.DataFrame, caption: str) -> str:
-    head = "".join(f'<th class="{_kind(frame[c])}">{_e(c)}</th>' for c in frame.columns)
-    rows = "".join("<tr>" + "".join(f'<td class="{_kind(frame[c])}">{_e(_cell(v))}</td>'
+    """A table with readable headers and every value written by its meaning; columns with no value dropped."""
+    keep = [c for c in frame.columns if any(cell(v, str(c)) for v in frame[c])]
+    frame = frame[keep]
+    head = "".join(f'<th class="{_kind(frame[c])}">{_e(header(str(c)))}</th>' for c in frame.columns)
+    rows = "".join("<tr>" + "".join(f'<td class="{_kind(frame[c])}">{_e(cell(v, str(c)))}</td>'
                                     for c, v in zip(frame.columns, row)) + "</tr>"
                    for row in frame.itertuples(index=False))
     return (f'<div class="scroll"><table><caption>{_e(caption)}</caption><tr>{head}</tr>{rows}</table></div>')
 
 
 def _kind(column: pd.Series) -> str:
-    return "num" if pd.api.types.is_numeric_dtype(column) else "text"
-
-
-def _cell(value) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+    return "num" if pd.api.types.is_numeric_dtype(column) and not pd.api.types.is_bool_dtype(column) else "text"
 
 
 def _csv_table(path: Path) -> str:
@@ -198,12 +256,13 @@ def _csv_table(path: Path) -> str:
 
 
 def _flatten(value, prefix: str = "") -> list[tuple[str, str]]:
-    if isinstance(value, dict):
+    if isinstance(value, dict) and value:
         return [item for k, v in value.items() for item in _flatten(v, f"{prefix}{k}." if prefix or k else k)]
     if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
         return [item for i, v in enumerate(value) for item in _flatten(v, f"{prefix}{i}.")]
-    text = value if isinstance(value, str) else f"{value:.6g}" if isinstance(value, float) else json.dumps(value)
-    return [(prefix.rstrip("."), text if len(text) <= 200 else text[:197] + "...")]
+    name = prefix.rstrip(".")
+    text = cell(value, name.rsplit(".", 1)[-1])
+    return [(name, text if len(text) <= 200 else text[:197] + "...")] if text else []
 
 
 def _summary_table(path: Path) -> str:
@@ -214,11 +273,28 @@ def _summary_table(path: Path) -> str:
 
 
 def _text(path: Path) -> str:
-    return f"<h3>{_e(path.name)}</h3><pre>{_e(path.read_text(encoding='utf-8'))}</pre>"
+    return f'<section class="markdown"><h3>{_e(path.name)}</h3>{markdown_html(path.read_text(encoding="utf-8"))}' \
+           "</section>"
+
+
+def _seed_text(seed) -> str:
+    return "not stated" if seed is None else str(seed)
 
 
 def _run_table(meta: dict) -> str:
-    rows = [("version", meta["version"]), ("created", meta["created"]), ("seed", json.dumps(meta["seed"]))]
-    rows += [(f"input: {k}", v if isinstance(v, str) else json.dumps(v)) for k, v in meta["inputs"].items()]
-    return ('<table class="meta"><caption>inputs, seed and version</caption>'
+    conf = meta["configuration"]
+    rows = [("command", meta["command"]), ("seed", _seed_text(meta["seed"])), ("version", meta["version"]),
+            ("created", meta["created"])]
+    if conf.get("sha256"):
+        taken = conf.get("from_reference") or []
+        rows += [("configuration", f"{conf['source']} (SHA-256 {conf['sha256']})"),
+                 ("keys from the reference", ", ".join(taken) if taken else "none: the file sets every key")]
+    else:
+        rows.append(("configuration", "reference configuration"))
+    files = meta["input_files"]
+    rows += [(f"input file: {Path(name).name}", f"{f['path']} (SHA-256 {f['sha256']})") for name, f in files.items()]
+    rows += [(f"input: {k}", cell(v, k) or "none") for k, v in meta["inputs"].items()]
+    if not files and not meta["inputs"]:
+        rows.append(("inputs", "no input file; every setting at its default"))
+    return ('<table class="meta"><caption>command, inputs, seed, version and configuration</caption>'
             + "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in rows) + "</table>")

@@ -97,13 +97,16 @@ def run_diagnose(args) -> int:
         if args.json_out:
             atomic_write(Path(args.json_out), json.dumps(d.to_dict(), indent=2))
         if args.output:
-            write_report(d, args.output)
+            inputs = {"model": args.model, "only": ", ".join(args.only), "exclude": ", ".join(args.exclude),
+                      "effects": ", ".join(args.effects)}
+            files = [args.measurements] + [e for e in args.effects if Path(e).is_file()]
+            write_report(d, args.output, inputs={k: v for k, v in inputs.items() if v}, files=files)
     print(d.summary())
     return 0
 
 
 def run_hidden_effect(args) -> int:
-    from studies.hidden_effect import run, run_drivetrain
+    from studies.hidden_effect import hidden_words, run, run_drivetrain
 
     source = getattr(args, "source", "network")
     model = getattr(args, "model", "support")
@@ -118,7 +121,7 @@ def run_hidden_effect(args) -> int:
     d, hidden = result.diagnosis, result.hidden
     name = next(iter(hidden)) if hidden else args.effect
     outcome = "as expected" if result.as_expected else "NOT as expected"
-    print(f"hidden: {name} {hidden.get(name, '') if hidden else ''} -> verdict {d.verdict}, "
+    print(f"hidden: {hidden_words(hidden) or name} -> verdict {d.verdict}, "
           f"selected {list(d.selected)} ({result.expected}: {outcome})")
     print(d.summary())
     print(f"report in {Path(args.output)}")

@@ -112,12 +112,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         return _missing(parser)
+    from studies.html_report import invoked_as
+
     created = []
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
         try:
             created = prepare_outputs(args)  # every output path checked before the work starts
-            code = int(args.func(args) or 0)
+            with invoked_as(sys.argv[1:] if argv is None else argv):  # the reports' command line
+                code = int(args.func(args) or 0)
         except (UserError, ValueError, OSError, MemoryError) as error:
             # ValueError covers the input checks, bad numbers (LinAlgError), CSV, JSON, codec and Arrow
             # errors; OSError missing, unreadable or unwritable paths

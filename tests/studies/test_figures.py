@@ -10,7 +10,17 @@ import pandas as pd
 import pytest
 
 from studies import cage_fe, rig_vs_model, scatter, sobol_support
-from studies.figures import condition, figure, label, legend_texts, problems, signal_label, signal_unit, unit
+from studies.figures import (
+    close_lines,
+    condition,
+    figure,
+    label,
+    legend_texts,
+    problems,
+    signal_label,
+    signal_unit,
+    unit,
+)
 
 
 def test_labels_carry_si_units_with_prefixes():
@@ -48,6 +58,31 @@ def test_problems_names_what_a_reader_misses():
     ax.set_title("at 1200 N")
     assert problems(fig) == []
 
+
+
+def test_problems_finds_what_a_reader_cannot_read():
+    def clean():
+        fig, ax = figure(figsize=(4, 3))
+        ax.plot([0, 1, 2], [0, 1, 0], label="data")
+        ax.set(xlabel="force (N)", ylabel="stiffness (N/m)", title="t")
+        return fig, ax
+
+    fig, ax = clean()
+    assert problems(fig) == []
+    # long category names side by side: the tick labels run into each other
+    ax.set_xticks([0, 1, 2], ["(a) paper's network", "(b) rig's own dynamics", "(c) rig, nuisances only"])
+    assert any("x tick labels" in p and "overlap" in p for p in problems(fig))
+    fig, ax = clean()
+    ax.annotate("not taken: a correction explains the data far better", (1.8, 0.5), xytext=(4, 0),
+                textcoords="offset points")
+    assert any("runs past the axes" in p for p in problems(fig))
+    fig, ax = clean()
+    ax.axvline(1.0, label="threshold")
+    ax.text(0.6, 0.3, "a note on the line")
+    assert any("'threshold' crosses the text 'a note on the line'" in p for p in problems(fig))
+    fig, ax = clean()
+    ax.text(0.0, -0.4, "a note set below the axes", transform=ax.transAxes)  # wholly outside: placed there
+    assert problems(fig) == []
 
 def test_cage_convergence_explains_a_missing_order():
     table = pd.DataFrame({"mesh": ["uniform family"] * 3 + ["default"], "level": [1, 1.5, 2, np.nan],
@@ -176,3 +211,12 @@ def test_sweep_waterfall_in_micrometres():
     assert ax.get_xlabel() == "frequency (Hz)" and ax.get_ylabel() == "time (s)"
     assert colorbar.get_ylabel() == "log10 of the amplitude in µm (-)"
     assert ax.collections[0].get_array().max() == pytest.approx(1.0)  # log10(10 µm)
+
+
+def test_close_lines_names_curves_a_reader_sees_as_one():
+    fig, ax = figure()
+    x = np.linspace(0, 1, 11)
+    ax.plot(x, x, label="a")
+    ax.plot(x, x + 0.005, label="b")  # 0.5 % of the y range apart everywhere
+    ax.plot(x, 1 - x, label="c")
+    assert close_lines(ax) == [("a", "b")]
