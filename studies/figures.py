@@ -167,8 +167,9 @@ def problems(fig) -> list[str]:
         if not has_data and not ax.texts:
             found.append(f"axes {i}: nothing drawn and no note")
         for which, text in (("x", ax.get_xlabel()), ("y", ax.get_ylabel())):
-            # a shared x axis is labelled once (the bottom row, or the twin's host)
-            labelled = any(s.get_xlabel() for s in ax.get_shared_x_axes().get_siblings(ax)) if which == "x" else text
+            # a shared axis is labelled once (the bottom row or the left column, or the twin's host)
+            labelled = (any(s.get_xlabel() for s in ax.get_shared_x_axes().get_siblings(ax)) if which == "x" else
+                        any(s.get_ylabel() for s in ax.get_shared_y_axes().get_siblings(ax)))
             categorical = _categorical(ax, which)  # named categories: no unit needed
             if not labelled and has_data and not categorical:
                 found.append(f"axes {i}: no {which} label")

@@ -9,6 +9,7 @@ own few numbers. ``run(output)`` writes one PNG per figure, ``error_ladder.png``
 """
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from physics.rig import Rig
 from physics.support.model import SupportModel
 from physics.support.reference import RIG_SWEEP_MASS_KG
 from studies import html_report
-from studies.figures import figure, save
+from studies.figures import close_lines, figure, save
 from studies.paper_support_levels import (
     FORCES_N,
     PAPER_DAMPING_NS_PER_M,
@@ -30,6 +31,7 @@ from studies.paper_support_levels import (
     network_level,
     rig_level,
 )
+from studies.report_format import number
 
 C30, C100 = PAPER_DAMPING_NS_PER_M[30.0], PAPER_DAMPING_NS_PER_M[100.0]
 PAPER_CHANGE = -51.0  # % damping change 30 -> 100 degC [Flexible supports, Sec. 4.2]
@@ -45,7 +47,7 @@ def _change(series: pd.Series) -> float:
     return float(series.iloc[-1] / series.iloc[0] - 1.0)
 
 
-# (quantity, unit, seed value, value of a level, relative tolerance, note); NaN seed: no number given
+# (quantity, unit, the paper's value, value of a level, relative tolerance, note); NaN: the paper gives no number
 def _rows(level: Level) -> list[tuple]:
     T, F = level.temperature, level.force
     return [
@@ -55,7 +57,7 @@ def _rows(level: Level) -> list[tuple]:
         ("SFD stiffness change 30 -> 100 degC", "%", -90.0, 100 * _change(T.sfd_stiffness_N_per_m), 0.05,
          "viscosity falls by about 85 %"),
         ("total stiffness change 30 -> 100 degC", "%", np.nan, 100 * _change(T.stiffness_N_per_m), np.nan,
-         "seed: 'marginal'"),
+         "the paper: 'marginal'"),
         ("bearing stiffness change 1200 -> 3200 N (secant)", "%", 240.0, 100 * _change(F.bearing_secant_N_per_m),
          0.1, "a secant cannot exceed the force ratio of the bearing's own load (+167 % in (a))"),
         ("bearing stiffness change 1200 -> 3200 N (tangent)", "%", 240.0, 100 * _change(F.bearing_tangent_N_per_m),
@@ -69,12 +71,12 @@ def _rows(level: Level) -> list[tuple]:
     ]
 
 
-def _verdict(seed: float, value: float, tol: float, unit: str) -> str:
-    if np.isnan(seed):
-        return "seed gives no number"
+def _verdict(paper: float, value: float, tol: float, unit: str) -> str:
+    if np.isnan(paper):
+        return "the paper gives no number"
     if np.isnan(tol):  # a change in percent: judged in percentage points
-        return "agrees" if abs(value - seed) <= ACCEPT_CHANGE_PTS else "DISAGREES"
-    return "agrees" if abs(value - seed) <= tol * abs(seed) else "DISAGREES"
+        return "agrees" if abs(value - paper) <= ACCEPT_CHANGE_PTS else "DISAGREES"
+    return "agrees" if abs(value - paper) <= tol * abs(paper) else "DISAGREES"
 
 
 def claims(levels: dict[str, Level]) -> pd.DataFrame:
@@ -87,7 +89,7 @@ def claims(levels: dict[str, Level]) -> pd.DataFrame:
     for key, level in levels.items():
         rows = _rows(level)
         if frame is None:
-            frame = pd.DataFrame([r[:3] for r in rows], columns=["quantity", "unit", "seed"])
+            frame = pd.DataFrame([r[:3] for r in rows], columns=["quantity", "unit", "paper"])
             frame["tolerance"], frame["note"] = [r[4] for r in rows], [r[5] for r in rows]
         suffix = "" if key == "a" else f"_{key}"
         frame[f"model{suffix}"] = [r[3] for r in rows]
@@ -132,7 +134,7 @@ def plot_ladder(table: pd.DataFrame, ax=None):
     for y in (-ACCEPT_CHANGE_PTS, ACCEPT_CHANGE_PTS):
         ax.axhline(y, color="tab:green", ls=":", lw=1.2, label="±10 points (change)" if y > 0 else None)
     ax.axhline(0, color="k", lw=0.6)
-    ax.set_xticks(x, table.level, fontsize=8)
+    ax.set_xticks(x, [textwrap.fill(name, 18) for name in table.level], fontsize=8)  # long names: two lines
     ax.set_ylabel("error against the paper's test (% or points)")
     ax.set_title(f"Error ladder against the paper's damping, {T_SWEEP}", fontsize=9)
     ax.legend(fontsize=7)
@@ -154,6 +156,7 @@ def figures(levels: dict[str, Level]) -> dict:
     _lines(ax, levels, "temperature", "temperature_C", "stiffness_N_per_m", 1e-6)
     ax.set(xlabel="oil supply temperature (°C)", ylabel="stiffness K (MN/m)", ylim=(0, None))
     ax.legend(fontsize=8)
+    note_close_lines(ax)
     ax = new("fig13_damping_vs_temperature", f"Fig. 13: damping against oil temperature, {T_SWEEP}")
     _lines(ax, levels, "temperature", "temperature_C", "damping_Ns_per_m", 1e-3)
     ax.plot([30, 100], [C30 * 1e-3, C100 * 1e-3], "o", ms=8, color="goldenrod", label="paper's test (4.9e4, 2.4e4)")
@@ -169,29 +172,38 @@ def figures(levels: dict[str, Level]) -> dict:
     ax.set(xlabel="force amplitude (N)", ylabel="damping C (kN s/m)")
     ax.legend(fontsize=8)
 
-    ax = new("fig16_component_stiffness_vs_force", f"Fig. 16: component stiffness change with force, {F_SWEEP}")
+    fig, (ax, ax_rig) = figure(1, 2, figsize=(10, 4.4), sharey=True)
+    fig.suptitle(f"Fig. 16: component stiffness change with force, {F_SWEEP}", fontsize=9)
+    out["fig16_component_stiffness_vs_force"] = fig
     F = a.force
     for column, label, color in [("bearing_secant_N_per_m", "bearing secant", "tab:blue"),
                                  ("bearing_tangent_N_per_m", "bearing tangent", "tab:cyan"),
                                  ("sfd_stiffness_N_per_m", "SFD film", "tab:orange"),
                                  ("stiffness_N_per_m", "assembly", "k")]:
         ax.plot(F.force_N, 100 * (F[column] / F[column].iloc[0] - 1), lw=2, color=color, label=f"(a) {label}")
-    b = levels.get("b")
-    if b is not None:
+    for key in ("b", "c"):
+        rig = levels.get(key)
+        if rig is None:
+            continue
         for column, label, color in [("bearing_secant_N_per_m", "bearing secant", "tab:blue"),
                                      ("sfd_stiffness_N_per_m", "SFD film", "tab:orange")]:
-            ax.plot(b.force.force_N, 100 * (b.force[column] / b.force[column].iloc[0] - 1), lw=1.5, ls="--",
-                    color=color, label=f"(b) {label}")
-    ax.plot([3200], [240], "*", ms=14, color="crimson", label="paper: bearing +240 %")
-    ax.plot([3200], [15], "P", ms=11, color="darkorange", markeredgecolor="k", label="paper: SFD film +15 %")
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set(xlabel="force amplitude (N)", ylabel="change from 1200 N (%)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+            ax_rig.plot(rig.force.force_N, 100 * (rig.force[column] / rig.force[column].iloc[0] - 1), lw=1.5,
+                        color=color, label=f"({key}) {label}", **{k: v for k, v in LEVEL_STYLE[key].items()
+                                                                   if k != "color"})
+    for axes, title in ((ax, "(a) the paper's network"), (ax_rig, "(b), (c) at the rig's own orbit")):
+        axes.plot([3200], [240], "*", ms=14, color="crimson", label="paper: bearing +240 %")
+        axes.plot([3200], [15], "P", ms=11, color="darkorange", markeredgecolor="k", label="paper: SFD film +15 %")
+        axes.axhline(0, color="k", lw=0.5)
+        axes.set(xlabel="force amplitude (N)", title=title)
+        axes.grid(alpha=0.3)
+        axes.legend(fontsize=7)
+        note_close_lines(axes)
+    ax.set_ylabel("change from 1200 N (%)")
 
     ax = new("fig17_parallel_branch_vs_temperature", f"Fig. 17: the parallel branch against temperature, {T_SWEEP}")
     T = a.temperature
     T = T.assign(cage_N_per_m=T.parallel_stiffness_N_per_m - T.sfd_stiffness_N_per_m)
+    b = levels.get("b")
     ax.plot(T.temperature_C, T.sfd_stiffness_N_per_m * 1e-6, lw=2, color="tab:orange", label="(a) SFD film")
     ax.plot(T.temperature_C, T.cage_N_per_m * 1e-6, lw=3, ls="--", color="tab:purple", zorder=5,
             label="squirrel cage (constant)")
@@ -206,29 +218,43 @@ def figures(levels: dict[str, Level]) -> dict:
     ax = new("fig18_displacement_partition", f"Fig. 18: displacement partition against force, {F_SWEEP}")
     ax.stackplot(F.force_N, F.bearing_deflection_m * 1e6, F.sfd_orbit_m * 1e6,
                  labels=["(a) bearing deflection", "(a) cage/film orbit"], alpha=0.8)
-    if b is not None:
-        ax.plot(b.force.force_N, (b.force.bearing_deflection_m + b.force.sfd_orbit_m) * 1e6, "k--", lw=1.5,
-                label="(b) bearing + journal orbit amplitudes at the rig")
+    for key in ("b", "c"):
+        if key in levels:
+            rig = levels[key].force
+            ax.plot(rig.force_N, (rig.bearing_deflection_m + rig.sfd_orbit_m) * 1e6, color="k", lw=1.5,
+                    ls=LEVEL_STYLE[key]["ls"], label=f"({key}) bearing + journal orbit amplitudes at the rig")
     ax.set(xlabel="force amplitude (N)", ylabel="displacement amplitude (µm)", ylim=(0, None))
-    ax.legend(loc="lower right", fontsize=8)
+    # below the axes: inside, the legend would cover the filled partition
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=8)
+    note_close_lines(ax)
     for fig in out.values():
         fig.tight_layout()
     return out
 
 
+def note_close_lines(ax, fraction: float = 0.02) -> None:
+    """Say under the axes which curves lie on top of each other (within ``fraction`` of the y range)."""
+    pairs = close_lines(ax, fraction)
+    if pairs:
+        words = "; ".join(f"{a} and {b}" for a, b in pairs)
+        ax.annotate(textwrap.fill(f"On top of each other (within {100 * fraction:.0f} % of the axis): {words}.", 90),
+                    (0.0, 0.0), xycoords="axes fraction", xytext=(0, -34), textcoords="offset points", va="top",
+                    fontsize=7, color="0.3")
+
+
 def _markdown(table: pd.DataFrame, steps: pd.DataFrame, notes: list[str]) -> str:
     keys = [k for k in ("", "_b", "_c") if f"model{k}" in table]
     head = " | ".join(f"level {k.strip('_') or 'a'} | verdict" for k in keys)
-    lines = [f"| quantity | unit | seed | {head} | note |", "|---" * (4 + 2 * len(keys)) + "|"]
+    lines = [f"| quantity | unit | paper | {head} | note |", "|---" * (4 + 2 * len(keys)) + "|"]
     for _, row in table.iterrows():
-        seed = "-" if np.isnan(row.seed) else f"{row.seed:.4g}"
-        cells = " | ".join(f"{row[f'model{k}']:.4g} | {row[f'verdict{k}']}" for k in keys)
-        lines.append(f"| {row.quantity} | {row.unit} | {seed} | {cells} | {row.note} |")
+        paper = "-" if np.isnan(row.paper) else number(row.paper)
+        cells = " | ".join(f"{number(row[f'model{k}'])} | {row[f'verdict{k}']}" for k in keys)
+        lines.append(f"| {row.quantity} | {row.unit} | {paper} | {cells} | {row.note} |")
     lines += ["", "## Error ladder (damping against the paper's test, 1200 N, 40 Hz)", "",
               "| level | C 30 °C (N s/m) | C 100 °C (N s/m) | error 30 °C | error 100 °C | change | "
               "change error | f_n (Hz) | acceptance |", "|---|---|---|---|---|---|---|---|---|"]
     for r in steps.itertuples():
-        lines.append(f"| {r.level} | {r.damping_30C_Ns_per_m:.3g} | {r.damping_100C_Ns_per_m:.3g} | "
+        lines.append(f"| {r.level} | {number(r.damping_30C_Ns_per_m, 3)} | {number(r.damping_100C_Ns_per_m, 3)} | "
                      f"{r.error_30C_pct:+.1f} % | {r.error_100C_pct:+.1f} % | {r.change_pct:+.1f} % | "
                      f"{r.change_error_pts:+.1f} pts | {r.natural_frequency_Hz:.2f} | "
                      f"{'met' if r.meets_acceptance else 'not met'} |")
@@ -289,7 +315,14 @@ def run(output: str | Path, model: SupportModel | None = None, diagnose_level_c:
     atomic_write(out / "claims.csv", table.to_csv(index=False))
     atomic_write(out / "ladder.csv", steps.to_csv(index=False))
     atomic_write(out / "claims.md", _markdown(table, steps, _notes(levels, diagnosis, sweep_mass)))
-    verdicts = ", ".join(f"{n} {v}" for v, n in table["verdict_c"].value_counts().items())
-    html_report.write(out, "Flexible supports, Figs. 12-18: the paper beside the model at three levels",
-                      f"{len(table)} claims of the paper, level (c): {verdicts}", text_files=("claims.md",))
+    last = list(levels)[-1]  # the highest level run: (c), or (b) without the diagnosis
+    column = "verdict" if last == "a" else f"verdict_{last}"
+    verdicts = ", ".join(f"{n} {v}" for v, n in table[column].value_counts().items())
+    html_report.write(out, f"Flexible supports, Figs. 12-18: the paper beside the model at {len(levels)} levels",
+                      f"{len(table)} claims of the paper, level ({last}): {verdicts}", text_files=("claims.md",),
+                      tables=(), summary=None, seed=0 if diagnose_level_c else "none: no random draw",
+                      inputs={"levels": ", ".join(f"({k})" for k in levels),
+                              "diagnosis of level (c)": "bootstrap seed 0, 200 replicates" if diagnose_level_c
+                              else "not run"},
+                      configuration=model.configuration)
     return table

@@ -45,7 +45,8 @@ def is_empty(value) -> bool:
 
 
 def number(value: float, digits: int = SIGNIFICANT) -> str:
-    """``value`` with ``digits`` significant digits, without a trailing exponent for ordinary sizes."""
+    """``value`` with ``digits`` significant digits: ``0.1619``, ``29280`` (no exponent from 1e3 to 1e6),
+    ``1.487e-20`` (a short exponent beyond)."""
     if isinstance(value, bool):
         return "yes" if value else "no"
     if isinstance(value, int):
@@ -54,6 +55,8 @@ def number(value: float, digits: int = SIGNIFICANT) -> str:
         return "" if math.isnan(value) else ("∞" if value > 0 else "−∞")
     if value == 0:
         return "0"
+    if 1e3 <= abs(value) < 1e6:  # whole numbers read better than 2.928e+04: 29280
+        return f"{round(value, digits - 1 - math.floor(math.log10(abs(value)))):.0f}"
     text = f"{value:.{digits}g}"
     if "e" in text:
         mantissa, exponent = text.split("e")

@@ -106,7 +106,7 @@ def study_paper_support(args: argparse.Namespace) -> int:
 
     table = run(args.output)
     shown = [c for c in ("model", "verdict", "model_b", "verdict_b", "model_c", "verdict_c") if c in table]
-    print(table[["quantity", "unit", "seed", *shown]].to_string(index=False, float_format="{:.4g}".format))
+    print(table[["quantity", "unit", "paper", *shown]].to_string(index=False, float_format="{:.4g}".format, na_rep="-"))
     print("\nlevels: (a) the paper's network, (b) the rig's own dynamics, (c) (b) + the diagnosed effect")
     print("## Error ladder" + (Path(args.output) / "claims.md").read_text().split("## Error ladder", 1)[1])
     print(f"\nfigures and tables in {args.output}/")

@@ -78,7 +78,7 @@ def test_markdown_is_rendered_and_values_are_written_by_meaning(tmp_path):
     assert not {"[]", "{}", "nan", "None", "null", "NaN"} & set(cells)
     # 4 significant digits, p-values floored, relative errors in %, names and parameters in words
     assert {"39.96", "1.044", "< 0.001", "0.16", "16.2 %", "2.04 %", "end_seals",
-            "K_o = 1.487e-20, K_q = 2.782e5"} <= set(cells)
+            "K_o = 1.487e-20, K_q = 278200"} <= set(cells)
     assert "RMSE of C (%)" in body and "lack-of-fit p" in body
     assert ">beyond<" not in body and ">reason<" not in body  # columns with no value are left out
 

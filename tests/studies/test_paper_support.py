@@ -42,3 +42,51 @@ def test_paper_measurements_are_the_papers_two_damping_numbers(levels):
     meas = paper_measurements(levels["b"])
     assert list(meas.damping_Ns_per_m) == [4.9e4, 2.4e4]  # [Flexible supports, Sec. 4.2]
     assert list(meas.temperature_C) == [30.0, 100.0]
+
+
+@pytest.fixture(scope="module")
+def three_levels(levels):
+    from studies.paper_support_levels import diagnosed_level
+
+    c, _ = diagnosed_level(levels["b"])
+    return {**levels, "c": c}
+
+
+def test_every_figure_reads_cleanly(three_levels):
+    from studies.figures import close_lines, problems
+    from studies.paper_support import figures, plot_ladder
+
+    drawn = figures(three_levels)
+    drawn["error_ladder"] = plot_ladder(ladder(three_levels)).figure
+    for name, fig in drawn.items():
+        # no overlapping tick labels (the ladder's long level names), no note out of its axes
+        assert problems(fig) == [], name
+        for ax in fig.axes:  # curves on top of each other are said under the axes
+            notes = " ".join(t.get_text().replace("\n", " ") for t in ax.texts)
+            assert all(a in notes and b in notes for a, b in close_lines(ax)), (name, close_lines(ax))
+    fig12 = drawn["fig12_stiffness_vs_temperature"].axes[0]
+    assert close_lines(fig12) and "On top of each other" in fig12.texts[0].get_text()  # (b) and (c)
+    # Fig. 16 shows level (c) beside (b)
+    labels = [line.get_label() for ax in drawn["fig16_component_stiffness_vs_force"].axes for line in ax.lines]
+    assert {"(c) bearing secant", "(c) SFD film", "(b) bearing secant"} <= set(labels)
+    # Fig. 18: the legend sits below the axes, so it covers none of the filled partition
+    ax18 = drawn["fig18_displacement_partition"].axes[0]
+    renderer = ax18.figure.canvas.get_renderer()
+    assert ax18.get_legend().get_window_extent(renderer).y1 < ax18.get_window_extent(renderer).y0
+
+
+def test_run_without_level_c_writes_a_whole_report(tmp_path):
+    import json
+
+    from studies.paper_support import run
+
+    table = run(tmp_path, diagnose_level_c=False)
+    assert "verdict_c" not in table and "paper" in table and "seed" not in table  # the paper's value: "paper"
+    assert "the paper gives no number" in set(table.verdict)
+    page = (tmp_path / "report.html").read_text()
+    body = page[page.index("<body>"):]
+    assert "<table>" in body and "|---" not in body and "**" not in body  # claims.md as HTML
+    assert "<caption>claims.csv" not in body  # the claims are shown once, from claims.md
+    meta = json.loads((tmp_path / "report.json").read_text())
+    assert meta["headline"].startswith(f"{len(table)} claims of the paper, level (b):")
+    assert meta["seed"] == "none: no random draw" and meta["inputs"]["levels"] == "(a), (b)"
