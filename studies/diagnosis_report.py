@@ -7,6 +7,7 @@ and an optional ``ax`` and return the axes; the summary in plain words is the di
 from __future__ import annotations
 
 import json
+import textwrap
 from pathlib import Path
 
 import matplotlib.ticker
@@ -26,6 +27,8 @@ UNITS = {"stiffness": "N/m", "damping": "N s/m", "frequency": "Hz"}
 SCALED = {"stiffness": (1e6, "MN/m"), "damping": (1e3, "kN s/m"), "frequency": (1.0, "Hz")}
 OUT_INDEX = {"stiffness": 0, "damping": 1}
 COLORS = {"selected": "tab:green", "rejected": "tab:orange", "below": "tab:gray"}
+# tick labels of measured levels (2, 3.5, 6.1, ... N m): three significant digits, not 3.49736
+TICKS = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:.3g}")
 
 
 def matrix(d) -> str:
@@ -58,6 +61,10 @@ def plot_parity(d, output: str = "damping", ax=None):
                    label="calibrated baseline" if key == "baseline" else f"+ {key}")
     lo, hi = y.min() * 0.9 / scale, y.max() * 1.1 / scale
     ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="measured = predicted")
+    if hi / lo > 20:  # modes over decades (16 Hz to 1.4 kHz): a linear axis crushes the lowest into the origin
+        ax.set(xscale="log", yscale="log")
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_formatter(TICKS)
     ax.set(xlabel=f"predicted {output} ({unit})", ylabel=f"measured {output} ({unit})",
            title=f"parity: {output}\n{matrix(d)}")
     ax.legend(fontsize=8)
@@ -89,7 +96,7 @@ def plot_residuals(d, name: str, ax=None, key: str = "baseline"):
     else:
         ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(6) if name == "temperature_C" else
                                    matplotlib.ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
-    ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+    ax.xaxis.set_major_formatter(TICKS)
     if len(levels) > 5:
         ax.tick_params(axis="x", labelrotation=45)
     ax.legend(fontsize=8, ncol=2)
@@ -111,52 +118,62 @@ def candidate_status(d) -> dict:
 
 
 def plot_candidates(d, ax=None):
-    """delta BIC [-] of each first-step candidate (symmetric log axis), the null threshold where it is, and the
-    reason beside each candidate that beat it but was not taken."""
+    """delta BIC [-] of each first-step candidate (symmetric log axis), the null threshold where it is; each
+    candidate that beat it but was not taken carries a number at its bar, its reason listed under the axes."""
     ax = ax or figure(figsize=(7, 3.8))[1]
     names = [r["effect"] for r in d.ranking][::-1]
     values = np.array([r["delta_bic"] for r in d.ranking])[::-1]
     status = candidate_status(d)
     ax.barh(names, values, color=[COLORS[status[n][0]] for n in names])
     ax.set_xscale("symlog", linthresh=10.0)
-    ax.axvline(d.threshold, color="tab:red", ls="--")
+    threshold = ax.axvline(d.threshold, color="tab:red", ls="--", label=f"null threshold {d.threshold:.1f}")
+    low, high = min(values.min(), 0.0), max(values.max(), d.threshold)
+    ax.set_xlim(low * 1.6 if low < 0 else -1.0, high * 4.0)  # room for the numbers right of the longest bar
+    reasons = []
     for i, n in enumerate(names):
         kind, reason = status[n]
         if kind == "rejected":
-            short = reason.split(":")[0].split("(")[0].strip()
-            ax.annotate(f"not taken: {short}", (values[i], i), xytext=(4, 0), textcoords="offset points",
-                        va="center", fontsize=7)
+            reasons.append(f"({len(reasons) + 1}) {n}: {reason or 'not taken'}")
+            ax.annotate(f"({len(reasons)})", (values[i], i), xytext=(4, 0), textcoords="offset points",
+                        va="center", fontsize=8)
+    if reasons:
+        ax.annotate("\n".join(textwrap.fill(r, 110, subsequent_indent="    ") for r in reasons), (0.0, 0.0),
+                    xycoords="axes fraction", xytext=(0, -40), textcoords="offset points", va="top", fontsize=7)
     handles = [Patch(color=COLORS["selected"], label="selected"),
-               Patch(color=COLORS["rejected"], label="beats the bar, not taken (reason)"),
-               Patch(color=COLORS["below"], label="below the bar"),
-               ax.lines[-1]]
-    handles[-1].set_label(f"null threshold {d.threshold:.1f}")
+               Patch(color=COLORS["rejected"], label="beats the bar, not taken (reason below)"),
+               Patch(color=COLORS["below"], label="below the bar"), threshold]
     ax.set(xlabel="delta BIC against the calibrated baseline (symmetric log axis)",
            title=f"candidate effects, first step ({matrix(d)})")
     ax.legend(handles=handles, fontsize=7, loc="lower right")
     return ax
 
 
-def plot_ladder(d, ax=None):
-    """Relative RMSE [%] and chi2/nu [-] along the ladder of model versions, one legend for both axes."""
-    ax = ax or figure(figsize=(6, 3.5))[1]
-    labels = ["baseline"] + ["+" + r["effects"][-1] for r in d.ladder[1:]]
+def plot_ladder(d, axes=None):
+    """The error ladder in two panels: (left) relative RMSE [%] of each output, (right) chi2/nu [-] on a log
+    axis with the noise level chi2/nu = 1, along the model versions; returns the two axes."""
+    if axes is None:
+        axes = figure(1, 2, figsize=(9.5, 3.8))[1]
+    ax, ax2 = axes
+    labels = ["baseline"] + ["+ " + r["effects"][-1] for r in d.ladder[1:]]
     x = np.arange(len(labels))
     if isinstance(d, DrivetrainDiagnosis):
-        ax.plot(x, [100 * r["rmse_rel_frequency"] for r in d.ladder], "o-", label="frequency RMSE (%)")
+        ax.plot(x, [100 * r["rmse_rel_frequency"] for r in d.ladder], "o-", label="frequency")
     else:
-        ax.plot(x, [100 * r["rmse_rel_stiffness"] for r in d.ladder], "o-", label="stiffness RMSE (%)")
-        ax.plot(x, [100 * r["rmse_rel_damping"] for r in d.ladder], "s-", label="damping RMSE (%)")
-    ax2 = ax.twinx()
-    ax2.semilogy(x, [r["chi2_per_dof"] for r in d.ladder], "k^--", label="chi²/ν")
-    ax2.axhline(1.0, color="k", lw=0.5, label="chi²/ν = 1 (the noise)")
-    ax2.set_ylabel("chi²/ν")
-    ax.set_xticks(x, labels)
-    ax.set(ylabel="relative RMSE (%)", xlabel="model version", title=f"the error ladder ({matrix(d)})")
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper right")
-    return ax
+        ax.plot(x, [100 * r["rmse_rel_stiffness"] for r in d.ladder], "o-", label="stiffness")
+        ax.plot(x, [100 * r["rmse_rel_damping"] for r in d.ladder], "s-", label="damping")
+    ax2.semilogy(x, [r["chi2_per_dof"] for r in d.ladder], "k^-", label="chi²/ν")
+    ax2.axhline(1.0, color="tab:green", ls="--", lw=1.0, label="chi²/ν = 1: the noise")
+    low = min(0.5, 0.5 * min(r["chi2_per_dof"] for r in d.ladder))
+    ax2.set_ylim(low, None)
+    for a in axes:
+        a.set_xticks(x, [textwrap.fill(t, 16) for t in labels])
+        a.set_xlim(-0.3, len(labels) - 0.7)
+        a.set_xlabel("model version")
+        a.legend(fontsize=8, loc="upper right")
+    ax.set(ylabel="relative RMSE (%)", ylim=(0, None), title="relative RMSE")
+    ax2.set(ylabel="chi²/ν (-)", title="chi²/ν against the noise")
+    ax.figure.suptitle(f"the error ladder ({matrix(d)})", fontsize=10)
+    return axes
 
 
 def plot_discrepancy(d, ax=None, which: int = 0):
@@ -171,7 +188,7 @@ def plot_discrepancy(d, ax=None, which: int = 0):
     ax.axhline(0.0 if unit != "-" else 1.0, color="k", lw=0.6, label="no correction (the model)")
     if entry["input"] != "temperature_C":
         ax.set_xscale("log")
-        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+        ax.xaxis.set_major_formatter(TICKS)
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         levels = np.unique(d.measurements.frame[entry["input"]].to_numpy(float))
         if len(levels) <= 8:  # a log axis inside one decade has no decade tick: label the measured levels
@@ -227,7 +244,8 @@ def write_plots(d, out: Path) -> None:
         for ax, name in zip(axes[0], inputs):
             plot_residuals(d, name, ax, key)
         save(fig, out / f"{stem}.png")
-    plots = [("candidates", plot_candidates), ("ladder", plot_ladder)]
+    save(plot_ladder(d)[0].figure, out / "ladder.png")
+    plots = [("candidates", plot_candidates)]
     if d.discrepancy:
         plots.append(("discrepancy", plot_discrepancy))
     for stem, plot in plots:

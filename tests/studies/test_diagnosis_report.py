@@ -4,9 +4,10 @@ import pytest
 
 from physics.effects import EffectValues
 from studies import diagnosis_report as rep
-from studies.figures import figure
+from studies.figures import figure, legend_texts, problems
 from tests.uq.diagnosis.generator import ViscousRing, noisy, support_conditions, support_truth
 from uq.diagnosis import diagnose
+from uq.diagnosis.synthetic import drivetrain_measurements
 
 
 @pytest.fixture(scope="module")
@@ -14,6 +15,14 @@ def d():
     cond = support_conditions()
     truth = support_truth(cond, [EffectValues(ViscousRing(), {"C": 4e4})])
     return diagnose(noisy(cond, truth, 3, seed=2))
+
+
+@pytest.fixture(scope="module")
+def drive():
+    """A drivetrain diagnosis: clutch lash hidden in four modes at five torques 2-100 N m, two candidates (fast)."""
+    data = drivetrain_measurements({"clutch_lash": {"lash_torque_Nm": 20.0}}, torques=np.geomspace(2, 100, 5),
+                                   n_modes=4, repeats=2, seed=0)
+    return diagnose(data, model="drivetrain", candidates=["clutch_lash", "rotor_inertia"], n_boot=50)
 
 
 def test_residual_axes_have_ticks_at_the_measured_levels(d):
@@ -32,19 +41,24 @@ def test_candidates_axis_is_delta_bic_with_the_threshold_where_it_is(d):
     assert line.get_xdata()[0] == pytest.approx(d.threshold)  # at the threshold itself, not a transform of it
     widths = sorted(p.get_width() for p in ax.patches)
     assert widths == pytest.approx(sorted(r["delta_bic"] for r in d.ranking))  # bars are the raw delta BIC
-    notes = [t.get_text() for t in ax.texts]
     rejected = [n for n, (kind, _) in rep.candidate_status(d).items() if kind == "rejected"]
-    assert len(notes) == len(rejected) and all(t.startswith("not taken: ") for t in notes)
+    marks = [t.get_text() for t in ax.texts if t.get_text().startswith("(") and len(t.get_text()) <= 4]
+    assert marks == [f"({k + 1})" for k in range(len(rejected))]  # a number at each bar, the reason under the axes
+    listed = [t.get_text() for t in ax.texts if t.get_text() not in marks]
+    assert all(f") {n}: " in " ".join(listed) for n in rejected)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels[:3] == ["selected", "beats the bar, not taken (reason)", "below the bar"]
+    assert labels[:3] == ["selected", "beats the bar, not taken (reason below)", "below the bar"]
     assert labels[3] == f"null threshold {d.threshold:.1f}"
+    assert problems(ax.figure) == []  # no note past the axes or across the threshold line
 
 
-def test_ladder_has_one_legend_for_both_axes(d):
-    ax = rep.plot_ladder(d)
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels == ["stiffness RMSE (%)", "damping RMSE (%)", "chi²/ν", "chi²/ν = 1 (the noise)"]
+def test_ladder_puts_rmse_and_chi2_on_their_own_axes(d):
+    ax, ax2 = rep.plot_ladder(d)
+    assert legend_texts(ax) == ["stiffness", "damping"] and ax.get_ylabel() == "relative RMSE (%)"
+    assert legend_texts(ax2) == ["chi²/ν", "chi²/ν = 1: the noise"] and ax2.get_yscale() == "log"
+    assert ax2.lines[1].get_ydata()[0] == 1.0 and ax2.get_ylim()[0] < 1.0  # the noise line is on the chi2 axis
     assert [t.get_text() for t in ax.get_xticklabels()][0] == "baseline"
+    assert problems(ax.figure) == []
 
 
 def test_parity_has_units(d):
@@ -74,3 +88,19 @@ def test_write_report_files(d, tmp_path):
     names = {p.name for p in tmp_path.iterdir()}
     assert {"parity.png", "residuals_baseline.png", "candidates.png", "ladder.png", "discrepancy.png",
             "summary.md", "diagnosis.json"} <= names
+
+
+def test_drivetrain_figures_read_cleanly(drive, tmp_path):
+    ax = rep.plot_parity(drive)
+    # modes from about 16 Hz to several hundred Hz: log axes, so the lowest mode is not crushed into the origin
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+    for plot in (rep.plot_residuals, rep.plot_discrepancy):
+        _, ax = figure()
+        plot(drive, "torque_Nm", ax) if plot is rep.plot_residuals else plot(drive, ax)
+        ax.figure.canvas.draw()
+        ticks = [t.get_text() for t in ax.get_xticklabels() if t.get_text()]
+        # the measured torques 2, 5.32, 14.1, ... N m with three significant digits, not 4.37345
+        assert ticks and all(len(t.replace(".", "").lstrip("0")) <= 3 for t in ticks), ticks
+        assert problems(ax.figure) == []
+    ax, ax2 = rep.plot_ladder(drive)
+    assert len(ax.lines) == 1 and len(ax2.lines) == 2  # the RMSE and chi2 lines cannot coincide: two panels
