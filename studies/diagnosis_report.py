@@ -19,6 +19,7 @@ from studies import html_report
 from studies.figures import figure, save
 from uq.diagnosis import DrivetrainDiagnosis
 from uq.diagnosis.measurements import CONDITION_COLUMNS
+from uq.diagnosis.report import by_evidence
 
 LABELS = {"temperature_C": "supply temperature (°C)", "force_N": "force amplitude (N)",
           "frequency_Hz": "excitation frequency (Hz)", "torque_Nm": "output torque (N m)"}
@@ -177,9 +178,10 @@ def plot_ladder(d, axes=None):
 
 
 def plot_discrepancy(d, ax=None, which: int = 0):
-    """The best hook-level correction against its input, with its one-sigma band."""
+    """The hook-level correction with the strongest evidence (``which``: the next ones) against its input,
+    with its one-sigma band."""
     ax = ax or figure(figsize=(6, 3.8))[1]
-    entry = d.discrepancy[which]
+    entry = by_evidence(d.discrepancy)[which]
     shape = entry["shape"]
     x, y, s = (np.asarray(shape[k], float) for k in ("x", "y", "y_std"))
     unit = shape.get("unit", "-")

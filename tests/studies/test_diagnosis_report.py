@@ -104,3 +104,45 @@ def test_drivetrain_figures_read_cleanly(drive, tmp_path):
         assert problems(ax.figure) == []
     ax, ax2 = rep.plot_ladder(drive)
     assert len(ax.lines) == 1 and len(ax2.lines) == 2  # the RMSE and chi2 lines cannot coincide: two panels
+
+
+def test_summary_says_each_thing_once_and_in_words(d):
+    import dataclasses
+
+    T = d.threshold
+    shape = {"x": [2.0, 100.0], "y": [0.00808, 165.0], "y_std": [0.1, 0.1], "unit": "-"}
+    sane = {"x": [1200.0, 3200.0], "y": [2.05, 1.45], "y_std": [0.1, 0.1], "unit": "-"}
+    nuisance = {"unit": "-", "prior": 1.0, "prior_sd": 0.05, "value": 0.995}
+    e = dataclasses.replace(
+        d, rejected=[{"effect": "wide", "step": 1, "delta_bic": T + 50, "reason": "the CV error does not fall"},
+                     {"effect": "rotor_inertia", "step": 1, "delta_bic": -3.8, "reason": "below"}],
+        discrepancy=[{"hook": "added_mass", "explains": 0.92, "delta_bic": 40.0, "input": "force_N", "shape": sane,
+                      "statement": "the added mass is about 1.7 times the model's"},
+                     {"hook": "film_C", "explains": 0.80, "delta_bic": 105.6, "input": "force_N", "shape": sane,
+                      "statement": "the film damping is about 1.73 times the model's"},
+                     {"hook": "mesh:0", "explains": 0.5, "delta_bic": 21.7, "input": "torque_Nm", "shape": shape,
+                      "statement": "from x0.00808 to x165"}],
+        nuisances=[{**nuisance, "name": "bearing_scale", "shift_sigma": -0.1, "baseline_shift_sigma": 2.4,
+                    "absorbing": "bearing_scale moved +2.4 sigma from its prior: it may be absorbing a missing change "
+                                 "like housing_fixation"},
+                   {**nuisance, "name": "mesh_scale", "shift_sigma": 3.1, "baseline_shift_sigma": 8.0,
+                    "absorbing": "mesh_scale moved +8.0 sigma from its prior: it may be absorbing a missing change "
+                                 "like rotor_inertia"}])
+    text = "\n".join(e.open_lines())
+    # a candidate below the bar is not listed among those "that beat the null threshold"
+    beat = text.split("were not taken:", 1)[1].split("\n\n", 2)[1]
+    assert "wide" in beat and "rotor_inertia" not in beat and "not better than the baseline" in text
+    # strongest evidence first: film_C (delta BIC 105.6) above added_mass (40, though 92 % of the excess)
+    assert text.index("- film_C:") < text.index("- added_mass:")
+    assert "x165" not in text and "no physical change of mesh:0" in text  # a factor over decades is said so
+    assert "0.995 (prior" in text and "0.995 -" not in text  # no "-" unit after a pure number
+    # said once, for the nuisance still off its prior in the final model
+    assert text.count("may be absorbing") == 1 and "mesh_scale (+3.1 sigma, like rotor_inertia)" in text
+    assert "In the baseline bearing_scale (+2.4 sigma) moved off" in text
+
+
+def test_drivetrain_summary_is_markdown_with_p_values_in_words(drive):
+    text = drive.summary()
+    assert text.startswith("# Drivetrain diagnosis of") and "**Verdict: " in text
+    assert "p = 0)" not in text and "p = 0," not in text
+    assert all("p < 0.001" in line or "p = " in line for line in text.splitlines() if line.startswith("- frequency"))

@@ -14,6 +14,7 @@ import pandas as pd
 from scipy import stats
 
 from uq.diagnosis.adequacy import ALPHA
+from uq.diagnosis.explain import SHIFT_SIGMA
 
 WORDS = {"temperature_C": ("when hot", "when cold"), "force_N": ("at high force", "at low force"),
          "frequency_Hz": ("at high frequency", "at low frequency")}
@@ -98,32 +99,54 @@ class Diagnosis:
     def open_lines(self) -> list[str]:
         """Nuisances, rejected candidates, the hook-level discrepancy and the best explanation, in words."""
         lines = []
-        moved = [n for n in self.nuisances if n["absorbing"]]
         if self.nuisances:
             lines += ["", "Calibrated nuisances (value, prior, shift):", ""]
-            lines += [f"- {n['name']} = {n['value']:.4g} {n['unit']} (prior {n['prior']:.4g} ± {n['prior_sd']:.2g}, "
-                      f"{n['shift_sigma']:+.1f} sigma; baseline {n['baseline_shift_sigma']:+.1f} sigma)"
-                      for n in self.nuisances]
-            lines += [f"  **{n['absorbing']}.**" for n in moved]
+            lines += [f"- {n['name']} = {n['value']:.4g}{_unit(n['unit'])} (prior {n['prior']:.4g} ± "
+                      f"{n['prior_sd']:.2g}, {n['shift_sigma']:+.1f} sigma; baseline {n['baseline_shift_sigma']:+.1f} "
+                      f"sigma)" for n in self.nuisances]
+            lines += self._absorbing_lines()
         if self.nominal:
             lines += ["", f"Against the nominal model (nuisances at their priors) chi2/nu = "
                       f"{self.nominal['chi2_per_dof']:.3g}; against the calibrated baseline "
                       f"{self.ladder[0]['chi2_per_dof']:.3g}."]
-        if self.rejected:
-            lines += ["", "Candidates with a large delta BIC that were not taken:", ""]
+        beat = [r for r in self.rejected if r["delta_bic"] > self.threshold]
+        below = [r for r in self.rejected if r["delta_bic"] <= self.threshold]
+        if beat:
+            lines += ["", f"Candidates that beat the null threshold (delta BIC {self.threshold:.1f}) but were not "
+                      "taken:", ""]
             lines += [f"- {r['effect']} (step {r['step']}, delta BIC {r['delta_bic']:.1f}): {r['reason']}"
-                      for r in self.rejected]
-        for title, disc in (("Where the missing physics sits (a correction at each hook of the baseline)",
-                             self.discrepancy),
+                      for r in beat]
+        if below:
+            lines += ["", "Better than the noise alone, but not better than the baseline (delta BIC below the "
+                      f"threshold {self.threshold:.1f}): "
+                      + ", ".join(f"{r['effect']} ({r['delta_bic']:.1f})" for r in below) + "."]
+        for title, disc in (("Where the missing physics sits (a correction at each hook of the baseline, strongest "
+                             "evidence first)", self.discrepancy),
                             ("What is still missing beside the selected effects", self.discrepancy_final)):
             if disc:
                 lines += ["", f"{title}:", ""]
-                lines += [f"- {d['hook']}: explains {100 * d['explains']:.0f} % of the chi2 excess, delta BIC "
-                          f"{d['delta_bic']:.1f}" + ("" if d.get("physical", True) else " (unphysical sign)")
-                          + f": {d['statement']}." for d in disc]
+                lines += [_hook_line(d) for d in by_evidence(disc)]
         if self.explanation:
             lines += ["", f"**Best supported explanation: {self.explanation['best']}** — "
                       f"{self.explanation['statement']}."]
+        return lines
+
+    def _absorbing_lines(self) -> list[str]:
+        """Said once: the nuisances still off their priors in the final model (they may absorb something),
+        and, in one plain sentence, those that moved only in the baseline."""
+        still = [n for n in self.nuisances if n["absorbing"] and abs(n["shift_sigma"]) > SHIFT_SIGMA]
+        only_base = [n for n in self.nuisances if n["absorbing"] and n not in still]
+        lines = []
+        if still:
+            lines += ["", "**Still off their priors in the final model, so they may be absorbing a missing change: "
+                      + "; ".join(f"{n['name']} ({n['shift_sigma']:+.1f} sigma, like "
+                                  f"{n['absorbing'].split('absorbing a missing change like ', 1)[-1]})" for n in still)
+                      + ".**"]
+        if only_base:
+            names = ", ".join(f"{n['name']} ({n['baseline_shift_sigma']:+.1f} sigma)" for n in only_base)
+            back = "back within" if self.selected else "within"
+            lines += ["", f"In the baseline {names} moved off their priors to absorb part of the misfit; in the final "
+                      f"model they are {back} {SHIFT_SIGMA:g} sigma."]
         return lines
 
     @property
@@ -262,12 +285,12 @@ class SupportDiagnosis(Diagnosis):
         p = self.discriminating_point
         lines = [f"- {', '.join(self.tied)} explain the data equally well (delta BIC within 2)."]
         if p and p["separation_sigma"] >= 1.0:
-            lines.append(f"  A test at {p['temperature_C']:.0f} degC, {p['force_N']:.0f} N, {p['frequency_Hz']:.0f} Hz "
+            lines.append(f"  A test at {p['temperature_C']:.0f} °C, {p['force_N']:.0f} N, {p['frequency_Hz']:.0f} Hz "
                          f"would tell them apart: their {p['output']} differs there by {p['separation_sigma']:.1f} "
                          f"sigma of one measurement.")
         elif p:
             lines.append(f"  No condition in the rig's range separates them by more than {p['separation_sigma']:.1f} "
-                         f"sigma of one measurement (best: {p['temperature_C']:.0f} degC, {p['force_N']:.0f} N, "
+                         f"sigma of one measurement (best: {p['temperature_C']:.0f} °C, {p['force_N']:.0f} N, "
                          f"{p['frequency_Hz']:.0f} Hz): many repeats there, or another kind of test, are needed.")
         return lines
 
@@ -305,22 +328,55 @@ class DrivetrainDiagnosis(Diagnosis):
     def summary(self) -> str:
         """The diagnosis in plain words."""
         first, last = self.ladder[0], self.ladder[-1]
-        lines = [f"drivetrain diagnosis of {self.measurements.source} ({self.measurements.n} rows): "
-                 f"verdict {self.verdict}"]
-        for w in self.where:
-            lines.append(f"  {w['output']} misfits (p = {w['p_value']:.2g}), depends on {w['input']}")
+        lines = [f"# Drivetrain diagnosis of {self.measurements.source}", "",
+                 f"**Verdict: {self.verdict}** ({self.measurements.n} rows).", ""]
+        if self.where:
+            lines += ["Where the baseline misfits:", ""]
+            lines += [f"- {w['output']} ({_p(w['p_value'])}): " + ("a constant offset" if w["input"].startswith("none")
+                                                                  else f"depends on {w['input']}")
+                      for w in self.where]
+            lines.append("")
         if self.selected:
-            lines.append(f"  explained by: {', '.join(self.selected)}")
+            lines.append(f"Explained by: **{', '.join(self.selected)}**.")
         if self.tied:
             p = self.discriminating_point
-            lines.append(f"  {', '.join(self.tied)} explain the data equally well (delta BIC within 2); a test at "
+            lines.append(f"{', '.join(self.tied)} explain the data equally well (delta BIC within 2); a test at "
                          f"{p['torque_Nm']:.3g} N m would separate them by {p['separation_sigma']:.1f} sigma "
-                         f"(mode {p['mode']})")
+                         f"(mode {p['mode']}).")
         rmse = _change(first['rmse_rel_frequency'], last['rmse_rel_frequency'])
-        lines.append(f"  relative RMSE of the frequencies {rmse}"
+        lines.append(f"The relative RMSE of the frequencies {rmse}"
                      f", chi2/nu {_change(first['chi2_per_dof'], last['chi2_per_dof'], pct=False)}"
-                     + (" (consistent with the noise)" if last["lack_of_fit_p"] > ALPHA else ""))
+                     + (", consistent with the noise." if last["lack_of_fit_p"] > ALPHA else "."))
         return "\n".join(lines + self.open_lines()) + "\n"
+
+
+def by_evidence(entries: list) -> list:
+    """Hook-level corrections, strongest evidence (delta BIC) first."""
+    return sorted(entries, key=lambda d: -d["delta_bic"])
+
+
+WILD_FACTOR = 10.0  # a correction factor spanning more than this ratio is no physical change of one part
+
+
+def _hook_line(d: dict) -> str:
+    """One hook's correction in words; a factor that swings over decades is said to be no physical change."""
+    head = (f"- {d['hook']}: delta BIC {d['delta_bic']:.1f}, explains {100 * d['explains']:.0f} % of the chi2 excess"
+            + ("" if d.get("physical", True) else " (unphysical sign)"))
+    y = np.asarray(d["shape"]["y"], float)
+    if d["shape"].get("unit", "-") == "-" and y.size and (y.min() <= 0 or y.max() / y.min() > WILD_FACTOR):
+        return (f"{head}: a factor from {y.min():.2g} to {y.max():.2g} over {d['input']}, which no physical change "
+                f"of {d['hook']} makes; a sign that a mode is mis-assigned or the hook stands in for another.")
+    return f"{head}: {d['statement']}."
+
+
+def _unit(unit: str) -> str:
+    """' m' after a value; nothing for a pure number ('-')."""
+    return "" if unit in ("-", "", None) else f" {unit}"
+
+
+def _p(p: float) -> str:
+    """A p-value in words: 'p < 0.001' below that (the digits below carry no meaning)."""
+    return "p < 0.001" if p < 1e-3 else f"p = {p:.2g}"
 
 
 def _change(a: float, b: float, pct: bool = True) -> str:
