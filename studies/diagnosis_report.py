@@ -29,7 +29,7 @@ SCALED = {"stiffness": (1e6, "MN/m"), "damping": (1e3, "kN s/m"), "frequency": (
 OUT_INDEX = {"stiffness": 0, "damping": 1}
 COLORS = {"selected": "tab:green", "rejected": "tab:orange", "below": "tab:gray"}
 # tick labels of measured levels (2, 3.5, 6.1, ... N m): three significant digits, not 3.49736
-TICKS = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:.3g}")
+TICKS = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:.0f}" if abs(v) >= 100 else f"{v:.3g}")
 
 
 def matrix(d) -> str:
@@ -62,7 +62,8 @@ def plot_parity(d, output: str = "damping", ax=None):
                    label="calibrated baseline" if key == "baseline" else f"+ {key}")
     lo, hi = y.min() * 0.9 / scale, y.max() * 1.1 / scale
     ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="measured = predicted")
-    if hi / lo > 20:  # modes over decades (16 Hz to 1.4 kHz): a linear axis crushes the lowest into the origin
+    if output == "frequency" and hi / lo > 20:  # modes over decades (16 Hz to 1.4 kHz): on a linear axis the
+        # lowest is crushed into the origin
         ax.set(xscale="log", yscale="log")
         for axis in (ax.xaxis, ax.yaxis):
             axis.set_major_formatter(TICKS)
@@ -131,10 +132,10 @@ def plot_candidates(d, ax=None):
     low, high = min(values.min(), 0.0), max(values.max(), d.threshold)
     ax.set_xlim(low * 1.6 if low < 0 else -1.0, high * 4.0)  # room for the numbers right of the longest bar
     reasons = []
-    for i, n in enumerate(names):
-        kind, reason = status[n]
+    for i in range(len(names) - 1, -1, -1):  # numbered from the top bar down, as the ranking reads
+        kind, reason = status[names[i]]
         if kind == "rejected":
-            reasons.append(f"({len(reasons) + 1}) {n}: {reason or 'not taken'}")
+            reasons.append(f"({len(reasons) + 1}) {names[i]}: {reason or 'not taken'}")
             ax.annotate(f"({len(reasons)})", (values[i], i), xytext=(4, 0), textcoords="offset points",
                         va="center", fontsize=8)
     if reasons:
@@ -222,7 +223,7 @@ def write_report(d, directory, *, title: str | None = None, truth: str | None = 
     source = Path(str(d.measurements.source)).name
     html_report.write(out, title or f"Diagnosis of the {d.model} model: {source}",
                       f"verdict: {d.verdict}; selected: {', '.join(d.selected) or 'none'}", summary=None,
-                      frames=tables, status={"adequate": "ok", "explained": "ok"}.get(d.verdict, "warning"),
+                      frames=tables, tables=(), status={"adequate": "ok", "explained": "ok"}.get(d.verdict, "warning"),
                       truth=truth, inputs=inputs, files=files, seed=seed, configuration=configuration)
     return out
 

@@ -1,7 +1,7 @@
 """Numbers and text as a report shows them: every value formatted by its meaning.
 
 :func:`cell` writes one table value: 4 significant digits for a float, a p-value as ``< 0.001``
-below that, a relative error (a column named ``rmse_rel*`` or ``*_fraction``) in %, a list of
+below that, a relative error (a column named ``rmse_rel*``, ``delta_cv`` or ``explains``) in %, a list of
 names as ``a, b``, a dict of parameters as ``name = 1.234`` pairs, and nothing at all for a
 missing value (``None``, NaN, an empty list or dict, the strings ``nan`` / ``None`` / ``null``).
 :func:`header` turns a column name into words with its unit. :func:`markdown_html` renders
@@ -21,13 +21,13 @@ SIGNIFICANT = 4
 P_FLOOR = 1e-3  # p-values below this are shown as "< 0.001": the digits below carry no meaning
 EMPTY = {"", "nan", "none", "null", "[]", "{}", "na", "n/a"}
 P_COLUMN = re.compile(r"(^|_)p(_value)?$|^p_|lack_of_fit_p")
-PERCENT_COLUMN = re.compile(r"^rmse_rel|_fraction$|^explains$")
+PERCENT_COLUMN = re.compile(r"^rmse_rel|^explains$|^delta_cv$")
 # readable headers of the diagnosis' columns (the rest: underscores to spaces, unit from the suffix)
 HEADERS = {
     "rmse_rel_stiffness": "RMSE of K (%)", "rmse_rel_damping": "RMSE of C (%)",
     "rmse_rel_frequency": "RMSE of f (%)", "chi2_per_dof": "chi²/ν", "lack_of_fit_p": "lack-of-fit p",
     "cv_error": "CV error (-)", "delta_bic": "ΔBIC vs baseline", "delta_bic_noise": "ΔBIC vs noise",
-    "delta_cv": "CV error change (-)", "explains": "share of chi² excess (%)", "p_value": "p",
+    "delta_cv": "CV error fall (%)", "params": "parameters", "explains": "share of chi² excess (%)", "p_value": "p",
 }
 UNIT_SUFFIXES = (("_Ns_per_m", "N s/m"), ("_N_per_m", "N/m"), ("_pct", "%"), ("_pts", "points"), ("_Hz", "Hz"),
                  ("_Nm", "N m"), ("_kg", "kg"), ("_C", "°C"), ("_N", "N"), ("_m", "m"), ("_s", "s"))

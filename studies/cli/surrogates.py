@@ -235,6 +235,18 @@ def _gaussian_coverage(m: pd.Series) -> str:
     return f" (calibrated; the Gaussian mean +- 1 / 1.96 std: {gaussian[0]:.1%} / {gaussian[1]:.1%})"
 
 
+def _coverage_warning(m: pd.Series) -> str:
+    """A warning where the 95 % intervals cover clearly fewer held-out points than 95 % (two binomial sigmas)."""
+    n = max(int(m.n), 1)
+    low = 0.95 - 2.0 * np.sqrt(0.95 * 0.05 / n)
+    if m.coverage_95 >= low:
+        return ""
+    return (f"\n  WARNING: the 95 % intervals cover only {100 * m.coverage_95:.1f} % of the {n} held-out points "
+            f"(at least {100 * low:.1f} % expected): the stated uncertainty is too narrow here" +
+            (", calibration included" if "coverage_95_gaussian" in m and m.coverage_95_gaussian != m.coverage_95
+             else ""))
+
+
 def metrics_text(metrics: pd.DataFrame, outputs: pd.DataFrame) -> str:
     """The validation metrics per output in words, errors in the output's unit and relative to its mean."""
     from studies.figures import label
@@ -251,7 +263,7 @@ def metrics_text(metrics: pd.DataFrame, outputs: pd.DataFrame) -> str:
                      f"  RMSE = {m.rmse:.4g} {unit} ({m.rmse / mean:.2%} of the mean |y|), "
                      f"max |error| = {m.max_abs_error:.4g} {unit}, max relative error = {m.max_rel_error:.2%}\n"
                      f"  coverage of the central 68 % / 95 % intervals: {m.coverage_68:.1%} / {m.coverage_95:.1%}"
-                     + _gaussian_coverage(m))
+                     + _gaussian_coverage(m) + _coverage_warning(m))
     lines.append("Q2 = 1 - SSE / SST of the predictions; Q2 latent: the same in the space the surrogate fits "
                  "(ln y for a log-transformed output), the score of its Gaussian.")
     return "\n".join(lines)

@@ -364,7 +364,7 @@ def _hook_line(d: dict) -> str:
             + ("" if d.get("physical", True) else " (unphysical sign)"))
     y = np.asarray(d["shape"]["y"], float)
     if d["shape"].get("unit", "-") == "-" and y.size and (y.min() <= 0 or y.max() / y.min() > WILD_FACTOR):
-        return (f"{head}: a factor from {y.min():.2g} to {y.max():.2g} over {d['input']}, which no physical change "
+        return (f"{head}: a factor from {y.min():.3g} to {y.max():.3g} over {d['input']}, which no physical change "
                 f"of {d['hook']} makes; a sign that a mode is mis-assigned or the hook stands in for another.")
     return f"{head}: {d['statement']}."
 

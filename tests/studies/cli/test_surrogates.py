@@ -114,3 +114,22 @@ def test_the_validation_figure_has_parity_and_calibration(workdir):
     # and the share of true values inside those bars is the reported coverage_95
     inside = (test.outputs[names] >= lower[names]) & (test.outputs[names] <= upper[names])
     np.testing.assert_allclose(inside.mean().to_numpy(), result.metrics["coverage_95"].to_numpy(), atol=1e-12)
+
+
+def test_validate_warns_where_the_95_interval_covers_too_few():
+    from studies.cli.surrogates import metrics_text
+
+    outputs = pd.DataFrame({"damping_Ns_per_m": [1e4, 2e4]})
+
+    def text(coverage_95, gaussian_95):
+        m = pd.DataFrame({"n": [64], "q2": [0.99], "q2_latent": [0.99], "rmse": [100.0], "max_abs_error": [300.0],
+                          "max_rel_error": [0.02], "coverage_68": [0.6], "coverage_95": [coverage_95],
+                          "coverage_68_gaussian": [0.5], "coverage_95_gaussian": [gaussian_95]},
+                         index=["damping_Ns_per_m"])
+        return metrics_text(m, outputs)
+
+    # 71.9 % of 64 points inside the calibrated 95 % intervals: far below 95 % (two binomial sigmas: 89.6 %)
+    low = text(0.719, 0.60)
+    assert "(calibrated;" in low and "WARNING: the 95 % intervals cover only 71.9 % of the 64 held-out points" in low
+    assert "calibration included" in low
+    assert "WARNING" not in text(0.94, 0.90)  # within two binomial sigmas of 95 %
