@@ -90,3 +90,13 @@ def test_run_without_level_c_writes_a_whole_report(tmp_path):
     meta = json.loads((tmp_path / "report.json").read_text())
     assert meta["headline"].startswith(f"{len(table)} claims of the paper, level (b):")
     assert meta["seed"] == "none: no random draw" and meta["inputs"]["levels"] == "(a), (b)"
+
+
+def test_the_documents_levels_table_is_the_run(three_levels):
+    # docs/support-model.md's three-levels table is written from the levels (python -m studies.paper_support_docs
+    # docs/support-model.md); the run here must give the very same text, digit for digit
+    from studies.paper_support_docs import document_block, levels_block
+    from tests.paths import REPOSITORY
+
+    document = (REPOSITORY / "docs" / "support-model.md").read_text(encoding="utf-8")
+    assert document_block(document) == levels_block(three_levels)
