@@ -240,14 +240,18 @@ def write_plots(d, out: Path) -> None:
     fig, axes = figure(1, 1 if drive else 2, figsize=(4.8 if drive else 9.5, 4.5), squeeze=False)
     for ax, output in zip(axes[0], ("frequency",) if drive else ("stiffness", "damping")):
         plot_parity(d, output, ax)
+    fig.tight_layout()  # panels side by side: no label runs into its neighbour's ticks
     save(fig, out / "parity.png")
     inputs = ("torque_Nm",) if drive else CONDITION_COLUMNS
     for key, stem in (("baseline", "residuals_baseline"), (d.final_key, "residuals_final")):
         fig, axes = figure(1, len(inputs), figsize=(4.5 * len(inputs), 3.8), squeeze=False)
         for ax, name in zip(axes[0], inputs):
             plot_residuals(d, name, ax, key)
+        fig.tight_layout()
         save(fig, out / f"{stem}.png")
-    save(plot_ladder(d)[0].figure, out / "ladder.png")
+    fig = plot_ladder(d)[0].figure
+    fig.tight_layout()
+    save(fig, out / "ladder.png")
     plots = [("candidates", plot_candidates)]
     if d.discrepancy:
         plots.append(("discrepancy", plot_discrepancy))

@@ -7,8 +7,10 @@ fails, decode every image, hold its tables, and draw a screenshot that is not bl
 Where Chromium or Playwright is missing the test skips and says why; with ``TWINRIG_REQUIRE_BROWSER=1``
 (set by ``.ci/run``) it fails instead, so CI cannot pass without the browser.
 """
+import hashlib
 import json
 import os
+import re
 import shutil
 
 import matplotlib.image
@@ -54,15 +56,47 @@ def browser():
 
 @pytest.fixture(scope="module")
 def reports(tmp_path_factory):
-    """A study report (paper-support, the cheapest study: ~4 s), a diagnosis report and the index of both."""
+    """A study report (paper-support, the cheapest study: ~4 s), a diagnosis report, a hidden-effect report
+    and the index of the three."""
     root = tmp_path_factory.mktemp("reports")
     assert main(["study", "paper-support", "-o", str(root / "study")]) == 0
     cond = pd.DataFrame({"temperature_C": [30, 30, 80, 80, 50, 65.0], "force_N": [1200, 3200, 1200, 3200, 2200, 1200.0],
                          "frequency_Hz": [40, 160, 40, 160, 80, 320.0]})
     hidden_effect_measurements({}, conditions=cond, repeats=3, seed=0).to_csv(root / "m.csv", index=False)
     assert main(["diagnose", str(root / "m.csv"), "-o", str(root / "diagnosis")]) == 0
-    assert main(["report", str(root / "study"), str(root / "diagnosis"), "-o", str(root / "index.html")]) == 0
+    assert main(["study", "hidden-effect", "-o", str(root / "hidden"), "--effect", "end_seals"]) == 0
+    assert main(["report", str(root / "study"), str(root / "diagnosis"), str(root / "hidden"),
+                 "-o", str(root / "index.html")]) == 0
     return root
+
+
+RAW_MARKDOWN = re.compile(r"\|\s*-{3}|\*\*|^#{1,6} |^\s*[-*] \S", re.MULTILINE)
+EMPTY_CELLS = {"[]", "{}", "nan", "NaN", "None", "null"}
+NUMBER = re.compile(r"[-−+]?(\d+(?:\.\d*)?|\.\d+)(?:e[-+]?\d+)?\s*%?", re.IGNORECASE)
+
+
+def significant_digits(text: str) -> int:
+    """Significant digits of a cell that is one number (``0.0001395`` -> 4, ``29280`` -> 4), else 0."""
+    if not NUMBER.fullmatch(text.strip()):
+        return 0
+    mantissa = re.split(r"e", text.strip().lstrip("-−+").rstrip("% "), flags=re.IGNORECASE)[0]
+    digits = mantissa.replace(".", "").lstrip("0")
+    return len(digits.rstrip("0")) if "." not in mantissa else len(digits)
+
+
+def assert_page_reads_as_a_report(page):
+    """No raw Markdown, no cell of more than six significant digits or that is only [] / {} / nan / None /
+    null, and the run block states the seed and the inputs."""
+    text = page.inner_text("body")
+    assert not RAW_MARKDOWN.search(text), RAW_MARKDOWN.search(text)
+    cells = [c.strip() for c in page.eval_on_selector_all("td", "cells => cells.map(c => c.innerText)")]
+    assert not EMPTY_CELLS & set(cells), EMPTY_CELLS & set(cells)
+    long = [c for c in cells if significant_digits(c) > 6]
+    assert not long, long
+    run = dict(page.eval_on_selector_all("table.meta tr", "rows => rows.map(r => [r.cells[0].innerText, "
+                                                          "r.cells[1].innerText])")) if page.query_selector(
+        "table.meta") else {}
+    return run
 
 
 def open_in_browser(browser, page_path, screenshot):
@@ -86,6 +120,7 @@ def open_in_browser(browser, page_path, screenshot):
         found["tables"] = page.evaluate(
             "Array.from(document.querySelectorAll('table')).map(t => t.querySelectorAll('tr').length)")
         found["headline"] = page.inner_text(".headline")
+        found["run"] = assert_page_reads_as_a_report(page)
         page.screenshot(path=str(screenshot), full_page=False)
     finally:
         page.close()
@@ -106,10 +141,12 @@ def test_study_report_opens_whole_in_chromium(browser, reports, tmp_path):
     folder = reports / "study"
     meta = json.loads((folder / "report.json").read_text())
     found = open_in_browser(browser, folder / "report.html", tmp_path / "study.png")
-    # its figures, the three CSV tables (claims, two sweeps) and the run table
-    assert_page_is_whole(found, tmp_path / "study.png", n_images=len(meta["figures"]), n_tables=4)
+    # its figures, claims.md's two tables (claims, error ladder) as HTML and the run table
+    assert_page_is_whole(found, tmp_path / "study.png", n_images=len(meta["figures"]), n_tables=3)
     assert len(meta["figures"]) == len(list(folder.glob("*.png"))) >= 3
     assert found["headline"].startswith(f"{len(pd.read_csv(folder / 'claims.csv'))} claims of the paper")
+    assert found["run"]["seed"] == "0" and found["run"]["command"].startswith("twinrig study paper-support")
+    assert found["run"]["configuration"] == "reference configuration" and "input: levels" in found["run"]
 
 
 def test_diagnosis_report_opens_whole_in_chromium(browser, reports, tmp_path):
@@ -118,9 +155,22 @@ def test_diagnosis_report_opens_whole_in_chromium(browser, reports, tmp_path):
     # parity, two residual sheets, candidates, ladder, the discrepancy correction; three tables
     assert_page_is_whole(found, tmp_path / "diagnosis.png", n_images=6, n_tables=3)
     assert found["headline"].startswith("verdict: adequate")  # null data
+    digest = hashlib.sha256((reports / "m.csv").read_bytes()).hexdigest()
+    assert found["run"]["seed"] == "0" and digest in found["run"]["input file: m.csv"]
+
+
+def test_hidden_effect_report_states_the_hidden_truth(browser, reports, tmp_path):
+    folder = reports / "hidden"
+    found = open_in_browser(browser, folder / "report.html", tmp_path / "hidden.png")
+    assert_page_is_whole(found, tmp_path / "hidden.png", n_images=6, n_tables=3)
+    truth = json.loads((folder / "report.json").read_text())["truth"]
+    assert truth.startswith("end_seals (seal_fraction = 0.003) hidden in")  # the size too, not only the name
+    assert found["run"]["seed"] == "0" and "input file: measurements.csv" in found["run"]
 
 
 def test_index_page_opens_whole_in_chromium(browser, reports, tmp_path):
     found = open_in_browser(browser, reports / "index.html", tmp_path / "index.png")
-    assert_page_is_whole(found, tmp_path / "index.png", n_images=2, n_tables=1)  # a thumbnail per run
-    assert found["tables"] == [3]  # header + two runs
+    assert_page_is_whole(found, tmp_path / "index.png", n_images=3, n_tables=1)  # a thumbnail per run
+    assert found["tables"] == [4]  # header + three runs
+    titles = [json.loads((reports / f / "report.json").read_text())["title"] for f in ("diagnosis", "hidden")]
+    assert titles[0] != titles[1]  # the hidden-effect run and the diagnosis are told apart
