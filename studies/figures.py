@@ -187,9 +187,9 @@ PIXELS = 1.0  # overlaps and overhangs of at most this many pixels are rounding,
 
 
 def layout_problems(fig) -> list[str]:
-    """What cannot be read on the drawn ``fig``: tick labels of one axis that overlap each other, a text
-    (note or annotation) of an axes that starts inside the axes' frame and runs past it, or one that a
-    line of the axes crosses."""
+    """What cannot be read on the drawn ``fig``: tick labels of one axis that overlap each other, texts
+    (notes, annotations) of an axes that overlap each other, a text that starts inside the axes' frame
+    and runs past it, or one that a line of the axes crosses (unless it has its own opaque background)."""
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     found = []
@@ -202,16 +202,22 @@ def layout_problems(fig) -> list[str]:
                     found.append(f"axes {i}: {which} tick labels {a!r} and {b!r} overlap")
         frame = ax.get_window_extent(renderer)
         lines = [line for line in ax.lines if line.get_visible() and line.get_linestyle() not in ("None", "", " ")]
-        for text in ax.texts:
-            if not text.get_visible() or not text.get_text().strip():
-                continue
-            box = text.get_window_extent(renderer)
+        texts = [t for t in ax.texts if t.get_visible() and t.get_text().strip()]
+        boxes = [t.get_window_extent(renderer) for t in texts]
+        for k, (a, box_a) in enumerate(zip(texts, boxes)):
+            for b, box_b in zip(texts[k + 1:], boxes[k + 1:]):
+                if _overlap(box_a, box_b):
+                    found.append(f"axes {i}: texts {a.get_text()!r} and {b.get_text()!r} overlap")
+        for text, box in zip(texts, boxes):
             inside = (box.x0 >= frame.x0 - PIXELS and box.x1 <= frame.x1 + PIXELS and box.y0 >= frame.y0 - PIXELS
                       and box.y1 <= frame.y1 + PIXELS)
             if not inside and _overlap(box, frame):  # a note set wholly beside the axes is placed there
                 found.append(f"axes {i}: text {text.get_text()!r} runs past the axes")
             inner = matplotlib.transforms.Bbox.from_extents(box.x0 + PIXELS, box.y0 + PIXELS, box.x1 - PIXELS,
                                                             box.y1 - PIXELS)
+            patch = text.get_bbox_patch()
+            if patch is not None and patch.get_facecolor()[3] >= 0.7:  # a text on its own background hides lines
+                continue
             for line in lines:
                 path = line.get_transform().transform_path(line.get_path())
                 if path.intersects_bbox(inner, filled=False):

@@ -294,7 +294,7 @@ def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainM
             for c in cases
         ],
         "resolved_crossings_within_2_percent": bool((np.abs(resolved.deviation) < 0.02).all()),
-        "seed_wall_s_for_10_s": 19 * 3600 + 34 * 60,
+        "paper_wall_s_for_10_s": 19 * 3600 + 34 * 60,  # the source paper's own run time, for comparison
         "configuration": model.configuration.to_dict() if model.configuration else None,
     }
     atomic_write(out / "summary.json", json.dumps(summary, indent=2, default=float))
@@ -302,5 +302,5 @@ def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainM
                       f"{len(resolved)} resolved resonance crossings, "
                       f"{'all' if summary['resolved_crossings_within_2_percent'] else 'NOT all'} within 2 % of the "
                       "predicted speed", status="ok" if summary["resolved_crossings_within_2_percent"] else "warning",
-                      inputs=summary["config"] | {"configuration": model.configuration_label()})
+                      inputs=summary["config"], seed=0, configuration=model.configuration)  # excitation noise: seed 0
     return summary

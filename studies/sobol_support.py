@@ -172,7 +172,8 @@ def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn
                       f"Headline from the direct model, the surrogates beside it for comparison: "
                       f"{decision.sentence()}",
                       tables=["indices.csv", "damping_by_temperature.csv"],
-                      inputs=dict(n=n, n_gp=n_gp, n_nn=n_nn if nn else 0, surrogate_draws=draws), seed=seed)
+                      inputs=dict(n=n, n_gp=n_gp, n_nn=n_nn if nn else 0, surrogate_draws=draws), seed=seed,
+                      configuration=model.configuration)
     return indices
 
 

@@ -167,8 +167,12 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
     colours = matplotlib.colormaps["tab20"]
     for j in keep:
         ax.plot(T, f[:, j], lw=1, color=colours(j % 20))
-        ax.annotate(str(j + 1), (T[-1], f[-1, j]), xytext=(3, 0), textcoords="offset points", fontsize=6,
-                    va="center", color=colours(j % 20))
+    ax.set_yscale("log")
+    ax.set_ylim(top=f_max * 1.05)
+    # mode numbers at the right end, spread so that close modes (7 and 8, 26-28) do not print on top of each other
+    for j, y, c in zip(keep, *_spread(f[-1, keep], ax)):
+        ax.annotate(str(j + 1), (T[-1], y), xytext=(3 + 9 * c, 0), textcoords="offset points", fontsize=6,
+                    va="center", color=colours(j % 20), annotation_clip=False)
     marker = {"veering": "o", "crossing": "x", "unresolved": "^"}
     off = []
     for e in events:
@@ -177,15 +181,14 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
             continue
         ax.plot(e.parameter, e.frequency_Hz, marker[e.kind], mfc="none", color="k", ms=9)
         ax.annotate(f"{e.mode}/{e.mode + 1}: {e.gap_Hz:.1f} Hz", (e.parameter, e.frequency_Hz), xytext=(5, -9),
-                    textcoords="offset points", fontsize=6)
+                    textcoords="offset points", fontsize=6,  # on its own background: curves pass below it
+                    bbox=dict(boxstyle="square,pad=0.1", facecolor="white", edgecolor="none", alpha=0.85))
     for kind, m in marker.items():  # legend entries with the counts of the one list
         ax.plot([], [], m, mfc="none", color="k", label=f"{kind} ({sum(e.kind == kind for e in events)})")
     if off:
         ax.text(0.01, 0.99, "above the plot:\n" + "\n".join(
             f"{e.kind} {e.mode}/{e.mode + 1} at {e.parameter:.1f} N m, {e.frequency_Hz:.0f} Hz, gap {e.gap_Hz:.1f} Hz"
             for e in off), transform=ax.transAxes, va="top", fontsize=6)
-    ax.set_yscale("log")
-    ax.set_ylim(top=f_max * 1.05)
     ax.set_xlabel("output torque [N m]")
     ax.set_ylabel("undamped frequency [Hz]")
     ax.legend(loc="lower right", fontsize=8, title="events (label: sorted modes k/k+1: gap)",
@@ -195,6 +198,34 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
     ax.set_title(f"reference drivetrain, chain clamped: tracked modes 1-{keep.size} (<= {f_max:g} Hz) over "
                  f"{T[0]:g}-{T[-1]:g} N m, {T.size} load steps", pad=14)
     return ax
+
+
+def _spread(values: np.ndarray, ax, points: float = 6.5) -> tuple[np.ndarray, np.ndarray]:
+    """Positions for labels of ``values`` on ``ax``'s log y axis, at least ``points`` (one label's height) apart:
+    the labels go in two columns, alternately, and within a column a group of labels too close is spread
+    about its mean. Returns (y, column) in the order of ``values``."""
+    low, high = np.log10(ax.get_ylim())
+    height = ax.figure.get_size_inches()[1] * 72.0 * ax.get_position().height
+    step = points / height * (high - low)
+    order = np.argsort(values)
+    y = np.log10(np.asarray(values, float))
+    out, column = np.empty_like(y), np.zeros(y.size, int)
+    column[order] = np.arange(y.size) % 2
+    for c in (0, 1):
+        idx = order[column[order] == c]
+        groups: list[list[int]] = []  # runs of labels, each centred on the mean of its values
+        for k in idx:
+            groups.append([k])
+            while len(groups) > 1:
+                first, last = groups[-2], groups[-1]
+                top = np.mean(y[first]) + (len(first) - 1) / 2 * step
+                bottom = np.mean(y[last]) - (len(last) - 1) / 2 * step
+                if bottom - top >= step:
+                    break
+                groups[-2:] = [first + last]
+        for g in groups:
+            out[g] = np.mean(y[g]) + (np.arange(len(g)) - (len(g) - 1) / 2) * step
+    return 10.0**out, column
 
 
 def plot_veering_zoom(model: DrivetrainModel, row: pd.Series, pair: int, half_width: float = 8.0, ax=None):
@@ -215,6 +246,8 @@ def plot_veering_zoom(model: DrivetrainModel, row: pd.Series, pair: int, half_wi
     ax.axvline(row["fit_torque_Nm"], color="C3", lw=1, label=f"veering {row['fit_torque_Nm']:.1f} N m")
     ax.set_xlabel("output torque [N m]")
     ax.set_ylabel("frequency [Hz]")
+    ax.set_title(f"sorted modes {pair + 1}/{pair + 2} veering at {row['fit_torque_Nm']:.1f} N m: model and "
+                 "two-mode fit", fontsize=10)
     ax.legend()
     return ax
 
@@ -227,6 +260,7 @@ def plot_veering_validation(table: pd.DataFrame, ax=None):
     ax.plot(lim, lim, "k--", lw=1)
     ax.set_xlabel("direct veering torque [N m]")
     ax.set_ylabel("surrogate veering torque [N m]")
+    ax.set_title(f"veering torque: surrogate against the model, {len(table)} held-out parameter sets", fontsize=10)
     return ax
 
 
@@ -366,8 +400,8 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
                       f"{verdict}; {summary['veerings_found']} veerings, {summary['crossings_found']} crossings "
                       "over the load range",
                       status=("ok" if met else "failed") if is_reference else "info",
-                      inputs=dict(n_train=n_train, n_test=n_test, n_sobol=n_sobol,
-                                  configuration=model.configuration_label()), seed=seed)
+                      inputs=dict(n_train=n_train, n_test=n_test, n_sobol=n_sobol), seed=seed,
+                      configuration=model.configuration)
     return summary
 
 

@@ -81,6 +81,12 @@ def test_problems_finds_what_a_reader_cannot_read():
     ax.text(0.6, 0.3, "a note on the line")
     assert any("'threshold' crosses the text 'a note on the line'" in p for p in problems(fig))
     fig, ax = clean()
+    ax.text(0.6, 0.3, "a note on the line", bbox=dict(facecolor="white", alpha=0.9))  # on its own background
+    ax.axvline(1.0, label="threshold")
+    assert problems(fig) == []
+    ax.text(0.62, 0.3, "27")  # mode numbers printed on top of each other
+    assert any("texts 'a note on the line' and '27' overlap" in p for p in problems(fig))
+    fig, ax = clean()
     ax.text(0.0, -0.4, "a note set below the axes", transform=ax.transAxes)  # wholly outside: placed there
     assert problems(fig) == []
 

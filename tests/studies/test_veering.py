@@ -94,3 +94,17 @@ def test_full_study(tmp_path):
     # one list: events.csv, summary.json and the targets row count the same veerings
     assert (events["kind"] == "veering").sum() == summary_file["veerings_found"]
     assert targets["value"].iloc[-1].startswith(f"{summary_file['veerings_found']} (")
+
+
+def test_figures_read_cleanly(listed):
+    from studies.figures import problems
+    from studies.veering import plot_veering_validation
+
+    res, events = listed
+    ax = plot_frequency_vs_torque(res, events, M=MODEL.layout.M)
+    # 29 mode numbers at the right edge, none printed on another; event labels readable over the curves
+    assert problems(ax.figure) == []
+    numbers = [t for t in ax.texts if t.get_text().isdigit()]
+    assert len(numbers) == 29
+    table = pd.DataFrame({"torque_direct_Nm": [12.0, 18.0, 24.0], "torque_predicted_Nm": [13.0, 18.5, 25.0]})
+    assert problems(plot_veering_validation(table).figure) == []  # a title, units
