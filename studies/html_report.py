@@ -266,7 +266,10 @@ def _flatten(value, prefix: str = "") -> list[tuple[str, str]]:
 
 
 def _summary_table(path: Path) -> str:
-    pairs = _flatten(json.loads(path.read_text(encoding="utf-8")))
+    data = json.loads(path.read_text(encoding="utf-8"))
+    if isinstance(data, dict):  # the configuration is the run block's (source, hash), not a table's
+        data = {k: v for k, v in data.items() if k != "configuration"}
+    pairs = _flatten(data)
     frame = pd.DataFrame(pairs[: 4 * MAX_ROWS], columns=["name", "value"])
     shown = "" if len(pairs) <= 4 * MAX_ROWS else f" (first {4 * MAX_ROWS} of {len(pairs)} entries)"
     return _frame_html(frame, path.name + shown)

@@ -41,11 +41,9 @@ def register(commands, studies) -> None:
     modal.set_defaults(func=lambda args: (modal.print_help(), 2)[1])
     p = models.add_parser("drivetrain", help="modes of the reduced e-bike drivetrain (a table)")
     low, high = valid_torque_range(REFERENCE)
-    meant_low, meant_high = REFERENCE["load"]["torque_range"]
     p.add_argument("--torque", type=float, required=True,
-                   help=f"output (crank) torque [N m]: the reference drive unit is meant for {meant_low:g} to "
-                   f"{meant_high:g} N m (its [load] torque_range) and runs from {low:g} to {high:g} N m (where its "
-                   "freewheel and chain curves are tabulated); with --config, the configuration's own")
+                   help=f"output (crank) torque [N m], inside the range of the freewheel and chain curves: {low:g} "
+                   f"to {high:g} for the reference drive unit, the configuration's own with --config")
     add_config_option(p)
     p.add_argument("--max-frequency", type=float, default=10e3,
                    help="list modes up to this frequency [Hz] (default 10 kHz)")

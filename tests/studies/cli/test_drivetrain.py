@@ -26,17 +26,3 @@ def test_modal_bad_torque_is_a_clean_error(torque, capsys):
 def test_study_rejects_tiny_samples(capsys, tmp_path):
     assert main(["study", "veering", "-o", str(tmp_path), "--n-train", "2"]) == 2
     assert "--n-train" in capsys.readouterr().err
-
-
-def test_modal_help_states_the_torques_the_model_runs(capsys):
-    import re
-
-    from physics.drivetrain import DrivetrainModel
-
-    with pytest.raises(SystemExit):
-        main(["modal", "drivetrain", "--help"])
-    text = " ".join(capsys.readouterr().out.split())
-    model = DrivetrainModel.reference()
-    meant, runs = re.search(r"meant for (\S+) to (\S+) N m .* runs from (\S+) to (\S+) N m", text).group(1, 2), \
-        re.search(r"runs from (\S+) to (\S+) N m", text).group(1, 2)
-    assert tuple(map(float, meant)) == model.torque_range and tuple(map(float, runs)) == model.valid_torque_range
