@@ -73,6 +73,10 @@ def test_every_figure_reads_cleanly(three_levels):
     ax18 = drawn["fig18_displacement_partition"].axes[0]
     renderer = ax18.figure.canvas.get_renderer()
     assert ax18.get_legend().get_window_extent(renderer).y1 < ax18.get_window_extent(renderer).y0
+    import matplotlib.pyplot as plt
+
+    for fig in drawn.values():
+        plt.close(fig)
 
 
 def test_run_without_level_c_writes_a_whole_report(tmp_path):
