@@ -29,7 +29,7 @@ import pandas as pd
 
 from physics.drivetrain.geometry import SHAFTS
 from physics.numerics.checks import require_finite, require_in_range, require_positive
-from physics.numerics.generalized_alpha import GeneralizedAlpha, integrate
+from physics.numerics.generalized_alpha import GeneralizedAlpha, IntegratorSettings, integrate
 
 # sensor positions of [E-bike drive units, Fig. 4]: (name, shaft, interface node of the bearing seat beneath it)
 # the seed's integrator: Hilber-Hughes-Taylor in Adams 2023.4 [E-bike drive units, Sec. 2.4], whose default
@@ -396,9 +396,11 @@ def simulate_runup(
         return u
 
     response = integrate(
-        drive.M, drive.C, drive.K, drive.B, inputs, 1.0 / fs_Hz, n_out, substeps=substeps,
-        scheme=scheme, observe=drive.observe, schedule=schedule, progress=progress,
-        update_every=None if (schedule is None or update_s is None) else max(1, int(round(update_s * fs_Hz))),
+        drive.M, drive.C, drive.K, drive.B, inputs, 1.0 / fs_Hz, n_out, schedule=schedule,
+        settings=IntegratorSettings(
+            substeps=substeps, scheme=scheme, observe=drive.observe, progress=progress,
+            update_every=None if (schedule is None or update_s is None) else max(1, int(round(update_s * fs_Hz))),
+        ),
     )
     from_a = np.array([s == "a" for s in drive.output_from])
     signals = np.where(from_a, response.a, response.q)

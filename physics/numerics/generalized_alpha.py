@@ -29,7 +29,7 @@ import pandas as pd
 import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
 
-from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.checks import InputError, require_finite, require_in_range, require_positive
 
 CHUNK = 4096  # output samples per batch of input evaluation
 
@@ -139,6 +139,64 @@ class TimeResponse:
         return pd.DataFrame(data)
 
 
+@dataclass(frozen=True, kw_only=True, eq=False)
+class IntegratorSettings:
+    """How :func:`integrate` steps and what it keeps.
+
+    Attributes
+    ----------
+    substeps : int
+        Integration steps per output sample (>= 1); the step is h = dt / substeps.
+    scheme : GeneralizedAlpha, optional
+        The scheme; default ``GeneralizedAlpha.chung_hulbert(0.8)``.
+    observe : array (p, dof), optional
+        Observation matrix P of the outputs (default identity: every degree of freedom).
+    update_every : int, optional
+        With a schedule: hold K, C for this many output samples (>= 1) and use the lifted
+        recursion on each such segment (one factorisation per segment). Default: plain steps
+        with K, C re-factorised at every output sample.
+    progress : bool
+        Show a tqdm progress bar.
+    """
+
+    substeps: int = 1
+    scheme: GeneralizedAlpha | None = None
+    observe: np.ndarray | None = None
+    update_every: int | None = None
+    progress: bool = False
+
+    def __post_init__(self) -> None:
+        if isinstance(self.substeps, bool) or int(self.substeps) != self.substeps or self.substeps < 1:
+            raise InputError(f"substeps must be a positive integer; got {self.substeps}")
+        if self.scheme is not None and not isinstance(self.scheme, GeneralizedAlpha):
+            raise InputError(f"scheme must be a GeneralizedAlpha (or None); got {type(self.scheme).__name__}")
+        if self.observe is not None:
+            P = np.asarray(self.observe, float)
+            if P.ndim != 2:
+                raise InputError(f"observe must be a (p, dof) matrix; got shape {P.shape}")
+            require_finite(observe=P)
+        if self.update_every is not None and (isinstance(self.update_every, bool) or
+                                              int(self.update_every) != self.update_every or self.update_every < 1):
+            raise InputError(f"update_every must be a positive integer; got {self.update_every}")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class InitialState:
+    """Displacement ``q0`` [units of q] and velocity ``v0`` [units of q / s] at t = 0, arrays (dof,);
+    either left out is zero."""
+
+    q0: np.ndarray | None = None
+    v0: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("q0", "v0"):
+            value = getattr(self, name)
+            if value is not None:
+                if np.ndim(value) != 1:
+                    raise InputError(f"{name} must be a vector (dof,); got shape {np.shape(value)}")
+                require_finite(**{name: np.asarray(value, float)})
+
+
 def _step_matrices(M, C, K, h, scheme: GeneralizedAlpha):
     """LU of S and the matrices of a_{n+1} = S^-1 [(1-af) f_{n+1} + af f_n - R x_n]."""
     am, af, g, b = scheme.alpha_m, scheme.alpha_f, scheme.gamma, scheme.beta
@@ -174,14 +232,9 @@ def integrate(
     dt: float,
     n_out: int,
     *,
-    substeps: int = 1,
-    scheme: GeneralizedAlpha | None = None,
-    observe: np.ndarray | None = None,
-    q0: np.ndarray | None = None,
-    v0: np.ndarray | None = None,
+    settings: IntegratorSettings = IntegratorSettings(),
+    initial: InitialState | None = None,
     schedule: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None,
-    update_every: int | None = None,
-    progress: bool = False,
 ) -> TimeResponse:
     """Integrate M q'' + C q' + K q = B u(t) from t = 0 and observe it every ``dt``.
 
@@ -197,28 +250,23 @@ def integrate(
         Output interval [s]; the integration step is h = dt / substeps.
     n_out : int
         Number of output samples (t = 0, dt, ..., (n_out - 1) dt).
-    substeps : int
-        Integration steps per output sample.
-    scheme : GeneralizedAlpha
-        Default ``GeneralizedAlpha.chung_hulbert(0.8)``.
-    observe : array (p, dof), optional
-        Observation matrix P (default identity).
-    q0, v0 : arrays (dof,), optional
-        Initial state (default at rest); a0 follows from the equation of motion.
+    settings : IntegratorSettings
+        Substeps, scheme, observation matrix, schedule segments and progress bar (default: one
+        step per output sample, ``GeneralizedAlpha.chung_hulbert(0.8)``, every degree of freedom).
+    initial : InitialState, optional
+        Initial displacement and velocity (default at rest); a0 follows from the equation of motion.
     schedule : callable, optional
-        ``schedule(t) -> (K, C)``: stiffness and damping along the run.
-    update_every : int, optional
-        With a schedule: hold K, C for this many output samples and use the lifted recursion on
-        each such segment (one factorisation per segment). Default: plain steps with K, C
-        re-factorised at every output sample.
-    progress : bool
-        Show a tqdm progress bar.
+        ``schedule(t) -> (K, C)``: stiffness and damping along the run (``settings.update_every``
+        says how long each is held).
 
     Returns
     -------
     TimeResponse
         P q, P v, P a at the n_out output times.
     """
+    substeps, scheme, observe = settings.substeps, settings.scheme, settings.observe
+    update_every, progress = settings.update_every, settings.progress
+    q0, v0 = (None, None) if initial is None else (initial.q0, initial.v0)
     with threadpool_limits(limits=1, user_api="blas"):  # small products: threads cost more than they give
         return _integrate(
             M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0, schedule, update_every, progress

@@ -7,15 +7,42 @@ rotation of the bar ends in the rings, and bending of the ring strips.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.checks import InputError, require_in_range, require_positive
 
 ODONNELL = 16.67 / np.pi  # root rotation theta = ODONNELL M / (E w d^2), O'Donnell (1960)
 
 
+@dataclass(frozen=True, kw_only=True)
+class BeamCorrections:
+    """Which compliances of the guided-fixed beam model are switched in beside bending.
+
+    Attributes
+    ----------
+    shear : bool
+        Timoshenko shear deformation of the bars.
+    root : bool
+        Rotation of the bar ends in the rings (O'Donnell 1960).
+    ring : bool
+        Bending of the ring strips between the bars and the constrained faces.
+    """
+
+    shear: bool = True
+    root: bool = True
+    ring: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("shear", "root", "ring"):
+            value = getattr(self, name)
+            if not isinstance(value, (bool, np.bool_)):
+                raise InputError(f"{name} = {value!r} must be True or False")
+
+
 def beam_stiffness(n_bars, bar_width, bar_thickness, bar_length, ring_thickness, ring_length,
-                   inner_radius, E, nu, shear=True, root=True, ring=True) -> np.ndarray:
+                   inner_radius, E, nu, *, corrections: BeamCorrections = BeamCorrections()) -> np.ndarray:
     """Guided-fixed beam model of the cage with shear, root and ring compliances [N/m].
 
     Each bar is a beam clamped in one ring and guided (translating without rotation) in the
@@ -31,7 +58,8 @@ def beam_stiffness(n_bars, bar_width, bar_thickness, bar_length, ring_thickness,
       (2/3) ((L/2 + L_r)^3 - (L/2)^3) / (E' I_ring), E' = E / (1 - nu^2).
 
     The cage stiffness is sum_i (k_r cos^2 theta_i + k_t sin^2 theta_i) = n (k_r + k_t) / 2.
-    All arguments broadcast (SI units, as :class:`CageGeometry`).
+    The geometry and material arguments broadcast (SI units, as :class:`CageGeometry`);
+    ``corrections`` says which compliances beside bending are added (default all).
 
     Returns
     -------
@@ -45,6 +73,7 @@ def beam_stiffness(n_bars, bar_width, bar_thickness, bar_length, ring_thickness,
                         ("ring_thickness", tr), ("ring_length", Lr), ("inner_radius", R), ("E", E)):
         require_positive(name, value)
     require_in_range("nu", nu, 0.0, 0.5, high_open=True)
+    shear, root, ring = corrections.shear, corrections.root, corrections.ring
     G = E / (2.0 * (1.0 + nu))
     kappa = 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
     pitch = 2.0 * np.pi * (R + 0.5 * tr) / n

@@ -31,7 +31,7 @@ import scipy.sparse.linalg as spla
 from skfem import Basis, ElementHex2, MeshHex, condense
 
 from physics.numerics.checks import require_in_range, require_positive
-from physics.support.cage_beam import beam_stiffness
+from physics.support.cage_beam import BeamCorrections, beam_stiffness
 
 RIGID_FACTOR = 1.0e3
 REGIONS = ("fixed_ring", "loaded_ring", "roots")
@@ -111,7 +111,7 @@ class CageGeometry:
 
     def beam_stiffness(self, shear: bool = True, root: bool = True, ring: bool = True) -> float:
         """Corrected beam formula for this geometry [N/m] (see :func:`beam_stiffness`)."""
-        return float(beam_stiffness(**self.to_dict(), shear=shear, root=root, ring=ring))
+        return float(beam_stiffness(**self.to_dict(), corrections=BeamCorrections(shear=shear, root=root, ring=ring)))
 
 
 @dataclass(frozen=True)

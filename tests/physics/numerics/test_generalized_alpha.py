@@ -4,7 +4,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from physics.numerics.generalized_alpha import GeneralizedAlpha, _one_step, _step_matrices, integrate
+from physics.numerics.generalized_alpha import (
+    GeneralizedAlpha,
+    InitialState,
+    IntegratorSettings,
+    _one_step,
+    _step_matrices,
+    integrate,
+)
 
 SCHEMES = {
     "chung-hulbert 0.8": GeneralizedAlpha.chung_hulbert(0.8),
@@ -38,7 +45,7 @@ def test_second_order_convergence(name):
             lambda t: F * np.cos(Om * t)[:, None],
             1.0 / n,
             n + 1,
-            scheme=SCHEMES[name],
+            settings=IntegratorSettings(scheme=SCHEMES[name]),
         )
         errors.append(np.max(np.abs(r.q[:, 0] - sdof_exact(r.t, w, zeta, Om, F))))
     slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]
@@ -51,7 +58,8 @@ def free_decay(scheme, omega_h, cycles=40, steps_per_output=1):
     h = omega_h / w
     n = int(cycles * 2 * np.pi / omega_h) + 1
     r = integrate(
-        np.eye(1), [[0.0]], [[w * w]], np.zeros((1, 1)), lambda t: np.zeros((t.size, 1)), h, n, scheme=scheme, q0=[1.0]
+        np.eye(1), [[0.0]], [[w * w]], np.zeros((1, 1)), lambda t: np.zeros((t.size, 1)), h, n,
+        settings=IntegratorSettings(scheme=scheme), initial=InitialState(q0=[1.0]),
     )
     q = r.q[:, 0]
     # energy-like amplitude from q and v: exact for a harmonic of frequency w_bar ~ w, fit its log decay
@@ -103,8 +111,8 @@ def test_high_frequency_spectral_radius(scheme, rho):
         lambda t: np.zeros((t.size, 1)),
         1.0,
         400,
-        scheme=scheme,
-        q0=[1.0],
+        settings=IntegratorSettings(scheme=scheme),
+        initial=InitialState(q0=[1.0]),
     )
     rate = np.exp(np.log(abs(r.q[399, 0] / r.q[199, 0])) / 200)
     assert rate == pytest.approx(rho, rel=0.01)  # 1 %: the repeated root adds a factor (n + 200)^2 / n^2
@@ -133,10 +141,12 @@ def test_lifted_substeps_equal_plain_steps():
     def u(t):
         return np.stack([np.sin(300 * t + 2 * t**2), np.cos(1000 * t)], -1)
 
-    lifted = integrate(M, C, K, B, u, 1e-3, 600, substeps=8)
-    fine = integrate(M, C, K, B, u, 1e-3 / 8, 8 * 599 + 1, substeps=1)
-    stepped = integrate(M, C, K, B, u, 1e-3, 600, substeps=8, schedule=lambda t: (K, C))
-    segments = integrate(M, C, K, B, u, 1e-3, 600, substeps=8, schedule=lambda t: (K, C), update_every=50)
+    eight = IntegratorSettings(substeps=8)
+    lifted = integrate(M, C, K, B, u, 1e-3, 600, settings=eight)
+    fine = integrate(M, C, K, B, u, 1e-3 / 8, 8 * 599 + 1, settings=IntegratorSettings(substeps=1))
+    stepped = integrate(M, C, K, B, u, 1e-3, 600, settings=eight, schedule=lambda t: (K, C))
+    segments = integrate(M, C, K, B, u, 1e-3, 600, settings=IntegratorSettings(substeps=8, update_every=50),
+                         schedule=lambda t: (K, C))
     scale = np.abs(fine.q).max()
     # the same arithmetic reordered: agreement to round-off
     assert np.abs(lifted.q - fine.q[::8]).max() < 1e-9 * scale
@@ -161,10 +171,9 @@ def test_schedule_follows_a_stiffness_change(update_every):
         lambda t: np.zeros((t.size, 1)),
         1e-3,
         4001,
-        substeps=4,
+        settings=IntegratorSettings(substeps=4, update_every=update_every),
         schedule=schedule,
-        update_every=update_every,
-        q0=[1.0],
+        initial=InitialState(q0=[1.0]),
     )
     q, t = r.q[:, 0], r.t
     late = t > 1.5
@@ -182,8 +191,9 @@ def test_segments_of_one_sample_equal_plain_steps():
         return K * (1 + 2 * t), C
 
     u = lambda t: np.sin(400 * t)[:, None]  # noqa: E731
-    plain = integrate(M, C, K, B, u, 1e-3, 300, substeps=4, schedule=schedule)
-    seg = integrate(M, C, K, B, u, 1e-3, 300, substeps=4, schedule=schedule, update_every=1)
+    plain = integrate(M, C, K, B, u, 1e-3, 300, settings=IntegratorSettings(substeps=4), schedule=schedule)
+    seg = integrate(M, C, K, B, u, 1e-3, 300, settings=IntegratorSettings(substeps=4, update_every=1),
+                    schedule=schedule)
     assert np.abs(plain.q - seg.q).max() < 1e-9 * np.abs(plain.q).max()  # same arithmetic, reordered
 
 
@@ -212,7 +222,7 @@ def test_bad_inputs_rejected():
     with pytest.raises(ValueError, match="dt"):
         integrate(M, C, K, B, ok, -1e-3, 10)
     with pytest.raises(ValueError, match="substeps"):
-        integrate(M, C, K, B, ok, 1e-3, 10, substeps=0)
+        integrate(M, C, K, B, ok, 1e-3, 10, settings=IntegratorSettings(substeps=0))
     with pytest.raises(ValueError, match="inputs"):
         integrate(M, C, K, B, lambda t: np.full((t.size, 1), np.nan), 1e-3, 10)
     with pytest.raises(ValueError, match=r"inputs\(t\) must return"):
@@ -221,3 +231,18 @@ def test_bad_inputs_rejected():
     K_bad[0, 0] = np.inf
     with pytest.raises(ValueError, match="K"):
         integrate(M, C, K_bad, B, ok, 1e-3, 10)
+
+
+def test_settings_refuse_what_the_integrator_cannot_take():
+    from physics.numerics.checks import InputError
+
+    for kwargs, field in ((dict(substeps=1.5), "substeps"), (dict(update_every=0), "update_every"),
+                          (dict(observe=np.ones(3)), "observe"), (dict(scheme="hht"), "scheme")):
+        with pytest.raises(InputError, match=field):
+            IntegratorSettings(**kwargs)
+    with pytest.raises(InputError, match="q0"):
+        InitialState(q0=[[1.0]])
+    with pytest.raises(InputError, match="v0"):
+        InitialState(v0=[np.nan])
+    with pytest.raises(TypeError):
+        IntegratorSettings(4)  # keyword-only

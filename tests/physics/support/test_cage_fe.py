@@ -149,3 +149,15 @@ def test_bad_inputs_named():
         MeshSpec(level=0.0)
     with pytest.raises(ValueError, match="bar_length"):
         beam_stiffness(**{**SEED.to_dict(), "bar_length": -1.0})
+
+
+def test_beam_corrections_are_keyword_only_flags():
+    from physics.numerics.checks import InputError
+    from physics.support.cage_beam import BeamCorrections
+
+    bending = beam_stiffness(**SEED.to_dict(), corrections=BeamCorrections(shear=False, root=False, ring=False))
+    assert bending == pytest.approx(SEED.beam_stiffness(False, False, False), rel=1e-15)
+    with pytest.raises(InputError, match="ring"):
+        BeamCorrections(ring="yes")
+    with pytest.raises(TypeError):
+        BeamCorrections(True)
