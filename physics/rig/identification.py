@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.checks import InputError, require_finite, require_in_range, require_positive
 from physics.numerics.spectra import peak_frequency
 
 GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
@@ -125,6 +125,50 @@ def _refine_frequency(y, t, w, lo, hi, iterations: int) -> np.ndarray:
     return 0.5 * (a + b)
 
 
+@dataclass(frozen=True, kw_only=True)
+class IdentificationSettings:
+    """Options of :func:`identify` (the numbered steps of the module docstring).
+
+    Attributes
+    ----------
+    discard_s : float
+        Start-up dropped before the segment selection [s], >= 0.
+    segment_s : float, optional
+        Segment length of the stability check [s], > 0; default 10 periods, at least 0.1 s.
+    stability_tol : float
+        Relative deviation of a segment's amplitude from the median allowed for "stable", > 0.
+    search_half_width_Hz : float
+        Half width of the peak search around the nominal frequency [Hz], > 0.
+    n_harmonics : int
+        Harmonics of the excitation in the least-squares model, >= 1 (1 = the fundamental only).
+    refine_frequency : bool
+        Refine the frequency off the bins (True), or fit at the nominal frequency.
+    min_cycles : float
+        Fewest excitation periods the identification window may hold, > 0.
+    """
+
+    discard_s: float = 0.0
+    segment_s: float | None = None
+    stability_tol: float = 0.02
+    search_half_width_Hz: float = 0.5
+    n_harmonics: int = 3
+    refine_frequency: bool = True
+    min_cycles: float = 4.0
+
+    def __post_init__(self) -> None:
+        require_in_range("discard_s", self.discard_s, 0.0, unit="s")
+        if self.segment_s is not None:
+            require_positive("segment_s", self.segment_s, "s")
+        require_positive("stability_tol", self.stability_tol)
+        require_positive("search_half_width_Hz", self.search_half_width_Hz, "Hz")
+        if isinstance(self.n_harmonics, bool) or not isinstance(self.n_harmonics, (int, np.integer)) \
+                or self.n_harmonics < 1:
+            raise InputError(f"n_harmonics = {self.n_harmonics!r} must be an integer >= 1")
+        if not isinstance(self.refine_frequency, (bool, np.bool_)):
+            raise InputError(f"refine_frequency = {self.refine_frequency!r} must be True or False")
+        require_positive("min_cycles", self.min_cycles)
+
+
 def identify(
     force: np.ndarray,
     disp: np.ndarray,
@@ -132,13 +176,8 @@ def identify(
     frequency_Hz: np.ndarray | float,
     mass_kg: np.ndarray | float,
     phase_lag_rad: np.ndarray | float = 0.0,
-    discard_s: float = 0.0,
-    segment_s: float | None = None,
-    stability_tol: float = 0.02,
-    search_half_width_Hz: float = 0.5,
-    n_harmonics: int = 3,
-    refine_frequency: bool = True,
-    min_cycles: float = 4.0,
+    *,
+    settings: IdentificationSettings = IdentificationSettings(),
 ) -> Identification:
     """Identify K and C on both axes of a batch of tests (see the module docstring).
 
@@ -152,26 +191,17 @@ def identify(
         Moving mass m in K = Re(F/z) + m w^2 [kg].
     phase_lag_rad : float or (batch,)
         Calibrated lag of the displacement channels behind the force channels [rad].
-    discard_s : float
-        Start-up dropped before the segment selection [s].
-    segment_s : float, optional
-        Segment length of the stability check; default 10 periods, at least 0.1 s.
-    stability_tol : float
-        Relative deviation of a segment's amplitude from the median allowed for "stable".
-    search_half_width_Hz : float
-        Half width of the peak search around the nominal frequency [Hz].
-    n_harmonics : int
-        Harmonics of the excitation in the least-squares model (1 = the fundamental only).
-    refine_frequency : bool
-        Refine the frequency off the bins (True), or fit at the nominal frequency.
-    min_cycles : float
-        Fewest excitation periods the identification window may hold.
+    settings : IdentificationSettings
+        Start-up, segments, peak search, harmonics and window (default: the paper's procedure).
 
     Raises
     ------
     ValueError
         Non-finite samples, bad shapes, or a record too short for the window.
     """
+    discard_s, segment_s, stability_tol = settings.discard_s, settings.segment_s, settings.stability_tol
+    search_half_width_Hz, n_harmonics = settings.search_half_width_Hz, settings.n_harmonics
+    refine_frequency, min_cycles = settings.refine_frequency, settings.min_cycles
     force = np.asarray(force, dtype=float)
     disp = np.asarray(disp, dtype=float)
     if force.ndim == 2:
@@ -282,4 +312,4 @@ def _longest_run(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return best_end - best_len + 1, best_len
 
 
-__all__ = ["Identification", "identify"]
+__all__ = ["Identification", "IdentificationSettings", "identify"]

@@ -19,7 +19,7 @@ import pandas as pd
 
 from physics.numerics.files import atomic_write
 from physics.numerics.frames import read_text
-from physics.rig.identification import identify
+from physics.rig.identification import IdentificationSettings, identify
 
 CHANNELS = ("time_s", "force_x_N", "force_y_N", "disp_x_m", "disp_y_m")
 REQUIRED_KEYS = ("temperature_C", "force_N", "frequency_Hz", "sample_rate_Hz", "mass_kg")
@@ -170,7 +170,7 @@ def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = 
         meta = test.meta
         try:
             result = identify(test.force_N, test.disp_m, meta["sample_rate_Hz"], meta["frequency_Hz"], meta["mass_kg"],
-                              meta.get("phase_lag_rad", 0.0), discard_s=discard_s)
+                              meta.get("phase_lag_rad", 0.0), settings=IdentificationSettings(discard_s=discard_s))
         except ValueError as error:
             raise RawFileError(f"{csv}: {error}") from None
         row = {"test": csv.stem, "temperature_C": meta["temperature_C"], "force_N": meta["force_N"],

@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 from scipy import stats
 
 from physics.rig import Rig
-from physics.rig.identification import identify
+from physics.rig.identification import IdentificationSettings, identify
 from surrogates import GPSurrogate
 from uq.montecarlo import (
     SEED_CONDITIONS,
@@ -92,7 +92,7 @@ def test_the_noise_term_has_the_least_squares_std():
     sigma_F, sigma_z = 20.0, 2e-6  # ten times the paper rig's, so the noise shows
     f_meas = force + sigma_F * rng.standard_normal((n_rec, n, 2))
     z_meas = disp + sigma_z * rng.standard_normal((n_rec, n, 2))
-    ident = identify(f_meas, z_meas, FS, f, m, refine_frequency=False)
+    ident = identify(f_meas, z_meas, FS, f, m, settings=IdentificationSettings(refine_frequency=False))
     frame = pd.DataFrame({"frequency_Hz": np.full(n_rec, f), "force_N": F, "record_length_s": n / FS})
     inputs = pd.DataFrame({"probe_sensitivity_error": np.zeros(n_rec), "lag_error_rad": 0.0,
                            "force_noise_N": sigma_F, "disp_noise_m": sigma_z})

@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from physics.rig.identification import identify
+from physics.rig.identification import IdentificationSettings, identify
 
 FS = 5120.0
 M = 311.6
@@ -79,7 +79,7 @@ def test_stable_segment_selection_skips_a_start_up():
     force, disp = rotating(np.array([1200.0]), Z, f, int(2.0 * FS))
     t = np.arange(disp.shape[1]) / FS
     disp *= (1.0 - np.exp(-t / 0.05))[None, :, None]  # the response builds up over the start-up
-    result = identify(force, disp, FS, f, M, segment_s=0.25)
+    result = identify(force, disp, FS, f, M, settings=IdentificationSettings(segment_s=0.25))
     assert result.window_start_s[0] >= 0.25  # the growing first segment is dropped
     # with the start-up left out, what remains of it is below exp(-0.25 / 0.05) = 7e-3 and decays
     assert abs(result.dynamic_stiffness_N_per_m[0, 0] / Z[0] - 1) < 1e-4
@@ -116,3 +116,13 @@ def test_garbage_is_refused_with_a_value_error(n, value, fs, f):
     # only a finite, long enough record with a valid rate and frequency may pass, with finite output
     assert np.isfinite(value) and fs > 0 and 0 < f < fs / 2
     assert np.all(np.isfinite(result.frequency_Hz))
+
+
+@pytest.mark.parametrize("field, value", [("discard_s", -0.1), ("segment_s", 0.0), ("stability_tol", np.nan),
+                                          ("search_half_width_Hz", -1.0), ("n_harmonics", 0),
+                                          ("refine_frequency", "no"), ("min_cycles", 0.0)])
+def test_settings_refuse_values_outside_their_range(field, value):
+    from physics.numerics.checks import InputError
+
+    with pytest.raises(InputError, match=field):
+        IdentificationSettings(**{field: value})

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from physics.rig.identification import identify
+from physics.rig.identification import IdentificationSettings, identify
 from physics.rig.sensors import Sensors, measure
 
 FS = 5120.0
@@ -51,8 +51,9 @@ def test_lag_is_applied_and_calibrated_with_its_residual():
     omega = 2 * np.pi * 40.0
     assert np.allclose(m.phase_lag_rad, omega * delay)  # no residual set: the calibration is exact
     # identification with the calibrated lag gives the unlagged ratio; Hermite interpolation error ~ (w dt)^4
-    ref = identify(force, disp, FS, 40.0, 311.6, discard_s=0.01)
-    got = identify(m.force_N, m.disp_m, FS, 40.0, 311.6, m.phase_lag_rad, discard_s=0.01)
+    start_up = IdentificationSettings(discard_s=0.01)
+    ref = identify(force, disp, FS, 40.0, 311.6, settings=start_up)
+    got = identify(m.force_N, m.disp_m, FS, 40.0, 311.6, m.phase_lag_rad, settings=start_up)
     assert np.allclose(got.dynamic_stiffness_N_per_m / ref.dynamic_stiffness_N_per_m, 1.0, atol=1e-6)
     r = measure(Sensors(disp_delay_s=delay, lag_residual_rad=1e-3), t, force, disp, vel, np.full(3, 40.0), seed=0)
     assert np.all(r.phase_lag_rad != m.phase_lag_rad)
