@@ -1,7 +1,7 @@
 """Sampled datasets: a model evaluated over a parameter space, in chunks, locally or on Dask.
 
 :func:`generate` draws the whole design first (so the points do not depend on the chunking or
-on where the chunks run), then evaluates it chunk by chunk. With ``path`` given, every finished
+on where the chunks run), then evaluates it chunk by chunk. With a file given (``save``), every finished
 chunk is kept in a sidecar folder ``<path>.chunks/`` (each written to a temporary name and
 renamed), so an interrupted run started again recomputes only the missing chunks; the final
 Parquet file is also written atomically and the sidecar removed once it is in place.
@@ -27,6 +27,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm.auto import tqdm
 
+from physics.numerics.checks import InputError
 from physics.numerics.files import OutputError, atomic_path, atomic_write, check_parent
 from surrogates.provenance import code_version, frame_hash, jsonable
 from uq.protocols import ModelCall, require_model
@@ -136,6 +137,28 @@ class Dataset:
         return cls(frame[meta["input_names"]], frame[meta["output_names"]], meta)
 
 
+@dataclass(frozen=True, kw_only=True)
+class DatasetFile:
+    """Where :func:`generate` writes a dataset.
+
+    Attributes
+    ----------
+    path : str or Path
+        The Parquet file; finished chunks are kept in ``<path>.chunks/`` until it is in place.
+    overwrite : bool
+        Replace a file already at ``path`` (the command line passes its ``--overwrite``).
+    """
+
+    path: str | Path
+    overwrite: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.path, (str, os.PathLike)) or not str(self.path):
+            raise InputError(f"path = {self.path!r} must be a file name (a non-empty str or Path)")
+        if not isinstance(self.overwrite, (bool, np.bool_)):
+            raise InputError(f"overwrite = {self.overwrite!r} must be True or False")
+
+
 def load(path: str | Path) -> Dataset:
     """Read a dataset (see :meth:`Dataset.load`)."""
     return Dataset.load(path)
@@ -154,10 +177,10 @@ def generate(
     seed: int = 0,
     scheduler=None,
     chunk_size: int = 1000,
-    path: str | Path | None = None,
     progress: bool = True,
     output_names: list[str] | None = None,
-    overwrite: bool = True,
+    *,
+    save: DatasetFile | None = None,
 ) -> Dataset:
     """Sample ``space`` and evaluate ``model`` there.
 
@@ -177,19 +200,19 @@ def generate(
         chunks on that dask.distributed cluster. The results are the same.
     chunk_size : int
         Points per chunk (the unit of progress, of resuming and of Dask tasks).
-    path : str or Path, optional
-        Parquet file to write; enables resuming from ``<path>.chunks/``.
     progress : bool
         Show a tqdm bar over the chunks.
     output_names : list of str, optional
         Names of a callable's outputs (default ``y`` or ``y0, y1, ...``).
-    overwrite : bool
-        Replace a file already at ``path`` (the command line passes its ``--overwrite``).
+    save : DatasetFile, optional
+        The Parquet file to write and whether it may replace one; enables resuming from
+        ``<path>.chunks/``. Default: the dataset stays in memory.
 
     Returns
     -------
     Dataset
     """
+    path, overwrite = (None, True) if save is None else (save.path, save.overwrite)
     if not isinstance(space, ParameterSpace):
         raise ValueError(f"space must be a ParameterSpace, got {type(space).__name__}")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:

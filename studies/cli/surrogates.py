@@ -99,7 +99,7 @@ def _usage(parser: argparse.ArgumentParser) -> int:
 
 
 def _generate(args) -> int:
-    from uq.datasets import generate
+    from uq.datasets import DatasetFile, generate
     from uq.space import ParameterSpace
 
     model = MODELS[args.model]()
@@ -116,9 +116,8 @@ def _generate(args) -> int:
         seed=args.seed,
         scheduler=args.scheduler,
         chunk_size=args.chunk_size,
-        path=args.output,
         progress=not args.no_progress,
-        overwrite=args.overwrite,
+        save=DatasetFile(path=args.output, overwrite=args.overwrite),
     )
     print(f"wrote {args.output}: {len(dataset)} points, {dataset.inputs.shape[1]} inputs, "
           f"{dataset.outputs.shape[1]} outputs")

@@ -6,8 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from physics.numerics.checks import InputError
 from physics.support.model import SupportModel
-from uq.datasets import Dataset, generate, load
+from uq.datasets import Dataset, DatasetFile, generate, load
 from uq.space import ParameterSpace
 
 MODEL = SupportModel.reference()
@@ -32,7 +33,8 @@ class CountingModel:
 
 def test_support_dataset_matches_direct_evaluation_and_round_trips(tmp_path):
     path = tmp_path / "ds.parquet"
-    ds = generate(MODEL, SPACE, 300, sampler="sobol", seed=4, chunk_size=64, path=path, progress=False)
+    ds = generate(MODEL, SPACE, 300, sampler="sobol", seed=4, chunk_size=64, progress=False,
+                  save=DatasetFile(path=path))
     assert list(ds.inputs.columns) == SPACE.names and len(ds) == 300
     # chunking must not change anything: one direct batch call gives the same numbers
     direct = MODEL.evaluate(SPACE.sample(300, "sobol", seed=4))
@@ -60,16 +62,17 @@ def test_callable_model_gets_the_space_columns_in_order():
 
 def test_interrupted_run_resumes_computing_only_missing_chunks(tmp_path):
     path = tmp_path / "ds.parquet"
-    previous = generate(MODEL, SPACE, 50, seed=9, path=path, progress=False)  # an older file at the same path
+    file = DatasetFile(path=path)
+    previous = generate(MODEL, SPACE, 50, seed=9, progress=False, save=file)  # an older file at the same path
     flaky = CountingModel(fail_after=4)
     with pytest.raises(KeyboardInterrupt):
-        generate(flaky, SPACE, 1000, seed=1, chunk_size=100, path=path, progress=False)
+        generate(flaky, SPACE, 1000, seed=1, chunk_size=100, progress=False, save=file)
     chunks = sorted((tmp_path / "ds.parquet.chunks").glob("chunk-*.parquet"))
     assert len(chunks) == 4
     # the interruption left the older dataset intact and readable, not a half-written one
     pd.testing.assert_frame_equal(load(path).outputs, previous.outputs)
     rerun = CountingModel()
-    ds = generate(rerun, SPACE, 1000, seed=1, chunk_size=100, path=path, progress=False)
+    ds = generate(rerun, SPACE, 1000, seed=1, chunk_size=100, progress=False, save=file)
     assert rerun.calls == 6  # 10 chunks, 4 already done
     uninterrupted = generate(MODEL, SPACE, 1000, seed=1, chunk_size=100, progress=False)
     pd.testing.assert_frame_equal(ds.outputs, uninterrupted.outputs)
@@ -77,11 +80,11 @@ def test_interrupted_run_resumes_computing_only_missing_chunks(tmp_path):
 
 
 def test_sidecar_of_another_run_is_refused(tmp_path):
-    path = tmp_path / "ds.parquet"
+    file = DatasetFile(path=tmp_path / "ds.parquet")
     with pytest.raises(KeyboardInterrupt):
-        generate(CountingModel(fail_after=1), SPACE, 300, seed=1, chunk_size=100, path=path, progress=False)
+        generate(CountingModel(fail_after=1), SPACE, 300, seed=1, chunk_size=100, progress=False, save=file)
     with pytest.raises(ValueError, match=r"another run \(it differs in \['seed'\]\)"):
-        generate(CountingModel(), SPACE, 300, seed=2, chunk_size=100, path=path, progress=False)
+        generate(CountingModel(), SPACE, 300, seed=2, chunk_size=100, progress=False, save=file)
 
 
 def test_model_returning_nan_is_refused():
@@ -97,6 +100,10 @@ def test_bad_arguments_and_files(tmp_path):
         generate(MODEL, SPACE, 10, scheduler=3, progress=False)
     with pytest.raises(ValueError, match="ParameterSpace"):
         generate(MODEL, {"x": (0, 1)}, 10, progress=False)
+    with pytest.raises(InputError, match="overwrite"):
+        DatasetFile(path=tmp_path / "ds.parquet", overwrite="yes")
+    with pytest.raises(InputError, match="path"):
+        DatasetFile(path="")
     with pytest.raises(FileNotFoundError):
         load(tmp_path / "missing.parquet")
     plain = tmp_path / "plain.parquet"

@@ -48,7 +48,7 @@ def sweep(path: Path, repeats: int = 5, seed: int = 0) -> Path:
 
 def tiny_dataset(path: Path, n: int = 20) -> Path:
     """A twinrig dataset of a cheap analytic 'support' (K, C of T and F) on a 2-D box."""
-    from uq.datasets import generate
+    from uq.datasets import DatasetFile, generate
     from uq.space import ParameterSpace
 
     space = ParameterSpace.uniform({"temperature_C": (30.0, 100.0), "force_N": (500.0, 3200.0)})
@@ -56,5 +56,6 @@ def tiny_dataset(path: Path, n: int = 20) -> Path:
     def model(X):
         return np.column_stack([1e7 * (1 + X[:, 1] / 3200) / (1 + X[:, 0] / 100), 3e3 * np.exp(-X[:, 0] / 50)])
 
-    generate(model, space, n, path=path, progress=False, output_names=["stiffness_N_per_m", "damping_Ns_per_m"])
+    generate(model, space, n, progress=False, output_names=["stiffness_N_per_m", "damping_Ns_per_m"],
+             save=DatasetFile(path=path))
     return path
