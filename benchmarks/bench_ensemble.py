@@ -20,6 +20,7 @@ import torch
 
 from physics.support.model import SupportModel
 from surrogates import EnsembleSurrogate
+from surrogates.ensemble import TrainingSettings
 from surrogates.validation import validate
 from uq.datasets import generate
 
@@ -71,8 +72,8 @@ def main() -> None:
         for repeat in range(args.repeats):  # interleaved, so that a change of load hits both
             t_one = min(t_one, one_member(x, t, args.epochs, seed=repeat))
             start = time.perf_counter()
-            nn = EnsembleSurrogate(n_members=5, max_epochs=args.epochs, patience=args.epochs + 1,
-                                   n_threads=args.threads, dtype=dtype)
+            training = TrainingSettings(max_epochs=args.epochs, patience=args.epochs + 1)
+            nn = EnsembleSurrogate(n_members=5, training=training, n_threads=args.threads, dtype=dtype)
             nn.fit(train.inputs, train.outputs[KC], space=space)
             t_five = min(t_five, time.perf_counter() - start)
         metrics = validate(nn, test.inputs, test.outputs).metrics

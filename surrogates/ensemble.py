@@ -19,6 +19,7 @@ that the validation z-scores have unit mean square (``calibrate=True``; variance
 """
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -26,12 +27,55 @@ import pandas as pd
 import torch
 from torch.nn import functional
 
+from physics.numerics.checks import InputError
 from surrogates.base import Surrogate
 from surrogates.exact_gp import torch_threads
+from surrogates.provenance import jsonable
 
 ACTIVATIONS = {"silu": functional.silu, "tanh": torch.tanh, "relu": functional.relu, "gelu": functional.gelu}
 ADAM = (0.9, 0.999, 1e-8)  # torch.optim.Adam's defaults: beta1, beta2, eps
 DTYPES = {"float32": torch.float32, "float64": torch.float64}
+TRAINING_RANGES = {"learning_rate": "> 0", "weight_decay": ">= 0", "val_fraction": "in (0, 0.5)"}
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainingSettings:
+    """How each member of an :class:`EnsembleSurrogate` is trained (Adam, plateau halving, early stopping).
+
+    Attributes
+    ----------
+    max_epochs : int
+        Most passes over the training points, >= 1.
+    batch_size : int
+        Points per mini-batch, >= 1.
+    learning_rate : float
+        Adam's initial step size, > 0 (halved on a plateau of the validation loss).
+    weight_decay : float
+        torch.optim.Adam's L2 term, >= 0.
+    patience : int
+        Epochs without a better validation loss before a member stops, >= 1.
+    val_fraction : float
+        Share of the training points held out for early stopping and calibration, in (0, 0.5).
+    """
+
+    max_epochs: int = 400
+    batch_size: int = 64
+    learning_rate: float = 3e-3
+    weight_decay: float = 0.0
+    patience: int = 50
+    val_fraction: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("max_epochs", "batch_size", "patience"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise InputError(f"{name} = {value!r} must be an integer >= 1")
+        checks = {"learning_rate": lambda v: v > 0.0, "weight_decay": lambda v: v >= 0.0,
+                  "val_fraction": lambda v: 0.0 < v < 0.5}
+        for name, valid in checks.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not valid(float(value)):
+                raise InputError(f"{name} = {value!r} must be a number {TRAINING_RANGES[name]}")
 
 
 class EnsembleSurrogate(Surrogate):
@@ -44,12 +88,8 @@ class EnsembleSurrogate(Surrogate):
     hidden : tuple of int
         Widths of the hidden layers.
     activation : {"silu", "tanh", "relu", "gelu"}
-    max_epochs, batch_size, learning_rate, weight_decay
-        Adam training settings (weight decay as torch.optim.Adam's L2 term).
-    patience : int
-        Epochs without a better validation loss before a member stops.
-    val_fraction : float
-        Share of the training points held out for early stopping and calibration.
+    training : TrainingSettings
+        Epochs, mini-batch size, learning rate, weight decay, patience and validation share.
     nll : bool
         Add a variance head trained with the Gaussian NLL (heteroscedastic members).
     calibrate : bool
@@ -73,12 +113,7 @@ class EnsembleSurrogate(Surrogate):
         n_members: int = 5,
         hidden: tuple = (64, 64),
         activation: str = "silu",
-        max_epochs: int = 400,
-        batch_size: int = 64,
-        learning_rate: float = 3e-3,
-        weight_decay: float = 0.0,
-        patience: int = 50,
-        val_fraction: float = 0.2,
+        training: TrainingSettings = TrainingSettings(),
         nll: bool = False,
         calibrate: bool = True,
         transforms="auto",
@@ -89,12 +124,7 @@ class EnsembleSurrogate(Surrogate):
         self.n_members = n_members
         self.hidden = hidden
         self.activation = activation
-        self.max_epochs = max_epochs
-        self.batch_size = batch_size
-        self.learning_rate = learning_rate
-        self.weight_decay = weight_decay
-        self.patience = patience
-        self.val_fraction = val_fraction
+        self.training = training
         self.nll = nll
         self.calibrate = calibrate
         self.transforms = transforms
@@ -138,8 +168,8 @@ class EnsembleSurrogate(Surrogate):
         """Fit on inputs ``X`` (n, d) and outputs ``y`` (n, k) DataFrames (see GPSurrogate.fit)."""
         if int(self.n_members) < 2:
             raise ValueError(f"n_members = {self.n_members!r}: an ensemble needs at least 2 members")
-        if not 0.0 < float(self.val_fraction) < 0.5:
-            raise ValueError(f"val_fraction = {self.val_fraction!r} must be in (0, 0.5)")
+        if not isinstance(self.training, TrainingSettings):
+            raise ValueError(f"training = {self.training!r} must be a TrainingSettings")
         if self.activation not in ACTIVATIONS:
             raise ValueError(f"activation = {self.activation!r}; choose one of {sorted(ACTIVATIONS)}")
         if self.dtype not in DTYPES:
@@ -147,7 +177,7 @@ class EnsembleSurrogate(Surrogate):
         Z, T = self._prepare(X, y, space, self.transforms)
         rng = np.random.default_rng(self.seed)
         order = rng.permutation(len(Z))
-        n_val = max(2, int(round(self.val_fraction * len(Z))))
+        n_val = max(2, int(round(self.training.val_fraction * len(Z))))
         val, train = order[:n_val], order[n_val:]
         x = torch.as_tensor(2.0 * Z - 1.0, dtype=DTYPES[self.dtype])
         t = torch.as_tensor(T, dtype=DTYPES[self.dtype])
@@ -165,7 +195,7 @@ class EnsembleSurrogate(Surrogate):
 
         All weights of a member are one row of a flat (M, P) tensor (the layers are views of it),
         so that an Adam step is a handful of whole-ensemble operations."""
-        M, n = int(self.n_members), len(x)
+        M, n, training = int(self.n_members), len(x), self.training
         layers = self._initial_weights(x.shape[1], t.shape[1], generator)
         shapes = [w.shape[1:] for w in layers]
         flat = torch.cat([w.reshape(M, -1) for w in layers], dim=1).requires_grad_()
@@ -175,27 +205,27 @@ class EnsembleSurrogate(Surrogate):
             return [part.reshape(M, *shape) for part, shape in zip(values.split(sizes, dim=1), shapes)]
 
         m, v = torch.zeros_like(flat), torch.zeros_like(flat)
-        lr = torch.full((M, 1), float(self.learning_rate), dtype=flat.dtype)
+        lr = torch.full((M, 1), float(training.learning_rate), dtype=flat.dtype)
         best = torch.full((M,), np.inf, dtype=flat.dtype)
         best_flat = flat.detach().clone()
         waited = torch.zeros(M, dtype=torch.long)
         plateau_best, plateau_wait = best.clone(), torch.zeros(M, dtype=torch.long)
-        plateau_patience = max(1, int(self.patience) // 4)
+        plateau_patience = max(1, int(training.patience) // 4)
         active = torch.ones(M, dtype=torch.bool)
         epochs = torch.zeros(M, dtype=torch.long)
         beta1, beta2, eps = ADAM
         step = 0
-        for epoch in range(1, int(self.max_epochs) + 1):
+        for epoch in range(1, int(training.max_epochs) + 1):
             epochs[active] = epoch
             orders = torch.argsort(torch.rand(M, n, generator=generator), dim=1)
             step_size = lr * active[:, None]
-            for batch in orders.split(int(self.batch_size), dim=1):
+            for batch in orders.split(int(training.batch_size), dim=1):
                 loss = self._loss(self._forward(unflatten(flat), x[batch]), t[batch]).sum()  # members independent
                 (grad,) = torch.autograd.grad(loss, flat)
                 step += 1
                 with torch.no_grad():
-                    if self.weight_decay:
-                        grad = grad + self.weight_decay * flat
+                    if training.weight_decay:
+                        grad = grad + training.weight_decay * flat
                     m.mul_(beta1).add_(grad, alpha=1 - beta1)
                     v.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
                     denom = v.div(1 - beta2**step).sqrt_().add_(eps)
@@ -213,7 +243,7 @@ class EnsembleSurrogate(Surrogate):
             halve = plateau_wait > plateau_patience
             lr = torch.where(halve[:, None], 0.5 * lr, lr)
             plateau_wait = torch.where(halve, 0, plateau_wait)
-            active &= waited < int(self.patience)
+            active &= waited < int(training.patience)
             if not active.any():
                 break
         return [w.contiguous() for w in unflatten(best_flat)], epochs.tolist()
@@ -248,6 +278,21 @@ class EnsembleSurrogate(Surrogate):
         return mean + (outs[order] - mean) * calibration
 
     # -- persistence -------------------------------------------------------------------------
+    def metadata(self) -> dict:
+        """The contents of ``metadata.json``: the training settings saved as their fields."""
+        meta = super().metadata()
+        meta["params"]["training"] = jsonable(asdict(self.training))
+        return meta
+
+    @classmethod
+    def from_saved(cls, meta: dict, folder: Path) -> "EnsembleSurrogate":
+        """Rebuild a saved ensemble (:meth:`surrogates.base.Surrogate.from_saved`), its training settings
+        from their saved fields (also where they were saved flat beside the other hyper-parameters)."""
+        params = dict(meta["params"])
+        flat = {f.name: params.pop(f.name) for f in fields(TrainingSettings) if f.name in params}
+        params["training"] = TrainingSettings(**{**flat, **params.get("training", {})})
+        return super().from_saved({**meta, "params": params}, folder)
+
     def _extra_metadata(self) -> dict:
         return {"calibration": self.calibration_, "epochs": self.epochs_}
 

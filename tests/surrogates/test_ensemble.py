@@ -4,6 +4,7 @@ import pandas as pd
 import pytest
 
 from surrogates import EnsembleSurrogate
+from surrogates.ensemble import TrainingSettings
 from surrogates.validation import validate
 from tests.support_data import SPACE, acceptance_metrics, support_data
 from uq.space import ParameterSpace
@@ -12,7 +13,8 @@ from uq.space import ParameterSpace
 def test_small_ensemble_on_400_support_points():
     X, y = support_data(400, "sobol", 0)
     Xt, yt = support_data(1000, "random", 2026)
-    nn = EnsembleSurrogate(n_members=5, hidden=(32, 32), max_epochs=150, batch_size=32).fit(X, y, space=SPACE)
+    training = TrainingSettings(max_epochs=150, batch_size=32)
+    nn = EnsembleSurrogate(n_members=5, hidden=(32, 32), training=training).fit(X, y, space=SPACE)
     m = validate(nn, Xt, yt).metrics
     # measured 0.997 (K) and 0.998 (ln C) with this budget; the acceptance run (slow) uses 2000 points
     assert m.loc["stiffness_N_per_m", "q2"] >= 0.99
@@ -26,7 +28,7 @@ def tiny(seed=0, **kw):
     space = ParameterSpace.uniform({"a": (0.0, 1.0), "b": (-1.0, 1.0)})
     X = space.sample(64, "sobol", seed=0)
     y = pd.DataFrame({"f": np.sin(3 * X["a"]) + X["b"], "g": 1 + X["a"] ** 2})
-    params = dict(n_members=3, hidden=(16,), max_epochs=15, seed=seed) | kw
+    params = dict(n_members=3, hidden=(16,), training=TrainingSettings(max_epochs=15), seed=seed) | kw
     return EnsembleSurrogate(**params).fit(X, y, space=space), space.sample(10, "random", seed=1)
 
 
@@ -53,10 +55,21 @@ def test_spread_is_members_std_and_nll_head_adds_variance():
 def test_bad_hyper_parameters():
     with pytest.raises(ValueError, match="at least 2 members"):
         tiny(n_members=1)
-    with pytest.raises(ValueError, match="val_fraction"):
-        tiny(val_fraction=0.7)
     with pytest.raises(ValueError, match="activation"):
         tiny(activation="swish!")
+    with pytest.raises(ValueError, match="TrainingSettings"):
+        tiny(training={"max_epochs": 15})
+
+
+@pytest.mark.parametrize("field, value", [("max_epochs", 0), ("batch_size", 2.5), ("learning_rate", 0.0),
+                                          ("weight_decay", -1e-3), ("patience", True), ("val_fraction", 0.7)])
+def test_training_settings_refuse_values_outside_their_range(field, value):
+    from physics.numerics.checks import InputError
+
+    with pytest.raises(InputError, match=field):
+        TrainingSettings(**{field: value})
+    with pytest.raises(TypeError):
+        TrainingSettings(400)  # keyword-only
 
 
 @pytest.mark.parametrize("dtype, atol", [("float64", 1e-12), ("float32", 1e-5)])

@@ -9,7 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from surrogates import EnsembleSurrogate, GPSurrogate, load
-from surrogates.base import FORMAT_VERSION
+from surrogates.base import FORMAT_VERSION, integrity_hash
+from surrogates.ensemble import TrainingSettings
 from uq.space import Parameter, ParameterSpace
 
 SPACE = ParameterSpace.uniform({"T": (30.0, 100.0), "F": (500.0, 3200.0)}, units={"T": "degC", "F": "N"})
@@ -26,7 +27,7 @@ def fitted(request):
     X, y = data()
     if request.param == "gp":
         return GPSurrogate().fit(X, y, space=SPACE)
-    return EnsembleSurrogate(n_members=2, hidden=(8,), max_epochs=5).fit(X, y, space=SPACE)
+    return EnsembleSurrogate(n_members=2, hidden=(8,), training=TrainingSettings(max_epochs=5)).fit(X, y, space=SPACE)
 
 
 def test_save_and_load_predict_the_same(fitted, tmp_path):
@@ -210,3 +211,25 @@ def test_integrity_of_weights_and_metadata(tmp_path):
     (folder / "metadata.json").write_text(json.dumps(meta))
     with pytest.raises(ValueError, match=r"s: integrity check failed: metadata.json or the weights"):
         load(folder)
+
+
+def test_the_ensemble_hyper_parameters_round_trip_through_save_and_load(tmp_path):
+    X, y = data(24)
+    Xt, _ = data(8, seed=5)
+    training = TrainingSettings(max_epochs=6, batch_size=8, learning_rate=5e-3, weight_decay=1e-4, patience=4,
+                                val_fraction=0.25)
+    nn = EnsembleSurrogate(n_members=2, hidden=(8,), training=training, seed=3).fit(X, y, space=SPACE)
+    folder = nn.save(tmp_path / "nn")
+    meta = json.loads((folder / "metadata.json").read_text())
+    assert meta["params"]["training"] == {"max_epochs": 6, "batch_size": 8, "learning_rate": 5e-3,
+                                          "weight_decay": 1e-4, "patience": 4, "val_fraction": 0.25}
+    again = load(folder)
+    assert again.training == training and again.get_params()["seed"] == 3
+    pd.testing.assert_frame_equal(nn.predict(Xt), again.predict(Xt), check_exact=True)
+    # training settings saved flat beside the other hyper-parameters load as the same settings
+    meta["params"] = {**{k: v for k, v in meta["params"].items() if k != "training"}, **meta["params"]["training"]}
+    meta["integrity"]["sha256"] = integrity_hash(meta, folder, meta["integrity"]["files"])
+    (folder / "metadata.json").write_text(json.dumps(meta))
+    flat = load(folder)
+    assert flat.training == training
+    pd.testing.assert_frame_equal(nn.predict(Xt), flat.predict(Xt), check_exact=True)

@@ -4,6 +4,7 @@ import pytest
 
 from physics.support.model import SupportModel
 from surrogates import EnsembleSurrogate, GPSurrogate
+from surrogates.ensemble import TrainingSettings
 from uq.datasets import generate
 from uq.sobol import convergence, ishigami, ishigami_indices, sobol_indices
 from uq.space import ParameterSpace
@@ -68,7 +69,7 @@ def test_gp_draws_have_the_predictive_mean_and_std(exact_limit, monkeypatch):
 def test_ensemble_draws_are_its_members():
     X = BOX.sample(200, "sobol", seed=2)
     y = pd.DataFrame({"y": ishigami(X.to_numpy())})
-    nn = EnsembleSurrogate(n_members=5, max_epochs=30, seed=0).fit(X, y, space=BOX)
+    nn = EnsembleSurrogate(n_members=5, training=TrainingSettings(max_epochs=30), seed=0).fit(X, y, space=BOX)
     draws = nn.sample_predictions(X.iloc[:50], 5, seed=0)
     assert draws.shape == (5, 50, 1)
     mean, std = nn.predict(X.iloc[:50], return_std=True)
