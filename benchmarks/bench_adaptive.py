@@ -129,7 +129,7 @@ import pandas as pd
 
 from surrogates import GPSurrogate
 from surrogates.validation import q2
-from uq.adaptive import adaptive_design
+from uq.adaptive import AcquisitionSettings, AdaptiveSettings, adaptive_design
 from uq.datasets import evaluate
 from uq.space import Parameter, ParameterSpace
 
@@ -263,9 +263,11 @@ def experiment(case: Case, seeds, sizes, batch: int = 8, test=None, budget: int 
         for variant in variants:
             settings = {"nu": NU, **VARIANTS[variant]}
             start = time.perf_counter()
-            result = adaptive_design(model, case.space, target_q2=2.0, batch=batch, budget=budget, seed=seed,
-                                     n_initial=N_INITIAL, outputs=list(case.outputs), test=test, kernel=KERNEL,
-                                     n_restarts=RESTARTS, progress=progress, **settings)
+            acquisition = AcquisitionSettings(**{k: v for k, v in settings.items() if k == "criterion"})
+            options = AdaptiveSettings(target_q2=2.0, batch=batch, budget=budget, n_initial=N_INITIAL, kernel=KERNEL,
+                                       n_restarts=RESTARTS, nu=settings["nu"], acquisition=acquisition)
+            result = adaptive_design(model, case.space, options, seed=seed, outputs=list(case.outputs), test=test,
+                                     progress=progress)
             adaptive_s = time.perf_counter() - start
             h = result.history
             stops += [dict(case=case.name, variant=variant, seed=seed, **row) for p in (1, 2) for row in stopping(h, p)]

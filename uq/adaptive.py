@@ -1,6 +1,6 @@
 """Adaptive design: a GP's training set grown in batches where its integrated variance falls most.
 
->>> result = adaptive_design(model, space, target_q2=0.999, batch=8, budget=200, seed=0)
+>>> result = adaptive_design(model, space, AdaptiveSettings(target_q2=0.999, batch=8, budget=200), seed=0)
 >>> result.inputs, result.outputs, result.history      # doctest: +SKIP
 
 The loop (:func:`adaptive_design`):
@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
+from physics.numerics.checks import InputError
 from physics.numerics.sampling import unit_sample
 from surrogates import GPSurrogate
 from surrogates.validation import q2
@@ -53,6 +54,7 @@ N_INTEGRATION = 1024  # scrambled Sobol integration points: the IMSE is their me
 WEIGHTINGS = ("output", "latent")
 CRITERIA = ("imse", "loo-imse")  # the integrated variance as it is, or recalibrated by uq.adaptive_loo's error field
 CANDIDATES_PER_DIM = 256  # random candidates per input (at least 1024) drawn afresh for each batch
+KERNELS = ("matern", "rbf")  # of surrogates.GPSurrogate
 
 
 @dataclass(frozen=True)
@@ -80,14 +82,125 @@ class AdaptiveResult:
         return Dataset(self.inputs, self.outputs, meta)
 
 
-def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batch: int = 8, budget: int = 200,
-                    seed: int = 0, n_initial: int | None = None, outputs: list[str] | None = None, test=None,
-                    kernel: str = "matern", nu: float | None = None, n_restarts: int = 2, scheduler=None,
-                    chunk_size: int = 1000,
-                    n_integration: int = N_INTEGRATION, n_candidates: int | None = None, weighting: str = "output",
-                    initial=None, patience: int = 2, progress: bool = True, on_batch=None,
-                    sampler: str = "sobol", criterion: str = "imse") -> AdaptiveResult:
-    """Grow a design batch by batch until the GP's leave-one-out Q2 reaches ``target_q2`` (module docstring).
+def positive_int(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InputError(f"{name} = {value!r} must be a positive integer")
+    return int(value)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AcquisitionSettings:
+    """Where the next batch goes: the criterion each candidate is scored by, and its quadrature.
+
+    Attributes
+    ----------
+    criterion : {"imse", "loo-imse"}
+        ``"imse"``: the integrated posterior variance; ``"loo-imse"``: each integration point's
+        variance times the leave-one-out error field ``c(u)`` (:mod:`uq.adaptive_loo`: where the
+        GP's leave-one-out errors exceed its variance, the batch goes there). The history's
+        ``imse`` is then the recalibrated one.
+    weighting : {"output", "latent"}
+        ``"output"``: integrate each output's predictive variance in its own units over its
+        variance in the box (:func:`output_weights`), so that the criterion is the expected
+        ``sum (1 - Q2)`` the stopping rule watches; ``"latent"``: the GP's standardised
+        variance as it is (the two agree for an output without a log transform).
+    n_integration : int
+        Integration points (a fixed scrambled Sobol set), >= 1.
+    n_candidates : int, optional
+        Random candidates drawn for each batch, >= 1 (default ``max(1024, 256 d)``).
+    """
+
+    criterion: str = "imse"
+    weighting: str = "output"
+    n_integration: int = N_INTEGRATION
+    n_candidates: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.criterion not in CRITERIA:
+            raise InputError(f"criterion = {self.criterion!r}; choose one of {CRITERIA}")
+        if self.weighting not in WEIGHTINGS:
+            raise InputError(f"weighting = {self.weighting!r}; choose one of {WEIGHTINGS}")
+        positive_int("n_integration", self.n_integration)
+        if self.n_candidates is not None:
+            positive_int("n_candidates", self.n_candidates)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AdaptiveSettings:
+    """The options of :func:`adaptive_design`: when it stops, how it grows, its GP and its acquisition.
+
+    Attributes
+    ----------
+    target_q2 : float
+        Stop when the smallest leave-one-out Q2 over the learnt outputs reaches it (> 0; at most 1
+        to stop before the budget, above 1: never, run the whole budget) in ``patience`` fits in a row.
+    batch : int
+        Points per batch, >= 1 (the last one may be smaller, to end on the budget).
+    budget : int
+        Most model runs, the initial design included, >= 1.
+    n_initial : int, optional
+        Points of the initial design, 3 to ``budget`` (default ``max(4, 2 d)``, at most the budget).
+    patience : int
+        Fits in a row whose estimate must reach the target, >= 1 (default 2: the leave-one-out Q2
+        of a few points in a rough response can pass a target by luck, e.g. 8 cage FE runs in 4-D
+        estimated 0.999 where the held-out Q2 was 0.984; one batch more guards against it).
+    sampler : {"sobol", "lhs", "random"}
+        Sampler of the initial design (:func:`physics.numerics.sampling.unit_sample`; default
+        scrambled Sobol). Not used where the design goes on from ``initial`` points.
+    kernel : {"matern", "rbf"}
+        The GP's kernel (:class:`surrogates.GPSurrogate`): Matern of smoothness ``nu``, or the
+        squared exponential.
+    nu : float, optional
+        The Matern smoothness (default the GP's own 7/2).
+    n_restarts : int
+        L-BFGS restarts of the GP's hyper-parameter fit, >= 0.
+    chunk_size : int
+        Points per chunk when a batch runs (:func:`uq.datasets.evaluate`), >= 1.
+    acquisition : AcquisitionSettings
+        The criterion the next batch maximises and its integration points and candidates.
+    """
+
+    target_q2: float = 0.999
+    batch: int = 8
+    budget: int = 200
+    n_initial: int | None = None
+    patience: int = 2
+    sampler: str = "sobol"
+    kernel: str = "matern"
+    nu: float | None = None
+    n_restarts: int = 2
+    chunk_size: int = 1000
+    acquisition: AcquisitionSettings = AcquisitionSettings()
+
+    def __post_init__(self) -> None:
+        positive_int("budget", self.budget)
+        positive_int("batch", self.batch)
+        if self.n_initial is not None and not 3 <= positive_int("n_initial", self.n_initial) <= self.budget:
+            raise InputError(f"n_initial = {self.n_initial} must be between 3 (a GP needs three points) and "
+                             f"budget = {self.budget}")
+        if isinstance(self.target_q2, bool) or not isinstance(self.target_q2, (int, float, np.number)) \
+                or not 0.0 < float(self.target_q2):
+            raise InputError(f"target_q2 = {self.target_q2!r} must be positive (at most 1 to stop before the budget)")
+        positive_int("patience", self.patience)
+        if self.sampler not in INITIAL_SAMPLERS:
+            raise InputError(f"sampler = {self.sampler!r}; choose one of {INITIAL_SAMPLERS} for the initial design")
+        if self.kernel not in KERNELS:
+            raise InputError(f"kernel = {self.kernel!r}; choose one of {KERNELS}")
+        if self.nu is not None and (isinstance(self.nu, bool) or not isinstance(self.nu, (int, float, np.number))
+                                    or not float(self.nu) > 0.0):
+            raise InputError(f"nu = {self.nu!r} must be a positive number (the Matern smoothness) or None")
+        if isinstance(self.n_restarts, bool) or not isinstance(self.n_restarts, (int, np.integer)) \
+                or self.n_restarts < 0:
+            raise InputError(f"n_restarts = {self.n_restarts!r} must be an integer >= 0")
+        positive_int("chunk_size", self.chunk_size)
+        if not isinstance(self.acquisition, AcquisitionSettings):
+            raise InputError(f"acquisition must be an AcquisitionSettings, got {type(self.acquisition).__name__}")
+
+
+def adaptive_design(model, space: ParameterSpace, settings: AdaptiveSettings = AdaptiveSettings(), *, seed: int = 0,
+                    outputs: list[str] | None = None, test=None, initial=None, scheduler=None, progress: bool = True,
+                    on_batch=None) -> AdaptiveResult:
+    """Grow a design batch by batch until the GP's leave-one-out Q2 reaches ``settings.target_q2`` (module docstring).
 
     Parameters
     ----------
@@ -96,50 +209,21 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         :func:`uq.datasets.generate` takes.
     space : ParameterSpace
         Uniform or fixed parameters (the variance is integrated uniformly over the box).
-    target_q2 : float
-        Stop when the smallest leave-one-out Q2 over ``outputs`` reaches it (in (0, 1]; above 1:
-        never, run the whole budget) in ``patience`` fits in a row.
-    batch : int
-        Points per batch (the last one may be smaller, to end on the budget).
-    budget : int
-        Most model runs, the initial design included.
+    settings : AdaptiveSettings
+        Target, batches, budget, initial design, GP and acquisition (:class:`AdaptiveSettings`).
     seed : int
         Seed of the initial design, the candidates, the integration points and the GP.
-    n_initial : int, optional
-        Points of the initial design (default ``max(4, 2 d)``, at most the budget).
-    sampler : {"sobol", "lhs", "random"}
-        Sampler of the initial design (:func:`physics.numerics.sampling.unit_sample`; default
-        scrambled Sobol). Not used with ``initial``.
     outputs : list of str or callable, optional
         The outputs the GP learns and the stopping rule watches (default: all the model returns,
         but an ``iterations`` count), or ``f(names the model returns) -> names``; the dataset
         keeps every output.
     test : Dataset or (DataFrame, DataFrame), optional
         Held-out inputs and outputs: the history then holds the true Q2 after each fit.
-    kernel : {"matern", "rbf"}, nu : float, optional, n_restarts : int
-        The GP (:class:`surrogates.GPSurrogate`: Matern of smoothness ``nu``, default the GP's own
-        7/2, or the squared exponential; L-BFGS restarts).
-    scheduler, chunk_size
-        Where and in what chunks the batches run (:func:`uq.datasets.evaluate`).
-    n_integration, n_candidates : int
-        Integration points (fixed Sobol set) and random candidates per batch.
-    weighting : {"output", "latent"}
-        ``"output"``: integrate each output's predictive variance in its own units over its
-        variance in the box (:func:`output_weights`), so that the criterion is the expected
-        ``sum (1 - Q2)`` the stopping rule watches; ``"latent"``: the GP's standardised
-        variance as it is (the two agree for an output without a log transform).
-    criterion : {"imse", "loo-imse"}
-        ``"imse"``: the integrated posterior variance; ``"loo-imse"``: each integration point's
-        variance times the leave-one-out error field ``c(u)`` (:mod:`uq.adaptive_loo`: where the
-        GP's leave-one-out errors exceed its variance, the batch goes there). The history's
-        ``imse`` is then the recalibrated one.
-    patience : int
-        Fits in a row whose estimate must reach the target (default 2: the leave-one-out Q2 of a
-        few points in a rough response can pass a target by luck, e.g. 8 cage FE runs in 4-D
-        estimated 0.999 where the held-out Q2 was 0.984; one batch more guards against it).
     initial : Dataset or (DataFrame, DataFrame), optional
         Points already run and their outputs (an earlier design's dataset), in place of the initial
         Sobol design; they count towards the budget.
+    scheduler
+        Where the batches run (:func:`uq.datasets.evaluate`; None: in this process).
     progress : bool
         A tqdm bar over the runs, the estimated Q2 beside it.
     on_batch : callable, optional
@@ -148,24 +232,23 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
     """
     require_model(model)
     check_space(space)
-    budget, batch = positive_int("budget", budget), positive_int("batch", batch)
+    if not isinstance(settings, AdaptiveSettings):
+        raise ValueError(f"settings must be an AdaptiveSettings, got {type(settings).__name__}")
+    target_q2, patience = settings.target_q2, int(settings.patience)
+    batch, budget = int(settings.batch), int(settings.budget)
+    n_initial, sampler, chunk_size = settings.n_initial, settings.sampler, settings.chunk_size
+    kernel, nu, n_restarts = settings.kernel, settings.nu, settings.n_restarts
+    acquisition = settings.acquisition
+    criterion, weighting = acquisition.criterion, acquisition.weighting
+    n_integration, n_candidates = acquisition.n_integration, acquisition.n_candidates
     n_initial = positive_int("n_initial", n_initial if n_initial is not None else min(budget, max(4, 2 * space.dim)))
     if not 3 <= n_initial <= budget:
         raise ValueError(f"n_initial = {n_initial} must be between 3 (a GP needs three points) and budget = {budget}")
-    if not 0.0 < float(target_q2):
-        raise ValueError(f"target_q2 = {target_q2!r} must be positive (at most 1 to stop before the budget)")
-    patience = positive_int("patience", patience)
-    if weighting not in WEIGHTINGS:
-        raise ValueError(f"weighting = {weighting!r}; choose one of {WEIGHTINGS}")
-    if criterion not in CRITERIA:
-        raise ValueError(f"criterion = {criterion!r}; choose one of {CRITERIA}")
-    if sampler not in INITIAL_SAMPLERS:
-        raise ValueError(f"sampler = {sampler!r}; choose one of {INITIAL_SAMPLERS} for the initial design")
     rng = np.random.default_rng(seed)
     U = unit_sample(int(n_integration), space.dim, "sobol", seed=rng)
     n_candidates = int(n_candidates or max(1024, CANDIDATES_PER_DIM * space.dim))
     X_test, y_test = split_test(test)
-    settings = {"space": space.to_dict(), "seed": seed, "chunk_size": int(chunk_size), "target_q2": float(target_q2),
+    record = {"space": space.to_dict(), "seed": seed, "chunk_size": int(chunk_size), "target_q2": float(target_q2),
                 "batch": batch, "budget": budget, "n_initial": n_initial, "kernel": kernel,
                 "n_restarts": int(n_restarts), "n_integration": int(n_integration), "n_candidates": n_candidates,
                 "weighting": weighting, "patience": patience, "criterion": criterion,
@@ -181,7 +264,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
         if not 3 <= len(inputs) <= budget:
             raise ValueError(f"the initial design has {len(inputs)} points; give 3 to budget = {budget}")
         results = [first]
-        settings["n_initial"] = len(inputs)
+        record["n_initial"] = len(inputs)
     model_s, rows = time.perf_counter() - start, []
     names = list(outputs(list(results[0].columns)) if callable(outputs) else
                  outputs or [c for c in results[0].columns if c != "iterations"])
@@ -215,7 +298,7 @@ def adaptive_design(model, space: ParameterSpace, target_q2: float = 0.999, batc
             chosen = [] if done else plan.greedy(q)[0]
             row.update(fit_s=fit_s, design_s=time.perf_counter() - start, model_s=model_s)
             rows.append(row)
-            result = AdaptiveResult(inputs, y, pd.DataFrame(rows), gp, settings,
+            result = AdaptiveResult(inputs, y, pd.DataFrame(rows), gp, record,
                                     ("target" if reached else "budget") if done else None)
             bar.set_postfix_str(f"Q2 LOO {row['q2_loo']:.5f}" + (f", test {row['q2_test']:.5f}" if X_test is not None
                                                                  else ""))
@@ -297,12 +380,6 @@ def check_space(space: ParameterSpace) -> None:
     if bad:
         raise ValueError(f"an adaptive design integrates the variance uniformly over a box; the parameters {bad} "
                          "are not uniform: give them uniform bounds")
-
-
-def positive_int(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{name} = {value!r} must be a positive integer")
-    return int(value)
 
 
 def split_test(data, what: str = "test") -> tuple[pd.DataFrame | None, pd.DataFrame | None]:

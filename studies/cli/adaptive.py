@@ -44,7 +44,7 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
     """Run the adaptive design of ``args`` and write it to ``args.output`` after every batch; the GP
     learns ``args.outputs``, else those of ``default_outputs`` the model has, else all its outputs."""
     from surrogates.provenance import code_version
-    from uq.adaptive import adaptive_design
+    from uq.adaptive import AdaptiveSettings, adaptive_design
     from uq.datasets import output_lock
     from uq.protocols import ModelCall
 
@@ -66,13 +66,13 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
         dataset.save(args.output)
         written["runs"] = len(result.inputs)
 
+    settings = AdaptiveSettings(target_q2=args.target_q2, batch=args.batch, budget=args.budget, n_initial=args.n,
+                                kernel=args.kernel, patience=args.patience, chunk_size=args.chunk_size,
+                                sampler=args.sampler)
     try:
         with output_lock(args.output):  # a second run on the same file stops before it writes
-            result = adaptive_design(model, space, target_q2=args.target_q2, batch=args.batch, budget=args.budget,
-                                     seed=args.seed, n_initial=args.n, outputs=outputs, kernel=args.kernel,
-                                     patience=args.patience, scheduler=args.scheduler, chunk_size=args.chunk_size,
-                                     initial=initial, progress=not args.no_progress, on_batch=save,
-                                     sampler=args.sampler)
+            result = adaptive_design(model, space, settings, seed=args.seed, outputs=outputs, scheduler=args.scheduler,
+                                     initial=initial, progress=not args.no_progress, on_batch=save)
     except KeyboardInterrupt:
         if written["runs"]:
             print(f"interrupted: {args.output} holds the {written['runs']} runs of the batches finished "

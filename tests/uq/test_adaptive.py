@@ -7,9 +7,10 @@ import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
+from physics.numerics.checks import InputError
 from surrogates import GPSurrogate
 from surrogates.validation import q2
-from uq.adaptive import adaptive_design, candidate_points, output_weights, scores
+from uq.adaptive import AcquisitionSettings, AdaptiveSettings, adaptive_design, candidate_points, output_weights, scores
 from uq.adaptive_imse import Kernel, VariancePlan, batch_reduction, kernel_of, loo_residuals
 from uq.space import ParameterSpace
 
@@ -146,8 +147,9 @@ def test_the_design_stops_at_the_target_q2_and_the_estimate_is_honest():
     test_y = pd.DataFrame({"y": branin_like(test_X.to_numpy())})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        first, result = (adaptive_design(branin_like, SPACE_2D, target_q2=0.999, batch=4, budget=60, seed=0,
-                                         n_initial=6, test=(test_X, test_y), patience=p, progress=False)
+        first, result = (adaptive_design(branin_like, SPACE_2D, AdaptiveSettings(target_q2=0.999, batch=4, budget=60,
+                                                                                 n_initial=6, patience=p),
+                                         seed=0, test=(test_X, test_y), progress=False)
                          for p in (1, 2))
     h = first.history  # patience 1: the first fit whose estimate reaches the target stops
     assert first.stopped == "target" and len(first.inputs) == h["runs"].iloc[-1] < 60
@@ -165,8 +167,8 @@ def test_the_design_stops_at_the_target_q2_and_the_estimate_is_honest():
 
 
 def test_the_design_ends_on_the_budget_with_a_smaller_last_batch():
-    result = adaptive_design(branin_like, SPACE_2D, target_q2=2.0, batch=4, budget=13, seed=1, n_initial=6,
-                             progress=False)
+    result = adaptive_design(branin_like, SPACE_2D, AdaptiveSettings(target_q2=2.0, batch=4, budget=13, n_initial=6),
+                             seed=1, progress=False)
     assert result.stopped == "budget" and list(result.history["runs"]) == [6, 10, 13]
     assert len(result.inputs) == 13 and len(np.unique(result.inputs.to_numpy(), axis=0)) == 13
 
@@ -176,12 +178,31 @@ def test_the_design_ends_on_the_budget_with_a_smaller_last_batch():
     ({"n_initial": 2}, "n_initial = 2 must be between 3"),
     ({"batch": 1.5}, "batch = 1.5 must be a positive integer"),
     ({"target_q2": -1.0}, "target_q2 = -1.0 must be positive"),
-    ({"weighting": "x"}, "weighting = 'x'; choose one of"),
     ({"sampler": "halton"}, "sampler = .halton.; choose one of"),
+    ({"kernel": "cubic"}, "kernel = 'cubic'; choose one of"),
+    ({"n_restarts": -1}, "n_restarts = -1 must be an integer >= 0"),
+    ({"chunk_size": 0}, "chunk_size = 0 must be a positive integer"),
+    ({"nu": -2.5}, "nu = -2.5 must be a positive number"),
 ])
 def test_bad_settings_are_refused(kwargs, match):
-    with pytest.raises(ValueError, match=match):
-        adaptive_design(branin_like, SPACE_2D, **{"budget": 20, **kwargs}, progress=False)
+    with pytest.raises(InputError, match=match):
+        AdaptiveSettings(**{"budget": 20, **kwargs})
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"weighting": "x"}, "weighting = 'x'; choose one of"),
+    ({"criterion": "ei"}, "criterion = 'ei'; choose one of"),
+    ({"n_integration": 0}, "n_integration = 0 must be a positive integer"),
+    ({"n_candidates": 2.5}, "n_candidates = 2.5 must be a positive integer"),
+])
+def test_bad_acquisition_settings_are_refused(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        AcquisitionSettings(**kwargs)
+
+
+def test_a_default_initial_design_larger_than_the_budget_is_refused():
+    with pytest.raises(ValueError, match=r"n_initial = 2 must be between 3 .* and budget = 2"):
+        adaptive_design(branin_like, SPACE_2D, AdaptiveSettings(budget=2), progress=False)
 
 
 def test_a_space_that_is_not_a_uniform_box_is_refused():
@@ -192,7 +213,8 @@ def test_a_space_that_is_not_a_uniform_box_is_refused():
 
 def test_batches_on_dask_give_the_in_process_design():
     distributed = pytest.importorskip("distributed")
-    kwargs = dict(target_q2=2.0, batch=4, budget=14, seed=2, n_initial=6, progress=False, chunk_size=3)
+    kwargs = dict(settings=AdaptiveSettings(target_q2=2.0, batch=4, budget=14, n_initial=6, chunk_size=3), seed=2,
+                  progress=False)
     local = adaptive_design(branin_like, SPACE_2D, **kwargs)
     with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
         remote = adaptive_design(branin_like, SPACE_2D, scheduler=client, **kwargs)
