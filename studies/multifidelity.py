@@ -24,12 +24,13 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_write
 from physics.rig import Rig
 from studies import html_report
@@ -39,10 +40,11 @@ from studies.scatter import plot_clouds
 from studies.sobol_support import plot_indices
 from studies.surrogate_costs import verdict
 from surrogates import GPSurrogate
-from surrogates.multifidelity import MultiFidelitySurrogate
+from surrogates.multifidelity import LOW_FIDELITIES, MultiFidelitySurrogate
+from surrogates.multifidelity import METHODS as FIDELITY_METHODS
 from surrogates.validation import q2, validate
 from uq.montecarlo import OUTPUTS, SEED_CONDITIONS, draw, scatter_space, surrogate_scatter, whole_chain_scatter
-from uq.sobol import sobol_indices
+from uq.sobol import MIN_BASE, sobol_indices
 
 NAMES = {"rig-harmonic-balance": "harmonic balance", "support-network": "support network"}
 METHODS = {"ar1": "AR(1)", "nargp": "NARGP"}
@@ -119,17 +121,64 @@ def scatter_table(chain, mc, same) -> pd.DataFrame:
     return table
 
 
-def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str = "rig-harmonic-balance",
-        method: str = "ar1", n_sobol: int = 1024, n_mc: int = 5000, n_chain: int = 20, seed: int = 0,
+@dataclass(frozen=True, kw_only=True)
+class MultiFidelitySettings:
+    """The study's budgets and its surrogate (:func:`run`).
+
+    Attributes
+    ----------
+    n_rig : int
+        Rig runs (a Sobol design) the surrogates are trained on, >= 3.
+    n_test : int
+        Random held-out rig runs of the check, >= 4.
+    low_fidelity : str or callable
+        The cheap model evaluated directly: ``"rig-harmonic-balance"`` (default), ``"support-network"``
+        or a callable (:class:`surrogates.multifidelity.MultiFidelitySurrogate`).
+    method : {"ar1", "nargp"}
+        AR(1) co-kriging or NARGP.
+    n_sobol : int
+        Saltelli base sample size of the Sobol indices, a power of two >= 16 (:data:`uq.sobol.MIN_BASE`).
+    n_mc : int
+        Monte Carlo samples per condition through the surrogate, >= 5.
+    n_chain : int
+        Whole-chain rig runs per condition the scatter is checked against, >= 5, or 0 to leave the check out.
+    """
+
+    n_rig: int = 16
+    n_test: int = 64
+    low_fidelity: str = "rig-harmonic-balance"
+    method: str = "ar1"
+    n_sobol: int = 1024
+    n_mc: int = 5000
+    n_chain: int = 20
+
+    def __post_init__(self) -> None:
+        for name, least in (("n_rig", 3), ("n_test", 4), ("n_mc", 5)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+                raise InputError(f"{name} = {value!r}: give a whole number of at least {least}")
+        n_chain = self.n_chain
+        if isinstance(n_chain, bool) or not isinstance(n_chain, (int, np.integer)) or (n_chain != 0 and n_chain < 5):
+            raise InputError(f"n_chain = {n_chain!r}: give at least 5, or 0 to leave the whole-chain check out")
+        n = self.n_sobol
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < MIN_BASE or n & (n - 1):
+            raise InputError(f"n_sobol = {n!r}: give a power of two of at least {MIN_BASE}")
+        if not callable(self.low_fidelity) and self.low_fidelity not in LOW_FIDELITIES:
+            raise InputError(f"low_fidelity = {self.low_fidelity!r}; choose one of {sorted(LOW_FIDELITIES)} "
+                             "or give a callable")
+        if self.method not in FIDELITY_METHODS:
+            raise InputError(f"method = {self.method!r}; choose one of {FIDELITY_METHODS}")
+
+
+def run(output: str | Path, settings: MultiFidelitySettings = MultiFidelitySettings(), *, seed: int = 0,
         conditions: pd.DataFrame = SEED_CONDITIONS, rig: Rig | None = None, progress: bool = True) -> dict:
     """Run the study into the folder ``output``; returns its tables (``holdout``, ``indices``, ``scatter``,
-    ``costs``, ``coefficients``). ``conditions``: those of the Monte Carlo scatter (default the paper's);
-    ``n_chain = 0`` leaves the whole-chain check out."""
-    for name, value, least in (("n_rig", n_rig, 3), ("n_test", n_test, 4), ("n_mc", n_mc, 5)):
-        if int(value) < least:
-            raise ValueError(f"{name} = {value}: give at least {least}")
-    if n_chain != 0 and n_chain < 5:
-        raise ValueError(f"n_chain = {n_chain}: give at least 5, or 0 to leave the whole-chain check out")
+    ``costs``, ``coefficients``). ``settings``: the budgets and the surrogate (:class:`MultiFidelitySettings`);
+    ``conditions``: those of the Monte Carlo scatter (default the paper's)."""
+    if not isinstance(settings, MultiFidelitySettings):
+        raise ValueError(f"settings must be a MultiFidelitySettings, got {type(settings).__name__}")
+    n_rig, n_test, low_fidelity, method = settings.n_rig, settings.n_test, settings.low_fidelity, settings.method
+    n_sobol, n_mc, n_chain = settings.n_sobol, settings.n_mc, settings.n_chain
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     rig = rig or Rig()

@@ -29,11 +29,11 @@ def register(commands, studies) -> None:
 
 
 def study_multifidelity(args) -> int:
-    from studies.multifidelity import run
+    from studies.multifidelity import MultiFidelitySettings, run
 
-    tables = run(args.output, n_rig=args.n_rig, n_test=args.n_test, low_fidelity=args.low_fidelity,
-                 method=args.method, n_sobol=args.n_sobol, n_mc=args.n_mc, n_chain=args.n_chain, seed=args.seed,
-                 progress=not args.no_progress)
+    settings = MultiFidelitySettings(n_rig=args.n_rig, n_test=args.n_test, low_fidelity=args.low_fidelity,
+                                     method=args.method, n_sobol=args.n_sobol, n_mc=args.n_mc, n_chain=args.n_chain)
+    tables = run(args.output, settings, seed=args.seed, progress=not args.no_progress)
     holdout = tables["holdout"]
     print("held-out rig runs (relative RMSE, Q2, coverage of the 95 % interval):")
     print(holdout[["model", "output", "rel_rmse", "q2", "coverage_95"]].to_string(index=False, float_format="%.3g"))

@@ -10,7 +10,7 @@ import pytest
 
 from studies.cli.main import main
 from studies.figures import problems
-from studies.multifidelity import plot_holdout, run
+from studies.multifidelity import MultiFidelitySettings, plot_holdout, run
 from studies.multifidelity_runs import acceptance, fixed_step_rig, rig_space
 from studies.surrogate_costs import break_even, verdict
 from surrogates import load
@@ -22,10 +22,10 @@ from uq.montecarlo import SEED_CONDITIONS
 def tiny_run(out, **kwargs):
     # 6 training and 8 test rig runs in one batch; 32 Saltelli base points (the indices are not converged,
     # and the study warns so); the Monte Carlo at two of the paper's conditions
+    settings = MultiFidelitySettings(n_rig=6, n_test=8, n_sobol=32, n_mc=40, **kwargs)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        return run(out, n_rig=6, n_test=8, n_sobol=32, n_mc=40, seed=0, conditions=SEED_CONDITIONS.iloc[[0, 6]],
-                   progress=False, **kwargs)
+        return run(out, settings, seed=0, conditions=SEED_CONDITIONS.iloc[[0, 6]], progress=False)
 
 
 @pytest.fixture(scope="module")
@@ -135,3 +135,12 @@ def test_acceptance_three_times_fewer_rig_runs_on_five_seeds():
     ratios = result["ratios"]
     assert ratios.seed.nunique() == 5 and len(ratios) == 5 * 4
     assert (ratios.ratio >= 3).all(), ratios
+
+
+@pytest.mark.parametrize("field, value", [("n_rig", 2), ("n_test", 3), ("n_mc", 4), ("n_chain", 3), ("n_sobol", 48),
+                                          ("low_fidelity", "finite elements"), ("method", "kriging")])
+def test_settings_refuse_values_outside_their_range(field, value):
+    from physics.numerics.checks import InputError
+
+    with pytest.raises(InputError, match=field):
+        MultiFidelitySettings(**{field: value})
