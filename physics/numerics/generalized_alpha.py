@@ -166,7 +166,7 @@ class IntegratorSettings:
     progress: bool = False
 
     def __post_init__(self) -> None:
-        if isinstance(self.substeps, bool) or int(self.substeps) != self.substeps or self.substeps < 1:
+        if not _whole(self.substeps):
             raise InputError(f"substeps must be a positive integer; got {self.substeps}")
         if self.scheme is not None and not isinstance(self.scheme, GeneralizedAlpha):
             raise InputError(f"scheme must be a GeneralizedAlpha (or None); got {type(self.scheme).__name__}")
@@ -175,9 +175,14 @@ class IntegratorSettings:
             if P.ndim != 2:
                 raise InputError(f"observe must be a (p, dof) matrix; got shape {P.shape}")
             require_finite(observe=P)
-        if self.update_every is not None and (isinstance(self.update_every, bool) or
-                                              int(self.update_every) != self.update_every or self.update_every < 1):
+        if self.update_every is not None and not _whole(self.update_every):
             raise InputError(f"update_every must be a positive integer; got {self.update_every}")
+
+
+def _whole(value) -> bool:
+    """A positive whole number (an int, or a float such as 4.0)."""
+    return (not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+            and np.isfinite(value) and int(value) == value and value >= 1)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
