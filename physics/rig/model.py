@@ -9,6 +9,7 @@ from physics.numerics.checks import require_in_range, require_positive
 from physics.rig.forces import BearingLaw, FilmLaw
 from physics.support import network
 from physics.support.model import SupportModel
+from physics.support.reference import RIG_JOURNAL_MASS_KG
 
 SAMPLE_RATE_HZ = 5120.0
 
@@ -99,7 +100,7 @@ class Rig:
     """
 
     support: SupportModel = field(default_factory=SupportModel.reference)
-    journal_mass: float = 2.0
+    journal_mass: float = RIG_JOURNAL_MASS_KG
     bearing_law: BearingLaw = "hertz"
     film_law: FilmLaw = "pi"
     thermal: bool = True
@@ -133,6 +134,15 @@ class Rig:
 
     def with_(self, **changes) -> "Rig":
         return replace(self, **changes)
+
+    @classmethod
+    def from_toml(cls, path) -> "Rig":
+        """The rig on the support of a configuration file (:meth:`SupportModel.from_toml`, the same file);
+        ``[rig] journal_mass_kg`` sets :attr:`journal_mass`."""
+        from physics.support.config import read_support_config, support_from_config
+
+        merged = read_support_config(path)
+        return cls(support=support_from_config(merged), journal_mass=float(merged.values["rig"]["journal_mass_kg"]))
 
 
 @dataclass(frozen=True)

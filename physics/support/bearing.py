@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from scipy.optimize import brentq
@@ -28,6 +28,7 @@ from scipy.special import ellipe, ellipk
 
 from physics.numerics.checks import require_in_range, require_positive
 from physics.support.bearing_table import ForceDeflectionTable, GapForceDeflectionTable
+from physics.support.ranges import check_ball_geometry, check_value
 from physics.support.reference import BEARING
 
 HertzMethod = Literal["brewe-hamrock", "exact"]
@@ -158,15 +159,17 @@ class FourPointContactBearing:
     n_psi: int = 16
     axial_preload: float = 0.0
 
+    contacts_per_ball: ClassVar[float] = 2.0  # two diagonal contact pairs act on each ball's radial line
+
     def __post_init__(self) -> None:
         require_in_range("axial_preload", self.axial_preload, 0.0, 1e6, unit="N")
-        for name in ("D_w", "d_m", "E"):
-            require_positive(name, getattr(self, name))
-        if self.Z < 3:
-            raise ValueError(f"Z = {self.Z} balls; a bearing needs at least 3")
         if min(self.f_i, self.f_o) <= 0.5:
             raise ValueError(f"groove curvature ratios must exceed 0.5, got f_i = {self.f_i}, f_o = {self.f_o}")
-        require_in_range("alpha0_deg", self.alpha0_deg, 0.0, 90.0, high_open=True, unit="deg")
+        check_ball_geometry(self.Z, self.D_w, self.d_m)
+        for name in ("f_i", "f_o", "alpha0_deg", "E", "nu", "gap"):
+            check_value(f"bearing.{name}", getattr(self, name))
+        if self.hertz not in ("brewe-hamrock", "exact"):
+            raise ValueError(f"bearing.hertz = {self.hertz!r}; choose 'brewe-hamrock' or 'exact'")
         require_in_range("gap", self.gap, -0.5 * self.A, 0.5 * self.A, unit="m")
 
     @property
@@ -271,7 +274,7 @@ class FourPointContactBearing:
         A, a0 = self.A, self.alpha0
         radial = A * np.cos(a0) + u_r
         if self.axial_offset == 0.0:  # both pairs alike: one evaluation, twice
-            return self._pair(radial, A * np.sin(a0), gap, tangent, 2.0)
+            return self._pair(radial, A * np.sin(a0), gap, tangent, self.contacts_per_ball)
         # preloaded: the inner ring shifted axially by a closes pair + and opens pair -
         a = self.axial_offset
         plus = self._pair(radial, A * np.sin(a0) + a, gap, tangent, 1.0)

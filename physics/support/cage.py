@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.numerics.checks import require_positive
+from physics.support.ranges import check_value
 from physics.support.reference import CAGE_STIFFNESS_N_PER_M
 
 
@@ -31,7 +32,7 @@ class SquirrelCage:
     K_sc: float = CAGE_STIFFNESS_N_PER_M
 
     def __post_init__(self) -> None:
-        require_positive("K_sc", self.K_sc, "N/m")
+        check_value("cage.K_sc", self.K_sc)
 
     @classmethod
     def from_beam_formula(cls, n: int, E: float, b: float, h: float, L: float) -> "SquirrelCage":

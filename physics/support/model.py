@@ -24,6 +24,7 @@ from physics.support.bearing import FourPointContactBearing
 from physics.support.cage import SquirrelCage
 from physics.support.lubricant import Lubricant
 from physics.support.network import ConvergenceError, SupportState
+from physics.support.ranges import check_journal_against_bearing, check_value
 from physics.support.reference import OIL_FLOW_M3_PER_S, RIG_MASS_KG, SAMPLING_RANGES
 from physics.support.sfd import SqueezeFilmDamper
 from physics.support.tolerances import NuisanceTolerances
@@ -40,6 +41,8 @@ PARAMETER_COLUMNS = {
 # the six sampled inputs and their reference ranges (``reference.toml``), in the column order of a (n, 6) array
 DEFAULT_RANGES = SAMPLING_RANGES
 UNITS = {"temperature_C": "degC", "force_N": "N", "frequency_Hz": "Hz", **PARAMETER_COLUMNS}
+# outputs a support without a bearing does not have (its series element is rigid: infinite stiffness)
+RIGID_BEARING_DROPS = ("bearing_secant_N_per_m", "bearing_tangent_N_per_m")
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,9 @@ class SupportModel:
     configuration : Configuration or None
         Where the configuration came from (file, text, hash, keys taken from the reference);
         None for a model built in Python. Not part of equality.
+    sampling_ranges : tuple of (name, (low, high)) or None
+        The sampled inputs of :meth:`default_space` (a configuration file's ``[ranges]``, made absolute);
+        None: the reference's. Not part of equality.
     """
 
     lubricant: Lubricant = field(default_factory=Lubricant.iso_vg32)
@@ -86,10 +92,11 @@ class SupportModel:
     effects: tuple = ()
     tolerances: NuisanceTolerances = field(default_factory=NuisanceTolerances)
     configuration: Configuration | None = field(default=None, compare=False, repr=False)
+    sampling_ranges: tuple | None = field(default=None, compare=False, repr=False)
 
     name = "support"
     input_names = POINT_COLUMNS
-    output_names = (
+    all_output_names = (
         "stiffness_N_per_m",
         "damping_Ns_per_m",
         "bearing_secant_N_per_m",
@@ -107,11 +114,22 @@ class SupportModel:
         "iterations",
     )
 
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        """The output columns of :meth:`evaluate`; without a bearing (rigid series element) its stiffnesses,
+        infinite, are left out."""
+        if getattr(self.bearing, "rigid", False):
+            return tuple(n for n in self.all_output_names if n not in RIGID_BEARING_DROPS)
+        return self.all_output_names
+
     def __post_init__(self) -> None:
         require_in_range("relaxation", self.relaxation, 0.0, 1.0, low_open=True)
         require_positive("tol", self.tol)
-        require_positive("mass", self.mass, "kg")
-        require_positive("oil_flow", self.oil_flow, "m^3/s")
+        check_value("rig.mass_kg", self.mass)
+        check_value("oil_flow_m3_per_s", self.oil_flow)
+        outer = getattr(self.bearing, "d_m", None)
+        if outer is not None:
+            check_journal_against_bearing(self.sfd.R, 0.5 * (self.bearing.d_m + self.bearing.D_w))
         if self.solver not in ("newton", "relaxation"):
             raise ValueError(f"solver = {self.solver!r}; choose 'newton' or 'relaxation'")
 
@@ -119,6 +137,19 @@ class SupportModel:
     def reference(cls) -> "SupportModel":
         """The reference configuration of ``docs/support-model.md`` (``physics/support/reference.toml``)."""
         return cls()
+
+    @classmethod
+    def from_toml(cls, path) -> "SupportModel":
+        """The support of a configuration file: any subset of ``reference.toml``'s keys, the rest the reference's.
+
+        Strict (:mod:`physics.support.config`): an unknown or misspelt key, a wrong type or length, a value
+        outside its physical range raises :class:`~physics.numerics.config_files.ConfigError` (a ValueError)
+        naming the file, the key and the fix. The model carries the file's
+        :class:`~physics.numerics.configuration.Configuration` and its ``[tolerances]``.
+        """
+        from physics.support.config import load_support
+
+        return load_support(path)
 
     def with_(self, **changes) -> "SupportModel":
         """A copy with some fields replaced (dataclasses.replace)."""
@@ -129,8 +160,12 @@ class SupportModel:
         return {"model": self.name, **asdict(self)}
 
     def default_space(self):
-        """The :class:`~uq.space.ParameterSpace` of the six sampled inputs over their reference ranges."""
-        return ParameterSpace.uniform(DEFAULT_RANGES, units={k: UNITS[k] for k in DEFAULT_RANGES})
+        """The :class:`~uq.space.ParameterSpace` of the sampled inputs over their ranges: the reference's six, or
+        a configuration file's ``[ranges]``; without a bearing gap (a table bearing, no bearing) the gap is left out."""
+        ranges = dict(self.sampling_ranges) if self.sampling_ranges is not None else dict(DEFAULT_RANGES)
+        if getattr(self.bearing, "gap", None) is None:
+            ranges.pop("bearing_gap_m", None)
+        return ParameterSpace.uniform(ranges, units={k: UNITS[k] for k in ranges})
 
     # -- evaluation -------------------------------------------------------------------------
     def evaluate(self, points: pd.DataFrame | np.ndarray) -> pd.DataFrame:

@@ -126,15 +126,17 @@ def solve(
         K_x, C_x = mods.parallel(T_s, omega)
         K_sc = mods.cage_stiffness(K_sc, T_s) + K_x
 
+    rigid = bool(getattr(model.bearing, "rigid", False))  # no bearing: the series element is rigid
     if bearing_gap_m is None:
         delta_b, tangent = model.bearing.deflection(F)
     else:
         gap = np.broadcast_to(np.asarray(bearing_gap_m, dtype=float), shape).ravel()
         require_finite(bearing_gap_m=gap)
         delta_b, tangent = model.bearing.deflection(F, gap)
-    K_b = F / delta_b
+    K_b = np.full_like(F, np.inf) if rigid else F / delta_b
     if mods is not None:
         K_b = mods.bearing_stiffness(K_b, T_s)
+    rigid = rigid and bool(np.all(np.isinf(K_b)))  # an effect may give the rigid element a compliance
 
     K_sfd, C_sfd, T_f, iterations = _solve_parallel(model, T_s, F, omega, c, K_sc, Q, mods)
     K_par = K_sc + K_sfd
@@ -149,7 +151,7 @@ def solve(
         film = FilmState(rho * lub.nu_unchecked(T_f), rho, omega, eps, model.sfd.R, model.sfd.L, c_f)
         Z_p = K_par - mods.added_mass(film) * omega**2 + 1j * omega * (C_sfd + C_x)
     sfd_module.check_eccentricity(eps.reshape(shape))
-    Z_s = K_b * Z_p / (K_b + Z_p)
+    Z_s = Z_p if rigid else K_b * Z_p / (K_b + Z_p)
     K = Z_s.real
     C = Z_s.imag / omega
     values = dict(
@@ -167,7 +169,7 @@ def solve(
         eccentricity_ratio=eps,
         film_temperature_C=T_f,
         parallel_stiffness_N_per_m=K_par,
-        series_stiffness_N_per_m=1.0 / (1.0 / K_par + 1.0 / K_b),
+        series_stiffness_N_per_m=K_par if rigid else 1.0 / (1.0 / K_par + 1.0 / K_b),
         bearing_share=delta_b / (delta_b + e),
         natural_frequency_Hz=np.sqrt(K / m) / (2.0 * np.pi),
         iterations=iterations,

@@ -33,6 +33,8 @@ RIG_MASS_KG: float = float(REFERENCE["rig"]["mass_kg"])
 RIG_SWEEP_MASS_KG: float = float(REFERENCE["rig"]["sweep_mass_kg"])
 """The rig's moving mass [kg] for which the simulated up sweep of the rig (not the network) has
 its first natural frequency at the paper's 39.25 Hz (1200 N, 30 degC, 5 Hz/s)."""
+RIG_JOURNAL_MASS_KG: float = float(REFERENCE["rig"]["journal_mass_kg"])
+"""Mass of the virtual rig's bearing outer ring and damper journal [kg]."""
 OIL_FLOW_M3_PER_S: float = REFERENCE["rig"]["oil_flow_L_per_min"] * 1e-3 / 60.0
 """Oil flow through the damper [m^3/s]."""
 CAGE_STIFFNESS_N_PER_M: float = float(REFERENCE["cage"]["K_sc"])
@@ -48,4 +50,4 @@ SAMPLING_RANGES = MappingProxyType({
 """(low, high) of the six sampled inputs, in the column order of a (n, 6) points array."""
 
 __all__ = ["BEARING", "CAGE_STIFFNESS_N_PER_M", "CLEARANCE_M", "LUBRICANT", "OIL_FLOW_M3_PER_S", "REFERENCE",
-           "REFERENCE_TOML", "RIG_MASS_KG", "RIG_SWEEP_MASS_KG", "SAMPLING_RANGES", "SFD"]
+           "REFERENCE_TOML", "RIG_JOURNAL_MASS_KG", "RIG_MASS_KG", "RIG_SWEEP_MASS_KG", "SAMPLING_RANGES", "SFD"]

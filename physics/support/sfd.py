@@ -23,6 +23,7 @@ from typing import Literal
 import numpy as np
 
 from physics.numerics.checks import require_in_range
+from physics.support.ranges import check_sfd
 from physics.support.reference import SFD
 
 Flavour = Literal["pi", "2pi", "paper"]
@@ -54,9 +55,7 @@ class SqueezeFilmDamper:
     def __post_init__(self) -> None:
         if self.flavour not in FLAVOURS:
             raise ValueError(f"flavour = {self.flavour!r}; choose one of {FLAVOURS}")
-        for name in ("R", "L", "c"):
-            if not np.isfinite(getattr(self, name)) or getattr(self, name) <= 0:
-                raise ValueError(f"{name} = {getattr(self, name)} must be positive and finite")
+        check_sfd(self.R, self.L, self.c)
 
 
 def check_eccentricity(eps: np.ndarray, limit: float = ECCENTRICITY_LIMIT) -> np.ndarray:

@@ -51,8 +51,25 @@ def test_any_temperature_gives_a_finite_value_or_a_clear_error(T):
 def test_fit_refuses_bad_points():
     with pytest.raises(ValueError, match="differ"):
         Lubricant.from_two_points(40.0, 32.0, 40.0, 5.4)
-    with pytest.raises(ValueError, match="ASTM D341"):
-        Lubricant.from_two_points(40.0, 32.0, 100.0, 1.5)
+    with pytest.raises(ValueError, match="fall as the temperature rises"):
+        Lubricant.from_two_points(40.0, 5.4, 100.0, 32.0)
+
+
+def test_an_oil_below_astm_d341s_range_is_fitted_with_a_warning():
+    # ISO VG 2: 2.2 cSt at 40 degC, about 1.0 cSt at 100 degC; the two points are met exactly
+    with pytest.warns(UserWarning, match="ASTM D341"):
+        oil = Lubricant.from_two_points(40.0, 2.2, 100.0, 1.0)
+    assert oil.kinematic_viscosity(np.array([40.0, 100.0])) * 1e6 == pytest.approx([2.2, 1.0], rel=1e-12)
+
+
+def test_a_viscosity_table_is_fitted_by_least_squares_and_a_stray_point_refused():
+    # three points on the reference oil's Walther line: the fit returns its constants (to rounding)
+    ref = Lubricant.iso_vg32()
+    T = np.array([40.0, 70.0, 100.0])
+    oil = Lubricant.from_points(np.c_[T, ref.kinematic_viscosity(T) * 1e6])
+    assert (oil.A, oil.B) == pytest.approx((ref.A, ref.B), rel=1e-10)
+    with pytest.raises(ValueError, match="misses"):
+        Lubricant.from_points([[40.0, 32.0], [70.0, 30.0], [100.0, 5.4]])
 
 
 def test_log_slopes_are_the_derivatives_of_ln_nu_and_ln_rho():

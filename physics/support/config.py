@@ -1,0 +1,162 @@
+"""The support's configuration file: a partial ``reference.toml`` merged over the reference, checked.
+
+A user describes their machine by any subset of the keys of ``physics/support/reference.toml``
+(tables ``[rig]``, ``[lubricant]``, ``[sfd]``, ``[bearing]``, ``[cage]``, ``[tolerances]``,
+``[ranges]``); the keys left out take the reference value and
+:class:`~physics.numerics.configuration.Configuration` records which. The merge is strict
+(:func:`physics.numerics.config_files.load_config`: unknown or misspelt keys, wrong types and
+lengths are refused naming the file, the table, the key and the nearest valid key) and every value
+is held to the support's one table of physical ranges (:mod:`physics.support.ranges`), the same
+the constructors use; a refusal is a one-line :class:`~physics.numerics.config_files.ConfigError`
+(a ``ValueError``) that starts with the file's name.
+
+The bearing is chosen by ``[bearing] type``:
+
+============== ================================================================================
+``four-point`` the reference's four-point-contact ball bearing (keys Z ... hertz)
+``radial``     a deep-groove ball bearing, contact angle 0 (the same keys but ``alpha0_deg``)
+``table``      a measured force-deflection curve: ``deflection_m = [...]``, ``force_N = [...]``
+``none``       no bearing: the damper on its centring spring alone (no further keys)
+============== ================================================================================
+
+``[lubricant] viscosity_points`` takes two [degC, cSt] pairs (ASTM D341's construction) or a
+table of more (least squares). ``[ranges]`` are the sampled inputs of datasets and studies; the
+clearance and cage ranges are relative to the configuration's own ``sfd.c`` and ``cage.K_sc``.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Mapping
+
+from physics.numerics.checks import InputError
+from physics.numerics.config_files import ConfigError, MergedConfig, load_config
+from physics.support.bearing import FourPointContactBearing
+from physics.support.bearing_kinds import NoBearing, RadialBallBearing, TableBearing
+from physics.support.cage import SquirrelCage
+from physics.support.lubricant import Lubricant
+from physics.support.ranges import RANGES, check_value
+from physics.support.reference import REFERENCE
+from physics.support.sfd import SqueezeFilmDamper
+from physics.support.tolerances import NuisanceTolerances
+
+BALL_KEYS = ("Z", "D_w", "d_m", "f_i", "f_o", "alpha0_deg", "E", "nu", "gap", "hertz")
+BEARING_KEYS = {
+    "four-point": BALL_KEYS,
+    "radial": tuple(k for k in BALL_KEYS if k != "alpha0_deg"),
+    "table": ("deflection_m", "force_N"),
+    "none": (),
+}
+"""The keys each bearing type takes (besides ``type``)."""
+OPTIONAL = {"bearing": {"deflection_m": [1e-6], "force_N": [1.0]}}
+FREE_LENGTH = frozenset({"lubricant.viscosity_points", "bearing.deflection_m", "bearing.force_N"})
+RELATIVE_RANGES = {"clearance_m": ("sfd", "c"), "cage_stiffness_N_per_m": ("cage", "K_sc")}
+
+
+def read_support_config(path: str | Path) -> MergedConfig:
+    """The file at ``path`` merged over the reference (strict; no physical checks yet)."""
+    return load_config(path, REFERENCE, optional=OPTIONAL, free_length=FREE_LENGTH)
+
+
+def _bearing(table: Mapping, user: Mapping, source: str):
+    kind = table["type"]
+    if kind not in BEARING_KEYS:
+        raise ConfigError(f"{source}: [bearing] type = {kind!r}: choose one of {', '.join(map(repr, BEARING_KEYS))}")
+    stray = [k for k in user if k != "type" and k not in BEARING_KEYS[kind]]
+    if stray:
+        takes = ", ".join(BEARING_KEYS[kind]) or "no further keys"
+        raise ConfigError(f"{source}: [bearing] {stray[0]} does not apply to type = {kind!r} (it takes {takes}); "
+                          "remove it or choose another type")
+    if kind == "none":
+        return NoBearing()
+    if kind == "table":
+        missing = [k for k in ("deflection_m", "force_N") if k not in user]
+        if missing:
+            raise ConfigError(f"{source}: [bearing] type = 'table' needs {' and '.join(missing)}: the measured radial "
+                              "deflections [m] and forces [N], rising, of equal length")
+        return TableBearing(deflection_m=tuple(table["deflection_m"]), force_N=tuple(table["force_N"]))
+    values = {k: table[k] for k in BEARING_KEYS[kind]}
+    values["Z"] = int(values["Z"])
+    if kind == "radial":
+        return RadialBallBearing(**values)
+    return FourPointContactBearing(**values)
+
+
+def _check_scalars(values: Mapping, source: str) -> None:
+    """Every number with a range in :data:`~physics.support.ranges.RANGES`, named by its dotted key."""
+    for table, keys in values.items():
+        if not isinstance(keys, Mapping) or table == "ranges":
+            continue
+        for key, value in keys.items():
+            name = f"{table}.{key}"
+            if name in RANGES and isinstance(value, (int, float)) and not isinstance(value, bool):
+                check_value(name, value, where=f"{source}: ")
+
+
+def _sampling_ranges(values: Mapping, source: str, lubricant: Lubricant, gapless: bool) -> tuple:
+    ranges = []
+    for name, (low, high) in values["ranges"].items():
+        if gapless and name == "bearing_gap_m":
+            continue
+        if not low < high:
+            raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}]: give [low, high] with low < high")
+        if name in RELATIVE_RANGES:
+            table, key = RELATIVE_RANGES[name]
+            if low <= 0:
+                raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}] is relative to {table}.{key}: "
+                                  "give positive factors like [0.85, 1.15]")
+            scale = float(values[table][key])
+            low, high = low * scale, high * scale
+        if name == "temperature_C" and (low < lubricant.T_min_C or high > lubricant.T_max_C):
+            raise ConfigError(f"{source}: [ranges] temperature_C = [{low:g}, {high:g}] degC leaves the oil's range "
+                              f"[{lubricant.T_min_C:g}, {lubricant.T_max_C:g}] degC (lubricant.T_min_C, T_max_C)")
+        if name in ("force_N", "frequency_Hz") and low <= 0:
+            raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}]: give positive values")
+        ranges.append((name, (float(low), float(high))))
+    return tuple(ranges)
+
+
+def support_from_config(merged: MergedConfig):
+    """The :class:`~physics.support.model.SupportModel` of a merged configuration (checks named by file and key)."""
+    from physics.support.model import SupportModel
+
+    source = merged.configuration.source
+    values = merged.values
+    try:
+        _check_scalars(values, source)
+        lub = values["lubricant"]
+        lubricant = Lubricant.from_points(
+            [list(p) for p in lub["viscosity_points"]], rho_ref=lub["rho_ref"], T_rho_ref_C=lub["T_rho_ref_C"],
+            alpha_rho=lub["alpha_rho"], c_p=lub["c_p"], T_min_C=lub["T_min_C"], T_max_C=lub["T_max_C"])
+        sfd = SqueezeFilmDamper(R=values["sfd"]["R"], L=values["sfd"]["L"], c=values["sfd"]["c"],
+                                flavour=values["sfd"]["flavour"])
+        bearing = _bearing(values["bearing"], merged.user.get("bearing", {}), source)
+        cage = SquirrelCage(K_sc=values["cage"]["K_sc"])
+        tolerances = NuisanceTolerances(**values["tolerances"])
+        rig = values["rig"]
+        sampling = _sampling_ranges(values, source, lubricant, getattr(bearing, "gap", None) is None)
+        model = SupportModel(lubricant=lubricant, sfd=sfd, bearing=bearing, cage=cage, mass=float(rig["mass_kg"]),
+                             oil_flow=float(rig["oil_flow_L_per_min"]) * 1e-3 / 60.0, tolerances=tolerances,
+                             sampling_ranges=sampling)
+    except ConfigError:
+        raise
+    except (InputError, ValueError) as error:
+        raise ConfigError(f"{source}: {error}") from None
+    return replace(model, configuration=_applicable(merged, bearing))
+
+
+def _applicable(merged: MergedConfig, bearing):
+    """The configuration record without the reference's bearing keys the chosen bearing type does not take."""
+    kind = merged.values["bearing"]["type"]
+    keep = {f"bearing.{k}" for k in (*BEARING_KEYS[kind], "type")}
+    taken = tuple(k for k in merged.configuration.from_reference if not k.startswith("bearing.") or k in keep)
+    return replace(merged.configuration, from_reference=taken)
+
+
+def load_support(path: str | Path):
+    """``SupportModel`` of the configuration file at ``path`` (any subset of the reference's keys)."""
+    return support_from_config(read_support_config(path))
+
+
+__all__ = ["BEARING_KEYS", "FREE_LENGTH", "OPTIONAL", "load_support", "read_support_config",
+           "support_from_config"]
