@@ -50,6 +50,10 @@ def ball_deflection(bearing, force, gap):
 
     Only the bracketing grid of :func:`harmonic_balance` reaches the clip (tiny orbits).
     """
+    if getattr(bearing, "gap", None) is None:  # a table bearing (its curve continued beyond it) or no bearing
+        if getattr(bearing, "rigid", False):
+            return np.zeros(np.shape(force))
+        return bearing.extended_deflection(np.maximum(force, bearing.force_range[0]))
     if np.all(gap == bearing.gap):
         table = bearing.table
         f = np.clip(force, np.exp(table.v[0]) * (1 + 1e-12), np.exp(table.v[-1]) * (1 - 1e-12))
@@ -102,7 +106,9 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
         m_j = m_j + mods.added_mass(FilmState(mu, rho, omega, eps_f, s.sfd.R, s.sfd.L, c_f))
     Z_p = p["K_sc"] + p["K_x"] + K_sfd + 1j * omega * (C_sfd + p["C_x"]) - m_j * omega**2
     ball = np.abs(Z_p) * e  # the balls carry what the journal's supports carry
-    if rig.bearing_law == "linear":
+    if getattr(s.bearing, "rigid", False):  # no bearing: shaft and journal move as one
+        K_b = np.full(np.shape(e), np.inf)
+    elif rig.bearing_law == "linear":
         K_b = K_b0 * np.ones_like(e)
     else:
         K_b = ball / ball_deflection(s.bearing, ball, p["gap"] * np.ones_like(e))
@@ -268,9 +274,11 @@ def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, c
     A = np.zeros((n, 4, 4))
     A[:, 0, 2] = A[:, 1, 3] = 1.0
     spring = -(K_ball_max + s.cage.K_sc)[:, None, None] * np.eye(2)
-    A[:, 2:, :2] = (spring + J[:, :, :2]) / rig.journal_mass
+    # without a bearing the journal carries the shaft: one body of both masses
+    m_j = rig.journal_mass + (s.mass if getattr(s.bearing, "rigid", False) else 0.0)
+    A[:, 2:, :2] = (spring + J[:, :, :2]) / m_j
     if rig.integrator == "rk4" or rig.film_law == "2pi":
-        A[:, 2:, 2:] = J[:, :, 2:] / rig.journal_mass
+        A[:, 2:, 2:] = J[:, :, 2:] / m_j
         h = limit / np.abs(np.linalg.eigvals(A)).max(axis=1)
     else:  # ETDRK4: the damping is integrated exactly; what is left is the oscillation of the journal
         # on its springs and the change of D over a step, D turning with the orbit at omega:
@@ -280,7 +288,7 @@ def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, c
         lam_osc = np.abs(np.linalg.eigvals(A)).max(axis=1)
         lam_D = np.linalg.eigvalsh(-J[:, :, 2:] if rig.film_law != "linear" else
                                    np.broadcast_to(np.eye(2), (n, 2, 2)) * np.asarray(lin.C_sfd)[:, None, None]
-                                   ).max(axis=1) / rig.journal_mass
+                                   ).max(axis=1) / m_j
         h = np.minimum(limit / lam_osc, np.sqrt(limit / (omega * np.maximum(lam_D, 1e-30))))
     each = np.maximum(rig.min_substeps, np.ceil(1.0 / (rig.sample_rate_Hz * h)).astype(int))
     return each if per_condition else int(each.max())

@@ -203,7 +203,12 @@ def condition_parameters(rig: Rig, cond: dict):
     require_positive("frequency_Hz", cond["frequency_Hz"], "Hz")
     c = require_positive("clearance_m", cond.get("clearance_m", np.full_like(F, s.sfd.c)), "m")
     K_sc = require_positive("cage_stiffness_N_per_m", cond.get("cage_stiffness_N_per_m", np.full_like(F, s.cage.K_sc)))
-    gap = require_in_range("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, s.bearing.gap)), -1e-4, 1e-4)
+    nominal_gap = getattr(s.bearing, "gap", None)  # None: a bearing without fit gap (a table, no bearing)
+    if nominal_gap is None and "bearing_gap_m" in cond:
+        raise ValueError("bearing_gap_m: this support's bearing has no fit gap (a force-deflection table or no "
+                         "bearing); drop the bearing_gap_m column")
+    gap = require_in_range("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, nominal_gap or 0.0)),
+                           -1e-4, 1e-4)
     m = require_positive("mass_kg", cond.get("mass_kg", np.full_like(F, s.mass)), "kg")
     p = dict(T_s=T_s, F=F, c=c, K_sc=K_sc, gap=gap, lub=lub, Q=s.oil_flow, m=m, effects=None,
              K_x=np.zeros_like(F), C_x=np.zeros_like(F))
@@ -242,4 +247,5 @@ def linear_coefficients(rig: Rig, conditions) -> tuple:
 
 def gap_or_none(rig: Rig, p: dict):
     """The per-condition bearing gap, or None where all equal the bearing's (the model's 1-D table)."""
-    return None if np.all(p["gap"] == rig.support.bearing.gap) else p["gap"]
+    nominal = getattr(rig.support.bearing, "gap", None)
+    return None if nominal is None or np.all(p["gap"] == nominal) else p["gap"]

@@ -107,7 +107,9 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
     m, m_j, K_sc, c = p["m"], rig.journal_mass, p["K_sc"], p["c"]
     R, L = s.sfd.R, s.sfd.L
     heat = lub.c_p * p["Q"]
-    gap = s.bearing.gap if gap_or_none(rig, p) is None else p["gap"]  # a scalar broadcasts faster
+    gap = getattr(s.bearing, "gap", None) if gap_or_none(rig, p) is None else p["gap"]  # a scalar broadcasts faster
+    rigid = bool(getattr(s.bearing, "rigid", False))  # no bearing: shaft and journal are one body
+    m_body = m_j + m if rigid else m_j  # the mass the journal's forces move
     fx_eff = p["effects"]  # None: the baseline rig, its code path unchanged
     journal = _JournalEffects(rig, p, lin, omega0) if fx_eff is not None else None
 
@@ -125,7 +127,11 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
         x1, y1, x2, y2, u1, v1, u2, v2, T = y
         ph = phase(t)
         fsx, fsy = p["F"] * np.cos(ph), p["F"] * np.sin(ph)
-        if journal is None:
+        if rigid:
+            bx = by = 0.0
+            c_t = c if journal is None else journal.clearance(T)
+            m_t = m_j if journal is None else journal.mass(x2, y2, T, rho, mu)
+        elif journal is None:
             bx, by = ball_force(x1 - x2, y1 - y2, s.bearing, gap, rig.bearing_law, K_b_lin)
             c_t, m_t = c, m_j
         else:
@@ -141,6 +147,9 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
             dT = np.zeros_like(T)
         if journal is not None:  # the parallel spring-damper beside the cage (no film power)
             fx, fy = fx - p["K_x"] * x2 - p["C_x"] * u2, fy - p["K_x"] * y2 - p["C_x"] * v2
+        if rigid:  # one body: the shaker's force and the journal's supports move shaft and journal together
+            ax, ay = (fsx + cx + fx) / (m + m_t), (fsy + cy + fy) / (m + m_t)
+            return np.stack([u1, v1, u2, v2, ax, ay, ax, ay, dT])
         return np.stack([u1, v1, u2, v2, (fsx - bx) / m, (fsy - by) / m,
                          (bx + cx + fx) / m_t, (by + cy + fy) / m_t, dT])
 
@@ -165,9 +174,10 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
         # frozen at the step start; exponential time differencing RK4 (Cox & Matthews 2002): exact
         # for the linear stiff part and for a slowly varying forcing, classical RK4 on the other rows
         if journal is None:
-            D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, R, L, c, rig.film_law, rig.n_theta, C_sfd_lin) / m_j
+            D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, R, L, c, rig.film_law, rig.n_theta, C_sfd_lin)
+            D = D / (np.asarray(m_body)[:, None, None] if np.ndim(m_body) else m_body)
         else:
-            D = journal.damping(y, rho, mu)
+            D = journal.damping(y, rho, mu, extra_mass=m if rigid else 0.0)
         lam1, lam2, co, si = eigen_2x2(D)
         g1, g2 = etd_functions(-h * lam1), etd_functions(-h * lam2)
 
@@ -210,6 +220,8 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
                 t = t0 + (i * n_each + j) * h
                 rho, mu = viscosity(y[8])  # the film temperature moves on tau_T >> h: frozen over a step
                 y = np.where(j < n_each, step(t, y, rho, mu), y) if mixed else step(t, y, rho, mu)
+                if rigid:  # the journal's rows (integrated with its exponential part) carry the body
+                    y[0:2], y[4:6] = y[2:4], y[6:8]
             r2 = np.hypot(y[2], y[3])
             c_now = c if journal is None else journal.clearance(y[8])
             bad = ~np.isfinite(r2) | ((r2 >= c_now) & (rig.film_law != "linear"))  # a linear film has no wall
@@ -305,10 +317,13 @@ class _JournalEffects:
         self.rig, self.p, self.omega = rig, p, omega
         self.fx = p["effects"]
         s = rig.support
-        ball = np.abs(lin.K_b * (lin.shaft_phasor - lin.journal_phasor))  # what the balls carry at the start
-        K_raw = ball / ball_deflection(s.bearing, ball, p["gap"])
-        self.h = self.fx.series_compliance(p["T_s"], K_raw) * np.ones_like(p["F"])
-        self.series = bool(np.any(self.h != 0.0))
+        if getattr(s.bearing, "rigid", False):  # no bearing: nothing in series to soften
+            self.h, self.series = np.zeros_like(p["F"]), False
+        else:
+            ball = np.abs(lin.K_b * (lin.shaft_phasor - lin.journal_phasor))  # what the balls carry at the start
+            K_raw = ball / ball_deflection(s.bearing, ball, p["gap"])
+            self.h = self.fx.series_compliance(p["T_s"], K_raw) * np.ones_like(p["F"])
+            self.series = bool(np.any(self.h != 0.0))
         self.u = None  # Newton warm start of the series compliance (the balls' own deflection)
         self.uses_clearance = self.fx.mods.uses("clearance")
 
@@ -343,13 +358,14 @@ class _JournalEffects:
             return fx, fy
         return self.fx.film_force((fx, fy), self.motion(x2, y2, u2, v2, rho, mu, c))
 
-    def damping(self, y, rho, mu):
-        """D / m_j of the exponential integrator at the step start: film (with its effects) and parallel damper."""
+    def damping(self, y, rho, mu, extra_mass=0.0):
+        """D / m_j of the exponential integrator at the step start: film (with its effects) and parallel damper
+        (``extra_mass``: the shaft's, where it moves with the journal)."""
         s, rig = self.rig.support, self.rig
         c = self.clearance(y[8])
         D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, s.sfd.R, s.sfd.L, c, rig.film_law, rig.n_theta)
         if self.fx.film_active:
             D = self.fx.film_damping(D, self.motion(y[2], y[3], y[6], y[7], rho, mu, c))
         D = D + self.p["C_x"][:, None, None] * np.eye(2)
-        m_t = self.mass(y[2], y[3], y[8], rho, mu)
+        m_t = self.mass(y[2], y[3], y[8], rho, mu) + extra_mass
         return D / np.asarray(m_t)[..., None, None] if np.ndim(m_t) else D / m_t

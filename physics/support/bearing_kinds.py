@@ -150,6 +150,16 @@ class TableBearing(_Gapless):
         delta = 0.5 * (lo + hi)
         return delta, self._curve(delta, 1)
 
+    def extended_deflection(self, force) -> np.ndarray:
+        """Deflection [m] at the force [N] > 0 on the curve continued beyond the table with its last tangent
+        (the rig's transients; :meth:`deflection` refuses forces beyond the table)."""
+        force = np.asarray(force, dtype=float)
+        top = self.force_N[-1]
+        inside = np.minimum(force, top)
+        delta = self.deflection(inside)[0]
+        last_k = float(self._curve(self.deflection_m[-1], 1))
+        return np.where(force > top, self.deflection_m[-1] + (force - top) / last_k, delta)
+
     def force_2d(self, x, y, gap=None) -> tuple[np.ndarray, np.ndarray]:
         """Restoring force (Fx, Fy) [N] along the displacement (x, y) [m]: F(r) r_hat."""
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 # command modules, in the order their commands appear in --help
 COMMAND_MODULES = (
+    "studies.cli.configs",
     "studies.cli.support",
     "studies.cli.rig",
     "studies.cli.surrogates",

@@ -10,8 +10,9 @@ import pandas as pd
 
 from physics.numerics.files import atomic_write
 from physics.numerics.frames import line_of, numeric_cells, read_csv_cells
-from physics.support.model import UNITS
+from physics.support.ranges import POINT_RANGES
 from studies.cli.common import declare_outputs
+from studies.cli.configs import add_config, support_of
 from studies.cli.main import UserError
 
 
@@ -29,6 +30,7 @@ def register(commands, studies) -> None:
     support.add_argument("--force", type=float, help="excitation force amplitude [N]")
     support.add_argument("--frequency", type=float, help="excitation frequency [Hz]")
     support.add_argument("-o", "--output", type=Path, help="output .csv or .json (default: print)")
+    add_config(support)
     declare_outputs(support, output="file")
     support.set_defaults(func=predict_support)
     predict.set_defaults(func=lambda args: (predict.print_help(), 2)[1])
@@ -55,32 +57,24 @@ def _read_points(args: argparse.Namespace) -> pd.DataFrame:
                          "frequency_Hz": [args.frequency]})
 
 
-# physically sensible bounds of the optional parameter columns (the model accepts any positive value):
-# a squeeze-film clearance of 10 um to 1 mm (the seed's 0.15 mm; above 1 mm it is a loose fit, not a
-# film), a cage of 1e5 to 1e10 N/m (the seed's 2.27e7), a bearing gap of 0 to 1 mm, 1 kg to 10 t moving,
-# oil flow up to 1 l/s (the seed's 8.3e-6 m^3/s)
-PHYSICAL_RANGES = {"clearance_m": (1e-5, 1e-3), "cage_stiffness_N_per_m": (1e5, 1e10), "bearing_gap_m": (0.0, 1e-3),
-                   "mass_kg": (1.0, 1e4), "oil_flow_m3_per_s": (1e-9, 1e-3)}
-
-
 def require_physical(points: pd.DataFrame, source) -> None:
-    """Refuse parameter values outside :data:`PHYSICAL_RANGES`, naming the file, the line and the column."""
-    for column, (low, high) in PHYSICAL_RANGES.items():
+    """Refuse parameter values outside the support's physical ranges (:data:`physics.support.ranges.POINT_RANGES`),
+    naming the file, the line and the column."""
+    for column, rng in POINT_RANGES.items():
         if column in points.columns:
             values = points[column].to_numpy(dtype=float)
-            bad = (values < low) | (values > high)
+            bad = ~rng.contains(values)
             if bad.any():
                 i = int(np.argmax(bad))
                 raise UserError(f"{source}: {line_of(points, i)}, column {column!r}: {values[i]:g} is outside the "
-                                f"physically sensible range [{low:g}, {high:g}] {UNITS.get(column, '')}")
+                                f"physical range {rng.describe()}{rng.unit_slip(values[i])}")
 
 
 def predict_support(args: argparse.Namespace) -> int:
-    from physics.support.model import SupportModel
-
+    model = support_of(args)
     points = _read_points(args)
     try:
-        out = SupportModel.reference().evaluate(points)
+        out = model.evaluate(points)
     except ValueError as error:
         raise UserError(f"{args.points or 'the point given'}: {error}") from None
     result = pd.concat([points.reset_index(drop=True), out.reset_index(drop=True)], axis=1)
