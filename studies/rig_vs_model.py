@@ -152,7 +152,7 @@ def plot_waterfall(wf, k: int = 0, ax=None):
 
 
 def run(output: str | Path, duration_s: float = 0.5, sweep_duration_s: float = 0.0, progress: bool = True,
-        conditions: pd.DataFrame | None = None) -> pd.DataFrame:
+        conditions: pd.DataFrame | None = None, rig: Rig | None = None) -> pd.DataFrame:
     """Write the comparison table, figures and a summary into the folder ``output``; returns the table.
 
     ``sweep_duration_s`` > 0 adds the swept-sine test of :func:`run_sweep` (up and down).
@@ -160,7 +160,7 @@ def run(output: str | Path, duration_s: float = 0.5, sweep_duration_s: float = 0
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
     conditions = SEED_MATRIX if conditions is None else conditions
-    rig = Rig()
+    rig = rig or Rig()
     table, record = compare(conditions, rig, duration_s, Sensors.seed_rig(), progress=progress)
     atomic_write(output / "rig_vs_model.csv", table.to_csv(index=False))
     thermal = table[table.force_N == 1200.0]

@@ -92,13 +92,15 @@ def plot_convergence(frame: pd.DataFrame, output: str, ax=None):
 
 
 def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn: bool = True,
-        seed: int = 0, draws: int = 8, progress: bool = True) -> pd.DataFrame:
+        seed: int = 0, draws: int = 8, progress: bool = True, model: SupportModel | None = None) -> pd.DataFrame:
     """Run the study into the folder ``output`` and return the indices table (all methods).
+
+    ``model``: the support to study (default the reference), over its :meth:`~SupportModel.default_space`.
 
     ``progress``: one bar over the steps, weighted by their model (or surrogate) evaluations."""
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
-    model = SupportModel.reference()
+    model = SupportModel.reference() if model is None else model
     space = model.default_space()
     d = len(space.varying)
     saltelli = n * (d + 2)  # evaluations of one Saltelli design

@@ -204,6 +204,8 @@ class Surrogate(BaseEstimator):
                 "training_hash": self.training_hash_,
                 "validation": self.validation_,
                 "libraries": library_versions(),
+                # the machine the training data came from (text, sha256, keys from the reference), if recorded
+                "configuration": getattr(self, "configuration_", None),
                 **self._extra_metadata(),
             }
         )
@@ -266,6 +268,7 @@ class Surrogate(BaseEstimator):
         surrogate.y_mean_, surrogate.y_scale_ = np.array(meta["y_mean"]), np.array(meta["y_scale"])
         surrogate.n_train_, surrogate.training_hash_ = meta["n_train"], meta["training_hash"]
         surrogate.validation_ = meta.get("validation")
+        surrogate.configuration_ = meta.get("configuration")
         surrogate.load_weights(Path(folder), meta)
         return surrogate
 

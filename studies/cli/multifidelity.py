@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from studies.cli.common import output_parser
+from studies.cli.configs import add_config, rig_of
 
 
 def register(commands, studies) -> None:
@@ -25,6 +26,7 @@ def register(commands, studies) -> None:
                        help="whole-chain rig runs per condition the scatter is checked against, at least 5")
     study.add_argument("--seed", type=int, default=0, help="seed of the designs, the samples and the sensor noise")
     study.add_argument("--no-progress", action="store_true", help="hide the rig's progress bars")
+    add_config(study, "support and rig")
     study.set_defaults(func=study_multifidelity)
 
 
@@ -33,7 +35,7 @@ def study_multifidelity(args) -> int:
 
     tables = run(args.output, n_rig=args.n_rig, n_test=args.n_test, low_fidelity=args.low_fidelity,
                  method=args.method, n_sobol=args.n_sobol, n_mc=args.n_mc, n_chain=args.n_chain, seed=args.seed,
-                 progress=not args.no_progress)
+                 progress=not args.no_progress, rig=rig_of(args))
     holdout = tables["holdout"]
     print("held-out rig runs (relative RMSE, Q2, coverage of the 95 % interval):")
     print(holdout[["model", "output", "rel_rmse", "q2", "coverage_95"]].to_string(index=False, float_format="%.3g"))

@@ -22,6 +22,7 @@ from physics.rig import LINEAR_COLUMNS, Rig, simulate
 from physics.rig.raw_files import identify_directory, write_frame, write_test
 from physics.rig.sensors import Sensors, measure
 from studies.cli.common import declare_outputs, output_parser
+from studies.cli.configs import add_config, rig_of
 from studies.cli.main import UserError
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
@@ -74,7 +75,7 @@ def simulate_to_directory(conditions: pd.DataFrame, directory: Path, rig: Rig, s
 def _simulate(args) -> int:
     conditions = read_conditions(args.conditions)
     sensors = sensors_from_args(args)
-    rig = Rig(settle_s=args.settle)
+    rig = rig_of(args, settle_s=args.settle)
     nyquist = 0.5 * rig.sample_rate_Hz
     above = conditions["frequency_Hz"].to_numpy() >= nyquist
     if above.any():
@@ -106,7 +107,7 @@ def _sweep(args) -> int:
 def _study(args) -> int:
     from studies.rig_vs_model import run
 
-    table = run(Path(args.output), duration_s=args.duration, sweep_duration_s=args.sweep_duration)
+    table = run(Path(args.output), duration_s=args.duration, sweep_duration_s=args.sweep_duration, rig=rig_of(args))
     print(rig_vs_model_text(table))
     print(f"all {len(table.columns)} columns in {Path(args.output) / 'rig_vs_model.csv'}; report.html beside it")
     return 0
@@ -148,6 +149,7 @@ def register(commands, studies) -> None:
     sim.add_argument("--repeats", type=int, default=1, help="sensor repeats of every condition (default 1)")
     sim.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config(sim, "support and rig")
     declare_outputs(sim, output="folder")
     sim.set_defaults(func=_simulate)
 
@@ -171,6 +173,7 @@ def register(commands, studies) -> None:
     st.add_argument("--sweep-duration", type=float, default=30.0,
                     help="duration of the 20-320 Hz sweep at 30 degC, 1200 N, up and down (default 30 s: "
                          "10 Hz/s, a few minutes); 0 skips it")
+    add_config(st, "support and rig")
     st.set_defaults(func=_study)
 
 

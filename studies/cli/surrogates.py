@@ -18,6 +18,7 @@ import pandas as pd
 
 from studies.cli.adaptive import add_adaptive_options, generate_adaptive
 from studies.cli.common import add_output, declare_outputs
+from studies.cli.configs import add_config, support_of
 from studies.cli.progress import Steps
 
 DEFAULT_OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
@@ -48,6 +49,7 @@ def register(commands, studies) -> None:
     gen.add_argument("--scheduler", help="dask.distributed scheduler address tcp://host:port (default: in-process)")
     gen.add_argument("--chunk-size", type=int, default=1000, help="points per chunk (default 1000)")
     gen.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_config(gen)
     add_adaptive_options(gen)
     add_output(gen, "Parquet file to write")
     gen.set_defaults(func=_generate)
@@ -72,14 +74,16 @@ def register(commands, studies) -> None:
                             "on the support network is in docs/surrogate-costs.md)")
     train.add_argument("--seed", type=int, default=0, help="seed of the optimiser restarts / network weights")
     train.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_config(train)
     add_output(train, "folder to write the surrogate to", kind="surrogate")
     train.set_defaults(func=_train)
 
     predict = surrogate_commands.add_parser("predict", help="predict mean and std at the points of a CSV file")
     predict.add_argument("surrogate", type=Path, help="folder of `twinrig surrogate train`")
-    predict.add_argument("points", type=Path, help="CSV with one column per input; a missing clearance_m, "
-                         "cage_stiffness_N_per_m or bearing_gap_m is set to the support model's nominal value")
+    predict.add_argument("points", type=Path, help="CSV with one column per input; a missing input is set to "
+                         "the centre of the surrogate's training box (said on stderr)")
     add_output(predict, "CSV: inputs, means, <output>_std")
+    add_config(predict)
     predict.set_defaults(func=_predict)
 
     validate = surrogate_commands.add_parser("validate", help="Q2, errors and coverage on a held-out dataset")
@@ -89,6 +93,7 @@ def register(commands, studies) -> None:
     validate.add_argument("--save", action="store_true", help="store the metrics in the surrogate's metadata.json")
     validate.add_argument("--json", action="store_true", help="print the metrics as JSON")
     validate.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_config(validate)
     declare_outputs(validate, plot="file")
     validate.set_defaults(func=_validate)
 
@@ -102,7 +107,7 @@ def _generate(args) -> int:
     from uq.datasets import generate
     from uq.space import ParameterSpace
 
-    model = MODELS[args.model]()
+    model = support_of(args) if args.model == "support" else MODELS[args.model]()
     space = ParameterSpace.from_toml(args.space) if args.space else model.default_space()
     if args.adaptive:
         return generate_adaptive(args, model, space, DEFAULT_OUTPUTS)
@@ -149,6 +154,7 @@ def _train(args) -> int:
         else:
             surrogate = EnsembleSurrogate(seed=args.seed)
         surrogate.fit(dataset.inputs, dataset.outputs[outputs], space=dataset.space)
+        surrogate.configuration_ = training_configuration(dataset, args)
         step("save")
         surrogate.save(args.output, overwrite=args.overwrite)
     print(f"wrote {args.output}: {args.kind} surrogate of {outputs} on {len(dataset)} points")
@@ -161,9 +167,10 @@ def _predict(args) -> int:
     from surrogates import load
 
     surrogate = load(args.surrogate)
+    require_same_configuration(surrogate, args)
     points = numeric_cells(read_csv_cells(args.points))  # errors name the file, the line and the column
     points.attrs.clear()
-    points = with_nominal_inputs(points, surrogate.input_names_)
+    points = with_nominal_inputs(points, surrogate)
     try:
         mean, std = surrogate.predict(points, return_std=True)
     except ValueError as error:
@@ -183,6 +190,7 @@ def _validate(args) -> int:
         step("read")
         dataset = load_dataset(args.dataset)
         surrogate = load(args.surrogate, space=dataset.space)
+        require_same_configuration(surrogate, args, dataset_configuration(dataset), str(args.dataset))
         step("predict and score")
         result = validate(surrogate, dataset.inputs, dataset.outputs)
     if args.json:
@@ -208,22 +216,58 @@ def _validate(args) -> int:
     return 0
 
 
-# the inputs a surrogate of the support model may have, and where the model keeps their nominal values
-def _support_nominal() -> dict[str, float]:
-    model = _support_model()
-    return {"clearance_m": model.sfd.c, "cage_stiffness_N_per_m": model.cage.K_sc, "bearing_gap_m": model.bearing.gap}
+def dataset_configuration(dataset) -> dict | None:
+    """The configuration record (source, sha256, text, from_reference) of the model a dataset sampled, or None."""
+    config = (dataset.metadata.get("model") or {}).get("config") or {}
+    record = config.get("configuration")
+    return record if isinstance(record, dict) and "sha256" in record else None
 
 
-def with_nominal_inputs(points: pd.DataFrame, inputs) -> pd.DataFrame:
-    """``points`` with the surrogate's ``inputs`` it lacks set to the support model's nominal
-    values (as ``SupportModel.evaluate`` does), saying so on stderr; other missing inputs are left
-    for the surrogate to refuse."""
+def training_configuration(dataset, args) -> dict | None:
+    """The configuration a surrogate is trained on: its dataset's; a ``--config`` must be that one (or, for a
+    dataset that records none, is recorded)."""
+    record = dataset_configuration(dataset)
+    if getattr(args, "config", None) is None:
+        return record
+    from physics.support.config import read_support_config
+
+    given = read_support_config(args.config).configuration.to_dict()
+    if record is not None and record["sha256"] != given["sha256"]:
+        raise ValueError(f"{args.config}: configuration sha256 {given['sha256'][:12]} is not the one dataset "
+                         f"{args.dataset} was generated on ({record['sha256'][:12]}, {record['source']})")
+    return record or given
+
+
+def require_same_configuration(surrogate, args, other: dict | None = None, what: str | None = None) -> None:
+    """Refuse a ``--config`` (or a dataset's configuration) other than the one the surrogate was trained on."""
+    own = getattr(surrogate, "configuration_", None)
+    if getattr(args, "config", None) is not None:
+        from physics.numerics.config_files import read_config_text
+        from physics.numerics.configuration import text_hash
+
+        other, what = {"sha256": text_hash(read_config_text(args.config)[0])}, str(args.config)
+    if own is not None:
+        print(f"surrogate trained on configuration {own.get('source')} (sha256 {own['sha256'][:12]})", file=sys.stderr)
+    if other is None:
+        return
+    mine = own["sha256"] if own is not None else "the reference"
+    if other["sha256"] != mine:
+        raise ValueError(f"{what}: configuration sha256 {other['sha256'][:12]} is not the one the surrogate "
+                        f"{args.surrogate} was trained on ({mine[:12] if own else mine}); use that machine's "
+                        "surrogate or train one on this configuration")
+
+
+def with_nominal_inputs(points: pd.DataFrame, surrogate) -> pd.DataFrame:
+    """``points`` with the surrogate's inputs it lacks set to the centre of the surrogate's own training box
+    (for the reference's clearance, cage and gap that is their nominal value), saying so on stderr."""
+    inputs = list(surrogate.input_names_)
     missing = [name for name in inputs if name not in points.columns]
-    nominal = _support_nominal() if missing else {}
-    filled = {name: nominal[name] for name in missing if name in nominal}
-    if filled:
-        print("inputs not in the points file, set to the support model's nominal values: "
-              + ", ".join(f"{k} = {v:.4g}" for k, v in filled.items()), file=sys.stderr)
+    if not missing:
+        return points
+    centre = 0.5 * (np.asarray(surrogate.input_low_, dtype=float) + np.asarray(surrogate.input_high_, dtype=float))
+    filled = {name: float(centre[inputs.index(name)]) for name in missing}
+    print("inputs not in the points file, set to the centre of the surrogate's training box: "
+          + ", ".join(f"{k} = {v:.4g}" for k, v in filled.items()), file=sys.stderr)
     return points.assign(**filled)
 
 

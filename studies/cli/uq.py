@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from studies.cli.common import output_parser
+from studies.cli.configs import add_config, rig_of, support_of
 
 
 def register(commands, studies) -> None:
@@ -16,6 +17,7 @@ def register(commands, studies) -> None:
     sobol.add_argument("--n-nn", type=int, default=2000, help="model runs the NN ensemble is trained on")
     sobol.add_argument("--no-nn", action="store_true", help="leave the NN ensemble out (its fit takes minutes)")
     sobol.add_argument("--seed", type=int, default=0, help="seed of the samples and the surrogates")
+    add_config(sobol)
     sobol.set_defaults(func=study_sobol_support)
 
     scatter = output_parser(studies, "scatter", "Monte Carlo scatter of identified K and C at the paper's conditions",
@@ -26,13 +28,15 @@ def register(commands, studies) -> None:
                          help="clean rig runs per condition the GP is trained on, at least 5")
     scatter.add_argument("--n-surrogate", type=int, default=20000, help="surrogate samples per condition, at least 5")
     scatter.add_argument("--seed", type=int, default=0, help="seed of the samples and the sensor noise")
+    add_config(scatter, "support and rig")
     scatter.set_defaults(func=study_scatter)
 
 
 def study_sobol_support(args) -> int:
     from studies.sobol_support import run
 
-    indices = run(args.output, n=args.n, n_gp=args.n_gp, n_nn=args.n_nn, nn=not args.no_nn, seed=args.seed)
+    indices = run(args.output, n=args.n, n_gp=args.n_gp, n_nn=args.n_nn, nn=not args.no_nn, seed=args.seed,
+                  model=support_of(args))
     table = indices.pivot_table(index=["output", "input"], columns="method", values="ST")
     print("total Sobol indices ST:")
     print(table.round(3).to_string())
@@ -49,7 +53,8 @@ def study_scatter(args) -> int:
     for name in ("n_chain", "n_train", "n_surrogate"):
         if getattr(args, name) < 5:
             raise ValueError(f"--{name.replace('_', '-')} = {getattr(args, name)}: give at least 5")
-    tables = run(args.output, n_chain=args.n_chain, n_train=args.n_train, n_surrogate=args.n_surrogate, seed=args.seed)
+    tables = run(args.output, n_chain=args.n_chain, n_train=args.n_train, n_surrogate=args.n_surrogate, seed=args.seed,
+                 rig=rig_of(args))
     comparison = tables["comparison"]
     print("standard deviation of the identified K and C, surrogate against whole chain:")
     print(comparison[["temperature_C", "force_N", "output", "chain_mean", "chain_std", "surrogate_std",
