@@ -145,11 +145,20 @@ def support_from_config(merged: MergedConfig):
     return replace(model, configuration=_applicable(merged, bearing))
 
 
+def not_applicable(values: Mapping) -> set[str]:
+    """Dotted keys of the reference that the configuration's bearing type does not use (a four-point bearing's
+    geometry under ``type = "none"``; the gap's range and tolerance for a bearing without gap)."""
+    kind = values["bearing"]["type"]
+    unused = {f"bearing.{k}" for k in BALL_KEYS if k not in BEARING_KEYS.get(kind, BALL_KEYS)}
+    if kind in ("table", "none"):
+        unused |= {"ranges.bearing_gap_m", "tolerances.bearing_gap_m"}
+    return unused
+
+
 def _applicable(merged: MergedConfig, bearing):
-    """The configuration record without the reference's bearing keys the chosen bearing type does not take."""
-    kind = merged.values["bearing"]["type"]
-    keep = {f"bearing.{k}" for k in (*BEARING_KEYS[kind], "type")}
-    taken = tuple(k for k in merged.configuration.from_reference if not k.startswith("bearing.") or k in keep)
+    """The configuration record without the reference keys the chosen bearing type does not use."""
+    unused = not_applicable(merged.values)
+    taken = tuple(k for k in merged.configuration.from_reference if k not in unused)
     return replace(merged.configuration, from_reference=taken)
 
 
@@ -158,5 +167,5 @@ def load_support(path: str | Path):
     return support_from_config(read_support_config(path))
 
 
-__all__ = ["BEARING_KEYS", "FREE_LENGTH", "OPTIONAL", "load_support", "read_support_config",
+__all__ = ["BEARING_KEYS", "FREE_LENGTH", "OPTIONAL", "not_applicable", "load_support", "read_support_config",
            "support_from_config"]

@@ -41,8 +41,13 @@ def walther_constants(T1_C: float, nu1_cSt: float, T2_C: float, nu2_cSt: float) 
 def walther_fit(points) -> tuple[float, float]:
     """Walther constants (A, B) through (temperature [degC], viscosity [cSt]) points: exact through two,
     least squares in (log10 T_K, log10 log10(nu + 0.7)) through more; the viscosity must fall as T rises."""
-    table = np.asarray(points, dtype=float)
-    if table.ndim != 2 or table.shape[1] != 2 or table.shape[0] < 2:
+    rows = [list(p) if isinstance(p, (list, tuple, np.ndarray)) else [p] for p in points]
+    odd = [k for k, row in enumerate(rows) if len(row) != 2]
+    if odd:
+        raise InputError(f"lubricant.viscosity_points[{odd[0]}] = {rows[odd[0]]}: each point is one "
+                         "[temperature_C, viscosity_cSt] pair")
+    table = np.asarray(rows, dtype=float)
+    if table.ndim != 2 or table.shape[0] < 2:
         raise InputError("lubricant.viscosity_points: give at least two [temperature_C, viscosity_cSt] pairs")
     require_finite(viscosity_points=table)
     T, nu = table[:, 0], table[:, 1]

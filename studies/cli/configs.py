@@ -129,13 +129,15 @@ def kind_of(path: Path) -> str:
     return "support" if not user or set(user) <= SUPPORT_TABLES else "drivetrain"
 
 
-def _resolved(values, taken: set[str], prefix: str = "") -> list[str]:
+def _resolved(values, taken: set[str], prefix: str = "", unused: frozenset[str] = frozenset()) -> list[str]:
     lines = []
     for key, value in values.items():
         dotted = f"{prefix}{key}"
+        if dotted in unused:
+            continue
         if hasattr(value, "items"):
             lines.append(f"[{dotted}]")
-            lines += _resolved(value, taken, f"{dotted}.")
+            lines += _resolved(value, taken, f"{dotted}.", unused)
         else:
             shown = list(value) if isinstance(value, tuple) else value
             shown = [list(v) if isinstance(v, tuple) else v for v in shown] if isinstance(shown, list) else shown
@@ -199,7 +201,7 @@ def _check(args: argparse.Namespace) -> int:
         print(f"first modes at the lowest torque, {low:g} N m:")
         print(table.head(args.modes).to_string(index=False, float_format=lambda v: f"{v:.5g}"))
         return 0
-    from physics.support.config import read_support_config, support_from_config
+    from physics.support.config import not_applicable, read_support_config, support_from_config
 
     merged = read_support_config(args.file)
     model = support_from_config(merged)
@@ -207,7 +209,7 @@ def _check(args: argparse.Namespace) -> int:
     print(f"{args.file}: a support configuration, sha256 {model.configuration.sha256}")
     print(f"keys from the reference ({len(taken)}): " + (", ".join(sorted(taken)) or "none"))
     print("resolved configuration:")
-    print("\n".join(_resolved(merged.values, taken)))
+    print("\n".join(_resolved(merged.values, taken, unused=frozenset(not_applicable(merged.values)))))
     print("derived:")
     print("\n".join("  " + line for line in support_summary(model)))
     return 0

@@ -67,7 +67,7 @@ def require_physical(points: pd.DataFrame, source) -> None:
             if bad.any():
                 i = int(np.argmax(bad))
                 raise UserError(f"{source}: {line_of(points, i)}, column {column!r}: {values[i]:g} is outside the "
-                                f"physical range {rng.describe()}{rng.unit_slip(values[i])}")
+                                f"physically sensible range {rng.describe()}{rng.unit_slip(values[i])}")
 
 
 def predict_support(args: argparse.Namespace) -> int:

@@ -74,7 +74,7 @@ def test_validate_in_words_and_predict_fills_nominal_inputs(workdir, capsys):
         workdir / "three.csv", index=False)
     assert main(["surrogate", "predict", str(workdir / "gp"), str(workdir / "three.csv"),
                  "-o", str(workdir / "three_out.csv")]) == 0
-    assert "set to the support model's nominal values: clearance_m = 0.00015" in capsys.readouterr().err
+    assert "set to the centre of the surrogate's training box: clearance_m = 0.00015" in capsys.readouterr().err
     row = pd.read_csv(workdir / "three_out.csv").iloc[0]
     # the reference point of support-reference.csv (K = 1.8952e7 N/m): the 120-point GP within 5 %
     assert row.cage_stiffness_N_per_m == pytest.approx(2.27e7) and row.stiffness_N_per_m == pytest.approx(1.8952e7,
