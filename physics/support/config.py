@@ -82,7 +82,7 @@ def _bearing(table: Mapping, user: Mapping, source: str):
     return FourPointContactBearing(**values)
 
 
-def _check_scalars(values: Mapping, source: str) -> None:
+def _check_scalars(values: Mapping) -> None:
     """Every number with a range in :data:`~physics.support.ranges.RANGES`, named by its dotted key."""
     for table, keys in values.items():
         if not isinstance(keys, Mapping) or table == "ranges":
@@ -90,7 +90,7 @@ def _check_scalars(values: Mapping, source: str) -> None:
         for key, value in keys.items():
             name = f"{table}.{key}"
             if name in RANGES and isinstance(value, (int, float)) and not isinstance(value, bool):
-                check_value(name, value, where=f"{source}: ")
+                check_value(name, value)
 
 
 def _sampling_ranges(values: Mapping, source: str, lubricant: Lubricant, gapless: bool) -> tuple:
@@ -123,7 +123,7 @@ def support_from_config(merged: MergedConfig):
     source = merged.configuration.source
     values = merged.values
     try:
-        _check_scalars(values, source)
+        _check_scalars(values)
         lub = values["lubricant"]
         lubricant = Lubricant.from_points(
             [list(p) for p in lub["viscosity_points"]], rho_ref=lub["rho_ref"], T_rho_ref_C=lub["T_rho_ref_C"],

@@ -51,7 +51,7 @@ RANGES = MappingProxyType({r.name: r for r in (
     _R("bearing.gap", "bearing clearance per contact", "m", -5e-5, 5e-4),
     _R("bearing.deflection_m", "bearing deflection of the force-deflection table", "m", 0.0, 5e-3, low_open=True),
     _R("bearing.force_N", "bearing force of the force-deflection table", "N", 0.0, 1e7, low_open=True),
-    _R("cage.K_sc", "cage (centring spring) stiffness", "N/m", 1e4, 1e10),
+    _R("cage.K_sc", "cage or centring-spring stiffness", "N/m", 1e4, 1e10),
     _R("tolerances.clearance_rel", "relative uncertainty of the clearance", "-", 0.0, 0.5, low_open=True),
     _R("tolerances.cage_stiffness_rel", "relative uncertainty of the cage stiffness", "-", 0.0, 0.5, low_open=True),
     _R("tolerances.bearing_gap_m", "uncertainty of the bearing gap", "m", 0.0, 1e-4, low_open=True),
