@@ -150,7 +150,8 @@ def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn
 
         cost = step("damping per temperature")
         slices = []
-        for T in (30.0, 65.0, 100.0):
+        T_param = next(p for p in space.parameters if p.name == "temperature_C")
+        for T in (T_param.low, 0.5 * (T_param.low + T_param.high), T_param.high):  # 30, 65, 100 degC: the reference
             res = sobol_indices(model, with_fixed(space, "temperature_C", T), n=n // 4, seed=seed,
                                 outputs=["damping_Ns_per_m"], n_resamples=100)
             slices.append(res.to_frame().assign(temperature_C=T))
@@ -174,8 +175,17 @@ def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn
                       f"Headline from the direct model, the surrogates beside it for comparison: "
                       f"{decision.sentence()}",
                       tables=["indices.csv", "damping_by_temperature.csv"],
-                      inputs=dict(n=n, n_gp=n_gp, n_nn=n_nn if nn else 0, surrogate_draws=draws), seed=seed)
+                      inputs=dict(n=n, n_gp=n_gp, n_nn=n_nn if nn else 0, surrogate_draws=draws,
+                                  **configuration_inputs(model.configuration)), seed=seed)
     return indices
+
+
+def configuration_inputs(configuration) -> dict:
+    """The configuration file and hash a study ran on, for its report's inputs (nothing for the reference)."""
+    if configuration is None:
+        return {}
+    return {"configuration": configuration.source, "configuration_sha256": configuration.sha256,
+            "keys_from_reference": len(configuration.from_reference)}
 
 
 def _seconds_per_point(function, points: pd.DataFrame) -> float:

@@ -189,8 +189,9 @@ def _validate(args) -> int:
     with Steps("surrogate validate", {"read": 1, "predict and score": 5}, not args.no_progress) as step:
         step("read")
         dataset = load_dataset(args.dataset)
+        # data of another machine first (its space differs too, but that says less)
+        require_same_configuration(load(args.surrogate), args, dataset_configuration(dataset), str(args.dataset))
         surrogate = load(args.surrogate, space=dataset.space)
-        require_same_configuration(surrogate, args, dataset_configuration(dataset), str(args.dataset))
         step("predict and score")
         result = validate(surrogate, dataset.inputs, dataset.outputs)
     if args.json:
@@ -239,22 +240,23 @@ def training_configuration(dataset, args) -> dict | None:
 
 
 def require_same_configuration(surrogate, args, other: dict | None = None, what: str | None = None) -> None:
-    """Refuse a ``--config`` (or a dataset's configuration) other than the one the surrogate was trained on."""
+    """Refuse a ``--config`` (or the configuration of the dataset ``what``) other than the one the surrogate was
+    trained on; a record of None is the reference configuration."""
     own = getattr(surrogate, "configuration_", None)
+    if own is not None:
+        print(f"surrogate trained on configuration {own.get('source')} (sha256 {own['sha256'][:12]})", file=sys.stderr)
     if getattr(args, "config", None) is not None:
         from physics.numerics.config_files import read_config_text
         from physics.numerics.configuration import text_hash
 
         other, what = {"sha256": text_hash(read_config_text(args.config)[0])}, str(args.config)
-    if own is not None:
-        print(f"surrogate trained on configuration {own.get('source')} (sha256 {own['sha256'][:12]})", file=sys.stderr)
-    if other is None:
+    if what is None:
         return
-    mine = own["sha256"] if own is not None else "the reference"
-    if other["sha256"] != mine:
-        raise ValueError(f"{what}: configuration sha256 {other['sha256'][:12]} is not the one the surrogate "
-                        f"{args.surrogate} was trained on ({mine[:12] if own else mine}); use that machine's "
-                        "surrogate or train one on this configuration")
+    mine = own["sha256"][:12] if own is not None else "the reference"
+    theirs = other["sha256"][:12] if other is not None else "the reference"
+    if theirs != mine:
+        raise ValueError(f"{what}: configuration {theirs} is not the one the surrogate {args.surrogate} was trained "
+                         f"on ({mine}): data of another machine; use that machine's surrogate or train one on it")
 
 
 def with_nominal_inputs(points: pd.DataFrame, surrogate) -> pd.DataFrame:
