@@ -142,7 +142,8 @@ class Rig:
         from physics.support.config import read_support_config, support_from_config
 
         merged = read_support_config(path)
-        return cls(support=support_from_config(merged), journal_mass=float(merged.values["rig"]["journal_mass_kg"]))
+        journal_mass = float(merged.values["rig"]["journal_mass_kg"])
+        return cls(support=support_from_config(merged, SupportModel), journal_mass=journal_mass)
 
 
 @dataclass(frozen=True)

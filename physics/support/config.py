@@ -116,10 +116,9 @@ def _sampling_ranges(values: Mapping, source: str, lubricant: Lubricant, gapless
     return tuple(ranges)
 
 
-def support_from_config(merged: MergedConfig):
-    """The :class:`~physics.support.model.SupportModel` of a merged configuration (checks named by file and key)."""
-    from physics.support.model import SupportModel
-
+def support_from_config(merged: MergedConfig, model_class):
+    """The support model (``model_class``, :class:`~physics.support.model.SupportModel`) of a merged configuration;
+    refusals name the file and the key."""
     source = merged.configuration.source
     values = merged.values
     try:
@@ -135,7 +134,7 @@ def support_from_config(merged: MergedConfig):
         tolerances = NuisanceTolerances(**values["tolerances"])
         rig = values["rig"]
         sampling = _sampling_ranges(values, source, lubricant, getattr(bearing, "gap", None) is None)
-        model = SupportModel(lubricant=lubricant, sfd=sfd, bearing=bearing, cage=cage, mass=float(rig["mass_kg"]),
+        model = model_class(lubricant=lubricant, sfd=sfd, bearing=bearing, cage=cage, mass=float(rig["mass_kg"]),
                              oil_flow=float(rig["oil_flow_L_per_min"]) * 1e-3 / 60.0, tolerances=tolerances,
                              sampling_ranges=sampling)
     except ConfigError:
@@ -162,10 +161,4 @@ def _applicable(merged: MergedConfig, bearing):
     return replace(merged.configuration, from_reference=taken)
 
 
-def load_support(path: str | Path):
-    """``SupportModel`` of the configuration file at ``path`` (any subset of the reference's keys)."""
-    return support_from_config(read_support_config(path))
-
-
-__all__ = ["BEARING_KEYS", "FREE_LENGTH", "OPTIONAL", "not_applicable", "load_support", "read_support_config",
-           "support_from_config"]
+__all__ = ["BEARING_KEYS", "FREE_LENGTH", "OPTIONAL", "not_applicable", "read_support_config", "support_from_config"]

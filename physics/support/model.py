@@ -147,9 +147,9 @@ class SupportModel:
         naming the file, the key and the fix. The model carries the file's
         :class:`~physics.numerics.configuration.Configuration` and its ``[tolerances]``.
         """
-        from physics.support.config import load_support
+        from physics.support.config import read_support_config, support_from_config
 
-        return load_support(path)
+        return support_from_config(read_support_config(path), cls)
 
     def with_(self, **changes) -> "SupportModel":
         """A copy with some fields replaced (dataclasses.replace)."""

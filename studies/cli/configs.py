@@ -204,7 +204,9 @@ def _check(args: argparse.Namespace) -> int:
     from physics.support.config import not_applicable, read_support_config, support_from_config
 
     merged = read_support_config(args.file)
-    model = support_from_config(merged)
+    from physics.support.model import SupportModel
+
+    model = support_from_config(merged, SupportModel)
     taken = set(model.configuration.from_reference)
     print(f"{args.file}: a support configuration, sha256 {model.configuration.sha256}")
     print(f"keys from the reference ({len(taken)}): " + (", ".join(sorted(taken)) or "none"))

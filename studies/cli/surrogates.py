@@ -260,10 +260,14 @@ def require_same_configuration(surrogate, args, other: dict | None = None, what:
 
 
 def with_nominal_inputs(points: pd.DataFrame, surrogate) -> pd.DataFrame:
-    """``points`` with the surrogate's inputs it lacks set to the centre of the surrogate's own training box
-    (for the reference's clearance, cage and gap that is their nominal value), saying so on stderr."""
+    """``points`` with the surrogate's parameter inputs it lacks (clearance, cage, gap, ...; not the operating
+    point) set to the centre of the surrogate's own training box (for the reference's clearance, cage and gap
+    that is their nominal value), saying so on stderr; a missing operating point is left for the surrogate to
+    refuse."""
+    from physics.support.model import POINT_COLUMNS
+
     inputs = list(surrogate.input_names_)
-    missing = [name for name in inputs if name not in points.columns]
+    missing = [name for name in inputs if name not in points.columns and name not in POINT_COLUMNS]
     if not missing:
         return points
     centre = 0.5 * (np.asarray(surrogate.input_low_, dtype=float) + np.asarray(surrogate.input_high_, dtype=float))
