@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.configuration import summary_of
 from physics.numerics.files import atomic_write
 from physics.rig import Rig
 from studies import html_report
@@ -221,5 +222,6 @@ def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str
     html_report.write(out, "Multi-fidelity surrogate of the rig chain: Sobol indices and Monte Carlo scatter",
                       headline, tables=["holdout.csv", "coefficients.csv", "scatter.csv", "costs.csv", "indices.csv"],
                       inputs=dict(n_rig=n_rig, n_test=n_test, low_fidelity=low_fidelity, method=method,
-                                  n_sobol=n_sobol, n_mc=n_mc, n_chain=n_chain), seed=seed)
+                                  n_sobol=n_sobol, n_mc=n_mc, n_chain=n_chain,
+                                  **summary_of(rig.support.configuration)), seed=seed)
     return tables

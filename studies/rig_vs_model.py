@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.configuration import summary_of
 from physics.numerics.files import atomic_write
 from physics.numerics.spectra import amplitude_spectrum
 from physics.rig import Rig, harmonic_balance, simulate
@@ -187,7 +188,8 @@ def run(output: str | Path, duration_s: float = 0.5, sweep_duration_s: float = 0
                       f"network; the network at the rig's orbit agrees within "
                       f"{abs(r.rig_clean_stiffness_N_per_m / r.hb_stiffness_N_per_m - 1):.1e} (K)",
                       summary="sweep_summary.json",
-                      inputs=dict(duration_s=duration_s, sweep_duration_s=sweep_duration_s, conditions=len(conditions)))
+                      inputs=dict(duration_s=duration_s, sweep_duration_s=sweep_duration_s, conditions=len(conditions),
+                                  **summary_of(rig.support.configuration)))
     return table
 
 

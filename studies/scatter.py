@@ -26,6 +26,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from scipy import stats
 
+from physics.numerics.configuration import summary_of
 from physics.numerics.files import atomic_write
 from physics.rig import Rig
 from studies import html_report
@@ -187,5 +188,6 @@ def run(output: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate: 
                       f"(worst: {worst.output} at {worst.temperature_C:g} °C, {worst.force_N:g} N; the chain's own "
                       f"std is uncertain by ±{worst.chain_std_rel_error:.0%}). {decision.sentence()}",
                       tables=["summary.csv", "comparison.csv", "dominance.csv", "timing.csv"],
-                      inputs=dict(n_chain=n_chain, n_train=n_train, n_surrogate=n_surrogate), seed=seed)
+                      inputs=dict(n_chain=n_chain, n_train=n_train, n_surrogate=n_surrogate,
+                                  **summary_of(rig.support.configuration)), seed=seed)
     return tables

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from physics.numerics.configuration import summary_of
 from physics.numerics.files import atomic_write
 from physics.support.model import SupportModel
 from studies import html_report
@@ -176,16 +177,8 @@ def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn
                       f"{decision.sentence()}",
                       tables=["indices.csv", "damping_by_temperature.csv"],
                       inputs=dict(n=n, n_gp=n_gp, n_nn=n_nn if nn else 0, surrogate_draws=draws,
-                                  **configuration_inputs(model.configuration)), seed=seed)
+                                  **summary_of(model.configuration)), seed=seed)
     return indices
-
-
-def configuration_inputs(configuration) -> dict:
-    """The configuration file and hash a study ran on, for its report's inputs (nothing for the reference)."""
-    if configuration is None:
-        return {}
-    return {"configuration": configuration.source, "configuration_sha256": configuration.sha256,
-            "keys_from_reference": len(configuration.from_reference)}
 
 
 def _seconds_per_point(function, points: pd.DataFrame) -> float:

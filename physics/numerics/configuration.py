@@ -49,10 +49,20 @@ class Configuration:
         """True when every key took the reference value (the reference itself, or an empty file)."""
         return self.source == "reference"
 
+    def summary(self) -> dict:
+        """The file, its hash and how many keys took the reference value: a report's inputs."""
+        return {"configuration": self.source, "configuration_sha256": self.sha256,
+                "keys_from_reference": len(self.from_reference)}
+
     def to_dict(self) -> dict:
         """Plain data for JSON metadata: source, sha256, text, from_reference (a list)."""
         return {"source": self.source, "sha256": self.sha256, "text": self.text,
                 "from_reference": list(self.from_reference)}
 
 
-__all__ = ["Configuration", "text_hash"]
+def summary_of(configuration: "Configuration | None") -> dict:
+    """:meth:`Configuration.summary`, or nothing for a model built in Python (the reference)."""
+    return {} if configuration is None else configuration.summary()
+
+
+__all__ = ["Configuration", "summary_of", "text_hash"]

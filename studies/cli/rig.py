@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.configuration import summary_of
 from physics.numerics.frames import line_of, numeric_cells, read_csv_cells
 from physics.rig import LINEAR_COLUMNS, Rig, simulate
 from physics.rig.raw_files import identify_directory, write_frame, write_test
@@ -65,7 +66,8 @@ def simulate_to_directory(conditions: pd.DataFrame, directory: Path, rig: Rig, s
             meta = {"temperature_C": float(row.temperature_C), "force_N": float(row.force_N),
                     "frequency_Hz": float(row.frequency_Hz), "sample_rate_Hz": rig.sample_rate_Hz,
                     "mass_kg": rig.support.mass, "phase_lag_rad": float(meas.phase_lag_rad[k]),
-                    "repeat": int(row.repeat) if "repeat" in conditions.columns else r}
+                    "repeat": int(row.repeat) if "repeat" in conditions.columns else r,
+                    **summary_of(rig.support.configuration)}
             stem = f"test_{k:03d}_r{r}" if repeats > 1 or "repeat" not in conditions.columns else \
                 f"test_{k:03d}_r{meta['repeat']}"
             paths.append(write_test(directory, stem, record.time_s, meas.force_N[k], meas.disp_m[k], meta))

@@ -149,6 +149,7 @@ def test_rig_simulate_and_identify_run_the_configured_rig(tmp_path, capsys):
                      "--settle", "0.05", "--quiet", *extra]) == 0
         meta = json.loads(next((tmp_path / name).glob("*.json")).read_text())
         assert meta["mass_kg"] == (250.0 if name == "mine" else 311.6)
+        assert meta.get("configuration_sha256") == (text_hash(config.read_text()) if name == "mine" else None)
         assert main(["identify", str(tmp_path / name), "-o", str(tmp_path / f"{name}.csv")]) == 0
         identified[name] = pd.read_csv(tmp_path / f"{name}.csv").stiffness_N_per_m.iloc[0]
     # the identified K is the configured rig's own first-harmonic K (the rig's 0.5 % acceptance), not the reference's
