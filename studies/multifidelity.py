@@ -141,7 +141,9 @@ def run(output: str | Path, n_rig: int = 16, n_test: int = 64, low_fidelity: str
     c_rig = rig_s / (n_rig + n_test)  # per run in this batch (the rig's cost per call barely grows with the batch)
 
     start = time.perf_counter()
-    mf = MultiFidelitySurrogate(low_fidelity=low_fidelity, method=method, random_state=seed)
+    configuration = rig.support.configuration  # the low fidelity runs this machine's rig (None: the reference)
+    mf = MultiFidelitySurrogate(low_fidelity=low_fidelity, method=method, random_state=seed,
+                                rig_config=None if configuration is None else configuration.text)
     mf.fit(train.inputs, train.outputs, space=space)
     t_fit = time.perf_counter() - start
     gp = GPSurrogate(random_state=seed).fit(train.inputs, train.outputs, space=space)

@@ -104,8 +104,10 @@ def rig_batches(space: ParameterSpace, designs, rig: Rig | None = None,
     wall = time.perf_counter() - start
     out, first = [], 0
     for (n, seed, sampler), frame in zip(designs, frames):
-        meta = {"space": space.to_dict(), "model": {"name": "rig chain (time domain + identification, ideal "
-                                                            "sensors)", "frequency_Hz": FREQUENCY_HZ},
+        model = {"name": "rig chain (time domain + identification, ideal sensors)", "frequency_Hz": FREQUENCY_HZ}
+        if rig.support.configuration is not None:  # the machine the runs describe
+            model["config"] = {"configuration": rig.support.configuration.to_dict()}
+        meta = {"space": space.to_dict(), "model": model,
                 "n": n, "sampler": sampler, "seed": seed}
         out.append(Dataset(frame.reset_index(drop=True), y.iloc[first:first + n].reset_index(drop=True), meta))
         first += n

@@ -60,11 +60,17 @@ RHO_HALF_WIDTH, RHO_TOLERANCE = 1.0, 2e-3  # golden-section bracket about the le
 HB_GRID = 40  # bracketing grid of the harmonic balance (as uq.diagnosis.forward_rig: unique root on the rig's box)
 
 
-@lru_cache(maxsize=1)
-def _reference_rig():
+@lru_cache(maxsize=4)
+def _rig_of(text: str | None = None):
+    """The rig of a recorded configuration text (:mod:`physics.support.config`); None: the reference rig."""
     from physics.rig import Rig
 
-    return Rig()
+    if text is None:
+        return Rig()
+    from physics.rig.model import rig_from_config
+    from physics.support.config import read_support_text
+
+    return rig_from_config(read_support_text(text, "the surrogate's rig configuration"))
 
 
 def _operating_points(X: pd.DataFrame, frequency_Hz: float) -> dict[str, np.ndarray]:
@@ -77,7 +83,7 @@ def _operating_points(X: pd.DataFrame, frequency_Hz: float) -> dict[str, np.ndar
     return points
 
 
-def support_network(X: pd.DataFrame, frequency_Hz: float = 40.0) -> pd.DataFrame:
+def support_network(X: pd.DataFrame, frequency_Hz: float = 40.0, rig_config: str | None = None) -> pd.DataFrame:
     """K and C of the force-controlled support network (:class:`physics.support.model.SupportModel`,
     the rig's support) with ``force_N`` taken as the force on the support.
 
@@ -86,11 +92,11 @@ def support_network(X: pd.DataFrame, frequency_Hz: float = 40.0) -> pd.DataFrame
     biased cheap model of the rig (its K about 0.7 and its C 0.1-0.5 of the rig's).
     """
     frame = pd.DataFrame(_operating_points(X, frequency_Hz), index=X.index)
-    out = _reference_rig().support.evaluate(frame)
+    out = _rig_of(rig_config).support.evaluate(frame)
     return out[["stiffness_N_per_m", "damping_Ns_per_m"]]
 
 
-def rig_harmonic_balance(X: pd.DataFrame, frequency_Hz: float = 40.0) -> pd.DataFrame:
+def rig_harmonic_balance(X: pd.DataFrame, frequency_Hz: float = 40.0, rig_config: str | None = None) -> pd.DataFrame:
     """K and C the rig's first-harmonic balance (:func:`physics.rig.harmonic_balance`) gives, identified
     as on the rig: Z = F / z of the shaft, K = Re Z + m w^2, C = Im Z / w (m the nominal shaft mass).
 
@@ -99,7 +105,7 @@ def rig_harmonic_balance(X: pd.DataFrame, frequency_Hz: float = 40.0) -> pd.Data
     """
     from physics.rig import harmonic_balance
 
-    rig = _reference_rig()
+    rig = _rig_of(rig_config)
     cond = _operating_points(X, frequency_Hz)
     hb = harmonic_balance(rig, cond, n_grid=HB_GRID)
     if not np.all(hb.converged):
@@ -135,14 +141,19 @@ class MultiFidelitySurrogate(Surrogate):
         As :class:`surrogates.gp.GPSurrogate` (log for positive outputs such as K and C).
     n_restarts_optimizer, random_state, n_threads
         Passed to the inner GP.
+    rig_config : str or None
+        The TOML text of the machine's configuration (``Rig.from_toml``'s format) whose rig or network the named
+        low fidelities evaluate; None (default): the reference rig.
     """
 
     kind = "multifidelity"
 
     def __init__(self, low_fidelity="rig-harmonic-balance", method: str = "ar1", kernel: str = "matern",
                  rho_estimate: str = "likelihood", frequency_Hz: float = 40.0, transforms="auto",
-                 n_restarts_optimizer: int = 0, random_state: int = 0, n_threads: int | None = 1):
+                 n_restarts_optimizer: int = 0, random_state: int = 0, n_threads: int | None = 1,
+                 rig_config: str | None = None):
         self.low_fidelity = low_fidelity
+        self.rig_config = rig_config
         self.method = method
         self.rho_estimate = rho_estimate
         self.kernel = kernel
@@ -159,7 +170,10 @@ class MultiFidelitySurrogate(Surrogate):
         if self.low_fidelity not in LOW_FIDELITIES:
             raise ValueError(f"low_fidelity = {self.low_fidelity!r}; choose one of {sorted(LOW_FIDELITIES)} "
                              f"or give a function f(X, frequency_Hz) -> DataFrame")
-        return LOW_FIDELITIES[self.low_fidelity]
+        named = LOW_FIDELITIES[self.low_fidelity]
+        if self.rig_config is None:
+            return named
+        return lambda X, frequency_Hz: named(X, frequency_Hz, rig_config=self.rig_config)
 
     def low_fidelity_values(self, X: pd.DataFrame) -> pd.DataFrame:
         """The low fidelity's outputs at ``X`` (original units, the surrogate's output columns)."""

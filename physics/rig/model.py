@@ -139,11 +139,17 @@ class Rig:
     def from_toml(cls, path) -> "Rig":
         """The rig on the support of a configuration file (:meth:`SupportModel.from_toml`, the same file);
         ``[rig] journal_mass_kg`` sets :attr:`journal_mass`."""
-        from physics.support.config import read_support_config, support_from_config
+        from physics.support.config import read_support_config
 
-        merged = read_support_config(path)
-        journal_mass = float(merged.values["rig"]["journal_mass_kg"])
-        return cls(support=support_from_config(merged, SupportModel), journal_mass=journal_mass)
+        return rig_from_config(read_support_config(path))
+
+
+def rig_from_config(merged) -> Rig:
+    """The rig of a merged support configuration (:mod:`physics.support.config`): its support and journal mass."""
+    from physics.support.config import support_from_config
+
+    journal_mass = float(merged.values["rig"]["journal_mass_kg"])
+    return Rig(support=support_from_config(merged, SupportModel), journal_mass=journal_mass)
 
 
 @dataclass(frozen=True)
@@ -205,7 +211,7 @@ def condition_parameters(rig: Rig, cond: dict):
     c = require_positive("clearance_m", cond.get("clearance_m", np.full_like(F, s.sfd.c)), "m")
     K_sc = require_positive("cage_stiffness_N_per_m", cond.get("cage_stiffness_N_per_m", np.full_like(F, s.cage.K_sc)))
     nominal_gap = getattr(s.bearing, "gap", None)  # None: a bearing without fit gap (a table, no bearing)
-    if nominal_gap is None and "bearing_gap_m" in cond:
+    if nominal_gap is None and np.any(np.asarray(cond.get("bearing_gap_m", 0.0)) != 0.0):
         raise ValueError("bearing_gap_m: this support's bearing has no fit gap (a force-deflection table or no "
                          "bearing); drop the bearing_gap_m column")
     gap = require_in_range("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, nominal_gap or 0.0)),

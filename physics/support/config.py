@@ -25,12 +25,14 @@ clearance and cage ranges are relative to the configuration's own ``sfd.c`` and 
 """
 from __future__ import annotations
 
+import tomllib
 from dataclasses import replace
 from pathlib import Path
 from typing import Mapping
 
 from physics.numerics.checks import InputError
-from physics.numerics.config_files import ConfigError, MergedConfig, load_config
+from physics.numerics.config_files import ConfigError, MergedConfig, load_config, merge_over_reference
+from physics.numerics.configuration import Configuration
 from physics.support.bearing import FourPointContactBearing
 from physics.support.bearing_kinds import NoBearing, RadialBallBearing, TableBearing
 from physics.support.cage import SquirrelCage
@@ -56,6 +58,16 @@ RELATIVE_RANGES = {"clearance_m": ("sfd", "c"), "cage_stiffness_N_per_m": ("cage
 def read_support_config(path: str | Path) -> MergedConfig:
     """The file at ``path`` merged over the reference (strict; no physical checks yet)."""
     return load_config(path, REFERENCE, optional=OPTIONAL, free_length=FREE_LENGTH)
+
+
+def read_support_text(text: str, source: str) -> MergedConfig:
+    """A configuration's recorded text (a dataset's or a surrogate's) merged over the reference, as from a file."""
+    try:
+        user = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"{source}: not valid TOML ({error})") from None
+    merged, taken = merge_over_reference(user, REFERENCE, source=source, optional=OPTIONAL, free_length=FREE_LENGTH)
+    return MergedConfig(values=merged, configuration=Configuration.of_text(source, text, taken), user=user)
 
 
 def _bearing(table: Mapping, user: Mapping, source: str):
@@ -161,4 +173,5 @@ def _applicable(merged: MergedConfig, bearing):
     return replace(merged.configuration, from_reference=taken)
 
 
-__all__ = ["BEARING_KEYS", "FREE_LENGTH", "OPTIONAL", "not_applicable", "read_support_config", "support_from_config"]
+__all__ = ["BEARING_KEYS", "FREE_LENGTH", "OPTIONAL", "not_applicable", "read_support_config", "read_support_text",
+           "support_from_config"]

@@ -149,8 +149,10 @@ def _train(args) -> int:
         elif args.kind == "multifidelity":
             from surrogates.multifidelity import MultiFidelitySurrogate
 
+            record = training_configuration(dataset, args)  # the low fidelity runs the runs' machine
             surrogate = MultiFidelitySurrogate(low_fidelity=args.low_fidelity, method=args.method,
-                                               kernel=args.kernel, random_state=args.seed)
+                                               kernel=args.kernel, random_state=args.seed,
+                                               rig_config=None if record is None else record["text"])
         else:
             surrogate = EnsembleSurrogate(seed=args.seed)
         surrogate.fit(dataset.inputs, dataset.outputs[outputs], space=dataset.space)

@@ -195,3 +195,21 @@ def test_the_rig_studies_get_the_configured_rig(tmp_path, monkeypatch, module, a
     rig = got.value.args[0]
     assert rig.support.cage.K_sc == 2.6e7 and rig.journal_mass == 3.0
     assert rig.support.configuration.sha256 == text_hash(config.read_text())
+
+
+def test_the_multifidelity_low_fidelity_runs_the_configured_rig(tmp_path):
+    from physics.rig import Rig, harmonic_balance
+    from surrogates.multifidelity import MultiFidelitySurrogate
+
+    text = "[cage]\nK_sc = 2.6e7\n"
+    (tmp_path / "cage.toml").write_text(text)
+    X = pd.DataFrame({"temperature_C": [30.0, 60.0], "force_N": [1200.0, 2000.0]})
+    mine = MultiFidelitySurrogate(rig_config=text)
+    mine.output_names_ = ["stiffness_N_per_m", "damping_Ns_per_m"]
+    got = mine.low_fidelity_values(X)
+    rig = Rig.from_toml(tmp_path / "cage.toml")
+    cond = dict(temperature_C=X.temperature_C.to_numpy(), force_N=X.force_N.to_numpy(), frequency_Hz=[40.0, 40.0])
+    z = harmonic_balance(rig, cond, n_grid=40).shaft_phasor
+    K = (X.force_N.to_numpy() / z).real + rig.support.mass * (2 * np.pi * 40.0) ** 2
+    np.testing.assert_allclose(got.stiffness_N_per_m, K, rtol=1e-12)  # the same balance on the same rig
+    assert mine.get_params()["rig_config"] == text  # saved with the surrogate's hyper-parameters
