@@ -163,13 +163,22 @@ def test_rig_simulate_and_identify_run_the_configured_rig(tmp_path, capsys):
     assert abs(identified["mine"] / identified["ref"] - 1.0) > 0.02
 
 
-def test_sobol_support_runs_on_the_configuration(tmp_path, capsys):
-    example = tmp_path / "cage.toml"
-    example.write_text("[cage]\nK_sc = 2.6e7\n")
-    assert main(["study", "sobol-support", "-o", str(tmp_path / "s"), "--n", "128", "--n-gp", "16", "--no-nn",
-                 "--config", str(example)]) == 0
+def test_sobol_support_runs_on_the_configuration(tmp_path):
+    import warnings
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[3] / "docs" / "examples" / "damper-test-article.toml"
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*ASTM D341")  # its ISO VG 2 oil
+        assert main(["study", "sobol-support", "-o", str(tmp_path / "s"), "--n", "128", "--n-gp", "16", "--no-nn",
+                     "--config", str(example)]) == 0
     report = json.loads((tmp_path / "s" / "report.json").read_text())
     assert report["inputs"]["configuration_sha256"] == text_hash(example.read_text())
+    indices = pd.read_csv(tmp_path / "s" / "indices.csv")
+    direct = indices[(indices.method == "direct") & (indices.output == "stiffness_N_per_m")].set_index("input").ST
+    # the damper on its centring spring: the spring decides K (ST 0.97 at this n; the reference support's
+    # cage has ST 0.09, its bearing and force decide), and there is no bearing gap to sample
+    assert direct["cage_stiffness_N_per_m"] > 0.8 and "bearing_gap_m" not in direct.index
 
 
 class Captured(Exception):
