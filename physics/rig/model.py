@@ -9,6 +9,7 @@ from physics.numerics.checks import require_in_range, require_positive
 from physics.rig.forces import BearingLaw, FilmLaw
 from physics.support import network
 from physics.support.model import SupportModel
+from physics.support.ranges import check_value
 from physics.support.reference import RIG_JOURNAL_MASS_KG
 
 SAMPLE_RATE_HZ = 5120.0
@@ -117,7 +118,7 @@ class Rig:
         if self.effects and (self.bearing_law != "hertz" or self.film_law != "pi"):
             raise ValueError("the rig takes effects with bearing_law='hertz' and film_law='pi' only, "
                              f"not {self.bearing_law!r} and {self.film_law!r}")
-        require_positive("journal_mass", self.journal_mass, "kg")
+        check_value("rig.journal_mass_kg", self.journal_mass)
         require_positive("thermal_tau_s", self.thermal_tau_s, "s")
         require_positive("sample_rate_Hz", self.sample_rate_Hz, "Hz")
         require_in_range("settle_s", self.settle_s, 0.0, np.inf, unit="s")

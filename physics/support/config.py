@@ -114,9 +114,9 @@ def _sampling_ranges(values: Mapping, source: str, lubricant: Lubricant, gapless
             raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}]: give [low, high] with low < high")
         if name in RELATIVE_RANGES:
             table, key = RELATIVE_RANGES[name]
-            if low <= 0:
+            if not (0.1 <= low and high <= 10.0):
                 raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}] is relative to {table}.{key}: "
-                                  "give positive factors like [0.85, 1.15]")
+                                  "give factors like [0.85, 1.15], not absolute values")
             scale = float(values[table][key])
             low, high = low * scale, high * scale
         if name == "temperature_C" and (low < lubricant.T_min_C or high > lubricant.T_max_C):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from physics.numerics.checks import require_positive
+from physics.support.ranges import check_value
 from physics.support.reference import REFERENCE
 
 _REFERENCE = REFERENCE["tolerances"]
@@ -37,10 +37,8 @@ class NuisanceTolerances:
     mass_kg: float = float(_REFERENCE["mass_kg"])
 
     def __post_init__(self) -> None:
-        require_positive("tolerances.clearance_rel", self.clearance_rel)
-        require_positive("tolerances.cage_stiffness_rel", self.cage_stiffness_rel)
-        require_positive("tolerances.bearing_gap_m", self.bearing_gap_m, "m")
-        require_positive("tolerances.mass_kg", self.mass_kg, "kg")
+        for name in ("clearance_rel", "cage_stiffness_rel", "bearing_gap_m", "mass_kg"):
+            check_value(f"tolerances.{name}", getattr(self, name))
 
 
 __all__ = ["NuisanceTolerances"]

@@ -108,6 +108,8 @@ MALFORMED = [
     ("[tolerances]\nclearance_rel = -0.1\n", ["tolerances.clearance_rel = -0.1", "outside"]),
     ("[ranges]\ntemperature_C = [30.0, 200.0]\n", ["[ranges] temperature_C", "oil's range"]),
     ("[ranges]\nforce_N = [800.0, 100.0]\n", ["[ranges] force_N", "low < high"]),
+    ("[ranges]\nclearance_m = [0.2e-3, 0.3e-3]\n", ["[ranges] clearance_m", "relative to sfd.c", "not absolute"]),
+    ("[rig]\njournal_mass_kg = 0.0\n", ["rig.journal_mass_kg = 0 kg", "outside"]),
 ]
 
 
