@@ -224,6 +224,9 @@ def condition_parameters(rig: Rig, cond: dict):
         from physics.rig.effects import RigEffects
 
         fx = RigEffects(rig.effects, F.size)
+        if getattr(s.bearing, "rigid", False) and fx.mods.uses("bearing_stiffness"):
+            raise ValueError("this support has no bearing: the rig takes no effect on the bearing stiffness "
+                             "(a compliance in series with the journal is not modelled on a rigid element)")
         K_x, C_x = fx.mods.parallel(T_s, 2.0 * np.pi * cond["frequency_Hz"])
         p.update(effects=fx, K_sc=fx.mods.cage_stiffness(K_sc, T_s) * np.ones_like(F),
                  K_x=K_x * np.ones_like(F), C_x=C_x * np.ones_like(F))

@@ -32,6 +32,7 @@ from physics.support.lubricant import KELVIN
 # squeeze-film Reynolds number of this damper exceeds 10 and the inertia-free film is wrong
 MAX_FORCE_N = 1e5
 MAX_FREQUENCY_HZ = 5000.0
+RIGID_N_PER_M = 1e30  # the stiffness a rigid series element (no bearing) hands to the effects' bearing hook
 
 
 class ConvergenceError(RuntimeError):
@@ -133,10 +134,11 @@ def solve(
         gap = np.broadcast_to(np.asarray(bearing_gap_m, dtype=float), shape).ravel()
         require_finite(bearing_gap_m=gap)
         delta_b, tangent = model.bearing.deflection(F, gap)
-    K_b = np.full_like(F, np.inf) if rigid else F / delta_b
+    K_b = np.full_like(F, RIGID_N_PER_M) if rigid else F / delta_b
     if mods is not None:
         K_b = mods.bearing_stiffness(K_b, T_s)
-    rigid = rigid and bool(np.all(np.isinf(K_b)))  # an effect may give the rigid element a compliance
+    # an effect may put a compliance in series with the rigid element (K_b / (1 + K_b h) -> 1 / h)
+    rigid = rigid and bool(np.all(K_b >= (1.0 - 1e-12) * RIGID_N_PER_M))
 
     K_sfd, C_sfd, T_f, iterations = _solve_parallel(model, T_s, F, omega, c, K_sc, Q, mods)
     K_par = K_sc + K_sfd

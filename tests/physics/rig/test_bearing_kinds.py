@@ -38,3 +38,11 @@ def test_a_bearing_without_gap_refuses_a_gap_column():
     rig = Rig(support=REF.with_(bearing=NoBearing()))
     with pytest.raises(ValueError, match="no fit gap"):
         harmonic_balance(rig, dict(temperature_C=[30.0], force_N=[1200.0], frequency_Hz=[40.0], bearing_gap_m=[3e-6]))
+
+
+def test_a_rig_without_bearing_refuses_a_bearing_effect():
+    from physics.effects.support import InterfaceCompliance
+
+    rig = Rig(support=REF.with_(bearing=NoBearing()), effects=((InterfaceCompliance(), {"compliance": 2e-8}),))
+    with pytest.raises(ValueError, match="no bearing"):
+        harmonic_balance(rig, dict(temperature_C=[30.0], force_N=[1200.0], frequency_Hz=[40.0]))

@@ -94,3 +94,18 @@ def test_a_softer_bearing_lowers_k_in_series_and_a_table_of_the_reference_curve_
     assert got.stiffness_N_per_m.to_numpy() == pytest.approx(want.stiffness_N_per_m.to_numpy(), rel=5e-3)
     rigid = ref.with_(bearing=NoBearing()).evaluate(POINTS)
     assert np.all(rigid.stiffness_N_per_m > want.stiffness_N_per_m)  # a series bearing only softens
+
+
+def test_a_compliance_in_series_with_no_bearing_is_that_compliance_alone():
+    from physics.effects.base import EffectValues
+    from physics.effects.support import InterfaceCompliance
+
+    h = 2e-8  # m/N: a housing fit of 5e7 N/m
+    model = SupportModel.reference().with_(bearing=NoBearing())
+    soft = model.with_(effects=(EffectValues(InterfaceCompliance(), {"compliance": h}),)).evaluate(POINTS)
+    stiff = model.evaluate(POINTS)
+    Z_p = stiff.stiffness_N_per_m.to_numpy() + 2j * np.pi * POINTS.frequency_Hz.to_numpy() * stiff.damping_Ns_per_m.to_numpy()
+    # the effect acts before the parallel solve only through K_b: the parallel branch is the same, Z_s = Z_p/(1+h Z_p)
+    Z_s = Z_p / (1.0 + h * Z_p)
+    assert soft.stiffness_N_per_m.to_numpy() == pytest.approx(Z_s.real, rel=1e-9)
+    assert soft.damping_Ns_per_m.to_numpy() == pytest.approx(Z_s.imag / (2 * np.pi * POINTS.frequency_Hz.to_numpy()), rel=1e-9)
