@@ -100,16 +100,19 @@ def support_template() -> str:
 
 
 def drivetrain_template() -> str:
-    """The drivetrain's reference configuration (its own template where physics.drivetrain offers one)."""
-    import physics.drivetrain.model as drivetrain_model
+    """The drivetrain's reference configuration as a template: its own commented one
+    (:func:`physics.drivetrain.ranges.drivetrain_template`) where physics.drivetrain offers it, else the file."""
+    import importlib
 
-    template = getattr(drivetrain_model, "template", None)
-    if callable(template):
-        return template()
-    path = Path(drivetrain_model.__file__).with_name("reference.toml")
-    return ("# A drivetrain configuration for twinrig: keep the keys of your drive unit, delete the others\n"
-            "# (a key left out takes the reference value); SI units unless a key names another.\n\n"
-            + path.read_text(encoding="utf-8"))
+    try:
+        return importlib.import_module("physics.drivetrain.ranges").drivetrain_template()
+    except (ModuleNotFoundError, AttributeError):
+        from physics.drivetrain import model
+
+        path = Path(model.__file__).with_name("reference.toml")
+        return ("# A drivetrain configuration for twinrig: keep the keys of your drive unit, delete the others\n"
+                "# (a key left out takes the reference value); SI units unless a key names another.\n\n"
+                + path.read_text(encoding="utf-8"))
 
 
 def _init(args: argparse.Namespace) -> int:

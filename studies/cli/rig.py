@@ -25,6 +25,7 @@ from physics.rig.sensors import Sensors, measure
 from studies.cli.common import declare_outputs, output_parser
 from studies.cli.configs import add_config, rig_of
 from studies.cli.main import UserError
+from studies.cli.support import require_physical
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
 OPTIONAL_COLUMNS = ("clearance_m", "cage_stiffness_N_per_m", "bearing_gap_m", "repeat", *LINEAR_COLUMNS)
@@ -39,7 +40,9 @@ def read_conditions(path: Path) -> pd.DataFrame:
         raise UserError(f"{path}: unknown column(s) {unknown}; allowed {list(CONDITION_COLUMNS + OPTIONAL_COLUMNS)}")
     if frame.empty:
         raise UserError(f"{path}: no conditions")
-    return numeric_cells(frame)  # errors name the file, the line and the column
+    frame = numeric_cells(frame)  # errors name the file, the line and the column
+    require_physical(frame, path)  # the parameter columns through the support's table of ranges
+    return frame
 
 
 def sensors_from_args(args) -> Sensors:

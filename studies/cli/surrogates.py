@@ -107,7 +107,7 @@ def _generate(args) -> int:
     from uq.datasets import generate
     from uq.space import ParameterSpace
 
-    model = support_of(args) if args.model == "support" else MODELS[args.model]()
+    model = support_of(args) if args.model == "support" and args.config is not None else MODELS[args.model]()
     space = ParameterSpace.from_toml(args.space) if args.space else model.default_space()
     if args.adaptive:
         return generate_adaptive(args, model, space, DEFAULT_OUTPUTS)
