@@ -43,17 +43,28 @@ VARIANTS = {
 
 
 def rig_space(rig: Rig | None = None) -> ParameterSpace:
-    """Uniform box of :data:`uq.montecarlo.SURROGATE_INPUTS` about the rig's nominal clearance and cage."""
+    """Uniform box of :data:`uq.montecarlo.SURROGATE_INPUTS` about the rig's nominal clearance and cage; the
+    temperature and force boxes about the paper's test matrix, or a configuration file's own ``[ranges]``."""
     rig = rig or Rig()
     c, k = rig.support.sfd.c, rig.support.cage.K_sc
+    (T_low, T_high), (F_low, F_high) = _configured(rig, "temperature_C", (29.5, 100.5)), \
+        _configured(rig, "force_N", (1140.0, 3360.0))
     P = Parameter
     return ParameterSpace((
-        P("temperature_C", "uniform", "degC", low=29.5, high=100.5),
-        P("force_N", "uniform", "N", low=1140.0, high=3360.0),
+        P("temperature_C", "uniform", "degC", low=T_low, high=T_high),
+        P("force_N", "uniform", "N", low=F_low, high=F_high),
         P("clearance_m", "uniform", "m", low=0.97 * c, high=1.03 * c),
         P("cage_stiffness_N_per_m", "uniform", "N/m", low=0.925 * k, high=1.075 * k),
         P("record_length_s", "uniform", "s", low=0.225, high=0.525),
     ))
+
+
+def _configured(rig: Rig, name: str, default: tuple[float, float]) -> tuple[float, float]:
+    """The range a configuration file set for ``name`` in its ``[ranges]``, else ``default``."""
+    configuration = rig.support.configuration
+    if configuration is None or f"ranges.{name}" in configuration.from_reference or not rig.support.sampling_ranges:
+        return default
+    return dict(rig.support.sampling_ranges)[name]
 
 
 def fixed_step_rig(space: ParameterSpace, rig: Rig | None = None) -> Rig:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from studies.cli.common import output_parser
-from studies.cli.configs import add_config, rig_of
+from studies.cli.configs import add_conditions, add_config, conditions_of, rig_of
 
 
 def register(commands, studies) -> None:
@@ -27,15 +27,17 @@ def register(commands, studies) -> None:
     study.add_argument("--seed", type=int, default=0, help="seed of the designs, the samples and the sensor noise")
     study.add_argument("--no-progress", action="store_true", help="hide the rig's progress bars")
     add_config(study, "support and rig")
+    add_conditions(study)
     study.set_defaults(func=study_multifidelity)
 
 
 def study_multifidelity(args) -> int:
     from studies.multifidelity import run
+    from uq.montecarlo import SEED_CONDITIONS
 
     tables = run(args.output, n_rig=args.n_rig, n_test=args.n_test, low_fidelity=args.low_fidelity,
                  method=args.method, n_sobol=args.n_sobol, n_mc=args.n_mc, n_chain=args.n_chain, seed=args.seed,
-                 progress=not args.no_progress, rig=rig_of(args))
+                 progress=not args.no_progress, rig=rig_of(args), conditions=conditions_of(args, SEED_CONDITIONS))
     holdout = tables["holdout"]
     print("held-out rig runs (relative RMSE, Q2, coverage of the 95 % interval):")
     print(holdout[["model", "output", "rel_rmse", "q2", "coverage_95"]].to_string(index=False, float_format="%.3g"))

@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from studies.cli.common import output_parser
-from studies.cli.configs import add_config, rig_of, support_of
+from studies.cli.configs import add_conditions, add_config, conditions_of, rig_of, support_of
 
 
 def register(commands, studies) -> None:
@@ -29,6 +29,7 @@ def register(commands, studies) -> None:
     scatter.add_argument("--n-surrogate", type=int, default=20000, help="surrogate samples per condition, at least 5")
     scatter.add_argument("--seed", type=int, default=0, help="seed of the samples and the sensor noise")
     add_config(scatter, "support and rig")
+    add_conditions(scatter)
     scatter.set_defaults(func=study_scatter)
 
 
@@ -49,12 +50,13 @@ def study_sobol_support(args) -> int:
 
 def study_scatter(args) -> int:
     from studies.scatter import run
+    from uq.montecarlo import SEED_CONDITIONS
 
     for name in ("n_chain", "n_train", "n_surrogate"):
         if getattr(args, name) < 5:
             raise ValueError(f"--{name.replace('_', '-')} = {getattr(args, name)}: give at least 5")
     tables = run(args.output, n_chain=args.n_chain, n_train=args.n_train, n_surrogate=args.n_surrogate, seed=args.seed,
-                 rig=rig_of(args))
+                 rig=rig_of(args), conditions=conditions_of(args, SEED_CONDITIONS))
     comparison = tables["comparison"]
     print("standard deviation of the identified K and C, surrogate against whole chain:")
     print(comparison[["temperature_C", "force_N", "output", "chain_mean", "chain_std", "surrogate_std",

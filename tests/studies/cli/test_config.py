@@ -185,25 +185,41 @@ class Captured(Exception):
     """Raised by a stand-in study: carries the rig the command built (the studies themselves take minutes)."""
 
 
-@pytest.mark.parametrize("module, argv", [
-    ("studies.scatter", ["study", "scatter"]),
-    ("studies.rig_vs_model", ["study", "rig-vs-model"]),
-    ("studies.multifidelity", ["study", "multifidelity"]),
+@pytest.mark.parametrize("module, argv, conditions", [
+    ("studies.scatter", ["study", "scatter"], True),
+    ("studies.rig_vs_model", ["study", "rig-vs-model"], False),
+    ("studies.multifidelity", ["study", "multifidelity"], True),
 ])
-def test_the_rig_studies_get_the_configured_rig(tmp_path, monkeypatch, module, argv):
+def test_the_rig_studies_get_the_configured_rig(tmp_path, monkeypatch, module, argv, conditions):
     import importlib
 
     def stand_in(output, *args, rig=None, **kwargs):
-        raise Captured(rig)
+        raise Captured(rig, kwargs.get("conditions"))
 
     monkeypatch.setattr(importlib.import_module(module), "run", stand_in)
     config = tmp_path / "cage.toml"
     config.write_text("[cage]\nK_sc = 2.6e7\n[rig]\njournal_mass_kg = 3.0\n")
+    (tmp_path / "c.csv").write_text("temperature_C,force_N,frequency_Hz\n40,300,60\n50,600,60\n")
+    extra = ["--conditions", str(tmp_path / "c.csv")] if conditions else []
     with pytest.raises(Captured) as got:
-        main([*argv, "-o", str(tmp_path / "out"), "--config", str(config)])
-    rig = got.value.args[0]
+        main([*argv, "-o", str(tmp_path / "out"), "--config", str(config), *extra])
+    rig, given = got.value.args
     assert rig.support.cage.K_sc == 2.6e7 and rig.journal_mass == 3.0
     assert rig.support.configuration.sha256 == text_hash(config.read_text())
+    if conditions:  # the user's test conditions, not the paper's
+        assert given.force_N.tolist() == [300.0, 600.0] and given.frequency_Hz.tolist() == [60.0, 60.0]
+
+
+def test_the_multifidelity_box_follows_a_configurations_own_ranges(tmp_path):
+    from physics.rig import Rig
+    from studies.multifidelity_runs import rig_space
+
+    (tmp_path / "empty.toml").write_text("")
+    (tmp_path / "mine.toml").write_text("[ranges]\nforce_N = [100.0, 800.0]\n")
+    paper = {p.name: (p.low, p.high) for p in rig_space(Rig()).parameters}
+    assert {p.name: (p.low, p.high) for p in rig_space(Rig.from_toml(tmp_path / "empty.toml")).parameters} == paper
+    mine = {p.name: (p.low, p.high) for p in rig_space(Rig.from_toml(tmp_path / "mine.toml")).parameters}
+    assert mine["force_N"] == (100.0, 800.0) and mine["temperature_C"] == paper["temperature_C"]
 
 
 def test_the_multifidelity_low_fidelity_runs_the_configured_rig(tmp_path):
