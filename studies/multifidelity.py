@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from physics.numerics.checks import InputError
+from physics.numerics.configuration import summary_of
 from physics.numerics.files import atomic_write
 from physics.rig import Rig
 from studies import html_report
@@ -189,7 +190,9 @@ def run(output: str | Path, settings: MultiFidelitySettings = MultiFidelitySetti
     c_rig = rig_s / (n_rig + n_test)  # per run in this batch (the rig's cost per call barely grows with the batch)
 
     start = time.perf_counter()
-    mf = MultiFidelitySurrogate(low_fidelity=low_fidelity, method=method, random_state=seed)
+    configuration = rig.support.configuration  # the low fidelity runs this machine's rig (None: the reference)
+    mf = MultiFidelitySurrogate(low_fidelity=low_fidelity, method=method, random_state=seed,
+                                rig_config=None if configuration is None else configuration.text)
     mf.fit(train.inputs, train.outputs, space=space)
     t_fit = time.perf_counter() - start
     gp = GPSurrogate(random_state=seed).fit(train.inputs, train.outputs, space=space)
@@ -270,5 +273,6 @@ def run(output: str | Path, settings: MultiFidelitySettings = MultiFidelitySetti
     html_report.write(out, "Multi-fidelity surrogate of the rig chain: Sobol indices and Monte Carlo scatter",
                       headline, tables=["holdout.csv", "coefficients.csv", "scatter.csv", "costs.csv", "indices.csv"],
                       inputs=dict(n_rig=n_rig, n_test=n_test, low_fidelity=low_fidelity, method=method,
-                                  n_sobol=n_sobol, n_mc=n_mc, n_chain=n_chain), seed=seed)
+                                  n_sobol=n_sobol, n_mc=n_mc, n_chain=n_chain,
+                                  **summary_of(rig.support.configuration)), seed=seed)
     return tables

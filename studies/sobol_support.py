@@ -92,13 +92,15 @@ def plot_convergence(frame: pd.DataFrame, output: str, ax=None):
 
 
 def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn: bool = True,
-        seed: int = 0, draws: int = 8, progress: bool = True) -> pd.DataFrame:
+        seed: int = 0, draws: int = 8, progress: bool = True, model: SupportModel | None = None) -> pd.DataFrame:
     """Run the study into the folder ``output`` and return the indices table (all methods).
+
+    ``model``: the support to study (default the reference), over its :meth:`~SupportModel.default_space`.
 
     ``progress``: one bar over the steps, weighted by their model (or surrogate) evaluations."""
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
-    model = SupportModel.reference()
+    model = SupportModel.reference() if model is None else model
     space = model.default_space()
     d = len(space.varying)
     saltelli = n * (d + 2)  # evaluations of one Saltelli design
@@ -148,7 +150,8 @@ def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn
 
         cost = step("damping per temperature")
         slices = []
-        for T in (30.0, 65.0, 100.0):
+        T_param = next(p for p in space.parameters if p.name == "temperature_C")
+        for T in (T_param.low, 0.5 * (T_param.low + T_param.high), T_param.high):  # 30, 65, 100 degC: the reference
             res = sobol_indices(model, with_fixed(space, "temperature_C", T), n=n // 4, seed=seed,
                                 outputs=["damping_Ns_per_m"], n_resamples=100)
             slices.append(res.to_frame().assign(temperature_C=T))

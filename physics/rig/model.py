@@ -9,6 +9,8 @@ from physics.numerics.checks import require_in_range, require_positive
 from physics.rig.forces import BearingLaw, FilmLaw
 from physics.support import network
 from physics.support.model import SupportModel
+from physics.support.ranges import check_value
+from physics.support.reference import RIG_JOURNAL_MASS_KG
 
 SAMPLE_RATE_HZ = 5120.0
 
@@ -99,7 +101,7 @@ class Rig:
     """
 
     support: SupportModel = field(default_factory=SupportModel.reference)
-    journal_mass: float = 2.0
+    journal_mass: float = RIG_JOURNAL_MASS_KG
     bearing_law: BearingLaw = "hertz"
     film_law: FilmLaw = "pi"
     thermal: bool = True
@@ -116,7 +118,7 @@ class Rig:
         if self.effects and (self.bearing_law != "hertz" or self.film_law != "pi"):
             raise ValueError("the rig takes effects with bearing_law='hertz' and film_law='pi' only, "
                              f"not {self.bearing_law!r} and {self.film_law!r}")
-        require_positive("journal_mass", self.journal_mass, "kg")
+        check_value("rig.journal_mass_kg", self.journal_mass)
         require_positive("thermal_tau_s", self.thermal_tau_s, "s")
         require_positive("sample_rate_Hz", self.sample_rate_Hz, "Hz")
         require_in_range("settle_s", self.settle_s, 0.0, np.inf, unit="s")
@@ -133,6 +135,22 @@ class Rig:
 
     def with_(self, **changes) -> "Rig":
         return replace(self, **changes)
+
+    @classmethod
+    def from_toml(cls, path) -> "Rig":
+        """The rig on the support of a configuration file (:meth:`SupportModel.from_toml`, the same file);
+        ``[rig] journal_mass_kg`` sets :attr:`journal_mass`."""
+        from physics.support.config import read_support_config
+
+        return rig_from_config(read_support_config(path))
+
+
+def rig_from_config(merged) -> Rig:
+    """The rig of a merged support configuration (:mod:`physics.support.config`): its support and journal mass."""
+    from physics.support.config import support_from_config
+
+    journal_mass = float(merged.values["rig"]["journal_mass_kg"])
+    return Rig(support=support_from_config(merged, SupportModel), journal_mass=journal_mass)
 
 
 @dataclass(frozen=True)
@@ -193,7 +211,12 @@ def condition_parameters(rig: Rig, cond: dict):
     require_positive("frequency_Hz", cond["frequency_Hz"], "Hz")
     c = require_positive("clearance_m", cond.get("clearance_m", np.full_like(F, s.sfd.c)), "m")
     K_sc = require_positive("cage_stiffness_N_per_m", cond.get("cage_stiffness_N_per_m", np.full_like(F, s.cage.K_sc)))
-    gap = require_in_range("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, s.bearing.gap)), -1e-4, 1e-4)
+    nominal_gap = getattr(s.bearing, "gap", None)  # None: a bearing without fit gap (a table, no bearing)
+    if nominal_gap is None and np.any(np.asarray(cond.get("bearing_gap_m", 0.0)) != 0.0):
+        raise ValueError("bearing_gap_m: this support's bearing has no fit gap (a force-deflection table or no "
+                         "bearing); drop the bearing_gap_m column")
+    gap = require_in_range("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, nominal_gap or 0.0)),
+                           -1e-4, 1e-4)
     m = require_positive("mass_kg", cond.get("mass_kg", np.full_like(F, s.mass)), "kg")
     p = dict(T_s=T_s, F=F, c=c, K_sc=K_sc, gap=gap, lub=lub, Q=s.oil_flow, m=m, effects=None,
              K_x=np.zeros_like(F), C_x=np.zeros_like(F))
@@ -201,6 +224,9 @@ def condition_parameters(rig: Rig, cond: dict):
         from physics.rig.effects import RigEffects
 
         fx = RigEffects(rig.effects, F.size)
+        if getattr(s.bearing, "rigid", False) and fx.mods.uses("bearing_stiffness"):
+            raise ValueError("this support has no bearing: the rig takes no effect on the bearing stiffness "
+                             "(a compliance in series with the journal is not modelled on a rigid element)")
         K_x, C_x = fx.mods.parallel(T_s, 2.0 * np.pi * cond["frequency_Hz"])
         p.update(effects=fx, K_sc=fx.mods.cage_stiffness(K_sc, T_s) * np.ones_like(F),
                  K_x=K_x * np.ones_like(F), C_x=C_x * np.ones_like(F))
@@ -232,4 +258,5 @@ def linear_coefficients(rig: Rig, conditions) -> tuple:
 
 def gap_or_none(rig: Rig, p: dict):
     """The per-condition bearing gap, or None where all equal the bearing's (the model's 1-D table)."""
-    return None if np.all(p["gap"] == rig.support.bearing.gap) else p["gap"]
+    nominal = getattr(rig.support.bearing, "gap", None)
+    return None if nominal is None or np.all(p["gap"] == nominal) else p["gap"]

@@ -17,12 +17,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.configuration import summary_of
 from physics.numerics.frames import line_of, numeric_cells, read_csv_cells
 from physics.rig import LINEAR_COLUMNS, Rig, simulate
 from physics.rig.raw_files import identify_directory, write_frame, write_test
 from physics.rig.sensors import Sensors, measure
 from studies.cli.common import declare_outputs, output_parser
+from studies.cli.configs import add_config, rig_of
 from studies.cli.main import UserError
+from studies.cli.support import require_physical
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
 OPTIONAL_COLUMNS = ("clearance_m", "cage_stiffness_N_per_m", "bearing_gap_m", "repeat", *LINEAR_COLUMNS)
@@ -37,7 +40,9 @@ def read_conditions(path: Path) -> pd.DataFrame:
         raise UserError(f"{path}: unknown column(s) {unknown}; allowed {list(CONDITION_COLUMNS + OPTIONAL_COLUMNS)}")
     if frame.empty:
         raise UserError(f"{path}: no conditions")
-    return numeric_cells(frame)  # errors name the file, the line and the column
+    frame = numeric_cells(frame)  # errors name the file, the line and the column
+    require_physical(frame, path)  # the parameter columns through the support's table of ranges
+    return frame
 
 
 def sensors_from_args(args) -> Sensors:
@@ -64,7 +69,8 @@ def simulate_to_directory(conditions: pd.DataFrame, directory: Path, rig: Rig, s
             meta = {"temperature_C": float(row.temperature_C), "force_N": float(row.force_N),
                     "frequency_Hz": float(row.frequency_Hz), "sample_rate_Hz": rig.sample_rate_Hz,
                     "mass_kg": rig.support.mass, "phase_lag_rad": float(meas.phase_lag_rad[k]),
-                    "repeat": int(row.repeat) if "repeat" in conditions.columns else r}
+                    "repeat": int(row.repeat) if "repeat" in conditions.columns else r,
+                    **summary_of(rig.support.configuration)}
             stem = f"test_{k:03d}_r{r}" if repeats > 1 or "repeat" not in conditions.columns else \
                 f"test_{k:03d}_r{meta['repeat']}"
             paths.append(write_test(directory, stem, record.time_s, meas.force_N[k], meas.disp_m[k], meta))
@@ -74,7 +80,7 @@ def simulate_to_directory(conditions: pd.DataFrame, directory: Path, rig: Rig, s
 def _simulate(args) -> int:
     conditions = read_conditions(args.conditions)
     sensors = sensors_from_args(args)
-    rig = Rig(settle_s=args.settle)
+    rig = rig_of(args, settle_s=args.settle)
     nyquist = 0.5 * rig.sample_rate_Hz
     above = conditions["frequency_Hz"].to_numpy() >= nyquist
     if above.any():
@@ -106,7 +112,7 @@ def _sweep(args) -> int:
 def _study(args) -> int:
     from studies.rig_vs_model import run
 
-    table = run(Path(args.output), duration_s=args.duration, sweep_duration_s=args.sweep_duration)
+    table = run(Path(args.output), duration_s=args.duration, sweep_duration_s=args.sweep_duration, rig=rig_of(args))
     print(rig_vs_model_text(table))
     print(f"all {len(table.columns)} columns in {Path(args.output) / 'rig_vs_model.csv'}; report.html beside it")
     return 0
@@ -148,6 +154,7 @@ def register(commands, studies) -> None:
     sim.add_argument("--repeats", type=int, default=1, help="sensor repeats of every condition (default 1)")
     sim.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config(sim, "support and rig")
     declare_outputs(sim, output="folder")
     sim.set_defaults(func=_simulate)
 
@@ -171,6 +178,7 @@ def register(commands, studies) -> None:
     st.add_argument("--sweep-duration", type=float, default=30.0,
                     help="duration of the 20-320 Hz sweep at 30 degC, 1200 N, up and down (default 30 s: "
                          "10 Hz/s, a few minutes); 0 skips it")
+    add_config(st, "support and rig")
     st.set_defaults(func=_study)
 
 
