@@ -30,22 +30,6 @@ def add_config(parser: argparse.ArgumentParser, what: str = "support") -> None:
                         "default: the reference)")
 
 
-def add_conditions(parser: argparse.ArgumentParser) -> None:
-    """Add ``--conditions CSV``: the test conditions of a rig study on your machine (default the paper's)."""
-    parser.add_argument("--conditions", type=Path, metavar="CSV",
-                        help="test conditions (temperature_C, force_N, frequency_Hz) for your machine "
-                        "(default: the paper's test matrix)")
-
-
-def conditions_of(args: argparse.Namespace, default):
-    """The ``--conditions`` CSV read and checked as `rig simulate` reads it, else ``default``."""
-    if getattr(args, "conditions", None) is None:
-        return default
-    from studies.cli.rig import CONDITION_COLUMNS, read_conditions
-
-    return read_conditions(args.conditions)[list(CONDITION_COLUMNS)].reset_index(drop=True)
-
-
 def support_of(args: argparse.Namespace):
     """The support model of ``--config`` (the reference without one); says which keys took the reference."""
     from physics.support.model import SupportModel
@@ -257,5 +241,5 @@ def register(commands, studies) -> None:
     check.set_defaults(func=_check)
 
 
-__all__ = ["add_conditions", "add_config", "announce", "conditions_of", "drivetrain_template", "rig_of", "support_of",
+__all__ = ["add_config", "announce", "drivetrain_template", "rig_of", "support_of",
            "support_template"]

@@ -5,7 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from studies.cli.common import output_parser
-from studies.cli.configs import add_conditions, add_config, conditions_of, rig_of
+from studies.cli.configs import add_config, rig_of
+from studies.cli.rig import add_conditions, conditions_of
 
 
 def register(commands, studies) -> None:

@@ -132,6 +132,20 @@ def rig_vs_model_text(table: pd.DataFrame) -> str:
             + compact.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
 
 
+def add_conditions(parser: argparse.ArgumentParser) -> None:
+    """Add ``--conditions CSV``: the test conditions of a rig study on your machine (default the paper's)."""
+    parser.add_argument("--conditions", type=Path, metavar="CSV",
+                        help="test conditions (temperature_C, force_N, frequency_Hz) for your machine "
+                        "(default: the paper's test matrix)")
+
+
+def conditions_of(args: argparse.Namespace, default):
+    """The ``--conditions`` CSV read and checked as `rig simulate` reads it, else ``default``."""
+    if getattr(args, "conditions", None) is None:
+        return default
+    return read_conditions(args.conditions)[list(CONDITION_COLUMNS)].reset_index(drop=True)
+
+
 def register(commands, studies) -> None:
     rig = commands.add_parser("rig", help="the virtual test rig: simulate raw tests, run a sweep")
     sub = rig.add_subparsers(dest="rig_command", metavar="RIG_COMMAND")
@@ -182,4 +196,4 @@ def register(commands, studies) -> None:
     st.set_defaults(func=_study)
 
 
-__all__ = ["register", "read_conditions", "simulate_to_directory", "argparse"]
+__all__ = ["add_conditions", "conditions_of", "register", "read_conditions", "simulate_to_directory", "argparse"]

@@ -173,7 +173,7 @@ def test_sobol_support_runs_on_the_configuration(tmp_path):
         assert main(["study", "sobol-support", "-o", str(tmp_path / "s"), "--n", "128", "--n-gp", "16", "--no-nn",
                      "--config", str(example)]) == 0
     report = json.loads((tmp_path / "s" / "report.json").read_text())
-    assert report["inputs"]["configuration_sha256"] == text_hash(example.read_text())
+    assert report["configuration"]["sha256"] == text_hash(example.read_text())  # the run block's configuration
     indices = pd.read_csv(tmp_path / "s" / "indices.csv")
     direct = indices[(indices.method == "direct") & (indices.output == "stiffness_N_per_m")].set_index("input").ST
     # the damper on its centring spring: the spring decides K (ST 0.97 at this n; the reference support's
