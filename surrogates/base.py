@@ -24,7 +24,15 @@ import pandas as pd
 from scipy import stats
 from sklearn.base import BaseEstimator
 
-from physics.numerics.files import MARKER, atomic_write, check_output, mark_folder, replace_folder, temporary_name
+from physics.numerics.files import (
+    MARKER,
+    atomic_write,
+    check_output,
+    mark_folder,
+    replace_folder,
+    rerecord,
+    temporary_name,
+)
 from physics.numerics.frames import finite_values, require_columns
 from surrogates.provenance import frame_hash, jsonable, library_versions
 
@@ -248,6 +256,7 @@ class Surrogate(BaseEstimator):
             meta = json.loads((Path(path) / METADATA).read_text())
             meta["validation"] = self.validation_  # outside the integrity hash (UNHASHED)
             atomic_write(Path(path) / METADATA, json.dumps(meta, indent=1))
+            rerecord(path, METADATA)  # the folder stays twinrig's: its marker records the new content
 
     @classmethod
     def from_saved(cls, meta: dict, folder: Path) -> "Surrogate":

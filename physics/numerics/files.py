@@ -18,10 +18,14 @@ else is never replaced. :func:`replace_folder` is the one place a folder is remo
 """
 from __future__ import annotations
 
+import glob
+import hashlib
 import json
 import os
 import shutil
+import socket
 import tempfile
+import time
 import tomllib
 from contextlib import contextmanager
 from pathlib import Path
@@ -54,6 +58,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 def atomic_write(path: str | Path, data: bytes | str, *, encoding: str = "utf-8") -> Path:
     """Write ``data`` (bytes, or text in ``encoding``) to ``path`` atomically; return the path."""
+    if isinstance(data, str) and Path(path).suffix == ".json" and ("NaN" in data or "Infinity" in data):
+        data = strict_json(data)  # JSON twinrig writes is strict: no NaN or Infinity tokens, null instead
     payload = data.encode(encoding) if isinstance(data, str) else bytes(data)
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as handle:
@@ -64,10 +70,29 @@ def atomic_write(path: str | Path, data: bytes | str, *, encoding: str = "utf-8"
 
 
 MARKER = ".twinrig-output.json"
+FINISHED, RUNNING, INCOMPLETE = "finished", "running", "incomplete"
 
 
 class OutputError(ValueError):
     """An output path that twinrig must not (or cannot) write; the message names the path."""
+
+
+def strict_json(text: str) -> str:
+    """``text`` (JSON) with every ``NaN``/``Infinity`` token made ``null``: strict JSON that any reader takes."""
+    try:
+        value = json.loads(text, parse_constant=lambda _: None)
+    except ValueError:
+        return text  # not JSON at all: the writer's business
+    return json.dumps(value, indent=1, allow_nan=False)
+
+
+def file_hash(path: str | Path) -> str:
+    """SHA-256 of the file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def first_existing(path: Path) -> Path:
@@ -78,14 +103,30 @@ def first_existing(path: Path) -> Path:
     return path
 
 
+def name_limit(folder: Path) -> int:
+    """The longest file name (bytes) the file system of ``folder`` takes."""
+    try:
+        return int(os.pathconf(folder, "PC_NAME_MAX"))
+    except (OSError, ValueError, AttributeError):
+        return 255
+
+
 def check_parent(path: str | Path) -> Path:
-    """Check that the folder of ``path`` exists or can be created, and that it is writable."""
+    """Check that the folder of ``path`` exists or can be created, that it is writable, and that the
+    name (and the temporary name it is written under) fits the file system."""
     path = Path(path)
     if not str(path) or path.name in ("", ".", ".."):
         raise OutputError(f"{str(path)!r} is not a usable output name")
+    parts = path.parts
+    if any(part == ".." and parts[i - 1] != ".." for i, part in enumerate(parts) if i > 0):
+        raise OutputError(f"{path}: give the output path without 'NAME/..' inside it (write the folder it means)")
     base = first_existing(path.parent)
     if not base.is_dir():
         raise OutputError(f"{path}: {base} is a file, not a folder, so {path.name} cannot be written under it")
+    longest = max(len(os.fsencode(part)) for part in Path(os.path.abspath(path)).relative_to(base).parts)
+    if longest + len(f"..old.tmp-{os.getpid()}") > name_limit(base):
+        raise OutputError(f"{path}: a name of {longest} bytes is too long for this file system "
+                          f"(at most {name_limit(base) - len(f'..old.tmp-{os.getpid()}')} here)")
     try:  # a real probe: permissions, read-only mounts and pseudo file systems (/sys) all show here
         fd, probe = tempfile.mkstemp(prefix=".twinrig-probe-", dir=base)
         os.close(fd)
@@ -95,30 +136,109 @@ def check_parent(path: str | Path) -> Path:
     return path
 
 
-def marked_files(folder: str | Path) -> list[str] | None:
-    """The entries twinrig's marker in ``folder`` lists (None: no readable marker)."""
+def read_marker(folder: str | Path) -> dict | None:
+    """twinrig's marker in ``folder`` (None: none, or not one twinrig could have written)."""
+    marker = Path(folder) / MARKER
+    if marker.is_symlink():
+        return None
     try:
-        data = json.loads((Path(folder) / MARKER).read_text(encoding="utf-8"))
+        data = json.loads(marker.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if not isinstance(data, dict) or data.get("written_by") != "twinrig":
+    if not isinstance(data, dict) or data.get("written_by") != "twinrig" or not isinstance(data.get("files"), dict):
         return None
-    files = data.get("files", [])
-    return [str(f) for f in files] if isinstance(files, list) else []
+    return data
 
 
-def mark_folder(folder: str | Path, what: str, files: list[str] | None = None) -> Path:
-    """Write twinrig's marker into ``folder``: ``what`` wrote it; ``files``: the entries it owns."""
+def marked_files(folder: str | Path) -> list[str] | None:
+    """The files (relative paths) twinrig's marker in ``folder`` records (None: no readable marker)."""
+    data = read_marker(folder)
+    return None if data is None else sorted(data["files"])
+
+
+def _tree(folder: Path) -> tuple[list[Path], list[Path], list[Path]]:
+    """Files, folders and symbolic links under ``folder`` (links are not followed), relative to it."""
+    files, folders, links = [], [], []
+    for root, dirs, names in os.walk(folder):
+        for name in dirs + names:
+            full = Path(root) / name
+            rel = full.relative_to(folder)
+            if full.is_symlink():
+                links.append(rel)
+            elif full.is_dir():
+                folders.append(rel)
+            elif rel != Path(MARKER):
+                files.append(rel)
+        dirs[:] = [d for d in dirs if not (Path(root) / d).is_symlink()]
+    return files, folders, links
+
+
+def record(folder: str | Path, what: str, state: str = FINISHED) -> Path:
+    """Write twinrig's marker into ``folder``, recording every file it now holds with its content hash.
+
+    Call it when twinrig alone has written the folder's contents: ``state`` says whether the run finished
+    (:data:`FINISHED`), failed (:data:`INCOMPLETE`) or is still writing (:data:`RUNNING`, nothing recorded).
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    body = {"written_by": "twinrig", "what": what, "files": sorted(files or [])}
+    files, folders, _ = _tree(folder) if state != RUNNING else ([], [], [])
+    body = {"written_by": "twinrig", "what": what, "state": state,
+            "files": {str(f): file_hash(folder / f) for f in sorted(files)},
+            "folders": sorted(str(f) for f in folders),
+            "process": {"pid": os.getpid(), "host": socket.gethostname(), "started": time.time()}}
     return atomic_write(folder / MARKER, json.dumps(body, indent=1))
 
 
-def foreign_entries(folder: Path) -> list[str]:
-    """Entries of ``folder`` that twinrig's marker does not list (all of them without a marker)."""
-    listed = set(marked_files(folder) or []) | {MARKER}
-    return sorted(p.name for p in folder.iterdir() if p.name not in listed and not p.name.startswith(f".{MARKER}"))
+def mark_folder(folder: str | Path, what: str, files: list[str] | None = None) -> Path:
+    """Mark ``folder`` finished: twinrig wrote everything in it (``files`` is accepted and ignored: the
+    marker records what the folder holds, with hashes)."""
+    return record(folder, what, FINISHED)
+
+
+def start_folder(folder: str | Path, what: str) -> Path:
+    """Mark ``folder`` as being written by this run (an interrupted run's folder stays marked so)."""
+    return record(folder, what, RUNNING)
+
+
+def rerecord(folder: str | Path, *names: str) -> None:
+    """After twinrig rewrote ``names`` in its own ``folder``, record their new hashes (a folder twinrig does
+    not own, or a name its marker does not record, is left as it is)."""
+    data = read_marker(folder)
+    if data is None or foreign_entries(Path(folder), ignore=names):
+        return
+    for name in names:
+        if name in data["files"]:
+            data["files"][name] = file_hash(Path(folder) / name)
+    atomic_write(Path(folder) / MARKER, json.dumps(data, indent=1))
+
+
+def foreign_entries(folder: Path, ignore: tuple[str, ...] = ()) -> list[str]:
+    """What in ``folder`` twinrig cannot show it wrote: every entry without a marker; else each file the
+    marker does not record or whose content changed since, each unrecorded folder, every link."""
+    data = read_marker(folder)
+    files, folders, links = _tree(folder)
+    if data is None:
+        return sorted({str(p.parts[0]) for p in files + folders + links} | ({MARKER} if (folder / MARKER).exists()
+                                                                              else set()))
+    recorded, known = data["files"], set(data.get("folders") or [])
+    changed = [str(f) for f in files if str(f) not in ignore and (
+        str(f) not in recorded or file_hash(folder / f) != recorded[str(f)])]
+    unknown = [str(f) for f in folders if str(f) not in known]
+    return sorted(changed + unknown + [str(link) for link in links])
+
+
+def _describe_foreign(path: Path, foreign: list[str]) -> str:
+    shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+    data = read_marker(path)
+    if data is not None and data.get("state") == RUNNING:
+        run = data.get("process") or {}
+        return (f"{path} was left unfinished by a twinrig run (process {run.get('pid')}) that did not end, and "
+                f"twinrig cannot tell its files from others ({shown}); remove it or give another folder")
+    if data is None and not (path / MARKER).exists():
+        return (f"{path} exists and holds {len(foreign)} {'entry' if len(foreign) == 1 else 'entries'} twinrig did "
+                f"not write ({shown}); twinrig never replaces a folder it did not create: give a new or empty folder")
+    return (f"{path} holds entries twinrig did not write or that changed since ({shown}); twinrig replaces only "
+            "what it wrote and still holds as it wrote it: move them out first, or give another folder")
 
 
 def check_output(path: str | Path, kind: str = "file", overwrite: bool = False) -> Path:
@@ -126,16 +246,21 @@ def check_output(path: str | Path, kind: str = "file", overwrite: bool = False) 
     or must not be written.
 
     ``kind="file"``: the folder must be writable (or creatable); an existing file is replaced only
-    with ``overwrite``; a folder there is refused. ``kind="folder"``: a file there is refused; an
-    existing folder must be empty or carry twinrig's marker, and a marked one that holds anything
-    else needs ``overwrite``.
+    with ``overwrite``; a folder or a symbolic link there is refused. ``kind="folder"``: a file or a link
+    there is refused; an existing folder must be empty, or one twinrig wrote whose every entry still
+    has the hash its marker recorded (then it needs ``overwrite``).
     """
     path = check_parent(path)
-    if not (path.exists() or path.is_symlink()):
+    if path.is_symlink():
+        raise OutputError(f"{path} is a symbolic link (to {os.readlink(path)}); twinrig does not write through "
+                          "links: give the real path or a new name")
+    if not path.exists():
         return path
     if kind == "file":
         if path.is_dir():
             raise OutputError(f"{path} is a folder; give the name of a file to write")
+        if not path.is_file():
+            raise OutputError(f"{path} is not a regular file; give the name of a file to write")
         if not overwrite:
             raise OutputError(f"{path} exists; give --overwrite to replace it, or another name")
         if not os.access(path, os.W_OK):
@@ -143,51 +268,83 @@ def check_output(path: str | Path, kind: str = "file", overwrite: bool = False) 
         return path
     if not path.is_dir():
         raise OutputError(f"{path} is a file, not a folder; give a new folder name")
-    entries = [p.name for p in path.iterdir() if p.name != MARKER]
-    if not entries:
+    if not any(path.iterdir()):
         return path
-    if marked_files(path) is None and not (path / MARKER).exists():
-        shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
-        raise OutputError(
-            f"{path} exists and holds {len(entries)} {'entry' if len(entries) == 1 else 'entries'} twinrig did "
-            f"not write ({shown}); twinrig never "
-            "replaces a folder it did not create: give a new or empty folder"
-        )
+    foreign = foreign_entries(path)
+    if foreign:
+        raise OutputError(_describe_foreign(path, foreign))
     if not overwrite:
         raise OutputError(f"{path} holds an earlier twinrig output; give --overwrite to replace it, or another folder")
-    if marked_files(path):  # a folder replaced whole (a surrogate): only what its marker lists may go
-        foreign = foreign_entries(path)
-        if foreign:
-            raise OutputError(f"{path} holds entries twinrig did not write ({', '.join(foreign[:3])}); move them "
-                              "out first: twinrig replaces only what it wrote")
     return path
+
+
+def clear_folder(path: str | Path) -> None:
+    """Empty the folder ``path`` of an earlier twinrig output (checked as :func:`check_output` does) so a
+    new run writes into it; the marker goes last."""
+    path = Path(path)
+    foreign = foreign_entries(path)
+    if foreign:
+        raise OutputError(_describe_foreign(path, foreign))
+    files, folders, _ = _tree(path)
+    for f in files:
+        (path / f).unlink()
+    for f in sorted(folders, key=lambda p: len(p.parts), reverse=True):
+        (path / f).rmdir()
+    (path / MARKER).unlink(missing_ok=True)
 
 
 def replace_folder(new: Path, path: Path, overwrite: bool = False) -> None:
     """Rename the finished folder ``new`` to ``path``.
 
-    A folder already at ``path`` is replaced only if :func:`check_output` allows it (marked,
-    ``overwrite``) and it holds nothing but the entries its marker lists; it is moved aside
-    first (and put back if the rename fails), then removed.
+    A folder already at ``path`` is replaced only if :func:`check_output` allows it (``overwrite``, and
+    every entry one twinrig wrote with the hash it recorded); it is moved aside first (and put back if
+    the rename fails), then removed. Temporaries beside ``path`` left by runs that were killed are removed
+    where they are twinrig's whole (see :func:`remove_stale`).
     """
     path = check_output(path, "folder", overwrite)
     if not path.exists():
         new.rename(path)
+        remove_stale(path)
         return
-    foreign = foreign_entries(path)
-    if foreign:
-        raise OutputError(f"{path} holds entries twinrig did not write ({', '.join(foreign[:3])}); move them "
-                          "out first: twinrig replaces only what it wrote")
     old = temporary_name(path.with_name(f"{path.name}.old"))
-    if old.exists():
+    if old.exists() or old.is_symlink():
         raise OutputError(f"{old} is in the way (left by an interrupted run?); remove it and try again")
     path.rename(old)
     try:
+        foreign = foreign_entries(old)  # checked again now it is out of reach: nothing added meanwhile
+        if foreign:
+            raise OutputError(_describe_foreign(path, foreign))
         new.rename(path)
     except BaseException:
         old.rename(path)
         raise
     shutil.rmtree(old)
+    remove_stale(path)
+
+
+def remove_stale(path: Path) -> list[Path]:
+    """Remove the temporaries beside ``path`` (``.NAME.tmp-PID``, ``.NAME.old.tmp-PID``) of processes of
+    this host that no longer run, where twinrig recorded their every entry; return what went."""
+    gone = []
+    for prefix in (f".{path.name}.tmp-", f".{path.name}.old.tmp-"):
+        for candidate in path.parent.glob(glob.escape(prefix) + "*"):
+            pid = candidate.name[len(prefix):]
+            if not pid.isdigit() or int(pid) == os.getpid() or _alive(int(pid)) or candidate.is_symlink():
+                continue
+            if candidate.is_dir() and read_marker(candidate) is not None and not foreign_entries(candidate):
+                shutil.rmtree(candidate)
+                gone.append(candidate)
+    return gone
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, another user's
+        return True
+    return True
 
 
 def frozen(value: Any) -> Any:

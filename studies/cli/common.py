@@ -19,11 +19,22 @@ not write. The kinds of output:
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 from pathlib import Path
 from typing import Callable
 
-from physics.numerics.files import MARKER, check_output, mark_folder
+from physics.numerics.files import (
+    FINISHED,
+    INCOMPLETE,
+    MARKER,
+    OutputError,
+    check_output,
+    clear_folder,
+    read_marker,
+    record,
+    start_folder,
+)
 
 KINDS = ("file", "folder", "surrogate")
 
@@ -63,21 +74,87 @@ def output_parser(subparsers, name: str, help: str, output_help: str = "output f
     return parser
 
 
-def prepare_outputs(args: argparse.Namespace) -> list[Path]:
-    """Check every declared output of ``args`` before the work; create and mark the new ``"folder"``
-    outputs. Returns the folders created here (see :func:`discard_empty`)."""
+def output_paths(args: argparse.Namespace) -> dict[str, tuple[Path, str]]:
+    """The declared outputs of ``args`` that were given: dest -> (path, kind)."""
     kinds = getattr(args, "output_kinds", None) or {}
+    return {dest: (Path(getattr(args, dest)), kind) for dest, kind in kinds.items()
+            if getattr(args, dest, None) is not None}
+
+
+def input_paths(args: argparse.Namespace) -> list[Path]:
+    """Every argument of ``args`` that names an existing file or folder and is not an output."""
+    outputs = set(getattr(args, "output_kinds", None) or {})
+    found = []
+    for dest, value in vars(args).items():
+        if dest in outputs or dest == "output_kinds":
+            continue
+        for item in value if isinstance(value, (list, tuple)) else [value]:
+            if isinstance(item, (str, Path)) and str(item) and os.path.lexists(item):
+                found.append(Path(item))
+    return found
+
+
+def _inside(inner: str, outer: str) -> bool:
+    return inner != outer and inner.startswith(outer.rstrip(os.sep) + os.sep)
+
+
+def check_distinct(outputs: dict[str, tuple[Path, str]], inputs: list[Path]) -> None:
+    """Refuse outputs that are (after links are followed) an input, hold an input, lie inside an input
+    folder, or are the same path as another output or lie inside a folder another one replaces."""
+    real_in = {os.path.realpath(p): p for p in inputs}
+    seen: dict[str, tuple[Path, str]] = {}
+    for path, kind in outputs.values():
+        real = os.path.realpath(path)
+        for where, given in real_in.items():
+            if real == where:
+                raise OutputError(f"{path} is also an input of this command ({given}); give another output name")
+            if kind != "file" and _inside(where, real):
+                raise OutputError(f"the output folder {path} holds the input {given}; give another output folder")
+            if os.path.isdir(where) and _inside(real, where):
+                raise OutputError(f"the output {path} lies inside the input folder {given}; write it elsewhere")
+        for other, (other_path, other_kind) in seen.items():
+            if real == other or (other_kind == "surrogate" and _inside(real, other)) or (
+                    kind == "surrogate" and _inside(other, real)):
+                raise OutputError(f"the outputs {other_path} and {path} are the same place; give each its own")
+        seen[real] = (path, kind)
+
+
+def prepare_outputs(args: argparse.Namespace) -> list[Path]:
+    """Check every declared output of ``args`` before the work (:func:`check_distinct`, then
+    :func:`physics.numerics.files.check_output`); empty an earlier twinrig ``"folder"`` output given
+    ``--overwrite``, create the new ones and mark them as being written. Returns the folders created here
+    (see :func:`discard_empty`)."""
     overwrite = bool(getattr(args, "overwrite", False))
-    paths = {dest: Path(getattr(args, dest)) for dest in kinds if getattr(args, dest, None) is not None}
-    for dest, path in paths.items():
-        check_output(path, "file" if kinds[dest] == "file" else "folder", overwrite)
+    paths = output_paths(args)
+    check_distinct(paths, input_paths(args))
+    for path, kind in paths.values():
+        check_output(path, "file" if kind == "file" else "folder", overwrite)
     created: list[Path] = []
-    for dest, path in paths.items():
+    for path, kind in paths.values():
         created += _make_folders(path.parent)  # missing folders above an output are made now
-        if kinds[dest] == "folder":
+        if kind == "folder":
+            if path.is_dir() and any(path.iterdir()):
+                clear_folder(path)
             created += _make_folders(path)
-            mark_folder(path, f"twinrig {getattr(args, 'command', '')} output")
+            start_folder(path, _what(args))
     return created
+
+
+def _what(args: argparse.Namespace) -> str:
+    return f"twinrig {getattr(args, 'command', '')} {getattr(args, 'study', '') or ''}".strip() + " output"
+
+
+def finish_outputs(args: argparse.Namespace, finished: bool) -> None:
+    """Record the ``"folder"`` outputs of this run with the hash of each file written: marked finished
+    only when the command ended well, else marked incomplete (an interrupted run's folder says so)."""
+    for path, kind in output_paths(args).values():
+        data = read_marker(path) if kind == "folder" and path.is_dir() else None
+        if data is not None and (data.get("process") or {}).get("pid") == os.getpid():
+            try:
+                record(path, _what(args), FINISHED if finished else INCOMPLETE)
+            except OSError as error:  # disk full: the folder stays marked as being written, never finished
+                if finished:
+                    raise OSError(f"{path}: cannot record the finished output ({error.strerror or error})") from None
 
 
 def _make_folders(folder: Path) -> list[Path]:

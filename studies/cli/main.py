@@ -55,6 +55,8 @@ class Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from studies.cli.common import declare_outputs
+
     parser = Parser(
         prog="twinrig",
         description="Surrogate models and UQ for machine supports and drivetrains.",
@@ -68,6 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("-o", "--output", type=Path,
                         help="index page to write (default: index.html in the folders' common parent)")
     report.set_defaults(func=_report)
+    declare_outputs(report, output="file")
     study = commands.add_parser("study", help="run a study (figures and tables in an output folder)")
     studies = study.add_subparsers(dest="study", metavar="STUDY")
     study.set_defaults(func=lambda args: _missing(study))
@@ -83,13 +86,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _report(args) -> int:
+    from physics.numerics.files import check_output
+    from studies.cli.common import check_distinct
     from studies.html_report import write_index
 
     output = args.output
-    if output is None:
+    if output is None:  # the default is known only now: checked here as every output is before the work
         folders = [str(f.resolve()) for f in args.folders]
         common = Path(os.path.commonpath(folders))
         output = (common.parent if len(folders) == 1 else common) / "index.html"
+        check_distinct({"output": (output, "file")}, list(args.folders))
+        check_output(output, "file", args.overwrite)
     print(f"wrote {write_index(args.folders, output)}: {len(args.folders)} runs")
     return 0
 
@@ -106,7 +113,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; an error in the user's input (a bad file or path, a value out of range)
     is one line ``twinrig: error: ...`` on stderr and exit code 2, never a traceback."""
-    from studies.cli.common import discard_empty, prepare_outputs
+    from studies.cli.common import discard_empty, finish_outputs, prepare_outputs
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -118,16 +125,19 @@ def main(argv: list[str] | None = None) -> int:
         try:
             created = prepare_outputs(args)  # every output path checked before the work starts
             code = int(args.func(args) or 0)
+            finish_outputs(args, finished=code == 0)
         except (UserError, ValueError, OSError, MemoryError) as error:
             # ValueError covers the input checks, bad numbers (LinAlgError), CSV, JSON, codec and Arrow
             # errors; OSError missing, unreadable or unwritable paths
             discard_empty(created)
+            finish_outputs(args, finished=False)
             text = str(error) or ("not enough memory for this run; ask for a smaller one"
                                   if isinstance(error, MemoryError) else type(error).__name__)
             print(f"twinrig: error: {text}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             discard_empty(created)
+            finish_outputs(args, finished=False)
             print("twinrig: interrupted", file=sys.stderr)
             return 130
     return code

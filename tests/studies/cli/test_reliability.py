@@ -63,7 +63,7 @@ def test_surrogate_train_never_deletes_a_users_folder(data, tmp_path, capsys):
 def test_overwrite_replaces_only_twinrigs_own_surrogate_folder(data, tmp_path, capsys):
     out = tmp_path / "gp"
     assert main(["surrogate", "train", str(data / "ds.parquet"), "-o", str(out)]) == 0
-    assert json.loads((out / MARKER).read_text())["files"] == ["gp.npz", "metadata.json"]
+    assert sorted(json.loads((out / MARKER).read_text())["files"]) == ["gp.npz", "metadata.json"]
     fails_cleanly(capsys, ["surrogate", "train", data / "ds.parquet", "-o", out], out, "--overwrite")
     assert main(["surrogate", "train", str(data / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
     (out / "my-notes.md").write_text("added by hand")
