@@ -16,8 +16,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import shutil
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,7 +25,19 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm.auto import tqdm
 
-from physics.numerics.files import OutputError, atomic_path, atomic_write, check_parent
+from physics.numerics.files import (
+    INCOMPLETE,
+    MARKER,
+    OutputError,
+    atomic_path,
+    atomic_write,
+    check_parent,
+    file_hash,
+    foreign_entries,
+    read_marker,
+    record,
+)
+from physics.numerics.locks import hold
 from surrogates.provenance import code_version, frame_hash, jsonable
 from uq.protocols import ModelCall, require_model
 from uq.space import ParameterSpace
@@ -202,6 +212,7 @@ def generate(
     if path is None:
         return _generate(model, space, n, sampler, seed, scheduler, chunk_size, None, progress, output_names)
     path = check_parent(path)
+    chunk_folder(path)  # a user's folder where the chunks go is refused before any work
     with _lock(path):
         if not overwrite and path.exists():
             raise OutputError(f"{path} exists (written meanwhile by another run?); give overwrite to replace it")
@@ -247,41 +258,8 @@ def output_lock(path: str | Path):
     return _lock(check_parent(path))
 
 
-@contextmanager
 def _lock(path: Path):
-    """Hold ``.<name>.lock`` beside ``path`` for one run; another live run's lock is an error."""
-    lock = path.with_name(f".{path.name}.lock")
-    for _ in range(2):
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            break
-        except FileExistsError:
-            try:
-                pid = int(lock.read_text().strip() or 0)
-            except (OSError, ValueError):
-                pid = 0
-            if pid and _alive(pid):
-                raise OutputError(f"{path}: another twinrig run (process {pid}) is writing it (lock file {lock}); "
-                                  "wait for it to finish or choose another output") from None
-            lock.unlink(missing_ok=True)  # a stale lock of a run that died
-    else:
-        raise OutputError(f"{path}: cannot take the lock file {lock}")
-    try:
-        os.write(fd, str(os.getpid()).encode())
-        os.close(fd)
-        yield
-    finally:
-        lock.unlink(missing_ok=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:  # exists, another user's
-        return True
-    return True
+    return hold(path)
 
 
 def _generate(model, space, n, sampler, seed, scheduler, chunk_size, path, progress, output_names) -> Dataset:
@@ -299,6 +277,15 @@ def _generate(model, space, n, sampler, seed, scheduler, chunk_size, path, progr
         "code_version": code_version(),
     }
     store = _ChunkStore(path, metadata) if path is not None else None
+    try:
+        return _evaluate_chunks(call, inputs, chunks, metadata, store, scheduler, progress)
+    except BaseException:
+        if store is not None and not store.has_chunks():  # nothing to resume from: no sidecar left
+            store.clear()
+        raise
+
+
+def _evaluate_chunks(call, inputs, chunks, metadata, store, scheduler, progress) -> Dataset:
     results = store.finished(len(chunks)) if store else {}
     missing = [i for i in chunks if i not in results]
     with tqdm(total=len(chunks), initial=len(results), unit="chunk", desc="dataset", disable=not progress) as bar:
@@ -348,12 +335,31 @@ def _run_on_dask(scheduler, call: ModelCall, chunks: dict, done) -> None:
             client.close()
 
 
+def chunk_folder(path: Path) -> Path:
+    """The sidecar folder of ``path``'s finished chunks, checked: absent, or one twinrig made whose every entry
+    still has the hash its marker recorded (a user's folder, a link, a file there is an :class:`OutputError`)."""
+    folder = path.with_name(path.name + ".chunks")
+    if folder.is_symlink():
+        raise OutputError(f"{folder} is a symbolic link; twinrig keeps the chunks of {path.name} in a folder of its "
+                          "own there: move the link away or choose another output name")
+    if folder.exists():
+        if not folder.is_dir():
+            raise OutputError(f"{folder} is a file; twinrig keeps the chunks of {path.name} in a folder of that name: "
+                              "move it away or choose another output name")
+        foreign = foreign_entries(folder)
+        if foreign or read_marker(folder) is None:
+            raise OutputError(f"{folder} holds entries twinrig did not write there ({', '.join(foreign[:3]) or 'it is empty'}); "
+                              f"twinrig keeps the chunks of {path.name} in it: move them out or choose another output name")
+    return folder
+
+
 class _ChunkStore:
-    """Finished chunks of one run in ``<path>.chunks/``, guarded by a manifest of the run."""
+    """Finished chunks of one run in ``<path>.chunks/``, guarded by a manifest of the run and twinrig's marker
+    (each chunk recorded with its hash as it lands, so the folder is twinrig's whole and may be removed)."""
 
     def __init__(self, path: Path, metadata: dict) -> None:
         self.path = path
-        self.folder = path.with_name(path.name + ".chunks")
+        self.folder = chunk_folder(path)
         self.manifest = jsonable({k: v for k, v in metadata.items() if k != "code_version"})
         manifest_file = self.folder / "manifest.json"
         if manifest_file.exists():
@@ -365,8 +371,9 @@ class _ChunkStore:
                     "delete that folder or choose another output path"
                 )
         else:
-            self.folder.mkdir(parents=True, exist_ok=True)
+            self.folder.mkdir(exist_ok=True)
             atomic_write(manifest_file, json.dumps(self.manifest, indent=1))
+            record(self.folder, "dataset chunks", INCOMPLETE)
 
     def _file(self, i: int) -> Path:
         return self.folder / f"chunk-{i:06d}.parquet"
@@ -381,6 +388,20 @@ class _ChunkStore:
     def put(self, i: int, frame: pd.DataFrame) -> None:
         with atomic_path(self._file(i)) as tmp:
             frame.to_parquet(tmp, index=False)
+        record(self.folder, "dataset chunks", INCOMPLETE)
+
+    def has_chunks(self) -> bool:
+        return any(self.folder.glob("chunk-*.parquet"))
 
     def clear(self) -> None:
-        shutil.rmtree(self.folder, ignore_errors=True)
+        """Remove the files twinrig recorded (with their hashes unchanged), then the folder if it is empty."""
+        data = read_marker(self.folder) or {"files": {}}
+        for name, digest in data["files"].items():
+            target = self.folder / name
+            if target.is_file() and not target.is_symlink() and file_hash(target) == digest:
+                target.unlink()
+        (self.folder / MARKER).unlink(missing_ok=True)
+        try:
+            self.folder.rmdir()
+        except OSError:
+            pass  # something twinrig did not write is left there, and the folder with it

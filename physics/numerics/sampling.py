@@ -1,7 +1,8 @@
 """Seeded space-filling designs on the unit cube (scipy.stats.qmc) and their map to a space.
 
 Samplers: ``"sobol"`` (scrambled Sobol'), ``"lhs"`` (Latin hypercube optimised for the centred
-discrepancy, ``optimization="random-cd"``), ``"random"`` (independent uniform draws).
+discrepancy, ``optimization="random-cd"``, up to
+:data:`LHS_OPTIMISED_MAX` points; a plain one, with a warning, above), ``"random"`` (independent uniform draws).
 """
 from __future__ import annotations
 
@@ -13,6 +14,9 @@ import pandas as pd
 from scipy.stats import qmc
 
 SAMPLERS = ("sobol", "lhs", "random")
+# above this many points the centred-discrepancy optimisation of a Latin hypercube costs more than it
+# gives (its time grows about as n^2: ~5 s at 2000 points in 6-D on one core); a plain LHS is drawn then
+LHS_OPTIMISED_MAX = 2000
 # scipy >= 1.15 names the seed argument ``rng``; older releases call it ``seed``
 _SEED_KW = "rng" if "rng" in inspect.signature(qmc.Sobol).parameters else "seed"
 
@@ -48,7 +52,12 @@ def unit_sample(n: int, d: int, sampler: str = "sobol", seed=None) -> np.ndarray
             warnings.filterwarnings("ignore", message=".*balance properties.*")
             return engine.random(int(n))
     if sampler == "lhs":
-        engine = qmc.LatinHypercube(d, optimization="random-cd", **{_SEED_KW: generator})
+        optimise = int(n) <= LHS_OPTIMISED_MAX
+        if not optimise:
+            warnings.warn(f"n = {int(n)} points: a plain Latin hypercube is drawn (the centred-discrepancy "
+                          f"optimisation is used up to {LHS_OPTIMISED_MAX} points; its cost grows as n^2)",
+                          stacklevel=2)
+        engine = qmc.LatinHypercube(d, optimization="random-cd" if optimise else None, **{_SEED_KW: generator})
         return engine.random(int(n))
     if sampler == "random":
         return generator.random((int(n), d))

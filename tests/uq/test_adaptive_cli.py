@@ -1,9 +1,11 @@
 """`twinrig dataset generate --adaptive` end to end: the dataset format, the history, an interruption."""
+import json
 import os
 
 import numpy as np
 import pytest
 
+from physics.numerics.locks import holder
 from physics.support.model import SupportModel
 from studies.cli import surrogates as cli_surrogates
 from studies.cli.main import main
@@ -97,7 +99,7 @@ def test_plain_generate_still_needs_n(tmp_path, capsys):
 
 def test_a_second_run_on_the_same_output_stops_on_its_lock(tmp_path, space_file, capsys):
     out = tmp_path / "d.parquet"
-    (tmp_path / ".d.parquet.lock").write_text(str(os.getppid()))  # a live process holds the output
+    (tmp_path / ".d.parquet.lock").write_text(json.dumps(holder(os.getppid())))  # a live process holds the output
     assert main(["dataset", "generate", "--adaptive", "--budget", "8", "--space", str(space_file), "-o", str(out),
                  "--no-progress"]) == 2
     assert f"another twinrig run (process {os.getppid()})" in capsys.readouterr().err

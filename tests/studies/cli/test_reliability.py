@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 from physics.numerics.files import MARKER
+from physics.numerics.locks import holder
 from studies.cli.main import main
 from tests.paths import REPOSITORY
 from tests.studies.cli.reliability_data import measurements, raw_test, sweep, tiny_dataset
@@ -134,7 +135,7 @@ def test_a_missing_output_folder_is_made_and_removed_again_on_failure(tmp_path, 
 def test_generate_stops_on_a_live_lock_and_takes_a_stale_one(tmp_path, capsys):
     out = tmp_path / "d.parquet"
     lock = tmp_path / ".d.parquet.lock"
-    lock.write_text(str(os.getppid()))  # a live process holds the output
+    lock.write_text(json.dumps(holder(os.getppid())))  # a live process holds the output
     argv = ["dataset", "generate", "--n", "16", "--no-progress", "-o", out]
     fails_cleanly(capsys, argv, out, f"another twinrig run (process {os.getppid()})")
     assert sorted(p.name for p in tmp_path.iterdir()) == [lock.name]  # nothing written, the lock not taken
