@@ -348,8 +348,9 @@ def chunk_folder(path: Path) -> Path:
                               "move it away or choose another output name")
         foreign = foreign_entries(folder)
         if foreign or read_marker(folder) is None:
-            raise OutputError(f"{folder} holds entries twinrig did not write there ({', '.join(foreign[:3]) or 'it is empty'}); "
-                              f"twinrig keeps the chunks of {path.name} in it: move them out or choose another output name")
+            shown = ", ".join(foreign[:3]) or "it is empty"
+            raise OutputError(f"{folder} is not a chunk folder twinrig wrote ({shown}); twinrig keeps the chunks of "
+                              f"{path.name} there: move it away or choose another output name")
     return folder
 
 
