@@ -20,6 +20,7 @@ import numpy as np
 
 from physics.drivetrain.modal import undamped_modes
 from physics.drivetrain.topology import mass_matrix
+from physics.effects.hooks import call_hook
 
 
 def _values(effect, params: Mapping, shape) -> dict:
@@ -38,7 +39,7 @@ def effect_rates(model, torque_Nm, effects: Sequence[Any] = (), params: Mapping[
     group = model.springs.group
     params = params or {}
     for e in effects:
-        k = e.rates(_values(e, params, T.shape), k, group, T)
+        k = call_hook(e, "rates", _values(e, params, T.shape), k, group, T, shape=k.shape)
     return k
 
 
@@ -52,7 +53,7 @@ def effect_mass(model, torque_Nm, effects: Sequence[Any] = (), params: Mapping[s
     fj = np.ones((T.size, body.size))
     params = params or {}
     for e in effects:
-        fm, fj = e.bodies(_values(e, params, T.shape), fm, fj, body, T)
+        fm, fj = call_hook(e, "bodies", _values(e, params, T.shape), fm, fj, body, T, shape=fm.shape)
     fm, fj = np.broadcast_to(fm, (T.size, body.size)), np.broadcast_to(fj, (T.size, body.size))
     if np.all(fm == 1.0) and np.all(fj == 1.0):
         return model.layout.M

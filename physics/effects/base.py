@@ -88,8 +88,18 @@ class Parameter:
     scale: float | None = None
 
     def __post_init__(self):
-        lo, hi = self.bounds
-        if not lo <= self.neutral <= hi:
+        try:
+            lo, hi = (float(b) for b in self.bounds)
+        except (TypeError, ValueError):
+            raise ValueError(f"parameter {self.name!r}: bounds {self.bounds!r} must be two numbers (low, high)"
+                             ) from None
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise ValueError(f"parameter {self.name!r}: bounds {self.bounds} must be finite with low < high "
+                             "(a parameter fixed at one value is not a parameter: leave it out)")
+        sd = self.prior_sd
+        if isinstance(sd, bool) or not isinstance(sd, (int, float, np.number)) or not (np.isfinite(sd) and sd > 0):
+            raise ValueError(f"parameter {self.name!r}: prior_sd = {self.prior_sd!r} must be a positive finite number")
+        if not isinstance(self.neutral, (int, float, np.number)) or not lo <= self.neutral <= hi:
             raise ValueError(f"parameter {self.name!r}: neutral {self.neutral} outside its bounds {self.bounds}")
 
     @property

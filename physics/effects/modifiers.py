@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from physics.effects.base import HOOKS, FilmState, effect_values
+from physics.effects.hooks import call_hook
 from physics.effects.support import SUPPORT_EFFECTS
 from physics.numerics.checks import require_in_range
 
@@ -75,7 +76,7 @@ class ComponentModifiers:
 
     def _chain(self, hook: str, value, *args):
         for effect, p in self._active[hook]:
-            value = getattr(effect, hook)(p, value, *args)
+            value = call_hook(effect, hook, p, value, *args)
         return value
 
     def clearance(self, c, T_f):
@@ -89,20 +90,20 @@ class ComponentModifiers:
 
     def film(self, K, C, film: FilmState):
         for effect, p in self._active["film"]:
-            K, C = effect.film(p, K, C, film)
+            K, C = call_hook(effect, "film", p, K, C, film)
         return K, C
 
     def parallel(self, T_s, omega):
         K, C = 0.0, 0.0
         for effect, p in self._active["parallel"]:
-            k, c = effect.parallel(p, T_s, omega)
+            k, c = call_hook(effect, "parallel", p, T_s, omega)
             K, C = K + k, C + c
         return K, C
 
     def added_mass(self, film: FilmState):
         m = 0.0
         for effect, p in self._active["added_mass"]:
-            m = m + effect.added_mass(p, film)
+            m = m + call_hook(effect, "added_mass", p, film)
         return m
 
     def uses(self, hook: str) -> bool:

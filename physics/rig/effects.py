@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects.base import FilmState
+from physics.effects.hooks import call_hook
 from physics.effects.modifiers import ComponentModifiers
 from physics.rig.forces import ball_force, film_damping_matrix, film_force
 
@@ -100,21 +101,21 @@ class RigEffects:
 
     def film_force(self, F, motion: FilmMotion):
         for effect, p in self._film:
-            F = effect.film_force(p, F, motion)
+            F = call_hook(effect, "film_force", p, F, motion)
         return F
 
     def film_damping(self, D, motion: FilmMotion):
         for effect, p in self._film:
-            D = effect.film_damping(p, D, motion)
+            D = call_hook(effect, "film_damping", p, D, motion)
         return D
 
     def series_compliance(self, T_s, K_b_start) -> np.ndarray:
         """Total series compliance h [m/N] (batch,); K_b_start: the balls' secant at the start orbit."""
         h = np.zeros_like(np.asarray(T_s, dtype=float))
         for effect, p in self._series:
-            h = h + effect.series_compliance(p, T_s)
+            h = h + call_hook(effect, "series_compliance", p, T_s)
         for effect, p in self._stiffness_only:
-            h = h + 1.0 / effect.bearing_stiffness(p, K_b_start, T_s) - 1.0 / K_b_start
+            h = h + 1.0 / call_hook(effect, "bearing_stiffness", p, K_b_start, T_s) - 1.0 / K_b_start
         return h
 
     def added_mass(self, mu, rho, omega, eps, R, L, c):

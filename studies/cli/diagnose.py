@@ -20,6 +20,7 @@ import importlib.metadata
 import importlib.util
 import json
 import sys
+import traceback
 from pathlib import Path
 
 from physics.effects import BaseEffect, DrivetrainEffect, Effect, catalogue
@@ -149,18 +150,42 @@ def load_source(source: str):
     """A module from a Python file (``*.py`` or an existing path) or an importable dotted name."""
     path = Path(source)
     if source.endswith(".py") or path.exists():
+        if path.is_dir():
+            raise UserError(f"--effects {source}: is a folder; give a Python file (*.py) or an importable module")
         if not path.is_file():
             raise UserError(f"--effects {source}: no such file")
         name = f"twinrig_user_effects.{path.stem}"
         spec = importlib.util.spec_from_file_location(name, path)
+        if spec is None or spec.loader is None:
+            raise UserError(f"--effects {source}: not a Python file (give a *.py file)")
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module  # dataclasses resolve their module while the file runs
-        spec.loader.exec_module(module)
+        try:
+            spec.loader.exec_module(module)
+        except BaseException as error:  # noqa: BLE001 - the user's file: any failure is named with its place
+            sys.modules.pop(name, None)
+            if isinstance(error, KeyboardInterrupt):
+                raise
+            raise UserError(f"--effects {source}: {_failure(error, path)}") from None
         return module
     try:
         return importlib.import_module(source)
     except ModuleNotFoundError as error:
-        raise UserError(f"--effects {source}: neither a Python file nor an importable module ({error})") from None
+        if error.name and source.startswith(error.name):
+            raise UserError(f"--effects {source}: neither a Python file nor an importable module ({error})") from None
+        raise UserError(f"--effects {source}: importing it fails: {error}") from None
+    except Exception as error:  # noqa: BLE001 - the user's module
+        raise UserError(f"--effects {source}: importing it fails: {_failure(error, None)}") from None
+
+
+def _failure(error: BaseException, path: Path | None) -> str:
+    """What went wrong in a user's effects file, with the file and line."""
+    if isinstance(error, SyntaxError):
+        return f"{error.filename or path}, line {error.lineno}: {type(error).__name__}: {error.msg}"
+    frames = traceback.extract_tb(error.__traceback__)
+    mine = [f for f in frames if path is None or Path(f.filename).resolve() == path.resolve()] or frames
+    where = f"{mine[-1].filename}, line {mine[-1].lineno}: " if mine else ""
+    return f"{where}{type(error).__name__}: {error}"
 
 
 def effects_of(obj, origin: str) -> list:
@@ -182,7 +207,10 @@ def effects_of(obj, origin: str) -> list:
         items = [obj]
     out = []
     for item in items:
-        effect = item() if isinstance(item, type) else item
+        try:
+            effect = item() if isinstance(item, type) else item
+        except Exception as error:  # noqa: BLE001 - the user's class
+            raise UserError(f"{origin}: making {item.__name__}() fails: {_failure(error, None)}") from None
         if not is_effect(effect):
             raise UserError(f"{origin}: {item!r} is not an effect (a BaseEffect or DrivetrainEffect, or an object "
                             "with a name, parameters and the hooks of physics.effects.Effect)")

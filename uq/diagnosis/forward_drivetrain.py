@@ -24,6 +24,7 @@ from physics.drivetrain.modal import mac, track_modes, undamped_modes
 from physics.drivetrain.model import DrivetrainModel
 from physics.drivetrain.with_effects import effect_rates
 from physics.effects import DrivetrainEffect, Parameter
+from physics.effects.hooks import call_hook
 from uq.diagnosis.parameters import ParameterisedForward
 
 NUISANCES = tuple(Parameter(name, 1.0, (0.7, 1.4), 0.05, "-") for name in
@@ -109,7 +110,7 @@ def modes(model, T, effects=(), params=None, **scales) -> tuple[np.ndarray, np.n
     for e in users:
         given = params.get(e.name, {})
         p = {q.name: np.broadcast_to(np.asarray(given.get(q.name, q.neutral), float), T.shape) for q in e.parameters}
-        mass, inertia = e.bodies(p, mass, inertia, bodies, T)
+        mass, inertia = call_hook(e, "bodies", p, mass, inertia, bodies, T, shape=mass.shape)
     labels = model.dof_labels()
     col = np.array([int(np.flatnonzero(bodies == b)[0]) for b, _ in labels])
     rot = np.array([motion in ("torsion", "tilt") for _, motion in labels])

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from physics.effects import Parameter
+from physics.effects.hooks import EffectError
 from physics.support import ConvergenceError, SupportModel, network
 from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
 from uq.diagnosis.measurements import CONDITION_COLUMNS
@@ -83,11 +84,15 @@ class SupportForward(ParameterisedForward):
         theta = np.atleast_2d(theta)
         try:
             out = self._predict(theta)
+        except EffectError:  # a user's hook misbehaved: no parameter set can mend that
+            raise
         except (ValueError, ConvergenceError):
             out = np.full((len(theta), len(self.conditions), 2), np.nan)
             for b in range(len(theta)):
                 try:
                     out[b] = self._predict(theta[b : b + 1])[0]
+                except EffectError:
+                    raise
                 except (ValueError, ConvergenceError):
                     pass
         return out[0] if single else out
