@@ -167,8 +167,12 @@ def check_torques(torque_Nm) -> tuple[np.ndarray, bool]:
         raise TypeError(f"torque_Nm = {torque_Nm!r}: give the output torque [N m] as a number or an array of "
                         "numbers, not text")
     T = np.asarray(torque_Nm)
-    if T.dtype.kind not in "biuf":
+    if T.dtype.kind == "b" or isinstance(torque_Nm, (bool, np.bool_)):
+        raise TypeError(f"torque_Nm = {torque_Nm!r} holds booleans; give the output torque as numbers [N m]")
+    if T.dtype.kind not in "iuf":
         raise TypeError(f"torque_Nm has dtype {T.dtype}; give numbers [N m]")
+    if T.size == 0:
+        raise ValueError("torque_Nm is empty; give at least one output torque [N m]")
     if T.ndim > 1:
         raise ValueError(f"torque_Nm has shape {T.shape}; give a scalar or a 1-D array of output torques [N m] "
                          "(flatten a grid with .ravel() and reshape the results)")

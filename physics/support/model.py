@@ -167,10 +167,18 @@ class SupportModel:
 
 def _as_frame(points: pd.DataFrame | np.ndarray) -> pd.DataFrame:
     """Validate the columns of ``points`` (DataFrame or (n, 3|6) array) and return a DataFrame."""
+    if isinstance(points, pd.Series):  # one point, read by its labels (never by position)
+        points = points.to_frame().T.infer_objects()
     if isinstance(points, pd.DataFrame):
         frame = points
     else:
-        array = np.asarray(points, dtype=float)
+        raw = np.asarray(points)
+        if raw.dtype.kind in "bc" or raw.dtype.kind not in "iufO":
+            raise ValueError(f"points array has dtype {raw.dtype}; give real numbers (not booleans, complex or text)")
+        try:
+            array = raw.astype(float)
+        except (TypeError, ValueError):
+            raise ValueError("points array holds values that are not numbers") from None
         if array.ndim == 1:
             array = array[None, :]
         six = list(DEFAULT_RANGES)
@@ -193,8 +201,10 @@ def _as_frame(points: pd.DataFrame | np.ndarray) -> pd.DataFrame:
     if len(frame) == 0:
         raise ValueError("points is empty: give at least one operating point")
     for column in frame.columns:
-        if not pd.api.types.is_numeric_dtype(frame[column]):
-            raise ValueError(f"column {column!r} is not numeric (dtype {frame[column].dtype})")
+        dtype = frame[column].dtype
+        if pd.api.types.is_bool_dtype(dtype) or pd.api.types.is_complex_dtype(dtype) or not (
+                pd.api.types.is_numeric_dtype(dtype)):
+            raise ValueError(f"column {column!r} is not real numbers (dtype {dtype}); give floats in its unit")
     return frame
 
 

@@ -35,6 +35,7 @@ from __future__ import annotations
 import pandas as pd
 
 from physics.effects import catalogue, check_effect, find_effect
+from uq.diagnosis.arguments import check_arguments
 from uq.diagnosis.ladder_drivetrain import diagnose_modal
 from uq.diagnosis.ladder_support import diagnose_network
 from uq.diagnosis.measurements import (
@@ -82,6 +83,7 @@ def diagnose(measurements, model: str = "support", candidates=None, max_effects:
         A :class:`uq.diagnosis.report.SupportDiagnosis` or ``DrivetrainDiagnosis``;
         ``to_dict()`` follows the JSON contract of docs/measurements.md.
     """
+    check_arguments(measurements, candidates if effects is None else effects, max_effects, n_boot, seed, discrepancy)
     if model not in MAX_EFFECTS:
         raise ValueError(f"model = {model!r}; the diagnosis supports: {list(MAX_EFFECTS)}")
     if effects is not None:
