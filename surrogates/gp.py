@@ -28,6 +28,7 @@ import pandas as pd
 
 from surrogates import exact_gp
 from surrogates.base import Surrogate
+from surrogates.training_checks import check_training_data
 
 EXACT_DRAW_POINTS = 4096
 WEIGHTS = "gp.npz"
@@ -130,6 +131,7 @@ class GPSurrogate(Surrogate):
         ``space`` (a ``uq.space.ParameterSpace``) gives the scaling bounds and is recorded so
         that :func:`surrogates.load` can refuse a surrogate trained on another space.
         """
+        check_training_data(X, y, self.transforms)
         nu = exact_gp.check_kernel(self.kernel, self.nu)
         if not exact_gp.NOISE_BOUNDS[0] <= float(self.noise_level) <= exact_gp.NOISE_BOUNDS[1]:
             raise ValueError(f"noise_level = {self.noise_level!r} must be in {list(exact_gp.NOISE_BOUNDS)}")
