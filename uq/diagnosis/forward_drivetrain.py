@@ -13,6 +13,7 @@ Nuisances: the five stiffness scales of the drivetrain with informative 5 % prio
 """
 from __future__ import annotations
 
+import warnings
 from functools import lru_cache
 
 import numpy as np
@@ -130,3 +131,15 @@ def assign_modes(meas, f: np.ndarray) -> np.ndarray:
     z2 = ((meas.y[:, None] - f[meas.condition]) / meas.sigma[:, None]) ** 2  # (n, n_track)
     cost = np.einsum("ntj,nk->tjk", onehot, z2)
     return np.array([linear_sum_assignment(c)[1] for c in cost])
+
+
+def note_reassigned(meas, idx: np.ndarray) -> list[str]:
+    """Warn, and return, where the assignment gives a measured mode another model mode than its label says
+    (the labels are read as a hint; a label swapped or shifted is matched by frequency instead)."""
+    moved = sorted({(float(meas.torques[t]), int(m), int(idx[t, m])) for t, m in zip(meas.condition, meas.mode)
+                    if idx[t, m] != m})
+    notes = [f"mode {m} at {T:g} N m matched to the model's mode {k}" for T, m, k in moved]
+    if notes:
+        warnings.warn(f"{meas.source}: the measured mode labels were re-assigned by frequency at {len(notes)} "
+                      f"(torque, mode): {'; '.join(notes[:4])}{'; ...' if len(notes) > 4 else ''}", stacklevel=2)
+    return notes

@@ -17,7 +17,7 @@ from uq.diagnosis.adequacy import ALPHA, modal_ladder_entry, verdict, where_moda
 from uq.diagnosis.calibration import calibrate_modal
 from uq.diagnosis.discrepancy_drivetrain import modal_discrepancy
 from uq.diagnosis.explain import best_explanation, nuisance_table, step_gates
-from uq.diagnosis.forward_drivetrain import DrivetrainForward, assign_modes
+from uq.diagnosis.forward_drivetrain import DrivetrainForward, assign_modes, note_reassigned
 from uq.diagnosis.measurements import ModalMeasurements
 from uq.diagnosis.report import DrivetrainDiagnosis
 from uq.diagnosis.screening import identifiability, null_threshold, smallest_detectable
@@ -93,6 +93,7 @@ def diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int,
     thetas[1:, k0:] += np.diag(steps)
     preds = fw0.predict(thetas, sorted_only=True)
     idx = assign_modes(meas, preds[0])
+    note_reassigned(meas, idx)
     f = lambda p: p[meas.condition, idx[meas.condition, meas.mode]] / meas.sigma  # noqa: E731
     sig_all = np.stack([(f(p) - f(preds[0])) / d for p, d in zip(preds[1:], steps)], axis=1)
     J = -base.jac[:, :k0]  # d(f / sigma) / du: the support's convention

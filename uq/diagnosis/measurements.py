@@ -340,6 +340,21 @@ class ModalMeasurements:
         return len(self.frame)
 
 
+def _refuse_duplicate_keys(frame: pd.DataFrame, source: str, first_line: int) -> None:
+    """With a ``repeat`` column, each (torque, mode, repeat) is one measurement: two rows of one key are refused."""
+    if "repeat" not in frame.columns:
+        return
+    keys = frame[["torque_Nm", "mode", "repeat"]].astype(str)
+    twice = keys.duplicated(keep=False).to_numpy()
+    if twice.any():
+        rows = np.flatnonzero(twice)
+        first = keys.iloc[rows[0]]
+        raise MeasurementError(f"{source}: {row_name(frame, int(rows[0]), first_line)} and "
+                               f"{row_name(frame, int(rows[1]), first_line)} have the same (torque_Nm, mode, repeat) = "
+                               f"({first['torque_Nm']}, {first['mode']}, {first['repeat']}); give each measurement "
+                               "its own repeat number")
+
+
 def read_modal_measurements(path) -> ModalMeasurements:
     """Read and validate a modal CSV; errors name the file, the line and the column."""
     return validate_modal(read_csv_frame(path, MODAL_COLUMNS), str(path), first_line=2)
@@ -379,7 +394,11 @@ def validate_modal(frame: pd.DataFrame, source: str = "<DataFrame>", first_line:
     for column, v in values.items():
         clean[column] = v
     clean["mode"] = clean["mode"].astype(int)
+    _refuse_duplicate_keys(clean, source, first_line)
     torques, condition = np.unique(values["torque_Nm"], return_inverse=True)
+    if len(torques) < 2:
+        raise MeasurementError(f"{source}: all {len(clean)} rows are at one torque ({torques[0]:g} N m); the "
+                               "drivetrain's diagnosis compares frequencies against torque: measure at two or more")
     y, mode = values["frequency_Hz"], clean["mode"].to_numpy()
     group = condition * 1000 + mode
     if "frequency_sigma" in values:
