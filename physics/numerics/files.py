@@ -51,6 +51,10 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         os.replace(tmp, path)
+    except OSError as error:  # disk full, file-size limit, permissions: say which file
+        if str(path) in str(error):
+            raise
+        raise OSError(error.errno, f"{path}: cannot write it ({error.strerror or error})") from None
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -1,0 +1,211 @@
+"""What twinrig owns is what it recorded, with content hashes, when it wrote it; nothing else is touched.
+
+Each case runs the command line through ``main()`` and checks the folder afterwards byte for byte
+(:func:`tests.studies.cli.test_reliability.tree`).
+"""
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from physics.numerics.files import MARKER
+from studies.cli.main import main
+from tests.studies.cli.reliability_data import measurements, raw_test, tiny_dataset
+from tests.studies.cli.test_reliability import fails_cleanly, tree
+
+ROWS = ["30,1200,40,2e7,9000", "80,1200,40,1.5e7,7000"]
+
+
+@pytest.fixture(scope="module")
+def assets(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("own")
+    tiny_dataset(folder / "ds.parquet")
+    assert main(["surrogate", "train", str(folder / "ds.parquet"), "-o", str(folder / "gp")]) == 0
+    return folder
+
+
+def simulate(conditions: Path, out: Path, *extra) -> list[str]:
+    return ["rig", "simulate", str(conditions), "-o", str(out), "--duration", "0.05", "--settle", "0.01", "--quiet",
+            *map(str, extra)]
+
+
+@pytest.fixture
+def conditions(tmp_path):
+    path = tmp_path / "c.csv"
+    path.write_text("temperature_C,force_N,frequency_Hz\n30,1200,40\n")
+    return path
+
+
+def forge(folder: Path, files) -> None:
+    body = {"written_by": "twinrig", "what": "forged", "state": "finished", "files": files}
+    (folder / MARKER).write_text(json.dumps(body))
+
+
+def test_a_marker_listing_a_users_file_does_not_make_it_twinrigs(assets, tmp_path, capsys):
+    out = tmp_path / "gp"
+    out.mkdir()
+    (out / "thesis.docx").write_text("two years")
+    forge(out, {"thesis.docx": "0" * 64})  # listed, but not with its hash
+    before = tree(tmp_path)
+    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
+    forge(out, ["thesis.docx"])  # the old form, without hashes: nothing can be shown to be twinrig's
+    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
+    forge(out, {})
+    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
+    forge(out, {"thesis.docx": "0" * 64})
+    assert tree(tmp_path) == before
+
+
+def test_an_empty_marker_beside_a_users_files_protects_them(tmp_path, capsys):
+    m = measurements(tmp_path / "m.csv", ROWS)
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "summary.md").write_text("my notes")
+    (out / "data.csv").write_text("secret")
+    forge(out, {})
+    before = tree(tmp_path)
+    fails_cleanly(capsys, ["diagnose", m, "-o", out, "--overwrite"], "summary.md")
+    assert tree(tmp_path) == before
+
+
+def test_a_twinrig_folder_with_a_file_added_or_changed_is_not_replaced(conditions, tmp_path, capsys):
+    out = tmp_path / "raw"
+    assert main(simulate(conditions, out)) == 0
+    marker = json.loads((out / MARKER).read_text())
+    assert marker["state"] == "finished" and marker["files"]
+    for name, digest in marker["files"].items():  # every file recorded with its SHA-256
+        assert hashlib.sha256((out / name).read_bytes()).hexdigest() == digest
+    assert main(simulate(conditions, out, "--overwrite")) == 0  # its own output: replaced
+    (out / "mine.txt").write_text("added by hand")
+    fails_cleanly(capsys, simulate(conditions, out, "--overwrite"), "mine.txt")
+    (out / "mine.txt").unlink()
+    changed = next(iter(json.loads((out / MARKER).read_text())["files"]))
+    (out / changed).write_text("edited by hand")
+    fails_cleanly(capsys, simulate(conditions, out, "--overwrite"), changed)
+    assert (out / changed).read_text() == "edited by hand"
+
+
+def test_an_interrupted_run_leaves_its_folder_marked_unfinished(conditions, tmp_path, capsys):
+    out = tmp_path / "raw"
+    assert main(simulate(conditions, out)) == 0
+    marker = json.loads((out / MARKER).read_text())
+    marker.update(state="running", files={})  # what a killed run leaves: marked as being written, nothing recorded
+    (out / MARKER).write_text(json.dumps(marker))
+    err = fails_cleanly(capsys, simulate(conditions, out, "--overwrite"), out)
+    assert "unfinished" in err
+
+
+def test_an_output_that_is_an_input_is_refused_up_front(tmp_path, capsys):
+    m = measurements(tmp_path / "m.csv", ROWS)
+    link = tmp_path / "link.json"
+    link.symlink_to(m)
+    before = tree(tmp_path)
+    fails_cleanly(capsys, ["diagnose", m, "--json", m, "--overwrite"], "also an input")
+    fails_cleanly(capsys, ["diagnose", m, "--json", link, "--overwrite"], link)
+    fails_cleanly(capsys, ["diagnose", m, "-o", tmp_path, "--overwrite"], "holds the input")
+    assert tree(tmp_path) == before
+
+
+def test_two_outputs_in_one_place_are_refused(tmp_path, capsys):
+    m = measurements(tmp_path / "m.csv", ROWS)
+    out = tmp_path / "same"
+    before = tree(tmp_path)
+    fails_cleanly(capsys, ["diagnose", m, "--json", out, "-o", out], "same place")
+    assert tree(tmp_path) == before
+
+
+def test_identify_refuses_an_output_inside_its_raw_folder(tmp_path, capsys):
+    raw_test(tmp_path / "raw")
+    before = tree(tmp_path)
+    fails_cleanly(capsys, ["identify", tmp_path / "raw", "-o", tmp_path / "raw" / "ident.csv"], "inside the input")
+    assert tree(tmp_path) == before
+
+
+def test_report_replaces_a_file_only_with_overwrite(conditions, tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(simulate(conditions, run)) == 0
+    notes = tmp_path / "notes.txt"
+    notes.write_text("mine")
+    index = tmp_path / "index.html"
+    index.write_text("my own index")
+    before = tree(tmp_path)
+    fails_cleanly(capsys, ["report", run, "-o", notes], notes, "--overwrite")
+    fails_cleanly(capsys, ["report", run], index, "--overwrite")  # the default output, checked as well
+    fails_cleanly(capsys, ["report", run, "-o", run / "index.html"], "inside the input")
+    assert tree(tmp_path) == before
+
+
+def test_a_symlinked_output_is_refused_before_any_work(assets, tmp_path, capsys):
+    real = tmp_path / "real"
+    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(real)]) == 0
+    link = tmp_path / "LINK"
+    link.symlink_to(real, target_is_directory=True)
+    before = tree(tmp_path)
+    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", link, "--overwrite"], "symbolic link")
+    assert tree(tmp_path) == before and link.is_symlink()
+
+
+def test_a_users_chunks_folder_or_link_is_left_alone(tmp_path, capsys):
+    out = tmp_path / "mydata.parquet"
+    chunks = tmp_path / "mydata.parquet.chunks"
+    chunks.mkdir()
+    (chunks / "results.csv").write_text("mine")
+    argv = ["dataset", "generate", "--n", "8", "--no-progress", "-o", out]
+    before = tree(tmp_path)
+    fails_cleanly(capsys, argv, chunks)
+    assert tree(tmp_path) == before
+    (chunks / "results.csv").unlink()
+    chunks.rmdir()
+    target = tmp_path / "elsewhere"
+    target.mkdir()
+    chunks.symlink_to(target, target_is_directory=True)
+    fails_cleanly(capsys, argv, "symbolic link")
+    assert not any(target.iterdir())
+
+
+def test_a_failed_generate_leaves_no_chunk_folder(tmp_path):
+    from uq.datasets import generate
+    from uq.space import ParameterSpace
+
+    def broken(X):
+        raise ValueError("the model fails on its first chunk")
+
+    space = ParameterSpace.uniform({"x": (0.0, 1.0)})
+    with pytest.raises(ValueError, match="first chunk"):
+        generate(broken, space, 8, path=tmp_path / "d.parquet", progress=False)
+    assert list(tmp_path.iterdir()) == []  # neither d.parquet.chunks/manifest.json nor a lock
+
+
+def test_a_lock_of_an_unrelated_live_process_does_not_block(tmp_path, capsys):
+    out = tmp_path / "d.parquet"
+    (tmp_path / ".d.parquet.lock").write_text(str(os.getppid()))  # only an id: not a twinrig lock
+    assert main(["dataset", "generate", "--n", "8", "--no-progress", "-o", str(out)]) == 0
+    (tmp_path / ".d.parquet.lock").write_text(json.dumps(
+        {"pid": os.getppid(), "host": os.uname().nodename, "start": "1", "command": "an old run"}))
+    assert main(["dataset", "generate", "--n", "8", "--no-progress", "-o", str(out), "--overwrite"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.parquet"]
+
+
+@pytest.mark.parametrize("name, pattern", [("x" * 250 + ".json", "bytes is too long"), ("ghost/../x.json", "ghost/..")])
+def test_output_names_the_file_system_cannot_take_are_refused_first(tmp_path, capsys, name, pattern):
+    m = measurements(tmp_path / "m.csv", ROWS)
+    before = tree(tmp_path)
+    fails_cleanly(capsys, ["diagnose", m, "--json", tmp_path / name], pattern)
+    assert tree(tmp_path) == before  # no empty ghost/ left
+
+
+def test_overwriting_a_surrogate_removes_what_a_killed_save_left(assets, tmp_path, capsys):
+    out = tmp_path / "gp"
+    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out)]) == 0
+    dead = 2**22 + 1  # above Linux's largest pid_max: no such process
+    left = tmp_path / f".gp.tmp-{dead}"
+    import shutil
+
+    shutil.copytree(out, left)  # a whole temporary twinrig recorded, of a run that was killed before the rename
+    user = tmp_path / f".gp.old.tmp-{dead}"
+    user.mkdir()
+    (user / "mine.txt").write_text("not twinrig's")
+    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
+    assert not left.exists() and (user / "mine.txt").read_text() == "not twinrig's"
