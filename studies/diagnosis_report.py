@@ -6,14 +6,13 @@ and an optional ``ax`` and return the axes; the summary in plain words is the di
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib.ticker
 import numpy as np
 from matplotlib.patches import Patch
 
-from physics.numerics.files import atomic_write
+from physics.numerics.files import atomic_write, strict_dumps
 from studies import html_report
 from studies.figures import figure, save
 from uq.diagnosis import DrivetrainDiagnosis
@@ -190,7 +189,7 @@ def write_report(d, directory) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     write_plots(d, out)
     atomic_write(out / "summary.md", d.summary().rstrip("\n") + "\n")
-    atomic_write(out / "diagnosis.json", json.dumps(d.to_dict(), indent=2))
+    atomic_write(out / "diagnosis.json", strict_dumps(d.to_dict(), indent=2))
     result = d.to_dict()
     tables = html_report.records({"the error ladder": result["ladder"], "candidate effects": result["ranking"]})
     html_report.write(out, f"Diagnosis of the {d.model} model", f"verdict: {d.verdict}; "

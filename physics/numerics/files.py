@@ -21,6 +21,7 @@ from __future__ import annotations
 import glob
 import hashlib
 import json
+import math
 import os
 import shutil
 import socket
@@ -88,6 +89,24 @@ def strict_json(text: str) -> str:
     except ValueError:
         return text  # not JSON at all: the writer's business
     return json.dumps(value, indent=1, allow_nan=False)
+
+
+def _finite_or_none(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+def strict_dumps(value, indent: int | None = 2, **kwargs) -> str:
+    """``json.dumps`` that writes strict JSON: a non-finite float becomes ``null`` (never ``NaN``/``Infinity``)."""
+    text = json.dumps(value, indent=indent, **kwargs)  # default= and the like convert first
+    if "NaN" not in text and "Infinity" not in text:
+        return text
+    return json.dumps(_finite_or_none(json.loads(text)), indent=indent, allow_nan=False)
 
 
 def file_hash(path: str | Path) -> str:

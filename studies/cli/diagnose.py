@@ -18,13 +18,12 @@ import argparse
 import importlib
 import importlib.metadata
 import importlib.util
-import json
 import sys
 import traceback
 from pathlib import Path
 
 from physics.effects import BaseEffect, DrivetrainEffect, Effect, catalogue
-from physics.numerics.files import atomic_write
+from physics.numerics.files import atomic_write, strict_dumps
 from studies.cli.common import declare_outputs
 from studies.cli.main import UserError
 from studies.cli.progress import Steps
@@ -96,7 +95,7 @@ def run_diagnose(args) -> int:
         d = diagnose(measurements, model=args.model, candidates=candidates)
         step("write the report")
         if args.json_out:
-            atomic_write(Path(args.json_out), json.dumps(d.to_dict(), indent=2))
+            atomic_write(Path(args.json_out), strict_dumps(d.to_dict(), indent=2))
         if args.output:
             write_report(d, args.output)
     print(d.summary())

@@ -1,0 +1,82 @@
+"""A user's hook is checked where it is called: NaN, a wrong shape, complex, a wrong sign, an exception
+or a slow call stops the run with a message naming the effect and the hook."""
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from physics.effects import BaseEffect, EffectValues, Parameter
+from physics.effects import hooks
+from physics.effects.hooks import EffectError
+from physics.support.model import SupportModel
+
+POINTS = pd.DataFrame({"temperature_C": [30.0, 80.0], "force_N": [1200.0, 2000.0], "frequency_Hz": [40.0, 80.0]})
+
+
+def effect_returning(make, hook="bearing_stiffness"):
+    @dataclass(frozen=True)
+    class Bad(BaseEffect):
+        name: str = "bad"
+        parameters: tuple = (Parameter("a", neutral=0.0, bounds=(0.0, 1.0), prior_sd=0.5),)
+
+    def method(self, p, value, *rest):
+        return make(value)
+
+    setattr(Bad, hook, method)
+    Bad.hooks = (hook,)
+    return Bad()
+
+
+def evaluate(effect):
+    return SupportModel.reference().with_(effects=(EffectValues(effect, {"a": 0.5}),)).evaluate(POINTS)
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda K: K * np.nan, "non-finite"),
+    (lambda K: np.concatenate([K, K]), "shape"),
+    (lambda K: K + 0j, "complex"),
+    (lambda K: -K, "must be positive"),
+    (lambda K: "stiff", "not numbers"),
+    (lambda K: 1 / 0, "ZeroDivisionError"),
+])
+def test_a_misbehaving_hook_is_refused_naming_effect_and_hook(make, words):
+    with pytest.raises(EffectError, match=words) as info:
+        evaluate(effect_returning(make))
+    assert "'bad'" in str(info.value) and "bearing_stiffness" in str(info.value)
+
+
+def test_an_exception_names_the_file_and_line_of_the_hook():
+    with pytest.raises(EffectError, match=r"test_hooks\.py, line \d+"):
+        evaluate(effect_returning(lambda K: 1 / 0))
+
+
+def test_a_slow_hook_is_stopped_after_one_call(monkeypatch):
+    monkeypatch.setattr(hooks, "HOOK_SECONDS", 0.05)
+
+    def slow(K):
+        time.sleep(0.1)
+        return K
+
+    start = time.perf_counter()
+    with pytest.raises(EffectError, match="took"):
+        evaluate(effect_returning(slow))
+    assert time.perf_counter() - start < 5.0  # refused after its first call, not after thousands
+
+
+def test_a_good_hook_passes_unchanged():
+    out = evaluate(effect_returning(lambda K: 0.9 * K))
+    base = SupportModel.reference().evaluate(POINTS)
+    assert np.all(out["stiffness_N_per_m"] < base["stiffness_N_per_m"])  # a softer bearing: a softer support
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(bounds=(1.0, 1.0)), "low < high"),
+    (dict(prior_sd=0.0), "prior_sd"),
+    (dict(bounds=(0.0, np.inf)), "finite"),
+])
+def test_degenerate_parameters_are_refused(kwargs, words):
+    args = dict(name="q", neutral=1.0, bounds=(0.0, 2.0), prior_sd=1.0) | kwargs
+    with pytest.raises(ValueError, match=words):
+        Parameter(**args)
