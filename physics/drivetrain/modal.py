@@ -167,7 +167,9 @@ def check_torques(torque_Nm) -> tuple[np.ndarray, bool]:
         raise TypeError(f"torque_Nm = {torque_Nm!r}: give the output torque [N m] as a number or an array of "
                         "numbers, not text")
     T = np.asarray(torque_Nm)
-    if T.dtype.kind == "b" or isinstance(torque_Nm, (bool, np.bool_)):
+    listed = list(torque_Nm) if isinstance(torque_Nm, (list, tuple)) else []
+    if T.dtype.kind == "b" or isinstance(torque_Nm, (bool, np.bool_)) or any(
+            isinstance(t, (bool, np.bool_)) for t in listed):
         raise TypeError(f"torque_Nm = {torque_Nm!r} holds booleans; give the output torque as numbers [N m]")
     if T.dtype.kind not in "iuf":
         raise TypeError(f"torque_Nm has dtype {T.dtype}; give numbers [N m]")

@@ -7,8 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from physics.effects import BaseEffect, EffectValues, Parameter
-from physics.effects import hooks
+from physics.effects import BaseEffect, EffectValues, Parameter, hooks
 from physics.effects.hooks import EffectError
 from physics.support.model import SupportModel
 

@@ -4,7 +4,6 @@ import json
 
 import pytest
 
-from studies.cli.main import main
 from tests.studies.cli.reliability_data import measurements
 from tests.studies.cli.test_reliability import fails_cleanly, tree
 
