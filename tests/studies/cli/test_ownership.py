@@ -209,3 +209,38 @@ def test_overwriting_a_surrogate_removes_what_a_killed_save_left(assets, tmp_pat
     (user / "mine.txt").write_text("not twinrig's")
     assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
     assert not left.exists() and (user / "mine.txt").read_text() == "not twinrig's"
+
+
+def test_a_run_that_fails_midway_is_marked_incomplete_not_finished(conditions, tmp_path, capsys, monkeypatch):
+    import errno
+
+    from studies.cli import rig
+
+    def half_then_disk_full(args):
+        (Path(args.output) / "t0.csv").write_text("half")
+        raise OSError(errno.ENOSPC, f"{args.output}/t1.csv: cannot write it (No space left on device)")
+
+    monkeypatch.setattr(rig, "_simulate", half_then_disk_full)
+    out = tmp_path / "raw"
+    err = fails_cleanly(capsys, simulate(conditions, out), "No space left", "t1.csv")
+    marker = json.loads((out / MARKER).read_text())
+    assert marker["state"] == "incomplete" and list(marker["files"]) == ["t0.csv"], err
+    monkeypatch.undo()
+    fails_cleanly(capsys, simulate(conditions, out), "--overwrite")  # twinrig's, so it is replaced on request
+    assert main(simulate(conditions, out, "--overwrite")) == 0
+    assert json.loads((out / MARKER).read_text())["state"] == "finished" and not (out / "t0.csv").exists()
+
+
+def test_a_surrogate_replacing_another_twinrig_folder_is_decided_before_training(conditions, assets, tmp_path, capsys,
+                                                                                   monkeypatch):
+    from surrogates import GPSurrogate
+
+    out = tmp_path / "raw"
+    assert main(simulate(conditions, out)) == 0
+    (out / "mine.txt").write_text("x")
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("the output should have been refused before any training")
+
+    monkeypatch.setattr(GPSurrogate, "fit", no_training)
+    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "mine.txt")
