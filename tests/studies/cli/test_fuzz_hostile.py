@@ -28,9 +28,7 @@ from physics.effects import BaseEffect, EffectValues, Parameter, hooks
 from physics.effects.hooks import EffectError
 from physics.numerics.checks import InputError
 from physics.numerics.files import MARKER
-from studies.cli.main import main
 from tests.studies.cli.test_fuzz import WRITERS, assets, run_clean_failure  # noqa: F401 - assets is a fixture
-from tests.studies.cli.test_reliability import tree
 
 NAMES = st.text(st.characters(codec="utf-8", categories=("L", "N")), min_size=1, max_size=8)
 FUZZ = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
