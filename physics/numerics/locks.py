@@ -46,7 +46,7 @@ def live_holder(lock: Path) -> dict | None:
     """The record of the run that holds ``lock``, or None where the lock is stale (or unreadable)."""
     try:
         text = lock.read_text()
-    except OSError:
+    except (OSError, ValueError):  # unreadable, or bytes that are not text: nothing twinrig wrote
         return None
     try:
         data = json.loads(text)

@@ -82,14 +82,16 @@ def output_paths(args: argparse.Namespace) -> dict[str, tuple[Path, str]]:
 
 
 def input_paths(args: argparse.Namespace) -> list[Path]:
-    """Every argument of ``args`` that names an existing file or folder and is not an output."""
+    """Every argument of ``args`` that names an existing file or folder and is not an output: a ``Path``, or
+    text that reads as a path (it holds a folder separator or a suffix; a choice such as ``gp`` does not)."""
     outputs = set(getattr(args, "output_kinds", None) or {})
     found = []
     for dest, value in vars(args).items():
         if dest in outputs or dest == "output_kinds":
             continue
         for item in value if isinstance(value, (list, tuple)) else [value]:
-            if isinstance(item, (str, Path)) and str(item) and os.path.lexists(item):
+            looks = isinstance(item, Path) or (isinstance(item, str) and (os.sep in item or Path(item).suffix))
+            if looks and str(item) and os.path.lexists(item):
                 found.append(Path(item))
     return found
 
