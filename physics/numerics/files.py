@@ -11,10 +11,18 @@ An interrupted run leaves at most a hidden ``.NAME.tmp-PID`` file, never a half-
 >>> with atomic_path("out/figure.png") as tmp:
 ...     fig.savefig(tmp, format="png")
 
-Output paths (:func:`check_output`): a file output that exists is replaced only with
-``overwrite``; a folder output must be new, empty, or carry twinrig's marker file
-(:data:`MARKER`, written by :func:`mark_folder`), and a marked folder that holds something
-else is never replaced. :func:`replace_folder` is the one place a folder is removed.
+What twinrig owns (the one rule, :func:`check_output`): what it recorded, with content hashes,
+when it wrote it. A folder twinrig writes carries the marker :data:`MARKER`, which lists every
+file in it with its SHA-256, every sub-folder, the state of the run (``running`` while it
+writes, ``finished`` only when the command ended well, ``incomplete`` when it failed) and the
+process. A folder is replaced or emptied only if every entry in it is one the marker records
+and still has the recorded hash (no link, nothing added, nothing edited); a marker that lists
+hashes that do not match, the old form without hashes, or a folder left ``running`` by a run
+that was killed gives twinrig nothing. A file output that exists is replaced only with
+``overwrite``; a symbolic link is never written through. JSON twinrig writes is strict (no
+``NaN`` or ``Infinity`` tokens: :func:`strict_dumps`, and every ``.json`` through
+:func:`atomic_write`). :func:`replace_folder` and :func:`clear_folder` are the places a folder
+is removed or emptied.
 """
 from __future__ import annotations
 
