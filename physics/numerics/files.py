@@ -21,8 +21,8 @@ hashes that do not match, the old form without hashes, or a folder left ``runnin
 that was killed gives twinrig nothing. A file output that exists is replaced only with
 ``overwrite``; a symbolic link is never written through. JSON twinrig writes is strict (no
 ``NaN`` or ``Infinity`` tokens: :func:`strict_dumps`, and every ``.json`` through
-:func:`atomic_write`). :func:`replace_folder` and :func:`clear_folder` are the places a folder
-is removed or emptied.
+:func:`atomic_write`). :func:`replace_folder`, :func:`set_aside` and :func:`discard` are the places a
+folder is replaced or removed.
 """
 from __future__ import annotations
 
@@ -299,7 +299,7 @@ def check_output(path: str | Path, kind: str = "file", overwrite: bool = False) 
         return path
     if not path.is_dir():
         raise OutputError(f"{path} is a file, not a folder; give a new folder name")
-    if not any(path.iterdir()):
+    if all(p.name == MARKER for p in path.iterdir()):  # empty, or only the marker of a run that wrote nothing
         return path
     foreign = foreign_entries(path)
     if foreign:
@@ -309,19 +309,25 @@ def check_output(path: str | Path, kind: str = "file", overwrite: bool = False) 
     return path
 
 
-def clear_folder(path: str | Path) -> None:
-    """Empty the folder ``path`` of an earlier twinrig output (checked as :func:`check_output` does) so a
-    new run writes into it; the marker goes last."""
+def set_aside(path: str | Path) -> Path:
+    """Move the folder ``path`` of an earlier twinrig output (checked as :func:`check_output` does) aside to a
+    hidden temporary name beside it, so that a new run writes into an empty ``path``; return where it went
+    (:func:`discard` removes it once the new output is finished, or it is renamed back)."""
     path = Path(path)
+    old = temporary_name(path.with_name(f"{path.name}.old"))
+    if old.exists() or old.is_symlink():
+        raise OutputError(f"{old} is in the way (left by an interrupted run?); remove it and try again")
     foreign = foreign_entries(path)
     if foreign:
         raise OutputError(_describe_foreign(path, foreign))
-    files, folders, _ = _tree(path)
-    for f in files:
-        (path / f).unlink()
-    for f in sorted(folders, key=lambda p: len(p.parts), reverse=True):
-        (path / f).rmdir()
-    (path / MARKER).unlink(missing_ok=True)
+    path.rename(old)
+    return old
+
+
+def discard(folder: Path) -> None:
+    """Remove ``folder`` if twinrig wrote every entry in it as its marker records (else leave it)."""
+    if folder.is_dir() and not folder.is_symlink() and read_marker(folder) is not None and not foreign_entries(folder):
+        shutil.rmtree(folder)
 
 
 def replace_folder(new: Path, path: Path, overwrite: bool = False) -> None:

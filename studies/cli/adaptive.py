@@ -38,6 +38,7 @@ def add_adaptive_options(parser: argparse.ArgumentParser) -> None:
                        help="go on from the points and outputs of this dataset (an interrupted adaptive run, or any "
                             "dataset of the same space) instead of an initial design; they count towards --budget. "
                             "To write back to the same file, add --overwrite")
+    parser.set_defaults(rewritable_inputs=("resume_from",))  # read whole first, then the output replaces it
 
 
 def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> int:

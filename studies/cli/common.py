@@ -30,9 +30,11 @@ from physics.numerics.files import (
     MARKER,
     OutputError,
     check_output,
-    clear_folder,
+    discard,
     read_marker,
     record,
+    remove_stale,
+    set_aside,
     start_folder,
 )
 
@@ -83,8 +85,10 @@ def output_paths(args: argparse.Namespace) -> dict[str, tuple[Path, str]]:
 
 def input_paths(args: argparse.Namespace) -> list[Path]:
     """Every argument of ``args`` that names an existing file or folder and is not an output: a ``Path``, or
-    text that reads as a path (it holds a folder separator or a suffix; a choice such as ``gp`` does not)."""
-    outputs = set(getattr(args, "output_kinds", None) or {})
+    text that reads as a path (it holds a folder separator or a suffix; a choice such as ``gp`` does not).
+    The inputs a command names in ``rewritable_inputs`` (read whole before its output replaces them, such as
+    ``--resume-from``) are left out."""
+    outputs = set(getattr(args, "output_kinds", None) or {}) | set(getattr(args, "rewritable_inputs", ()))
     found = []
     for dest, value in vars(args).items():
         if dest in outputs or dest == "output_kinds":
@@ -123,8 +127,9 @@ def check_distinct(outputs: dict[str, tuple[Path, str]], inputs: list[Path]) -> 
 
 def prepare_outputs(args: argparse.Namespace) -> list[Path]:
     """Check every declared output of ``args`` before the work (:func:`check_distinct`, then
-    :func:`physics.numerics.files.check_output`); empty an earlier twinrig ``"folder"`` output given
-    ``--overwrite``, create the new ones and mark them as being written. Returns the folders created here
+    :func:`physics.numerics.files.check_output`); set an earlier twinrig ``"folder"`` output aside given
+    ``--overwrite`` (it is removed when the new one is finished, put back when the run fails before writing
+    anything), create the new ones and mark them as being written. Returns the folders created here
     (see :func:`discard_empty`)."""
     overwrite = bool(getattr(args, "overwrite", False))
     paths = output_paths(args)
@@ -135,8 +140,11 @@ def prepare_outputs(args: argparse.Namespace) -> list[Path]:
     for path, kind in paths.values():
         created += _make_folders(path.parent)  # missing folders above an output are made now
         if kind == "folder":
-            if path.is_dir() and any(path.iterdir()):
-                clear_folder(path)
+            remove_stale(path)  # what runs killed before they finished left beside it, where twinrig's whole
+            if path.is_dir() and any(p.name != MARKER for p in path.iterdir()):
+                aside = set_aside(path)
+                args.outputs_aside = {**getattr(args, "outputs_aside", {}), str(path): aside}
+                path.mkdir()
             created += _make_folders(path)
             start_folder(path, _what(args))
     return created
@@ -152,11 +160,21 @@ def finish_outputs(args: argparse.Namespace, finished: bool) -> None:
     for path, kind in output_paths(args).values():
         data = read_marker(path) if kind == "folder" and path.is_dir() else None
         if data is not None and (data.get("process") or {}).get("pid") == os.getpid():
+            wrote = any(p.name != MARKER for p in path.iterdir())
+            aside = getattr(args, "outputs_aside", {}).pop(str(path), None)
+            if not finished and not wrote:  # nothing written: the folder as it was before the run
+                (path / MARKER).unlink(missing_ok=True)
+                if aside is not None:
+                    path.rmdir()
+                    aside.rename(path)
+                continue
             try:
                 record(path, _what(args), FINISHED if finished else INCOMPLETE)
             except OSError as error:  # disk full: the folder stays marked as being written, never finished
                 if finished:
                     raise OSError(f"{path}: cannot record the finished output ({error.strerror or error})") from None
+            if aside is not None:
+                discard(aside)
 
 
 def _make_folders(folder: Path) -> list[Path]:

@@ -244,3 +244,21 @@ def test_a_surrogate_replacing_another_twinrig_folder_is_decided_before_training
 
     monkeypatch.setattr(GPSurrogate, "fit", no_training)
     fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "mine.txt")
+
+
+def test_an_overwrite_that_fails_before_writing_keeps_the_earlier_output(conditions, tmp_path, capsys):
+    out = tmp_path / "raw"
+    assert main(simulate(conditions, out)) == 0
+    before = tree(out)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("temperature_C,force_N,frequency_Hz\n30,1200,-40\n")  # refused inside the command
+    fails_cleanly(capsys, simulate(bad, out, "--overwrite"), "frequency")
+    assert tree(out) == before  # put back as it was, marker and all
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv", "c.csv", "raw"]  # nothing set aside is left
+
+
+def test_a_validated_surrogate_stays_twinrigs(assets, tmp_path, capsys):
+    out = tmp_path / "gp"
+    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out)]) == 0
+    assert main(["surrogate", "validate", str(out), str(assets / "ds.parquet")]) == 0  # rewrites its metadata.json
+    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
