@@ -38,7 +38,8 @@ def register(commands, studies) -> None:
                             "missing effect. The CSV formats (support and rig: temperature_C, force_N, frequency_Hz, "
                             "stiffness_N_per_m, damping_Ns_per_m; drivetrain: torque_Nm, mode, frequency_Hz) are "
                             "described in docs/measurements.md; -o DIR writes the plots and report.html.")
-    p.add_argument("measurements", help="CSV of identified K and C, or modal frequencies (docs/measurements.md)")
+    p.add_argument("measurements", type=Path,
+                   help="CSV of identified K and C, or modal frequencies (docs/measurements.md)")
     p.add_argument("--model", default="support", choices=["support", "rig", "drivetrain"],
                    help="baseline: the force-controlled network (support), the rig's first harmonic (rig: "
                         "force_N is the shaker force) or the drivetrain (modal CSV: torque_Nm, mode, frequency_Hz)")

@@ -132,7 +132,8 @@ def register(commands, studies) -> None:
     rig.set_defaults(func=lambda args: (rig.print_help(), 2)[1])
 
     sim = sub.add_parser("simulate", help="simulate the conditions of a CSV and write raw rig files")
-    sim.add_argument("conditions", help="CSV with temperature_C, force_N, frequency_Hz (optional repeat, ...)")
+    sim.add_argument("conditions", type=Path,
+                     help="CSV with temperature_C, force_N, frequency_Hz (optional repeat, ...)")
     sim.add_argument("-o", "--output", required=True, help="output directory of the raw files")
     sim.add_argument("--duration", type=float, default=1.0, help="recorded seconds per test (default 1.0)")
     sim.add_argument("--settle", type=float, default=0.3, help="discarded start-up seconds (default 0.3)")
@@ -160,7 +161,7 @@ def register(commands, studies) -> None:
     sw.set_defaults(func=_sweep)
 
     ident = commands.add_parser("identify", help="identify K and C from a directory of raw rig files")
-    ident.add_argument("directory", help="directory of <stem>.csv + <stem>.json raw tests")
+    ident.add_argument("directory", type=Path, help="directory of <stem>.csv + <stem>.json raw tests")
     ident.add_argument("-o", "--output", required=True, help="identified CSV")
     ident.add_argument("--discard", type=float, default=0.0, help="start-up seconds to drop (default 0)")
     declare_outputs(ident, output="file")

@@ -116,10 +116,12 @@ def test_two_outputs_in_one_place_are_refused(tmp_path, capsys):
     assert tree(tmp_path) == before
 
 
-def test_identify_refuses_an_output_inside_its_raw_folder(tmp_path, capsys):
+def test_identify_refuses_an_output_inside_its_raw_folder(tmp_path, capsys, monkeypatch):
     raw_test(tmp_path / "raw")
     before = tree(tmp_path)
     fails_cleanly(capsys, ["identify", tmp_path / "raw", "-o", tmp_path / "raw" / "ident.csv"], "inside the input")
+    monkeypatch.chdir(tmp_path)
+    fails_cleanly(capsys, ["identify", "raw", "-o", "raw/ident.csv"], "inside the input")  # relative names too
     assert tree(tmp_path) == before
 
 
