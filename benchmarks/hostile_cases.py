@@ -94,15 +94,15 @@ def path_cases() -> list[Case]:
         ("diagnose --json onto its measurements", ["diagnose", "m.csv", "--json", "m.csv"], ("also an input",)),
         ("diagnose -o the folder holding its input", ["diagnose", "m.csv", "-o", "."], ("input",)),
         ("predict onto its points", ["predict", "support", "pts.csv", "-o", "pts.csv"], ("also an input",)),
-        ("identify into its raw folder", ["identify", "raw", "-o", "raw/ident.csv"], ("inside the input",)),
+        ("identify onto one of its raw tests", ["identify", "raw", "-o", "raw/t.csv"], ("one of the raw tests",)),
         ("surrogate predict onto its points", ["surrogate", "predict", "gp", "p.csv", "-o", "p.csv"], ("input",)),
-        ("surrogate predict into the surrogate", ["surrogate", "predict", "gp", "p.csv", "-o", "gp/x.csv"],
-         ("inside the input",)),
+        ("train into the folder holding its dataset", ["surrogate", "train", "ds.parquet", "-o", "."],
+         ("holds the input",)),
         ("train onto its dataset", ["surrogate", "train", "ds.parquet", "-o", "ds.parquet"], ("ds.parquet",)),
         ("validate plot onto the dataset", ["surrogate", "validate", "gp", "ds.parquet", "--plot", "ds.parquet"],
          ("input",)),
         ("simulate onto its conditions", ["rig", "simulate", "c.csv", "-o", "c.csv"], ("c.csv",)),
-        ("report into a run folder", ["report", "run", "-o", "run/report.json"], ("inside the input",)),
+        ("report onto its run folder", ["report", "run", "-o", "run"], ("run",)),
         ("diagnose --json and -o the same", ["diagnose", "m.csv", "--json", "same", "-o", "same"], ("same place",)),
     ]
     for label, argv, must in same:
@@ -343,6 +343,10 @@ def drivetrain_cases() -> list[Case]:
 
 
 def success_cases() -> list[Case]:
+    def identify_twice(w):
+        assert main(["identify", "raw", "-o", "raw/first.csv"]) == 0
+        return ["identify", "raw", "-o", "raw/second.csv"]
+
     def own_folder(w):
         argv = ["rig", "simulate", "c.csv", "-o", "sim", "--duration", "0.05", "--settle", "0.01", "--quiet"]
         assert main(argv) == 0
@@ -357,7 +361,8 @@ def success_cases() -> list[Case]:
 
     def diag_json(w):
         return ["diagnose", "m.csv", "--only", "interface_compliance", "--json", "d.json", "--no-progress"]
-    return [Case("overwrite twinrig's own folder", own_folder, "succeed", may_change=("sim",), seconds=120),
+    return [Case("identify into its raw folder twice", identify_twice, "succeed", may_change=("raw",)),
+            Case("overwrite twinrig's own folder", own_folder, "succeed", may_change=("sim",), seconds=120),
             Case("overwrite twinrig's own surrogate", own_surrogate, "succeed", may_change=("gp",), seconds=120),
             Case("a new JSON file", own_file, "succeed", may_change=("out.json",)),
             Case("diagnose writes strict JSON", diag_json, "succeed", may_change=("d.json",), seconds=300)]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -156,7 +157,16 @@ def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = 
         raise FileNotFoundError(f"{directory}: no such directory")
     files = sorted(directory.glob("*.csv"))  # temporary names (.NAME.tmp-PID) do not end in .csv
     if exclude is not None:
+        if Path(exclude).is_file() and Path(exclude).with_suffix(".json").is_file() and not _is_identified_table(
+                Path(exclude)):
+            raise RawFileError(f"{exclude} is one of the raw tests in {directory} (beside its sidecar "
+                               f"{Path(exclude).with_suffix('.json').name}); write the identified table elsewhere")
         files = [f for f in files if f.resolve() != Path(exclude).resolve()]
+    tables = [f for f in files if _is_identified_table(f)]
+    if tables:  # an earlier run's output written beside the tests: not a test, and said so
+        warnings.warn(f"{directory}: skipped {', '.join(f.name for f in tables)}: identified tables (no sidecar, "
+                      "K and C columns), not raw tests", stacklevel=2)
+        files = [f for f in files if f not in tables]
     if not files:
         raise RawFileError(f"{directory}: no raw test files (*.csv) found")
     rows = []
@@ -182,6 +192,18 @@ def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = 
     out = pd.DataFrame(rows)
     ordered = [c for c in ("test", *IDENTIFIED_COLUMNS) if c in out.columns]
     return out[ordered + [c for c in out.columns if c not in ordered]]
+
+
+def _is_identified_table(csv: Path) -> bool:
+    """A CSV without a sidecar whose header names the identified stiffness: a table :func:`identify_directory` wrote."""
+    if csv.with_suffix(".json").exists():
+        return False
+    try:
+        with open(csv, encoding="utf-8-sig") as handle:
+            header = handle.readline()
+    except (OSError, UnicodeDecodeError):
+        return False
+    return "stiffness_N_per_m" in [cell.strip() for cell in header.split(",")]
 
 
 def write_frame(frame: pd.DataFrame, path: Path) -> None:

@@ -105,8 +105,9 @@ def _inside(inner: str, outer: str) -> bool:
 
 
 def check_distinct(outputs: dict[str, tuple[Path, str]], inputs: list[Path]) -> None:
-    """Refuse outputs that are (after links are followed) an input, hold an input, lie inside an input
-    folder, or are the same path as another output or lie inside a folder another one replaces."""
+    """Refuse outputs that are (after links are followed) an input, a folder holding an input, the same path as
+    another output, or inside a folder another output replaces whole. A file inside an input folder is allowed
+    (``identify raw -o raw/k.csv``: identify skips such tables), and replaced only with ``--overwrite``."""
     real_in = {os.path.realpath(p): p for p in inputs}
     seen: dict[str, tuple[Path, str]] = {}
     for path, kind in outputs.values():
@@ -116,8 +117,6 @@ def check_distinct(outputs: dict[str, tuple[Path, str]], inputs: list[Path]) -> 
                 raise OutputError(f"{path} is also an input of this command ({given}); give another output name")
             if kind != "file" and _inside(where, real):
                 raise OutputError(f"the output folder {path} holds the input {given}; give another output folder")
-            if os.path.isdir(where) and _inside(real, where):
-                raise OutputError(f"the output {path} lies inside the input folder {given}; write it elsewhere")
         for other, (other_path, other_kind) in seen.items():
             if real == other or (other_kind == "surrogate" and _inside(real, other)) or (
                     kind == "surrogate" and _inside(other, real)):

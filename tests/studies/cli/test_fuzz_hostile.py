@@ -93,12 +93,12 @@ SAME_AS_INPUT = [
     (["diagnose", "{m}", "--json", "{m}"], "m"),
     (["diagnose", "{m}", "-o", "{work}"], "m"),
     (["predict", "support", "{p}", "-o", "{p}"], "p"),
-    (["identify", "{raw}", "-o", "{raw}/k.csv"], "raw"),
+    (["identify", "{raw}", "-o", "{raw}/t.csv"], "raw"),
     (["surrogate", "predict", "{gp}", "{p}", "-o", "{p}"], "p"),
-    (["surrogate", "predict", "{gp}", "{p}", "-o", "{gp}/x.csv"], "gp"),
+    (["surrogate", "train", "{ds}", "-o", "{work}"], "ds"),
     (["surrogate", "validate", "{gp}", "{ds}", "--plot", "{ds}"], "ds"),
     (["rig", "simulate", "{c}", "-o", "{c}"], "c"),
-    (["report", "{run}", "-o", "{run}/report.json"], "run"),
+    (["report", "{run}", "-o", "{run}"], "run"),
 ]
 
 

@@ -8,6 +8,7 @@ import json
 import os
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from physics.numerics.files import MARKER
@@ -116,13 +117,14 @@ def test_two_outputs_in_one_place_are_refused(tmp_path, capsys):
     assert tree(tmp_path) == before
 
 
-def test_identify_refuses_an_output_inside_its_raw_folder(tmp_path, capsys, monkeypatch):
+def test_identify_into_its_raw_folder_skips_its_tables_and_replaces_nothing_there(tmp_path, capsys, monkeypatch):
     raw_test(tmp_path / "raw")
-    before = tree(tmp_path)
-    fails_cleanly(capsys, ["identify", tmp_path / "raw", "-o", tmp_path / "raw" / "ident.csv"], "inside the input")
-    monkeypatch.chdir(tmp_path)
-    fails_cleanly(capsys, ["identify", "raw", "-o", "raw/ident.csv"], "inside the input")  # relative names too
-    assert tree(tmp_path) == before
+    monkeypatch.chdir(tmp_path)  # relative names too
+    assert main(["identify", "raw", "-o", "raw/ident.csv"]) == 0
+    assert main(["identify", "raw", "-o", "raw/again.csv"]) == 0  # the first table is not read as a raw test
+    assert "skipped ident.csv" in capsys.readouterr().err
+    assert len(pd.read_csv(tmp_path / "raw" / "again.csv")) == 1
+    assert main(["identify", "raw", "-o", "raw/ident.csv", "--overwrite"]) == 0  # its own table, on request
 
 
 def test_report_replaces_a_file_only_with_overwrite(conditions, tmp_path, capsys):
@@ -135,7 +137,7 @@ def test_report_replaces_a_file_only_with_overwrite(conditions, tmp_path, capsys
     before = tree(tmp_path)
     fails_cleanly(capsys, ["report", run, "-o", notes], notes, "--overwrite")
     fails_cleanly(capsys, ["report", run], index, "--overwrite")  # the default output, checked as well
-    fails_cleanly(capsys, ["report", run, "-o", run / "index.html"], "inside the input")
+    fails_cleanly(capsys, ["report", run, "-o", run / "test_000_r1.json"], "--overwrite")
     assert tree(tmp_path) == before
 
 
