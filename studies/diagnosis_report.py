@@ -6,7 +6,6 @@ and an optional ``ax`` and return the axes; the summary in plain words is the di
 """
 from __future__ import annotations
 
-import json
 import textwrap
 from pathlib import Path
 
@@ -14,7 +13,7 @@ import matplotlib.ticker
 import numpy as np
 from matplotlib.patches import Patch
 
-from physics.numerics.files import atomic_write
+from physics.numerics.files import atomic_write, strict_dumps
 from studies import html_report
 from studies.figures import figure, save
 from uq.diagnosis import DrivetrainDiagnosis
@@ -216,7 +215,7 @@ def write_report(d, directory, *, title: str | None = None, truth: str | None = 
     out.mkdir(parents=True, exist_ok=True)
     write_plots(d, out)
     atomic_write(out / "summary.md", d.summary().rstrip("\n") + "\n")
-    atomic_write(out / "diagnosis.json", json.dumps(d.to_dict(), indent=2))
+    atomic_write(out / "diagnosis.json", strict_dumps(d.to_dict(), indent=2))
     result = d.to_dict()
     tables = html_report.records({"the error ladder": ladder_rows(result["ladder"]),
                                   "candidate effects, first step": result["ranking"]})

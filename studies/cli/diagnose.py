@@ -18,12 +18,12 @@ import argparse
 import importlib
 import importlib.metadata
 import importlib.util
-import json
 import sys
+import traceback
 from pathlib import Path
 
 from physics.effects import BaseEffect, DrivetrainEffect, Effect, catalogue
-from physics.numerics.files import atomic_write
+from physics.numerics.files import atomic_write, strict_dumps
 from studies.cli.common import declare_outputs
 from studies.cli.main import UserError
 from studies.cli.progress import Steps
@@ -38,7 +38,8 @@ def register(commands, studies) -> None:
                             "missing effect. The CSV formats (support and rig: temperature_C, force_N, frequency_Hz, "
                             "stiffness_N_per_m, damping_Ns_per_m; drivetrain: torque_Nm, mode, frequency_Hz) are "
                             "described in docs/measurements.md; -o DIR writes the plots and report.html.")
-    p.add_argument("measurements", help="CSV of identified K and C, or modal frequencies (docs/measurements.md)")
+    p.add_argument("measurements", type=Path,
+                   help="CSV of identified K and C, or modal frequencies (docs/measurements.md)")
     p.add_argument("--model", default="support", choices=["support", "rig", "drivetrain"],
                    help="baseline: the force-controlled network (support), the rig's first harmonic (rig: "
                         "force_N is the shaker force) or the drivetrain (modal CSV: torque_Nm, mode, frequency_Hz)")
@@ -95,7 +96,7 @@ def run_diagnose(args) -> int:
         d = diagnose(measurements, model=args.model, candidates=candidates)
         step("write the report")
         if args.json_out:
-            atomic_write(Path(args.json_out), json.dumps(d.to_dict(), indent=2))
+            atomic_write(Path(args.json_out), strict_dumps(d.to_dict(), indent=2))
         if args.output:
             inputs = {"model": args.model, "only": ", ".join(args.only), "exclude": ", ".join(args.exclude),
                       "effects": ", ".join(args.effects)}
@@ -152,18 +153,42 @@ def load_source(source: str):
     """A module from a Python file (``*.py`` or an existing path) or an importable dotted name."""
     path = Path(source)
     if source.endswith(".py") or path.exists():
+        if path.is_dir():
+            raise UserError(f"--effects {source}: is a folder; give a Python file (*.py) or an importable module")
         if not path.is_file():
             raise UserError(f"--effects {source}: no such file")
         name = f"twinrig_user_effects.{path.stem}"
         spec = importlib.util.spec_from_file_location(name, path)
+        if spec is None or spec.loader is None:
+            raise UserError(f"--effects {source}: not a Python file (give a *.py file)")
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module  # dataclasses resolve their module while the file runs
-        spec.loader.exec_module(module)
+        try:
+            spec.loader.exec_module(module)
+        except BaseException as error:  # noqa: BLE001 - the user's file: any failure is named with its place
+            sys.modules.pop(name, None)
+            if isinstance(error, KeyboardInterrupt):
+                raise
+            raise UserError(f"--effects {source}: {_failure(error, path)}") from None
         return module
     try:
         return importlib.import_module(source)
     except ModuleNotFoundError as error:
-        raise UserError(f"--effects {source}: neither a Python file nor an importable module ({error})") from None
+        if error.name and source.startswith(error.name):
+            raise UserError(f"--effects {source}: neither a Python file nor an importable module ({error})") from None
+        raise UserError(f"--effects {source}: importing it fails: {error}") from None
+    except Exception as error:  # noqa: BLE001 - the user's module
+        raise UserError(f"--effects {source}: importing it fails: {_failure(error, None)}") from None
+
+
+def _failure(error: BaseException, path: Path | None) -> str:
+    """What went wrong in a user's effects file, with the file and line."""
+    if isinstance(error, SyntaxError):
+        return f"{error.filename or path}, line {error.lineno}: {type(error).__name__}: {error.msg}"
+    frames = traceback.extract_tb(error.__traceback__)
+    mine = [f for f in frames if path is None or Path(f.filename).resolve() == path.resolve()] or frames
+    where = f"{mine[-1].filename}, line {mine[-1].lineno}: " if mine else ""
+    return f"{where}{type(error).__name__}: {error}"
 
 
 def effects_of(obj, origin: str) -> list:
@@ -185,7 +210,10 @@ def effects_of(obj, origin: str) -> list:
         items = [obj]
     out = []
     for item in items:
-        effect = item() if isinstance(item, type) else item
+        try:
+            effect = item() if isinstance(item, type) else item
+        except Exception as error:  # noqa: BLE001 - the user's class
+            raise UserError(f"{origin}: making {item.__name__}() fails: {_failure(error, None)}") from None
         if not is_effect(effect):
             raise UserError(f"{origin}: {item!r} is not an effect (a BaseEffect or DrivetrainEffect, or an object "
                             "with a name, parameters and the hooks of physics.effects.Effect)")

@@ -13,6 +13,7 @@ Nuisances: the five stiffness scales of the drivetrain with informative 5 % prio
 """
 from __future__ import annotations
 
+import warnings
 from functools import lru_cache
 
 import numpy as np
@@ -24,6 +25,7 @@ from physics.drivetrain.modal import mac, track_modes, undamped_modes
 from physics.drivetrain.model import DrivetrainModel
 from physics.drivetrain.with_effects import effect_rates
 from physics.effects import DrivetrainEffect, Parameter
+from physics.effects.hooks import call_hook
 from uq.diagnosis.parameters import ParameterisedForward
 
 NUISANCES = tuple(Parameter(name, 1.0, (0.7, 1.4), 0.05, "-") for name in
@@ -109,7 +111,7 @@ def modes(model, T, effects=(), params=None, **scales) -> tuple[np.ndarray, np.n
     for e in users:
         given = params.get(e.name, {})
         p = {q.name: np.broadcast_to(np.asarray(given.get(q.name, q.neutral), float), T.shape) for q in e.parameters}
-        mass, inertia = e.bodies(p, mass, inertia, bodies, T)
+        mass, inertia = call_hook(e, "bodies", p, mass, inertia, bodies, T, shape=mass.shape)
     labels = model.dof_labels()
     col = np.array([int(np.flatnonzero(bodies == b)[0]) for b, _ in labels])
     rot = np.array([motion in ("torsion", "tilt") for _, motion in labels])
@@ -129,3 +131,15 @@ def assign_modes(meas, f: np.ndarray) -> np.ndarray:
     z2 = ((meas.y[:, None] - f[meas.condition]) / meas.sigma[:, None]) ** 2  # (n, n_track)
     cost = np.einsum("ntj,nk->tjk", onehot, z2)
     return np.array([linear_sum_assignment(c)[1] for c in cost])
+
+
+def note_reassigned(meas, idx: np.ndarray) -> list[str]:
+    """Warn, and return, where the assignment gives a measured mode another model mode than its label says
+    (the labels are read as a hint; a label swapped or shifted is matched by frequency instead)."""
+    moved = sorted({(float(meas.torques[t]), int(m), int(idx[t, m])) for t, m in zip(meas.condition, meas.mode)
+                    if idx[t, m] != m})
+    notes = [f"mode {m} at {T:g} N m matched to the model's mode {k}" for T, m, k in moved]
+    if notes:
+        warnings.warn(f"{meas.source}: the measured mode labels were re-assigned by frequency at {len(notes)} "
+                      f"(torque, mode): {'; '.join(notes[:4])}{'; ...' if len(notes) > 4 else ''}", stacklevel=2)
+    return notes
