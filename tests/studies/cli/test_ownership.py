@@ -170,7 +170,7 @@ def test_a_users_chunks_folder_or_link_is_left_alone(tmp_path, capsys):
 
 
 def test_a_failed_generate_leaves_no_chunk_folder(tmp_path):
-    from uq.datasets import generate
+    from uq.datasets import DatasetFile, generate
     from uq.space import ParameterSpace
 
     def broken(X):
@@ -178,7 +178,7 @@ def test_a_failed_generate_leaves_no_chunk_folder(tmp_path):
 
     space = ParameterSpace.uniform({"x": (0.0, 1.0)})
     with pytest.raises(ValueError, match="first chunk"):
-        generate(broken, space, 8, path=tmp_path / "d.parquet", progress=False)
+        generate(broken, space, 8, save=DatasetFile(path=tmp_path / "d.parquet"), progress=False)
     assert list(tmp_path.iterdir()) == []  # neither d.parquet.chunks/manifest.json nor a lock
 
 
