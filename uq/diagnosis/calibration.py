@@ -22,7 +22,7 @@ from scipy.optimize import least_squares
 
 from physics.support import SupportModel
 from uq.diagnosis.forward_drivetrain import DrivetrainForward, assign_modes
-from uq.diagnosis.forward_support import DEFAULT_NUISANCES, SupportForward
+from uq.diagnosis.forward_support import SupportForward
 from uq.diagnosis.measurements import Measurements, ModalMeasurements
 
 
@@ -83,7 +83,7 @@ def calibrate(
     meas: Measurements,
     effects=(),
     model: SupportModel | None = None,
-    nuisances=DEFAULT_NUISANCES,
+    nuisances=None,
     rows: np.ndarray | None = None,
     x0: np.ndarray | None = None,
     forward: SupportForward | None = None,
@@ -95,6 +95,8 @@ def calibrate(
     ----------
     meas : Measurements
     effects : sequence of effects (:class:`physics.effects.Effect`)
+    model, nuisances : the support model (default the reference) and its nuisances (default its own,
+        :func:`uq.diagnosis.forward_support.support_nuisances`), where ``forward`` is not given
     rows : bool ndarray (n,), optional
         The rows to fit (grouped cross-validation leaves some out); default all.
     x0 : ndarray (p,), optional
@@ -181,14 +183,16 @@ class ModalCalibration:
         return {n: float(v) for n, v in zip(self.names, self.theta) if "." in n}
 
 
-def calibrate_modal(meas: ModalMeasurements, effects=(), max_nfev: int = 30, x0=None) -> ModalCalibration:
+def calibrate_modal(meas: ModalMeasurements, effects=(), max_nfev: int = 30, x0=None,
+                    model=None, nuisances=None) -> ModalCalibration:
     """MAP fit of the drivetrain's scale nuisances and the effects' parameters to modal frequencies.
 
     The finite differences keep the base point's Hungarian mode assignment
     (:func:`uq.diagnosis.forward_drivetrain.assign_modes`); ``x0``: a start (p,), default the
-    nuisances' prior means and the effect parameters a little inside their box.
+    nuisances' prior means and the effect parameters a little inside their box; ``model``: the
+    DrivetrainModel (default the reference), ``nuisances`` its scales' priors (default its own).
     """
-    fw = DrivetrainForward(meas.torques, meas.mode.max() + 1, effects)
+    fw = DrivetrainForward(meas.torques, meas.mode.max() + 1, effects, model=model, nuisances=nuisances)
     y, s = meas.y, meas.sigma
     assign = lambda f: assign_modes(meas, f)  # noqa: E731
     rows = lambda f, idx: (y - f[meas.condition, idx[meas.condition, meas.mode]]) / s  # noqa: E731

@@ -13,7 +13,7 @@ The search is linear first: one batched solve gives every hook's per-condition d
 standardised outputs, and for each hook, input and degree a least-squares fit against the
 calibrated model's residual (nuisances with their priors) gives the expected chi2 drop; its
 BIC (weighed against the model-discrepancy variance, :func:`uq.diagnosis.ladder.misfit_scale`)
-picks the input and degree. The best :data:`TOP` hooks are then refitted in full
+picks the input and degree. The best few hooks (the target's ``hook_top``) are then refitted in full
 (:func:`uq.diagnosis.calibration.calibrate`), and ranked by the share of the chi2 excess they
 remove. Each entry is the JSON contract's ``{hook, explains, delta_bic, input, shape: {x, y,
 y_std}, statement}``.
@@ -31,8 +31,6 @@ from uq.diagnosis.forward_support import SupportForward
 from uq.diagnosis.measurements import CONDITION_COLUMNS
 from uq.diagnosis.shapes import Coefficients, legendre, shape_entry
 
-TOP = 4  # hooks refitted in full after the linear screen
-TOP_RIG = 2  # on the rig, whose harmonic balance costs about ten network solves
 DEGREES = (0, 1, 2)
 G = (Parameter("g", 0.0, (-1e4, 1e4), 1.0),)  # the per-point correction value the hooks read
 
@@ -172,8 +170,6 @@ class CorrectedRig(_Corrected, RigForward):
     """The rig's first harmonic with a hook correction."""
 
 
-CORRECTED = {SupportForward: CorrectedSupport, RigForward: CorrectedRig}
-
 
 def inputs_of(conditions) -> dict[str, np.ndarray]:
     """Each operating variable mapped to [-1, 1] over the conditions (log for force and frequency)."""
@@ -187,7 +183,8 @@ def inputs_of(conditions) -> dict[str, np.ndarray]:
 
 
 def hook_derivatives(meas, cal, effects, forward=SupportForward) -> dict[str, np.ndarray]:
-    """d prediction / d g per condition (m, 2) for every hook: one batched solve at the calibrated model."""
+    """d prediction / d g per condition (m, 2) for every hook: one batched solve at the calibrated model
+    (``forward``: a factory (conditions, effects) -> forward model)."""
     fw = forward(meas.conditions, tuple(effects) + tuple(h.effect for h in HOOK_CORRECTIONS))
     n0 = len(cal.theta)
     step = np.array([0.5 if h.additive else 0.02 for h in HOOK_CORRECTIONS])
@@ -208,15 +205,17 @@ def linear_gain(r: np.ndarray, J: np.ndarray, u_hat: np.ndarray, S: np.ndarray, 
 
 
 def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale: float,
-                     forward=SupportForward) -> tuple[list[dict], dict]:
+                     target) -> tuple[list[dict], dict]:
     """The hook-level discrepancy on top of the calibrated model ``cal`` (with ``effects``), best first, and
     each hook's direction (rows,): the standardised change of the outputs per unit of its constant correction.
 
     ``J`` (2n, p_n): the nuisance Jacobian per prior sd, ``u_hat`` the nuisances in prior sds,
-    ``scale``: the model-discrepancy variance factor that weighs the evidence.
+    ``scale``: the model-discrepancy variance factor that weighs the evidence; ``target``: a
+    :class:`uq.diagnosis.targets.SupportTarget` or ``RigTarget`` (its forward model, its corrected forward
+    model and how many hooks are refitted in full, ``hook_top``).
     """
     r = ((meas.y - cal.prediction[meas.condition]) / meas.sigma).ravel()
-    D = hook_derivatives(meas, cal, effects, forward)
+    D = hook_derivatives(meas, cal, effects, target.forward)
     xs = inputs_of(meas.conditions)
     log_n = np.log(r.size)
     screen, dirs = [], {}
@@ -239,10 +238,9 @@ def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale
     screen.sort(key=lambda s: -s[0])
     chi2_excess = max(cal.chi2 - (r.size - len(cal.theta)), 0.0)
     out = []
-    top = TOP if forward is SupportForward else TOP_RIG
-    for i, (_, hook, name, degree) in enumerate(screen[:top]):
+    for i, (_, hook, name, degree) in enumerate(screen[: target.hook_top]):
         degrees = sorted({degree, 2}) if i == 0 else [degree]
-        fits = [_refit_hook(meas, cal, effects, hook, xs[name], d, forward, scale) for d in degrees]
+        fits = [_refit_hook(meas, cal, effects, hook, xs[name], d, target, scale) for d in degrees]
         bic, fit, d = max(fits, key=lambda f: f[0])
         coef, cov = fit.theta[-(d + 1):], fit.cov[-(d + 1):, -(d + 1):]
         v = meas.conditions[name].to_numpy(float)
@@ -255,9 +253,9 @@ def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale
     return rank(out), dirs
 
 
-def _refit_hook(meas, cal, effects, hook: Hook, x: np.ndarray, degree: int, forward, scale: float):
+def _refit_hook(meas, cal, effects, hook: Hook, x: np.ndarray, degree: int, target, scale: float):
     """(delta BIC weighed by ``scale``, calibration, degree) of the model with the hook's correction of ``degree``."""
-    fw = CORRECTED[forward](meas.conditions, effects, hook, legendre(x, degree))
+    fw = target.corrected(meas.conditions, effects, hook, legendre(x, degree))
     fit = calibrate(meas, fw.effects, forward=fw, x0=np.r_[cal.theta, np.zeros(degree + 1)])
     gain = (cal.chi2 - fit.chi2) / scale + (cal.penalty - fit.penalty)
     return gain - (degree + 1) * np.log(fit.n_obs), fit, degree

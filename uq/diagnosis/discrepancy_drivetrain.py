@@ -101,12 +101,13 @@ def _words(hook) -> str:
     return f"the {'mass' if hook.what == 'mass' else 'rotational inertia'} of the {hook.body}"
 
 
-def modal_discrepancy(meas, cal, effects, scale: float) -> list[dict]:
-    """The hook-level discrepancy on top of the calibrated drivetrain ``cal`` (with ``effects``), best first."""
-    model = reference_drivetrain()
+def modal_discrepancy(meas, cal, effects, scale: float, model=None) -> list[dict]:
+    """The hook-level discrepancy on top of the calibrated drivetrain ``cal`` (with ``effects``), best first;
+    ``model``: the DrivetrainModel (default the reference)."""
+    model = model if model is not None else reference_drivetrain()
     T_range = (float(meas.torques.min()), float(meas.torques.max()))
     candidates = hooks(model, T_range)
-    fw = DrivetrainForward(meas.torques, meas.mode.max() + 1, tuple(effects) + tuple(candidates))
+    fw = DrivetrainForward(meas.torques, meas.mode.max() + 1, tuple(effects) + tuple(candidates), model=model)
     n0, step = len(cal.theta), 0.02
     theta = np.zeros((1 + len(candidates), n0 + len(candidates)))
     theta[:, :n0] = cal.theta
@@ -138,7 +139,7 @@ def modal_discrepancy(meas, cal, effects, scale: float) -> list[dict]:
         if isinstance(hook, RateCorrection):
             hook = RateCorrection(hook.group, degree, T_range, hook.part)
         fit = calibrate_modal(meas, tuple(effects) + (hook,), max_nfev=REFIT_NFEV,
-                              x0=np.r_[cal.theta, np.zeros(degree + 1)])
+                              x0=np.r_[cal.theta, np.zeros(degree + 1)], model=model)
         gain = (cal.chi2 - fit.chi2) / scale + (cal.penalty - fit.penalty)
         k = degree + 1
         entry = shape_entry(hook.name.split(":", 1)[1], "torque_Nm", meas.torques, fit.theta[-k:],

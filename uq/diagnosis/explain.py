@@ -20,7 +20,8 @@ def nuisance_table(fw, base, final, J: np.ndarray, sigs: dict, hook_dirs: dict) 
     """One row per nuisance: value (final), baseline value, prior mean and sd, shifts in sigma, absorbing words.
 
     ``J`` (rows, p_n) the nuisance directions, ``sigs`` effect -> signature (rows, k), ``hook_dirs``
-    hook -> direction (rows,) of its constant correction: what a shifted nuisance resembles most.
+    hook -> direction (rows,) of its constant correction: what a shifted nuisance resembles most (both
+    empty: nothing is named, as for data that may come from another configuration).
     """
     rows = []
     for i, q in enumerate(fw.nuisances):
@@ -32,8 +33,9 @@ def nuisance_table(fw, base, final, J: np.ndarray, sigs: dict, hook_dirs: dict) 
         if max(abs(shift_b), abs(shift_f)) > SHIFT_SIGMA:
             effect = _most_alike(J[:, i], {k: v[:, 0] for k, v in sigs.items()})
             hook = _most_alike(J[:, i], hook_dirs)
-            row["absorbing"] = (f"{q.name} moved {shift_b:+.1f} sigma from its prior: it may be absorbing a missing "
-                                f"change like {effect}" + (f" or a correction of {hook}" if hook else ""))
+            row["absorbing"] = (f"{q.name} moved {shift_b:+.1f} sigma from its prior: " + (
+                f"it may be absorbing a missing change like {effect}" + (f" or a correction of {hook}" if hook else "")
+                if effect or hook else "the data may not come from this configuration"))
         rows.append(row)
     return rows
 

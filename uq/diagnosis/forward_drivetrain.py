@@ -7,8 +7,9 @@ none): at every torque :func:`assign_modes` gives the measured modes the model's
 Hungarian assignment on the squared standardized frequency differences, which keeps the
 objective continuous in the parameters (a MAC matching jumps where modes veer).
 
-Nuisances: the five stiffness scales of the drivetrain with informative 5 % priors
-(:data:`NUISANCES`); effects act on the spring rates before the assembly
+Nuisances: the five stiffness scales of the drivetrain with informative 5 % priors centred on the
+model's own scales (:func:`drivetrain_nuisances`; the reference's, all 1, are :data:`NUISANCES`);
+effects act on the spring rates before the assembly
 [E-bike drive units, Eq. 20] (:mod:`physics.effects.drivetrain`).
 """
 from __future__ import annotations
@@ -28,7 +29,15 @@ from uq.diagnosis.parameters import ParameterisedForward
 
 NUISANCES = tuple(Parameter(name, 1.0, (0.7, 1.4), 0.05, "-") for name in
                   ("bearing_scale", "mesh_scale", "freewheel_scale", "chain_scale", "housing_scale"))
+PRIOR_REL, BOUNDS_REL = 0.05, (0.7, 1.4)  # of the model's scale: sd and box
 EXTRA_TRACKED = 4  # modes above the highest measured one that the tracking may hand over to
+
+
+def drivetrain_nuisances(model: DrivetrainModel) -> tuple[Parameter, ...]:
+    """The five stiffness scales of ``model`` as nuisances: prior mean its own scale, sd 5 % and box 0.7-1.4 of it
+    (the reference's, :data:`NUISANCES`, exactly)."""
+    return tuple(Parameter(q.name, float(v), (v * BOUNDS_REL[0], v * BOUNDS_REL[1]), v * PRIOR_REL, "-")
+                 for q in NUISANCES for v in (float(getattr(model, q.name)),))
 
 
 @lru_cache(maxsize=1)
@@ -38,11 +47,16 @@ def reference_drivetrain() -> DrivetrainModel:
 
 
 class DrivetrainForward(ParameterisedForward):
-    """Tracked modal frequencies (P, m torques, n_modes) for a batch of parameter vectors (P, p)."""
+    """Tracked modal frequencies (P, m torques, n_modes) for a batch of parameter vectors (P, p).
 
-    def __init__(self, torques, n_modes: int, effects=(), model: DrivetrainModel | None = None):
-        super().__init__(NUISANCES, effects)
-        self.model = model or reference_drivetrain()
+    ``model``: a DrivetrainModel (default the reference); ``nuisances``: its five scales as
+    :class:`physics.effects.Parameter` (default :func:`drivetrain_nuisances` of the model).
+    """
+
+    def __init__(self, torques, n_modes: int, effects=(), model: DrivetrainModel | None = None, nuisances=None):
+        model = model if model is not None else reference_drivetrain()
+        super().__init__(drivetrain_nuisances(model) if nuisances is None else nuisances, effects)
+        self.model = model
         self.torques = np.sort(np.asarray(torques, float))
         self.n_modes = int(n_modes)
         self.typical = self.vector.typical

@@ -12,7 +12,8 @@ matches the time-domain rig, identified as on the real rig, to a few 1e-4 (tests
 :class:`RigForward` has the :class:`uq.diagnosis.forward_support.SupportForward` interface
 with the harmonic balance as the model; the nuisances as there (clearance, cage stiffness,
 bearing gap, the true moving mass, which enters the dynamics while the identification assumes
-the nominal ``RIG_MASS_KG``); ``diagnose(..., model="rig")`` uses it. The rig's data are made
+the support's nominal mass), centred on the rig's support (:func:`uq.diagnosis.forward_support.
+support_nuisances`); ``diagnose(..., model="rig")`` or ``model=Rig(...)`` uses it. The rig's data are made
 by :func:`uq.diagnosis.synthetic.rig_measurements`.
 """
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from physics.rig import Rig, harmonic_balance
-from uq.diagnosis.forward_support import DEFAULT_NUISANCES, RIG_MASS_KG, SupportForward
+from uq.diagnosis.forward_support import SupportForward, support_nuisances
 
 N_GRID = 40  # bracketing grid of the harmonic balance: the root is unique on the rig's test matrix (4x faster)
 
@@ -42,9 +43,15 @@ class RigForward(SupportForward):
     orbit would reach the housing (no root of the harmonic balance) gives NaN.
     """
 
-    def __init__(self, conditions: pd.DataFrame, effects=(), model=None, nuisances=DEFAULT_NUISANCES):
-        super().__init__(conditions, effects, model=None, nuisances=nuisances)
-        self.model = model if model is not None else reference_rig()
+    def __init__(self, conditions: pd.DataFrame, effects=(), model: Rig | None = None, nuisances=None):
+        rig = model if model is not None else reference_rig()
+        super().__init__(conditions, effects, model=rig.support,
+                         nuisances=support_nuisances(rig.support) if nuisances is None else nuisances)
+        self.model = rig
+
+    @property
+    def nominal_mass(self) -> float:
+        return float(self.model.support.mass)
 
     def _predict(self, theta: np.ndarray) -> np.ndarray:
         cond, values = self.tiled(theta)
@@ -53,14 +60,22 @@ class RigForward(SupportForward):
         hb = harmonic_balance(rig, cond, n_grid=N_GRID)
         omega = 2.0 * np.pi * cond["frequency_Hz"]
         Z = cond["force_N"] / hb.shaft_phasor  # F / z of the shaft, as identified
-        K = np.where(hb.converged, Z.real + RIG_MASS_KG * omega**2, np.nan)
+        K = np.where(hb.converged, Z.real + self.nominal_mass * omega**2, np.nan)
         C = np.where(hb.converged, Z.imag / omega, np.nan)
         return np.stack([K, C], axis=-1).reshape(len(theta), len(self.conditions), 2)
 
 
-def check_rig(temperature_C, force_N, frequency_Hz) -> None:
-    """Raise ValueError where the reference rig has no steady first-harmonic orbit."""
-    hb = harmonic_balance(reference_rig(), dict(temperature_C=temperature_C, force_N=force_N,
-                                                frequency_Hz=frequency_Hz))
+def check_rig(temperature_C, force_N, frequency_Hz, rig: Rig | None = None) -> None:
+    """Raise ValueError where the rig (default the reference) has no steady first-harmonic orbit."""
+    hb = harmonic_balance(rig or reference_rig(), dict(temperature_C=temperature_C, force_N=force_N,
+                                                       frequency_Hz=frequency_Hz))
     if not hb.converged.all():
         raise ValueError("the rig's journal orbit reaches the housing (no first-harmonic steady state)")
+
+
+def design_grid() -> pd.DataFrame:
+    """Shaker-force tests on the rig below its resonance where tied candidates are told apart
+    (:func:`uq.diagnosis.synthetic.rig_test_matrix`'s range): 30-80 degC, 500-2200 N, 15-30 Hz."""
+    T, F, f = np.meshgrid(np.linspace(30, 80, 6), np.array([500, 1200, 2200.0]),
+                          np.linspace(15, 30, 4), indexing="ij")
+    return pd.DataFrame({"temperature_C": T.ravel(), "force_N": F.ravel(), "frequency_Hz": f.ravel()})

@@ -6,12 +6,13 @@ parameter set repeated over them): the finite-difference Jacobian of p parameter
 network solve of (p + 1) x m points.
 
 Parameters are the nuisances (clearance, cage stiffness, bearing gap, rig mass; informative
-normal priors, :data:`DEFAULT_NUISANCES`) and the parameters of the active effects (weak priors
-about their neutral values, bounds from :mod:`physics.effects`).
+normal priors centred on the model's own values, :func:`support_nuisances`; the reference's are
+:data:`DEFAULT_NUISANCES`) and the parameters of the active effects (weak priors about their
+neutral values, bounds from :mod:`physics.effects`).
 
 The rig mass enters through the identification K = Re(F/z) + m_rig w^2 [Flexible supports,
-Sec. 3.3]: if the true moving mass is m while the rig assumes the nominal m0, the identified
-stiffness is K_support + (m0 - m) w^2.
+Sec. 3.3]: if the true moving mass is m while the rig assumes the model's nominal m0, the
+identified stiffness is K_support + (m0 - m) w^2.
 """
 from __future__ import annotations
 
@@ -23,10 +24,12 @@ import pandas as pd
 from physics.effects import Parameter
 from physics.support import ConvergenceError, SupportModel, network
 from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
+from physics.support.tolerances import NuisanceTolerances
 from uq.diagnosis.measurements import CONDITION_COLUMNS
 from uq.diagnosis.parameters import ParameterisedForward
 
 BEARING_GAP_M = BEARING["gap"]  # fit clearance of the reference bearing [m]
+REFERENCE_TOLERANCES = NuisanceTolerances()
 
 DEFAULT_NUISANCES = (
     Parameter("clearance_m", CLEARANCE_M, (0.10e-3, 0.20e-3), 0.03 * CLEARANCE_M, "m"),  # +-4.5 um machining
@@ -35,6 +38,43 @@ DEFAULT_NUISANCES = (
     Parameter("bearing_gap_m", BEARING_GAP_M, (0.0, 20e-6), 2e-6, "m"),  # fit clearance of the bearing
     Parameter("mass_kg", RIG_MASS_KG, (305.0, 318.0), 0.3, "kg"),  # weighed moving mass
 )
+
+
+def _relative(value: float, ref_value: float, ref_bound: float, width: float) -> float:
+    """A bound at the reference's relative distance from the value, that distance times ``width`` (the prior's
+    relative width over the reference's); written so that the reference's own bound comes out exactly."""
+    return (value / ref_value) * (ref_bound + (ref_bound - ref_value) * (width - 1.0))
+
+
+def _absolute(value: float, ref_value: float, ref_bound: float, width: float) -> float:
+    """A bound at the reference's distance from the value times ``width``; the reference's comes out exactly."""
+    return ref_bound + (value - ref_value) + (ref_bound - ref_value) * (width - 1.0)
+
+
+def support_nuisances(model: SupportModel) -> tuple[Parameter, ...]:
+    """The nuisance priors of ``model``: centred on its clearance, cage stiffness, bearing gap and moving mass,
+    one sd from ``model.tolerances``, bounds as many sds away as the reference's (:data:`DEFAULT_NUISANCES`,
+    which the reference model gives exactly); no gap where the bearing has no fit gap (a table or none)."""
+    tol, ref = model.tolerances, {q.name: q for q in DEFAULT_NUISANCES}
+    c, K, m = float(model.sfd.c), float(model.cage.K_sc), float(model.mass)
+    gap = getattr(model.bearing, "gap", None)
+    w_c = tol.clearance_rel / REFERENCE_TOLERANCES.clearance_rel
+    w_k = tol.cage_stiffness_rel / REFERENCE_TOLERANCES.cage_stiffness_rel
+    w_m = tol.mass_kg / REFERENCE_TOLERANCES.mass_kg
+    out = [
+        Parameter("clearance_m", c, tuple(max(_relative(c, CLEARANCE_M, b, w_c), 0.1 * c)
+                                          for b in ref["clearance_m"].bounds), tol.clearance_rel * c, "m"),
+        Parameter("cage_stiffness_N_per_m", K, tuple(max(_relative(K, CAGE_STIFFNESS_N_PER_M, b, w_k), 0.1 * K)
+                                                     for b in ref["cage_stiffness_N_per_m"].bounds),
+                  tol.cage_stiffness_rel * K, "N/m"),
+    ]
+    if gap is not None:
+        gap, w_g = float(gap), tol.bearing_gap_m / REFERENCE_TOLERANCES.bearing_gap_m
+        lo, hi = (_absolute(gap, BEARING_GAP_M, b, w_g) for b in ref["bearing_gap_m"].bounds)
+        out.append(Parameter("bearing_gap_m", gap, (lo if gap < 0 else max(lo, 0.0), hi), tol.bearing_gap_m, "m"))
+    out.append(Parameter("mass_kg", m, tuple(max(_absolute(m, RIG_MASS_KG, b, w_m), 0.5 * m)
+                                             for b in ref["mass_kg"].bounds), tol.mass_kg, "kg"))
+    return tuple(out)
 
 
 @lru_cache(maxsize=1)
@@ -48,9 +88,18 @@ def solve_network(model: SupportModel, temperature_C, force_N, frequency_Hz, **p
     return network.solve(model, temperature_C, force_N, frequency_Hz, **params)
 
 
-def check_network(temperature_C, force_N, frequency_Hz) -> None:
-    """Raise ValueError where the reference network is invalid (e.g. eccentricity ratio >= 0.95)."""
-    solve_network(reference_model(), temperature_C, force_N, frequency_Hz)
+def check_network(temperature_C, force_N, frequency_Hz, model: SupportModel | None = None) -> None:
+    """Raise ValueError where the network of ``model`` (default the reference) is invalid (e.g. eccentricity
+    ratio >= 0.95)."""
+    solve_network(model or reference_model(), temperature_C, force_N, frequency_Hz)
+
+
+def design_grid() -> pd.DataFrame:
+    """Conditions within the rig's range where tied candidates are told apart (:func:`uq.diagnosis.steps.
+    discriminating_point`): 30-100 degC, 500-3200 N, 20-320 Hz."""
+    T, F, f = np.meshgrid(np.linspace(30, 100, 8), np.array([500, 1200, 2200, 3200.0]),
+                          np.geomspace(20, 320, 9), indexing="ij")
+    return pd.DataFrame({"temperature_C": T.ravel(), "force_N": F.ravel(), "frequency_Hz": f.ravel()})
 
 
 class SupportForward(ParameterisedForward):
@@ -63,14 +112,21 @@ class SupportForward(ParameterisedForward):
     effects : sequence of effects
         Active effects (their parameters follow the nuisances in the parameter vector).
     model : SupportModel
-    nuisances : sequence of :class:`physics.effects.Parameter`
+        Default the reference.
+    nuisances : sequence of :class:`physics.effects.Parameter`, optional
+        Default :func:`support_nuisances` of the model.
     """
 
-    def __init__(self, conditions: pd.DataFrame, effects=(), model: SupportModel | None = None,
-                 nuisances=DEFAULT_NUISANCES):
-        super().__init__(nuisances, effects)
-        self.model = model if model is not None else reference_model()
+    def __init__(self, conditions: pd.DataFrame, effects=(), model: SupportModel | None = None, nuisances=None):
+        model = model if model is not None else reference_model()
+        super().__init__(support_nuisances(model) if nuisances is None else nuisances, effects)
+        self.model = model
         self.conditions = conditions.reset_index(drop=True)
+
+    @property
+    def nominal_mass(self) -> float:
+        """The moving mass the identification assumes [kg]."""
+        return float(self.model.mass)
 
     def predict(self, theta: np.ndarray) -> np.ndarray:
         """(B, p) or (p,) parameters -> (B, m, 2) or (m, 2) predictions [N/m, N s/m].
@@ -106,5 +162,5 @@ class SupportForward(ParameterisedForward):
             state = solve_network(model, cond["temperature_C"], cond["force_N"], cond["frequency_Hz"], **kwargs)
         K = state.stiffness_N_per_m
         if "mass_kg" in values:
-            K = K + (RIG_MASS_KG - values["mass_kg"]) * (2.0 * np.pi * cond["frequency_Hz"]) ** 2
+            K = K + (self.nominal_mass - values["mass_kg"]) * (2.0 * np.pi * cond["frequency_Hz"]) ** 2
         return np.stack([K, state.damping_Ns_per_m], axis=-1).reshape(len(theta), len(self.conditions), 2)

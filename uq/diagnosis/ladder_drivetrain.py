@@ -5,7 +5,8 @@ size), the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy_drivetrain`), 
 where a step is taken only when its delta BIC (weighed against the model-discrepancy variance)
 beats the null threshold, chi2/nu falls materially and the grouped cross-validated error
 (leave one block of torques out, :func:`modal_folds`) falls; ties and the torque that tells the
-tied candidates apart; the verdict and the best supported explanation.
+tied candidates apart; the verdict and the best supported explanation. The drivetrain is the
+target's (:class:`uq.diagnosis.targets.DrivetrainTarget`): its model, nuisances and row schema.
 """
 from __future__ import annotations
 
@@ -13,18 +14,18 @@ from dataclasses import replace
 
 import numpy as np
 
+from uq.diagnosis import mismatch
 from uq.diagnosis.adequacy import ALPHA, modal_ladder_entry, verdict, where_modal
 from uq.diagnosis.calibration import calibrate_modal
 from uq.diagnosis.discrepancy_drivetrain import modal_discrepancy
 from uq.diagnosis.explain import best_explanation, nuisance_table, step_gates
-from uq.diagnosis.forward_drivetrain import DrivetrainForward, assign_modes
+from uq.diagnosis.forward_drivetrain import assign_modes
 from uq.diagnosis.measurements import ModalMeasurements
 from uq.diagnosis.report import DrivetrainDiagnosis
 from uq.diagnosis.screening import identifiability, null_threshold, smallest_detectable
 from uq.diagnosis.steps import (
     Candidate,
     best_of_step,
-    effect_params,
     first_selected_bic,
     misfit_scale,
     rank_step,
@@ -47,12 +48,12 @@ def subset(meas: ModalMeasurements, rows: np.ndarray) -> ModalMeasurements:
                    mode=meas.mode[rows])
 
 
-def modal_cv(meas: ModalMeasurements, effects, full, folds) -> float:
+def modal_cv(meas: ModalMeasurements, effects, full, folds, target) -> float:
     """Mean squared standardised prediction error of the left-out torques (their modes assigned among themselves)."""
     total, count = 0.0, 0
-    fw = DrivetrainForward(meas.torques, meas.mode.max() + 1, effects)
+    fw = target.forward(meas.torques, meas.mode.max() + 1, effects)
     for held in folds:
-        cal = calibrate_modal(subset(meas, ~held), effects, max_nfev=CV_MAX_NFEV, x0=full.theta)
+        cal = calibrate_modal(subset(meas, ~held), effects, max_nfev=CV_MAX_NFEV, x0=full.theta, model=target.model)
         f = fw.predict(cal.theta, sorted_only=True)[0]
         out = subset(meas, held)
         idx = assign_modes(out, f)
@@ -66,11 +67,12 @@ def _chi2_nu(meas, cal) -> float:
     return cal.chi2 / max(meas.n - len(cal.theta), 1)
 
 
-def discriminating_torque(meas, a, b, by_name) -> dict:
+def discriminating_torque(meas, a, b, by_name, target) -> dict:
     """The torque (within the valid range) where two fitted models' frequencies differ most, in sigma."""
-    grid = np.geomspace(max(meas.torques.min() / 2, 0.5), min(meas.torques.max() * 1.5, 150.0), 20)
+    lo, hi = target.model.valid_torque_range
+    grid = np.geomspace(max(meas.torques.min() / 2, lo), min(meas.torques.max() * 1.5, hi), 20)
     n_modes = meas.mode.max() + 1
-    preds = [DrivetrainForward(grid, n_modes, [by_name[n] for n in c.effects]).predict(c.theta, sorted_only=True)[0]
+    preds = [target.forward(grid, n_modes, [by_name[n] for n in c.effects]).predict(c.theta, sorted_only=True)[0]
              [:, :n_modes] for c in (a, b)]
     rel = float(np.median(meas.sigma / meas.y))
     gap = np.abs(preds[0] - preds[1]) / (rel * preds[0])
@@ -78,14 +80,31 @@ def discriminating_torque(meas, a, b, by_name) -> dict:
     return {"torque_Nm": float(grid[i]), "mode": int(j), "separation_sigma": float(gap[i, j])}
 
 
-def diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int, seed,
+def configuration_check(meas: ModalMeasurements, target, base, nuisances, nominal_rows: np.ndarray,
+                        nominal: dict) -> dict:
+    """Do the frequencies look like this drivetrain (:mod:`uq.diagnosis.mismatch`)? A unit slip, or data far
+    from the nominal model and from the calibrated baseline; then how far the scales would have to move."""
+    slips = mismatch.unit_slips(meas.y[:, None], nominal_rows[:, None], ("frequency_Hz",))
+    shifts = (base.theta - np.array([q.neutral for q in nuisances])) / np.array([q.prior_sd for q in nuisances])
+    rmse = modal_ladder_entry(meas, base)["rmse_rel_frequency"]
+    if not slips and not mismatch.is_far(nominal["chi2_per_dof"], shifts, [rmse]):
+        return mismatch.consistent(nominal["chi2_per_dof"])
+    moved = []
+    if not slips:
+        reach = mismatch.reach_nuisances(nuisances)
+        moved = mismatch.moves(reach, calibrate_modal(meas, model=target.model, nuisances=reach, x0=base.theta).theta)
+    return mismatch.check(nominal["chi2_per_dof"], slips, moved, {"frequency": rmse})
+
+
+def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_boot: int, seed,
                    discrepancy: bool = True) -> DrivetrainDiagnosis:
     by_name = {e.name: e for e in pool}
-    base = calibrate_modal(meas)
+    model = target.model
+    base = calibrate_modal(meas, model=model)
     log_n = np.log(meas.n)
     folds = modal_folds(meas)
     # screening at the baseline: signatures (standardized) of each effect's parameters
-    fw0 = DrivetrainForward(meas.torques, meas.mode.max() + 1, pool)
+    fw0 = target.forward(meas.torques, meas.mode.max() + 1, pool)
     k0 = len(fw0.nuisances)
     theta0 = np.r_[base.theta, fw0.mean[k0:]]
     steps = fw0.vector.typical[k0:]
@@ -107,21 +126,25 @@ def diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int,
     smallest = {e.name: {q.name: float(v) for q, v in zip(e.parameters, smallest_detectable(
         sigs[e.name], J, threshold, meas.n, len(e.parameters)))} for e in pool}
     base_chi2_nu = _chi2_nu(meas, base)
-    f_nom = DrivetrainForward(meas.torques, meas.mode.max() + 1).predict(fw0.mean[:k0], sorted_only=True)[0]
+    f_nom = target.forward(meas.torques, meas.mode.max() + 1).predict(fw0.mean[:k0], sorted_only=True)[0]
     idx_nom = assign_modes(meas, f_nom)
     z_nom = (meas.y - f_nom[meas.condition, idx_nom[meas.condition, meas.mode]]) / meas.sigma
     nominal = {"effects": [], "chi2_per_dof": float(np.mean(z_nom**2)), "rmse_rel_frequency": float(np.sqrt(np.mean(
         (z_nom * meas.sigma / meas.y) ** 2))), "lack_of_fit_p": None}
-    disc = modal_discrepancy(meas, base, (), misfit_scale(base_chi2_nu)) if discrepancy else []
+    config_check = configuration_check(meas, target, base, fw0.nuisances,
+                                       f_nom[meas.condition, idx_nom[meas.condition, meas.mode]], nominal)
+    if config_check["status"] != "consistent":  # another machine or a unit slip: no effect, no hook is named
+        max_effects, discrepancy = 0, False
+    disc = modal_discrepancy(meas, base, (), misfit_scale(base_chi2_nu), model) if discrepancy else []
     best_disc = next((d for d in disc if d["delta_bic"] > threshold), None)
-    base_cv = modal_cv(meas, (), base, folds)
+    base_cv = modal_cv(meas, (), base, folds, target)
 
     def refit(e, selected, current, current_cv, scale) -> Candidate:
         effects = [by_name[n] for n in selected] + [e]
-        cal = calibrate_modal(meas, effects)
+        cal = calibrate_modal(meas, effects, model=model)
         k = len(e.parameters)
         delta = (current.chi2 - cal.chi2) / scale + current.penalty - cal.penalty - k * log_n
-        cv = modal_cv(meas, effects, cal, folds) if delta > threshold else np.nan
+        cv = modal_cv(meas, effects, cal, folds, target) if delta > threshold else np.nan
         return Candidate((*selected, e.name), cal, float(delta), cv, float((current_cv - cv) / current_cv),
                          chi2_nu=_chi2_nu(meas, cal), delta_bic_noise=float(current.objective - cal.objective
                                                                               - k * log_n))
@@ -133,12 +156,8 @@ def diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int,
         scale, ref_nu, reasons = misfit_scale(_chi2_nu(meas, current)), _chi2_nu(meas, current), {}
 
         def row(c: Candidate) -> dict:
-            name = c.effects[-1]
-            reasons[name] = step_gates(c, threshold, ref_nu, None if selected else best_disc)
-            return {"effect": name, "params": effect_params(c.cal, name), "delta_bic": c.delta_bic,
-                    "delta_bic_noise": c.delta_bic_noise, "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv,
-                    "chi2_per_dof": c.chi2_nu, "identifiability": max(iota[name].values()),
-                    "taken": reasons[name] is None, "reason": reasons[name]}
+            reasons[c.effects[-1]] = step_gates(c, threshold, ref_nu, None if selected else best_disc)
+            return target.row(c, iota, reasons[c.effects[-1]])
 
         cands = rank_step(pool, selected, lambda e: refit(e, selected, current, current_cv, scale), history, row)
         if not cands:
@@ -148,7 +167,7 @@ def diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int,
         if best is None:
             break
         if runner_up is not None:
-            tied, point = ties, discriminating_torque(meas, best.cal, runner_up.cal, by_name)
+            tied, point = ties, discriminating_torque(meas, best.cal, runner_up.cal, by_name, target)
         selected.append(best.effects[-1])
         current, current_cv = best.cal, best.cv
         calibrations["+".join(selected)] = current
@@ -156,18 +175,23 @@ def diagnose_modal(meas: ModalMeasurements, pool, max_effects: int, n_boot: int,
     consistent = ladder[-1]["lack_of_fit_p"] > ALPHA
     where_after = where_modal(meas, current.standardized, ALPHA / 10)
     v = verdict(selected, ladder[0]["lack_of_fit_p"] > ALPHA, consistent, where_after, tied)
+    v = "mismatch" if config_check["status"] != "consistent" else v
     disc_final = []
     if discrepancy and selected and not consistent:  # what is still missing beside the selected effects
         disc_final = modal_discrepancy(meas, current, [by_name[n] for n in selected],
-                                       misfit_scale(_chi2_nu(meas, current)))
+                                       misfit_scale(_chi2_nu(meas, current)), model)
     hook_dirs = {}
-    nuisances = nuisance_table(fw0, base, current, J, sigs, hook_dirs)
+    named = v != "mismatch"  # data from another configuration: a shifted nuisance names no effect
+    nuisances = nuisance_table(fw0, base, current, J, sigs if named else {}, hook_dirs if named else {})
     first_bic = first_selected_bic(ranking, selected)
     rejected = rejected_candidates(history, threshold)
     return DrivetrainDiagnosis(
+        configuration=target.configuration,
         verdict=v, selected=tuple(selected), ranking=ranking, where=where_modal(meas, base.standardized),
         ladder=ladder, threshold=threshold, identifiability=iota, steps=history, measurements=meas,
         calibrations=calibrations, where_final=where_after, smallest_detectable=smallest, tied=tied,
         discriminating_point=point, nominal=nominal, nuisances=nuisances, discrepancy=disc,
         discrepancy_final=disc_final,
-        rejected=rejected, explanation=best_explanation(selected, v, first_bic, disc, nuisances, threshold))
+        rejected=rejected, configuration_check=config_check,
+        explanation=(mismatch.explanation(config_check) if v == "mismatch" else
+                     best_explanation(selected, v, first_bic, disc, nuisances, threshold)))

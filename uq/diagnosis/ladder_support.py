@@ -1,18 +1,17 @@
 """The support's (and the rig's) diagnosis: screening, the hook-level discrepancy, the ladder and the verdict.
 
-The method of :mod:`uq.diagnosis.selection`; here for K and C identified on the support or the rig.
+The method of :mod:`uq.diagnosis.selection`; here for K and C identified on the support or the rig,
+whichever configuration the target (:class:`uq.diagnosis.targets.SupportTarget` or ``RigTarget``)
+carries: its forward model, nuisances, hook corrections, design grid, validity check and row schema.
 """
 from __future__ import annotations
 
-import numpy as np
-
-from uq.diagnosis.adequacy import ALPHA, compare, ladder_entry, verdict, where
+from uq.diagnosis import mismatch
+from uq.diagnosis.adequacy import ALPHA, OUTPUTS, compare, ladder_entry, verdict, where
 from uq.diagnosis.calibration import calibrate
 from uq.diagnosis.discrepancy import hook_discrepancy
 from uq.diagnosis.explain import best_explanation, nominal_entry, nuisance_table, step_gates
-from uq.diagnosis.forward_rig import RigForward, check_rig
-from uq.diagnosis.forward_support import SupportForward, check_network
-from uq.diagnosis.measurements import Measurements, check_validity
+from uq.diagnosis.measurements import OUTPUT_COLUMNS, Measurements, check_validity
 from uq.diagnosis.report import SupportDiagnosis
 from uq.diagnosis.screening import identifiability, nuisance_jacobian, null_threshold, signature, smallest_detectable
 from uq.diagnosis.steps import (
@@ -20,7 +19,6 @@ from uq.diagnosis.steps import (
     best_of_step,
     cv_folds,
     discriminating_point,
-    effect_params,
     first_selected_bic,
     grouped_cv,
     misfit_scale,
@@ -32,29 +30,36 @@ from uq.diagnosis.steps import (
 MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence (Kass & Raftery)
 
 
-def candidate_row(c: Candidate, iota: dict, reason: str | None) -> dict:
-    """A candidate of a step as the JSON's row: its figures from this step's refit, and why it is (not) taken."""
-    name = c.effects[-1]
-    return {"effect": name, "params": effect_params(c.cal, name),
-            "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv, "delta_bic": c.delta_bic,
-            "delta_bic_noise": c.delta_bic_noise, "chi2_per_dof": float(c.chi2_nu),
-            "identifiability": max(iota[name].values()), "plausible": c.plausible,
-            "beyond_plausible": c.beyond, "at_physical_limit": list(c.at_limit),
-            "taken": reason is None, "reason": reason}
+def configuration_check(meas: Measurements, target, base, base_fw, base_comp, nominal_pred, nominal) -> dict:
+    """Do the data look like this configuration (:mod:`uq.diagnosis.mismatch`)? A unit slip of an output, or
+    data far from the nominal model and from the calibrated baseline; then how far the nuisances would move."""
+    slips = mismatch.unit_slips(meas.y, nominal_pred[meas.condition], OUTPUT_COLUMNS)
+    shifts = (base.theta - base_fw.mean) / base_fw.sd
+    if not slips and not mismatch.is_far(nominal["chi2_per_dof"], shifts, base_comp.rmse_rel):
+        return mismatch.consistent(nominal["chi2_per_dof"])
+    moved = []
+    if not slips:
+        fw = target.forward(meas.conditions, [], nuisances=mismatch.reach_nuisances(base_fw.nuisances))
+        moved = mismatch.moves(fw.nuisances, calibrate(meas, forward=fw, x0=base.theta).theta)
+    return mismatch.check(nominal["chi2_per_dof"], slips, moved, dict(zip(OUTPUTS, map(float, base_comp.rmse_rel))))
 
 
-def diagnose_network(meas: Measurements, model: str, pool, max_effects: int, n_boot: int, seed,
+def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot: int, seed,
                      discrepancy: bool = True) -> SupportDiagnosis:
-    forward, check = (RigForward, check_rig) if model == "rig" else (SupportForward, check_network)
+    forward = target.forward
     by_name = {e.name: e for e in pool}
-    check_validity(meas, check)
+    check_validity(meas, target.check)
     folds = cv_folds(meas)
     base_fw = forward(meas.conditions, [])
     base = calibrate(meas, forward=base_fw)
     base_comp = compare(meas, base)
     base_cv = grouped_cv(meas, [], base, folds, forward, base_fw)
-    nominal = nominal_entry(meas, base_fw.predict(base_fw.mean))
+    nominal_pred = base_fw.predict(base_fw.mean)
+    nominal = nominal_entry(meas, nominal_pred)
     where_base = where(meas, base_comp.standardized)
+    config_check = configuration_check(meas, target, base, base_fw, base_comp, nominal_pred, nominal)
+    if config_check["status"] != "consistent":  # another machine or a unit slip: no effect, no hook is named
+        max_effects, discrepancy = 0, False
 
     # screen: signatures, identifiability, null threshold, smallest detectable
     J = nuisance_jacobian(meas, base, base_fw)
@@ -67,7 +72,7 @@ def diagnose_network(meas: Measurements, model: str, pool, max_effects: int, n_b
                          zip(e.parameters, smallest_detectable(sigs[e.name], J, threshold, base.n_obs,
                                                                len(e.parameters)))} for e in pool}
     # where the missing physics sits: a correction at each hook, weighed against the baseline's misfit
-    disc, hook_dirs = (hook_discrepancy(meas, base, (), J, u_hat, misfit_scale(base_comp.chi2_per_dof), forward)
+    disc, hook_dirs = (hook_discrepancy(meas, base, (), J, u_hat, misfit_scale(base_comp.chi2_per_dof), target)
                        if discrepancy else ([], {}))
     best_disc = next((d for d in disc if d["physical"] and d["delta_bic"] > threshold), None)
 
@@ -84,7 +89,7 @@ def diagnose_network(meas: Measurements, model: str, pool, max_effects: int, n_b
 
         def row(c: Candidate) -> dict:
             reasons[c.effects[-1]] = step_gates(c, threshold, chi2_nu_ref, None if selected else best_disc)
-            return candidate_row(c, iota, reasons[c.effects[-1]])
+            return target.row(c, iota, reasons[c.effects[-1]])
 
         cands = rank_step(pool, selected, lambda e: refit(meas, [by_name[n] for n in selected] + [e], current,
                                                           current_cv, folds, threshold, forward, scale), steps, row)
@@ -97,7 +102,8 @@ def diagnose_network(meas: Measurements, model: str, pool, max_effects: int, n_b
             break
         if runner_up is not None:
             fitted_with = {**by_name, **{e.name: e for e in (*best.used, *runner_up.used)}}  # as fitted (limits)
-            tied, point = ties, discriminating_point(best.cal, runner_up.cal, meas, fitted_with, forward)
+            tied, point = ties, discriminating_point(best.cal, runner_up.cal, meas, fitted_with, forward,
+                                                     target.design_grid())
         selected.append(best.effects[-1])
         by_name[best.effects[-1]] = best.used[-1]  # with its physical limit where it needed it
         previous = ladder[-1]
@@ -120,20 +126,25 @@ def diagnose_network(meas: Measurements, model: str, pool, max_effects: int, n_b
     final_comp = current_comp
     where_final = where(meas, final_comp.standardized, alpha=ALPHA / 10)
     v = verdict(selected, base_comp.consistent, final_comp.consistent, where_final, tied)
+    v = "mismatch" if config_check["status"] != "consistent" else v
     disc_final = []
     if discrepancy and selected and not final_comp.consistent:  # what is still missing beside the selected
         fw_final = forward(meas.conditions, [by_name[n] for n in selected])
         J_f = nuisance_jacobian(meas, current, fw_final)[:, : len(base_fw.nuisances)]
         u_f = (current.theta - fw_final.mean)[: len(base_fw.nuisances)] / base_fw.sd
         disc_final, _ = hook_discrepancy(meas, current, [by_name[n] for n in selected], J_f, u_f,
-                                         misfit_scale(final_comp.chi2_per_dof), forward)
-    nuisances = nuisance_table(base_fw, base, current, J, sigs, hook_dirs)
+                                         misfit_scale(final_comp.chi2_per_dof), target)
+    named = v != "mismatch"  # data from another configuration: a shifted nuisance names no effect
+    nuisances = nuisance_table(base_fw, base, current, J, sigs if named else {}, hook_dirs if named else {})
     first_bic = first_selected_bic(ranking, selected)
     rejected = rejected_candidates(steps, threshold)
     return SupportDiagnosis(
-        model=model, verdict=v, selected=tuple(selected), ranking=ranking, where=where_base, ladder=ladder,
+        model=target.kind, configuration=target.configuration,
+        verdict=v, selected=tuple(selected), ranking=ranking, where=where_base, ladder=ladder,
         threshold=float(threshold), identifiability=iota, steps=steps, measurements=meas, calibrations=calibrations,
         where_final=where_final, smallest_detectable=smallest, tied=tied, discriminating_point=point,
         comparisons=comparisons, nominal=nominal, nuisances=nuisances, discrepancy=disc,
         discrepancy_final=disc_final, rejected=rejected,
-        explanation=best_explanation(selected, v, first_bic, disc, nuisances, threshold))
+        configuration_check=config_check,
+        explanation=(mismatch.explanation(config_check) if v == "mismatch" else
+                     best_explanation(selected, v, first_bic, disc, nuisances, threshold)))

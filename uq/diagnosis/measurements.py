@@ -340,9 +340,10 @@ class ModalMeasurements:
         return len(self.frame)
 
 
-def read_modal_measurements(path) -> ModalMeasurements:
-    """Read and validate a modal CSV; errors name the file, the line and the column."""
-    return validate_modal(read_csv_frame(path, MODAL_COLUMNS), str(path), first_line=2)
+def read_modal_measurements(path, model: DrivetrainModel | None = None) -> ModalMeasurements:
+    """Read and validate a modal CSV; errors name the file, the line and the column (``model``: whose torque
+    range the torques must lie in, default the reference)."""
+    return validate_modal(read_csv_frame(path, MODAL_COLUMNS), str(path), first_line=2, model=model)
 
 
 def validate_modal(frame: pd.DataFrame, source: str = "<DataFrame>", first_line: int = 1,

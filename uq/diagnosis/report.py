@@ -63,6 +63,13 @@ class Diagnosis:
         Candidates whose delta BIC against the noise beats the bar but that were not taken, with the reason.
     explanation : dict
         Which explanation (effect, nuisance shift, hook-level discrepancy) the evidence supports best.
+    configuration_check : dict
+        Whether the data look like this configuration (:mod:`uq.diagnosis.mismatch`): ``status``
+        "consistent", "another configuration" or "unit slip" (then the verdict is ``mismatch``), the
+        statement, the unit slips and how far the nuisances would have to move.
+    configuration : dict or None
+        The diagnosed configuration's provenance (``Configuration.to_dict()``: source, sha256, text,
+        from_reference); None for a model built in Python.
     """
 
     model: str
@@ -83,6 +90,8 @@ class Diagnosis:
     discrepancy_final: list = field(default_factory=list)
     rejected: list = field(default_factory=list)
     explanation: dict = field(default_factory=dict)
+    configuration_check: dict = field(default_factory=dict)
+    configuration: dict | None = None
 
     def open_keys(self) -> dict:
         """The JSON keys that every model shares: nominal, nuisances, discrepancy (the contract's schema
@@ -93,7 +102,8 @@ class Diagnosis:
                 "discrepancy_final": [contract_entry(d) for d in self.discrepancy_final],
                 "discrepancy_details": [{k: d[k] for k in DETAIL_KEYS if k in d} | {"unit": d["shape"]["unit"]}
                                         for d in self.discrepancy],
-                "rejected": self.rejected, "explanation": self.explanation}
+                "rejected": self.rejected, "explanation": self.explanation,
+                "configuration_check": self.configuration_check, "configuration": self.configuration}
 
     def open_lines(self) -> list[str]:
         """Nuisances, rejected candidates, the hook-level discrepancy and the best explanation, in words."""
@@ -125,6 +135,11 @@ class Diagnosis:
             lines += ["", f"**Best supported explanation: {self.explanation['best']}** — "
                       f"{self.explanation['statement']}."]
         return lines
+
+    def check_lines(self) -> list[str]:
+        """The configuration check's warning, said before anything else (empty when the data look like it)."""
+        statement = self.configuration_check.get("statement")
+        return [f"**{statement}**", ""] if statement else []
 
     @property
     def final_key(self) -> str:
@@ -203,6 +218,7 @@ class SupportDiagnosis(Diagnosis):
     def summary(self) -> str:
         """The diagnosis in plain words (Markdown)."""
         lines = [f"# Diagnosis of {self.measurements.source}", "", f"**Verdict: {self.verdict}.**", ""]
+        lines += self.check_lines()
         base, last = self.ladder[0], self.ladder[-1]
         if self.noise_source != "sigmas":
             lines += [f"Noise: {self.note}.", ""]
@@ -306,7 +322,7 @@ class DrivetrainDiagnosis(Diagnosis):
         """The diagnosis in plain words."""
         first, last = self.ladder[0], self.ladder[-1]
         lines = [f"drivetrain diagnosis of {self.measurements.source} ({self.measurements.n} rows): "
-                 f"verdict {self.verdict}"]
+                 f"verdict {self.verdict}"] + self.check_lines()
         for w in self.where:
             lines.append(f"  {w['output']} misfits (p = {w['p_value']:.2g}), depends on {w['input']}")
         if self.selected:

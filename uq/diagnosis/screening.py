@@ -33,7 +33,8 @@ def nuisance_jacobian(meas: Measurements, base: Calibration, fw: SupportForward)
 
 
 def signature(meas: Measurements, base: Calibration, effect, forward=SupportForward) -> np.ndarray:
-    """(2n, k) signature s = d(f / sigma)/d phi per unit of each effect parameter at its neutral value."""
+    """(2n, k) signature s = d(f / sigma)/d phi per unit of each effect parameter at its neutral value
+    (``forward``: a factory (conditions, effects) -> forward model)."""
     fw = forward(meas.conditions, [effect])
     neutral = np.array([q.neutral for q in effect.parameters])
     step = np.array([0.1 * q.typical if q.neutral + 0.1 * q.typical <= q.bounds[1] else -0.1 * q.typical

@@ -1,6 +1,7 @@
 """Which physical effect is missing: the ladder of the diagnosis, and :func:`diagnose`, its entry point.
 
-``diagnose(measurements, model="support")`` walks the ladder:
+``diagnose(measurements, model=...)`` (a model object, the user's machine, or the name of a reference
+configuration; :mod:`uq.diagnosis.targets`) walks the ladder:
 
 0. compare the calibrated baseline with the data (:mod:`uq.diagnosis.adequacy`: residuals,
    relative RMSE of K and C, chi2/nu, lack of fit against the pure error of the repeats) and
@@ -32,38 +33,27 @@ sizes and the hook-level discrepancy of its spring groups and bodies.
 """
 from __future__ import annotations
 
-import pandas as pd
-
-from physics.effects import catalogue, check_effect, find_effect
-from uq.diagnosis.ladder_drivetrain import diagnose_modal
-from uq.diagnosis.ladder_support import diagnose_network
-from uq.diagnosis.measurements import (
-    Measurements,
-    ModalMeasurements,
-    read_measurements,
-    read_modal_measurements,
-    validate_measurements,
-    validate_modal,
-)
+from physics.effects import find_effect
 from uq.diagnosis.report import Diagnosis
+from uq.diagnosis.targets import as_target
 
-MAX_EFFECTS = {"support": 3, "rig": 3, "drivetrain": 2}  # default of diagnose(max_effects=None)
 
-
-def diagnose(measurements, model: str = "support", candidates=None, max_effects: int | None = None,
+def diagnose(measurements, model="support", candidates=None, max_effects: int | None = None,
              n_boot: int = 1000, seed=0, effects=None, discrepancy: bool = True) -> Diagnosis:
     """Diagnose which effect the baseline misses (module docstring).
 
     Parameters
     ----------
     measurements : DataFrame, Measurements / ModalMeasurements or path to a CSV
-    model : "support", "rig" or "drivetrain"
-        The baseline: the force-controlled network model (force_N is the support's force), the
-        rig's first-harmonic model (force_N is the shaker force on a rig whose shaft mass
-        amplifies the orbit; :mod:`uq.diagnosis.forward_rig`), both with the same effects, or
-        the drivetrain (modal frequencies against torque, docs/measurements.md).
+    model : SupportModel, Rig, DrivetrainModel, or "support", "rig", "drivetrain"
+        The baseline, the user's machine: a support model (the force-controlled network, force_N is the
+        support's force), a rig (its first-harmonic model: force_N is the shaker force on a rig whose
+        shaft mass amplifies the orbit; :mod:`uq.diagnosis.forward_rig`), both with the same effects,
+        or a drivetrain (modal frequencies against torque, docs/measurements.md). The names stand
+        for the reference configurations. The nuisance priors centre on the model's own values
+        (:mod:`uq.diagnosis.targets`).
     candidates : sequence of effects, optional
-        The effects to try; default ``physics.effects.catalogue(model)``. Add your own by
+        The effects to try; default ``physics.effects.catalogue(kind)``. Add your own by
         composition, ``catalogue("support") + (MyEffect(),)``; a string is a catalogue name.
     max_effects : int, optional
         At most this many effects are added (default 3; 2 for the drivetrain).
@@ -82,43 +72,28 @@ def diagnose(measurements, model: str = "support", candidates=None, max_effects:
         A :class:`uq.diagnosis.report.SupportDiagnosis` or ``DrivetrainDiagnosis``;
         ``to_dict()`` follows the JSON contract of docs/measurements.md.
     """
-    if model not in MAX_EFFECTS:
-        raise ValueError(f"model = {model!r}; the diagnosis supports: {list(MAX_EFFECTS)}")
+    target = as_target(model)
     if effects is not None:
         if candidates is not None:
             raise ValueError("give the candidate effects once: candidates= (effects= is its former name)")
         candidates = effects
-    pool = resolve_candidates(candidates, model)
-    max_effects = MAX_EFFECTS[model] if max_effects is None else max_effects
-    if model == "drivetrain":
-        meas = _as_measurements(measurements, ModalMeasurements, validate_modal, read_modal_measurements)
-        return diagnose_modal(meas, pool, max_effects, n_boot, seed, discrepancy)
-    meas = _as_measurements(measurements, Measurements, validate_measurements, read_measurements)
-    return diagnose_network(meas, model, pool, max_effects, n_boot, seed, discrepancy)
+    pool = resolve_candidates(candidates, target)
+    max_effects = target.max_effects if max_effects is None else max_effects
+    return target.run(target.read(measurements), pool, max_effects, n_boot, seed, discrepancy)
 
 
-def resolve_candidates(candidates, model: str) -> tuple:
-    """The candidate effects: the catalogue of ``model`` by default; names looked up there; names unique."""
-    builtin = catalogue(model)
+def resolve_candidates(candidates, model) -> tuple:
+    """The candidate effects: the catalogue of ``model`` (a target, a model or its name) by default; names
+    looked up there; names unique."""
+    target = as_target(model)
+    builtin = target.catalogue()
     if candidates is None:
         return builtin
     pool = tuple(find_effect(c, builtin) if isinstance(c, str) else c for c in candidates)
-    if model != "drivetrain":
-        for effect in pool:
-            check_effect(effect)
+    for effect in pool:
+        target.check_effect(effect)
     names = [e.name for e in pool]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
         raise ValueError(f"candidate effects must have distinct names; given twice: {twice}")
     return pool
-
-
-def _as_measurements(measurements, kind, validate, read):
-    """``measurements`` as ``kind``: as it is, validated from a DataFrame, or read from a file."""
-    if isinstance(measurements, kind):
-        return measurements
-    if isinstance(measurements, pd.DataFrame):
-        return validate(measurements)
-    return read(measurements)
-
-

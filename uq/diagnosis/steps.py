@@ -16,7 +16,7 @@ import pandas as pd
 from uq.diagnosis.adequacy import OUTPUTS
 from uq.diagnosis.calibration import Calibration, calibrate
 from uq.diagnosis.explain import CV_DOES_NOT_FALL
-from uq.diagnosis.forward_support import SupportForward
+from uq.diagnosis.forward_support import SupportForward, design_grid
 from uq.diagnosis.limits import on_bound, widened
 from uq.diagnosis.measurements import Measurements
 
@@ -43,8 +43,9 @@ def cv_folds(meas: Measurements) -> list[np.ndarray]:
 
 
 def grouped_cv(meas: Measurements, effects, full: Calibration, folds, forward=SupportForward, fw=None) -> float:
-    """Mean squared standardised prediction error of the left-out rows over the folds (``forward``: its class;
-    ``fw``: a forward model to reuse, e.g. one whose box was widened to the physical limits)."""
+    """Mean squared standardised prediction error of the left-out rows over the folds (``forward``: a factory
+    (conditions, effects) -> forward model, e.g. a target's ``forward``; ``fw``: a forward model to reuse, e.g.
+    one whose box was widened to the physical limits)."""
     fw = fw or forward(meas.conditions, effects)
     total, count = 0.0, 0
     for held in folds:
@@ -159,15 +160,10 @@ def effect_params(cal, name: str) -> dict:
 
 
 def discriminating_point(a: Calibration, b: Calibration, meas: Measurements, by_name: dict,
-                          forward=SupportForward) -> dict | None:
-    """The condition (within the rig's range) where the two fitted models differ most in units of the noise."""
-    if forward is SupportForward:
-        T, F, f = np.meshgrid(np.linspace(30, 100, 8), np.array([500, 1200, 2200, 3200.0]),
-                              np.geomspace(20, 320, 9), indexing="ij")
-    else:  # shaker-force tests on the rig: below its resonance (uq.diagnosis.synthetic.rig_test_matrix)
-        T, F, f = np.meshgrid(np.linspace(30, 80, 6), np.array([500, 1200, 2200.0]),
-                              np.linspace(15, 30, 4), indexing="ij")
-    grid = pd.DataFrame({"temperature_C": T.ravel(), "force_N": F.ravel(), "frequency_Hz": f.ravel()})
+                          forward=SupportForward, grid: pd.DataFrame | None = None) -> dict | None:
+    """The condition of ``grid`` (default the support's :func:`uq.diagnosis.forward_support.design_grid`)
+    where the two fitted models differ most in units of the noise."""
+    grid = design_grid() if grid is None else grid
     rel = np.median(meas.sigma / meas.y, axis=0)
     preds = []
     for cal in (a, b):

@@ -23,7 +23,7 @@ from physics.rig.identification import identify
 from physics.rig.sensors import Sensors, measure
 from uq.diagnosis.forward_drivetrain import DrivetrainForward
 from uq.diagnosis.forward_rig import reference_rig
-from uq.diagnosis.forward_support import RIG_MASS_KG, SupportForward
+from uq.diagnosis.forward_support import SupportForward
 from uq.diagnosis.measurements import CONDITION_COLUMNS, OUTPUT_COLUMNS
 
 # magnitudes of the hidden-effect demo: clear effects, each a few tens of smallest detectable sizes
@@ -110,6 +110,7 @@ def hidden_effect_measurements(
     seed=None,
     distortion=None,
     nuisances: dict | None = None,
+    model=None,
 ) -> pd.DataFrame:
     """Measurements made by the network model with effects hidden in it.
 
@@ -127,12 +128,14 @@ def hidden_effect_measurements(
     nuisances : {name: value}, optional
         True nuisance values of the data (clearance_m, cage_stiffness_N_per_m, bearing_gap_m,
         mass_kg); the others at their nominal values (the priors' means).
+    model : SupportModel, optional
+        The machine that makes the data (default the reference).
 
     The frame has the ``repeat`` column.
     """
     hidden = effect_values(hidden, catalogue("support"))
     conditions = hidden_effect_matrix() if conditions is None else conditions
-    fw = SupportForward(conditions, [h.effect for h in hidden])
+    fw = SupportForward(conditions, [h.effect for h in hidden], model=model)
     values = [h.values.get(q.name, q.neutral) for h in hidden for q in h.effect.parameters]
     nuisances = nuisances or {}
     unknown = set(nuisances) - {q.name for q in fw.nuisances}
@@ -162,7 +165,8 @@ def rig_test_matrix() -> pd.DataFrame:
 
 
 def rig_measurements(hidden, conditions: pd.DataFrame | None = None, repeats: int = 5, sensors=None,
-                     duration_s: float = 0.4, settle_s: float = 0.2, seed=None, progress: bool = False) -> pd.DataFrame:
+                     duration_s: float = 0.4, settle_s: float = 0.2, seed=None, progress: bool = False,
+                     rig=None) -> pd.DataFrame:
     """Identified K, C from time-domain runs of the virtual rig with effects hidden in its physics.
 
     Parameters
@@ -182,6 +186,8 @@ def rig_measurements(hidden, conditions: pd.DataFrame | None = None, repeats: in
     seed : int, Generator or None (the sensor chain).
     progress : bool
         Show a progress bar of the time integration.
+    rig : Rig, optional
+        The rig that makes the data (default the reference); identified with its support's mass.
 
     Returns
     -------
@@ -191,14 +197,15 @@ def rig_measurements(hidden, conditions: pd.DataFrame | None = None, repeats: in
     rng = np.random.default_rng(seed)
     conditions = rig_test_matrix() if conditions is None else conditions.reset_index(drop=True)
     sensors = Sensors.seed_rig() if sensors is None else sensors
-    rig = reference_rig().with_(effects=effect_values(hidden, catalogue("rig")), settle_s=settle_s)
+    rig = (reference_rig() if rig is None else rig).with_(effects=effect_values(hidden, catalogue("rig")),
+                                                         settle_s=settle_s)
     cond = {k: conditions[k].to_numpy(float) for k in CONDITION_COLUMNS}
     record = simulate(rig, cond, duration_s, progress=progress)
     frames = []
     for r in range(repeats):  # a handful of sensor passes; each is vectorised over the conditions
         meas = measure(sensors, record.time_s, record.force_N, record.disp_m, record.velocity_m_per_s,
                        cond["frequency_Hz"], rng)
-        ident = identify(meas.force_N, meas.disp_m, record.sample_rate_Hz, cond["frequency_Hz"], RIG_MASS_KG,
+        ident = identify(meas.force_N, meas.disp_m, record.sample_rate_Hz, cond["frequency_Hz"], rig.support.mass,
                          meas.phase_lag_rad)
         frame = conditions[list(CONDITION_COLUMNS)].copy()
         frame["repeat"] = r + 1
@@ -210,13 +217,14 @@ def rig_measurements(hidden, conditions: pd.DataFrame | None = None, repeats: in
 
 
 def drivetrain_measurements(hidden=None, torques=None, n_modes: int = 6, noise: float = 0.002,
-                            repeats: int = 3, seed=0) -> pd.DataFrame:
+                            repeats: int = 3, seed=0, model=None) -> pd.DataFrame:
     """Synthetic modal data: the drivetrain with ``hidden`` effects (EffectValues or {name: {param: value}}),
-    tracked frequencies of the first ``n_modes`` modes times (1 + noise N(0, 1)), ``repeats`` per point."""
+    tracked frequencies of the first ``n_modes`` modes times (1 + noise N(0, 1)), ``repeats`` per point;
+    ``model``: the DrivetrainModel that makes them (default the reference)."""
     rng = np.random.default_rng(seed)
     torques = np.geomspace(2.0, 100.0, 10) if torques is None else np.asarray(torques, float)
     hidden = effect_values(hidden or (), catalogue("drivetrain"))
-    fw = DrivetrainForward(torques, n_modes, [h.effect for h in hidden])
+    fw = DrivetrainForward(torques, n_modes, [h.effect for h in hidden], model=model)
     theta = np.r_[fw.mean[: len(fw.nuisances)],
                   [h.values.get(q.name, q.neutral) for h in hidden for q in h.effect.parameters]]
     f = fw.predict(theta)[0]  # (m, n_modes)

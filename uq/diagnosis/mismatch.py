@@ -1,0 +1,127 @@
+"""Do the data come from this configuration? Another machine or a unit slip, said before any effect is named.
+
+Two checks, made on the nominal model (every nuisance at its prior's mean, no effect) and the
+calibrated baseline before the catalogue is screened:
+
+- a **unit slip**: an output whose measured values sit a uniform factor of about 1000 from the nominal
+  model (damping given in kN s/m, stiffness in N/mm, frequencies in kHz): the median ratio of the
+  measured to the nominal values lies within a factor :data:`SLIP_BAND` of 1e3 or 1e-3;
+- **another machine**: the data sit far from the nominal configuration *and* from any calibration of it:
+  the nominal chi2/nu reaches :data:`FAR_CHI2`, at least :data:`FAR_COUNT` calibrated nuisances moved beyond
+  :data:`FAR_SIGMA` prior sigmas, and the calibrated baseline still misses *every* output by
+  :data:`FAR_RMSE` (relative RMS) or more. A missing effect, even a large one, leaves some output close
+  (an O-ring damping four times the film's leaves the stiffness within 14 %, a housing half as stiff leaves
+  the drivetrain's frequencies within 17 %); a wrong configuration (another damper, cage and bearing)
+  misses both K and C by about half.
+
+Either makes the verdict ``mismatch``: the diagnosis then names no effect and no hook-level discrepancy,
+and ``configuration_check`` says which parameters would have to move how far (a calibration of the
+nuisances in a box five times the prior's, :func:`reach_nuisances`), or which column looks off by 1000.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+SLIP_FACTOR = 1000.0
+SLIP_BAND = 3.0  # a median ratio within this factor of 1e3 (or 1e-3) reads as a unit slip
+FAR_CHI2 = 100.0  # nominal chi2/nu: "in the hundreds"
+FAR_SIGMA = 5.0  # a calibrated nuisance this far from its prior's mean has moved implausibly far
+FAR_COUNT = 2  # at least this many of them
+FAR_RMSE = 0.25  # and the calibrated baseline misses every output by at least this (relative RMS)
+REACH = 5.0  # the box of the reach fit: five times the prior's box about the prior mean
+
+SLIP_UNITS = {  # column -> (the unit a file 1000 times too small was likely written in, its SI unit)
+    "stiffness_N_per_m": ("N/mm (or kN/m)", "N/m"),
+    "damping_Ns_per_m": ("kN s/m (or N s/mm)", "N s/m"),
+    "frequency_Hz": ("kHz", "Hz"),
+}
+
+
+def unit_slips(y: np.ndarray, nominal: np.ndarray, columns) -> list[dict]:
+    """The outputs whose measured values ``y`` (n, k) sit a uniform factor of about 1000 from ``nominal`` (n, k)."""
+    y, nominal = np.atleast_2d(np.asarray(y, float).T).T, np.atleast_2d(np.asarray(nominal, float).T).T
+    out = []
+    for k, column in enumerate(columns):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = float(np.nanmedian(y[:, k] / nominal[:, k]))
+        if not np.isfinite(ratio) or ratio <= 0:
+            continue
+        for factor in (1.0 / SLIP_FACTOR, SLIP_FACTOR):
+            if abs(np.log(ratio / factor)) < np.log(SLIP_BAND):
+                given, si = SLIP_UNITS.get(column, ("another unit", "the model's unit"))
+                sense = "smaller" if factor < 1 else "larger"
+                guess = f"given in {given}? In {si}" if factor < 1 else f"in {si}"
+                out.append({"output": column, "ratio": ratio, "factor": factor,
+                            "statement": f"{column} is about {SLIP_FACTOR:g} times {sense} than this configuration "
+                                         f"predicts (median ratio {ratio:.3g}): {guess} the values would be "
+                                         f"{1 / factor:g} times those in the file"})
+    return out
+
+
+def is_far(nominal_chi2_nu: float, shift_sigma: np.ndarray, rmse_rel: np.ndarray) -> bool:
+    """The data sit far from this configuration and from its calibrations (the rule of the module docstring)."""
+    moved = int(np.sum(np.abs(np.asarray(shift_sigma, float)) > FAR_SIGMA))
+    return bool(nominal_chi2_nu >= FAR_CHI2 and moved >= FAR_COUNT and np.all(np.asarray(rmse_rel) >= FAR_RMSE))
+
+
+def reach_nuisances(nuisances) -> tuple:
+    """The nuisances in a box :data:`REACH` times their prior's about the prior mean (a positive parameter
+    stays above a tenth of its mean, a non-negative one at or above 0)."""
+    out = []
+    for q in nuisances:
+        lo = q.neutral - REACH * (q.neutral - q.bounds[0])
+        hi = q.neutral + REACH * (q.bounds[1] - q.neutral)
+        if q.bounds[0] > 0:
+            lo = max(lo, 0.1 * q.neutral)
+        elif q.bounds[0] == 0:
+            lo = 0.0
+        out.append(replace(q, bounds=(lo, hi)))
+    return tuple(out)
+
+
+def moves(nuisances, theta: np.ndarray) -> list[dict]:
+    """How far each nuisance moved: name, unit, nominal value, value, shift in prior sigmas, factor, on the box."""
+    rows = []
+    for q, v in zip(nuisances, np.asarray(theta, float)):
+        span = q.bounds[1] - q.bounds[0]
+        rows.append({"name": q.name, "unit": q.unit, "nominal": float(q.neutral), "value": float(v),
+                     "shift_sigma": float((v - q.neutral) / q.prior_sd),
+                     "factor": float(v / q.neutral) if q.neutral else None,
+                     "on_bound": bool(min(v - q.bounds[0], q.bounds[1] - v) < 1e-3 * span)})
+    return sorted(rows, key=lambda r: -abs(r["shift_sigma"]))
+
+
+def consistent(nominal_chi2_nu: float) -> dict:
+    """The check's entry when the data look like this configuration."""
+    return {"status": "consistent", "nominal_chi2_per_dof": float(nominal_chi2_nu), "statement": None,
+            "unit_slips": [], "moves": []}
+
+
+def check(nominal_chi2_nu: float, slips: list[dict], moved: list[dict], rmse_rel: dict) -> dict:
+    """The ``configuration_check`` of a mismatch: a unit slip (``slips``) or another machine (``moved``, the
+    reach fit's :func:`moves`; ``rmse_rel``: output -> the calibrated baseline's relative RMS error)."""
+    if slips:
+        status = "unit slip"
+        text = ("The measurements may be in another unit: " + "; ".join(s["statement"] for s in slips)
+                + ". Fix the unit and diagnose again; no effect is named.")
+    else:
+        status = "another configuration"
+        far = [m for m in moved if abs(m["shift_sigma"]) > FAR_SIGMA]
+        words = "; ".join(f"{m['name']} from {m['nominal']:.4g} to {m['value']:.4g} {m['unit']} "
+                          f"({m['shift_sigma']:+.0f} sigma{', at the edge of the search' if m['on_bound'] else ''})"
+                          for m in far)
+        misses = ", ".join(f"{k} by {100 * v:.0f} %" for k, v in rmse_rel.items())
+        text = (f"The data may not come from this configuration (nominal chi2/nu = {nominal_chi2_nu:.3g}; the "
+                f"calibrated baseline still misses {misses}). To match them, {words or 'the nuisances'} would "
+                "have to move. Diagnose against the machine the data come from (--config FILE, or model= a model "
+                "built with its values); no effect is named.")
+    return {"status": status, "nominal_chi2_per_dof": float(nominal_chi2_nu), "statement": text,
+            "unit_slips": slips, "moves": moved}
+
+
+def explanation(check_entry: dict) -> dict:
+    """The JSON's ``explanation`` of a mismatch: the configuration, not an effect."""
+    shifted = [m["name"] for m in check_entry["moves"] if abs(m["shift_sigma"]) > FAR_SIGMA]
+    return {"best": check_entry["status"], "statement": check_entry["statement"], "shifted_nuisances": shifted}

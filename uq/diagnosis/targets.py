@@ -1,0 +1,233 @@
+"""What is diagnosed: one target object per kind of model, built around the user's own model.
+
+``diagnose(measurements, model=...)`` turns ``model`` into a target (:func:`as_target`): a
+:class:`physics.support.SupportModel` gives a :class:`SupportTarget` (identified K and C against the
+force-controlled network), a :class:`physics.rig.Rig` a :class:`RigTarget` (K and C identified on
+the rig against its first-harmonic balance), a :class:`physics.drivetrain.DrivetrainModel` a
+:class:`DrivetrainTarget` (modal frequencies against torque); the names ``"support"``, ``"rig"``
+and ``"drivetrain"`` are shorthands for the reference configurations.
+
+A target carries what the ladder needs to know about its model and nothing else: the catalogue
+and which user effects fit it, the nuisances (centred on the model's own values,
+:func:`uq.diagnosis.forward_support.support_nuisances`,
+:func:`uq.diagnosis.forward_drivetrain.drivetrain_nuisances`), the forward model, the hook
+corrections of the discrepancy, the grid that tells tied candidates apart, the validity check of
+the test conditions, the reader of the measurements, the schema of a candidate's row, and the
+configuration's provenance for the JSON.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import ClassVar
+
+import numpy as np
+import pandas as pd
+
+from physics.drivetrain import DrivetrainModel
+from physics.effects import DrivetrainEffect, Effect, catalogue, check_effect
+from physics.numerics.checks import InputError
+from physics.rig import Rig
+from physics.support import SupportModel
+from uq.diagnosis import forward_rig, forward_support
+from uq.diagnosis.discrepancy import CorrectedRig, CorrectedSupport
+from uq.diagnosis.forward_drivetrain import DrivetrainForward, drivetrain_nuisances, reference_drivetrain
+from uq.diagnosis.ladder_drivetrain import diagnose_modal
+from uq.diagnosis.ladder_support import diagnose_network
+from uq.diagnosis.measurements import (
+    Measurements,
+    ModalMeasurements,
+    read_measurements,
+    read_modal_measurements,
+    validate_measurements,
+    validate_modal,
+)
+from uq.diagnosis.steps import effect_params
+
+
+def _configuration(model) -> dict | None:
+    configuration = getattr(model, "configuration", None)
+    return None if configuration is None else configuration.to_dict()
+
+
+def _refuse_effects(model, what: str) -> None:
+    if getattr(model, "effects", ()):
+        raise InputError(f"the {what} passed as the baseline carries effects "
+                         f"{[getattr(e[0], 'name', e[0]) for e in model.effects]}; give the baseline without them "
+                         "and pass the effects to try as candidates=")
+
+
+@dataclass(frozen=True, eq=False)
+class SupportTarget:
+    """Identified K and C of a support against its force-controlled network (``model``: a SupportModel)."""
+
+    model: SupportModel
+    kind: ClassVar[str] = "support"
+    max_effects: ClassVar[int] = 3  # default of diagnose(max_effects=None)
+    hook_top: ClassVar[int] = 4  # hooks of the discrepancy refitted in full after the linear screen
+
+    def __post_init__(self) -> None:
+        _refuse_effects(self.model, "support model")
+
+    @property
+    def support(self) -> SupportModel:
+        return self.model
+
+    @property
+    def nuisances(self) -> tuple:
+        return forward_support.support_nuisances(self.support)
+
+    @property
+    def configuration(self) -> dict | None:
+        """The configuration's provenance (``Configuration.to_dict()``); None for a model built in Python."""
+        return _configuration(self.support)
+
+    def catalogue(self) -> tuple:
+        return catalogue(self.kind)
+
+    def accepts(self, effect) -> bool:
+        """Support effects (the :class:`physics.effects.Effect` protocol) fit the support and the rig."""
+        return isinstance(effect, Effect) and not isinstance(effect, DrivetrainEffect)
+
+    def check_effect(self, effect) -> None:
+        check_effect(effect)
+
+    def read(self, measurements, **options) -> Measurements:
+        """Measurements as they are, validated from a DataFrame, or read from a CSV (``options``: the reader's)."""
+        if isinstance(measurements, Measurements):
+            return measurements
+        if isinstance(measurements, pd.DataFrame):
+            return validate_measurements(measurements)
+        return read_measurements(measurements, **options)
+
+    def forward(self, conditions: pd.DataFrame, effects=(), nuisances=None):
+        """The forward model at ``conditions`` with ``effects`` (``nuisances``: default the model's own)."""
+        return forward_support.SupportForward(conditions, effects, model=self.model, nuisances=nuisances)
+
+    def corrected(self, conditions: pd.DataFrame, effects, hook, basis: np.ndarray):
+        """The forward model with a hook correction g(x) = basis c (:mod:`uq.diagnosis.discrepancy`)."""
+        return CorrectedSupport(conditions, effects, hook, basis, model=self.model)
+
+    def check(self, temperature_C, force_N, frequency_Hz) -> None:
+        """Raise ValueError where the model is invalid at these conditions."""
+        forward_support.check_network(temperature_C, force_N, frequency_Hz, self.model)
+
+    def design_grid(self) -> pd.DataFrame:
+        return forward_support.design_grid()
+
+    def row(self, c, iota: dict, reason: str | None) -> dict:
+        """A candidate of a step as the JSON's row: its figures from this step's refit, and why it is (not) taken."""
+        name = c.effects[-1]
+        return {"effect": name, "params": effect_params(c.cal, name),
+                "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv, "delta_bic": c.delta_bic,
+                "delta_bic_noise": c.delta_bic_noise, "chi2_per_dof": float(c.chi2_nu),
+                "identifiability": max(iota[name].values()), "plausible": c.plausible,
+                "beyond_plausible": c.beyond, "at_physical_limit": list(c.at_limit),
+                "taken": reason is None, "reason": reason}
+
+    def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
+        return diagnose_network(meas, self, pool, max_effects, n_boot, seed, discrepancy)
+
+
+@dataclass(frozen=True, eq=False)
+class RigTarget(SupportTarget):
+    """K and C identified on the rig (``model``: a Rig) against its first-harmonic balance."""
+
+    model: Rig
+    kind: ClassVar[str] = "rig"
+    hook_top: ClassVar[int] = 2  # the harmonic balance costs about ten network solves
+
+    def __post_init__(self) -> None:
+        _refuse_effects(self.model, "rig")
+        _refuse_effects(self.model.support, "rig's support")
+
+    @property
+    def support(self) -> SupportModel:
+        return self.model.support
+
+    def forward(self, conditions: pd.DataFrame, effects=(), nuisances=None):
+        return forward_rig.RigForward(conditions, effects, model=self.model, nuisances=nuisances)
+
+    def corrected(self, conditions: pd.DataFrame, effects, hook, basis: np.ndarray):
+        return CorrectedRig(conditions, effects, hook, basis, model=self.model)
+
+    def check(self, temperature_C, force_N, frequency_Hz) -> None:
+        forward_rig.check_rig(temperature_C, force_N, frequency_Hz, self.model)
+
+    def design_grid(self) -> pd.DataFrame:
+        return forward_rig.design_grid()
+
+
+@dataclass(frozen=True, eq=False)
+class DrivetrainTarget:
+    """Modal frequencies of a drivetrain against torque (``model``: a DrivetrainModel)."""
+
+    model: DrivetrainModel
+    kind: ClassVar[str] = "drivetrain"
+    max_effects: ClassVar[int] = 2
+
+    @property
+    def nuisances(self) -> tuple:
+        return drivetrain_nuisances(self.model)
+
+    @property
+    def configuration(self) -> dict | None:
+        return _configuration(self.model)
+
+    def catalogue(self) -> tuple:
+        return catalogue(self.kind)
+
+    def accepts(self, effect) -> bool:
+        return isinstance(effect, DrivetrainEffect)
+
+    def check_effect(self, effect) -> None:
+        """Drivetrain effects have no protocol check of their own (their hooks are called as they are)."""
+
+    def read(self, measurements, **options) -> ModalMeasurements:
+        if isinstance(measurements, ModalMeasurements):
+            return measurements
+        if isinstance(measurements, pd.DataFrame):
+            return validate_modal(measurements, model=self.model)
+        return read_modal_measurements(measurements, model=self.model)
+
+    def forward(self, torques, n_modes: int, effects=(), nuisances=None) -> DrivetrainForward:
+        return DrivetrainForward(torques, n_modes, effects, model=self.model, nuisances=nuisances)
+
+    def row(self, c, iota: dict, reason: str | None) -> dict:
+        name = c.effects[-1]
+        return {"effect": name, "params": effect_params(c.cal, name), "delta_bic": c.delta_bic,
+                "delta_bic_noise": c.delta_bic_noise, "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv,
+                "chi2_per_dof": c.chi2_nu, "identifiability": max(iota[name].values()),
+                "taken": reason is None, "reason": reason}
+
+    def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
+        return diagnose_modal(meas, self, pool, max_effects, n_boot, seed, discrepancy)
+
+
+Target = SupportTarget | RigTarget | DrivetrainTarget
+KINDS = (RigTarget, SupportTarget, DrivetrainTarget)  # a Rig is checked before a SupportModel: both are supports
+MODELS = {RigTarget: Rig, SupportTarget: SupportModel, DrivetrainTarget: DrivetrainModel}
+
+
+@lru_cache(maxsize=None)
+def reference_target(kind: str) -> Target:
+    """The target of a reference configuration: "support", "rig" or "drivetrain" (one per process)."""
+    models = {"support": forward_support.reference_model, "rig": forward_rig.reference_rig,
+              "drivetrain": reference_drivetrain}
+    if kind not in models:
+        raise InputError(f"model = {kind!r}; the diagnosis takes {sorted(models)} (the reference configurations) "
+                         "or a SupportModel, Rig or DrivetrainModel")
+    return next(t for t in KINDS if t.kind == kind)(models[kind]())
+
+
+def as_target(model) -> Target:
+    """The target of ``model``: a name of a reference configuration, a model object, or a target itself."""
+    if isinstance(model, str):
+        return reference_target(model)
+    if isinstance(model, KINDS):
+        return model
+    for target in KINDS:
+        if isinstance(model, MODELS[target]):
+            return target(model)
+    raise InputError(f"model = {type(model).__name__} {model!r:.80}: give 'support', 'rig', 'drivetrain' or a "
+                     "SupportModel, Rig or DrivetrainModel instance")
