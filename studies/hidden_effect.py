@@ -18,6 +18,11 @@ the shaker force is not the support's force on the rig.
 effect (:data:`DRIVETRAIN_DEMO` magnitudes, or ``none``) in the drivetrain's tracked modal
 frequencies (0.2 % noise, two repeats at eight torques 2-100 N m,
 :func:`uq.diagnosis.synthetic.drivetrain_measurements`) and diagnoses them.
+
+``model`` (``--config FILE``) is the user's machine: a SupportModel (or a Rig for ``source="rig"``) or a
+DrivetrainModel; the data are made with it and the effect, and it is the diagnosis' baseline, its
+nuisance priors centred on its values. Without it, the reference. ``diagnosis.json`` carries the
+configuration (``Configuration.to_dict()``, None for a model built in Python).
 """
 from __future__ import annotations
 
@@ -29,6 +34,7 @@ import numpy as np
 
 from physics.effects import EffectValues, catalogue, find_effect
 from physics.numerics.files import atomic_path, atomic_write
+from physics.rig import Rig
 from studies.diagnosis_report import write_report
 from uq.diagnosis import Diagnosis, diagnose
 from uq.diagnosis.synthetic import (
@@ -56,8 +62,10 @@ class HiddenEffectResult:
     expected: str
 
 
-def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidates=None) -> HiddenEffectResult:
-    """The drivetrain's hidden-effect study: hide ``effect`` (or ``"none"``), diagnose, write the report."""
+def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidates=None,
+                   model=None) -> HiddenEffectResult:
+    """The drivetrain's hidden-effect study: hide ``effect`` (or ``"none"``), diagnose, write the report
+    (``model``: the DrivetrainModel, default the reference)."""
     pool = catalogue("drivetrain") if candidates is None else tuple(candidates)
     if effect == "none":
         hidden = ()
@@ -70,11 +78,11 @@ def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidate
         hidden = (EffectValues(chosen, values),)
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
-    df = drivetrain_measurements(hidden, torques=DRIVETRAIN_TORQUES, n_modes=6, repeats=2, seed=seed)
+    df = drivetrain_measurements(hidden, torques=DRIVETRAIN_TORQUES, n_modes=6, repeats=2, seed=seed, model=model)
     csv = out / "measurements.csv"
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
-    d = diagnose(csv, model="drivetrain", candidates=pool)
+    d = diagnose(csv, model="drivetrain" if model is None else model, candidates=pool)
     write_report(d, out)
     shown = {h.effect.name: dict(h.values) for h in hidden}
     atomic_write(out / "diagnosis.json", json.dumps({"hidden": shown or effect, "seed": seed, **d.to_dict()},
@@ -87,14 +95,17 @@ def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidate
 
 
 def run(output, effect: str = "end_seals", seed: int = 0, source: str = "network", candidates=None,
-        progress: bool = True) -> HiddenEffectResult:
+        progress: bool = True, model=None) -> HiddenEffectResult:
     """Make the data, diagnose them, write measurements.csv, the report and diagnosis.json into ``output``.
 
     ``candidates``: the effects to try and to hide from (default the support catalogue; a user's
     effects are added by composition). ``effect`` is one of their names, ``"none"`` or a key of
-    :data:`uq.diagnosis.synthetic.DISTORTIONS`.
+    :data:`uq.diagnosis.synthetic.DISTORTIONS`. ``model``: the machine (a SupportModel, or a Rig for
+    ``source="rig"``; default the reference).
     """
     pool = catalogue("support") if candidates is None else tuple(candidates)
+    if model is not None and (source == "rig") != isinstance(model, Rig):  # the rig on the support, or its support
+        model = Rig(support=model) if source == "rig" else model.support
     distortion = DISTORTIONS.get(effect)
     if distortion is not None or effect == "none":
         hidden = ()
@@ -108,15 +119,15 @@ def run(output, effect: str = "end_seals", seed: int = 0, source: str = "network
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     if source == "rig":
-        df = rig_measurements(hidden, seed=seed, progress=progress)
+        df = rig_measurements(hidden, seed=seed, progress=progress, rig=model)
         if distortion is not None:  # applied to each test's identified values
             df[list(OUTPUTS)] = distortion(df, df[list(OUTPUTS)].to_numpy())
     else:
-        df = hidden_effect_measurements(hidden, seed=seed, distortion=distortion)
+        df = hidden_effect_measurements(hidden, seed=seed, distortion=distortion, model=model)
     csv = out / "measurements.csv"
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
-    d = diagnose(csv, model="rig" if source == "rig" else "support", candidates=pool)
+    d = diagnose(csv, model=("rig" if source == "rig" else "support") if model is None else model, candidates=pool)
     write_report(d, out)
     shown = {h.effect.name: dict(h.values) for h in hidden}
     payload = {"hidden": shown or effect, "seed": seed, "source_data": source, **d.to_dict()}

@@ -1,9 +1,14 @@
 """``twinrig diagnose`` and ``twinrig study hidden-effect``.
 
-    twinrig diagnose MEASUREMENTS.csv [--model support|rig|drivetrain] [--json OUT.json] [-o DIR]
-                     [--effects FILE.py|package.module ...] [--only NAMES] [--exclude NAMES]
+    twinrig diagnose MEASUREMENTS.csv [--model support|rig|drivetrain] [--config MACHINE.toml] [--json OUT.json]
+                     [-o DIR] [--effects FILE.py|package.module ...] [--only NAMES] [--exclude NAMES]
     twinrig study hidden-effect -o DIR [--effect NAME] [--seed S] [--source network|rig]
-                                [--model support|drivetrain] [--effects ...]
+                                [--model support|drivetrain] [--config MACHINE.toml] [--effects ...]
+
+``--config FILE`` is the user's machine (a support configuration for ``support`` and ``rig``, a
+drivetrain configuration for ``drivetrain``; any subset of the reference's keys): the baseline, the
+nuisance priors (centred on its values, widths from its ``[tolerances]``) and, for the study, the
+machine that makes the data. Without it, the reference configuration.
 
 ``-o/--output DIR`` (alias ``--report``) writes the report folder (plots, summary.md,
 diagnosis.json); ``--json`` the diagnosis alone. The candidates are the model's catalogue
@@ -22,12 +27,14 @@ import json
 import sys
 from pathlib import Path
 
-from physics.effects import BaseEffect, DrivetrainEffect, Effect, catalogue
+from physics.effects import BaseEffect, DrivetrainEffect, Effect
 from physics.numerics.files import atomic_write
 from studies.cli.common import declare_outputs
+from studies.cli.configs import announce
 from studies.cli.main import UserError
 from studies.cli.progress import Steps
 from uq.diagnosis.selection import resolve_candidates
+from uq.diagnosis.targets import as_target
 
 ENTRY_POINT_GROUP = "twinrig.effects"
 
@@ -42,6 +49,7 @@ def register(commands, studies) -> None:
     p.add_argument("--model", default="support", choices=["support", "rig", "drivetrain"],
                    help="baseline: the force-controlled network (support), the rig's first harmonic (rig: "
                         "force_N is the shaker force) or the drivetrain (modal CSV: torque_Nm, mode, frequency_Hz)")
+    add_config(p)
     p.add_argument("--json", dest="json_out", help="write the diagnosis as JSON here")
     p.add_argument("-o", "--output", "--report", dest="output",
                    help="write plots, summary.md, diagnosis.json and report.html into this folder (--report: its "
@@ -69,9 +77,31 @@ def register(commands, studies) -> None:
     s.add_argument("--source", default="network", choices=["network", "rig"],
                    help="make the data with the network model (default) or the virtual rig "
                         "(time domain + identification)")
+    add_config(s)
     add_effect_options(s)
     declare_outputs(s, output="folder")
     s.set_defaults(func=run_hidden_effect)
+
+
+def add_config(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", type=Path, metavar="FILE",
+                        help="TOML configuration of your machine: a support file (physics/support/reference.toml's "
+                        "keys) for --model support or rig, a drivetrain file for --model drivetrain; keys it leaves "
+                        "out take the reference value (`twinrig config init`). Default: the reference")
+
+
+def model_of(kind: str, config: Path | None):
+    """The model the diagnosis runs on: ``kind`` ("support", "rig" or "drivetrain") from the configuration file
+    ``config``, or the name itself (the reference) without one."""
+    if config is None:
+        return kind
+    from physics.drivetrain import DrivetrainModel
+    from physics.rig import Rig
+    from physics.support import SupportModel
+
+    model = {"support": SupportModel, "rig": Rig, "drivetrain": DrivetrainModel}[kind].from_toml(config)
+    announce(model.support.configuration if kind == "rig" else model.configuration)
+    return model
 
 
 def add_effect_options(parser: argparse.ArgumentParser) -> None:
@@ -82,17 +112,15 @@ def add_effect_options(parser: argparse.ArgumentParser) -> None:
 def run_diagnose(args) -> int:
     from studies.diagnosis_report import write_report
     from uq.diagnosis import diagnose
-    from uq.diagnosis.measurements import read_measurements
 
-    candidates = select(candidates_for(args.model, args.effects), args.only, args.exclude)
-    measurements = args.measurements
+    target = as_target(model_of(args.model, getattr(args, "config", None)))
+    candidates = select(candidates_for(target, args.effects), args.only, args.exclude)
     fit = f"calibrate the baseline and {len(candidates)} candidate effects"
     with Steps("diagnose", {fit: 20, "write the report": 2 if args.output else 0.01},
                not getattr(args, "no_progress", False)) as step:
-        if args.model != "drivetrain":  # read first: outliers refused unless kept on purpose
-            measurements = read_measurements(args.measurements, outliers="keep" if args.keep_outliers else "refuse")
+        measurements = target.read(args.measurements, outliers="keep" if args.keep_outliers else "refuse")
         step(fit)
-        d = diagnose(measurements, model=args.model, candidates=candidates)
+        d = diagnose(measurements, model=target, candidates=candidates)
         step("write the report")
         if args.json_out:
             atomic_write(Path(args.json_out), json.dumps(d.to_dict(), indent=2))
@@ -107,12 +135,17 @@ def run_hidden_effect(args) -> int:
 
     source = getattr(args, "source", "network")
     model = getattr(args, "model", "support")
+    kind = "drivetrain" if model == "drivetrain" else "rig" if source == "rig" else "support"
+    machine = model_of(kind, getattr(args, "config", None))
+    target = as_target(machine)
     try:
         if model == "drivetrain":
             effect = "clutch_lash" if args.effect == "end_seals" else args.effect  # the support's default
-            result = run_drivetrain(args.output, effect, args.seed, candidates_for("drivetrain", args.effects))
+            result = run_drivetrain(args.output, effect, args.seed, candidates_for(target, args.effects),
+                                    model=target.model)
         else:
-            result = run(args.output, args.effect, args.seed, source, candidates_for("support", args.effects))
+            result = run(args.output, args.effect, args.seed, source, candidates_for(target, args.effects),
+                         model=target.model)
     except ValueError as error:
         raise UserError(f"--effect: {error}") from None
     d, hidden = result.diagnosis, result.hidden
@@ -126,8 +159,10 @@ def run_hidden_effect(args) -> int:
 
 
 # -- user effects -----------------------------------------------------------------------------------
-def candidates_for(model: str, sources=(), entry_points: bool = True) -> tuple:
-    """The model's catalogue, then the effects of the entry-point group and of each source that fit the model."""
+def candidates_for(model, sources=(), entry_points: bool = True) -> tuple:
+    """The model's catalogue, then the effects of the entry-point group and of each source that fit the model
+    (``model``: a model, its diagnosis target or the name of a reference configuration)."""
+    target = as_target(model)
     found = []
     if entry_points:
         for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
@@ -136,13 +171,13 @@ def candidates_for(model: str, sources=(), entry_points: bool = True) -> tuple:
             except Exception as error:  # a broken plug-in is the user's to fix: name it
                 raise UserError(f"entry point {ep.name!r} of {ENTRY_POINT_GROUP!r} ({ep.value}) fails to load: "
                                 f"{error}") from None
-            found += [e for e in effects_of(obj, f"entry point {ep.name!r}") if fits(e, model)]
+            found += [e for e in effects_of(obj, f"entry point {ep.name!r}") if target.accepts(e)]
     for source in sources:
-        effects = [e for e in effects_of(load_source(source), source) if fits(e, model)]
+        effects = [e for e in effects_of(load_source(source), source) if target.accepts(e)]
         if not effects:
-            raise UserError(f"--effects {source}: no effect for the {model} model in it (docs/user-effects.md)")
+            raise UserError(f"--effects {source}: no effect for the {target.kind} model in it (docs/user-effects.md)")
         found += effects
-    return resolve_candidates(catalogue(model) + tuple(found), model)  # names unique, the protocol offered
+    return resolve_candidates(target.catalogue() + tuple(found), target)  # names unique, the protocol offered
 
 
 def load_source(source: str):
@@ -195,10 +230,9 @@ def is_effect(obj) -> bool:
     return isinstance(obj, (Effect, DrivetrainEffect)) and not isinstance(obj, type)
 
 
-def fits(effect, model: str) -> bool:
+def fits(effect, model) -> bool:
     """Drivetrain effects for the drivetrain, support effects (the Effect protocol) for the support and the rig."""
-    return isinstance(effect, DrivetrainEffect) == (model == "drivetrain") and (
-        model == "drivetrain" or isinstance(effect, Effect))
+    return as_target(model).accepts(effect)
 
 
 def select(pool: tuple, only, exclude) -> tuple:

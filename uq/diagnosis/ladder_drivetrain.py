@@ -134,7 +134,7 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     config_check = configuration_check(meas, target, base, fw0.nuisances,
                                        f_nom[meas.condition, idx_nom[meas.condition, meas.mode]], nominal)
     if config_check["status"] != "consistent":  # another machine or a unit slip: no effect, no hook is named
-        max_effects, discrepancy = 0, False
+        max_effects, discrepancy, smallest = 0, False, {}
     disc = modal_discrepancy(meas, base, (), misfit_scale(base_chi2_nu), model) if discrepancy else []
     best_disc = next((d for d in disc if d["delta_bic"] > threshold), None)
     base_cv = modal_cv(meas, (), base, folds, target)

@@ -57,9 +57,6 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     nominal_pred = base_fw.predict(base_fw.mean)
     nominal = nominal_entry(meas, nominal_pred)
     where_base = where(meas, base_comp.standardized)
-    config_check = configuration_check(meas, target, base, base_fw, base_comp, nominal_pred, nominal)
-    if config_check["status"] != "consistent":  # another machine or a unit slip: no effect, no hook is named
-        max_effects, discrepancy = 0, False
 
     # screen: signatures, identifiability, null threshold, smallest detectable
     J = nuisance_jacobian(meas, base, base_fw)
@@ -71,6 +68,9 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     smallest = {e.name: {q.name: float(v) for q, v in
                          zip(e.parameters, smallest_detectable(sigs[e.name], J, threshold, base.n_obs,
                                                                len(e.parameters)))} for e in pool}
+    config_check = configuration_check(meas, target, base, base_fw, base_comp, nominal_pred, nominal)
+    if config_check["status"] != "consistent":  # another machine or a unit slip: no effect, no hook is named
+        max_effects, discrepancy, smallest = 0, False, {}
     # where the missing physics sits: a correction at each hook, weighed against the baseline's misfit
     disc, hook_dirs = (hook_discrepancy(meas, base, (), J, u_hat, misfit_scale(base_comp.chi2_per_dof), target)
                        if discrepancy else ([], {}))

@@ -33,3 +33,38 @@ def user_drivetrain() -> DrivetrainModel:
     config["housing"]["k_translation"] = [1.0e8, 1.0e8, 1.0e8]
     config["housing"]["k_rotation"] = [1.5e5, 1.5e5, 1.5e5]
     return DrivetrainModel(config=frozen(config))
+
+
+# the same support as a configuration file (every component differs from the reference)
+USER_SUPPORT_TOML = """\
+[rig]
+mass_kg = 45.0
+
+[lubricant]
+viscosity_points = [[40.0, 68.0], [100.0, 8.7]]
+
+[sfd]
+R = 0.0635
+L = 0.0254
+c = 0.25e-3
+
+[bearing]
+Z = 16
+D_w = 12.7e-3
+d_m = 110e-3
+alpha0_deg = 30.0
+gap = 10e-6
+
+[cage]
+K_sc = 5.0e6
+"""
+
+# the drive unit of user_drivetrain() as a configuration file
+USER_DRIVETRAIN_TOML = """\
+[chainring]
+radius = 0.0889
+
+[housing]
+k_translation = [1.0e8, 1.0e8, 1.0e8]
+k_rotation = [1.5e5, 1.5e5, 1.5e5]
+"""
