@@ -1,6 +1,6 @@
 """Wall time of a whole diagnosis with the hook-level discrepancy: 150 support rows, 120 drivetrain rows, 81 rig rows.
 
-    OMP_NUM_THREADS=1 PYTHONPATH=$PWD python benchmarks/bench_diagnosis.py [support] [drivetrain] [rig]
+    OMP_NUM_THREADS=1 PYTHONPATH=$PWD python benchmarks/bench_diagnosis.py [support] [drivetrain] [rig] [user]
 
 Goals (issue 13): 150 support rows (30 conditions x 5 repeats, the whole catalogue) under 60 s, 120
 drivetrain rows (10 torques x 6 modes x 2 repeats) under 120 s, on this machine's 2 cores. Measured in
@@ -9,6 +9,11 @@ method as it was before it) and one MAP calibration of the baseline (the unit of
 The rig: a null diagnosis of 81 rows (the 27 conditions of ``rig_test_matrix`` x 3 repeats, 1 % / 2 %
 noise on the rig's harmonic balance at the nominal nuisances); the goal of issue 13's follow-up is 100
 of them in under 30 min of one core (18 s each).
+
+``user``: the same diagnosis on a user's machine (``tests/uq/diagnosis/machines.py``: a support that
+differs from the reference in every component, a drive unit with a larger chainring and a softer
+housing) beside the reference's, measured side by side (alternated, best of ``REPEATS``); the goal is
+a ratio within 1.5.
 """
 import sys
 import time
@@ -85,10 +90,47 @@ def rig() -> None:
           f"ratio {t_new / t_cal:.1f} calibrations; verdict {d.verdict}, selected {list(d.selected)}")
 
 
-def main(parts=("support", "drivetrain", "rig")) -> None:
+REPEATS = 2
+
+
+def side_by_side(cases: dict) -> dict:
+    """name -> (data, model): the best wall time of each diagnosis over REPEATS alternated runs, and its verdict."""
+    best = {name: (np.inf, None) for name in cases}
+    for _ in range(REPEATS):
+        for name, (data, model) in cases.items():
+            d, t = timed(lambda: diagnose(data, model=model))
+            best[name] = (min(best[name][0], t), f"{d.verdict} {list(d.selected)}")
+    return best
+
+
+def user() -> None:
+    from tests.uq.diagnosis.machines import user_drivetrain, user_support
+
+    machine, drive = user_support(), user_drivetrain()
+    seals = {"end_seals": DEMO_MAGNITUDES["end_seals"]}
+    cases = {name: (validate_measurements(hidden_effect_measurements(seals, conditions=conditions_150(), seed=0,
+                                                                     model=model)), model or "support")
+             for name, model in (("reference", None), ("user", machine))}
+    for data, model in cases.values():
+        diagnose(data, model=model, discrepancy=False)  # bearing tables built once (not part of any timing)
+    best = side_by_side(cases)
+    print(f"support, {cases['user'][0].n} rows: reference {best['reference'][0]:.1f} s ({best['reference'][1]}), "
+          f"user {best['user'][0]:.1f} s ({best['user'][1]}): ratio {best['user'][0] / best['reference'][0]:.2f} "
+          "(goal <= 1.5)")
+    lash = {"clutch_lash": {"lash_torque_Nm": 20.0}}
+    cases = {name: (validate_modal(drivetrain_measurements(lash, torques=np.geomspace(2.0, 100.0, 10), repeats=2,
+                                                           seed=0, model=model), model=model), model or "drivetrain")
+             for name, model in (("reference", None), ("user", drive))}
+    best = side_by_side(cases)
+    print(f"drivetrain, {cases['user'][0].n} rows: reference {best['reference'][0]:.1f} s ({best['reference'][1]}), "
+          f"user {best['user'][0]:.1f} s ({best['user'][1]}): ratio {best['user'][0] / best['reference'][0]:.2f} "
+          "(goal <= 1.5)")
+
+
+def main(parts=("support", "drivetrain", "rig", "user")) -> None:
     for part in parts:
-        {"support": support, "drivetrain": drivetrain, "rig": rig}[part]()
+        {"support": support, "drivetrain": drivetrain, "rig": rig, "user": user}[part]()
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or ("support", "drivetrain", "rig"))
+    main(sys.argv[1:] or ("support", "drivetrain", "rig", "user"))
