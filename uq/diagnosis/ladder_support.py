@@ -6,6 +6,8 @@ carries: its forward model, nuisances, hook corrections, design grid, validity c
 """
 from __future__ import annotations
 
+import numpy as np
+
 from uq.diagnosis import mismatch
 from uq.diagnosis.adequacy import ALPHA, OUTPUTS, compare, ladder_entry, verdict, where
 from uq.diagnosis.calibration import calibrate
@@ -61,6 +63,12 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     # screen: signatures, identifiability, null threshold, smallest detectable
     J = nuisance_jacobian(meas, base, base_fw)
     sigs = {e.name: signature(meas, base, e, forward) for e in pool}
+    # an effect whose signature is not finite cannot act on this configuration (e.g. a compliance in series
+    # with a bearing the machine does not have): it is left out, and said so
+    not_applicable = tuple(e.name for e in pool if not np.isfinite(sigs[e.name]).all())
+    pool = tuple(e for e in pool if e.name not in not_applicable)
+    sigs = {e.name: sigs[e.name] for e in pool}
+    by_name = {e.name: e for e in pool}
     iota = {e.name: {q.name: float(v) for q, v in zip(e.parameters, identifiability(sigs[e.name], J))} for e in pool}
     u_hat = (base.theta - base_fw.mean) / base_fw.sd
     threshold, _ = null_threshold(J, u_hat, sigs, pool, base.n_obs, n_boot=n_boot, seed=seed)
@@ -143,7 +151,7 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
         verdict=v, selected=tuple(selected), ranking=ranking, where=where_base, ladder=ladder,
         threshold=float(threshold), identifiability=iota, steps=steps, measurements=meas, calibrations=calibrations,
         where_final=where_final, smallest_detectable=smallest, tied=tied, discriminating_point=point,
-        comparisons=comparisons, nominal=nominal, nuisances=nuisances, discrepancy=disc,
+        comparisons=comparisons, nominal=nominal, not_applicable=not_applicable, nuisances=nuisances, discrepancy=disc,
         discrepancy_final=disc_final, rejected=rejected,
         configuration_check=config_check,
         explanation=(mismatch.explanation(config_check) if v == "mismatch" else

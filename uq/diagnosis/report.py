@@ -70,6 +70,8 @@ class Diagnosis:
     configuration : dict or None
         The diagnosed configuration's provenance (``Configuration.to_dict()``: source, sha256, text,
         from_reference); None for a model built in Python.
+    not_applicable : tuple of str
+        Candidates left out because they cannot act on this configuration (a signature that is not finite).
     """
 
     model: str
@@ -92,6 +94,7 @@ class Diagnosis:
     explanation: dict = field(default_factory=dict)
     configuration_check: dict = field(default_factory=dict)
     configuration: dict | None = None
+    not_applicable: tuple = ()
 
     def open_keys(self) -> dict:
         """The JSON keys that every model shares: nominal, nuisances, discrepancy (the contract's schema
@@ -103,7 +106,8 @@ class Diagnosis:
                 "discrepancy_details": [{k: d[k] for k in DETAIL_KEYS if k in d} | {"unit": d["shape"]["unit"]}
                                         for d in self.discrepancy],
                 "rejected": self.rejected, "explanation": self.explanation,
-                "configuration_check": self.configuration_check, "configuration": self.configuration}
+                "configuration_check": self.configuration_check, "configuration": self.configuration,
+                "not_applicable": list(self.not_applicable)}
 
     def open_lines(self) -> list[str]:
         """Nuisances, rejected candidates, the hook-level discrepancy and the best explanation, in words."""
@@ -119,6 +123,8 @@ class Diagnosis:
             lines += ["", f"Against the nominal model (nuisances at their priors) chi2/nu = "
                       f"{self.nominal['chi2_per_dof']:.3g}; against the calibrated baseline "
                       f"{self.ladder[0]['chi2_per_dof']:.3g}."]
+        if self.not_applicable:
+            lines += ["", f"Left out, they cannot act on this configuration: {', '.join(self.not_applicable)}."]
         if self.rejected:
             lines += ["", "Candidates with a large delta BIC that were not taken:", ""]
             lines += [f"- {r['effect']} (step {r['step']}, delta BIC {r['delta_bic']:.1f}): {r['reason']}"

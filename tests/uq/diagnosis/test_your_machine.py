@@ -1,10 +1,13 @@
 """The diagnosis on a machine that is not the paper's: its effect found, its null adequate; data from another
 machine and measurements with a unit slip get the warning, and no effect is named."""
 import numpy as np
+import pandas as pd
 import pytest
 
 from physics.effects import catalogue, find_effect
 from physics.rig import Rig
+from physics.support import SupportModel
+from tests.paths import REPOSITORY
 from tests.uq.diagnosis.machines import user_drivetrain, user_support
 from uq.diagnosis import diagnose
 from uq.diagnosis.forward_rig import RigForward
@@ -15,6 +18,7 @@ from uq.diagnosis.synthetic import (
     rig_test_matrix,
     synthetic_measurements,
 )
+from uq.diagnosis.targets import as_target
 
 USER = user_support()
 NAMES = [e.name for e in catalogue("support")] + [e.name for e in catalogue("drivetrain")]
@@ -85,3 +89,19 @@ def test_a_user_drivetrain_null_stays_adequate_and_khz_are_a_slip():
     d = diagnose(df, model=model)
     claims_nothing(d, "unit slip")
     assert "kHz" in d.configuration_check["statement"]
+
+
+def test_a_damper_test_article_without_a_bearing():
+    """docs/examples/damper-test-article.toml: a 127 mm damper on a centring spring, no series bearing."""
+    model = SupportModel.from_toml(REPOSITORY / "docs" / "examples" / "damper-test-article.toml")
+    assert [q.name for q in as_target(model).nuisances] == ["clearance_m", "cage_stiffness_N_per_m", "mass_kg"]
+    T, F, f = np.meshgrid([25.0, 40.0, 60.0], [100.0, 400.0, 800.0], [20.0, 50.0, 100.0, 200.0], indexing="ij")
+    cond = pd.DataFrame({"temperature_C": T.ravel(), "force_N": F.ravel(), "frequency_Hz": f.ravel()})  # eps < 0.65
+    df = hidden_effect_measurements({"oring_support": DEMO_MAGNITUDES["oring_support"]}, conditions=cond, repeats=3,
+                                    seed=0, model=model)
+    d = diagnose(df, model=model)
+    assert d.selected == ("oring_support",) and d.verdict == "explained"
+    # a compliance in series with the bearing has nothing to act on: left out, and said so
+    assert d.to_dict()["not_applicable"] == ["interface_compliance"] and "cannot act" in d.summary()
+    null = diagnose(hidden_effect_measurements({}, conditions=cond, repeats=3, seed=1, model=model), model=model)
+    assert null.verdict == "adequate" and null.selected == ()
