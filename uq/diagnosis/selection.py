@@ -27,6 +27,10 @@ configuration; :mod:`uq.diagnosis.targets`) walks the ladder:
 4. a verdict: adequate, explained, incomplete, unexplained or ambiguous (with the test point
    that tells the tied candidates apart); the smallest detectable size of each effect.
 
+Before step 1, :mod:`uq.diagnosis.mismatch` asks whether the data look like this configuration at
+all: data from another machine or with a unit slip get the verdict ``mismatch``, said first, with how
+far the nuisances would have to move, and no effect is named.
+
 The drivetrain's diagnosis (modal frequencies against torque, :mod:`uq.diagnosis.ladder_drivetrain`)
 follows the same method: grouped cross-validation by blocks of torques, ties, smallest detectable
 sizes and the hook-level discrepancy of its spring groups and bodies.
