@@ -230,11 +230,6 @@ def is_effect(obj) -> bool:
     return isinstance(obj, (Effect, DrivetrainEffect)) and not isinstance(obj, type)
 
 
-def fits(effect, model) -> bool:
-    """Drivetrain effects for the drivetrain, support effects (the Effect protocol) for the support and the rig."""
-    return as_target(model).accepts(effect)
-
-
 def select(pool: tuple, only, exclude) -> tuple:
     """``pool`` restricted to ``--only`` and less ``--exclude`` (comma-separated names; unknown names refused)."""
     known = [e.name for e in pool]
