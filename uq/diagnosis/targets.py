@@ -45,11 +45,6 @@ from uq.diagnosis.measurements import (
 from uq.diagnosis.steps import effect_params
 
 
-def _configuration(model) -> dict | None:
-    configuration = getattr(model, "configuration", None)
-    return None if configuration is None else configuration.to_dict()
-
-
 def _refuse_effects(model, what: str) -> None:
     if getattr(model, "effects", ()):
         raise InputError(f"the {what} passed as the baseline carries effects "
@@ -78,9 +73,14 @@ class SupportTarget:
         return forward_support.support_nuisances(self.support)
 
     @property
+    def provenance(self):
+        """The model's :class:`physics.numerics.configuration.Configuration`; None for a model built in Python."""
+        return getattr(self.support, "configuration", None)
+
+    @property
     def configuration(self) -> dict | None:
-        """The configuration's provenance (``Configuration.to_dict()``); None for a model built in Python."""
-        return _configuration(self.support)
+        """The configuration's provenance as plain data (``Configuration.to_dict()``), or None."""
+        return None if self.provenance is None else self.provenance.to_dict()
 
     def catalogue(self) -> tuple:
         return catalogue(self.kind)
@@ -171,8 +171,12 @@ class DrivetrainTarget:
         return drivetrain_nuisances(self.model)
 
     @property
+    def provenance(self):
+        return getattr(self.model, "configuration", None)
+
+    @property
     def configuration(self) -> dict | None:
-        return _configuration(self.model)
+        return None if self.provenance is None else self.provenance.to_dict()
 
     def catalogue(self) -> tuple:
         return catalogue(self.kind)
