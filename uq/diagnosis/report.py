@@ -36,7 +36,7 @@ class Diagnosis:
     Attributes
     ----------
     model : "support", "rig" or "drivetrain"
-    verdict : adequate, explained, incomplete, unexplained or ambiguous
+    verdict : adequate, explained, incomplete, unexplained, ambiguous or mismatch (:mod:`uq.diagnosis.mismatch`)
     selected : tuple of str
         The effects added, in order.
     ranking : list of dict
