@@ -100,7 +100,7 @@ def model_of(kind: str, config: Path | None):
     from physics.support import SupportModel
 
     model = {"support": SupportModel, "rig": Rig, "drivetrain": DrivetrainModel}[kind].from_toml(config)
-    announce(model.support.configuration if kind == "rig" else model.configuration)
+    announce(as_target(model).provenance)
     return model
 
 
