@@ -36,7 +36,7 @@ class Diagnosis:
     Attributes
     ----------
     model : "support", "rig" or "drivetrain"
-    verdict : adequate, explained, incomplete, unexplained or ambiguous
+    verdict : adequate, explained, incomplete, unexplained, ambiguous or mismatch (:mod:`uq.diagnosis.mismatch`)
     selected : tuple of str
         The effects added, in order.
     ranking : list of dict
@@ -64,6 +64,15 @@ class Diagnosis:
         Candidates whose delta BIC against the noise beats the bar but that were not taken, with the reason.
     explanation : dict
         Which explanation (effect, nuisance shift, hook-level discrepancy) the evidence supports best.
+    configuration_check : dict
+        Whether the data look like this configuration (:mod:`uq.diagnosis.mismatch`): ``status``
+        "consistent", "another configuration" or "unit slip" (then the verdict is ``mismatch``), the
+        statement, the unit slips and how far the nuisances would have to move.
+    configuration : dict or None
+        The diagnosed configuration's provenance (``Configuration.to_dict()``: source, sha256, text,
+        from_reference); None for a model built in Python.
+    not_applicable : tuple of str
+        Candidates left out because they cannot act on this configuration (a signature that is not finite).
     """
 
     model: str
@@ -84,6 +93,9 @@ class Diagnosis:
     discrepancy_final: list = field(default_factory=list)
     rejected: list = field(default_factory=list)
     explanation: dict = field(default_factory=dict)
+    configuration_check: dict = field(default_factory=dict)
+    configuration: dict | None = None
+    not_applicable: tuple = ()
 
     def open_keys(self) -> dict:
         """The JSON keys that every model shares: nominal, nuisances, discrepancy (the contract's schema
@@ -94,7 +106,9 @@ class Diagnosis:
                 "discrepancy_final": [contract_entry(d) for d in self.discrepancy_final],
                 "discrepancy_details": [{k: d[k] for k in DETAIL_KEYS if k in d} | {"unit": d["shape"]["unit"]}
                                         for d in self.discrepancy],
-                "rejected": self.rejected, "explanation": self.explanation}
+                "rejected": self.rejected, "explanation": self.explanation,
+                "configuration_check": self.configuration_check, "configuration": self.configuration,
+                "not_applicable": list(self.not_applicable)}
 
     def open_lines(self) -> list[str]:
         """Nuisances, rejected candidates, the hook-level discrepancy and the best explanation, in words."""
@@ -109,6 +123,8 @@ class Diagnosis:
             lines += ["", f"Against the nominal model (nuisances at their priors) chi2/nu = "
                       f"{self.nominal['chi2_per_dof']:.3g}; against the calibrated baseline "
                       f"{self.ladder[0]['chi2_per_dof']:.3g}."]
+        if self.not_applicable:
+            lines += ["", f"Left out, they cannot act on this configuration: {', '.join(self.not_applicable)}."]
         beat = [r for r in self.rejected if r["delta_bic"] > self.threshold]
         below = [r for r in self.rejected if r["delta_bic"] <= self.threshold]
         if beat:
@@ -130,6 +146,11 @@ class Diagnosis:
             lines += ["", f"**Best supported explanation: {self.explanation['best']}** — "
                       f"{self.explanation['statement']}."]
         return lines
+
+    def check_lines(self) -> list[str]:
+        """The configuration check's warning, said before anything else (empty when the data look like it)."""
+        statement = self.configuration_check.get("statement")
+        return [f"**{statement}**", ""] if statement else []
 
     def _absorbing_lines(self) -> list[str]:
         """Said once: the nuisances still off their priors in the final model (they may absorb something),
@@ -226,6 +247,7 @@ class SupportDiagnosis(Diagnosis):
     def summary(self) -> str:
         """The diagnosis in plain words (Markdown)."""
         lines = [f"# Diagnosis of {self.measurements.source}", "", f"**Verdict: {self.verdict}.**", ""]
+        lines += self.check_lines()
         base, last = self.ladder[0], self.ladder[-1]
         if self.noise_source != "sigmas":
             lines += [f"Noise: {self.note}.", ""]
@@ -329,7 +351,7 @@ class DrivetrainDiagnosis(Diagnosis):
         """The diagnosis in plain words."""
         first, last = self.ladder[0], self.ladder[-1]
         lines = [f"# Drivetrain diagnosis of {self.measurements.source}", "",
-                 f"**Verdict: {self.verdict}** ({self.measurements.n} rows).", ""]
+                 f"**Verdict: {self.verdict}** ({self.measurements.n} rows).", ""] + self.check_lines()
         if self.where:
             lines += ["Where the baseline misfits:", ""]
             lines += [f"- {w['output']} ({_p(w['p_value'])}): " + ("a constant offset" if w["input"].startswith("none")
