@@ -108,8 +108,9 @@ def test_a_damper_test_article_without_a_bearing():
                                     seed=0, model=model)
     d = diagnose(df, model=model)
     assert d.selected == ("oring_support",) and d.verdict == "explained"
-    # a compliance in series with the bearing has nothing to act on: left out, and said so
-    assert d.to_dict()["not_applicable"] == ["interface_compliance"] and "cannot act" in d.summary()
+    # with no bearing an interface compliance sits in series with the parallel branch itself (the network's
+    # Z_p / (1 + h Z_p)), so every catalogue candidate can act on this machine and none is left out
+    assert d.to_dict()["not_applicable"] == [] and "cannot act" not in d.summary()
     null = diagnose(hidden_effect_measurements({}, conditions=cond, repeats=3, seed=1, model=model), model=model)
     assert null.verdict == "adequate" and null.selected == ()
 
