@@ -101,6 +101,6 @@ def test_neutral_body_effects_bit_identical_and_bad_factor_refused(model, baseli
     lam, _ = effect_modes(model, TORQUES, catalogue("drivetrain") + BODY_EFFECTS[1:])
     assert np.array_equal(lam, baseline[0])  # unit factors take the baseline M itself
     effect = find_effect("housing_mass", BODY_EFFECTS)
-    with pytest.raises(ValueError, match="not positive"):
+    with pytest.raises(ValueError, match="must be positive"):
         effect_modes(model, TORQUES, (effect,), {"housing_mass": {"factor": 0.0}})
     assert not DrivetrainEffect.acts_on_bodies() and effect.acts_on_bodies()
