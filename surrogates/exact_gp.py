@@ -15,58 +15,26 @@ negative log-likelihoods of the ``B`` independent members are summed, so that on
 (scipy, bounds in log space, analytic gradients from the batched Cholesky factor)
 optimises all outputs and all restarts together; each output keeps its best restart.
 
-Prediction: ``mean = K_* alpha`` and ``var = s^2 + sigma^2 - |L^-1 k_*|^2``, one triangular solve
-per block of CHUNK points (R&W Algorithm 2.1), the blocks shared among ``torch.get_num_threads()``
-one-thread workers. Distances are computed from differences (not the ``|a|^2 + |b|^2 - 2 a.b``
-expansion, which loses ~1e-11 near the data).
-
-Speed (``benchmarks/bench_gp_fit.py --predict-only``: n = 1000, d = 6, 2 outputs, Matern 7/2,
-20000 points, best of 7, load average 0.9-1.3 with the benchmark itself, figures of one run):
-
-    threads                                1         2
-    predict with std, points/s          16.3k     33.4k   (previous predict, MKL's threads: 14.9k, 28.2k)
-    the triangular solves alone         29.8k     53.7k   (2 threads inside MKL's solve: 46.6k)
-    mean alone                          53.5k     82.4k
-    DGEMM 2000 x 2000, GFLOP/s           78.0     147.7
-    exact-std ceiling, points/s         39.0k     73.9k   (DGEMM flop/s / (k n^2): see below)
-    fraction of the ceiling reached      0.42      0.45   (the solves alone: 0.76, 0.73)
-
-|L^-1 k_*|^2 costs n^2 flops a point and output, which no exact std avoids, so the machine's
-float64 multiply rate bounds the rate of points.
-The cross-covariance (cdist and the Matern polynomial, 15-17 us a point and core) takes most of the rest.
-The acceptance's 1e5 points/s is 1.35 x the 2-core ceiling: no exact std reaches it on this
-machine. Under load (another process on one core, load 3.6) the previous predict fell to 7.4k on
-2 threads (MKL's threads wait for the busy core) and this one stayed at 16.3k.
-
-Rounding: at n = 1000 K has cond ~1e10 and sum |s^2 alpha_i| ~ 1e9 (s^2 ~ 8000), so the mean
-sum_i k_i s^2 alpha_i carries ~1e-7 of rounding (standardised units) and the variance, which
-cancels to ~1e-9 of the prior, ~1e-5 of itself: changing k_* by one ulp moves the mean by up to
-8e-8 and the std by 8e-6 relative, and a cholesky_solve-based std differs from the triangular
-solve's by 9e-6 relative. predict therefore keeps the previous arithmetic bit for bit (same cdist,
-same operations on each block; tests/surrogates/test_exact_gp_predict.py states its tolerances
-against these sizes), but for one floor: a variance that rounds below the noise variance it
-includes is set to it (it was set to 0, an infinite z in validation).
-
-The variance is exact, O(n^2) per point and output; no approximate variance is offered, because
-none tried is accurate here (``benchmarks/bench_gp_fit.py --approximations``, support model,
-n = 1000): the posterior std is 1e-5-1e-3 of the prior std, so ``k_*^T K^-1 k_*`` must be right to
-1e-8-1e-11 of itself for a 1 % std, and a rank-r cache of K^-1 (truncated eigendecomposition; LOVE,
-Pleiss et al. 2018, GPyTorch's ``fast_pred_var``) or conditioning on the nearest training points
-misses by 10-100x unless r or m approaches n (measured: RBF, max relative std error 132 at
-r = 50, 1.8 at r = 400, 0.085 at r = 700 of 1000; LOVE 166 at k = 50, 5.4 at k = 300, 0.09 at
-k = 1000; the 200 nearest points 2.5). float32 fails for the same reason (cond K ~ 1e10).
+Prediction (:mod:`surrogates.gp_predict`): ``mean = k_*^T alpha`` and
+``var = s^2 + sigma^2 - |L^-1 k_*|^2`` (R&W Algorithm 2.1), in blocks shared among
+``torch.get_num_threads()`` one-thread workers. The variance is exact, O(n^2) per point and output:
+the posterior std is 1e-5-1e-3 of the prior std here, so ``k_*^T K^-1 k_*`` must be right to
+1e-8-1e-11 of itself for a 1 % std, which no low-rank cache, local conditioning or float32
+reaches (measurements in ``docs/surrogate-costs.md``). The training covariance (``joint``,
+``cross``) keeps distances computed from differences, not the ``|a|^2 + |b|^2 - 2 a.b`` expansion
+(which loses ~1e-11 of r^2 next to the data).
 """
 from __future__ import annotations
 
 import math
-from concurrent.futures import ThreadPoolExecutor
-from contextlib import contextmanager
-from itertools import repeat
 
 import numpy as np
 import torch
 from scipy.optimize import minimize
 from threadpoolctl import threadpool_limits
+
+from surrogates import gp_predict
+from surrogates.gp_predict import one_thread_workers, torch_threads  # noqa: F401 (the package's thread helpers)
 
 KERNELS = ("matern", "rbf")
 NUS = (0.5, 1.5, 2.5, 3.5)
@@ -78,27 +46,6 @@ WARM_SUBSET = 128  # points of the warm-start fit (see fit_hyperparameters)
 FAILED_NLL = 1e6  # per point, where a covariance is not positive definite
 NLL_TOL = 1e-4  # per member: L-BFGS-B stops when an iteration lowers -log p by less (see optimise)
 GTOL = 1e-6  # projected gradient of -log p per point
-CHUNK = 128  # prediction points per block (CHUNK * n * outputs * 8 bytes: 2 MB at n = 1000, one core's L2; see predict)
-
-
-@contextmanager
-def torch_threads(n: int | None):
-    """torch's intra-op thread count set to ``n`` inside the block (None: left as it is)."""
-    before = torch.get_num_threads()
-    if n is not None:
-        torch.set_num_threads(int(n))
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
-
-
-@contextmanager
-def one_thread_workers(n: int):
-    """A pool of ``n`` Python threads that each run torch on one thread (and torch's own count is 1
-    inside the block, so that no worker's BLAS call starts threads of its own)."""
-    with torch_threads(1), ThreadPoolExecutor(int(n), initializer=torch.set_num_threads, initargs=(1,)) as pool:
-        yield pool
 
 
 def check_kernel(kernel: str, nu: float) -> float:
@@ -318,6 +265,7 @@ class Posterior:
         else:  # a saved (L, alpha): restored as they were, bit for bit
             self.L, self.alpha = (torch.as_tensor(a, dtype=torch.float64) for a in factor)
         self.scaled_alpha = self.amplitude[:, None] * self.alpha
+        self.predictor = None  # built at the first predict
 
     def factorise(self, T: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
         """Cholesky factors (k, n, n) of the training covariances and alpha = K^-1 t (k, n)."""
@@ -335,36 +283,13 @@ class Posterior:
         return rho.mul_(self.amplitude[:, None, None]) if scaled else rho
 
     def predict(self, Zs: np.ndarray, return_std: bool = True):
-        """Mean (m, k) and, with ``return_std``, std (m, k) including the noise term.
-
-        The points go in blocks of CHUNK, shared among ``torch.get_num_threads()`` Python threads,
-        each running torch on one thread (the torch calls release the GIL): MKL's triangular solve
-        of one block gains little from a second thread, two blocks at once use both cores. Every
-        block does the same arithmetic as on one thread, so the result does not depend on the
-        thread count (tests/surrogates/test_exact_gp_predict.py)."""
-        parts = torch.as_tensor(Zs, dtype=torch.float64).split(CHUNK)
-        workers = min(torch.get_num_threads(), len(parts))
-        if workers > 1:
-            with one_thread_workers(workers) as pool:
-                blocks = list(pool.map(self.predict_block, parts, repeat(return_std)))
-        else:
-            blocks = [self.predict_block(part, return_std) for part in parts]
-        mean = torch.cat([b[0] for b in blocks]).numpy()
-        return (mean, torch.cat([b[1] for b in blocks]).numpy()) if return_std else (mean, None)
-
-    def predict_block(self, part: torch.Tensor, return_std: bool = True):
-        """(mean (c, k), std (c, k) or None) of one block of points (R&W Algorithm 2.1)."""
-        with torch.no_grad():  # grad mode is per thread
-            rho = self.cross(part, scaled=False)  # (k, c, n); k(x*, X) = s^2 rho
-            mean = torch.einsum("kcn,kn->ck", rho, self.scaled_alpha)
-            if not return_std:
-                return mean, None
-            V = torch.linalg.solve_triangular(self.L, rho.transpose(1, 2), upper=False)  # (k, n, c)
-            var = (self.amplitude + self.noise)[:, None] - self.amplitude[:, None] ** 2 * V.square_().sum(1)
-            # var >= sigma^2 exactly (the noise term plus a non-negative latent variance); where the
-            # cancellation of s^2 - s^4 |v|^2 rounds below it (cond K ~ 1e10 near the data), the floor
-            # keeps the std positive (a zero std made validate's z infinite)
-            return mean, torch.maximum(var, self.noise[:, None]).sqrt_().T
+        """Mean (m, k) and, with ``return_std``, std (m, k) including the noise term
+        (:class:`surrogates.gp_predict.Predictor`; the result does not depend on the thread count)."""
+        if self.predictor is None:
+            self.predictor = gp_predict.Predictor(self.Z, self.ell, self.nu, self.amplitude, self.noise,
+                                                  self.alpha, self.L)
+        mean, std = self.predictor.predict(torch.as_tensor(Zs, dtype=torch.float64), return_std)
+        return mean.numpy(), (std.numpy() if return_std else None)
 
     def joint(self, Zs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean (k, m) and posterior covariance (k, m, m) of the latent function (noise on the diagonal)."""

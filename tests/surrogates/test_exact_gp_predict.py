@@ -89,7 +89,7 @@ def reference_moments(post, Zs: np.ndarray):
 def test_predict_matches_a_cholesky_solve_reference(case, synthetic, support_posterior):
     post = exact_gp.Posterior(*synthetic, 3.5) if case == "synthetic" else support_posterior
     rng = np.random.default_rng(2)
-    Zs = np.vstack([rng.uniform(size=(2 * exact_gp.CHUNK + 37, 6)), post.Z.numpy()[:5] + 1e-4])
+    Zs = np.vstack([rng.uniform(size=(2 * 512 + 37, 6)), post.Z.numpy()[:5] + 1e-4])
     mean, std = post.predict(Zs)
     ref_mean, ref_var, scale = reference_moments(post, Zs)
     prior = (post.amplitude + post.noise).numpy()
@@ -102,7 +102,7 @@ def test_predict_matches_a_cholesky_solve_reference(case, synthetic, support_pos
 
 def test_predict_is_the_same_on_one_and_two_threads(synthetic):
     post = exact_gp.Posterior(*synthetic, 3.5)
-    Zs = np.random.default_rng(3).uniform(size=(3 * exact_gp.CHUNK + 5, 6))  # four blocks, the last short
+    Zs = np.random.default_rng(3).uniform(size=(3 * 512 + 5, 6))  # four blocks of 512 (n = 200), the last short
     with exact_gp.torch_threads(1):
         mean_1, std_1 = post.predict(Zs)
         mean_only, none = post.predict(Zs, return_std=False)
