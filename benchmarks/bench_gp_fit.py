@@ -35,7 +35,6 @@ import time
 
 import numpy as np
 
-from benchmarks.timing import best_rate
 from physics.support.model import SupportModel
 from surrogates import GPSurrogate, exact_gp
 from uq.datasets import generate
@@ -44,11 +43,12 @@ KC = ["stiffness_N_per_m", "damping_Ns_per_m"]
 KERNELS = {"matern": ("matern", 3.5), "matern52": ("matern", 2.5), "rbf": ("rbf", 2.5)}  # name: (kernel, nu)
 
 
-def scores(latent_true, mean, std):
-    """(Q2 per output, coverage 68 %, coverage 95 % per output) in the latent space."""
+def scores(latent_true, mean, std, half_68=1.0, half_95=1.959964):
+    """(Q2 per output, coverage 68 %, coverage 95 % per output) in the latent space, of the intervals
+    mean +- half * std (the Gaussian's by default; a GPSurrogate states its own multipliers)."""
     q2 = 1 - ((latent_true - mean) ** 2).sum(0) / ((latent_true - latent_true.mean(0)) ** 2).sum(0)
     z = np.abs(latent_true - mean) / std
-    return q2, (z <= 1.0).mean(0), (z <= 1.959964).mean(0)
+    return q2, (z <= half_68).mean(0), (z <= half_95).mean(0)
 
 
 def openturns_fit(Z, T, Zt, kernel, nu=3.5):
@@ -194,75 +194,56 @@ def _gpytorch_exact():
     return Exact
 
 
-def previous_predict(post, Zs: np.ndarray) -> np.ndarray:
-    """The baseline: Posterior.predict before its blocks were shared among threads (blocks of 256
-    points, one batched triangular solve each on torch's own threads); returns the std."""
+def sklearn_predict(gps, Zp: np.ndarray) -> None:
+    """scikit-learn's fixed-kernel predict with std, one regressor per output (their kernels differ)."""
+    for gp in gps:
+        gp.predict(Zp, return_std=True)
+
+
+def clocks(function) -> tuple[float, float]:
+    """(wall seconds, CPU seconds of this process) of one call."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    function()
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def prediction_table(gp, points, repeats: int, threads_list=(1, 2)) -> None:
+    """Prediction with std beside the same-run DGEMM ceiling and scikit-learn (module doc).
+
+    Each repeat times the DGEMM, this GP and scikit-learn one after the other, so that a change of
+    the machine's load hits all three; every column is the best of ``repeats``. The fraction of the
+    ceiling is given on wall-clock time (the acceptance) and on this process's CPU time (which
+    other processes' time slices do not inflate)."""
     import torch
+    from threadpoolctl import threadpool_limits
 
-    stds = []
-    with torch.no_grad():
-        for part in torch.as_tensor(Zs).split(256):
-            rho = post.cross(part, scaled=False)
-            torch.einsum("kcn,kn->ck", rho, post.scaled_alpha)
-            V = torch.linalg.solve_triangular(post.L, rho.transpose(1, 2), upper=False)
-            stds.append(((post.amplitude + post.noise)[:, None] - post.amplitude[:, None] ** 2 * (V * V).sum(1)).T)
-    return torch.cat(stds).clamp_min(0.0).sqrt().numpy()
-
-
-def solve_rates(post, n_points: int, threads: int, repeats: int) -> tuple[float, float]:
-    """Points/s of the triangular solves alone: (blocks of exact_gp.CHUNK points shared among ``threads``
-    one-thread workers, as predict runs them; one block at a time on ``threads`` MKL threads)."""
-    import torch
-
-    rho = post.cross(torch.rand(exact_gp.CHUNK, post.Z.shape[1], dtype=torch.float64), scaled=False)
-    rho = rho.transpose(1, 2)  # (k, n, c), the layout predict hands to the solve
-    blocks = range(n_points // exact_gp.CHUNK)
-
-    def solve(_=None):
-        return torch.linalg.solve_triangular(post.L, rho, upper=False)
-
-    def shared():
-        with exact_gp.one_thread_workers(threads) as pool:
-            list(pool.map(solve, blocks))
-
-    with exact_gp.torch_threads(threads):
-        one_call = best_rate(lambda: [solve() for _ in blocks], len(blocks) * exact_gp.CHUNK, repeats)
-    return (best_rate(shared, len(blocks) * exact_gp.CHUNK, repeats) if threads > 1 else one_call), one_call
-
-
-def dgemm_gflops(threads: int, size: int = 2000, repeats: int = 5) -> float:
-    """GFLOP/s of a float64 size x size matrix product on ``threads`` torch threads (best of ``repeats``)."""
-    import torch
-
-    A = torch.rand(size, size, dtype=torch.float64)
-    with exact_gp.torch_threads(threads):
-        return best_rate(lambda: A @ A, 2 * size**3, repeats) / 1e9
-
-
-def prediction_table(gp, points, kernel: str, repeats: int) -> None:
-    """Prediction with std on 1 and 2 threads beside its bounds, measured in the same run (module doc)."""
     post = gp.posterior_
     Zp = (points[gp.features_].to_numpy() - gp.input_low_) / (gp.input_high_ - gp.input_low_)
     k, n = post.L.shape[:2]
-    print(f"predict, n = {n}, {k} outputs, {kernel}, {len(Zp)} points; points/s, best of {repeats}; "
-          f"ceiling = DGEMM flop/s / (k n^2 = {k * n * n:.3g} flops a point)")
-    print(f"  {'thr':>3} {'GPSurrogate':>11} {'Posterior':>9} {'previous':>9} {'mean only':>9} {'solves':>8} "
-          f"{'MKL-thr':>8} {'DGEMM GF/s':>10} {'ceiling':>8} {'of ceiling':>10} {'solves/ceil':>11}")
-    for threads in (1, 2):
-        gp.n_threads = threads
-        surrogate = best_rate(lambda: gp.predict(points, return_std=True), len(Zp), repeats)
-        with exact_gp.torch_threads(threads):
-            rate = best_rate(lambda: post.predict(Zp, return_std=True), len(Zp), repeats)
-            previous = best_rate(lambda: previous_predict(post, Zp), len(Zp), repeats)
-            mean_rate = best_rate(lambda: post.predict(Zp, return_std=False), len(Zp), repeats)
-        solves, one_call = solve_rates(post, len(Zp), threads, repeats)
-        gflops = dgemm_gflops(threads)
+    references = [gp.sklearn_reference(name) for name in gp.output_names_]
+    A = torch.rand(2000, 2000, dtype=torch.float64)
+    for threads in threads_list:
+        best = {name: [np.inf, np.inf] for name in ("dgemm", "gp", "mean", "sklearn")}
+        with exact_gp.torch_threads(threads), threadpool_limits(limits=threads):
+            for _ in range(repeats):
+                for name, call in (("dgemm", lambda: A @ A), ("gp", lambda: post.predict(Zp, return_std=True)),
+                                   ("mean", lambda: post.predict(Zp, return_std=False)),
+                                   ("sklearn", lambda: sklearn_predict(references, Zp))):
+                    best[name] = np.minimum(best[name], clocks(call))
+        gflops = 2 * 2000**3 / best["dgemm"][0] / 1e9
         ceiling = gflops * 1e9 / (k * n * n)
-        print(f"  {threads:>3} {surrogate:>11,.0f} {rate:>9,.0f} {previous:>9,.0f} {mean_rate:>9,.0f} {solves:>8,.0f} "
-              f"{one_call:>8,.0f} {gflops:>10.1f} {ceiling:>8,.0f} {rate / ceiling:>10.2f} {solves / ceiling:>11.2f}",
-              flush=True)
-    gp.n_threads = 1
-    print(f"  the acceptance's 1e5 points/s is {1e5 / ceiling:.2f} x the 2-thread ceiling: no exact std reaches it")
+        rate, sk = len(Zp) / best["gp"][0], len(Zp) / best["sklearn"][0]
+        cpu_fraction = (len(Zp) / best["gp"][1]) / (2 * 2000**3 / best["dgemm"][1] / (k * n * n))
+        print(f"  {n:>5} {threads:>3} {rate:>9,.0f} {len(Zp) / best['mean'][0]:>9,.0f} {gflops:>7.1f} {ceiling:>9,.0f} "
+              f"{rate / ceiling:>8.3f} {cpu_fraction:>8.3f} {sk:>9,.0f} {rate / sk:>7.2f}   "
+              f"{' '.join(open('/proc/loadavg').read().split()[:3])}", flush=True)
+
+
+def prediction_header(n_points: int, repeats: int) -> None:
+    print(f"predict with std, 2 outputs, {n_points} random points; points/s, best of {repeats}; ceiling = DGEMM "
+          "flop/s / (k n^2 flops a point); of ceil.: wall clock, cpu: on this process's CPU time")
+    print(f"  {'n':>5} {'thr':>3} {'with std':>9} {'mean':>9} {'DGEMM GF':>7} {'ceiling':>9} {'of ceil.':>8} "
+          f"{'cpu':>8} {'sklearn':>9} {'x skl':>7}   load average")
 
 
 def timed(function, *args):
@@ -285,7 +266,9 @@ def fit_table(args, model, space) -> None:
             latent = (np.log(test.outputs[KC].to_numpy()) - gp.y_mean_) / gp.y_scale_
             mean, std = gp.predict_latent(test.inputs)
             mean, std = (mean[KC].to_numpy() - gp.y_mean_) / gp.y_scale_, std[KC].to_numpy() / gp.y_scale_
-            rows = {f"twinrig torch {kernel}": (t_fit, *scores(latent, mean, std))}
+            stated = scores(latent, mean, std, gp.interval_multipliers(0.6827), gp.interval_multipliers(0.95))
+            rows = {f"twinrig torch {kernel}": (t_fit, *stated),
+                    "  same, Gaussian intervals": (t_fit, *scores(latent, mean, std))}
             try:
                 if args.no_openturns:
                     raise ImportError
@@ -308,21 +291,25 @@ def fit_table(args, model, space) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--sizes", type=int, nargs="+", default=[500, 1000])
+    parser.add_argument("--sizes", type=int, nargs="+")
     parser.add_argument("--n-test", type=int, default=2000)
     parser.add_argument("--n-predict", type=int, default=20000)
-    parser.add_argument("--kernels", nargs="+", choices=KERNELS, default=list(KERNELS))
+    parser.add_argument("--kernels", nargs="+", choices=KERNELS)
     parser.add_argument("--no-gpytorch", action="store_true", help="skip the GPyTorch row")
     parser.add_argument("--no-openturns", action="store_true", help="skip the OpenTURNS rows (no ratio)")
     parser.add_argument("--quick", action="store_true", help="sizes 100 200, 500 test points")
     parser.add_argument("--approximations", action="store_true",
                         help="also the error of low-rank, local and LOVE predictive std at the largest size")
     parser.add_argument("--predict-only", action="store_true",
-                        help="only the prediction table (one fit per kernel at the largest size, no fit table)")
+                        help="only the prediction table, at every size (default sizes 500 1000 2000, Matern 7/2)")
     parser.add_argument("--repeats", type=int, default=5, help="timing repeats of the prediction table (best of)")
     args = parser.parse_args()
     if args.quick:
         args.sizes, args.n_test, args.n_predict = [100, 200], 500, 2000
+    elif args.predict_only:
+        args.sizes = args.sizes or [500, 1000, 2000]
+        args.kernels = args.kernels or ["matern"]
+    args.sizes, args.kernels = args.sizes or [500, 1000], args.kernels or list(KERNELS)
     import torch
 
     torch.set_num_threads(1)
@@ -331,14 +318,17 @@ def main() -> None:
     print("load average at start", open("/proc/loadavg").read().split()[:3])
     if not args.predict_only:
         fit_table(args, model, space)
-    train = generate(model, space, args.sizes[-1], sampler="sobol", seed=0, progress=False)
     points = generate(model, space, args.n_predict, sampler="random", seed=7, progress=False).inputs
+    sizes = args.sizes if args.predict_only else args.sizes[-1:]
     for kernel in args.kernels:
-        gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
-        prediction_table(gp, points, kernel, args.repeats)
-        print("load average", open("/proc/loadavg").read().split()[:3], flush=True)
+        print(f"kernel {kernel}")
+        prediction_header(len(points), args.repeats)
+        for n in sizes:
+            train = generate(model, space, n, sampler="sobol", seed=0, progress=False)
+            gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
+            prediction_table(gp, points, args.repeats)
         if args.approximations:
-            print(f"approximate std against the exact one, {kernel}, n = {args.sizes[-1]}, 2000 random points:")
+            print(f"approximate std against the exact one, {kernel}, n = {sizes[-1]}, 2000 random points:")
             approximate_std_errors(gp, np.random.default_rng(1).uniform(size=(2000, gp.train_features_.shape[1])))
 
 

@@ -90,3 +90,24 @@ def test_block_points():
     assert gp_predict.block_points(500) == gp_predict.block_points(1000) == 512
     assert gp_predict.block_points(2000) == 256
     assert gp_predict.block_points(10**6) == 64
+
+
+def test_the_benchmark_scores_the_stated_intervals():
+    """bench_gp_fit's coverage columns are those of the intervals GPSurrogate states (its calibrated
+    multipliers), the same numbers validate reports; the plain Gaussian ones are a separate row."""
+    from benchmarks.bench_gp_fit import KC, scores
+    from surrogates.validation import validate
+
+    X, y = support_data(300, "sobol", 0)
+    gp = GPSurrogate().fit(X, y, space=SPACE)
+    Xt, yt = support_data(2000, "random", 2026)
+    latent = (np.log(yt[KC].to_numpy()) - gp.y_mean_) / gp.y_scale_
+    mean, std = gp.predict_latent(Xt)
+    mean, std = (mean[KC].to_numpy() - gp.y_mean_) / gp.y_scale_, std[KC].to_numpy() / gp.y_scale_
+    _, c68, c95 = scores(latent, mean, std, gp.interval_multipliers(0.6827), gp.interval_multipliers(0.95))
+    metrics = validate(gp, Xt, yt).metrics
+    np.testing.assert_allclose(c68, metrics["coverage_68"].to_numpy(), atol=0.5 / len(Xt))  # 1 point in 2000
+    np.testing.assert_allclose(c95, metrics["coverage_95"].to_numpy(), atol=0.5 / len(Xt))
+    _, g68, _ = scores(latent, mean, std)
+    np.testing.assert_allclose(g68, metrics["coverage_68_gaussian"].to_numpy(), atol=0.5 / len(Xt))
+    assert np.all(np.abs(g68 - c68) > 0.01)  # the two differ here: the test tells them apart
