@@ -1,7 +1,7 @@
-"""The torch GP against OpenTURNS Kriging (and GPyTorch), same points, same run (issue 16, item 1).
+"""The torch GP against OpenTURNS Kriging (and GPyTorch), and its prediction against its ceiling.
 
     python benchmarks/bench_gp_fit.py [--sizes 500 1000] [--n-test 2000] [--n-predict 20000] [--quick]
-    python benchmarks/bench_gp_fit.py --predict-only [--sizes 1000] [--kernels matern]   # the prediction table alone
+    python benchmarks/bench_gp_fit.py --predict-only [--sizes 500 1000 2000] [--kernels matern]   # prediction alone
 
 For each training size (Sobol points of the support model's six-input space, K and C as ln K,
 ln C standardised, inputs on the unit cube: the same arrays for every library) it prints the fit
@@ -16,17 +16,21 @@ time of
   Gaussian likelihood, torch.optim.LBFGS with a strong-Wolfe line search, exact Cholesky);
 
 with the held-out Q2 of ln K and ln C (``--n-test`` random points) and the coverage of the 68 % and
-95 % intervals, then the GP's prediction throughput with std at the largest size (2 outputs), on 1 and 2 threads,
-beside what bounds it, measured in the same run: the triangular solves alone (the same blocks and threads
-as predict; also one block at a time on all threads in MKL), the DGEMM rate of a 2000 x 2000 product and
-the ceiling it implies for an exact std, DGEMM flop/s / (k n^2) points/s (|L^-1 k_*|^2 costs n^2 flops
-a point and output, so no exact std runs faster than the machine multiplies), the fraction of that
-ceiling reached, and the previous predict (one batched solve per 256 points on torch's own threads)
-as the baseline.
+95 % intervals: for twinrig the intervals it states (its calibrated multipliers), then the plain
+Gaussian ones on a row of their own; for the other libraries the Gaussian ones.
+
+Then the prediction with std (2 outputs, ``--n-predict`` random points; every size with
+``--predict-only``, else the largest), on 1 and 2 threads, beside the DGEMM rate of a 2000 x 2000
+product measured in the same run and the ceiling it implies for an exact std, DGEMM flop/s / (k n^2)
+points/s (|L^-1 k_*|^2 costs n^2 flops a point and output, so no exact std runs faster than the
+machine multiplies), the fraction of that ceiling reached (on wall-clock and on CPU time), the mean
+alone, and scikit-learn's fixed-kernel predict with std on the same points (one regressor per
+output, with this GP's hyper-parameters and training data, on the same thread count).
 Acceptance: fit time <= 1/4 of OpenTURNS's with Q2 >= OpenTURNS's - 1e-4 (same kernel family);
-prediction >= 1e5 points/s at n = 1000; coverage 0.60-0.76 (68 %) and 0.90-0.99 (95 %).
+prediction >= 0.6 of the same-run ceiling at n = 1000 on 2 threads and not slower than
+scikit-learn's; coverage 0.60-0.76 (68 %) and 0.90-0.99 (95 %).
 OpenTURNS and GPyTorch are optional: their rows are skipped when the import fails.
-Timings on a shared machine are noisy: the ratio is measured on the same points in the same run.
+Timings on a shared machine are noisy: the ratios are measured on the same points in the same run.
 """
 from __future__ import annotations
 
@@ -222,28 +226,33 @@ def prediction_table(gp, points, repeats: int, threads_list=(1, 2)) -> None:
     k, n = post.L.shape[:2]
     references = [gp.sklearn_reference(name) for name in gp.output_names_]
     A = torch.rand(2000, 2000, dtype=torch.float64)
+    B = A.numpy().copy()
     for threads in threads_list:
-        best = {name: [np.inf, np.inf] for name in ("dgemm", "gp", "mean", "sklearn")}
+        best = {name: [np.inf, np.inf] for name in ("dgemm", "mkl", "openblas", "gp", "mean", "sklearn")}
         with exact_gp.torch_threads(threads), threadpool_limits(limits=threads):
             for _ in range(repeats):
-                for name, call in (("dgemm", lambda: A @ A), ("gp", lambda: post.predict(Zp, return_std=True)),
+                for name, call in (("mkl", lambda: A @ A), ("openblas", lambda: B @ B),
+                                   ("gp", lambda: post.predict(Zp, return_std=True)),
                                    ("mean", lambda: post.predict(Zp, return_std=False)),
                                    ("sklearn", lambda: sklearn_predict(references, Zp))):
                     best[name] = np.minimum(best[name], clocks(call))
+        best["dgemm"] = np.minimum(best["mkl"], best["openblas"])  # the faster BLAS sets the ceiling
         gflops = 2 * 2000**3 / best["dgemm"][0] / 1e9
         ceiling = gflops * 1e9 / (k * n * n)
         rate, sk = len(Zp) / best["gp"][0], len(Zp) / best["sklearn"][0]
         cpu_fraction = (len(Zp) / best["gp"][1]) / (2 * 2000**3 / best["dgemm"][1] / (k * n * n))
-        print(f"  {n:>5} {threads:>3} {rate:>9,.0f} {len(Zp) / best['mean'][0]:>9,.0f} {gflops:>7.1f} {ceiling:>9,.0f} "
-              f"{rate / ceiling:>8.3f} {cpu_fraction:>8.3f} {sk:>9,.0f} {rate / sk:>7.2f}   "
+        mkl, openblas = (2 * 2000**3 / best[name][0] / 1e9 for name in ("mkl", "openblas"))
+        print(f"  {n:>5} {threads:>3} {rate:>9,.0f} {len(Zp) / best['mean'][0]:>9,.0f} {mkl:>6.1f} {openblas:>6.1f} "
+              f"{ceiling:>9,.0f} {rate / ceiling:>8.3f} {cpu_fraction:>8.3f} {sk:>9,.0f} {rate / sk:>7.2f}   "
               f"{' '.join(open('/proc/loadavg').read().split()[:3])}", flush=True)
 
 
 def prediction_header(n_points: int, repeats: int) -> None:
-    print(f"predict with std, 2 outputs, {n_points} random points; points/s, best of {repeats}; ceiling = DGEMM "
-          "flop/s / (k n^2 flops a point); of ceil.: wall clock, cpu: on this process's CPU time")
-    print(f"  {'n':>5} {'thr':>3} {'with std':>9} {'mean':>9} {'DGEMM GF':>7} {'ceiling':>9} {'of ceil.':>8} "
-          f"{'cpu':>8} {'sklearn':>9} {'x skl':>7}   load average")
+    print(f"predict with std, 2 outputs, {n_points} random points; points/s, best of {repeats}; ceiling = the faster "
+          "DGEMM's (torch's MKL, numpy's OpenBLAS) flop/s / (k n^2 flops a point); of ceil.: wall clock, cpu: on this "
+          "process's CPU time")
+    print(f"  {'n':>5} {'thr':>3} {'with std':>9} {'mean':>9} {'MKL GF':>6} {'OpenB.':>6} {'ceiling':>9} "
+          f"{'of ceil.':>8} {'cpu':>8} {'sklearn':>9} {'x skl':>7}   load average")
 
 
 def timed(function, *args):

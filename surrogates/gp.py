@@ -13,11 +13,8 @@ computed in batched torch: :meth:`GPSurrogate.sklearn_reference` builds that sci
 with the same hyper-parameters, and the tests check both predict the same to 1e-8.
 
 Why plain torch rather than GPyTorch: for these sizes (n <= a few thousand, exact Cholesky) a GP
-is a Cholesky factor and a few matrix products. benchmarks/bench_gp_fit.py times both in one run
-(GPyTorch 1.15's batched ExactGP, same kernel, torch L-BFGS, exact Cholesky): on the support model's
-six inputs and two outputs GPyTorch took 19.2 s at n = 500 and 183 s at n = 1000 against 3.3 s and
-54 s here (analytic gradient, warm start on a subset, scipy's L-BFGS-B), with lower Q2; and it
-would add two dependencies. Plain torch is faster at these sizes.
+is a Cholesky factor and a few matrix products; plain torch fits faster than GPyTorch's ExactGP on
+the support model and adds no dependency (timings in ``docs/surrogate-costs.md``).
 """
 from __future__ import annotations
 
@@ -65,11 +62,9 @@ class GPSurrogate(Surrogate):
     kernel : {"matern", "rbf"}
     nu : float
         Smoothness of the Matérn kernel (0.5, 1.5, 2.5 or 3.5; inf means the RBF). The default 7/2:
-        on the support model's six inputs Matern 5/2 over-covered the 68 % interval (0.79-0.83 on
-        held-out points at n = 500 and 1000: its |z| are heavy-tailed, median 0.33-0.39 against a
-        Gaussian's 0.67, with no hyper-parameter at a bound but the noise, which is 1e-6 of the
-        posterior variance), while 7/2 gives 0.70-0.77 and 0.895-0.92 for the 95 % interval (below
-        ~250 points 7/2 is over-confident: 95 % coverage 0.875 at 150 points, 5/2 0.94).
+        on the support model's six inputs Matern 5/2 over-covers the 68 % interval (heavy-tailed
+        standardised errors), 7/2 does not; below ~250 points 7/2 is over-confident and 5/2 safer
+        (coverage in ``docs/surrogate-costs.md``).
     n_restarts_optimizer : int
         Extra random starts of the marginal-likelihood optimiser, run in the same batch (on the
         128-point warm subset above 256 points, so they cost little). Default 2: with one start a
@@ -95,9 +90,8 @@ class GPSurrogate(Surrogate):
         ``CALIBRATION_MIN_POINTS`` training points on). The std, the mean and the posterior draws
         are the GP's either way. Why: on the support model the standardised errors are
         heavy-tailed (the model is rougher at low frequency than at high, which one stationary
-        kernel averages), so the Gaussian 68 % interval over-covers (0.75-0.77 on held-out points
-        at n = 1000) while the 95 % one under-covers (0.89 at n = 500); no single scale of the std
-        fixes both.
+        kernel averages), so the Gaussian 68 % interval over-covers while the 95 % one
+        under-covers, and no single scale of the std fixes both (``docs/surrogate-costs.md``).
     """
 
     kind = "gp"
@@ -157,11 +151,8 @@ class GPSurrogate(Surrogate):
         With ``calibrate_intervals`` and at least ``CALIBRATION_MIN_POINTS`` training points, the
         multiplier of output j is the ``ceil((n + 1) level)``-th smallest of the n values
         ``|y_i - m_-i(x_i)| / s_-i(x_i)`` (the GP conditioned on all points but i, same
-        hyper-parameters, closed form: :func:`leave_one_out_z`), the
-        largest one where that rank passes n. Measured on the support model (Matern 7/2, Sobol
-        designs, 4000 random held-out points, 3 seeds): at n = 1000 the 68 % / 95 % coverage
-        moves from 0.748-0.770 / 0.909-0.928 (Gaussian) to 0.663-0.696 / 0.926-0.956; at
-        n = 500 from 0.688-0.758 / 0.892-0.932 to 0.590-0.710 / 0.916-0.958."""
+        hyper-parameters, closed form: :func:`leave_one_out_z`), the largest one where that rank
+        passes n. Held-out coverage on the support model: ``docs/surrogate-costs.md``."""
         gaussian = super().interval_multipliers(level)
         z = getattr(self, "loo_abs_z_", None)
         if not self.calibrate_intervals or z is None or len(z) < CALIBRATION_MIN_POINTS:

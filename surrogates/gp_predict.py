@@ -9,13 +9,15 @@ exact std by the machine's float64 multiply rate. Everything else is kept small 
   argument and its exponential with no pass spent on constants, and the polynomial is evaluated in
   place (about 5 ns a point, training point and output, a fifth of what the solve costs);
 - the mean is one matrix-vector product with ``s^2 alpha``;
-- the solve is MKL's triangular solve on a block of BLOCK points, run on one thread per block, the
-  blocks shared among ``torch.get_num_threads()`` workers (a block's arithmetic does not depend on
-  which worker runs it, so neither does the result on the thread count).
+- the solve is OpenBLAS's ``dtrsm`` (scipy's BLAS) on a block of points, in place on the
+  correlations, one BLAS thread per block, the blocks shared among ``torch.get_num_threads()``
+  workers (a block's arithmetic does not depend on which worker runs it, so neither does the
+  result on the thread count). On this machine (AMD EPYC, AVX2) it runs at about 0.85 of the
+  faster DGEMM, MKL's solve (torch's) at about 0.65 of it.
 
 The solve is kept rather than a product with a stored ``L^-T``: split into column panels so that
-the zero triangle is mostly skipped (``n^2 (1 + panel / n)`` flops), the product ran no faster on
-this machine (``docs/surrogate-costs.md``) and the inverse would double the memory held.
+the zero triangle is mostly skipped (``n^2 (1 + panel / n)`` flops), the product ran no faster
+than the solve (``docs/surrogate-costs.md``) and the inverse would double the memory held.
 
 Accuracy. The product form rounds ``r^2`` to about ``4 eps max|a|^2`` absolute, where differences
 keep its relative accuracy. For the Matern kernels of nu >= 3/2 and the RBF, ``rho`` is smooth in
@@ -33,8 +35,10 @@ from contextlib import contextmanager
 from itertools import repeat
 
 import torch
+from scipy.linalg import blas
+from threadpoolctl import threadpool_limits
 
-POINTS_PER_BLOCK = 2**19  # BLOCK n: the block's correlations, 4 MB per output, stay in the L3 cache
+POINTS_PER_BLOCK = 2**19  # points x training points of a block: 512 x 1000, 4 MB of correlations an output
 PRODUCT_FORM_MAX = 100.0  # largest |a|^2 of a training point for the product form of the distance
 LOG2E = 1.0 / math.log(2.0)
 # rho = P(a) exp(-a) with a = sqrt(2 nu) r: the coefficients of P in powers of a (R&W 2006, eq. 4.16)
@@ -80,14 +84,15 @@ class CrossCorrelation:
         self.nu = float(nu)
         if math.isinf(self.nu):  # exp(-r^2 / 2) = 2^-s with s = |x - x'|^2 log2(e) / 2 in scaled units
             self.scale = math.sqrt(0.5 * LOG2E) / ell
+            self.coefficients = []
         else:  # exp(-sqrt(2 nu) r) = 2^-u with u = sqrt(2 nu) log2(e) r = |x - x'| in scaled units
             self.scale = math.sqrt(2.0 * self.nu) * LOG2E / ell
             # P(a) = sum_i c_i a^i with a = u ln 2, written in w = -u: sum_i c_i (-ln 2)^i w^i
-            self.coefficients = [c * (-math.log(2.0)) ** i for i, c in enumerate(POLYNOMIALS.get(self.nu, (1.0,)))]
+            self.coefficients = [c * (-math.log(2.0)) ** i for i, c in enumerate(POLYNOMIALS[self.nu])]
         self.train = (Z - 0.5) * self.scale  # (n, d), centred: |a|^2 is at most d / 4 of the scale^2
         self.norms = (self.train * self.train).sum(-1)  # (n,)
         self.product_form = self.nu != 0.5 and float(self.norms.max()) <= PRODUCT_FORM_MAX
-        self.constants = [torch.tensor(c, dtype=Z.dtype) for c in getattr(self, "coefficients", ())]
+        self.constants = [torch.tensor(c, dtype=Z.dtype) for c in self.coefficients]
         self.zero = torch.tensor(0.0, dtype=Z.dtype)
 
     def __call__(self, part: torch.Tensor) -> torch.Tensor:
@@ -132,7 +137,8 @@ class Predictor:
 
     def __init__(self, Z, ell, nu, amplitude, noise, alpha, L):
         self.cross = [CrossCorrelation(Z, ell[j], nu) for j in range(len(ell))]
-        self.amplitude, self.noise, self.L = amplitude, noise, L
+        self.amplitude, self.noise = amplitude, noise
+        self.upper = [L[j].numpy().T for j in range(len(L))]  # L^T, Fortran order: what dtrsm reads in place
         self.weights = amplitude[:, None] * alpha  # mean = rho . (s^2 alpha)
         self.block_points = block_points(Z.shape[0])
 
@@ -140,11 +146,12 @@ class Predictor:
         """(mean (m, k), std (m, k) or None), standardised, the noise term included in the std."""
         parts = Zs.split(self.block_points)
         workers = min(torch.get_num_threads(), len(parts))
-        if workers > 1:
-            with one_thread_workers(workers) as pool:
-                blocks = list(pool.map(self.block, parts, repeat(return_std)))
-        else:
-            blocks = [self.block(part, return_std) for part in parts]
+        with threadpool_limits(limits=1, user_api="blas"):  # one BLAS thread per worker
+            if workers > 1:
+                with one_thread_workers(workers) as pool:
+                    blocks = list(pool.map(self.block, parts, repeat(return_std)))
+            else:
+                blocks = [self.block(part, return_std) for part in parts]
         mean = torch.cat([b[0] for b in blocks])
         return (mean, torch.cat([b[1] for b in blocks])) if return_std else (mean, None)
 
@@ -157,8 +164,8 @@ class Predictor:
             for j, cross in enumerate(self.cross):
                 rho = cross(part)  # (c, n)
                 torch.mv(rho, self.weights[j], out=mean[:, j])
-                if return_std:  # V = L^-1 rho^T (rho^T is column-major: the solve reads it in place)
-                    V = torch.linalg.solve_triangular(self.L[j], rho.T, upper=False)
+                if return_std:  # V = L^-1 rho^T, overwriting rho (rho^T is column-major: solved in place)
+                    V = torch.from_numpy(blas.dtrsm(1.0, self.upper[j], rho.numpy().T, trans_a=1, overwrite_b=1))
                     s2 = self.amplitude[j]
                     var[:, j] = torch.linalg.vector_norm(V, dim=0).square_().mul_(-s2 * s2).add_(s2 + self.noise[j])
             if not return_std:
