@@ -230,12 +230,17 @@ def prediction_table(gp, points, repeats: int, threads_list=(1, 2)) -> None:
     for threads in threads_list:
         best = {name: [np.inf, np.inf] for name in ("dgemm", "mkl", "openblas", "gp", "mean", "sklearn")}
         with exact_gp.torch_threads(threads), threadpool_limits(limits=threads):
+            # as many products as last about one predict: a short call's best-of would catch quieter moments
+            products = max(1, round(clocks(lambda: post.predict(Zp, return_std=True))[0] / clocks(lambda: A @ A)[0]))
             for _ in range(repeats):
-                for name, call in (("mkl", lambda: A @ A), ("openblas", lambda: B @ B),
+                for name, call in (("mkl", lambda: [A @ A for _ in range(products)]),
+                                   ("openblas", lambda: [B @ B for _ in range(products)]),
                                    ("gp", lambda: post.predict(Zp, return_std=True)),
                                    ("mean", lambda: post.predict(Zp, return_std=False)),
                                    ("sklearn", lambda: sklearn_predict(references, Zp))):
                     best[name] = np.minimum(best[name], clocks(call))
+        for name in ("mkl", "openblas"):
+            best[name] = best[name] / products
         best["dgemm"] = np.minimum(best["mkl"], best["openblas"])  # the faster BLAS sets the ceiling
         gflops = 2 * 2000**3 / best["dgemm"][0] / 1e9
         ceiling = gflops * 1e9 / (k * n * n)

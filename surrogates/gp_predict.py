@@ -9,9 +9,9 @@ exact std by the machine's float64 multiply rate. Everything else is kept small 
   argument and its exponential with no pass spent on constants, and the polynomial is evaluated in
   place (about 5 ns a point, training point and output, a fifth of what the solve costs);
 - the mean is one matrix-vector product with ``s^2 alpha``;
-- the solve is OpenBLAS's ``dtrsm`` (scipy's BLAS) on a block of points, in place on the
-  correlations, one BLAS thread per block, the blocks shared among ``torch.get_num_threads()``
-  workers (a block's arithmetic does not depend on which worker runs it, so neither does the
+- the solve is OpenBLAS's ``dtrsm`` (the library scipy loads, called through ctypes) on a block
+  of points, in place on the correlations, one BLAS thread per block, the blocks shared among
+  ``torch.get_num_threads()`` workers (a block's arithmetic does not depend on which worker runs it, so neither does the
   result on the thread count). On this machine (AMD EPYC, AVX2) it runs at about 0.85 of the
   faster DGEMM, MKL's solve (torch's) at about 0.65 of it.
 
@@ -29,13 +29,13 @@ std then differ from those computed with differences by what the conditioning of
 """
 from __future__ import annotations
 
+import ctypes
 import math
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from itertools import repeat
 
 import torch
-from scipy.linalg import blas
 from threadpoolctl import threadpool_limits
 
 POINTS_PER_BLOCK = 2**19  # points x training points of a block: 512 x 1000, 4 MB of correlations an output
@@ -63,6 +63,42 @@ def one_thread_workers(n: int):
     inside the block, so that no worker's BLAS call starts threads of its own)."""
     with torch_threads(1), ThreadPoolExecutor(int(n), initializer=torch.set_num_threads, initargs=(1,)) as pool:
         yield pool
+
+
+def openblas_dtrsm():
+    """``cblas_dtrsm`` of the (32-bit integer) OpenBLAS that scipy loads, through ctypes, or None.
+
+    ctypes releases the GIL for the call, which ``scipy.linalg.blas.dtrsm`` does not (two workers
+    would take turns)."""
+    import scipy.linalg.blas  # noqa: F401 (loads its OpenBLAS)
+    from threadpoolctl import threadpool_info
+
+    for info in threadpool_info():
+        if info.get("internal_api") != "openblas":
+            continue
+        library = ctypes.CDLL(info["filepath"])
+        for name in ("scipy_cblas_dtrsm", "cblas_dtrsm"):  # the 64-bit integer builds carry a 64_ suffix
+            function = getattr(library, name, None)
+            if function is not None:
+                function.restype = None
+                function.argtypes = [ctypes.c_int] * 7 + [ctypes.c_double, ctypes.c_void_p, ctypes.c_int,
+                                                          ctypes.c_void_p, ctypes.c_int]
+                return function
+    return None
+
+
+DTRSM = openblas_dtrsm()
+COL_MAJOR, LEFT, UPPER, TRANSPOSE, NON_UNIT = 102, 141, 121, 112, 131  # CBLAS enums
+
+
+def solve_lower(L: torch.Tensor, rho: torch.Tensor) -> torch.Tensor:
+    """L^-1 rho^T (n, c) for a lower-triangular L (n, n) and rho (c, n), both C-contiguous, in place
+    on rho where OpenBLAS is found (rho's memory is rho^T in column-major order; L's is L^T)."""
+    if DTRSM is None or not (L.is_contiguous() and rho.is_contiguous()):
+        return torch.linalg.solve_triangular(L, rho.T, upper=False)
+    c, n = rho.shape
+    DTRSM(COL_MAJOR, LEFT, UPPER, TRANSPOSE, NON_UNIT, n, c, 1.0, L.data_ptr(), n, rho.data_ptr(), n)
+    return rho.T
 
 
 def block_points(n: int) -> int:
@@ -138,7 +174,7 @@ class Predictor:
     def __init__(self, Z, ell, nu, amplitude, noise, alpha, L):
         self.cross = [CrossCorrelation(Z, ell[j], nu) for j in range(len(ell))]
         self.amplitude, self.noise = amplitude, noise
-        self.upper = [L[j].numpy().T for j in range(len(L))]  # L^T, Fortran order: what dtrsm reads in place
+        self.L = [L[j].contiguous() for j in range(len(L))]
         self.weights = amplitude[:, None] * alpha  # mean = rho . (s^2 alpha)
         self.block_points = block_points(Z.shape[0])
 
@@ -165,7 +201,7 @@ class Predictor:
                 rho = cross(part)  # (c, n)
                 torch.mv(rho, self.weights[j], out=mean[:, j])
                 if return_std:  # V = L^-1 rho^T, overwriting rho (rho^T is column-major: solved in place)
-                    V = torch.from_numpy(blas.dtrsm(1.0, self.upper[j], rho.numpy().T, trans_a=1, overwrite_b=1))
+                    V = solve_lower(self.L[j], rho)
                     s2 = self.amplitude[j]
                     var[:, j] = torch.linalg.vector_norm(V, dim=0).square_().mul_(-s2 * s2).add_(s2 + self.noise[j])
             if not return_std:
