@@ -74,13 +74,13 @@ def test_predict_against_the_difference_arithmetic(support_posterior):
         ref_mean, ref_var, scale = difference_moments(post, Zs)
         # measured max |dmean| / sum|k alpha| 2.5e-16 (n eps = 3e-14 bounds the sum's rounding)
         assert np.all(np.abs(mean - ref_mean) <= 1e-14 * scale), name
-        # measured max |dvar| / prior 4.7e-15
+        # measured max |dvar| / prior 1.4e-14 (n eps = 3e-14 of the prior bounds the cancelling sum)
         assert np.all(np.abs(std**2 - ref_var) <= 1e-13 * prior), name
         rel_std = np.abs(std / np.sqrt(ref_var) - 1)
-        # so |dstd| / std <= 1e-13 prior / (2 var): measured max 3.4e-8 on the random points,
-        # 1.6e-7 next to the data (std down to 7e-5 of the prior std)
+        # so |dstd| / std <= 1e-13 prior / (2 var): measured max 7.6e-8 on the random points,
+        # 2.5e-7 next to the data (std down to 7e-5 of the prior std)
         assert np.all(rel_std <= 0.5e-13 * prior / ref_var + 1e-15), name
-        # measured median 2.6e-10 on the random points, 5.7e-9..1.2e-8 near the data
+        # measured median 5.9e-10 on the random points, 1.1e-8..1.8e-8 near the data
         assert np.median(rel_std) <= (1e-8 if name == "random" else 1e-7), name
         assert np.median(np.abs(mean / ref_mean - 1)) <= 1e-8, name  # measured ~1e-10
     assert np.min(std / np.sqrt(prior)) < 1e-4  # the near points do reach the cancelling regime
@@ -111,3 +111,19 @@ def test_the_benchmark_scores_the_stated_intervals():
     _, g68, _ = scores(latent, mean, std)
     np.testing.assert_allclose(g68, metrics["coverage_68_gaussian"].to_numpy(), atol=0.5 / len(Xt))
     assert np.all(np.abs(g68 - c68) > 0.01)  # the two differ here: the test tells them apart
+
+
+def test_solve_lower_equals_the_triangular_solve():
+    rng = np.random.default_rng(4)
+    M = torch.as_tensor(rng.uniform(size=(300, 300)))
+    L = torch.linalg.cholesky(M @ M.T + 300 * torch.eye(300, dtype=torch.float64))  # column-major strides
+    rho = torch.as_tensor(rng.uniform(size=(70, 300)))
+    expected = torch.linalg.solve_triangular(L, rho.T, upper=False)
+    for factor in (L, L.contiguous()):  # MKL's solve, then OpenBLAS's in place where it is found
+        got = gp_predict.solve_lower(factor, rho.clone())
+        assert got.shape == (300, 70)
+        # a well-conditioned L (cond ~ 10): two solves agree to a few ulps of the result (max ~0.05)
+        np.testing.assert_allclose(got.numpy(), expected.numpy(), rtol=0, atol=1e-15)
+    if gp_predict.DTRSM is not None:
+        solved = rho.clone()
+        assert gp_predict.solve_lower(L.contiguous(), solved).data_ptr() == solved.data_ptr()  # in place
