@@ -2,12 +2,12 @@
 
     OMP_NUM_THREADS=1 PYTHONPATH=$PWD python benchmarks/bench_diagnosis.py [support] [drivetrain] [rig] [user]
 
-Goals (issue 13): 150 support rows (30 conditions x 5 repeats, the whole catalogue) under 60 s, 120
+Goals: 150 support rows (30 conditions x 5 repeats, the whole catalogue) under 60 s, 120
 drivetrain rows (10 torques x 6 modes x 2 repeats) under 120 s, on this machine's 2 cores. Measured in
 the same run: the same diagnosis without the hook-level discrepancy (``discrepancy=False``, the
 method as it was before it) and one MAP calibration of the baseline (the unit of work it repeats).
 The rig: a null diagnosis of 81 rows (the 27 conditions of ``rig_test_matrix`` x 3 repeats, 1 % / 2 %
-noise on the rig's harmonic balance at the nominal nuisances); the goal of issue 13's follow-up is 100
+noise on the rig's harmonic balance at the nominal nuisances); a further goal is 100
 of them in under 30 min of one core (18 s each).
 
 ``user``: the same diagnosis on a user's machine (``tests/uq/diagnosis/machines.py``: a support that

@@ -8,7 +8,7 @@ Prints load steps per second for
 * side by side: the modal projection (not exact: the damping is not proportional) and the full
   state-space eigenproblem (the former default, the baseline of the damping), batched,
 and, side by side, for the eigen-solve alone: numpy.linalg.eigh on the stacked (n, dof, dof)
-standard-form batch against a loop of scipy.linalg.eigh(K, M) calls. Goals (issue 15): the
+standard-form batch against a loop of scipy.linalg.eigh(K, M) calls. Goals: the
 default >= 200 load steps/s batched and >= 50/s one at a time.
 """
 from __future__ import annotations

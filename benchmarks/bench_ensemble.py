@@ -1,4 +1,4 @@
-"""Training the 5-member NN ensemble as one batch against training one member (issue 16, item 2).
+"""Training the 5-member NN ensemble as one batch against training one member.
 
     python benchmarks/bench_ensemble.py [--n 2000] [--epochs 60] [--quick]
 

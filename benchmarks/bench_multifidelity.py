@@ -1,4 +1,4 @@
-"""Benchmark: rig runs a multi-fidelity surrogate saves against a rig-only GP (issue 16, item 4).
+"""Benchmark: rig runs a multi-fidelity surrogate saves against a rig-only GP.
 
     nice python benchmarks/bench_multifidelity.py [--seeds 5] [--pool 128] [--test 256] [--quick]
 

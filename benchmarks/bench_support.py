@@ -9,7 +9,7 @@ clearance and cage stiffness varying per point) through the public call
 (``physics.support.network.solve`` on the same arrays), side by side with their ratio; then the
 same with fixed bearing geometry (three columns), and a loop that calls the model one point at a
 time (on ``loop`` points, the rate extrapolates). Goals: the public call on the default space
->= 5e5 points/s on one core (issue 14), 1e6 points/s with fixed geometry, and the public call
+>= 5e5 points/s on one core, 1e6 points/s with fixed geometry, and the public call
 within 10 % of the solver alone.
 """
 from __future__ import annotations

@@ -5,7 +5,7 @@ The box (:func:`rig_space`) covers the paper's test conditions with the scatter 
 40 Hz, clearance +-3 %, cage stiffness +-7.5 %, record length 0.225-0.525 s), so one surrogate
 serves the Sobol indices over the box and the Monte Carlo scatter at every condition.
 
-Acceptance of issue 16, item 4 (:func:`learning_curves`, :func:`matching_ratios`): per seed a
+The multi-fidelity acceptance (:func:`learning_curves`, :func:`matching_ratios`): per seed a
 scrambled Sobol sequence of ``n_pool`` clean rig runs (the first ``n`` of it are the design of
 size ``n``, nested); a fixed test set of random rig runs, the same for every seed. The rig-only
 GP (:class:`surrogates.gp.GPSurrogate`) at ``n_H`` runs and each multi-fidelity variant at

@@ -35,7 +35,7 @@ from studies.report_format import number
 
 C30, C100 = PAPER_DAMPING_NS_PER_M[30.0], PAPER_DAMPING_NS_PER_M[100.0]
 PAPER_CHANGE = -51.0  # % damping change 30 -> 100 degC [Flexible supports, Sec. 4.2]
-ACCEPT_DAMPING, ACCEPT_CHANGE_PTS = 0.20, 10.0  # issue 14's acceptance for the diagnosed level
+ACCEPT_DAMPING, ACCEPT_CHANGE_PTS = 0.20, 10.0  # the acceptance of the diagnosed level
 T_SWEEP = f"{TEST_FREQUENCY_HZ:g} Hz, 1200 N, {TEMPERATURES_C[0]:g}-{TEMPERATURES_C[-1]:g} °C"
 F_SWEEP = f"{TEST_FREQUENCY_HZ:g} Hz, 30 °C, {FORCES_N[0]:g}-{FORCES_N[-1]:g} N"
 LEVEL_STYLE = {"a": dict(color="tab:blue", ls="-"), "b": dict(color="tab:red", ls="--"),

@@ -1,4 +1,4 @@
-"""The diagnosis report's figures (issue 17, items 1-4; the discrepancy plot), checked through matplotlib objects."""
+"""The diagnosis report's figures, checked through matplotlib objects."""
 import numpy as np
 import pytest
 

@@ -1,5 +1,5 @@
 """The multi-fidelity study at a tiny budget, `surrogate train --kind multifidelity`, the cost verdict,
-and (slow) the acceptance of issue 16, item 4."""
+and (slow) the multi-fidelity acceptance."""
 import json
 import math
 import warnings
@@ -127,7 +127,7 @@ def test_break_even_closed_form():
 
 @pytest.mark.slow
 def test_acceptance_three_times_fewer_rig_runs_on_five_seeds():
-    """Issue 16, item 4: AR(1) on the harmonic balance matches the rig-only GP's held-out RMSE of ln K
+    """AR(1) on the harmonic balance matches the rig-only GP's held-out RMSE of ln K
     and ln C at n_H = 16 ... 128 Sobol runs with at least 3x fewer rig runs, on each of 5 seeds
     (benchmarks/bench_multifidelity.py prints the whole table; ~5 min)."""
     result = acceptance(seeds=(0, 1, 2, 3, 4), n_pool=128, n_test=256,

@@ -15,7 +15,7 @@ def levels():
 
 def test_rig_level_carries_the_amplified_support_load(levels):
     b = levels["b"].force.set_index("force_N")
-    # issue 14's review: the rig's harmonic balance loads the balls with 3464 / 4753 / 5928 N at
+    # the rig's harmonic balance loads the balls with 3464 / 4753 / 5928 N at
     # 1200 / 2200 / 3200 N shaker force and runs the journal at eps 0.69 / 0.76 / 0.81 (the same solver: 1e-3)
     np.testing.assert_allclose(b.loc[[1200.0, 2200.0, 3200.0], "support_force_N"], [3464, 4753, 5928], rtol=1e-3)
     np.testing.assert_allclose(b.loc[[1200.0, 2200.0, 3200.0], "eccentricity_ratio"], [0.685, 0.764, 0.806],

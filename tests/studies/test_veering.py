@@ -39,7 +39,7 @@ def test_one_event_list_in_table_csv_and_figure(listed):
     """The targets row, events.csv and the figure's legend count the same veerings (one list)."""
     res, events = listed
     n_veer = sum(e.kind == "veering" for e in events)
-    # reference, 99 steps over 2-100 N m, mass-weighted MAC, 0-10 kHz: 7 veerings, no crossing (issue 15 re-check)
+    # reference, 99 steps over 2-100 N m, mass-weighted MAC, 0-10 kHz: 7 veerings, no crossing
     assert n_veer == 7 and len(events) == 7
     table = targets_table(MODEL, res.torque_Nm, events)
     assert table["value"].iloc[-1].startswith(f"{n_veer} (")

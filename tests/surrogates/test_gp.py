@@ -99,7 +99,7 @@ def test_identity_transform_for_signed_outputs():
 @pytest.mark.slow
 @pytest.mark.parametrize("n, q2_min", [(500, 0.9997), (1000, 0.9998)])
 def test_acceptance_default_gp_intervals(n, q2_min):
-    # issue 16: 68 % coverage in 0.60-0.76 and 95 % in 0.90-0.99 on held-out points (2000 random),
+    # the acceptance band: 68 % coverage in 0.60-0.76 and 95 % in 0.90-0.99 on held-out points (2000 random),
     # Matern 7/2 (the default) with the leave-one-out calibrated intervals (see GPSurrogate).
     # Measured (K / C): n = 500: Q2 0.99983 / 0.99986, 68 % 0.675 / 0.655, 95 % 0.927 / 0.944;
     # n = 1000: Q2 0.99995 / 0.99994, 68 % 0.657 / 0.667, 95 % 0.928 / 0.941.
@@ -115,7 +115,7 @@ def test_acceptance_default_gp_intervals(n, q2_min):
 
 @pytest.mark.slow
 def test_acceptance_rbf_gp_intervals_on_500_sobol_points():
-    # issue 16: coverage of the 68 % interval in 0.60-0.76 and of the 95 % one in 0.90-0.99 on
+    # the acceptance band: coverage of the 68 % interval in 0.60-0.76 and of the 95 % one in 0.90-0.99 on
     # held-out points (2000 random); measured with the RBF kernel and calibrated intervals 0.730 / 0.713
     # and 0.937 / 0.947 (the Gaussian ones 0.724 / 0.739 and 0.917 / 0.917)
     m = acceptance_metrics(GPSurrogate(kernel="rbf"), 500)

@@ -69,7 +69,7 @@ def test_validate_and_interval_use_the_stated_multipliers(tmp_path):
 
 
 def test_calibrated_intervals_cover_held_out_support_points():
-    # issue 16's band, 0.60-0.76 (68 %) and 0.90-0.99 (95 %), at 300 Sobol points on 1000 random ones.
+    # the acceptance band, 0.60-0.76 (68 %) and 0.90-0.99 (95 %), at 300 Sobol points on 1000 random ones.
     # measured: calibrated 0.676 / 0.709 and 0.921 / 0.974 (K / C); the Gaussian intervals 0.712 /
     # 0.744 and 0.908 / 0.949 (on 4000 test points K's Gaussian 95 % is 0.898, under the band:
     # heavy-tailed errors, see GPSurrogate); the band's edges are 0.02-0.06 from the calibrated values

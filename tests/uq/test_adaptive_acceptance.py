@@ -1,4 +1,4 @@
-"""Issue 16 item 3's experiment (slow): runs an adaptive design needs to reach a Sobol design's
+"""The adaptive-sampling experiment (slow): runs an adaptive design needs to reach a Sobol design's
 held-out Q2, over five seeds (benchmarks/bench_adaptive.py; the measured tables are in its docstring).
 
 The issue asks for 2x fewer runs; measured, the IMSE design saves 1.1x (support network, n = 64) to

@@ -108,7 +108,7 @@ def modes(model, T, effects=(), params=None, **scales) -> tuple[np.ndarray, np.n
     """Undamped modes with the effects acting on the rates and, through their ``bodies`` hook, on the masses.
 
     ``bodies(p, mass_factor, inertia_factor, body, T) -> (mass_factor, inertia_factor)``, arrays (n, B)
-    of factors on each body's mass and rotational inertia, is the hook issue 15 adds to
+    of factors on each body's mass and rotational inertia, is the hook added to
     :class:`physics.effects.DrivetrainEffect` and :func:`physics.drivetrain.effect_modes`; until
     ``effect_modes`` applies it, it is applied here: a body's translational DOFs (axial, lateral,
     modal) have their mass rows and columns scaled by sqrt(mass factor), its rotational ones (torsion,

@@ -24,7 +24,7 @@ DETAIL_KEYS = ("hook", "degree", "chi2_per_dof", "physical")
 
 
 def contract_entry(d: dict) -> dict:
-    """A hook-level discrepancy as the JSON contract has it (issue 13, item 4)."""
+    """A hook-level discrepancy as the JSON contract has it."""
     return {"hook": d["hook"], "explains": d["explains"], "delta_bic": d["delta_bic"], "input": d["input"],
             "shape": {k: d["shape"][k] for k in ("x", "y", "y_std")}, "statement": d["statement"]}
 

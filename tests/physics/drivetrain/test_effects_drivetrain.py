@@ -57,4 +57,4 @@ def test_neutral_catalogue_bit_identical():
     k0 = effect_rates(MODEL, T)
     assert np.array_equal(effect_rates(MODEL, T, catalogue("drivetrain")), k0)
     names = {e.name for e in catalogue("drivetrain")}
-    assert {"mesh_softening", "freewheel_lash"}.isdisjoint(names)  # removed: not physical (issue 15)
+    assert {"mesh_softening", "freewheel_lash"}.isdisjoint(names)  # removed: not physical

@@ -71,7 +71,7 @@ def test_sweep_input_errors():
 
 @pytest.mark.slow
 def test_rig_sweep_mass_puts_the_simulated_sweep_at_the_papers_39p25_Hz():
-    # item 2 of issue 14: the mass is chosen on the rig's own sweep (the protocol of reference.toml:
+    # the mass is chosen on the rig's own sweep (the protocol of reference.toml:
     # up, 32 -> 46 Hz at 5 Hz/s, 1200 N, 30 degC); acceptance within 0.5 Hz of the paper's 39.25 Hz
     from physics.support.reference import RIG_SWEEP_MASS_KG
 

@@ -1,4 +1,4 @@
-"""Small valid inputs for the reliability tests (issue 18), each a few milliseconds to make."""
+"""Small valid inputs for the reliability tests, each a few milliseconds to make."""
 from __future__ import annotations
 
 from pathlib import Path

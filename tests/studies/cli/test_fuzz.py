@@ -1,4 +1,4 @@
-"""Property-based test of the whole command line (issue 18): generated malformed files and paths.
+"""Property-based test of the whole command line: generated malformed files and paths.
 
 Every command that reads a file is handed a valid file with one defect drawn by hypothesis (a
 bad cell, a ragged line, a blank line before it, bytes that are not UTF-8, an empty file, a

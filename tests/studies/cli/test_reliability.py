@@ -1,4 +1,4 @@
-"""Issue 18: no data loss, no traceback, no silent nonsense; the CLI cases through studies.cli.main.
+"""No data loss, no traceback, no silent nonsense; the CLI cases through studies.cli.main.
 
 Each failing command must exit with code 2 and one ``twinrig: error:`` line naming the file (and the
 line and column where there is one), leave no traceback, and leave the folder as it was.

@@ -45,7 +45,7 @@ def test_paper_support_study_writes_figures_and_the_claims_table(tmp_path):
     # the paper's +240 % is out of reach of this physics: the table must say so, not hide it
     assert by_name.loc["bearing stiffness change 1200 -> 3200 N (secant)", "verdict"] == "DISAGREES"
     assert by_name.loc["SFD stiffness change 30 -> 100 degC", "model"] == pytest.approx(-88.6, abs=0.2)
-    # level (c): on the paper's two damping numbers the diagnosis (issue 13's evidence bar, weighed against
+    # level (c): on the paper's two damping numbers the diagnosis (its evidence bar, weighed against
     # the remaining misfit) takes no effect: full_film's delta BIC 8.6 and end_seals' 7.4 stay under it, so
     # level (c) is level (b) with the calibrated nuisances, and the table says that it still disagrees
     assert by_name.loc["damping at 100 degC (test)", "verdict_c"] == "DISAGREES"
