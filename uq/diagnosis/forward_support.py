@@ -24,7 +24,7 @@ import pandas as pd
 from physics.effects import Parameter
 from physics.effects.hooks import EffectError
 from physics.support import ConvergenceError, SupportModel, network
-from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
+from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG, SAMPLING_RANGES
 from physics.support.tolerances import NuisanceTolerances
 from uq.diagnosis.measurements import CONDITION_COLUMNS
 from uq.diagnosis.parameters import ParameterisedForward
@@ -95,12 +95,14 @@ def check_network(temperature_C, force_N, frequency_Hz, model: SupportModel | No
     solve_network(model or reference_model(), temperature_C, force_N, frequency_Hz)
 
 
-def design_grid() -> pd.DataFrame:
+def design_grid(model: SupportModel | None = None) -> pd.DataFrame:
     """Conditions within the rig's range where tied candidates are told apart (:func:`uq.diagnosis.steps.
-    discriminating_point`): 30-100 degC, 500-3200 N, 20-320 Hz."""
+    discriminating_point`): 30-100 degC, 500-3200 N, 20-320 Hz, or a configuration's own ranges
+    (:func:`on_machine_ranges`)."""
     T, F, f = np.meshgrid(np.linspace(30, 100, 8), np.array([500, 1200, 2200, 3200.0]),
                           np.geomspace(20, 320, 9), indexing="ij")
-    return pd.DataFrame({"temperature_C": T.ravel(), "force_N": F.ravel(), "frequency_Hz": f.ravel()})
+    grid = pd.DataFrame({"temperature_C": T.ravel(), "force_N": F.ravel(), "frequency_Hz": f.ravel()})
+    return on_machine_ranges(grid, model)
 
 
 class SupportForward(ParameterisedForward):
@@ -169,3 +171,32 @@ class SupportForward(ParameterisedForward):
         if "mass_kg" in values:
             K = K + (self.nominal_mass - values["mass_kg"]) * (2.0 * np.pi * cond["frequency_Hz"]) ** 2
         return np.stack([K, state.damping_Ns_per_m], axis=-1).reshape(len(theta), len(self.conditions), 2)
+
+
+def on_machine_ranges(conditions: pd.DataFrame, model: SupportModel | None) -> pd.DataFrame:
+    """The reference's test conditions carried onto a configuration's own ``[ranges]``.
+
+    A test matrix laid out for the paper's rig (30-100 degC, 500-3200 N, 20-320 Hz) asks a light
+    damper test article for forces it cannot carry. Each operating coordinate whose range the
+    configuration sets otherwise is mapped from the reference's range onto the machine's: the
+    temperature linearly, force and frequency in their logarithms (the matrices space them so);
+    the matrix keeps its shape, so what separates the effects on the reference separates them
+    on the machine. A model without its own ranges, or with the reference's, keeps the conditions
+    exactly.
+    """
+    ranges = getattr(model, "sampling_ranges", None)
+    if ranges is None:
+        return conditions
+    ranges = dict(ranges)
+    out = conditions.copy()
+    for name in CONDITION_COLUMNS:
+        if name not in ranges or tuple(ranges[name]) == tuple(SAMPLING_RANGES[name]):
+            continue
+        (lo, hi), (a, b) = SAMPLING_RANGES[name], ranges[name]
+        x = out[name].to_numpy(dtype=float)
+        if name == "temperature_C":
+            out[name] = a + (x - lo) * (b - a) / (hi - lo)
+        else:
+            share = (np.log(x) - np.log(lo)) / (np.log(hi) - np.log(lo))
+            out[name] = np.exp(np.log(a) + share * (np.log(b) - np.log(a)))
+    return out

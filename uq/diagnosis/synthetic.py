@@ -23,7 +23,7 @@ from physics.rig.identification import identify
 from physics.rig.sensors import Sensors, measure
 from uq.diagnosis.forward_drivetrain import DrivetrainForward
 from uq.diagnosis.forward_rig import reference_rig
-from uq.diagnosis.forward_support import SupportForward
+from uq.diagnosis.forward_support import SupportForward, on_machine_ranges
 from uq.diagnosis.measurements import CONDITION_COLUMNS, OUTPUT_COLUMNS
 
 # magnitudes of the hidden-effect demo: clear effects, each a few tens of smallest detectable sizes
@@ -119,7 +119,8 @@ def hidden_effect_measurements(
     hidden : sequence of EffectValues, or {catalogue name: {parameter: value}}
         The hidden effects (empty: null data from the baseline); missing parameters neutral.
     conditions : DataFrame, optional
-        Default :func:`hidden_effect_matrix` (24 conditions).
+        Default :func:`hidden_effect_matrix` (24 conditions), carried onto the model's own ``[ranges]``
+        where its configuration sets them (:func:`uq.diagnosis.forward_support.on_machine_ranges`).
     repeats, noise
         Repeats per condition; relative one-sigma noise on K and C (1 %, 2 %).
     seed : int, Generator or None
@@ -134,7 +135,7 @@ def hidden_effect_measurements(
     The frame has the ``repeat`` column.
     """
     hidden = effect_values(hidden, catalogue("support"))
-    conditions = hidden_effect_matrix() if conditions is None else conditions
+    conditions = on_machine_ranges(hidden_effect_matrix(), model) if conditions is None else conditions
     fw = SupportForward(conditions, [h.effect for h in hidden], model=model)
     values = [h.values.get(q.name, q.neutral) for h in hidden for q in h.effect.parameters]
     nuisances = nuisances or {}

@@ -113,7 +113,7 @@ class SupportTarget:
         forward_support.check_network(temperature_C, force_N, frequency_Hz, self.model)
 
     def design_grid(self) -> pd.DataFrame:
-        return forward_support.design_grid()
+        return forward_support.design_grid(self.model)
 
     def row(self, c, iota: dict, reason: str | None) -> dict:
         """A candidate of a step as the JSON's row: its figures from this step's refit, and why it is (not) taken."""
