@@ -29,6 +29,10 @@ def contract_entry(d: dict) -> dict:
             "shape": {k: d["shape"][k] for k in ("x", "y", "y_std")}, "statement": d["statement"]}
 
 
+# what kind of explanation uq.diagnosis.explain.best_explanation found, in words
+EXPLANATION_KINDS = {"effect": "a catalogue effect", "discrepancy": "a correction at a hook of the baseline",
+                     "nuisance shift": "a shift of the nuisances", "none": "no explanation"}
+
 @dataclass(frozen=True, kw_only=True)
 class Diagnosis:
     """The result of :func:`uq.diagnosis.diagnose`, whichever the model.
@@ -143,8 +147,8 @@ class Diagnosis:
                 lines += ["", f"{title}:", ""]
                 lines += [_hook_line(d) for d in by_evidence(disc)]
         if self.explanation:
-            lines += ["", f"**Best supported explanation: {self.explanation['best']}** — "
-                      f"{self.explanation['statement']}."]
+            kind = EXPLANATION_KINDS.get(self.explanation["best"], self.explanation["best"])
+            lines += ["", f"**Best supported explanation** ({kind}): {self.explanation['statement']}."]
         return lines
 
     def check_lines(self) -> list[str]:

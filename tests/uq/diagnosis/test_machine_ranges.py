@@ -48,3 +48,6 @@ def test_hidden_effect_on_the_damper_test_article_finds_its_effect(tmp_path, cap
     result = json.loads((tmp_path / "he" / "diagnosis.json").read_text())
     assert result["verdict"] == "explained" and result["selected"] == ["oring_support"]
     assert result["configuration"]["source"] == str(ARTICLE)
+    summary = (tmp_path / "he" / "summary.md").read_text()
+    # the kind of the best explanation in words, not the JSON's key ("Best supported explanation: effect")
+    assert "**Best supported explanation** (a catalogue effect): the effect(s) oring_support" in summary
