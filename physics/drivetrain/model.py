@@ -33,7 +33,7 @@ from physics.drivetrain.torsion import TorsionalRelations
 from physics.numerics.checks import InputError, require_positive
 from physics.numerics.config_files import load_config, merge_over_reference
 from physics.numerics.configuration import Configuration, text_hash
-from physics.numerics.files import frozen
+from physics.numerics.files import frozen, thawed
 
 REFERENCE_TOML = ranges.REFERENCE_TOML
 __all__ = ["Assembly", "DrivetrainModel", "REFERENCE_TOML", "SCALES", "SHAFTS"]
@@ -314,15 +314,6 @@ def complete_config(config: Mapping[str, Any]) -> Mapping[str, Any]:
                          "which takes the others from the reference")
     ranges.check_config(merged, where="DrivetrainModel(config): ")
     return frozen(merged)
-
-
-def thawed(value: Any) -> Any:
-    """A read-only configuration as plain dicts and lists (for JSON, pickling and edits)."""
-    if isinstance(value, Mapping):
-        return {key: thawed(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [thawed(item) for item in value]
-    return value
 
 
 def _rebuild(config: dict, fields: dict) -> DrivetrainModel:

@@ -17,11 +17,11 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any, Mapping
 
 from physics.numerics.checks import InputError
 from physics.numerics.configuration import Configuration
+from physics.numerics.files import frozen, thawed
 
 
 class ConfigError(InputError):
@@ -46,14 +46,6 @@ class MergedConfig:
     values: Mapping[str, Any]
     configuration: Configuration
     user: Mapping[str, Any]
-
-
-def _frozen(value: Any) -> Any:
-    if isinstance(value, dict):
-        return MappingProxyType({key: _frozen(item) for key, item in value.items()})
-    if isinstance(value, (list, tuple)):
-        return tuple(_frozen(item) for item in value)
-    return value
 
 
 def _kind(value: Any) -> str:
@@ -148,7 +140,7 @@ def merge_over_reference(user: Mapping[str, Any], reference: Mapping[str, Any], 
         ref = reference[key] if key in reference else optional[key]
         if key not in user:
             if key in reference:
-                merged[key] = _plain(ref)
+                merged[key] = thawed(ref)
                 from_reference.extend(_leaves(ref, dotted))
             continue
         value = user[key]
@@ -165,18 +157,10 @@ def merge_over_reference(user: Mapping[str, Any], reference: Mapping[str, Any], 
         else:
             if isinstance(value, Mapping):
                 raise ConfigError(f"{_where(source, _table, key)} is a table; it is a value: "
-                                  f"write {key} = {_plain(ref)!r} inside [{_table}]")
+                                  f"write {key} = {thawed(ref)!r} inside [{_table}]")
             _check_value(value, ref, source=source, table=_table, key=key, free_length=dotted in free_length)
-            merged[key] = _plain(value)
+            merged[key] = thawed(value)
     return merged, from_reference
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {key: _plain(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(item) for item in value]
-    return value
 
 
 def _leaves(value: Any, dotted: str) -> list[str]:
@@ -211,8 +195,8 @@ def load_config(path: str | Path, reference: Mapping[str, Any], *, optional: Map
     text, user = read_config_text(path)
     merged, from_reference = merge_over_reference(user, reference, source=str(path), optional=optional,
                                                   free_length=free_length)
-    return MergedConfig(values=_frozen(merged), configuration=Configuration.of_text(str(path), text, from_reference),
-                        user=_frozen(user))
+    return MergedConfig(values=frozen(merged), configuration=Configuration.of_text(str(path), text, from_reference),
+                        user=frozen(user))
 
 
 __all__ = ["ConfigError", "MergedConfig", "load_config", "merge_over_reference", "read_config_text"]

@@ -39,7 +39,7 @@ import tomllib
 from contextlib import contextmanager
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping
 
 
 def temporary_name(path: str | Path) -> Path:
@@ -390,6 +390,15 @@ def frozen(value: Any) -> Any:
         return MappingProxyType({key: frozen(item) for key, item in value.items()})
     if isinstance(value, list):
         return tuple(frozen(item) for item in value)
+    return value
+
+
+def thawed(value: Any) -> Any:
+    """The inverse of :func:`frozen`: plain dicts and lists (for JSON, pickling, edits and merges)."""
+    if isinstance(value, Mapping):
+        return {key: thawed(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [thawed(item) for item in value]
     return value
 
 
