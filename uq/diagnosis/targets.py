@@ -52,8 +52,32 @@ def _refuse_effects(model, what: str) -> None:
                          "and pass the effects to try as candidates=")
 
 
+class _Provenance:
+    """What every target says of itself: its catalogue, and the configuration of the machine it was built from
+    (``configured``: the model that carries the configuration)."""
+
+    kind: ClassVar[str]
+
+    @property
+    def configured(self):
+        return self.model
+
+    @property
+    def provenance(self):
+        """The model's :class:`physics.numerics.configuration.Configuration`; None for a model built in Python."""
+        return getattr(self.configured, "configuration", None)
+
+    @property
+    def configuration(self) -> dict | None:
+        """The configuration's provenance as plain data (``Configuration.to_dict()``), or None."""
+        return None if self.provenance is None else self.provenance.to_dict()
+
+    def catalogue(self) -> tuple:
+        return catalogue(self.kind)
+
+
 @dataclass(frozen=True, eq=False)
-class SupportTarget:
+class SupportTarget(_Provenance):
     """Identified K and C of a support against its force-controlled network (``model``: a SupportModel)."""
 
     model: SupportModel
@@ -69,21 +93,12 @@ class SupportTarget:
         return self.model
 
     @property
+    def configured(self) -> SupportModel:
+        return self.support
+
+    @property
     def nuisances(self) -> tuple:
         return forward_support.support_nuisances(self.support)
-
-    @property
-    def provenance(self):
-        """The model's :class:`physics.numerics.configuration.Configuration`; None for a model built in Python."""
-        return getattr(self.support, "configuration", None)
-
-    @property
-    def configuration(self) -> dict | None:
-        """The configuration's provenance as plain data (``Configuration.to_dict()``), or None."""
-        return None if self.provenance is None else self.provenance.to_dict()
-
-    def catalogue(self) -> tuple:
-        return catalogue(self.kind)
 
     def accepts(self, effect) -> bool:
         """Support effects (the :class:`physics.effects.Effect` protocol) fit the support and the rig."""
@@ -159,7 +174,7 @@ class RigTarget(SupportTarget):
 
 
 @dataclass(frozen=True, eq=False)
-class DrivetrainTarget:
+class DrivetrainTarget(_Provenance):
     """Modal frequencies of a drivetrain against torque (``model``: a DrivetrainModel)."""
 
     model: DrivetrainModel
@@ -169,17 +184,6 @@ class DrivetrainTarget:
     @property
     def nuisances(self) -> tuple:
         return drivetrain_nuisances(self.model)
-
-    @property
-    def provenance(self):
-        return getattr(self.model, "configuration", None)
-
-    @property
-    def configuration(self) -> dict | None:
-        return None if self.provenance is None else self.provenance.to_dict()
-
-    def catalogue(self) -> tuple:
-        return catalogue(self.kind)
 
     def accepts(self, effect) -> bool:
         return isinstance(effect, DrivetrainEffect)
