@@ -17,7 +17,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from studies.cli.main import main
-from tests.studies.cli.reliability_data import raw_test, tiny_dataset
 from tests.studies.cli.test_reliability import tree
 
 # file name -> (header, rows, argv template); {in} is the input, {out} the output folder
@@ -50,19 +49,6 @@ WRITERS = [
     *[(["study", name, "-o", "{o}"], "folder") for name in ("paper-support", "sobol-support", "scatter", "cage-fe",
                                                             "veering", "runup", "hidden-effect", "rig-vs-model")],
 ]
-
-
-@pytest.fixture(scope="module")
-def assets(tmp_path_factory):
-    """Valid inputs kept outside the fuzzed folders: a dataset, a GP, a raw test, measurements, conditions."""
-    folder = tmp_path_factory.mktemp("assets")
-    tiny_dataset(folder / "ds.parquet")
-    assert main(["surrogate", "train", str(folder / "ds.parquet"), "-o", str(folder / "gp")]) == 0
-    raw_test(folder / "raw")
-    (folder / "m.csv").write_text(CSV_COMMANDS["measured.csv"][0] + "\n" + "\n".join(CSV_COMMANDS["measured.csv"][1]))
-    (folder / "c.csv").write_text("temperature_C,force_N,frequency_Hz\n30,1200,40\n")
-    (folder / "p.csv").write_text("temperature_C,force_N\n50,1200\n")
-    return folder
 
 
 def run_clean_failure(capsys, argv, work: Path, *names) -> str:

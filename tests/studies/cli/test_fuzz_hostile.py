@@ -28,25 +28,9 @@ from physics.effects import BaseEffect, EffectValues, Parameter, hooks
 from physics.effects.hooks import EffectError
 from physics.numerics.checks import InputError
 from physics.numerics.files import MARKER
-from studies.cli.main import main
-from tests.studies.cli.reliability_data import raw_test, tiny_dataset
-from tests.studies.cli.test_fuzz import CSV_COMMANDS, WRITERS, run_clean_failure
+from tests.studies.cli.test_fuzz import WRITERS, run_clean_failure
 
 NAMES = st.text(st.characters(codec="utf-8", categories=("L", "N")), min_size=1, max_size=8)
-
-
-@pytest.fixture(scope="module")
-def assets(tmp_path_factory):
-    """Valid inputs (as the harness of test_fuzz makes them): a dataset, a GP, a raw test, measurements, conditions."""
-    folder = tmp_path_factory.mktemp("assets")
-    tiny_dataset(folder / "ds.parquet")
-    assert main(["surrogate", "train", str(folder / "ds.parquet"), "-o", str(folder / "gp")]) == 0
-    raw_test(folder / "raw")
-    header, rows, _ = CSV_COMMANDS["measured.csv"]
-    (folder / "m.csv").write_text(header + "\n" + "\n".join(rows))
-    (folder / "c.csv").write_text("temperature_C,force_N,frequency_Hz\n30,1200,40\n")
-    (folder / "p.csv").write_text("temperature_C,force_N\n50,1200\n")
-    return folder
 
 
 FUZZ = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
