@@ -26,6 +26,7 @@ from physics.drivetrain.modal import detect_events, modal_analysis, track_modes,
 from physics.numerics.files import atomic_path, atomic_write
 from studies import html_report
 from studies.figures import figure, save
+from uq.sobol import bootstrap_seed
 from uq.veering import (
     VEERING_RANGES,
     VeeringSurrogate,
@@ -291,7 +292,7 @@ def sobol_first_torsional(
             for chunk in np.array_split(X, max(1, len(X) // 256))
         ]
     )
-    S = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=seed)
+    S = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=bootstrap_seed(seed))
     frame = pd.DataFrame(
         {"name": names, "S1": S["S1"], "S1_conf": S["S1_conf"], "ST": S["ST"], "ST_conf": S["ST_conf"]}
     )

@@ -70,7 +70,7 @@ def _unit_problem(space) -> dict:
     return {"num_vars": space.dim, "names": list(space.varying), "bounds": [[0.0, 1.0]] * space.dim}
 
 
-def _bootstrap_seed(seed: int) -> int:
+def bootstrap_seed(seed: int) -> int:
     """A non-zero seed for SALib's bootstrap: SALib takes ``seed=0`` as "no seed" (``if seed:``),
     which made the confidence intervals of the default ``seed=0`` differ from run to run."""
     return int(np.random.SeedSequence(seed).generate_state(1)[0]) or 1
@@ -80,7 +80,7 @@ def _analyse(problem: dict, Y: np.ndarray, second_order: bool, n_resamples: int,
     S1, ST, S1c, STc, S2 = [], [], [], [], []
     for column in Y.T:
         res = sobol_analyze.analyze(problem, column, calc_second_order=second_order,
-                                    num_resamples=n_resamples, conf_level=conf_level, seed=_bootstrap_seed(seed))
+                                    num_resamples=n_resamples, conf_level=conf_level, seed=bootstrap_seed(seed))
         S1.append(res["S1"]), ST.append(res["ST"]), S1c.append(res["S1_conf"]), STc.append(res["ST_conf"])
         if second_order:
             S2.append(res["S2"])

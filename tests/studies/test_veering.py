@@ -73,6 +73,15 @@ def test_sobol_low_torque_freewheel_and_chain_dominate():
     assert S.loc[["bearing_scale", "mesh_scale", "housing_scale"], "ST"].max() < 0.05
 
 
+def test_sobol_confidence_intervals_follow_the_seed():
+    """The bootstrap half-widths are part of the stated result: the same seed gives the same ones
+    (exactly: one seeded generator), another seed other ones."""
+    first, again = (sobol_first_torsional(MODEL, n=16, seed=0, torque_Nm=2.0) for _ in range(2))
+    other = sobol_first_torsional(MODEL, n=16, seed=1, torque_Nm=2.0)
+    assert first[["S1_conf", "ST_conf"]].equals(again[["S1_conf", "ST_conf"]])
+    assert not first["ST_conf"].equals(other["ST_conf"])
+
+
 @pytest.mark.slow
 def test_full_study(tmp_path):
     summary = run(tmp_path, n_train=64, n_test=16, n_sobol=64, progress=False)
