@@ -23,7 +23,7 @@ from physics.effects.base import (
     effect_values,
     find_effect,
 )
-from physics.effects.drivetrain import DRIVETRAIN_EFFECTS, DrivetrainEffect
+from physics.effects.drivetrain import DRIVETRAIN_EFFECTS, DrivetrainEffect, check_drivetrain_effect
 from physics.effects.modifiers import ComponentModifiers
 from physics.effects.support import SUPPORT_EFFECTS
 
@@ -56,6 +56,7 @@ __all__ = [
     "TIME_HOOKS",
     "T_ASSEMBLY_C",
     "catalogue",
+    "check_drivetrain_effect",
     "check_effect",
     "effect_values",
     "find_effect",

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects.base import Parameter
+from physics.effects.hooks import EffectError
 
 
 class DrivetrainEffect:
@@ -70,6 +71,34 @@ class DrivetrainEffect:
     def acts_on_bodies(cls) -> bool:
         """Whether this class overrides :meth:`bodies` (the mass matrix then varies per load point)."""
         return cls.bodies is not DrivetrainEffect.bodies
+
+
+def check_drivetrain_effect(effect) -> None:
+    """Refuse a drivetrain effect that breaks the contract of :class:`DrivetrainEffect` before any work.
+
+    The diagnosis reads ``name`` (the key of its results), ``parameters`` (the calibration's box and
+    priors) and calls ``rates`` and ``bodies`` thousands of times; a wrong type there would surface deep
+    inside a fit, so it is named here, with the fix.
+    """
+    if not isinstance(effect, DrivetrainEffect):
+        raise EffectError(f"{effect!r} is not a drivetrain effect: subclass physics.effects.DrivetrainEffect and "
+                          "override rates(p, k, group, T) and / or bodies(...)")
+    name = getattr(effect, "name", None)
+    if not isinstance(name, str) or not name.isidentifier() or name == DrivetrainEffect.name:
+        raise EffectError(f"drivetrain effect {type(effect).__name__}: name = {name!r} must be a Python identifier "
+                          f"of its own (not {DrivetrainEffect.name!r}): it keys the diagnosis' results")
+    parameters = effect.parameters
+    if not isinstance(parameters, tuple) or not all(isinstance(q, Parameter) for q in parameters):
+        raise EffectError(f"drivetrain effect {name!r}: parameters must be a tuple of physics.effects.Parameter, "
+                          f"got {parameters!r}")
+    names = [q.name for q in parameters]
+    if len(set(names)) != len(names):
+        raise EffectError(f"drivetrain effect {name!r}: parameter names must be distinct, got {names}")
+    if not names:
+        raise EffectError(f"drivetrain effect {name!r}: it has no parameters, so the diagnosis has nothing to fit")
+    for hook in ("rates", "bodies"):
+        if not callable(getattr(effect, hook, None)):
+            raise EffectError(f"drivetrain effect {name!r}: {hook} must be a method, got {getattr(effect, hook)!r}")
 
 
 def scale_rates(k: np.ndarray, columns, factor) -> np.ndarray:
