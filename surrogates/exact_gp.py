@@ -243,6 +243,23 @@ def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: 
     return theta[np.arange(k), best], nll[np.arange(k), best]
 
 
+def leave_one_out(L: torch.Tensor, alpha: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+    """Leave-one-out residuals ``e_i`` and ``[K^-1]_ii`` (both (n, k)) of an exact GP, in closed form.
+
+    With the hyper-parameters kept, deleting training point i gives the residual ``t_i - m_-i(x_i) =
+    alpha_i / [K^-1]_ii`` and the predictive variance ``1 / [K^-1]_ii`` of the noisy observation
+    (Dubrule 1983; Rasmussen & Williams 2006, eq. 5.12): O(n^3 / 3) once, no refit. ``L`` (k, n, n)
+    are the Cholesky factors of the training covariances K (jitter included) and ``alpha = K^-1 t``
+    (k, n); ``[K^-1]_ii`` is the squared norm of column i of ``L^-1``. This is the one
+    implementation: the GP's interval calibration (:func:`surrogates.gp.leave_one_out_z`) and the
+    adaptive designs' Q2 and error field (:mod:`uq.adaptive_imse`, :mod:`uq.adaptive_loo`) call it."""
+    with torch.no_grad():
+        eye = torch.eye(L.shape[-1], dtype=L.dtype).expand_as(L)
+        L_inverse = torch.linalg.solve_triangular(L, eye, upper=False)
+        diagonal = (L_inverse * L_inverse).sum(-2)  # [K^-1]_ii = sum_j (L^-1)_ji^2
+        return (alpha / diagonal).numpy().T, diagonal.numpy().T
+
+
 class Posterior:
     """The GPs of all outputs conditioned on their training data, ready to predict.
 

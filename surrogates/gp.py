@@ -33,21 +33,12 @@ CALIBRATION_MIN_POINTS = 50  # fewer: the Gaussian intervals (a 95 % quantile of
 
 
 def leave_one_out_z(posterior: exact_gp.Posterior) -> np.ndarray:
-    """Standardised leave-one-out residuals (n, k) of each output's GP, in closed form.
-
-    With the hyper-parameters kept, deleting point i gives the residual ``t_i - m_-i(x_i) =
-    alpha_i / [K^-1]_ii`` and the predictive variance ``s_-i^2 = 1 / [K^-1]_ii`` (Rasmussen &
-    Williams 2006, eq. 5.12), less the jitter that K carries but a prediction's variance does not
-    (it matters where the fitted noise sits at its 1e-10 bound). ``[K^-1]_ii`` is the squared norm of
-    column i of ``L^-1``; O(n^3 / 3) once, no refit."""
-    import torch
-
-    with torch.no_grad():
-        eye = torch.eye(posterior.L.shape[-1], dtype=posterior.L.dtype).expand_as(posterior.L)
-        L_inverse = torch.linalg.solve_triangular(posterior.L, eye, upper=False)
-        diagonal = (L_inverse * L_inverse).sum(-2)  # [K^-1]_ii = sum_j (L^-1)_ji^2
-        residual, variance = posterior.alpha / diagonal, 1.0 / diagonal - exact_gp.JITTER
-        return (residual / variance.sqrt()).numpy().T
+    """Standardised leave-one-out residuals (n, k) of each output's GP, in closed form
+    (:func:`surrogates.exact_gp.leave_one_out`): each residual over its predictive std
+    ``sqrt(1 / [K^-1]_ii - JITTER)``, less the jitter that K carries but a prediction's variance does
+    not (it matters where the fitted noise sits at its 1e-10 bound)."""
+    residual, diagonal = exact_gp.leave_one_out(posterior.L, posterior.alpha)
+    return residual / np.sqrt(1.0 / diagonal - exact_gp.JITTER)
 
 
 def sorted_abs_residuals(posterior: exact_gp.Posterior) -> np.ndarray:

@@ -19,7 +19,8 @@ batch ``B`` at once removes ``mean_u diag(k_n(u, B) (k_n(B, B) + s_n^2 I)^-1 k_n
 (:func:`batch_reduction`), the sum of the greedy steps' falls.
 
 Leave-one-out residuals of the exact GP without refitting (R&W eq. 5.12, Dubrule 1983):
-``t_i - mu_{-i} = [K^-1 t]_i / [K^-1]_ii``.
+``t_i - mu_{-i} = [K^-1 t]_i / [K^-1]_ii``, computed by :func:`surrogates.exact_gp.leave_one_out`
+(the one implementation, shared with the GP's interval calibration) on the kernel's training covariance.
 
 Everything is batched over the outputs (one kernel per output, the hyper-parameters of a
 :class:`surrogates.GPSurrogate`), in the GP's standardised latent units, so that the outputs'
@@ -33,12 +34,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from scipy.linalg import cho_solve, solve_triangular
+from scipy.linalg import solve_triangular
 from scipy.spatial.distance import cdist
 
 from surrogates import exact_gp
-
-JITTER = 1e-10  # on the training diagonal, as the GP's (surrogates.exact_gp.JITTER)
 
 
 @dataclass(frozen=True)
@@ -77,7 +76,7 @@ def kernel_of(gp) -> Kernel:
     h = [gp.hyperparameters_[name] for name in gp.output_names_]
     nu = math.inf if gp.kernel == "rbf" else float(gp.nu)
     return Kernel(np.array([v["amplitude"] for v in h]), np.array([v["length_scales"] for v in h]),
-                  np.array([v["noise"] for v in h]) + JITTER, nu)
+                  np.array([v["noise"] for v in h]) + exact_gp.JITTER, nu)
 
 
 class VariancePlan:
@@ -171,13 +170,10 @@ def loo_residuals(kernel: Kernel, Z: np.ndarray, T: np.ndarray) -> np.ndarray:
 
 def leave_one_out(kernel: Kernel, Z: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Leave-one-out residuals ``e_i = [K^-1 t]_i / [K^-1]_ii`` and ``[K^-1]_ii`` (both (n, k)) of
-    standardised targets ``T`` (n, k); the predictive variance without point i is ``1 / [K^-1]_ii``."""
-    n, k = T.shape
-    KZ = kernel(Z, Z) + kernel.noise[:, None, None] * np.eye(n)
-    residual, diagonal = np.empty((n, k)), np.empty((n, k))
-    for j in range(k):
-        factor = (np.linalg.cholesky(KZ[j]), True)
-        inverse = cho_solve(factor, np.eye(n))
-        diagonal[:, j] = np.diag(inverse)
-        residual[:, j] = (inverse @ T[:, j]) / diagonal[:, j]
-    return residual, diagonal
+    standardised targets ``T`` (n, k); the predictive variance without point i is ``1 / [K^-1]_ii``
+    (:func:`surrogates.exact_gp.leave_one_out` on the Cholesky factors of ``kernel``'s training covariance)."""
+    n = len(Z)
+    KZ = torch.from_numpy(kernel(Z, Z) + kernel.noise[:, None, None] * np.eye(n))
+    L = torch.linalg.cholesky(KZ)
+    alpha = torch.cholesky_solve(torch.as_tensor(np.asarray(T, dtype=float).T).unsqueeze(-1), L).squeeze(-1)
+    return exact_gp.leave_one_out(L, alpha)
