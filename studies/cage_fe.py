@@ -279,5 +279,6 @@ def run(output: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(
                       f"cage GP Q2 = {score:.3f} on {len(test)} held-out runs. For a study of {10 * n_train} "
                       f"geometries use the {decision.use}: {decision.reason()}",
                       status="warning" if summary["warnings"] else "ok", warnings=summary["warnings"],
-                      inputs=dict(n_train=n_train, n_test=n_test, levels=list(levels)), seed=seed)
+                      run=html_report.RunBlock(inputs=dict(n_train=n_train, n_test=n_test, levels=list(levels)),
+                                               seed=seed))
     return summary

@@ -221,9 +221,10 @@ def write_report(d, directory, *, title: str | None = None, truth: str | None = 
                                   "candidate effects, first step": result["ranking"]})
     source = Path(str(d.measurements.source)).name
     html_report.write(out, title or f"Diagnosis of the {d.model} model: {source}",
-                      f"verdict: {d.verdict}; selected: {', '.join(d.selected) or 'none'}", summary=None,
-                      frames=tables, tables=(), status={"adequate": "ok", "explained": "ok"}.get(d.verdict, "warning"),
-                      truth=truth, inputs=inputs, files=files, seed=seed, configuration=configuration)
+                      f"verdict: {d.verdict}; selected: {', '.join(d.selected) or 'none'}",
+                      status={"adequate": "ok", "explained": "ok"}.get(d.verdict, "warning"), truth=truth,
+                      contents=html_report.Contents(frames=tables, tables=(), summary=None),
+                      run=html_report.RunBlock(inputs=inputs, files=files, seed=seed, configuration=configuration))
     return out
 
 

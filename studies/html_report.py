@@ -14,8 +14,13 @@ script, no font, no style sheet outside it.
 A ``report.json`` beside it keeps the title, headline, status, truth and the run block, so that
 :func:`write_index` (``twinrig report DIR...``) can join several runs into one index page.
 
->>> write(out, "Sobol indices of the support", "the force drives the stiffness (ST = 0.55)",
-...       inputs={"n": 8192}, seed=0)
+>>> import tempfile
+>>> out = tempfile.mkdtemp()
+>>> page = write(out, "Sobol indices of the support", "the force drives the stiffness (ST = 0.55)",
+...              run=RunBlock(inputs={"n": 8192}, seed=0))
+>>> page.name, "ST = 0.55" in page.read_text(), json.loads((page.parent / METADATA).read_text())["inputs"]
+('report.html', True, {'n': 8192})
+>>> import shutil; shutil.rmtree(out)
 """
 from __future__ import annotations
 
@@ -28,6 +33,7 @@ import json
 import os
 import shlex
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -69,10 +75,54 @@ img.thumb { max-width: 320px; height: auto; border: 1px solid #ddd; }
 """
 
 
-def write(folder, title: str, headline: str, *, status: str = "info", inputs: dict | None = None,
-          seed=0, warnings=(), figures=None, tables=None, frames: dict | None = None,
-          text_files=("summary.md", "README.md"), summary: str | None = "summary.json", files=(),
-          configuration=None, truth: str | None = None) -> Path:
+@dataclass(frozen=True)
+class Contents:
+    """What a page shows from its folder, between the headline and the run block.
+
+    Attributes
+    ----------
+    figures : file names of the PNGs to show, in order (default: every ``*.png`` of the folder)
+    tables : file names of the CSV files to show (default: every ``*.csv`` of the folder); the
+        other CSV files are listed with links
+    frames : tables held in memory (caption -> DataFrame), shown first
+    text_files : Markdown files of the folder rendered as HTML where present
+    summary : a JSON file of the folder shown as name/value pairs where present (None: none)
+    """
+
+    figures: tuple | list | None = None
+    tables: tuple | list | None = None
+    frames: dict | None = None
+    text_files: tuple | list = ("summary.md", "README.md")
+    summary: str | None = "summary.json"
+
+
+@dataclass(frozen=True)
+class RunBlock:
+    """The run block at the foot of the page (and in ``report.json``): what the run was given.
+
+    Attributes
+    ----------
+    inputs : the run's settings (name -> value)
+    seed : the random seed the run used (0 where the default seed 0 was used); a string says why
+        there is none (``"none: deterministic"``); None is refused
+    files : the input files the run read (paths): listed with their SHA-256
+    configuration : the model's :class:`physics.numerics.configuration.Configuration`, or None for the
+        reference configuration
+    """
+
+    inputs: dict | None = None
+    seed: object = 0
+    files: tuple | list = ()
+    configuration: object = None
+
+    def __post_init__(self):
+        if self.seed is None:
+            raise ValueError("seed = None: give the seed the run used (0 for the default) or a string saying why "
+                             "there is none")
+
+
+def write(folder, title: str, headline: str, *, status: str = "info", warnings=(), truth: str | None = None,
+          contents: Contents = Contents(), run: RunBlock = RunBlock()) -> Path:
     """Write ``report.html`` (and ``report.json``) into ``folder``; return the page's path.
 
     Parameters
@@ -80,36 +130,23 @@ def write(folder, title: str, headline: str, *, status: str = "info", inputs: di
     folder : path of the run's output folder (it must exist)
     title, headline : the page's title and its first sentence (the verdict of the run)
     status : ``"ok"``, ``"warning"``, ``"failed"`` or ``"info"``: the colour of the headline
-    inputs : the run's settings (name -> value), shown in the run block
-    seed : the random seed the run used (0 where the default seed 0 was used); a string says why
-        there is none (``"none: deterministic"``); None is refused
     warnings : sentences shown under the headline
-    figures : file names of the PNGs to show, in order (default: every ``*.png`` of ``folder``)
-    tables : file names of the CSV files to show (default: every ``*.csv`` of ``folder``); the
-        other CSV files are listed with links
-    frames : tables held in memory (caption -> DataFrame), shown first
-    text_files : Markdown files of the folder rendered as HTML where present
-    summary : a JSON file of the folder shown as name/value pairs where present (None: none)
-    files : the input files the run read (paths): listed with their SHA-256
-    configuration : the model's :class:`physics.numerics.configuration.Configuration`, or None for the
-        reference configuration
     truth : what a study hid in its data (its hidden truth), shown under the headline
+    contents : the figures, tables and texts shown (:class:`Contents`; default: the folder's)
+    run : the settings, seed, input files and configuration of the run block (:class:`RunBlock`)
     """
     out = Path(folder)
     if not out.is_dir():
         raise ValueError(f"report folder {out}: no such folder")
     if status not in STATUSES:
         raise ValueError(f"status = {status!r}; choose one of {STATUSES}")
-    if seed is None:
-        raise ValueError("seed = None: give the seed the run used (0 for the default) or a string saying why "
-                         "there is none")
-    figures = sorted(p.name for p in out.glob("*.png")) if figures is None else list(figures)
+    figures = sorted(p.name for p in out.glob("*.png")) if contents.figures is None else list(contents.figures)
     every_csv = sorted(p.name for p in out.glob("*.csv"))
-    tables = every_csv if tables is None else list(tables)
+    tables = every_csv if contents.tables is None else list(contents.tables)
     meta = jsonable({"title": title, "headline": headline, "status": status, "warnings": list(warnings),
-                     "truth": truth, "command": command_line(), "inputs": dict(inputs or {}),
-                     "input_files": {str(f): file_hash(f) for f in files}, "seed": seed,
-                     "configuration": configuration_record(configuration), "version": code_version(),
+                     "truth": truth, "command": command_line(), "inputs": dict(run.inputs or {}),
+                     "input_files": {str(f): file_hash(f) for f in run.files}, "seed": run.seed,
+                     "configuration": configuration_record(run.configuration), "version": code_version(),
                      "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
                      "figures": figures})
     body = [f"<h1>{_e(title)}</h1>", f'<p class="headline {status}">{_e(headline)}</p>']
@@ -120,10 +157,11 @@ def write(folder, title: str, headline: str, *, status: str = "info", inputs: di
     if figures:
         body.append("<h2>Figures</h2>")
         body += [_figure(out / name) for name in figures]
-    sections = [_frame_html(frame.iloc[:MAX_ROWS, :MAX_COLUMNS], caption) for caption, frame in (frames or {}).items()]
-    sections += [_text(out / name) for name in text_files if (out / name).is_file()]
-    if summary and (out / summary).is_file():
-        sections.append(_summary_table(out / summary))
+    frames = (contents.frames or {}).items()
+    sections = [_frame_html(frame.iloc[:MAX_ROWS, :MAX_COLUMNS], caption) for caption, frame in frames]
+    sections += [_text(out / name) for name in contents.text_files if (out / name).is_file()]
+    if contents.summary and (out / contents.summary).is_file():
+        sections.append(_summary_table(out / contents.summary))
     sections += [_csv_table(out / name) for name in tables]
     others = [name for name in every_csv if name not in tables]
     if others:

@@ -271,8 +271,9 @@ def run(output: str | Path, settings: MultiFidelitySettings = MultiFidelitySetti
                 f"{mf_row.rel_rmse.iloc[1]:.1e} (rig-only GP on the same runs: {gp_row.rel_rmse.iloc[0]:.1e}, "
                 f"{gp_row.rel_rmse.iloc[1]:.1e}); {check}. {decision.sentence()}.")
     html_report.write(out, "Multi-fidelity surrogate of the rig chain: Sobol indices and Monte Carlo scatter",
-                      headline, tables=["holdout.csv", "coefficients.csv", "scatter.csv", "costs.csv", "indices.csv"],
-                      inputs=dict(n_rig=n_rig, n_test=n_test, low_fidelity=low_fidelity, method=method,
-                                  n_sobol=n_sobol, n_mc=n_mc, n_chain=n_chain,
-                                  **summary_of(rig.support.configuration)), seed=seed)
+                      headline, contents=html_report.Contents(tables=["holdout.csv", "coefficients.csv", "scatter.csv",
+                                                                      "costs.csv", "indices.csv"]),
+                      run=html_report.RunBlock(inputs=dict(n_rig=n_rig, n_test=n_test, low_fidelity=low_fidelity,
+                                                           method=method, n_sobol=n_sobol, n_mc=n_mc, n_chain=n_chain,
+                                                           **summary_of(rig.support.configuration)), seed=seed))
     return tables

@@ -319,10 +319,11 @@ def run(output: str | Path, model: SupportModel | None = None, diagnose_level_c:
     column = "verdict" if last == "a" else f"verdict_{last}"
     verdicts = ", ".join(f"{n} {v}" for v, n in table[column].value_counts().items())
     html_report.write(out, f"Flexible supports, Figs. 12-18: the paper beside the model at {len(levels)} levels",
-                      f"{len(table)} claims of the paper, level ({last}): {verdicts}", text_files=("claims.md",),
-                      tables=(), summary=None, seed=0 if diagnose_level_c else "none: no random draw",
-                      inputs={"levels": ", ".join(f"({k})" for k in levels),
-                              "diagnosis of level (c)": "bootstrap seed 0, 200 replicates" if diagnose_level_c
-                              else "not run"},
-                      configuration=model.configuration)
+                      f"{len(table)} claims of the paper, level ({last}): {verdicts}",
+                      contents=html_report.Contents(text_files=("claims.md",), tables=(), summary=None),
+                      run=html_report.RunBlock(
+                          inputs={"levels": ", ".join(f"({k})" for k in levels),
+                                  "diagnosis of level (c)": "bootstrap seed 0, 200 replicates" if diagnose_level_c
+                                  else "not run"},
+                          seed=0 if diagnose_level_c else "none: no random draw", configuration=model.configuration))
     return table

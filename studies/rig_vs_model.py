@@ -186,9 +186,10 @@ def run(output: str | Path, duration_s: float = 0.5, sweep_duration_s: float = 0
                       f"{r.rig_damping_Ns_per_m / r.model_damping_Ns_per_m - 1:+.0%} against the force-controlled "
                       f"network; the network at the rig's orbit agrees within "
                       f"{abs(r.rig_clean_stiffness_N_per_m / r.hb_stiffness_N_per_m - 1):.1e} (K)",
-                      summary="sweep_summary.json",
-                      inputs=dict(duration_s=duration_s, sweep_duration_s=sweep_duration_s, conditions=len(conditions)),
-                      seed=0, configuration=rig.support.configuration)  # the sensors' noise: seed 0
+                      contents=html_report.Contents(summary="sweep_summary.json"),
+                      run=html_report.RunBlock(inputs=dict(duration_s=duration_s, sweep_duration_s=sweep_duration_s,
+                                                           conditions=len(conditions)),
+                                               seed=0, configuration=rig.support.configuration))  # the sensors' noise
     return table
 
 
@@ -259,8 +260,9 @@ def run_sweep(output: str | Path, temperature_C: float = 30.0, force_N: float = 
         html_report.write(output, "Swept-sine test of the virtual rig",
                           f"rig f_n = {fn.up_Hz:.2f} Hz (up sweep), model at the support force "
                           f"{summary['model_natural_frequency_at_support_force_Hz']:.2f} Hz",
-                          summary="sweep_summary.json", inputs=dict(f0_Hz=f0, f1_Hz=f1, duration_s=duration_s),
-                          seed=0, configuration=model.configuration)
+                          contents=html_report.Contents(summary="sweep_summary.json"),
+                          run=html_report.RunBlock(inputs=dict(f0_Hz=f0, f1_Hz=f1, duration_s=duration_s), seed=0,
+                                                   configuration=model.configuration))
     return summary
 
 

@@ -302,6 +302,7 @@ def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainM
                       f"{len(resolved)} resolved resonance crossings, "
                       f"{'all' if summary['resolved_crossings_within_2_percent'] else 'NOT all'} within 2 % of the "
                       "predicted speed", status="ok" if summary["resolved_crossings_within_2_percent"] else "warning",
-                      inputs=summary["config"] | {"configuration": model.configuration_label()}, seed=0,
-                      configuration=model.configuration)  # the excitation's noise: seed 0
+                      run=html_report.RunBlock(  # the excitation's noise: seed 0
+                          inputs=summary["config"] | {"configuration": model.configuration_label()}, seed=0,
+                          configuration=model.configuration))
     return summary

@@ -187,7 +187,8 @@ def run(output: str | Path, n_chain: int = 200, n_train: int = 16, n_surrogate: 
                       f"the surrogate's std of K and C lies within {abs(worst.std_ratio - 1):.0%} of the whole chain's "
                       f"(worst: {worst.output} at {worst.temperature_C:g} °C, {worst.force_N:g} N; the chain's own "
                       f"std is uncertain by ±{worst.chain_std_rel_error:.0%}). {decision.sentence()}",
-                      tables=["summary.csv", "comparison.csv", "dominance.csv", "timing.csv"],
-                      inputs=dict(n_chain=n_chain, n_train=n_train, n_surrogate=n_surrogate,
-                                  **summary_of(rig.support.configuration)), seed=seed)
+                      contents=html_report.Contents(tables=["summary.csv", "comparison.csv", "dominance.csv",
+                                                            "timing.csv"]),
+                      run=html_report.RunBlock(inputs=dict(n_chain=n_chain, n_train=n_train, n_surrogate=n_surrogate,
+                                                           **summary_of(rig.support.configuration)), seed=seed))
     return tables

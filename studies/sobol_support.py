@@ -174,9 +174,10 @@ def run(output: str | Path, n: int = 8192, n_gp: int = 512, n_nn: int = 2000, nn
                       f"(direct model: ST = {top.max():.2f}; next {top.drop(top.idxmax()).max():.2f}). "
                       f"Headline from the direct model, the surrogates beside it for comparison: "
                       f"{decision.sentence()}",
-                      tables=["indices.csv", "damping_by_temperature.csv"],
-                      inputs=dict(n=n, n_gp=n_gp, n_nn=n_nn if nn else 0, surrogate_draws=draws), seed=seed,
-                      configuration=model.configuration)
+                      contents=html_report.Contents(tables=["indices.csv", "damping_by_temperature.csv"]),
+                      run=html_report.RunBlock(inputs=dict(n=n, n_gp=n_gp, n_nn=n_nn if nn else 0,
+                                                           surrogate_draws=draws),
+                                               seed=seed, configuration=model.configuration))
     return indices
 
 

@@ -400,9 +400,9 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
                       f"{verdict}; {summary['veerings_found']} veerings, {summary['crossings_found']} crossings "
                       "over the load range",
                       status=("ok" if met else "failed") if is_reference else "info",
-                      inputs=dict(n_train=n_train, n_test=n_test, n_sobol=n_sobol,
-                                  configuration=model.configuration_label()), seed=seed,
-                      configuration=model.configuration)
+                      run=html_report.RunBlock(inputs=dict(n_train=n_train, n_test=n_test, n_sobol=n_sobol,
+                                                           configuration=model.configuration_label()),
+                                               seed=seed, configuration=model.configuration))
     return summary
 
 

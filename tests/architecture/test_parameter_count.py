@@ -14,8 +14,6 @@ ALLOWED = {
     # being reshaped: the film's state and options are regrouped by a change of this module in progress
     "physics.rig.forces.film_force": "being reshaped",
     "physics.rig.forces.film_damping_matrix": "being reshaped",
-    # being reshaped: the report writer's arguments are regrouped by a change of this module in progress
-    "studies.html_report.write": "being reshaped",
 }
 
 

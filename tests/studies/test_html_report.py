@@ -26,8 +26,8 @@ def run_folder(tmp_path):
 
 
 def test_page_is_self_contained_and_ordered(run_folder):
-    page = html_report.write(run_folder, "A study", "K agrees within 2 %", status="ok", inputs={"n": 8}, seed=3,
-                             warnings=["small budget"]).read_text()
+    page = html_report.write(run_folder, "A study", "K agrees within 2 %", status="ok", warnings=["small budget"],
+                             run=html_report.RunBlock(inputs={"n": 8}, seed=3)).read_text()
     # nothing fetched from outside: no http(s) URL in any src/href, no script
     assert not re.search(r'(src|href)="(?!data:)', page) and "<script" not in page
     order = [page.index(s) for s in ("K agrees within 2 %", "small budget", "line.png", "long.csv", "input: n")]
@@ -69,7 +69,8 @@ def test_markdown_is_rendered_and_values_are_written_by_meaning(tmp_path):
               {"effects": ["end_seals"], "rmse_rel_damping": 0.020437249288128928, "lack_of_fit_p": 0.16432262307971,
                "chi2_per_dof": 1.0442742977491692, "beyond": {}, "reason": None,
                "params": {"K_o": 1.4870355426367635e-20, "K_q": 278155.34990338475}}]
-    page = html_report.write(tmp_path, "t", "h", frames=html_report.records({"ladder": ladder})).read_text()
+    contents = html_report.Contents(frames=html_report.records({"ladder": ladder}))
+    page = html_report.write(tmp_path, "t", "h", contents=contents).read_text()
     body = page[page.index("<body>"):]
     # Markdown as HTML: no raw table rule, no bold stars; HTML in the text shown, not obeyed
     assert "<strong>Verdict: explained.</strong>" in body and "<td>1</td>" in body and "|---|" not in body
@@ -91,7 +92,7 @@ def test_run_block_states_command_inputs_seed_and_configuration(tmp_path):
     out = tmp_path / "run"
     out.mkdir()
     with html_report.invoked_as(["diagnose", str(data), "-o", str(out)]):
-        html_report.write(out, "t", "h", files=[data], inputs={"model": "support"})
+        html_report.write(out, "t", "h", run=html_report.RunBlock(files=[data], inputs={"model": "support"}))
     meta = json.loads((out / "report.json").read_text())
     digest = "492d5ea496056f1a6a6592241032fab764c321596317930b4fa0e1e8bc3b7470"  # sha256 of "a,b\n1,2\n"
     assert meta["input_files"] == {str(data): {"path": str(data.resolve()), "sha256": digest}}
@@ -100,9 +101,9 @@ def test_run_block_states_command_inputs_seed_and_configuration(tmp_path):
     page = (out / "report.html").read_text()
     assert digest in page and "reference configuration" in page and "<th>seed</th><td>0</td>" in page
     with pytest.raises(ValueError, match="seed = None"):
-        html_report.write(out, "t", "h", seed=None)
+        html_report.write(out, "t", "h", run=html_report.RunBlock(seed=None))
     conf = Configuration.of_text("my_support.toml", "[sfd]\nc = 1.6e-4\n", from_reference=("sfd.R", "sfd.L"))
-    html_report.write(out, "t", "h", configuration=conf)
+    html_report.write(out, "t", "h", run=html_report.RunBlock(configuration=conf))
     page = (out / "report.html").read_text()
     assert f"my_support.toml (SHA-256 {conf.sha256})" in page and "sfd.R, sfd.L" in page
 
@@ -111,7 +112,7 @@ def test_index_tells_runs_apart_and_states_their_seed(tmp_path):
     one, two = tmp_path / "one", tmp_path / "two"
     one.mkdir(), two.mkdir()
     html_report.write(one, "Hidden-effect study", "verdict: explained", truth="end_seals (seal_fraction = 0.003)")
-    html_report.write(two, "Diagnosis", "verdict: explained", seed=4)
+    html_report.write(two, "Diagnosis", "verdict: explained", run=html_report.RunBlock(seed=4))
     page = html_report.write_index([one, two], tmp_path / "index.html").read_text()
     assert "hidden truth: end_seals (seal_fraction = 0.003)" in page and "None" not in page
     assert "<td>0</td>" in page and "<td>4</td>" in page
