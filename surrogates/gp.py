@@ -15,6 +15,17 @@ with the same hyper-parameters, and the tests check both predict the same to 1e-
 Why plain torch rather than GPyTorch: for these sizes (n <= a few thousand, exact Cholesky) a GP
 is a Cholesky factor and a few matrix products; plain torch fits faster than GPyTorch's ExactGP on
 the support model and adds no dependency (timings in ``docs/surrogate-costs.md``).
+
+A GP of a sine on twelve points predicts between them to three digits, with a small std:
+
+>>> import numpy as np
+>>> X = pd.DataFrame({"x": np.linspace(0.0, 1.0, 12)})
+>>> gp = GPSurrogate().fit(X, pd.DataFrame({"y": np.sin(2 * np.pi * X["x"])}))
+>>> mean, std = gp.predict(pd.DataFrame({"x": [0.25, 0.6]}), return_std=True)
+>>> np.round(mean["y"].to_numpy(), 3).tolist()  # sin(pi / 2), sin(1.2 pi)
+[1.0, -0.588]
+>>> bool((std["y"] < 0.01).all())
+True
 """
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """Adaptive design: a GP's training set grown in batches where its integrated variance falls most.
 
->>> result = adaptive_design(model, space, AdaptiveSettings(target_q2=0.999, batch=8, budget=200), seed=0)
+>>> settings = AdaptiveSettings(target_q2=0.999, batch=8, budget=200)
+>>> result = adaptive_design(model, space, settings, seed=0)  # doctest: +SKIP
 >>> result.inputs, result.outputs, result.history      # doctest: +SKIP
 
 The loop (:func:`adaptive_design`):

@@ -6,6 +6,17 @@ analysed per output with SALib's estimators and bootstrap confidence intervals. 
 surrogate that can draw from its predictive distribution (GP posterior samples, ensemble
 members), ``surrogate_draws`` repeats the analysis per draw: the spread of the indices that
 the surrogate's own uncertainty allows.
+
+The Ishigami function with 1024 base points (5120 evaluations) against its analytic indices:
+
+>>> from uq.space import ParameterSpace
+>>> box = ParameterSpace.uniform({f"x{i}": (-np.pi, np.pi) for i in (1, 2, 3)})
+>>> result = sobol_indices(ishigami, box, n=1024, seed=0, n_resamples=20)
+>>> S1, ST = ishigami_indices()
+>>> np.round(ST, 3).tolist(), np.round(result.ST[0], 2).tolist()
+([0.558, 0.442, 0.244], [0.56, 0.44, 0.24])
+>>> bool(np.abs(result.S1[0] - S1).max() < 0.02 and np.abs(result.ST[0] - ST).max() < 0.01)
+True
 """
 from __future__ import annotations
 

@@ -7,8 +7,8 @@ system) and renames it into place with ``os.replace``, which is atomic on POSIX 
 An interrupted run leaves at most a hidden ``.NAME.tmp-PID`` file, never a half-written
 ``NAME``. Files get the ordinary permissions of ``open`` (the user's umask), not 0600.
 
->>> atomic_write("out/summary.json", json.dumps(result))
->>> with atomic_path("out/figure.png") as tmp:
+>>> atomic_write("out/summary.json", json.dumps(result))  # doctest: +SKIP
+>>> with atomic_path("out/figure.png") as tmp:  # doctest: +SKIP
 ...     fig.savefig(tmp, format="png")
 
 What twinrig owns (the one rule, :func:`check_output`): what it recorded, with content hashes,

@@ -3,6 +3,16 @@
 Samplers: ``"sobol"`` (scrambled Sobol'), ``"lhs"`` (Latin hypercube optimised for the centred
 discrepancy, ``optimization="random-cd"``, up to
 :data:`LHS_OPTIMISED_MAX` points; a plain one, with a warning, above), ``"random"`` (independent uniform draws).
+
+A seeded design stays in the unit cube, and a Latin hypercube puts one point in each of the
+``n`` slices of every input:
+
+>>> U = unit_sample(64, 3, seed=0)
+>>> U.shape, bool((U >= 0).all() and (U < 1).all())
+((64, 3), True)
+>>> H = unit_sample(16, 2, sampler="lhs", seed=0)
+>>> sorted((H[:, 0] * 16).astype(int).tolist()) == list(range(16))
+True
 """
 from __future__ import annotations
 

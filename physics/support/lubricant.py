@@ -9,6 +9,14 @@ at 100 degC, about 1 cSt) is fitted all the same, with a :class:`ViscosityRangeW
 The defaults are the reference oil of ``reference.toml``, ISO VG32 (32.0 cSt
 at 40 degC, 5.4 cSt at 100 degC), the test oil of [Flexible supports] as fixed in
 ``docs/support-model.md``.
+
+The reference oil gives back its two defining points (cSt) and its dynamic viscosity at 40 degC:
+
+>>> oil = Lubricant()
+>>> [round(float(nu) * 1e6, 3) for nu in oil.kinematic_viscosity([40.0, 100.0])]
+[32.0, 5.4]
+>>> f"{float(oil.dynamic_viscosity(40.0)):.4g} Pa s"
+'0.02739 Pa s'
 """
 from __future__ import annotations
 

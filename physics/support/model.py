@@ -8,6 +8,17 @@ in ``docs/support-model.md``, is :mod:`physics.support.network`.
 
 Every input broadcasts against the batch of operating points: a study can sample the clearance,
 the cage stiffness, the bearing gap, the rig mass or the oil flow per point.
+
+The reference support at one operating point (40 degC, 100 N, 50 Hz):
+
+>>> point = pd.DataFrame({"temperature_C": [40.0], "force_N": [100.0], "frequency_Hz": [50.0]})
+>>> row = SupportModel.reference().evaluate(point).iloc[0]
+>>> f"K = {row.stiffness_N_per_m:.4g} N/m, C = {row.damping_Ns_per_m:.4g} N s/m"
+'K = 7.399e+06 N/m, C = 917.6 N s/m'
+>>> round(float(row.natural_frequency_Hz), 2)
+24.53
+>>> bool(row.eccentricity_ratio < 0.95 and row.iterations < 10)
+True
 """
 from __future__ import annotations
 

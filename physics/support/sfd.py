@@ -14,6 +14,20 @@ e = eps * c at whirl speed omega the forces reduce to the closed forms (``docs/s
 The ``paper`` flavour is [Flexible supports, Eq. 3], the small-motion damping about a static eccentricity,
 C = pi mu R L^3 (1 + 2 eps^2) / (2 c^3 (1 - eps^2)^2.5), with the pi-film stiffness above
 ([Flexible supports, Eq. 2] drops the omega, which leaves it without the units of a stiffness).
+
+The pi film's coefficients against its closed form, and the 2pi film's damping, twice the pi film's:
+
+>>> import numpy as np
+>>> mu, omega, eps, R, L, c = 0.02, 2 * np.pi * 50, 0.3, 0.05, 0.02, 1e-4
+>>> K, C = coefficients(mu, omega, eps, R, L, c)
+>>> f"K = {K:.4g} N/m, C = {C:.4g} N s/m"
+'K = 1.821e+06 N/m, C = 1.448e+04 N s/m'
+>>> bool(np.isclose(C, np.pi * mu * R * L**3 / (2 * c**3 * (1 - eps**2) ** 1.5), rtol=1e-12))
+True
+>>> bool(np.isclose(K, 2 * mu * R * L**3 * omega * eps / (c**3 * (1 - eps**2) ** 2), rtol=1e-12))
+True
+>>> float(coefficients(mu, omega, eps, R, L, c, flavour="2pi")[1] / C)
+2.0
 """
 from __future__ import annotations
 
