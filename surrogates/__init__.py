@@ -3,9 +3,10 @@
 >>> from surrogates import GPSurrogate, EnsembleSurrogate, load
 
 The names are imported on first use (PEP 562), so that the light helpers of this package
-(used by ``uq.datasets``, also on Dask workers) do not import torch and scikit-learn, and
-torch is imported only when an ensemble is used. :func:`load` finds a saved surrogate's class
-from its ``kind`` among the subclasses of :class:`Surrogate` (see :mod:`surrogates.io`).
+(:mod:`surrogates.provenance`, used by ``uq.datasets``, also on Dask workers) do not import torch
+and scikit-learn. Any surrogate class does: the GP and the ensemble both compute in torch, so
+loading a saved GP imports torch too. :func:`load` finds a saved surrogate's class from its
+``kind`` among the subclasses of :class:`Surrogate` (see :mod:`surrogates.io`).
 """
 from importlib import import_module
 

@@ -2,9 +2,8 @@
 
 The ``M`` members are one stacked network: layer ``l`` holds weights (M, a, b) and biases
 (M, 1, b) and a forward pass is one batched matrix product per layer: no Python loop over
-members (benchmarks/bench_ensemble.py, one thread, member and ensemble timed alternately in the
-same run: 5 members in 1.4-1.55x one member's time in float32, 1.8-1.95x in float64, against 5x
-for the loop; the arithmetic itself grows with M). Each member
+members (the batched pass costs well under M times one member's; the timings of
+``benchmarks/bench_ensemble.py`` are in ``docs/surrogate-costs.md``). Each member
 maps the scaled inputs (unit cube, centred to [-1, 1]) to all standardised latent outputs at once
 (see :mod:`surrogates.base`), trained with Adam on mini-batches of its own order, its learning
 rate halved on a plateau of its validation loss and early stopping on that loss (its best weights

@@ -7,13 +7,13 @@ exact std by the machine's float64 multiply rate. Everything else is kept small 
   ``|a|^2 + |b|^2 - 2 a.b`` (one small matrix product), on inputs centred on the unit cube and
   pre-scaled by ``sqrt(2 nu) log2(e) / ell``, so that ``rsqrt`` and ``exp2`` give the Matern
   argument and its exponential with no pass spent on constants, and the polynomial is evaluated in
-  place (about 5 ns a point, training point and output, a fifth of what the solve costs);
+  place (a fraction of what the solve costs; timings in ``docs/surrogate-costs.md``);
 - the mean is one matrix-vector product with ``s^2 alpha``;
 - the solve is OpenBLAS's ``dtrsm`` (the library scipy loads, called through ctypes) on a block
   of points, in place on the correlations, one BLAS thread per block, the blocks shared among
   ``torch.get_num_threads()`` workers (a block's arithmetic does not depend on which worker runs it, so neither does the
-  result on the thread count). On this machine (AMD EPYC, AVX2) it runs at about 0.85 of the
-  faster DGEMM, MKL's solve (torch's) at about 0.65 of it.
+  result on the thread count). It runs closer to the DGEMM rate than MKL's solve (torch's) does
+  (rates measured in ``docs/surrogate-costs.md``, "GP prediction with std").
 
 The solve is kept rather than a product with a stored ``L^-T``: split into column panels so that
 the zero triangle is mostly skipped (``n^2 (1 + panel / n)`` flops), the product ran no faster

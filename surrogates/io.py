@@ -4,7 +4,8 @@
 ``kind``, hyper-parameters, scalings) and the weights. :func:`load` reads ``kind`` and looks it
 up among the subclasses of :class:`~surrogates.base.Surrogate` (no registry: a user's own kind
 is found once its class is imported). The package's own kinds are imported one module at a
-time until the kind turns up, so loading a GP does not import torch.
+time until the kind turns up, so loading a GP does not import the ensemble's module (both
+import torch: the GP's linear algebra is batched torch).
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from pathlib import Path
 from surrogates.base import FORMAT_VERSION, METADATA, Surrogate, check_integrity
 from surrogates.provenance import jsonable
 
-# the package's implementations, cheapest import first (the ensemble imports torch)
+# the package's implementations, in the order they are tried (each imports torch)
 IMPLEMENTATIONS = ("surrogates.gp", "surrogates.multifidelity", "surrogates.ensemble")
 
 

@@ -11,7 +11,7 @@ show it. At training point ``i`` (closed form, R&W eq. 5.12, Dubrule 1983)::
 
 ``z_i^2`` has mean 1 where the GP is calibrated. The field ``c(u)`` is the ``z^2`` of the
 training point nearest to ``u`` in the GP's metric (its Voronoi cell, as in CV-Voronoi; an
-average weighted by the GP's own correlation was tried first and is nearly constant: the fitted
+average weighted by the GP's own correlation would be nearly constant: the fitted
 length scales, 0.6-3 on the unit cube, span the whole box). The criterion
 ``mean_u w(u) c(u) k_n(u, u)`` is then the integrated variance recalibrated locally
 (the IMSE's weights times ``c``): it equals the IMSE where ``c = 1`` and moves runs to where the

@@ -10,7 +10,7 @@
   and a damping ratio above 28 % overrides with "damped" (the seed's Table 2 calls modes of
   9.5-15.3 % rigid or combined and "damped" only from 41.3 %);
 * the mass-weighted MAC, tracking across load steps, veering / crossing detection and the local
-  two-mode fit live in :mod:`physics.drivetrain.tracking` (imported here by their old names).
+  two-mode fit live in :mod:`physics.drivetrain.tracking` (re-exported here, where callers import them).
 """
 from __future__ import annotations
 

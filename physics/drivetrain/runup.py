@@ -365,7 +365,7 @@ def simulate_runup(
         (omega h)^2 / 12 of a 5 kHz mode below 0.1 %; the cost per output sample hardly depends on it.
     scheme : GeneralizedAlpha or str
         Default HHT-alpha with alpha = 0.3 as the seed (:data:`SEED_HHT_ALPHA`); ``"chung-hulbert"``
-        (rho_inf = 0.8, the former default) or any :class:`GeneralizedAlpha`. Both damp a 5 kHz mode
+        (rho_inf = 0.8) or any :class:`GeneralizedAlpha`. Both damp a 5 kHz mode
         at h = 1 / 320 kHz by less than 2e-5 of critical (``GeneralizedAlpha.algorithmic_properties``).
     schedule : callable, optional
         K, C along the run (see :func:`drivetrain_schedule`).

@@ -47,7 +47,7 @@ class EndSeals(BaseEffect):
     Rotordynamics, 2010, Sec. 7, long-bearing pi film) and the eccentricity-dependent weight
     phi(eps) of :func:`seal_blend`, which follows from a seal flow conductance at the ends of the
     land. ``seal_fraction`` s is that weight at the centre, phi(0) = s (0 open ends, 1 perfectly
-    sealed): the former constant blend is this model's centred limit. For this damper
+    sealed): a constant blend (phi = s at every eccentricity) is this model's centred limit. For this damper
     C_long/C_short is about 290 at eps = 0.3, so a few thousandths already raise the damping by
     tens of percent; the bound 0.05
     (beta0 = 17.8: a gap seal of l_s = L/2, h_s = c/1.8) covers the O-ring-sealed ends of the
@@ -110,7 +110,7 @@ class ORingSupport(BaseEffect):
     SFDs the O-ring coefficients are frequency independent with K_q about 0.26 K_o (San Andres et
     al., ASME GT2021, paper V09AT24A004, 10-120 Hz); elastomer loss factors lie at 0.1-0.5. The
     bounds: K_o up to 2e7 N/m (about the cage: two rings of a 200 mm damper), K_q up to 0.6 K_o at
-    its largest. ``form="viscous"``: the former stand-in, K_o and a viscous C_o [N s/m].
+    its largest. ``form="viscous"``: a simpler stand-in, K_o and a viscous C_o [N s/m].
     Temperature: K_o(T) = K_o (1 - a_K (T_s - 20)), eta(T) = eta (1 - a_eta (T_s - 20)) with
     a_K = :data:`ORING_STIFFNESS_COEFFICIENT` and a_eta = :data:`ORING_LOSS_COEFFICIENT` (sources there);
     the viscous form softens both K_o and C_o with a_K.

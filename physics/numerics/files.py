@@ -17,7 +17,7 @@ file in it with its SHA-256, every sub-folder, the state of the run (``running``
 writes, ``finished`` only when the command ended well, ``incomplete`` when it failed) and the
 process. A folder is replaced or emptied only if every entry in it is one the marker records
 and still has the recorded hash (no link, nothing added, nothing edited); a marker that lists
-hashes that do not match, the old form without hashes, or a folder left ``running`` by a run
+hashes that do not match, a marker without hashes, or a folder left ``running`` by a run
 that was killed gives twinrig nothing. A file output that exists is replaced only with
 ``overwrite``; a symbolic link is never written through. JSON twinrig writes is strict (no
 ``NaN`` or ``Infinity`` tokens: :func:`strict_dumps`, and every ``.json`` through
