@@ -5,7 +5,7 @@ all at 40 Hz, five repeats with the paper-like sensor chain (:meth:`Sensors.seed
 condition:
 
 - the network model (``SupportModel``): force controlled, the support carries the shaker force F;
-- the rig's first-harmonic balance (``physics.rig.simulation.harmonic_balance``): the same components at
+- the rig's first-harmonic balance (``physics.rig.harmonic_balance``): the same components at
   the orbit the rig actually runs, which the shaft mass amplifies near resonance;
 - the rig itself, time-domain, identified as on the real rig (``physics.rig.identification``).
 
