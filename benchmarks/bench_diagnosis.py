@@ -22,9 +22,10 @@ import numpy as np
 import pandas as pd
 
 from uq.diagnosis import diagnose
-from uq.diagnosis.calibration import calibrate, calibrate_modal
-from uq.diagnosis.forward_rig import RigForward
-from uq.diagnosis.measurements import validate_measurements, validate_modal
+from uq.diagnosis.calibration.fit import calibrate, calibrate_modal
+from uq.diagnosis.calibration.forward_rig import RigForward
+from uq.diagnosis.measurements.modal import validate_modal
+from uq.diagnosis.measurements.support import validate_measurements
 from uq.diagnosis.synthetic import (
     DEMO_MAGNITUDES,
     drivetrain_measurements,

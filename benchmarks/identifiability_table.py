@@ -6,10 +6,10 @@ hidden-effect matrix.
 import pandas as pd
 
 from physics.effects import catalogue
-from uq.diagnosis.calibration import calibrate
-from uq.diagnosis.forward_support import SupportForward
-from uq.diagnosis.measurements import CONDITION_COLUMNS, validate_measurements
-from uq.diagnosis.screening import identifiability, nuisance_jacobian, signature
+from uq.diagnosis.calibration.fit import calibrate
+from uq.diagnosis.calibration.forward_support import SupportForward
+from uq.diagnosis.measurements.support import CONDITION_COLUMNS, validate_measurements
+from uq.diagnosis.screening.signatures import identifiability, nuisance_jacobian, signature
 from uq.diagnosis.synthetic import PAPER_CONDITIONS, hidden_effect_matrix, hidden_effect_measurements
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from scipy import stats
 
 from uq.diagnosis import diagnose
-from uq.diagnosis.forward_support import DEFAULT_NUISANCES
+from uq.diagnosis.calibration.forward_support import DEFAULT_NUISANCES
 from uq.diagnosis.synthetic import hidden_effect_measurements
 
 

@@ -17,8 +17,8 @@ from physics.numerics.files import atomic_write, strict_dumps
 from studies import html_report
 from studies.figures import figure, save
 from uq.diagnosis import DrivetrainDiagnosis
-from uq.diagnosis.measurements import CONDITION_COLUMNS
-from uq.diagnosis.report import by_evidence
+from uq.diagnosis.measurements.support import CONDITION_COLUMNS
+from uq.diagnosis.report.diagnosis import by_evidence
 
 LABELS = {"temperature_C": "supply temperature (°C)", "force_N": "force amplitude (N)",
           "frequency_Hz": "excitation frequency (Hz)", "torque_Nm": "output torque (N m)"}

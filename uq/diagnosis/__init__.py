@@ -7,24 +7,38 @@
 >>> d = diagnose("measurements.csv", model=machine, candidates=catalogue("support") + (MyEffect(),))
 >>> d.verdict, d.selected, d.to_dict()
 
-Modules, in the order of the method: :mod:`~uq.diagnosis.targets` (what is diagnosed: the model
-object of the user's machine, its catalogue, nuisances, forward model and checks),
-:mod:`~uq.diagnosis.measurements` (readers),
-:mod:`~uq.diagnosis.forward_support`, :mod:`~uq.diagnosis.forward_rig`,
-:mod:`~uq.diagnosis.forward_drivetrain` (forward models over a parameter vector,
-:mod:`~uq.diagnosis.parameters`), :mod:`~uq.diagnosis.calibration` (MAP fits),
-:mod:`~uq.diagnosis.adequacy` (step 0), :mod:`~uq.diagnosis.screening` (step 1),
-:mod:`~uq.diagnosis.limits` (plausible ranges and physical limits), :mod:`~uq.diagnosis.mismatch` (data from another
-machine or with a unit slip, said before any effect), :mod:`~uq.diagnosis.steps`
-(refits, grouped CV, candidates), :mod:`~uq.diagnosis.discrepancy`,
-:mod:`~uq.diagnosis.discrepancy_drivetrain` and :mod:`~uq.diagnosis.shapes` (the hook-level
-discrepancy), :mod:`~uq.diagnosis.explain` (nuisances, step gates, the best explanation),
-:mod:`~uq.diagnosis.ladder_support` and :mod:`~uq.diagnosis.ladder_drivetrain` (the ladders),
-:mod:`~uq.diagnosis.selection` (:func:`diagnose`), :mod:`~uq.diagnosis.report` (the result),
-:mod:`~uq.diagnosis.synthetic` (data with hidden effects).
+Subpackages, in the order of the method; imports run down this list only (a subpackage never imports
+one listed after it, nor the modules at the top):
+
+- :mod:`~uq.diagnosis.measurements`: the readers (:mod:`~uq.diagnosis.measurements.support`,
+  :mod:`~uq.diagnosis.measurements.modal`);
+- :mod:`~uq.diagnosis.calibration`: parameter vectors (:mod:`~uq.diagnosis.calibration.parameters`), the
+  forward models (:mod:`~uq.diagnosis.calibration.forward_support`, ``forward_rig``, ``forward_drivetrain``),
+  MAP fits (:mod:`~uq.diagnosis.calibration.fit`), adequacy, step 0
+  (:mod:`~uq.diagnosis.calibration.adequacy`), the ladder's rungs (:mod:`~uq.diagnosis.calibration.rungs`),
+  plausible ranges and physical limits (:mod:`~uq.diagnosis.calibration.limits`) and the configuration
+  check: data from another machine or with a unit slip (:mod:`~uq.diagnosis.calibration.mismatch`);
+- :mod:`~uq.diagnosis.discrepancy`: the hook-level discrepancy (:mod:`~uq.diagnosis.discrepancy.support`,
+  :mod:`~uq.diagnosis.discrepancy.drivetrain`, the shapes :mod:`~uq.diagnosis.discrepancy.shapes` and the
+  rows :mod:`~uq.diagnosis.discrepancy.rows`);
+- :mod:`~uq.diagnosis.screening`: step 1, signatures and identifiability
+  (:mod:`~uq.diagnosis.screening.signatures`), the candidates and their rows
+  (:mod:`~uq.diagnosis.screening.candidates`), refits and grouped CV (:mod:`~uq.diagnosis.screening.steps`),
+  the gates of a step (:mod:`~uq.diagnosis.screening.gates`);
+- :mod:`~uq.diagnosis.report`: the result (:mod:`~uq.diagnosis.report.diagnosis`,
+  :mod:`~uq.diagnosis.report.support`, :mod:`~uq.diagnosis.report.drivetrain`), its words
+  (:mod:`~uq.diagnosis.report.words`) and the competing explanations (:mod:`~uq.diagnosis.report.explain`);
+- :mod:`~uq.diagnosis.ladder`: the ladders (:mod:`~uq.diagnosis.ladder.support`,
+  :mod:`~uq.diagnosis.ladder.drivetrain`).
+
+On top: :mod:`~uq.diagnosis.targets` (what is diagnosed: the model object of the user's machine, its
+catalogue, nuisances, forward model and checks), :mod:`~uq.diagnosis.selection` (:func:`diagnose`),
+:mod:`~uq.diagnosis.arguments` (its arguments checked) and :mod:`~uq.diagnosis.synthetic` (data with hidden
+effects).
 """
-from uq.diagnosis.measurements import MeasurementError, Measurements, ModalMeasurements
-from uq.diagnosis.report import Diagnosis, DrivetrainDiagnosis, SupportDiagnosis
+from uq.diagnosis.measurements.modal import ModalMeasurements
+from uq.diagnosis.measurements.support import MeasurementError, Measurements
+from uq.diagnosis.report.diagnosis import Diagnosis, DrivetrainDiagnosis, SupportDiagnosis
 from uq.diagnosis.selection import diagnose
 
 __all__ = ["Diagnosis", "DrivetrainDiagnosis", "MeasurementError", "Measurements", "ModalMeasurements",

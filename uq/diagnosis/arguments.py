@@ -20,7 +20,8 @@ def _count(name: str, value, low: int) -> None:
 
 def check_arguments(measurements, candidates, max_effects, n_boot, seed, discrepancy) -> None:
     """Refuse arguments of ``diagnose`` that would fail later or give nonsense."""
-    from uq.diagnosis.measurements import Measurements, ModalMeasurements
+    from uq.diagnosis.measurements.modal import ModalMeasurements
+    from uq.diagnosis.measurements.support import Measurements
 
     if measurements is None or not isinstance(measurements, (pd.DataFrame, Measurements, ModalMeasurements, str,
                                                               PathLike)):

@@ -3,35 +3,35 @@
 ``diagnose(measurements, model=...)`` (a model object, the user's machine, or the name of a reference
 configuration; :mod:`uq.diagnosis.targets`) walks the ladder:
 
-0. compare the calibrated baseline with the data (:mod:`uq.diagnosis.adequacy`: residuals,
+0. compare the calibrated baseline with the data (:mod:`uq.diagnosis.calibration.adequacy`: residuals,
    relative RMSE of K and C, chi2/nu, lack of fit against the pure error of the repeats) and
    ``where`` the residual depends on an input;
-1. screen the candidates (:mod:`uq.diagnosis.screening`): signatures s_j = df/dphi_j at the
+1. screen the candidates (:mod:`uq.diagnosis.screening.signatures`): signatures s_j = df/dphi_j at the
    neutral value, the nuisance directions projected out, identifiability iota_j = |s~_j|^2 / |s_j|^2;
-2. refit every candidate with the nuisances (:func:`uq.diagnosis.calibration.calibrate`); grouped
+2. refit every candidate with the nuisances (:func:`uq.diagnosis.calibration.fit.calibrate`); grouped
    cross-validation (leave one temperature or one force level out) and delta BIC; a candidate
    is accepted when its delta BIC beats the 95 % quantile of the best delta BIC over all the
    candidates on null data (a parametric bootstrap from the calibrated baseline, linearised
    about it so that a thousand replicates cost about a second, see
-   :func:`uq.diagnosis.screening.null_threshold`), (and at least 2, "positive evidence"), its
+   :func:`uq.diagnosis.screening.signatures.null_threshold`), (and at least 2, "positive evidence"), its
    cross-validated error falls (computed for the candidates that clear the bar only;
    ``delta_cv`` is null for the others), chi2/nu falls materially and no hook-level correction
-   explains the data far better (:func:`uq.diagnosis.explain.step_gates`); while chi2/nu >> 1 the
+   explains the data far better (:func:`uq.diagnosis.screening.gates.step_gates`); while chi2/nu >> 1 the
    delta BIC is weighed against the remaining misfit (a model-discrepancy variance,
-   :func:`uq.diagnosis.steps.misfit_scale`); a parameter on its plausible bound is refitted within
-   its physical limit (:mod:`uq.diagnosis.limits`);
-   beside: the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy`), where the missing
+   :func:`uq.diagnosis.screening.steps.misfit_scale`); a parameter on its plausible bound is refitted within
+   its physical limit (:mod:`uq.diagnosis.calibration.limits`);
+   beside: the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy.support`), where the missing
    physics sits when the catalogue does not explain it;
 3. forward selection with a backward check (effects composed inside the physics) that never
    raises chi2/nu or the cross-validated error;
 4. a verdict: adequate, explained, incomplete, unexplained or ambiguous (with the test point
    that tells the tied candidates apart); the smallest detectable size of each effect.
 
-Before step 1, :mod:`uq.diagnosis.mismatch` asks whether the data look like this configuration at
+Before step 1, :mod:`uq.diagnosis.calibration.mismatch` asks whether the data look like this configuration at
 all: data from another machine or with a unit slip get the verdict ``mismatch``, said first, with how
 far the nuisances would have to move, and no effect is named.
 
-The drivetrain's diagnosis (modal frequencies against torque, :mod:`uq.diagnosis.ladder_drivetrain`)
+The drivetrain's diagnosis (modal frequencies against torque, :mod:`uq.diagnosis.ladder.drivetrain`)
 follows the same method: grouped cross-validation by blocks of torques, ties, smallest detectable
 sizes and the hook-level discrepancy of its spring groups and bodies.
 """
@@ -39,7 +39,7 @@ from __future__ import annotations
 
 from physics.effects import find_effect
 from uq.diagnosis.arguments import check_arguments
-from uq.diagnosis.report import Diagnosis
+from uq.diagnosis.report.diagnosis import Diagnosis
 from uq.diagnosis.targets import as_target
 
 
@@ -53,7 +53,7 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
     model : SupportModel, Rig, DrivetrainModel, or "support", "rig", "drivetrain"
         The baseline, the user's machine: a support model (the force-controlled network, force_N is the
         support's force), a rig (its first-harmonic model: force_N is the shaker force on a rig whose
-        shaft mass amplifies the orbit; :mod:`uq.diagnosis.forward_rig`), both with the same effects,
+        shaft mass amplifies the orbit; :mod:`uq.diagnosis.calibration.forward_rig`), both with the same effects,
         or a drivetrain (modal frequencies against torque, docs/measurements.md). The names stand
         for the reference configurations. The nuisance priors centre on the model's own values
         (:mod:`uq.diagnosis.targets`).
@@ -68,13 +68,13 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
         Seed of the bootstrap.
     effects : the former name of ``candidates`` (kept as an alias).
     discrepancy : bool
-        Fit the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy`); False skips it (then no
+        Fit the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy.support`); False skips it (then no
         effect is ruled out by a better correction, and the JSON's ``discrepancy`` is empty).
 
     Returns
     -------
     Diagnosis
-        A :class:`uq.diagnosis.report.SupportDiagnosis` or ``DrivetrainDiagnosis``;
+        A :class:`uq.diagnosis.report.diagnosis.SupportDiagnosis` or ``DrivetrainDiagnosis``;
         ``to_dict()`` follows the JSON contract of docs/measurements.md.
     """
     check_arguments(measurements, candidates if effects is None else effects, max_effects, n_boot, seed, discrepancy)

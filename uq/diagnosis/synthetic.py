@@ -21,10 +21,10 @@ from physics.effects import catalogue, effect_values
 from physics.rig import simulate
 from physics.rig.identification import identify
 from physics.rig.sensors import Sensors, measure
-from uq.diagnosis.forward_drivetrain import DrivetrainForward
-from uq.diagnosis.forward_rig import reference_rig
-from uq.diagnosis.forward_support import SupportForward, on_machine_ranges
-from uq.diagnosis.measurements import CONDITION_COLUMNS, OUTPUT_COLUMNS
+from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward
+from uq.diagnosis.calibration.forward_rig import reference_rig
+from uq.diagnosis.calibration.forward_support import SupportForward, on_machine_ranges
+from uq.diagnosis.measurements.support import CONDITION_COLUMNS, OUTPUT_COLUMNS
 
 # magnitudes of the hidden-effect demo: clear effects, each a few tens of smallest detectable sizes
 DEMO_MAGNITUDES = {
@@ -120,7 +120,7 @@ def hidden_effect_measurements(
         The hidden effects (empty: null data from the baseline); missing parameters neutral.
     conditions : DataFrame, optional
         Default :func:`hidden_effect_matrix` (24 conditions), carried onto the model's own ``[ranges]``
-        where its configuration sets them (:func:`uq.diagnosis.forward_support.on_machine_ranges`).
+        where its configuration sets them (:func:`uq.diagnosis.calibration.forward_support.on_machine_ranges`).
     repeats, noise
         Repeats per condition; relative one-sigma noise on K and C (1 %, 2 %).
     seed : int, Generator or None

@@ -9,8 +9,8 @@ and ``"drivetrain"`` are shorthands for the reference configurations.
 
 A target carries what the ladder needs to know about its model and nothing else: the catalogue
 and which user effects fit it, the nuisances (centred on the model's own values,
-:func:`uq.diagnosis.forward_support.support_nuisances`,
-:func:`uq.diagnosis.forward_drivetrain.drivetrain_nuisances`), the forward model, the hook
+:func:`uq.diagnosis.calibration.forward_support.support_nuisances`,
+:func:`uq.diagnosis.calibration.forward_drivetrain.drivetrain_nuisances`), the forward model, the hook
 corrections of the discrepancy, the grid that tells tied candidates apart, the validity check of
 the test conditions, the reader of the measurements, the schema of a candidate's row, and the
 configuration's provenance for the JSON.
@@ -29,20 +29,14 @@ from physics.effects import DrivetrainEffect, Effect, catalogue, check_effect
 from physics.numerics.checks import InputError
 from physics.rig import Rig
 from physics.support import SupportModel
-from uq.diagnosis import forward_rig, forward_support
-from uq.diagnosis.discrepancy import CorrectedRig, CorrectedSupport
-from uq.diagnosis.forward_drivetrain import DrivetrainForward, drivetrain_nuisances, reference_drivetrain
-from uq.diagnosis.ladder_drivetrain import diagnose_modal
-from uq.diagnosis.ladder_support import diagnose_network
-from uq.diagnosis.measurements import (
-    Measurements,
-    ModalMeasurements,
-    read_measurements,
-    read_modal_measurements,
-    validate_measurements,
-    validate_modal,
-)
-from uq.diagnosis.steps import effect_params
+from uq.diagnosis.calibration import forward_rig, forward_support
+from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, drivetrain_nuisances, reference_drivetrain
+from uq.diagnosis.discrepancy.support import CorrectedRig, CorrectedSupport
+from uq.diagnosis.ladder.drivetrain import diagnose_modal
+from uq.diagnosis.ladder.support import diagnose_network
+from uq.diagnosis.measurements.modal import ModalMeasurements, read_modal_measurements, validate_modal
+from uq.diagnosis.measurements.support import Measurements, read_measurements, validate_measurements
+from uq.diagnosis.screening.steps import effect_params
 
 
 def _refuse_effects(model, what: str) -> None:
@@ -120,7 +114,7 @@ class SupportTarget(_Provenance):
         return forward_support.SupportForward(conditions, effects, model=self.model, nuisances=nuisances)
 
     def corrected(self, conditions: pd.DataFrame, effects, hook, basis: np.ndarray):
-        """The forward model with a hook correction g(x) = basis c (:mod:`uq.diagnosis.discrepancy`)."""
+        """The forward model with a hook correction g(x) = basis c (:mod:`uq.diagnosis.discrepancy.support`)."""
         return CorrectedSupport(conditions, effects, hook, basis, model=self.model)
 
     def check(self, temperature_C, force_N, frequency_Hz) -> None:

@@ -8,7 +8,7 @@ import pytest
 from physics.rig import Rig
 from studies.cli.main import main
 from tests.uq.diagnosis.machines import USER_DRIVETRAIN_TOML, USER_SUPPORT_TOML, user_drivetrain, user_support
-from uq.diagnosis.forward_rig import RigForward
+from uq.diagnosis.calibration.forward_rig import RigForward
 from uq.diagnosis.synthetic import (
     DEMO_MAGNITUDES,
     drivetrain_measurements,

@@ -184,8 +184,8 @@ def test_diagnose_a_single_row_warns_instead_of_crashing(tmp_path, capsys):
 
 
 def test_cv_folds_fall_back_to_one_condition_out():
-    from uq.diagnosis.measurements import validate_measurements
-    from uq.diagnosis.steps import cv_folds
+    from uq.diagnosis.measurements.support import validate_measurements
+    from uq.diagnosis.screening.steps import cv_folds
 
     rows = pd.DataFrame({"temperature_C": 50.0, "force_N": 1200.0, "frequency_Hz": [20, 20, 40, 40, 80.0],
                          "stiffness_N_per_m": [2e7, 2.02e7, 2.1e7, 2.08e7, 2.3e7],
@@ -314,7 +314,7 @@ def test_surrogate_predict_warns_outside_the_training_box(data, tmp_path, capsys
 
 def test_diagnose_warns_about_duplicated_rows(tmp_path, capsys):
     rows = ["30,1200,40,2.00e7,9000", "30,1200,40,2.02e7,9100", "80,1200,40,1.5e7,7000", "80,1200,40,1.52e7,7100"]
-    from uq.diagnosis.measurements import read_measurements
+    from uq.diagnosis.measurements.support import read_measurements
 
     with pytest.warns(UserWarning, match=r"4 of 8 rows repeat an earlier row exactly \(the first: row 6\)"):
         read_measurements(measurements(tmp_path / "m.csv", rows + rows))

@@ -5,7 +5,8 @@ import pytest
 
 from physics.numerics.checks import InputError
 from uq.diagnosis import diagnose
-from uq.diagnosis.measurements import MeasurementError, validate_modal
+from uq.diagnosis.measurements.modal import validate_modal
+from uq.diagnosis.measurements.support import MeasurementError
 
 MEAS = pd.DataFrame({"temperature_C": [30.0, 80.0], "force_N": [1200.0, 1200.0], "frequency_Hz": [40.0, 40.0],
                      "stiffness_N_per_m": [2e7, 1.5e7], "damping_Ns_per_m": [9000.0, 7000.0]})
@@ -54,7 +55,7 @@ def test_one_torque_is_refused_naming_it():
 
 
 def test_swapped_mode_labels_are_said():
-    from uq.diagnosis.forward_drivetrain import note_reassigned
+    from uq.diagnosis.calibration.forward_drivetrain import note_reassigned
 
     meas = validate_modal(MODAL)
     idx = np.array([[1, 0], [0, 1]])  # at the first torque the two labels matched the other way round

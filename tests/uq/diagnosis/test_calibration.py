@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from physics.effects import catalogue, find_effect
-from uq.diagnosis.calibration import calibrate
-from uq.diagnosis.forward_support import CAGE_STIFFNESS_N_PER_M, DEFAULT_NUISANCES, SupportForward
-from uq.diagnosis.measurements import validate_measurements
+from uq.diagnosis.calibration.fit import calibrate
+from uq.diagnosis.calibration.forward_support import CAGE_STIFFNESS_N_PER_M, DEFAULT_NUISANCES, SupportForward
+from uq.diagnosis.measurements.support import validate_measurements
 from uq.diagnosis.synthetic import hidden_effect_matrix, hidden_effect_measurements
 
 END_SEALS = find_effect("end_seals", catalogue("support"))

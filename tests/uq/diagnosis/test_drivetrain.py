@@ -7,8 +7,9 @@ import pytest
 from physics.drivetrain import DrivetrainModel, effect_modes
 from physics.effects import catalogue, find_effect
 from uq.diagnosis import DrivetrainDiagnosis, diagnose
-from uq.diagnosis.forward_drivetrain import DrivetrainForward
-from uq.diagnosis.measurements import MeasurementError, read_modal_measurements
+from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward
+from uq.diagnosis.measurements.modal import read_modal_measurements
+from uq.diagnosis.measurements.support import MeasurementError
 from uq.diagnosis.synthetic import drivetrain_measurements
 
 TORQUES = np.geomspace(2.0, 100.0, 8)  # the 2-100 N m grid, kept short for the default suite

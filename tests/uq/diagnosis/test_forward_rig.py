@@ -1,6 +1,6 @@
 """Diagnosis of data made by the virtual rig (time domain + sensors + identification) with hidden effects.
 
-The baseline is the rig's first-harmonic model (``diagnose(model="rig")``, uq.diagnosis.forward_rig): the
+The baseline is the rig's first-harmonic model (``diagnose(model="rig")``, uq.diagnosis.calibration.forward_rig): the
 rig's shaker force is not the support's force (the shaft mass amplifies the orbit), so the
 force-controlled network would see a "missing effect" that is only the rig's dynamics.
 """
@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from uq.diagnosis import diagnose
-from uq.diagnosis.forward_rig import RigForward
-from uq.diagnosis.measurements import validate_measurements
+from uq.diagnosis.calibration.forward_rig import RigForward
+from uq.diagnosis.measurements.support import validate_measurements
 from uq.diagnosis.synthetic import DEMO_MAGNITUDES, rig_measurements, rig_test_matrix
 
 SMALL = pd.DataFrame([(T, F, f) for T in (30.0, 80.0) for F in (500.0, 2200.0) for f in (15.0, 30.0)],

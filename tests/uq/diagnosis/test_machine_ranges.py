@@ -9,7 +9,7 @@ import pytest
 from physics.support.model import SupportModel
 from physics.support.reference import SAMPLING_RANGES
 from studies.cli.main import main
-from uq.diagnosis.forward_support import design_grid, on_machine_ranges
+from uq.diagnosis.calibration.forward_support import design_grid, on_machine_ranges
 from uq.diagnosis.synthetic import hidden_effect_matrix
 
 ARTICLE = Path(__file__).resolve().parents[3] / "docs" / "examples" / "damper-test-article.toml"

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uq.diagnosis.forward_support import check_network
-from uq.diagnosis.measurements import (
+from uq.diagnosis.calibration.forward_support import check_network
+from uq.diagnosis.measurements.support import (
     MeasurementError,
     check_validity,
     pure_error_sigma,

@@ -9,12 +9,12 @@ from physics.effects.support import ORingSupport
 from tests.uq.diagnosis.generator import CASES, drivetrain_frequencies
 from tests.uq.diagnosis.hits import judge, ladder_never_rises
 from uq.diagnosis import diagnose
-from uq.diagnosis.discrepancy_drivetrain import BodyCorrection
-from uq.diagnosis.forward_drivetrain import modes, reference_drivetrain
-from uq.diagnosis.forward_support import SupportForward
-from uq.diagnosis.limits import PHYSICAL_LIMITS, limit_of
-from uq.diagnosis.measurements import validate_measurements
-from uq.diagnosis.steps import cv_folds, grouped_cv, refit
+from uq.diagnosis.calibration.forward_drivetrain import modes, reference_drivetrain
+from uq.diagnosis.calibration.forward_support import SupportForward
+from uq.diagnosis.calibration.limits import PHYSICAL_LIMITS, limit_of
+from uq.diagnosis.discrepancy.drivetrain import BodyCorrection
+from uq.diagnosis.measurements.support import validate_measurements
+from uq.diagnosis.screening.steps import cv_folds, grouped_cv, refit
 
 CONTRACT = {"hook", "explains", "delta_bic", "input", "shape", "statement"}
 
@@ -68,7 +68,7 @@ def test_a_candidate_beyond_its_bound_is_refitted_within_its_physical_limit():
 
 
 def _baseline(meas):
-    from uq.diagnosis.calibration import calibrate
+    from uq.diagnosis.calibration.fit import calibrate
 
     return calibrate(meas)
 
@@ -85,7 +85,7 @@ def test_physical_limits_hold_the_plausible_range():
 def test_grouped_cv_of_the_baseline_on_null_data_is_about_one():
     meas = validate_measurements(CASES["support: null"].make(1))
     fw = SupportForward(meas.conditions)
-    from uq.diagnosis.calibration import calibrate
+    from uq.diagnosis.calibration.fit import calibrate
 
     base = calibrate(meas, forward=fw)
     cv = grouped_cv(meas, [], base, cv_folds(meas), fw=fw)
@@ -167,7 +167,7 @@ def test_selected_effect_quotes_the_step_where_it_was_selected():
     """The report's second effect quotes its own step's figures (the bug: it quoted the first step's)."""
     from types import SimpleNamespace
 
-    from uq.diagnosis.report import SupportDiagnosis, _change
+    from uq.diagnosis.report.diagnosis import SupportDiagnosis, _change
 
     first = {"effect": "b", "delta_bic": 50.0, "taken": False}
     second = {"effect": "b", "delta_bic": 7.0, "taken": True}

@@ -6,9 +6,9 @@ import pytest
 
 from physics.effects import BaseEffect, EffectValues, Parameter, catalogue
 from uq.diagnosis import Diagnosis, diagnose
-from uq.diagnosis.adequacy import where
-from uq.diagnosis.measurements import validate_measurements
-from uq.diagnosis.screening import identifiability
+from uq.diagnosis.calibration.adequacy import where
+from uq.diagnosis.measurements.support import validate_measurements
+from uq.diagnosis.screening.signatures import identifiability
 from uq.diagnosis.synthetic import DEMO_MAGNITUDES, DISTORTIONS, hidden_effect_matrix, hidden_effect_measurements
 
 SUPPORT_CATALOGUE = [e.name for e in catalogue("support")]
@@ -175,7 +175,7 @@ def test_false_alarm_rate_on_100_null_seeds():
 
 
 def test_diagnose_refuses_bad_input():
-    from uq.diagnosis.measurements import MeasurementError
+    from uq.diagnosis.measurements.support import MeasurementError
 
     with pytest.raises(ValueError, match="model = 'gearbox'"):
         diagnose(hidden_effect_measurements({}, seed=0), model="gearbox")
@@ -205,7 +205,7 @@ def test_oring_stiffness_alone_is_hard_to_tell_from_cage_softening():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SUPPORT_CATALOGUE)
 def test_each_effect_found_with_nuisances_drawn_from_their_priors(name):
-    from uq.diagnosis.forward_support import DEFAULT_NUISANCES
+    from uq.diagnosis.calibration.forward_support import DEFAULT_NUISANCES
 
     rng = np.random.default_rng(sum(map(ord, name)))
     nu = {q.name: float(np.clip(q.neutral + q.prior_sd * rng.standard_normal(), *q.bounds)) for q in DEFAULT_NUISANCES}

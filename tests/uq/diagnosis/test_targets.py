@@ -12,8 +12,8 @@ from physics.support.bearing_kinds import NoBearing
 from physics.support.tolerances import NuisanceTolerances
 from tests.uq.diagnosis.machines import user_drivetrain, user_support
 from uq.diagnosis import diagnose
-from uq.diagnosis.forward_drivetrain import NUISANCES, drivetrain_nuisances
-from uq.diagnosis.forward_support import DEFAULT_NUISANCES, support_nuisances
+from uq.diagnosis.calibration.forward_drivetrain import NUISANCES, drivetrain_nuisances
+from uq.diagnosis.calibration.forward_support import DEFAULT_NUISANCES, support_nuisances
 from uq.diagnosis.synthetic import hidden_effect_matrix, hidden_effect_measurements
 from uq.diagnosis.targets import DrivetrainTarget, RigTarget, SupportTarget, as_target
 

@@ -11,13 +11,13 @@ from tests.paths import REPOSITORY
 from tests.uq.diagnosis.generator import CASES
 from tests.uq.diagnosis.machines import user_drivetrain, user_support
 from uq.diagnosis import diagnose
-from uq.diagnosis.adequacy import compare
-from uq.diagnosis.calibration import calibrate, calibrate_modal
-from uq.diagnosis.explain import nominal_entry
-from uq.diagnosis.forward_drivetrain import assign_modes
-from uq.diagnosis.forward_rig import RigForward
-from uq.diagnosis.ladder_drivetrain import configuration_check as modal_check
-from uq.diagnosis.ladder_support import configuration_check as support_check
+from uq.diagnosis.calibration.adequacy import compare
+from uq.diagnosis.calibration.fit import calibrate, calibrate_modal
+from uq.diagnosis.calibration.forward_drivetrain import assign_modes
+from uq.diagnosis.calibration.forward_rig import RigForward
+from uq.diagnosis.ladder.drivetrain import configuration_check as modal_check
+from uq.diagnosis.ladder.support import configuration_check as support_check
+from uq.diagnosis.report.explain import nominal_entry
 from uq.diagnosis.synthetic import (
     DEMO_MAGNITUDES,
     drivetrain_measurements,

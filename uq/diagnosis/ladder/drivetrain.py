@@ -1,7 +1,7 @@
 """The drivetrain's diagnosis: modal frequencies against torque, at par with the support's.
 
 Screening (signatures, identifiability, the linearised null bootstrap, the smallest detectable
-size), the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy_drivetrain`), forward selection
+size), the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy.drivetrain`), forward selection
 where a step is taken only when its delta BIC (weighed against the model-discrepancy variance)
 beats the null threshold, chi2/nu falls materially and the grouped cross-validated error
 (leave one block of torques out, :func:`modal_folds`) falls; ties and the torque that tells the
@@ -14,16 +14,17 @@ from dataclasses import replace
 
 import numpy as np
 
-from uq.diagnosis import mismatch
-from uq.diagnosis.adequacy import ALPHA, modal_ladder_entry, verdict, where_modal
-from uq.diagnosis.calibration import calibrate_modal
-from uq.diagnosis.discrepancy_drivetrain import modal_discrepancy
-from uq.diagnosis.explain import best_explanation, nuisance_table, step_gates
-from uq.diagnosis.forward_drivetrain import assign_modes, note_reassigned
-from uq.diagnosis.measurements import ModalMeasurements
-from uq.diagnosis.report import DrivetrainDiagnosis
-from uq.diagnosis.screening import identifiability, null_threshold, smallest_detectable
-from uq.diagnosis.steps import (
+from uq.diagnosis.calibration import mismatch
+from uq.diagnosis.calibration.adequacy import ALPHA, modal_ladder_entry, verdict, where_modal
+from uq.diagnosis.calibration.fit import calibrate_modal
+from uq.diagnosis.calibration.forward_drivetrain import assign_modes, note_reassigned
+from uq.diagnosis.discrepancy.drivetrain import modal_discrepancy
+from uq.diagnosis.measurements.modal import ModalMeasurements
+from uq.diagnosis.report.diagnosis import DrivetrainDiagnosis
+from uq.diagnosis.report.explain import best_explanation, nuisance_table
+from uq.diagnosis.screening.gates import step_gates
+from uq.diagnosis.screening.signatures import identifiability, null_threshold, smallest_detectable
+from uq.diagnosis.screening.steps import (
     Candidate,
     best_of_step,
     first_selected_bic,
@@ -82,7 +83,7 @@ def discriminating_torque(meas, a, b, by_name, target) -> dict:
 
 def configuration_check(meas: ModalMeasurements, target, base, nuisances, nominal_rows: np.ndarray,
                         nominal: dict) -> dict:
-    """Do the frequencies look like this drivetrain (:mod:`uq.diagnosis.mismatch`)? A unit slip, or data far
+    """Do the frequencies look like this drivetrain (:mod:`uq.diagnosis.calibration.mismatch`)? A unit slip, or data far
     from the nominal model and from the calibrated baseline; then how far the scales would have to move."""
     slips = mismatch.unit_slips(meas.y[:, None], nominal_rows[:, None], ("frequency_Hz",))
     shifts = (base.theta - np.array([q.neutral for q in nuisances])) / np.array([q.prior_sd for q in nuisances])

@@ -14,7 +14,7 @@ standardised outputs, and for each hook, input and degree a least-squares fit ag
 calibrated model's residual (nuisances with their priors) gives the expected chi2 drop; its
 BIC (weighed against the model-discrepancy variance, :func:`uq.diagnosis.ladder.misfit_scale`)
 picks the input and degree. The best few hooks (the target's ``hook_top``) are then refitted in full
-(:func:`uq.diagnosis.calibration.calibrate`), and ranked by the share of the chi2 excess they
+(:func:`uq.diagnosis.calibration.fit.calibrate`), and ranked by the share of the chi2 excess they
 remove. Each entry is the JSON contract's ``{hook, explains, delta_bic, input, shape: {x, y,
 y_std}, statement}``.
 """
@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects import BaseEffect, EffectValues, Parameter
-from uq.diagnosis.calibration import calibrate
-from uq.diagnosis.forward_rig import RigForward
-from uq.diagnosis.forward_support import SupportForward
-from uq.diagnosis.measurements import CONDITION_COLUMNS
-from uq.diagnosis.shapes import Coefficients, legendre, shape_entry
+from uq.diagnosis.calibration.fit import calibrate
+from uq.diagnosis.calibration.forward_rig import RigForward
+from uq.diagnosis.calibration.forward_support import SupportForward
+from uq.diagnosis.discrepancy.shapes import Coefficients, legendre, shape_entry
+from uq.diagnosis.measurements.support import CONDITION_COLUMNS
 
 DEGREES = (0, 1, 2)
 G = (Parameter("g", 0.0, (-1e4, 1e4), 1.0),)  # the per-point correction value the hooks read

@@ -26,8 +26,8 @@ from physics.effects.hooks import EffectError
 from physics.support import ConvergenceError, SupportModel, network
 from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG, SAMPLING_RANGES
 from physics.support.tolerances import NuisanceTolerances
-from uq.diagnosis.measurements import CONDITION_COLUMNS
-from uq.diagnosis.parameters import ParameterisedForward
+from uq.diagnosis.calibration.parameters import ParameterisedForward
+from uq.diagnosis.measurements.support import CONDITION_COLUMNS
 
 BEARING_GAP_M = BEARING["gap"]  # fit clearance of the reference bearing [m]
 REFERENCE_TOLERANCES = NuisanceTolerances()
@@ -96,7 +96,7 @@ def check_network(temperature_C, force_N, frequency_Hz, model: SupportModel | No
 
 
 def design_grid(model: SupportModel | None = None) -> pd.DataFrame:
-    """Conditions within the rig's range where tied candidates are told apart (:func:`uq.diagnosis.steps.
+    """Conditions within the rig's range where tied candidates are told apart (:func:`uq.diagnosis.screening.steps.
     discriminating_point`): 30-100 degC, 500-3200 N, 20-320 Hz, or a configuration's own ranges
     (:func:`on_machine_ranges`)."""
     T, F, f = np.meshgrid(np.linspace(30, 100, 8), np.array([500, 1200, 2200, 3200.0]),

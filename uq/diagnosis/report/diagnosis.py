@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from uq.diagnosis.adequacy import ALPHA
-from uq.diagnosis.explain import SHIFT_SIGMA
+from uq.diagnosis.calibration.adequacy import ALPHA
+from uq.diagnosis.report.explain import SHIFT_SIGMA
 
 WORDS = {"temperature_C": ("when hot", "when cold"), "force_N": ("at high force", "at low force"),
          "frequency_Hz": ("at high frequency", "at low frequency")}
@@ -29,7 +29,7 @@ def contract_entry(d: dict) -> dict:
             "shape": {k: d["shape"][k] for k in ("x", "y", "y_std")}, "statement": d["statement"]}
 
 
-# what kind of explanation uq.diagnosis.explain.best_explanation found, in words
+# what kind of explanation uq.diagnosis.report.explain.best_explanation found, in words
 EXPLANATION_KINDS = {"effect": "a catalogue effect", "discrepancy": "a correction at a hook of the baseline",
                      "nuisance shift": "a shift of the nuisances", "none": "no explanation"}
 
@@ -40,7 +40,8 @@ class Diagnosis:
     Attributes
     ----------
     model : "support", "rig" or "drivetrain"
-    verdict : adequate, explained, incomplete, unexplained, ambiguous or mismatch (:mod:`uq.diagnosis.mismatch`)
+    verdict : adequate, explained, incomplete, unexplained, ambiguous or mismatch
+        (:mod:`uq.diagnosis.calibration.mismatch`)
     selected : tuple of str
         The effects added, in order.
     ranking : list of dict
@@ -69,7 +70,7 @@ class Diagnosis:
     explanation : dict
         Which explanation (effect, nuisance shift, hook-level discrepancy) the evidence supports best.
     configuration_check : dict
-        Whether the data look like this configuration (:mod:`uq.diagnosis.mismatch`): ``status``
+        Whether the data look like this configuration (:mod:`uq.diagnosis.calibration.mismatch`): ``status``
         "consistent", "another configuration" or "unit slip" (then the verdict is ``mismatch``), the
         statement, the unit slips and how far the nuisances would have to move.
     configuration : dict or None

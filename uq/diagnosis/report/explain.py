@@ -4,16 +4,15 @@
   for the baseline and the final model; a shift beyond :data:`SHIFT_SIGMA` is named with what it may
   be absorbing (the candidate effect and the discrepancy hook whose signature it resembles most);
 - :func:`nominal_entry`: the nominal model (nuisances at their priors' means) as a rung of the ladder;
-- :func:`step_gates`: why a candidate of a step is, or is not, taken (steps that earn their place);
 - :func:`best_explanation`: which explanation the evidence supports best.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from uq.diagnosis.screening.gates import DISCREPANCY_MARGIN
+
 SHIFT_SIGMA = 2.0  # a nuisance moved further than this from its prior's mean is reported as absorbing something
-MATERIAL = 0.05  # a step must lower chi2/nu by at least this fraction
-DISCREPANCY_MARGIN = 10.0  # "very strong" evidence (Kass & Raftery): a correction this much better rules an effect out
 
 
 def nuisance_table(fw, base, final, J: np.ndarray, sigs: dict, hook_dirs: dict) -> list[dict]:
@@ -56,31 +55,6 @@ def nominal_entry(meas, pred: np.ndarray) -> dict:
     rel = np.sqrt(np.mean(((meas.y - pred[meas.condition]) / meas.y) ** 2, axis=0))
     return {"effects": [], "rmse_rel_stiffness": float(rel[0]), "rmse_rel_damping": float(rel[1]),
             "chi2_per_dof": float(np.sum(z**2) / z.size), "lack_of_fit_p": None}
-
-
-CV_DOES_NOT_FALL = "the cross-validated error does not fall"
-
-
-def step_gates(c, threshold: float, chi2_nu_ref: float, best_disc: dict | None) -> str | None:
-    """Why candidate ``c`` (a :class:`uq.diagnosis.steps.Candidate`) is not taken; None when it earns its place.
-
-    At the first step a hook-level correction that explains the data better by :data:`DISCREPANCY_MARGIN`
-    rules the candidate out (known limit: two catalogue effects hidden together, each weaker than one
-    free correction at the stronger one's hook, are then left to the discrepancy).
-    """
-    if c.delta_bic <= threshold:
-        return f"delta BIC {c.delta_bic:.1f} does not beat the null threshold {threshold:.1f}"
-    if not c.delta_cv > 0:
-        return CV_DOES_NOT_FALL
-    if c.chi2_nu > (1.0 - MATERIAL) * chi2_nu_ref:
-        return f"chi2/nu does not fall materially ({chi2_nu_ref:.3g} -> {c.chi2_nu:.3g})"
-    if c.at_limit:
-        return f"needs {', '.join(c.at_limit)} beyond the physical limit"
-    if best_disc is not None and best_disc["delta_bic"] > c.delta_bic + DISCREPANCY_MARGIN:
-        return (f"a correction of {best_disc['hook']} against {best_disc['input']} explains the data far better "
-                f"(delta BIC {best_disc['delta_bic']:.0f} against {c.delta_bic:.0f}): the missing physics has "
-                "another form")
-    return None
 
 
 def best_explanation(selected, verdict: str, effect_bic: float, disc: list, nuisances: list,

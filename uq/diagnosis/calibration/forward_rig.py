@@ -9,10 +9,10 @@ the same effects as the network model (the network hooks themselves), assembled 
 rig (shaft mass m, journal mass, the force balance with the full complex impedance). It
 matches the time-domain rig, identified as on the real rig, to a few 1e-4 (tests).
 
-:class:`RigForward` has the :class:`uq.diagnosis.forward_support.SupportForward` interface
+:class:`RigForward` has the :class:`uq.diagnosis.calibration.forward_support.SupportForward` interface
 with the harmonic balance as the model; the nuisances as there (clearance, cage stiffness,
 bearing gap, the true moving mass, which enters the dynamics while the identification assumes
-the support's nominal mass), centred on the rig's support (:func:`uq.diagnosis.forward_support.
+the support's nominal mass), centred on the rig's support (:func:`uq.diagnosis.calibration.forward_support.
 support_nuisances`); ``diagnose(..., model="rig")`` or ``model=Rig(...)`` uses it. The rig's data are made
 by :func:`uq.diagnosis.synthetic.rig_measurements`.
 """
@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from physics.rig import Rig, harmonic_balance
-from uq.diagnosis.forward_support import SupportForward, support_nuisances
+from uq.diagnosis.calibration.forward_support import SupportForward, support_nuisances
 
 N_GRID = 40  # bracketing grid of the harmonic balance: the root is unique on the rig's test matrix (4x faster)
 
@@ -38,7 +38,7 @@ def reference_rig() -> Rig:
 class RigForward(SupportForward):
     """(K, C) identified on the rig, predicted by its harmonic balance, for batches of parameters.
 
-    Same constructor and interface as :class:`uq.diagnosis.forward_support.SupportForward`
+    Same constructor and interface as :class:`uq.diagnosis.calibration.forward_support.SupportForward`
     (``model`` is a :class:`physics.rig.Rig`, default the reference rig). A parameter set whose
     orbit would reach the housing (no root of the harmonic balance) gives NaN.
     """

@@ -4,7 +4,7 @@ A step refits every candidate on top of the effects selected so far (:func:`rank
 is a :class:`Candidate` with its delta BIC weighed against the model-discrepancy variance
 (:func:`misfit_scale`), its delta BIC against the noise alone, its grouped cross-validated error
 (:func:`grouped_cv`) and its parameters beyond the plausible range, refitted within their physical
-limit (:func:`refit`, :mod:`uq.diagnosis.limits`).
+limit (:func:`refit`, :mod:`uq.diagnosis.calibration.limits`).
 """
 from __future__ import annotations
 
@@ -13,12 +13,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from uq.diagnosis.adequacy import OUTPUTS
-from uq.diagnosis.calibration import Calibration, calibrate
-from uq.diagnosis.explain import CV_DOES_NOT_FALL
-from uq.diagnosis.forward_support import SupportForward, design_grid
-from uq.diagnosis.limits import on_bound, widened
-from uq.diagnosis.measurements import Measurements
+from uq.diagnosis.calibration.adequacy import OUTPUTS
+from uq.diagnosis.calibration.fit import Calibration, calibrate
+from uq.diagnosis.calibration.forward_support import SupportForward, design_grid
+from uq.diagnosis.calibration.limits import on_bound, widened
+from uq.diagnosis.measurements.support import Measurements
+from uq.diagnosis.screening.gates import CV_DOES_NOT_FALL
 
 CV_MAX_NFEV = 6  # the fold refits start at the full fit: a few trust-region steps suffice
 TIE_BIC = 2.0  # candidates closer than this in BIC explain the data equally well (Kass & Raftery)
@@ -87,7 +87,7 @@ def refit(meas, effects, ref: Calibration, ref_cv: float, folds, cv_above: float
     """Refit with ``effects``; the grouped CV only where delta BIC exceeds ``cv_above`` (None: never).
 
     An effect parameter whose fit sits on its plausible bound is refitted within its physical limit
-    (:mod:`uq.diagnosis.limits`) before the comparison; ``scale``: :func:`misfit_scale` of the reference.
+    (:mod:`uq.diagnosis.calibration.limits`) before the comparison; ``scale``: :func:`misfit_scale` of the reference.
     """
     fw = forward(meas.conditions, effects)
     cal = calibrate(meas, effects, forward=fw)
@@ -161,7 +161,7 @@ def effect_params(cal, name: str) -> dict:
 
 def discriminating_point(a: Calibration, b: Calibration, meas: Measurements, by_name: dict,
                           forward=SupportForward, grid: pd.DataFrame | None = None) -> dict | None:
-    """The condition of ``grid`` (default the support's :func:`uq.diagnosis.forward_support.design_grid`)
+    """The condition of ``grid`` (default the support's :func:`uq.diagnosis.calibration.forward_support.design_grid`)
     where the two fitted models differ most in units of the noise."""
     grid = design_grid() if grid is None else grid
     rel = np.median(meas.sigma / meas.y, axis=0)

@@ -1,7 +1,7 @@
 """Calibration of nuisance and effect parameters against measurements: MAP with a Laplace covariance.
 
-The forward models (:mod:`uq.diagnosis.forward_support`, :mod:`uq.diagnosis.forward_rig`,
-:mod:`uq.diagnosis.forward_drivetrain`) predict the measured outputs for a *batch* of parameter
+The forward models (:mod:`uq.diagnosis.calibration.forward_support`, :mod:`uq.diagnosis.calibration.forward_rig`,
+:mod:`uq.diagnosis.calibration.forward_drivetrain`) predict the measured outputs for a *batch* of parameter
 vectors in one call, so a finite-difference Jacobian of p parameters is one model call of
 (p + 1) x m points. Parameters are the nuisances (informative normal priors) and the parameters
 of the active effects (weak priors about their neutral values, bounds from :mod:`physics.effects`).
@@ -21,9 +21,10 @@ import pandas as pd
 from scipy.optimize import least_squares
 
 from physics.support import SupportModel
-from uq.diagnosis.forward_drivetrain import DrivetrainForward, assign_modes
-from uq.diagnosis.forward_support import SupportForward
-from uq.diagnosis.measurements import Measurements, ModalMeasurements
+from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, assign_modes
+from uq.diagnosis.calibration.forward_support import SupportForward
+from uq.diagnosis.measurements.modal import ModalMeasurements
+from uq.diagnosis.measurements.support import Measurements
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,7 @@ def calibrate(
     meas : Measurements
     effects : sequence of effects (:class:`physics.effects.Effect`)
     model, nuisances : the support model (default the reference) and its nuisances (default its own,
-        :func:`uq.diagnosis.forward_support.support_nuisances`), where ``forward`` is not given
+        :func:`uq.diagnosis.calibration.forward_support.support_nuisances`), where ``forward`` is not given
     rows : bool ndarray (n,), optional
         The rows to fit (grouped cross-validation leaves some out); default all.
     x0 : ndarray (p,), optional
@@ -188,7 +189,7 @@ def calibrate_modal(meas: ModalMeasurements, effects=(), max_nfev: int = 30, x0=
     """MAP fit of the drivetrain's scale nuisances and the effects' parameters to modal frequencies.
 
     The finite differences keep the base point's Hungarian mode assignment
-    (:func:`uq.diagnosis.forward_drivetrain.assign_modes`); ``x0``: a start (p,), default the
+    (:func:`uq.diagnosis.calibration.forward_drivetrain.assign_modes`); ``x0``: a start (p,), default the
     nuisances' prior means and the effect parameters a little inside their box; ``model``: the
     DrivetrainModel (default the reference), ``nuisances`` its scales' priors (default its own).
     """

@@ -8,15 +8,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from uq.diagnosis import mismatch
-from uq.diagnosis.adequacy import ALPHA, OUTPUTS, compare, ladder_entry, verdict, where
-from uq.diagnosis.calibration import calibrate
-from uq.diagnosis.discrepancy import hook_discrepancy
-from uq.diagnosis.explain import best_explanation, nominal_entry, nuisance_table, step_gates
-from uq.diagnosis.measurements import OUTPUT_COLUMNS, Measurements, check_validity
-from uq.diagnosis.report import SupportDiagnosis
-from uq.diagnosis.screening import identifiability, nuisance_jacobian, null_threshold, signature, smallest_detectable
-from uq.diagnosis.steps import (
+from uq.diagnosis.calibration import mismatch
+from uq.diagnosis.calibration.adequacy import ALPHA, OUTPUTS, compare, ladder_entry, verdict, where
+from uq.diagnosis.calibration.fit import calibrate
+from uq.diagnosis.discrepancy.support import hook_discrepancy
+from uq.diagnosis.measurements.support import OUTPUT_COLUMNS, Measurements, check_validity
+from uq.diagnosis.report.diagnosis import SupportDiagnosis
+from uq.diagnosis.report.explain import best_explanation, nominal_entry, nuisance_table
+from uq.diagnosis.screening.gates import step_gates
+from uq.diagnosis.screening.signatures import (
+    identifiability,
+    nuisance_jacobian,
+    null_threshold,
+    signature,
+    smallest_detectable,
+)
+from uq.diagnosis.screening.steps import (
     Candidate,
     best_of_step,
     cv_folds,
@@ -33,7 +40,7 @@ MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence
 
 
 def configuration_check(meas: Measurements, target, base, base_fw, base_comp, nominal_pred, nominal) -> dict:
-    """Do the data look like this configuration (:mod:`uq.diagnosis.mismatch`)? A unit slip of an output, or
+    """Do the data look like this configuration (:mod:`uq.diagnosis.calibration.mismatch`)? A unit slip of an output, or
     data far from the nominal model and from the calibrated baseline; then how far the nuisances would move."""
     slips = mismatch.unit_slips(meas.y, nominal_pred[meas.condition], OUTPUT_COLUMNS)
     shifts = (base.theta - base_fw.mean) / base_fw.sd
@@ -84,7 +91,7 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
                        if discrepancy else ([], {}))
     best_disc = next((d for d in disc if d["physical"] and d["delta_bic"] > threshold), None)
 
-    # forward selection with a backward check; a step only when it earns its place (explain.step_gates)
+    # forward selection with a backward check; a step only when it earns its place (gates.step_gates)
     selected: list = []
     current, current_cv, current_comp = base, base_cv, base_comp
     ladder = [{**ladder_entry([], base_comp), "cv_error": base_cv}]

@@ -27,7 +27,7 @@ from physics.drivetrain.model import DrivetrainModel
 from physics.drivetrain.with_effects import effect_rates
 from physics.effects import DrivetrainEffect, Parameter
 from physics.effects.hooks import call_hook
-from uq.diagnosis.parameters import ParameterisedForward
+from uq.diagnosis.calibration.parameters import ParameterisedForward
 
 NUISANCES = tuple(Parameter(name, 1.0, (0.7, 1.4), 0.05, "-") for name in
                   ("bearing_scale", "mesh_scale", "freewheel_scale", "chain_scale", "housing_scale"))
@@ -138,7 +138,7 @@ def modes(model, T, effects=(), params=None, **scales) -> tuple[np.ndarray, np.n
 def assign_modes(meas, f: np.ndarray) -> np.ndarray:
     """Sorted model mode (m, n_modes) given to each measured mode at each torque: the Hungarian
     assignment on the squared standardized differences of all its rows; ``meas`` a
-    :class:`uq.diagnosis.measurements.ModalMeasurements`, f (m, n_track) [Hz]."""
+    :class:`uq.diagnosis.measurements.support.ModalMeasurements`, f (m, n_track) [Hz]."""
     n_modes = int(meas.mode.max()) + 1
     onehot = np.zeros((meas.n, len(meas.torques), n_modes))
     onehot[np.arange(meas.n), meas.condition, meas.mode] = 1.0

@@ -5,9 +5,9 @@ Hooks: the rate of each spring group of :attr:`physics.drivetrain.DrivetrainMode
 g a Legendre polynomial of degree 0-2 in log torque (mapped to [-1, 1] over the measured torques),
 and the mass and the rotational inertia of each body (``mass:chainring``, ``inertia:output``, ...)
 times exp(g), a constant (a body's mass does not change with the load), through the ``bodies``
-hook (:func:`uq.diagnosis.forward_drivetrain.modes`). As for the support
-(:mod:`uq.diagnosis.discrepancy`): a linear screen with every hook's per-row derivative from one
-batched model call, then full refits (:func:`uq.diagnosis.calibration.calibrate_modal`) of the
+hook (:func:`uq.diagnosis.calibration.forward_drivetrain.modes`). As for the support
+(:mod:`uq.diagnosis.discrepancy.support`): a linear screen with every hook's per-row derivative from one
+batched model call, then full refits (:func:`uq.diagnosis.calibration.fit.calibrate_modal`) of the
 best :data:`TOP`, ranked by the share of the chi2 excess they remove.
 """
 from __future__ import annotations
@@ -17,10 +17,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects import DrivetrainEffect, Parameter
-from uq.diagnosis.calibration import calibrate_modal
-from uq.diagnosis.discrepancy import linear_gain, rank
-from uq.diagnosis.forward_drivetrain import DrivetrainForward, assign_modes, body_names, reference_drivetrain
-from uq.diagnosis.shapes import legendre, mapped, shape_entry
+from uq.diagnosis.calibration.fit import calibrate_modal
+from uq.diagnosis.calibration.forward_drivetrain import (
+    DrivetrainForward,
+    assign_modes,
+    body_names,
+    reference_drivetrain,
+)
+from uq.diagnosis.discrepancy.shapes import legendre, mapped, shape_entry
+from uq.diagnosis.discrepancy.support import linear_gain, rank
 
 TOP = 3  # hooks refitted in full after the linear screen (each refit costs about a second of eigensolves)
 REFIT_NFEV = 12  # the refits start at the calibrated model: a few trust-region steps suffice

@@ -13,8 +13,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from uq.diagnosis.calibration import Calibration, ModalCalibration
-from uq.diagnosis.measurements import CONDITION_COLUMNS, Measurements, ModalMeasurements
+from uq.diagnosis.calibration.fit import Calibration, ModalCalibration
+from uq.diagnosis.measurements.modal import ModalMeasurements
+from uq.diagnosis.measurements.support import CONDITION_COLUMNS, Measurements
 
 ALPHA = 0.01  # significance of the adequacy and where tests
 OUTPUTS = ("stiffness", "damping")

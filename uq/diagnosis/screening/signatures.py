@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from uq.diagnosis.calibration import Calibration
-from uq.diagnosis.explain import MATERIAL
-from uq.diagnosis.forward_support import SupportForward
-from uq.diagnosis.measurements import Measurements
+from uq.diagnosis.calibration.fit import Calibration
+from uq.diagnosis.calibration.forward_support import SupportForward
+from uq.diagnosis.measurements.support import Measurements
+from uq.diagnosis.screening.gates import MATERIAL
 
 
 def _rows(meas: Measurements, pred: np.ndarray) -> np.ndarray:
@@ -122,8 +122,8 @@ def smallest_detectable(s: np.ndarray, J: np.ndarray, threshold: float, n_obs: i
 
     The information on phi after the nuisances (with their priors) is I = s.s - s.J (J.J + I)^-1 J.s;
     an effect of size phi shifts chi2 by phi^2 I. A step needs both gates of
-    :func:`uq.diagnosis.explain.step_gates` that depend on the size: delta BIC above the threshold
-    (phi^2 I >= threshold + k ln N) and chi2/nu falling by :data:`uq.diagnosis.explain.MATERIAL` of a
+    :func:`uq.diagnosis.screening.gates.step_gates` that depend on the size: delta BIC above the threshold
+    (phi^2 I >= threshold + k ln N) and chi2/nu falling by :data:`uq.diagnosis.screening.gates.MATERIAL` of a
     baseline consistent with the noise (phi^2 I >= MATERIAL (N - nuisances)). On data near the noise
     the second is the larger for a few hundred observations.
     """

@@ -1,0 +1,1 @@
+"""Where the missing physics sits: the hook-level discrepancy of the support (and rig) and of the drivetrain."""

@@ -1,0 +1,2 @@
+"""The measurements the diagnosis reads: support K and C (:mod:`.support`), drivetrain modal frequencies
+(:mod:`.modal`)."""

@@ -1,0 +1,1 @@
+"""What a diagnosis returns: the result records, the competing explanations and the words."""

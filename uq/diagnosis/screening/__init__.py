@@ -1,0 +1,1 @@
+"""Which candidate effects the data can see, and how a step refits and judges them."""
