@@ -68,7 +68,7 @@ def support() -> None:
     d, t_new = timed(lambda: diagnose(meas))
     print(f"support: {meas.n} rows; baseline calibration {t_cal:.2f} s; diagnosis without the discrepancy "
           f"{t_old:.1f} s; with it {t_new:.1f} s (goal < 60 s), ratio {t_new / t_old:.2f}; verdict {d.verdict}, "
-          f"selected {list(d.selected)}, top hook {d.discrepancy[0]['hook'] if d.discrepancy else None}")
+          f"selected {list(d.selected)}, top hook {d.discrepancy[0].hook if d.discrepancy else None}")
 
 
 def drivetrain() -> None:

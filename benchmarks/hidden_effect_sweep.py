@@ -18,9 +18,9 @@ PAIRS = [("end_seals", "fluid_inertia"), ("thermal_clearance", "interface_compli
 def line(label, d, hidden):
     first = d.ranking[0]
     ok = set(d.selected) == set(hidden)
-    print(f"{label:48s} {d.verdict:10s} selected={list(d.selected)} first={first['effect']} "
-          f"dBIC={first['delta_bic']:.1f} thr={d.threshold:.1f} iota={first['identifiability']:.3f} "
-          f"chi2/nu {d.ladder[0]['chi2_per_dof']:.2f} -> {d.ladder[-1]['chi2_per_dof']:.2f} {'OK' if ok else 'MISS'}",
+    print(f"{label:48s} {d.verdict:10s} selected={list(d.selected)} first={first.effect} "
+          f"dBIC={first.delta_bic:.1f} thr={d.threshold:.1f} iota={first.identifiability:.3f} "
+          f"chi2/nu {d.ladder[0].chi2_per_dof:.2f} -> {d.ladder[-1].chi2_per_dof:.2f} {'OK' if ok else 'MISS'}",
           flush=True)
 
 

@@ -31,7 +31,7 @@ def main(n: int = 100, perturb: bool = False) -> None:
         d = diagnose(hidden_effect_measurements({}, seed=1000 + seed, nuisances=nu))
         alarms += bool(d.selected)
         verdicts[d.verdict] = verdicts.get(d.verdict, 0) + 1
-        print(seed, d.verdict, list(d.selected), f"chi2/nu {d.ladder[0]['chi2_per_dof']:.2f}", flush=True)
+        print(seed, d.verdict, list(d.selected), f"chi2/nu {d.ladder[0].chi2_per_dof:.2f}", flush=True)
     lo, hi = clopper_pearson(alarms, n)
     print(f"false alarms {alarms}/{n} = {alarms / n:.3f}, 95 % Clopper-Pearson [{lo:.3f}, {hi:.3f}]; "
           f"verdicts {verdicts}; {time.time() - t0:.0f} s")

@@ -18,7 +18,7 @@ from studies import html_report
 from studies.figures import figure, save
 from uq.diagnosis import DrivetrainDiagnosis
 from uq.diagnosis.measurements.support import CONDITION_COLUMNS
-from uq.diagnosis.report.diagnosis import by_evidence
+from uq.diagnosis.report.words import by_evidence
 
 LABELS = {"temperature_C": "supply temperature (°C)", "force_N": "force amplitude (N)",
           "frequency_Hz": "excitation frequency (Hz)", "torque_Nm": "output torque (N m)"}
@@ -108,11 +108,11 @@ def candidate_status(d) -> dict:
     """The first step's candidates: name -> ("selected" | "rejected" | "below", reason)."""
     out = {}
     for r in d.ranking:
-        name = r["effect"]
+        name = r.effect
         if name in d.selected:
             out[name] = ("selected", "")
-        elif r["delta_bic"] > d.threshold:
-            out[name] = ("rejected", r.get("reason") or "")
+        elif r.delta_bic > d.threshold:
+            out[name] = ("rejected", r.reason or "")
         else:
             out[name] = ("below", "")
     return out
@@ -122,8 +122,8 @@ def plot_candidates(d, ax=None):
     """delta BIC [-] of each first-step candidate (symmetric log axis), the null threshold where it is; each
     candidate that beat it but was not taken carries a number at its bar, its reason listed under the axes."""
     ax = ax or figure(figsize=(7, 3.8))[1]
-    names = [r["effect"] for r in d.ranking][::-1]
-    values = np.array([r["delta_bic"] for r in d.ranking])[::-1]
+    names = [r.effect for r in d.ranking][::-1]
+    values = np.array([r.delta_bic for r in d.ranking])[::-1]
     status = candidate_status(d)
     ax.barh(names, values, color=[COLORS[status[n][0]] for n in names])
     ax.set_xscale("symlog", linthresh=10.0)
@@ -155,16 +155,16 @@ def plot_ladder(d, axes=None):
     if axes is None:
         axes = figure(1, 2, figsize=(9.5, 3.8))[1]
     ax, ax2 = axes
-    labels = ["baseline"] + ["+ " + r["effects"][-1] for r in d.ladder[1:]]
+    labels = ["baseline"] + ["+ " + r.effects[-1] for r in d.ladder[1:]]
     x = np.arange(len(labels))
     if isinstance(d, DrivetrainDiagnosis):
-        ax.plot(x, [100 * r["rmse_rel_frequency"] for r in d.ladder], "o-", label="frequency")
+        ax.plot(x, [100 * r.rmse_rel["frequency"] for r in d.ladder], "o-", label="frequency")
     else:
-        ax.plot(x, [100 * r["rmse_rel_stiffness"] for r in d.ladder], "o-", label="stiffness")
-        ax.plot(x, [100 * r["rmse_rel_damping"] for r in d.ladder], "s-", label="damping")
-    ax2.semilogy(x, [r["chi2_per_dof"] for r in d.ladder], "k^-", label="chi²/ν")
+        ax.plot(x, [100 * r.rmse_rel["stiffness"] for r in d.ladder], "o-", label="stiffness")
+        ax.plot(x, [100 * r.rmse_rel["damping"] for r in d.ladder], "s-", label="damping")
+    ax2.semilogy(x, [r.chi2_per_dof for r in d.ladder], "k^-", label="chi²/ν")
     ax2.axhline(1.0, color="tab:green", ls="--", lw=1.0, label="chi²/ν = 1: the noise")
-    low = min(0.5, 0.5 * min(r["chi2_per_dof"] for r in d.ladder))
+    low = min(0.5, 0.5 * min(r.chi2_per_dof for r in d.ladder))
     ax2.set_ylim(low, None)
     for a in axes:
         a.set_xticks(x, [textwrap.fill(t, 16) for t in labels])
@@ -182,22 +182,22 @@ def plot_discrepancy(d, ax=None, which: int = 0):
     with its one-sigma band."""
     ax = ax or figure(figsize=(6, 3.8))[1]
     entry = by_evidence(d.discrepancy)[which]
-    shape = entry["shape"]
-    x, y, s = (np.asarray(shape[k], float) for k in ("x", "y", "y_std"))
-    unit = shape.get("unit", "-")
-    ax.plot(x, y, "-", color="tab:blue", label=f"correction at {entry['hook']}")
+    shape = entry.shape
+    x, y, s = (np.asarray(v, float) for v in (shape.x, shape.y, shape.y_std))
+    unit = shape.unit
+    ax.plot(x, y, "-", color="tab:blue", label=f"correction at {entry.hook}")
     ax.fill_between(x, y - s, y + s, color="tab:blue", alpha=0.25, label="± one sigma")
     ax.axhline(0.0 if unit != "-" else 1.0, color="k", lw=0.6, label="no correction (the model)")
-    if entry["input"] != "temperature_C":
+    if entry.input != "temperature_C":
         ax.set_xscale("log")
         ax.xaxis.set_major_formatter(TICKS)
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        levels = np.unique(d.measurements.frame[entry["input"]].to_numpy(float))
+        levels = np.unique(d.measurements.frame[entry.input].to_numpy(float))
         if len(levels) <= 8:  # a log axis inside one decade has no decade tick: label the measured levels
             ax.set_xticks(levels)
-    ylabel = f"factor on {entry['hook']} (-)" if unit == "-" else f"{entry['hook']} ({unit})"
-    ax.set(xlabel=LABELS[entry["input"]], ylabel=ylabel,
-           title=f"where the missing physics sits: {entry['hook']}, {100 * entry['explains']:.0f} % of the "
+    ylabel = f"factor on {entry.hook} (-)" if unit == "-" else f"{entry.hook} ({unit})"
+    ax.set(xlabel=LABELS[entry.input], ylabel=ylabel,
+           title=f"where the missing physics sits: {entry.hook}, {100 * entry.explains:.0f} % of the "
                  f"chi2 excess\n({matrix(d)})")
     ax.legend(fontsize=8)
     return ax

@@ -273,7 +273,7 @@ def _notes(levels: dict[str, Level], diagnosis, sweep_mass: Level | None) -> lis
         c = levels["c"]
         params = ", ".join(f"{k} = {v:.4g}" for k, v in c.notes["parameters"].items()) or "none"
         nuis = ", ".join(f"{k} = {v:.4g}" for k, v in c.notes["nuisances"].items())
-        ranking = "; ".join(f"{r['effect']} (delta BIC {r['delta_bic']:.1f})" for r in diagnosis.ranking)
+        ranking = "; ".join(f"{r.effect} (delta BIC {r.delta_bic:.1f})" for r in diagnosis.ranking)
         chosen = (f"selects **{c.notes['selected']}** (verdict {c.notes['verdict']}), {params}"
                   if c.notes["parameters"] else
                   f"selects no effect (verdict {c.notes['verdict']}: no candidate clears the evidence bar on "

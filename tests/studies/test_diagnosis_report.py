@@ -7,6 +7,8 @@ from studies import diagnosis_report as rep
 from studies.figures import figure, legend_texts, problems
 from tests.uq.diagnosis.generator import ViscousRing, noisy, support_conditions, support_truth
 from uq.diagnosis import diagnose
+from uq.diagnosis.discrepancy.rows import DiscrepancyRow, Shape
+from uq.diagnosis.screening.candidates import Rejected
 from uq.diagnosis.synthetic import drivetrain_measurements
 
 
@@ -40,7 +42,7 @@ def test_candidates_axis_is_delta_bic_with_the_threshold_where_it_is(d):
     line = [ln for ln in ax.lines if ln.get_linestyle() == "--"][0]
     assert line.get_xdata()[0] == pytest.approx(d.threshold)  # at the threshold itself, not a transform of it
     widths = sorted(p.get_width() for p in ax.patches)
-    assert widths == pytest.approx(sorted(r["delta_bic"] for r in d.ranking))  # bars are the raw delta BIC
+    assert widths == pytest.approx(sorted(r.delta_bic for r in d.ranking))  # bars are the raw delta BIC
     rejected = [n for n, (kind, _) in rep.candidate_status(d).items() if kind == "rejected"]
     marks = [t.get_text() for t in ax.texts if t.get_text().startswith("(") and len(t.get_text()) <= 4]
     assert marks == [f"({k + 1})" for k in range(len(rejected))]  # a number at each bar, the reason under the axes
@@ -77,9 +79,9 @@ def test_discrepancy_plot_is_the_best_correction_against_its_input(d):
     rep.plot_discrepancy(d, ax)
     best = d.discrepancy[0]
     line = ax.lines[0]
-    assert np.allclose(line.get_xdata(), best["shape"]["x"]) and np.allclose(line.get_ydata(), best["shape"]["y"])
-    assert ax.get_xlabel() == rep.LABELS[best["input"]]
-    assert best["hook"] in ax.get_ylabel() and "(" in ax.get_ylabel()
+    assert np.allclose(line.get_xdata(), best.shape.x) and np.allclose(line.get_ydata(), best.shape.y)
+    assert ax.get_xlabel() == rep.LABELS[best.input]
+    assert best.hook in ax.get_ylabel() and "(" in ax.get_ylabel()
     assert {"± one sigma", "no correction (the model)"} <= {t.get_text() for t in ax.get_legend().get_texts()}
 
 
@@ -110,18 +112,19 @@ def test_summary_says_each_thing_once_and_in_words(d):
     import dataclasses
 
     T = d.threshold
-    shape = {"x": [2.0, 100.0], "y": [0.00808, 165.0], "y_std": [0.1, 0.1], "unit": "-"}
-    sane = {"x": [1200.0, 3200.0], "y": [2.05, 1.45], "y_std": [0.1, 0.1], "unit": "-"}
+    shape = Shape(x=(2.0, 100.0), y=(0.00808, 165.0), y_std=(0.1, 0.1), unit="-")
+    sane = Shape(x=(1200.0, 3200.0), y=(2.05, 1.45), y_std=(0.1, 0.1), unit="-")
+    row = {"degree": 0, "chi2_per_dof": 1.0, "physical": True}
     nuisance = {"unit": "-", "prior": 1.0, "prior_sd": 0.05, "value": 0.995}
     e = dataclasses.replace(
-        d, rejected=[{"effect": "wide", "step": 1, "delta_bic": T + 50, "reason": "the CV error does not fall"},
-                     {"effect": "rotor_inertia", "step": 1, "delta_bic": -3.8, "reason": "below"}],
-        discrepancy=[{"hook": "added_mass", "explains": 0.92, "delta_bic": 40.0, "input": "force_N", "shape": sane,
-                      "statement": "the added mass is about 1.7 times the model's"},
-                     {"hook": "film_C", "explains": 0.80, "delta_bic": 105.6, "input": "force_N", "shape": sane,
-                      "statement": "the film damping is about 1.73 times the model's"},
-                     {"hook": "mesh:0", "explains": 0.5, "delta_bic": 21.7, "input": "torque_Nm", "shape": shape,
-                      "statement": "from x0.00808 to x165"}],
+        d, rejected=(Rejected(effect="wide", step=1, delta_bic=T + 50, reason="the CV error does not fall"),
+                     Rejected(effect="rotor_inertia", step=1, delta_bic=-3.8, reason="below")),
+        discrepancy=(DiscrepancyRow(hook="added_mass", explains=0.92, delta_bic=40.0, input="force_N", shape=sane,
+                                    statement="the added mass is about 1.7 times the model's", **row),
+                     DiscrepancyRow(hook="film_C", explains=0.80, delta_bic=105.6, input="force_N", shape=sane,
+                                    statement="the film damping is about 1.73 times the model's", **row),
+                     DiscrepancyRow(hook="mesh:0", explains=0.5, delta_bic=21.7, input="torque_Nm", shape=shape,
+                                    statement="from x0.00808 to x165", **row)),
         nuisances=[{**nuisance, "name": "bearing_scale", "shift_sigma": -0.1, "baseline_shift_sigma": 2.4,
                     "absorbing": "bearing_scale moved +2.4 sigma from its prior: it may be absorbing a missing change "
                                  "like housing_fixation"},

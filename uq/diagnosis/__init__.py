@@ -38,7 +38,9 @@ effects).
 """
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.measurements.support import MeasurementError, Measurements
-from uq.diagnosis.report.diagnosis import Diagnosis, DrivetrainDiagnosis, SupportDiagnosis
+from uq.diagnosis.report.diagnosis import Diagnosis
+from uq.diagnosis.report.drivetrain import DrivetrainDiagnosis
+from uq.diagnosis.report.support import SupportDiagnosis
 from uq.diagnosis.selection import diagnose
 
 __all__ = ["Diagnosis", "DrivetrainDiagnosis", "MeasurementError", "Measurements", "ModalMeasurements",

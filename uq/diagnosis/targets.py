@@ -12,8 +12,8 @@ and which user effects fit it, the nuisances (centred on the model's own values,
 :func:`uq.diagnosis.calibration.forward_support.support_nuisances`,
 :func:`uq.diagnosis.calibration.forward_drivetrain.drivetrain_nuisances`), the forward model, the hook
 corrections of the discrepancy, the grid that tells tied candidates apart, the validity check of
-the test conditions, the reader of the measurements, the schema of a candidate's row, and the
-configuration's provenance for the JSON.
+the test conditions, the reader of the measurements, whether a candidate's parameters are refitted
+within their physical limits, and the configuration's provenance for the JSON.
 """
 from __future__ import annotations
 
@@ -36,7 +36,6 @@ from uq.diagnosis.ladder.drivetrain import diagnose_modal
 from uq.diagnosis.ladder.support import diagnose_network
 from uq.diagnosis.measurements.modal import ModalMeasurements, read_modal_measurements, validate_modal
 from uq.diagnosis.measurements.support import Measurements, read_measurements, validate_measurements
-from uq.diagnosis.screening.steps import effect_params
 
 
 def _refuse_effects(model, what: str) -> None:
@@ -78,6 +77,7 @@ class SupportTarget(_Provenance):
     kind: ClassVar[str] = "support"
     max_effects: ClassVar[int] = 3  # default of diagnose(max_effects=None)
     hook_top: ClassVar[int] = 4  # hooks of the discrepancy refitted in full after the linear screen
+    limit_refits: ClassVar[bool] = True  # a parameter on its plausible bound is refitted within its physical limit
 
     def __post_init__(self) -> None:
         _refuse_effects(self.model, "support model")
@@ -124,16 +124,6 @@ class SupportTarget(_Provenance):
     def design_grid(self) -> pd.DataFrame:
         return forward_support.design_grid(self.model)
 
-    def row(self, c, iota: dict, reason: str | None) -> dict:
-        """A candidate of a step as the JSON's row: its figures from this step's refit, and why it is (not) taken."""
-        name = c.effects[-1]
-        return {"effect": name, "params": effect_params(c.cal, name),
-                "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv, "delta_bic": c.delta_bic,
-                "delta_bic_noise": c.delta_bic_noise, "chi2_per_dof": float(c.chi2_nu),
-                "identifiability": max(iota[name].values()), "plausible": c.plausible,
-                "beyond_plausible": c.beyond, "at_physical_limit": list(c.at_limit),
-                "taken": reason is None, "reason": reason}
-
     def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
         return diagnose_network(meas, self, pool, max_effects, n_boot, seed, discrepancy)
 
@@ -174,6 +164,7 @@ class DrivetrainTarget(_Provenance):
     model: DrivetrainModel
     kind: ClassVar[str] = "drivetrain"
     max_effects: ClassVar[int] = 2
+    limit_refits: ClassVar[bool] = False  # its candidates are refitted in their plausible ranges only
 
     @property
     def nuisances(self) -> tuple:
@@ -194,13 +185,6 @@ class DrivetrainTarget(_Provenance):
 
     def forward(self, torques, n_modes: int, effects=(), nuisances=None) -> DrivetrainForward:
         return DrivetrainForward(torques, n_modes, effects, model=self.model, nuisances=nuisances)
-
-    def row(self, c, iota: dict, reason: str | None) -> dict:
-        name = c.effects[-1]
-        return {"effect": name, "params": effect_params(c.cal, name), "delta_bic": c.delta_bic,
-                "delta_bic_noise": c.delta_bic_noise, "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv,
-                "chi2_per_dof": c.chi2_nu, "identifiability": max(iota[name].values()),
-                "taken": reason is None, "reason": reason}
 
     def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
         return diagnose_modal(meas, self, pool, max_effects, n_boot, seed, discrepancy)

@@ -2,7 +2,8 @@
 
 The comparison of a calibrated model with the data (residuals, relative RMSE, chi2/nu, lack
 of fit against the pure error of the repeats), the ``where`` tests (which output depends on
-which input), the rows of the error ladder and the verdict rules, for the support (and rig)
+which input) and the verdict rules (the rungs of the error ladder:
+:mod:`uq.diagnosis.calibration.rungs`), for the support (and rig)
 and for the drivetrain's modal frequencies.
 """
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from uq.diagnosis.calibration.fit import Calibration, ModalCalibration
+from uq.diagnosis.calibration.fit import Calibration
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.measurements.support import CONDITION_COLUMNS, Measurements
 
@@ -116,21 +117,6 @@ def where_modal(meas: ModalMeasurements, z: np.ndarray, alpha: float = ALPHA) ->
             out.append({"output": f"frequency:mode{j}", "input": "torque_Nm" if p_trend < alpha else "none (offset)",
                         "strength": float(rho) if p_trend < alpha else float(np.mean(z[sel])), "p_value": p})
     return out
-
-
-def ladder_entry(effects, comp: Comparison) -> dict:
-    """One rung of the support's error ladder."""
-    return {"effects": list(effects), "rmse_rel_stiffness": float(comp.rmse_rel[0]),
-            "rmse_rel_damping": float(comp.rmse_rel[1]), "chi2_per_dof": float(comp.chi2_per_dof),
-            "lack_of_fit_p": float(comp.lof_p)}
-
-
-def modal_ladder_entry(meas: ModalMeasurements, cal: ModalCalibration) -> dict:
-    """One rung of the drivetrain's error ladder (relative RMSE of the frequencies, chi2/nu, lack of fit)."""
-    nu = max(meas.n - sum("." in n for n in cal.names), 1)
-    rel = (meas.y - cal.prediction) / meas.y
-    return {"effects": list(cal.effects), "rmse_rel_frequency": float(np.sqrt(np.mean(rel**2))),
-            "chi2_per_dof": cal.chi2 / nu, "lack_of_fit_p": float(stats.chi2.sf(cal.chi2, nu))}
 
 
 def verdict(selected, base_consistent: bool, final_consistent: bool, where_after, tied=()) -> str:

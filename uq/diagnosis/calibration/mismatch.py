@@ -20,7 +20,7 @@ nuisances in a box five times the prior's, :func:`reach_nuisances`), or which co
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,7 +39,61 @@ SLIP_UNITS = {  # column -> (the unit a file 1000 times too small was likely wri
 }
 
 
-def unit_slips(y: np.ndarray, nominal: np.ndarray, columns) -> list[dict]:
+@dataclass(frozen=True, kw_only=True)
+class UnitSlip:
+    """An output whose measured values sit a uniform factor of about 1000 from the nominal model: the median
+    ratio of measured to nominal, the factor it reads as (1e-3 or 1e3) and the statement."""
+
+    output: str
+    ratio: float
+    factor: float
+    statement: str
+
+    def to_dict(self) -> dict:
+        return {"output": self.output, "ratio": self.ratio, "factor": self.factor, "statement": self.statement}
+
+
+@dataclass(frozen=True, kw_only=True)
+class NuisanceMove:
+    """How far a nuisance had to move to match the data (the reach fit): its nominal value and the value
+    reached, the shift in prior sigmas, the factor (None for a nominal value of 0) and whether it sits on
+    the edge of the search box."""
+
+    name: str
+    unit: str
+    nominal: float
+    value: float
+    shift_sigma: float
+    factor: float | None
+    on_bound: bool
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "unit": self.unit, "nominal": self.nominal, "value": self.value,
+                "shift_sigma": self.shift_sigma, "factor": self.factor, "on_bound": self.on_bound}
+
+
+@dataclass(frozen=True, kw_only=True)
+class ConfigurationCheck:
+    """Whether the data look like this configuration: ``status`` "consistent", "unit slip" or "another
+    configuration", the nominal chi2/nu, the statement (None when consistent), the unit slips and how far
+    the nuisances would have to move (largest first)."""
+
+    status: str
+    nominal_chi2_per_dof: float
+    statement: str | None = None
+    unit_slips: tuple[UnitSlip, ...] = ()
+    moves: tuple[NuisanceMove, ...] = ()
+
+    @property
+    def consistent(self) -> bool:
+        return self.status == "consistent"
+
+    def to_dict(self) -> dict:
+        return {"status": self.status, "nominal_chi2_per_dof": self.nominal_chi2_per_dof, "statement": self.statement,
+                "unit_slips": [s.to_dict() for s in self.unit_slips], "moves": [m.to_dict() for m in self.moves]}
+
+
+def unit_slips(y: np.ndarray, nominal: np.ndarray, columns) -> list[UnitSlip]:
     """The outputs whose measured values ``y`` (n, k) sit a uniform factor of about 1000 from ``nominal`` (n, k)."""
     y, nominal = np.atleast_2d(np.asarray(y, float).T).T, np.atleast_2d(np.asarray(nominal, float).T).T
     out = []
@@ -53,10 +107,10 @@ def unit_slips(y: np.ndarray, nominal: np.ndarray, columns) -> list[dict]:
                 given, si = SLIP_UNITS.get(column, ("another unit", "the model's unit"))
                 sense = "smaller" if factor < 1 else "larger"
                 guess = f"given in {given}? In {si}" if factor < 1 else f"in {si}"
-                out.append({"output": column, "ratio": ratio, "factor": factor,
-                            "statement": f"{column} is about {SLIP_FACTOR:g} times {sense} than this configuration "
-                                         f"predicts (median ratio {ratio:.3g}): {guess} the values would be "
-                                         f"{1 / factor:g} times those in the file"})
+                out.append(UnitSlip(output=column, ratio=ratio, factor=factor,
+                                    statement=f"{column} is about {SLIP_FACTOR:g} times {sense} than this "
+                                              f"configuration predicts (median ratio {ratio:.3g}): {guess} the "
+                                              f"values would be {1 / factor:g} times those in the file"))
     return out
 
 
@@ -81,47 +135,47 @@ def reach_nuisances(nuisances) -> tuple:
     return tuple(out)
 
 
-def moves(nuisances, theta: np.ndarray) -> list[dict]:
+def moves(nuisances, theta: np.ndarray) -> list[NuisanceMove]:
     """How far each nuisance moved: name, unit, nominal value, value, shift in prior sigmas, factor, on the box."""
     rows = []
     for q, v in zip(nuisances, np.asarray(theta, float)):
         span = q.bounds[1] - q.bounds[0]
-        rows.append({"name": q.name, "unit": q.unit, "nominal": float(q.neutral), "value": float(v),
-                     "shift_sigma": float((v - q.neutral) / q.prior_sd),
-                     "factor": float(v / q.neutral) if q.neutral else None,
-                     "on_bound": bool(min(v - q.bounds[0], q.bounds[1] - v) < 1e-3 * span)})
-    return sorted(rows, key=lambda r: -abs(r["shift_sigma"]))
+        rows.append(NuisanceMove(name=q.name, unit=q.unit, nominal=float(q.neutral), value=float(v),
+                                 shift_sigma=float((v - q.neutral) / q.prior_sd),
+                                 factor=float(v / q.neutral) if q.neutral else None,
+                                 on_bound=bool(min(v - q.bounds[0], q.bounds[1] - v) < 1e-3 * span)))
+    return sorted(rows, key=lambda r: -abs(r.shift_sigma))
 
 
-def consistent(nominal_chi2_nu: float) -> dict:
-    """The check's entry when the data look like this configuration."""
-    return {"status": "consistent", "nominal_chi2_per_dof": float(nominal_chi2_nu), "statement": None,
-            "unit_slips": [], "moves": []}
+def consistent(nominal_chi2_nu: float) -> ConfigurationCheck:
+    """The check when the data look like this configuration."""
+    return ConfigurationCheck(status="consistent", nominal_chi2_per_dof=float(nominal_chi2_nu))
 
 
-def check(nominal_chi2_nu: float, slips: list[dict], moved: list[dict], rmse_rel: dict) -> dict:
+def check(nominal_chi2_nu: float, slips: list[UnitSlip], moved: list[NuisanceMove],
+          rmse_rel: dict) -> ConfigurationCheck:
     """The ``configuration_check`` of a mismatch: a unit slip (``slips``) or another machine (``moved``, the
     reach fit's :func:`moves`; ``rmse_rel``: output -> the calibrated baseline's relative RMS error)."""
     if slips:
         status = "unit slip"
-        text = ("The measurements may be in another unit: " + "; ".join(s["statement"] for s in slips)
+        text = ("The measurements may be in another unit: " + "; ".join(s.statement for s in slips)
                 + ". Fix the unit and diagnose again; no effect is named.")
     else:
         status = "another configuration"
-        far = [m for m in moved if abs(m["shift_sigma"]) > FAR_SIGMA]
-        words = "; ".join(f"{m['name']} from {m['nominal']:.4g} to {m['value']:.4g} {m['unit']} "
-                          f"({m['shift_sigma']:+.0f} sigma{', at the edge of the search' if m['on_bound'] else ''})"
+        far = [m for m in moved if abs(m.shift_sigma) > FAR_SIGMA]
+        words = "; ".join(f"{m.name} from {m.nominal:.4g} to {m.value:.4g} {m.unit} "
+                          f"({m.shift_sigma:+.0f} sigma{', at the edge of the search' if m.on_bound else ''})"
                           for m in far)
         misses = ", ".join(f"{k} by {100 * v:.0f} %" for k, v in rmse_rel.items())
         text = (f"The data may not come from this configuration (nominal chi2/nu = {nominal_chi2_nu:.3g}; the "
                 f"calibrated baseline still misses {misses}). To match them, {words or 'the nuisances'} would "
                 "have to move. Diagnose against the machine the data come from (--config FILE, or model= a model "
                 "built with its values); no effect is named.")
-    return {"status": status, "nominal_chi2_per_dof": float(nominal_chi2_nu), "statement": text,
-            "unit_slips": slips, "moves": moved}
+    return ConfigurationCheck(status=status, nominal_chi2_per_dof=float(nominal_chi2_nu), statement=text,
+                              unit_slips=tuple(slips), moves=tuple(moved))
 
 
-def explanation(check_entry: dict) -> dict:
+def explanation(check_entry: ConfigurationCheck) -> dict:
     """The JSON's ``explanation`` of a mismatch: the configuration, not an effect."""
-    shifted = [m["name"] for m in check_entry["moves"] if abs(m["shift_sigma"]) > FAR_SIGMA]
-    return {"best": check_entry["status"], "statement": check_entry["statement"], "shifted_nuisances": shifted}
+    shifted = [m.name for m in check_entry.moves if abs(m.shift_sigma) > FAR_SIGMA]
+    return {"best": check_entry.status, "statement": check_entry.statement, "shifted_nuisances": shifted}

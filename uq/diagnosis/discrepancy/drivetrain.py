@@ -24,7 +24,8 @@ from uq.diagnosis.calibration.forward_drivetrain import (
     body_names,
     reference_drivetrain,
 )
-from uq.diagnosis.discrepancy.shapes import legendre, mapped, shape_entry
+from uq.diagnosis.discrepancy.rows import DiscrepancyRow
+from uq.diagnosis.discrepancy.shapes import correction_shape, legendre, mapped
 from uq.diagnosis.discrepancy.support import linear_gain, rank
 
 TOP = 3  # hooks refitted in full after the linear screen (each refit costs about a second of eigensolves)
@@ -106,7 +107,7 @@ def _words(hook) -> str:
     return f"the {'mass' if hook.what == 'mass' else 'rotational inertia'} of the {hook.body}"
 
 
-def modal_discrepancy(meas, cal, effects, scale: float, model=None) -> list[dict]:
+def modal_discrepancy(meas, cal, effects, scale: float, model=None) -> list[DiscrepancyRow]:
     """The hook-level discrepancy on top of the calibrated drivetrain ``cal`` (with ``effects``), best first;
     ``model``: the DrivetrainModel (default the reference)."""
     model = model if model is not None else reference_drivetrain()
@@ -147,10 +148,11 @@ def modal_discrepancy(meas, cal, effects, scale: float, model=None) -> list[dict
                               x0=np.r_[cal.theta, np.zeros(degree + 1)], model=model)
         gain = (cal.chi2 - fit.chi2) / scale + (cal.penalty - fit.penalty)
         k = degree + 1
-        entry = shape_entry(hook.name.split(":", 1)[1], "torque_Nm", meas.torques, fit.theta[-k:],
-                            fit.cov[-k:, -k:], False, 1.0, _words(hook), "-")
-        entry.update(explains=float(np.clip((cal.chi2 - fit.chi2) / excess, 0.0, 1.0)) if excess else 0.0,
-                     delta_bic=float(gain - k * log_n), degree=degree,
-                     chi2_per_dof=float(fit.chi2 / max(meas.n - len(fit.theta), 1)), physical=True)
-        out.append(entry)
+        shape, words = correction_shape("torque_Nm", meas.torques, fit.theta[-k:], fit.cov[-k:, -k:], False, 1.0,
+                                        _words(hook), "-")
+        out.append(DiscrepancyRow(
+            hook=hook.name.split(":", 1)[1], input="torque_Nm", shape=shape, statement=words,
+            explains=float(np.clip((cal.chi2 - fit.chi2) / excess, 0.0, 1.0)) if excess else 0.0,
+            delta_bic=float(gain - k * log_n), degree=degree,
+            chi2_per_dof=float(fit.chi2 / max(meas.n - len(fit.theta), 1)), physical=True))
     return rank(out)

@@ -1,9 +1,12 @@
-"""What the hook-level discrepancies share: the Legendre basis, the coefficient holder, the shape and its words."""
+"""What the hook-level discrepancies share: the Legendre basis, the coefficient holder, the shape and its
+words."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+
+from uq.diagnosis.discrepancy.rows import Shape
 
 INPUT_WORDS = {"temperature_C": ("temperature", "degC"), "force_N": ("force", "N"),
                "frequency_Hz": ("frequency", "Hz"), "torque_Nm": ("torque", "N m")}
@@ -32,9 +35,9 @@ def mapped(v: np.ndarray, values: np.ndarray, log: bool) -> np.ndarray:
     return (s - 0.5 * (t.max() + t.min())) / (0.5 * np.ptp(t) or 1.0)
 
 
-def shape_entry(hook: str, input_name: str, values: np.ndarray, coef: np.ndarray, cov: np.ndarray,
-                additive: bool, scale: float, what: str, unit: str) -> dict:
-    """The correction against its input (``shape``: x, y, y_std) and the statement in words.
+def correction_shape(input_name: str, values: np.ndarray, coef: np.ndarray, cov: np.ndarray,
+                     additive: bool, scale: float, what: str, unit: str) -> tuple[Shape, str]:
+    """The correction against its input (:class:`~uq.diagnosis.discrepancy.rows.Shape`) and the statement.
 
     ``values``: the input at the measured conditions (the shape spans their range); a factor
     correction is y = exp(g) (y_std by the delta method), an additive one y = g * scale [unit].
@@ -45,9 +48,8 @@ def shape_entry(hook: str, input_name: str, values: np.ndarray, coef: np.ndarray
     g = B @ coef
     g_sd = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", B, cov, B), 0.0))
     y, y_std = (g * scale, g_sd * scale) if additive else (np.exp(g), np.exp(g) * g_sd)
-    return {"hook": hook, "input": input_name,
-            "shape": {"x": x.tolist(), "y": y.tolist(), "y_std": y_std.tolist(), "unit": unit},
-            "statement": statement(what, input_name, x, y, y_std, additive, unit)}
+    shape = Shape(x=tuple(x.tolist()), y=tuple(y.tolist()), y_std=tuple(y_std.tolist()), unit=unit)
+    return shape, statement(what, input_name, x, y, y_std, additive, unit)
 
 
 def statement(what: str, input_name: str, x, y, y_std, additive: bool, unit: str) -> str:

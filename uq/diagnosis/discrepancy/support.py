@@ -12,11 +12,10 @@ condition and the whole correction is one more parameter vector of the forward m
 The search is linear first: one batched solve gives every hook's per-condition derivative of the
 standardised outputs, and for each hook, input and degree a least-squares fit against the
 calibrated model's residual (nuisances with their priors) gives the expected chi2 drop; its
-BIC (weighed against the model-discrepancy variance, :func:`uq.diagnosis.ladder.misfit_scale`)
+BIC (weighed against the model-discrepancy variance, :func:`uq.diagnosis.screening.steps.misfit_scale`)
 picks the input and degree. The best few hooks (the target's ``hook_top``) are then refitted in full
 (:func:`uq.diagnosis.calibration.fit.calibrate`), and ranked by the share of the chi2 excess they
-remove. Each entry is the JSON contract's ``{hook, explains, delta_bic, input, shape: {x, y,
-y_std}, statement}``.
+remove. Each entry is a :class:`~uq.diagnosis.discrepancy.rows.DiscrepancyRow`.
 """
 from __future__ import annotations
 
@@ -28,7 +27,8 @@ from physics.effects import BaseEffect, EffectValues, Parameter
 from uq.diagnosis.calibration.fit import calibrate
 from uq.diagnosis.calibration.forward_rig import RigForward
 from uq.diagnosis.calibration.forward_support import SupportForward
-from uq.diagnosis.discrepancy.shapes import Coefficients, legendre, shape_entry
+from uq.diagnosis.discrepancy.rows import DiscrepancyRow, Shape
+from uq.diagnosis.discrepancy.shapes import Coefficients, correction_shape, legendre
 from uq.diagnosis.measurements.support import CONDITION_COLUMNS
 
 DEGREES = (0, 1, 2)
@@ -205,7 +205,7 @@ def linear_gain(r: np.ndarray, J: np.ndarray, u_hat: np.ndarray, S: np.ndarray, 
 
 
 def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale: float,
-                     target) -> tuple[list[dict], dict]:
+                     target) -> tuple[list[DiscrepancyRow], dict]:
     """The hook-level discrepancy on top of the calibrated model ``cal`` (with ``effects``), best first, and
     each hook's direction (rows,): the standardised change of the outputs per unit of its constant correction.
 
@@ -244,12 +244,12 @@ def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale
         bic, fit, d = max(fits, key=lambda f: f[0])
         coef, cov = fit.theta[-(d + 1):], fit.cov[-(d + 1):, -(d + 1):]
         v = meas.conditions[name].to_numpy(float)
-        entry = shape_entry(hook.name, name, v, coef, cov, hook.additive, hook.scale, hook.what, hook.unit)
-        entry.update(explains=float(np.clip((cal.chi2 - fit.chi2) / chi2_excess, 0.0, 1.0)) if chi2_excess else 0.0,
-                     delta_bic=float(bic), degree=d, chi2_per_dof=float(fit.chi2 / max(r.size - len(fit.theta), 1)),
-                     physics_hook=physics_hook(hook.name), physical=physical(entry, hook),
-                     chi2_drop=float(cal.chi2 - fit.chi2))
-        out.append(entry)
+        shape, words = correction_shape(name, v, coef, cov, hook.additive, hook.scale, hook.what, hook.unit)
+        out.append(DiscrepancyRow(
+            hook=hook.name, input=name, shape=shape, statement=words,
+            explains=float(np.clip((cal.chi2 - fit.chi2) / chi2_excess, 0.0, 1.0)) if chi2_excess else 0.0,
+            delta_bic=float(bic), degree=d, chi2_per_dof=float(fit.chi2 / max(r.size - len(fit.theta), 1)),
+            physics_hook=physics_hook(hook.name), physical=physical(shape, hook), chi2_drop=float(cal.chi2 - fit.chi2)))
     return rank(out), dirs
 
 
@@ -261,14 +261,14 @@ def _refit_hook(meas, cal, effects, hook: Hook, x: np.ndarray, degree: int, targ
     return gain - (degree + 1) * np.log(fit.n_obs), fit, degree
 
 
-def physical(entry: dict, hook: Hook) -> bool:
+def physical(shape: Shape, hook: Hook) -> bool:
     """An element in parallel with the film cannot be negative: its shape stays above -2 sd everywhere."""
     if not hook.name.startswith("parallel"):
         return True
-    y, sd = np.array(entry["shape"]["y"]), np.array(entry["shape"]["y_std"])
+    y, sd = np.array(shape.y), np.array(shape.y_std)
     return bool(np.all(y >= -2.0 * sd))
 
 
-def rank(entries: list[dict]) -> list[dict]:
+def rank(entries: list[DiscrepancyRow]) -> list[DiscrepancyRow]:
     """Physical corrections first, then by the share of the chi2 excess removed, then by delta BIC."""
-    return sorted(entries, key=lambda e: (not e.get("physical", True), -round(e["explains"], 2), -e["delta_bic"]))
+    return sorted(entries, key=lambda e: (not e.physical, -round(e.explains, 2), -e.delta_bic))

@@ -6,7 +6,7 @@ where a step is taken only when its delta BIC (weighed against the model-discrep
 beats the null threshold, chi2/nu falls materially and the grouped cross-validated error
 (leave one block of torques out, :func:`modal_folds`) falls; ties and the torque that tells the
 tied candidates apart; the verdict and the best supported explanation. The drivetrain is the
-target's (:class:`uq.diagnosis.targets.DrivetrainTarget`): its model, nuisances and row schema.
+target's (:class:`uq.diagnosis.targets.DrivetrainTarget`): its model and nuisances.
 """
 from __future__ import annotations
 
@@ -15,23 +15,19 @@ from dataclasses import replace
 import numpy as np
 
 from uq.diagnosis.calibration import mismatch
-from uq.diagnosis.calibration.adequacy import ALPHA, modal_ladder_entry, verdict, where_modal
+from uq.diagnosis.calibration.adequacy import ALPHA, verdict, where_modal
 from uq.diagnosis.calibration.fit import calibrate_modal
 from uq.diagnosis.calibration.forward_drivetrain import assign_modes, note_reassigned
+from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration.rungs import NominalFit, modal_nominal, modal_rmse_rel, modal_rung
 from uq.diagnosis.discrepancy.drivetrain import modal_discrepancy
 from uq.diagnosis.measurements.modal import ModalMeasurements
-from uq.diagnosis.report.diagnosis import DrivetrainDiagnosis
+from uq.diagnosis.report.drivetrain import DrivetrainDiagnosis
 from uq.diagnosis.report.explain import best_explanation, nuisance_table
+from uq.diagnosis.screening.candidates import Candidate, first_selected_bic, judge_step, rejected_candidates
 from uq.diagnosis.screening.gates import step_gates
 from uq.diagnosis.screening.signatures import identifiability, null_threshold, smallest_detectable
-from uq.diagnosis.screening.steps import (
-    Candidate,
-    best_of_step,
-    first_selected_bic,
-    misfit_scale,
-    rank_step,
-    rejected_candidates,
-)
+from uq.diagnosis.screening.steps import best_of_step, misfit_scale, rank_step
 
 MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence (Kass & Raftery)
 N_FOLDS = 4  # blocks of neighbouring torques left out in turn
@@ -82,19 +78,19 @@ def discriminating_torque(meas, a, b, by_name, target) -> dict:
 
 
 def configuration_check(meas: ModalMeasurements, target, base, nuisances, nominal_rows: np.ndarray,
-                        nominal: dict) -> dict:
+                        nominal: NominalFit) -> ConfigurationCheck:
     """Do the frequencies look like this drivetrain (:mod:`uq.diagnosis.calibration.mismatch`)? A unit slip, or data far
     from the nominal model and from the calibrated baseline; then how far the scales would have to move."""
     slips = mismatch.unit_slips(meas.y[:, None], nominal_rows[:, None], ("frequency_Hz",))
     shifts = (base.theta - np.array([q.neutral for q in nuisances])) / np.array([q.prior_sd for q in nuisances])
-    rmse = modal_ladder_entry(meas, base)["rmse_rel_frequency"]
-    if not slips and not mismatch.is_far(nominal["chi2_per_dof"], shifts, [rmse]):
-        return mismatch.consistent(nominal["chi2_per_dof"])
+    rmse = modal_rmse_rel(meas, base)
+    if not slips and not mismatch.is_far(nominal.chi2_per_dof, shifts, [rmse]):
+        return mismatch.consistent(nominal.chi2_per_dof)
     moved = []
     if not slips:
         reach = mismatch.reach_nuisances(nuisances)
         moved = mismatch.moves(reach, calibrate_modal(meas, model=target.model, nuisances=reach, x0=base.theta).theta)
-    return mismatch.check(nominal["chi2_per_dof"], slips, moved, {"frequency": rmse})
+    return mismatch.check(nominal.chi2_per_dof, slips, moved, {"frequency": rmse})
 
 
 def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_boot: int, seed,
@@ -130,15 +126,13 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     base_chi2_nu = _chi2_nu(meas, base)
     f_nom = target.forward(meas.torques, meas.mode.max() + 1).predict(fw0.mean[:k0], sorted_only=True)[0]
     idx_nom = assign_modes(meas, f_nom)
-    z_nom = (meas.y - f_nom[meas.condition, idx_nom[meas.condition, meas.mode]]) / meas.sigma
-    nominal = {"effects": [], "chi2_per_dof": float(np.mean(z_nom**2)), "rmse_rel_frequency": float(np.sqrt(np.mean(
-        (z_nom * meas.sigma / meas.y) ** 2))), "lack_of_fit_p": None}
-    config_check = configuration_check(meas, target, base, fw0.nuisances,
-                                       f_nom[meas.condition, idx_nom[meas.condition, meas.mode]], nominal)
-    if config_check["status"] != "consistent":  # another machine or a unit slip: no effect, no hook is named
+    f_rows = f_nom[meas.condition, idx_nom[meas.condition, meas.mode]]
+    nominal = modal_nominal(meas, f_rows)
+    config_check = configuration_check(meas, target, base, fw0.nuisances, f_rows, nominal)
+    if not config_check.consistent:  # another machine or a unit slip: no effect, no hook is named
         max_effects, discrepancy, smallest = 0, False, {}
     disc = modal_discrepancy(meas, base, (), misfit_scale(base_chi2_nu), model) if discrepancy else []
-    best_disc = next((d for d in disc if d["delta_bic"] > threshold), None)
+    best_disc = next((d for d in disc if d.delta_bic > threshold), None)
     base_cv = modal_cv(meas, (), base, folds, target)
 
     def refit(e, selected, current, current_cv, scale) -> Candidate:
@@ -147,37 +141,34 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
         k = len(e.parameters)
         delta = (current.chi2 - cal.chi2) / scale + current.penalty - cal.penalty - k * log_n
         cv = modal_cv(meas, effects, cal, folds, target) if delta > threshold else np.nan
-        return Candidate((*selected, e.name), cal, float(delta), cv, float((current_cv - cv) / current_cv),
-                         chi2_nu=_chi2_nu(meas, cal), delta_bic_noise=float(current.objective - cal.objective
-                                                                              - k * log_n))
+        return Candidate(effects=(*selected, e.name), cal=cal, delta_bic=float(delta), cv=cv,
+                         delta_cv=float((current_cv - cv) / current_cv), chi2_nu=_chi2_nu(meas, cal),
+                         delta_bic_noise=float(current.objective - cal.objective - k * log_n))
 
     selected, current, current_cv, ranking, history = [], base, base_cv, [], []
-    ladder = [{**modal_ladder_entry(meas, base), "cv_error": base_cv}]
+    ladder = [modal_rung(meas, base, base_cv)]
     calibrations, tied, point = {"baseline": base}, (), None
     for _ in range(max_effects):
-        scale, ref_nu, reasons = misfit_scale(_chi2_nu(meas, current)), _chi2_nu(meas, current), {}
-
-        def row(c: Candidate) -> dict:
-            reasons[c.effects[-1]] = step_gates(c, threshold, ref_nu, None if selected else best_disc)
-            return target.row(c, iota, reasons[c.effects[-1]])
-
-        cands = rank_step(pool, selected, lambda e: refit(e, selected, current, current_cv, scale), history, row)
+        scale, ref_nu = misfit_scale(_chi2_nu(meas, current)), _chi2_nu(meas, current)
+        cands = rank_step(pool, selected, lambda e: refit(e, selected, current, current_cv, scale))
         if not cands:
             break
-        ranking = ranking or history[-1]["candidates"]
+        reasons = {c.effect: step_gates(c, threshold, ref_nu, None if selected else best_disc) for c in cands}
+        history.append(judge_step(selected, cands, reasons, iota, target.limit_refits))
+        ranking = ranking or history[-1].candidates
         best, runner_up, ties = best_of_step(cands, reasons, first=not selected)
         if best is None:
             break
         if runner_up is not None:
             tied, point = ties, discriminating_torque(meas, best.cal, runner_up.cal, by_name, target)
-        selected.append(best.effects[-1])
+        selected.append(best.effect)
         current, current_cv = best.cal, best.cv
         calibrations["+".join(selected)] = current
-        ladder.append({**modal_ladder_entry(meas, current), "cv_error": current_cv})
-    consistent = ladder[-1]["lack_of_fit_p"] > ALPHA
+        ladder.append(modal_rung(meas, current, current_cv))
+    consistent = ladder[-1].consistent
     where_after = where_modal(meas, current.standardized, ALPHA / 10)
-    v = verdict(selected, ladder[0]["lack_of_fit_p"] > ALPHA, consistent, where_after, tied)
-    v = "mismatch" if config_check["status"] != "consistent" else v
+    v = verdict(selected, ladder[0].consistent, consistent, where_after, tied)
+    v = "mismatch" if not config_check.consistent else v
     disc_final = []
     if discrepancy and selected and not consistent:  # what is still missing beside the selected effects
         disc_final = modal_discrepancy(meas, current, [by_name[n] for n in selected],
@@ -189,11 +180,10 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     rejected = rejected_candidates(history, threshold)
     return DrivetrainDiagnosis(
         configuration=target.configuration,
-        verdict=v, selected=tuple(selected), ranking=ranking, where=where_modal(meas, base.standardized),
-        ladder=ladder, threshold=threshold, identifiability=iota, steps=history, measurements=meas,
+        verdict=v, selected=tuple(selected), ranking=tuple(ranking), where=where_modal(meas, base.standardized),
+        ladder=tuple(ladder), threshold=threshold, identifiability=iota, steps=tuple(history), measurements=meas,
         calibrations=calibrations, where_final=where_after, smallest_detectable=smallest, tied=tied,
-        discriminating_point=point, nominal=nominal, nuisances=nuisances, discrepancy=disc,
-        discrepancy_final=disc_final,
-        rejected=rejected, configuration_check=config_check,
+        discriminating_point=point, nominal=nominal, nuisances=nuisances, discrepancy=tuple(disc),
+        discrepancy_final=tuple(disc_final), rejected=tuple(rejected), configuration_check=config_check,
         explanation=(mismatch.explanation(config_check) if v == "mismatch" else
                      best_explanation(selected, v, first_bic, disc, nuisances, threshold)))

@@ -2,19 +2,22 @@
 
 The method of :mod:`uq.diagnosis.selection`; here for K and C identified on the support or the rig,
 whichever configuration the target (:class:`uq.diagnosis.targets.SupportTarget` or ``RigTarget``)
-carries: its forward model, nuisances, hook corrections, design grid, validity check and row schema.
+carries: its forward model, nuisances, hook corrections, design grid and validity check.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from uq.diagnosis.calibration import mismatch
-from uq.diagnosis.calibration.adequacy import ALPHA, OUTPUTS, compare, ladder_entry, verdict, where
+from uq.diagnosis.calibration.adequacy import ALPHA, OUTPUTS, compare, verdict, where
 from uq.diagnosis.calibration.fit import calibrate
+from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration.rungs import NominalFit, support_nominal, support_rung
 from uq.diagnosis.discrepancy.support import hook_discrepancy
 from uq.diagnosis.measurements.support import OUTPUT_COLUMNS, Measurements, check_validity
-from uq.diagnosis.report.diagnosis import SupportDiagnosis
-from uq.diagnosis.report.explain import best_explanation, nominal_entry, nuisance_table
+from uq.diagnosis.report.explain import best_explanation, nuisance_table
+from uq.diagnosis.report.support import SupportDiagnosis
+from uq.diagnosis.screening.candidates import first_selected_bic, judge_step, rejected_candidates
 from uq.diagnosis.screening.gates import step_gates
 from uq.diagnosis.screening.signatures import (
     identifiability,
@@ -24,33 +27,31 @@ from uq.diagnosis.screening.signatures import (
     smallest_detectable,
 )
 from uq.diagnosis.screening.steps import (
-    Candidate,
     best_of_step,
     cv_folds,
     discriminating_point,
-    first_selected_bic,
     grouped_cv,
     misfit_scale,
     rank_step,
     refit,
-    rejected_candidates,
 )
 
 MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence (Kass & Raftery)
 
 
-def configuration_check(meas: Measurements, target, base, base_fw, base_comp, nominal_pred, nominal) -> dict:
+def configuration_check(meas: Measurements, target, base, base_fw, base_comp, nominal_pred,
+                        nominal: NominalFit) -> ConfigurationCheck:
     """Do the data look like this configuration (:mod:`uq.diagnosis.calibration.mismatch`)? A unit slip of an output, or
     data far from the nominal model and from the calibrated baseline; then how far the nuisances would move."""
     slips = mismatch.unit_slips(meas.y, nominal_pred[meas.condition], OUTPUT_COLUMNS)
     shifts = (base.theta - base_fw.mean) / base_fw.sd
-    if not slips and not mismatch.is_far(nominal["chi2_per_dof"], shifts, base_comp.rmse_rel):
-        return mismatch.consistent(nominal["chi2_per_dof"])
+    if not slips and not mismatch.is_far(nominal.chi2_per_dof, shifts, base_comp.rmse_rel):
+        return mismatch.consistent(nominal.chi2_per_dof)
     moved = []
     if not slips:
         fw = target.forward(meas.conditions, [], nuisances=mismatch.reach_nuisances(base_fw.nuisances))
         moved = mismatch.moves(fw.nuisances, calibrate(meas, forward=fw, x0=base.theta).theta)
-    return mismatch.check(nominal["chi2_per_dof"], slips, moved, dict(zip(OUTPUTS, map(float, base_comp.rmse_rel))))
+    return mismatch.check(nominal.chi2_per_dof, slips, moved, dict(zip(OUTPUTS, map(float, base_comp.rmse_rel))))
 
 
 def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot: int, seed,
@@ -64,7 +65,7 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     base_comp = compare(meas, base)
     base_cv = grouped_cv(meas, [], base, folds, forward, base_fw)
     nominal_pred = base_fw.predict(base_fw.mean)
-    nominal = nominal_entry(meas, nominal_pred)
+    nominal = support_nominal(meas, nominal_pred)
     where_base = where(meas, base_comp.standardized)
 
     # screen: signatures, identifiability, null threshold, smallest detectable
@@ -84,34 +85,29 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
                          zip(e.parameters, smallest_detectable(sigs[e.name], J, threshold, base.n_obs,
                                                                len(e.parameters)))} for e in pool}
     config_check = configuration_check(meas, target, base, base_fw, base_comp, nominal_pred, nominal)
-    if config_check["status"] != "consistent":  # another machine or a unit slip: no effect, no hook is named
+    if not config_check.consistent:  # another machine or a unit slip: no effect, no hook is named
         max_effects, discrepancy, smallest = 0, False, {}
     # where the missing physics sits: a correction at each hook, weighed against the baseline's misfit
     disc, hook_dirs = (hook_discrepancy(meas, base, (), J, u_hat, misfit_scale(base_comp.chi2_per_dof), target)
                        if discrepancy else ([], {}))
-    best_disc = next((d for d in disc if d["physical"] and d["delta_bic"] > threshold), None)
+    best_disc = next((d for d in disc if d.physical and d.delta_bic > threshold), None)
 
     # forward selection with a backward check; a step only when it earns its place (gates.step_gates)
     selected: list = []
     current, current_cv, current_comp = base, base_cv, base_comp
-    ladder = [{**ladder_entry([], base_comp), "cv_error": base_cv}]
+    ladder = [support_rung([], base_comp, base_cv)]
     calibrations, comparisons = {"baseline": base}, {"baseline": base_comp}
     steps, tied, point, ranking = [], (), None, []
     for _ in range(max_effects):
         scale = misfit_scale(current_comp.chi2_per_dof)
         chi2_nu_ref = current.chi2 / max(current.n_obs - len(current.theta), 1)
-        reasons = {}
-
-        def row(c: Candidate) -> dict:
-            reasons[c.effects[-1]] = step_gates(c, threshold, chi2_nu_ref, None if selected else best_disc)
-            return target.row(c, iota, reasons[c.effects[-1]])
-
         cands = rank_step(pool, selected, lambda e: refit(meas, [by_name[n] for n in selected] + [e], current,
-                                                          current_cv, folds, threshold, forward, scale), steps, row)
+                                                          current_cv, folds, threshold, forward, scale))
         if not cands:
             break
-        steps[-1]["misfit_scale"] = scale
-        ranking = ranking or steps[-1]["candidates"]
+        reasons = {c.effect: step_gates(c, threshold, chi2_nu_ref, None if selected else best_disc) for c in cands}
+        steps.append(judge_step(selected, cands, reasons, iota, target.limit_refits, misfit_scale=scale))
+        ranking = ranking or steps[-1].candidates
         best, runner_up, ties = best_of_step(cands, reasons, first=not selected)
         if best is None:
             break
@@ -119,8 +115,8 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
             fitted_with = {**by_name, **{e.name: e for e in (*best.used, *runner_up.used)}}  # as fitted (limits)
             tied, point = ties, discriminating_point(best.cal, runner_up.cal, meas, fitted_with, forward,
                                                      target.design_grid())
-        selected.append(best.effects[-1])
-        by_name[best.effects[-1]] = best.used[-1]  # with its physical limit where it needed it
+        selected.append(best.effect)
+        by_name[best.effect] = best.used[-1]  # with its physical limit where it needed it
         previous = ladder[-1]
         current, current_cv = best.cal, best.cv
         # backward check: drop an earlier effect that the new set no longer needs, if that raises neither
@@ -128,20 +124,20 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
         for name in list(selected[:-1]):
             without = [by_name[n] for n in selected if n != name]
             cand = refit(meas, without, current, current_cv, folds, forward=forward)
-            if -cand.delta_bic < threshold and cand.chi2_nu <= previous["chi2_per_dof"] * (1 + 1e-9):
+            if -cand.delta_bic < threshold and cand.chi2_nu <= previous.chi2_per_dof * (1 + 1e-9):
                 cv = grouped_cv(meas, without, cand.cal, folds, forward)
-                if cv <= previous["cv_error"]:
+                if cv <= previous.cv_error:
                     selected.remove(name)
                     current, current_cv = cand.cal, cv
         current_comp = compare(meas, current)
         key = "+".join(selected)
         calibrations[key], comparisons[key] = current, current_comp
-        ladder.append({**ladder_entry(selected, current_comp), "cv_error": current_cv})
+        ladder.append(support_rung(selected, current_comp, current_cv))
 
     final_comp = current_comp
     where_final = where(meas, final_comp.standardized, alpha=ALPHA / 10)
     v = verdict(selected, base_comp.consistent, final_comp.consistent, where_final, tied)
-    v = "mismatch" if config_check["status"] != "consistent" else v
+    v = "mismatch" if not config_check.consistent else v
     disc_final = []
     if discrepancy and selected and not final_comp.consistent:  # what is still missing beside the selected
         fw_final = forward(meas.conditions, [by_name[n] for n in selected])
@@ -155,11 +151,12 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     rejected = rejected_candidates(steps, threshold)
     return SupportDiagnosis(
         model=target.kind, configuration=target.configuration,
-        verdict=v, selected=tuple(selected), ranking=ranking, where=where_base, ladder=ladder,
-        threshold=float(threshold), identifiability=iota, steps=steps, measurements=meas, calibrations=calibrations,
+        verdict=v, selected=tuple(selected), ranking=tuple(ranking), where=where_base, ladder=tuple(ladder),
+        threshold=float(threshold), identifiability=iota, steps=tuple(steps), measurements=meas,
+        calibrations=calibrations,
         where_final=where_final, smallest_detectable=smallest, tied=tied, discriminating_point=point,
-        comparisons=comparisons, nominal=nominal, not_applicable=not_applicable, nuisances=nuisances, discrepancy=disc,
-        discrepancy_final=disc_final, rejected=rejected,
+        comparisons=comparisons, nominal=nominal, not_applicable=not_applicable, nuisances=nuisances,
+        discrepancy=tuple(disc), discrepancy_final=tuple(disc_final), rejected=tuple(rejected),
         configuration_check=config_check,
         explanation=(mismatch.explanation(config_check) if v == "mismatch" else
                      best_explanation(selected, v, first_bic, disc, nuisances, threshold)))

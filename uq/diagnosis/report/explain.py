@@ -3,13 +3,13 @@
 - :func:`nuisance_table`: every calibrated nuisance with its prior and its shift in prior sigmas,
   for the baseline and the final model; a shift beyond :data:`SHIFT_SIGMA` is named with what it may
   be absorbing (the candidate effect and the discrepancy hook whose signature it resembles most);
-- :func:`nominal_entry`: the nominal model (nuisances at their priors' means) as a rung of the ladder;
 - :func:`best_explanation`: which explanation the evidence supports best.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from uq.diagnosis.discrepancy.rows import DiscrepancyRow
 from uq.diagnosis.screening.gates import DISCREPANCY_MARGIN
 
 SHIFT_SIGMA = 2.0  # a nuisance moved further than this from its prior's mean is reported as absorbing something
@@ -49,26 +49,18 @@ def _most_alike(v: np.ndarray, directions: dict) -> str | None:
     return name
 
 
-def nominal_entry(meas, pred: np.ndarray) -> dict:
-    """The nominal model (nuisances at their priors' means, no effect) against the data."""
-    z = (meas.y - pred[meas.condition]) / meas.sigma
-    rel = np.sqrt(np.mean(((meas.y - pred[meas.condition]) / meas.y) ** 2, axis=0))
-    return {"effects": [], "rmse_rel_stiffness": float(rel[0]), "rmse_rel_damping": float(rel[1]),
-            "chi2_per_dof": float(np.sum(z**2) / z.size), "lack_of_fit_p": None}
-
-
-def best_explanation(selected, verdict: str, effect_bic: float, disc: list, nuisances: list,
+def best_explanation(selected, verdict: str, effect_bic: float, disc: list[DiscrepancyRow], nuisances: list,
                      threshold: float) -> dict:
     """Which explanation the evidence supports best: "effect", "discrepancy", "nuisance shift" or "none"."""
-    top = next((d for d in disc if d.get("physical", True)), None)
+    top = next((d for d in disc if d.physical), None)
     shifted = [n["name"] for n in nuisances if n["absorbing"]]
     if verdict == "adequate":  # the baseline agrees with the data: nothing to explain, or only shifted nuisances
         top = None
-    if selected and (verdict == "explained" or top is None or effect_bic + DISCREPANCY_MARGIN >= top["delta_bic"]):
+    if selected and (verdict == "explained" or top is None or effect_bic + DISCREPANCY_MARGIN >= top.delta_bic):
         kind, text = "effect", f"the effect(s) {', '.join(selected)} (delta BIC {effect_bic:.0f})"
-    elif top is not None and top["delta_bic"] > threshold:
-        kind, text = "discrepancy", (f"a missing change at the {top['hook']} hook (delta BIC {top['delta_bic']:.0f}, "
-                                     f"{100 * top['explains']:.0f} % of the chi2 excess): {top['statement']}")
+    elif top is not None and top.delta_bic > threshold:
+        kind, text = "discrepancy", (f"a missing change at the {top.hook} hook (delta BIC {top.delta_bic:.0f}, "
+                                     f"{100 * top.explains:.0f} % of the chi2 excess): {top.statement}")
     elif shifted:
         kind, text = "nuisance shift", f"a shift of the nuisances {', '.join(shifted)} beyond {SHIFT_SIGMA:g} sigma"
     else:

@@ -1,14 +1,12 @@
-"""The steps of the ladder that every model shares: refits, grouped cross-validation, candidates and their rows.
+"""The steps of the ladder that every model shares: refits, grouped cross-validation, the ranking of a step.
 
 A step refits every candidate on top of the effects selected so far (:func:`rank_step`); a candidate
-is a :class:`Candidate` with its delta BIC weighed against the model-discrepancy variance
-(:func:`misfit_scale`), its delta BIC against the noise alone, its grouped cross-validated error
-(:func:`grouped_cv`) and its parameters beyond the plausible range, refitted within their physical
+is a :class:`~uq.diagnosis.screening.candidates.Candidate` with its delta BIC weighed against the
+model-discrepancy variance (:func:`misfit_scale`), its delta BIC against the noise alone, its grouped
+cross-validated error (:func:`grouped_cv`) and its parameters beyond the plausible range, refitted within their physical
 limit (:func:`refit`, :mod:`uq.diagnosis.calibration.limits`).
 """
 from __future__ import annotations
-
-from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -18,6 +16,7 @@ from uq.diagnosis.calibration.fit import Calibration, calibrate
 from uq.diagnosis.calibration.forward_support import SupportForward, design_grid
 from uq.diagnosis.calibration.limits import on_bound, widened
 from uq.diagnosis.measurements.support import Measurements
+from uq.diagnosis.screening.candidates import Candidate
 from uq.diagnosis.screening.gates import CV_DOES_NOT_FALL
 
 CV_MAX_NFEV = 6  # the fold refits start at the full fit: a few trust-region steps suffice
@@ -56,25 +55,6 @@ def grouped_cv(meas: Measurements, effects, full: Calibration, folds, forward=Su
     return total / count if count else float("nan")  # no fold: cross-validation is not possible
 
 
-@dataclass(frozen=True)
-class Candidate:
-    """A refit model version: effects, its calibration, delta BIC (weighed against the model-discrepancy
-    variance) and relative delta CV against the reference; the parameters it needs beyond the plausible
-    range (name -> value) and those on their physical limit."""
-
-    effects: tuple
-    cal: object
-    delta_bic: float
-    cv: float = np.nan
-    delta_cv: float = np.nan
-    plausible: bool = True
-    chi2_nu: float = np.nan
-    delta_bic_noise: float = np.nan
-    beyond: dict = field(default_factory=dict)
-    at_limit: tuple = ()
-    used: tuple = ()  # the effect objects of the refit (with widened bounds where it needed them)
-
-
 def misfit_scale(chi2_nu: float) -> float:
     """The model-discrepancy variance factor: while chi2/nu >> 1 the evidence is weighed against the remaining
     misfit (the noise variance times chi2/nu), not against the measurement noise alone; 1 for a model
@@ -108,19 +88,15 @@ def refit(meas, effects, ref: Calibration, ref_cv: float, folds, cv_above: float
     with_cv = cv_above is not None and delta_bic > cv_above
     cv = grouped_cv(meas, effects, cal, folds, forward, fw) if with_cv else np.nan
     chi2_nu = cal.chi2 / max(cal.n_obs - len(cal.theta), 1)
-    return Candidate(tuple(e.name for e in effects), cal, delta_bic, cv, float((ref_cv - cv) / ref_cv),
-                     not beyond, chi2_nu, noise, beyond, at_limit, tuple(effects))
+    return Candidate(effects=tuple(e.name for e in effects), cal=cal, delta_bic=delta_bic, cv=cv,
+                     delta_cv=float((ref_cv - cv) / ref_cv), plausible=not beyond, chi2_nu=chi2_nu,
+                     delta_bic_noise=noise, beyond=beyond, at_limit=at_limit, used=tuple(effects))
 
 
-def rank_step(pool, selected: list, refit, steps: list, row) -> list[Candidate]:
-    """Refit every candidate not yet selected on top of ``selected``, best delta BIC first.
-
-    ``refit(effect) -> Candidate``; the step is recorded in ``steps`` with ``row(candidate) -> dict``.
-    """
-    cands = sorted((refit(e) for e in pool if e.name not in selected), key=lambda c: -c.delta_bic)
-    if cands:
-        steps.append({"base": list(selected), "candidates": [row(c) for c in cands]})
-    return cands
+def rank_step(pool, selected: list, refit) -> list[Candidate]:
+    """Refit every candidate not yet selected on top of ``selected``, best delta BIC first
+    (``refit(effect) -> Candidate``)."""
+    return sorted((refit(e) for e in pool if e.name not in selected), key=lambda c: -c.delta_bic)
 
 
 def best_of_step(cands: list[Candidate], reasons: dict, first: bool):
@@ -131,32 +107,15 @@ def best_of_step(cands: list[Candidate], reasons: dict, first: bool):
     data as well; a spare parameter can cost it the held-out check), is tied with it: ``runner_up``
     is then the first of them (else None) and ``tied`` the names, the best first.
     """
-    good = [c for c in cands if reasons[c.effects[-1]] is None]
+    good = [c for c in cands if reasons[c.effect] is None]
     if not good:
         return None, None, ()
     best = good[0]
-    near = [c for c in cands if c is not best and reasons[c.effects[-1]] in (None, CV_DOES_NOT_FALL)
+    near = [c for c in cands if c is not best and reasons[c.effect] in (None, CV_DOES_NOT_FALL)
             and c.delta_bic > best.delta_bic - TIE_BIC] if first else []
     if not near:
         return best, None, ()
-    return best, near[0], (best.effects[-1],) + tuple(c.effects[-1] for c in near)
-
-
-def rejected_candidates(steps: list, threshold: float) -> list[dict]:
-    """Candidates with evidence above ``threshold`` (against the noise alone) that a step did not take."""
-    return [{"effect": r["effect"], "step": i + 1, "delta_bic": r["delta_bic"], "reason": r["reason"]}
-            for i, step in enumerate(steps) for r in step["candidates"]
-            if not r["taken"] and r["delta_bic_noise"] > threshold]
-
-
-def first_selected_bic(ranking: list, selected: list) -> float:
-    """The delta BIC of the first selected effect in the first step's ranking (0 when none is selected)."""
-    return next((r["delta_bic"] for r in ranking if selected and r["effect"] == selected[0]), 0.0)
-
-
-def effect_params(cal, name: str) -> dict:
-    """The fitted parameters of the effect ``name`` by their short names."""
-    return {k.split(".", 1)[1]: v for k, v in cal.params().items() if k.startswith(name + ".")}
+    return best, near[0], (best.effect,) + tuple(c.effect for c in near)
 
 
 def discriminating_point(a: Calibration, b: Calibration, meas: Measurements, by_name: dict,

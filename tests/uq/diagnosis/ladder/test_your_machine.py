@@ -15,9 +15,9 @@ from uq.diagnosis.calibration.adequacy import compare
 from uq.diagnosis.calibration.fit import calibrate, calibrate_modal
 from uq.diagnosis.calibration.forward_drivetrain import assign_modes
 from uq.diagnosis.calibration.forward_rig import RigForward
+from uq.diagnosis.calibration.rungs import NominalFit, support_nominal
 from uq.diagnosis.ladder.drivetrain import configuration_check as modal_check
 from uq.diagnosis.ladder.support import configuration_check as support_check
-from uq.diagnosis.report.explain import nominal_entry
 from uq.diagnosis.synthetic import (
     DEMO_MAGNITUDES,
     drivetrain_measurements,
@@ -47,24 +47,24 @@ def test_a_user_support_finds_its_effect(name):
     df = hidden_effect_measurements({name: DEMO_MAGNITUDES[name]}, seed=0, model=USER)
     d = diagnose(df, model=USER)
     assert d.selected == (name,) and d.verdict == "explained"
-    assert 0.5 <= d.ladder[-1]["chi2_per_dof"] <= 2.0  # consistent with the noise: the band of the hit table
-    assert d.configuration_check["status"] == "consistent" and d.nuisances[0]["prior"] == USER.sfd.c
+    assert 0.5 <= d.ladder[-1].chi2_per_dof <= 2.0  # consistent with the noise: the band of the hit table
+    assert d.configuration_check.status == "consistent" and d.nuisances[0]["prior"] == USER.sfd.c
 
 
 def test_a_user_support_null_stays_adequate():
     d = diagnose(hidden_effect_measurements({}, seed=100, model=USER), model=USER)
     assert d.verdict == "adequate" and d.selected == ()
-    assert 0.5 < d.ladder[0]["chi2_per_dof"] < 2.0
+    assert 0.5 < d.ladder[0].chi2_per_dof < 2.0
 
 
 def test_data_from_another_machine_get_the_warning():
     """The user's support measured, the paper's diagnosed: nominal chi2/nu about 1e4, K and C about half off."""
     d = diagnose(hidden_effect_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, seed=0, model=USER))
     claims_nothing(d, "another configuration")
-    moved = {m["name"]: m for m in d.configuration_check["moves"]}
+    moved = {m.name: m for m in d.configuration_check.moves}
     # the reach fit moves the clearance up and the cage down, both far beyond 5 prior sigmas
-    assert moved["clearance_m"]["shift_sigma"] > 5 and moved["cage_stiffness_N_per_m"]["shift_sigma"] < -5
-    assert "clearance_m" in d.configuration_check["statement"]
+    assert moved["clearance_m"].shift_sigma > 5 and moved["cage_stiffness_N_per_m"].shift_sigma < -5
+    assert "clearance_m" in d.configuration_check.statement
 
 
 def test_a_user_rig_finds_its_effect_and_the_paper_rig_warns():
@@ -83,8 +83,8 @@ def test_a_unit_slip_gets_the_warning(column, unit):
     df[column] /= 1000.0
     d = diagnose(df)
     claims_nothing(d, "unit slip")
-    (slip,) = d.configuration_check["unit_slips"]
-    assert slip["output"] == column and slip["factor"] == 1e-3 and unit in slip["statement"]
+    (slip,) = d.configuration_check.unit_slips
+    assert slip.output == column and slip.factor == 1e-3 and unit in slip.statement
 
 
 def test_a_user_drivetrain_null_stays_adequate_and_khz_are_a_slip():
@@ -95,7 +95,7 @@ def test_a_user_drivetrain_null_stays_adequate_and_khz_are_a_slip():
     df["frequency_Hz"] /= 1000.0
     d = diagnose(df, model=model)
     claims_nothing(d, "unit slip")
-    assert "kHz" in d.configuration_check["statement"]
+    assert "kHz" in d.configuration_check.statement
 
 
 def test_a_damper_test_article_without_a_bearing():
@@ -124,13 +124,13 @@ def test_large_missing_effects_are_not_taken_for_another_machine():
     fw = t.forward(meas.conditions, [])
     base = calibrate(meas, forward=fw)
     pred = fw.predict(fw.mean)
-    check = support_check(meas, t, base, fw, compare(meas, base), pred, nominal_entry(meas, pred))
-    assert check["status"] == "consistent" and check["nominal_chi2_per_dof"] > 500
+    check = support_check(meas, t, base, fw, compare(meas, base), pred, support_nominal(meas, pred))
+    assert check.consistent and check.nominal_chi2_per_dof > 500
     t = as_target("drivetrain")
     meas = t.read(CASES["drivetrain: housing translations x0.4"].make(0))
     fw = t.forward(meas.torques, meas.mode.max() + 1)
     f = fw.predict(fw.mean, sorted_only=True)[0]
     rows = f[meas.condition, assign_modes(meas, f)[meas.condition, meas.mode]]
-    nominal = {"chi2_per_dof": float(np.mean(((meas.y - rows) / meas.sigma) ** 2))}
+    nominal = NominalFit(rmse_rel={}, chi2_per_dof=float(np.mean(((meas.y - rows) / meas.sigma) ** 2)))
     check = modal_check(meas, t, calibrate_modal(meas), fw.nuisances, rows, nominal)
-    assert check["status"] == "consistent" and check["nominal_chi2_per_dof"] > 1e4
+    assert check.consistent and check.nominal_chi2_per_dof > 1e4

@@ -53,7 +53,7 @@ def test_nuisances_are_reported_with_their_shift(cage_by_force):
     assert cage["baseline_shift_sigma"] < -2.0 and "absorbing" in cage["absorbing"]
     nominal = cage_by_force.to_dict()["nominal"]
     # the nominal model (priors' means) misfits more than the calibrated baseline: calibration can only lower chi2
-    assert nominal["chi2_per_dof"] > cage_by_force.ladder[0]["chi2_per_dof"]
+    assert nominal["chi2_per_dof"] > cage_by_force.ladder[0].chi2_per_dof
 
 
 def test_a_candidate_beyond_its_bound_is_refitted_within_its_physical_limit():
@@ -161,22 +161,6 @@ def test_false_alarm_rate_on_100_null_seeds(model):
     lo, hi = clopper_pearson(alarms, 100)
     print(f"{model}: false alarms {alarms}/100, 95 % CI [{lo:.3f}, {hi:.3f}]")
     assert alarms <= 5  # the issue's bar: at most 5 % on 100 seeds
-
-
-def test_selected_effect_quotes_the_step_where_it_was_selected():
-    """The report's second effect quotes its own step's figures (the bug: it quoted the first step's)."""
-    from types import SimpleNamespace
-
-    from uq.diagnosis.report.diagnosis import SupportDiagnosis, _change
-
-    first = {"effect": "b", "delta_bic": 50.0, "taken": False}
-    second = {"effect": "b", "delta_bic": 7.0, "taken": True}
-    fake = SimpleNamespace(steps=[{"base": [], "candidates": [{"effect": "a", "taken": True}, first]},
-                                  {"base": ["a"], "candidates": [second]}], ranking=[first], selected=("a", "b"))
-    row, step = SupportDiagnosis._step_row(fake, "b")
-    assert row is second and step == 2
-    assert _change(0.035, 0.041) == "rises from 3.5 % to 4.1 %"  # an error that rises is said to rise
-    assert _change(0.2, 0.02) == "falls from 20 % to 2.0 %"
 
 
 @pytest.mark.slow

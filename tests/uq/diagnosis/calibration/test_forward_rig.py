@@ -61,7 +61,8 @@ def _ideal():
 
 def test_hidden_end_seals_in_rig_data_found_on_a_small_matrix():
     df = rig_measurements({"end_seals": DEMO_MAGNITUDES["end_seals"]}, SMALL, repeats=4, seed=3)
-    # the rig's hook-level discrepancy is checked by the slow hit table (tests/uq/diagnosis/test_outside_catalogue)
+    # the rig's hook-level discrepancy is checked by the slow hit table
+    # (tests/uq/diagnosis/discrepancy/test_outside_catalogue.py)
     d = diagnose(df, model="rig", candidates=["end_seals", "full_film", "oring_support", "cage_softening"],
                  n_boot=300, discrepancy=False)
     out = check_found(d, ["end_seals"], verdict=False)

@@ -1,7 +1,6 @@
 """The reference's test matrices carried onto a configuration's own [ranges], and the hidden-effect study on
 the damper test article through the command line."""
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,10 +8,11 @@ import pytest
 from physics.support.model import SupportModel
 from physics.support.reference import SAMPLING_RANGES
 from studies.cli.main import main
+from tests.paths import REPOSITORY
 from uq.diagnosis.calibration.forward_support import design_grid, on_machine_ranges
 from uq.diagnosis.synthetic import hidden_effect_matrix
 
-ARTICLE = Path(__file__).resolve().parents[3] / "docs" / "examples" / "damper-test-article.toml"
+ARTICLE = REPOSITORY / "docs" / "examples" / "damper-test-article.toml"
 
 
 def test_the_reference_keeps_its_conditions_bit_for_bit(tmp_path):

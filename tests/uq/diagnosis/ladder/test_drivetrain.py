@@ -69,7 +69,7 @@ def test_null_data_adequate():
     d = diagnose(_data(None, 4), model="drivetrain", n_boot=200, max_effects=1)
     assert isinstance(d, DrivetrainDiagnosis) and d.model == "drivetrain"
     assert d.verdict == "adequate" and d.selected == ()
-    assert 0.5 <= d.ladder[0]["chi2_per_dof"] <= 2.0
+    assert 0.5 <= d.ladder[0].chi2_per_dof <= 2.0
     out = json.loads(json.dumps(d.to_dict()))  # the JSON contract's keys, serialisable
     assert {"verdict", "selected", "ranking", "where", "ladder", "null_threshold_delta_bic"} <= set(out)
     assert out["model"] == "drivetrain" and out["selected"] == []

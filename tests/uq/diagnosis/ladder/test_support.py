@@ -60,7 +60,7 @@ def test_json_contract(seals):
 def test_null_data_is_adequate():
     d = diagnose(hidden_effect_measurements({}, seed=1001))
     assert d.verdict == "adequate" and d.selected == ()
-    assert 0.5 < d.ladder[0]["chi2_per_dof"] < 2.0
+    assert 0.5 < d.ladder[0].chi2_per_dof < 2.0
 
 
 def test_effect_outside_catalogue_is_named_by_where():

@@ -1,0 +1,56 @@
+"""The drivetrain's diagnosis: :class:`DrivetrainDiagnosis` of modal frequencies against torque, its JSON and
+its summary."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from uq.diagnosis.report.diagnosis import Diagnosis
+from uq.diagnosis.report.words import change_words, p_words
+
+
+@dataclass(frozen=True, kw_only=True)
+class DrivetrainDiagnosis(Diagnosis):
+    """The drivetrain's diagnosis of modal frequencies against torque: also smallest sizes, ties, the torque
+    that tells tied candidates apart."""
+
+    model: str = "drivetrain"
+    smallest_detectable: dict = field(default_factory=dict)
+    tied: tuple = ()
+    discriminating_point: dict | None = None
+
+    def to_dict(self) -> dict:
+        base, final = self.calibrations["baseline"], self.calibrations[self.final_key]
+        common = self.common_keys()
+        return {"verdict": common["verdict"], "selected": common["selected"], "ranking": common["ranking"],
+                "where": self.where, "ladder": common["ladder"], "null_threshold_delta_bic": self.threshold,
+                "identifiability": self.identifiability, "where_after": self.where_final, "steps": common["steps"],
+                "smallest_detectable": self.smallest_detectable, "tied": list(self.tied),
+                "discriminating_point": self.discriminating_point,
+                "noise": {"source": self.noise_source}, "source": self.measurements.source,
+                "rows": self.measurements.n, "model": "drivetrain",
+                "parameters": {"baseline": base.params() | dict(zip(base.names, map(float, base.theta))),
+                               "final": dict(zip(final.names, map(float, final.theta)))}, **self.open_keys()}
+
+    def summary(self) -> str:
+        """The diagnosis in plain words."""
+        first, last = self.ladder[0], self.ladder[-1]
+        lines = [f"# Drivetrain diagnosis of {self.measurements.source}", "",
+                 f"**Verdict: {self.verdict}** ({self.measurements.n} rows).", ""] + self.check_lines()
+        if self.where:
+            lines += ["Where the baseline misfits:", ""]
+            lines += [f"- {w['output']} ({p_words(w['p_value'])}): "
+                      + ("a constant offset" if w["input"].startswith("none") else f"depends on {w['input']}")
+                      for w in self.where]
+            lines.append("")
+        if self.selected:
+            lines.append(f"Explained by: **{', '.join(self.selected)}**.")
+        if self.tied:
+            p = self.discriminating_point
+            lines.append(f"{', '.join(self.tied)} explain the data equally well (delta BIC within 2); a test at "
+                         f"{p['torque_Nm']:.3g} N m would separate them by {p['separation_sigma']:.1f} sigma "
+                         f"(mode {p['mode']}).")
+        rmse = change_words(first.rmse_rel["frequency"], last.rmse_rel["frequency"])
+        lines.append(f"The relative RMSE of the frequencies {rmse}"
+                     f", chi2/nu {change_words(first.chi2_per_dof, last.chi2_per_dof, pct=False)}"
+                     + (", consistent with the noise." if last.consistent else "."))
+        return "\n".join(lines + self.open_lines()) + "\n"
