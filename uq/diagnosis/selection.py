@@ -44,7 +44,7 @@ from uq.diagnosis.targets import as_target
 
 
 def diagnose(measurements, model="support", candidates=None, max_effects: int | None = None,
-             n_boot: int = 1000, seed=0, effects=None, discrepancy: bool = True) -> Diagnosis:
+             n_boot: int = 1000, seed=0, discrepancy: bool = True) -> Diagnosis:
     """Diagnose which effect the baseline misses (module docstring).
 
     Parameters
@@ -66,7 +66,6 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
         Replicates of the (linearised) null bootstrap.
     seed : int, Generator or None
         Seed of the bootstrap.
-    effects : the former name of ``candidates`` (kept as an alias).
     discrepancy : bool
         Fit the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy.support`); False skips it (then no
         effect is ruled out by a better correction, and the JSON's ``discrepancy`` is empty).
@@ -74,15 +73,12 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
     Returns
     -------
     Diagnosis
-        A :class:`uq.diagnosis.report.diagnosis.SupportDiagnosis` or ``DrivetrainDiagnosis``;
+        A :class:`uq.diagnosis.report.support.SupportDiagnosis` or
+        :class:`uq.diagnosis.report.drivetrain.DrivetrainDiagnosis`;
         ``to_dict()`` follows the JSON contract of docs/measurements.md.
     """
-    check_arguments(measurements, candidates if effects is None else effects, max_effects, n_boot, seed, discrepancy)
+    check_arguments(measurements, candidates, max_effects, n_boot, seed, discrepancy)
     target = as_target(model)
-    if effects is not None:
-        if candidates is not None:
-            raise ValueError("give the candidate effects once: candidates= (effects= is its former name)")
-        candidates = effects
     pool = resolve_candidates(candidates, target)
     max_effects = target.max_effects if max_effects is None else max_effects
     return target.run(target.read(measurements), pool, max_effects, n_boot, seed, discrepancy)

@@ -243,5 +243,5 @@ def test_candidates_are_checked():
         diagnose(df, candidates=["end_seals", "end_seals"])
     with pytest.raises(TypeError, match="Effect protocol"):
         diagnose(df, candidates=[object()])
-    with pytest.raises(ValueError, match="give the candidate effects once"):
-        diagnose(df, candidates=["end_seals"], effects=["end_seals"])
+    with pytest.raises(TypeError, match="effects"):  # the candidates are given as candidates= only
+        diagnose(df, effects=["end_seals"])
