@@ -156,7 +156,7 @@ def diagnosed_level(rig_b: Level, n_boot: int = 200, max_effects: int = 1) -> tu
     params = {k: v for k, v in values.items() if k not in NUISANCE_COLUMNS}
     best = min(d.steps[0].candidates, key=lambda r: r.chi2_per_dof) if d.steps else None
     notes = {"selected": ", ".join(d.selected) or "none", "verdict": d.verdict, "parameters": params,
-             "nuisances": nuisances, "explanation": d.explanation["statement"],
+             "nuisances": nuisances, "explanation": d.explanation.statement,
              "baseline_chi2_per_dof": float(d.ladder[0].chi2_per_dof),
              "best_fit": None if best is None else (best.effect, float(best.chi2_per_dof))}
     label = "(c) rig + diagnosed effect" if d.selected else "(c) rig, nuisances only (no effect supported)"

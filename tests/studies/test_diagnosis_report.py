@@ -8,6 +8,7 @@ from studies.figures import figure, legend_texts, problems
 from tests.uq.diagnosis.generator import ViscousRing, noisy, support_conditions, support_truth
 from uq.diagnosis import diagnose
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow, Shape
+from uq.diagnosis.report.explain import NuisanceShift
 from uq.diagnosis.screening.candidates import Rejected
 from uq.diagnosis.synthetic import drivetrain_measurements
 
@@ -115,7 +116,7 @@ def test_summary_says_each_thing_once_and_in_words(d):
     shape = Shape(x=(2.0, 100.0), y=(0.00808, 165.0), y_std=(0.1, 0.1), unit="-")
     sane = Shape(x=(1200.0, 3200.0), y=(2.05, 1.45), y_std=(0.1, 0.1), unit="-")
     row = {"degree": 0, "chi2_per_dof": 1.0, "physical": True}
-    nuisance = {"unit": "-", "prior": 1.0, "prior_sd": 0.05, "value": 0.995}
+    nuisance = {"unit": "-", "prior": 1.0, "prior_sd": 0.05, "value": 0.995, "baseline_value": 1.0}
     e = dataclasses.replace(
         d, rejected=(Rejected(effect="wide", step=1, delta_bic=T + 50, reason="the CV error does not fall"),
                      Rejected(effect="rotor_inertia", step=1, delta_bic=-3.8, reason="below")),
@@ -125,12 +126,12 @@ def test_summary_says_each_thing_once_and_in_words(d):
                                     statement="the film damping is about 1.73 times the model's", **row),
                      DiscrepancyRow(hook="mesh:0", explains=0.5, delta_bic=21.7, input="torque_Nm", shape=shape,
                                     statement="from x0.00808 to x165", **row)),
-        nuisances=[{**nuisance, "name": "bearing_scale", "shift_sigma": -0.1, "baseline_shift_sigma": 2.4,
-                    "absorbing": "bearing_scale moved +2.4 sigma from its prior: it may be absorbing a missing change "
-                                 "like housing_fixation"},
-                   {**nuisance, "name": "mesh_scale", "shift_sigma": 3.1, "baseline_shift_sigma": 8.0,
-                    "absorbing": "mesh_scale moved +8.0 sigma from its prior: it may be absorbing a missing change "
-                                 "like rotor_inertia"}])
+        nuisances=(NuisanceShift(**nuisance, name="bearing_scale", shift_sigma=-0.1, baseline_shift_sigma=2.4,
+                                 absorbing="bearing_scale moved +2.4 sigma from its prior: it may be absorbing a "
+                                           "missing change like housing_fixation"),
+                   NuisanceShift(**nuisance, name="mesh_scale", shift_sigma=3.1, baseline_shift_sigma=8.0,
+                                 absorbing="mesh_scale moved +8.0 sigma from its prior: it may be absorbing a "
+                                           "missing change like rotor_inertia")))
     text = "\n".join(e.open_lines())
     # a candidate below the bar is not listed among those "that beat the null threshold"
     beat = text.split("were not taken:", 1)[1].split("\n\n", 2)[1]

@@ -138,7 +138,7 @@ def modes(model, T, effects=(), params=None, **scales) -> tuple[np.ndarray, np.n
 def assign_modes(meas, f: np.ndarray) -> np.ndarray:
     """Sorted model mode (m, n_modes) given to each measured mode at each torque: the Hungarian
     assignment on the squared standardized differences of all its rows; ``meas`` a
-    :class:`uq.diagnosis.measurements.support.ModalMeasurements`, f (m, n_track) [Hz]."""
+    :class:`uq.diagnosis.measurements.modal.ModalMeasurements`, f (m, n_track) [Hz]."""
     n_modes = int(meas.mode.max()) + 1
     onehot = np.zeros((meas.n, len(meas.torques), n_modes))
     onehot[np.arange(meas.n), meas.condition, meas.mode] = 1.0

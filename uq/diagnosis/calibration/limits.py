@@ -4,7 +4,7 @@ An effect parameter's ``bounds`` (:class:`physics.effects.Parameter`) are its *p
 for a well-built support or drivetrain. A candidate whose best fit sits on that range's edge is
 refitted within the wider *physical limit* below before it is compared with the others, and is
 reported as "present, needs ``param`` beyond its plausible range" with the value the wider fit
-wants (:func:`uq.diagnosis.selection.refit`). A user's parameter may carry its own ``limit``
+wants (:func:`uq.diagnosis.screening.steps.refit`). A user's parameter may carry its own ``limit``
 attribute (a (low, high) pair); without one its physical limit is its bounds.
 
 Physical limits of the catalogues and their sources:

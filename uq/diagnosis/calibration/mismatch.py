@@ -174,8 +174,3 @@ def check(nominal_chi2_nu: float, slips: list[UnitSlip], moved: list[NuisanceMov
     return ConfigurationCheck(status=status, nominal_chi2_per_dof=float(nominal_chi2_nu), statement=text,
                               unit_slips=tuple(slips), moves=tuple(moved))
 
-
-def explanation(check_entry: ConfigurationCheck) -> dict:
-    """The JSON's ``explanation`` of a mismatch: the configuration, not an effect."""
-    shifted = [m.name for m in check_entry.moves if abs(m.shift_sigma) > FAR_SIGMA]
-    return {"best": check_entry.status, "statement": check_entry.statement, "shifted_nuisances": shifted}

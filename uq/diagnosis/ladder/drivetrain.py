@@ -23,7 +23,7 @@ from uq.diagnosis.calibration.rungs import NominalFit, modal_nominal, modal_rmse
 from uq.diagnosis.discrepancy.drivetrain import modal_discrepancy
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.report.drivetrain import DrivetrainDiagnosis
-from uq.diagnosis.report.explain import best_explanation, nuisance_table
+from uq.diagnosis.report.explain import best_explanation, mismatch_explanation, nuisance_table
 from uq.diagnosis.screening.candidates import Candidate, first_selected_bic, judge_step, rejected_candidates
 from uq.diagnosis.screening.gates import step_gates
 from uq.diagnosis.screening.signatures import identifiability, null_threshold, smallest_detectable
@@ -183,7 +183,7 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
         verdict=v, selected=tuple(selected), ranking=tuple(ranking), where=where_modal(meas, base.standardized),
         ladder=tuple(ladder), threshold=threshold, identifiability=iota, steps=tuple(history), measurements=meas,
         calibrations=calibrations, where_final=where_after, smallest_detectable=smallest, tied=tied,
-        discriminating_point=point, nominal=nominal, nuisances=nuisances, discrepancy=tuple(disc),
+        discriminating_point=point, nominal=nominal, nuisances=tuple(nuisances), discrepancy=tuple(disc),
         discrepancy_final=tuple(disc_final), rejected=tuple(rejected), configuration_check=config_check,
-        explanation=(mismatch.explanation(config_check) if v == "mismatch" else
+        explanation=(mismatch_explanation(config_check) if v == "mismatch" else
                      best_explanation(selected, v, first_bic, disc, nuisances, threshold)))

@@ -15,7 +15,7 @@ from uq.diagnosis.calibration.mismatch import ConfigurationCheck
 from uq.diagnosis.calibration.rungs import NominalFit, support_nominal, support_rung
 from uq.diagnosis.discrepancy.support import hook_discrepancy
 from uq.diagnosis.measurements.support import OUTPUT_COLUMNS, Measurements, check_validity
-from uq.diagnosis.report.explain import best_explanation, nuisance_table
+from uq.diagnosis.report.explain import best_explanation, mismatch_explanation, nuisance_table
 from uq.diagnosis.report.support import SupportDiagnosis
 from uq.diagnosis.screening.candidates import first_selected_bic, judge_step, rejected_candidates
 from uq.diagnosis.screening.gates import step_gates
@@ -155,8 +155,8 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
         threshold=float(threshold), identifiability=iota, steps=tuple(steps), measurements=meas,
         calibrations=calibrations,
         where_final=where_final, smallest_detectable=smallest, tied=tied, discriminating_point=point,
-        comparisons=comparisons, nominal=nominal, not_applicable=not_applicable, nuisances=nuisances,
+        comparisons=comparisons, nominal=nominal, not_applicable=not_applicable, nuisances=tuple(nuisances),
         discrepancy=tuple(disc), discrepancy_final=tuple(disc_final), rejected=tuple(rejected),
         configuration_check=config_check,
-        explanation=(mismatch.explanation(config_check) if v == "mismatch" else
+        explanation=(mismatch_explanation(config_check) if v == "mismatch" else
                      best_explanation(selected, v, first_bic, disc, nuisances, threshold)))

@@ -1,2 +1,2 @@
-"""The measurements the diagnosis reads: support K and C (:mod:`.support`), drivetrain modal frequencies
-(:mod:`.modal`)."""
+"""The measurements the diagnosis reads: support K and C (:mod:`~uq.diagnosis.measurements.support`), drivetrain modal
+frequencies (:mod:`~uq.diagnosis.measurements.modal`)."""

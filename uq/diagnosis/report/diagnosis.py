@@ -14,7 +14,7 @@ from uq.diagnosis.calibration.rungs import NominalFit, Rung
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.measurements.support import Measurements
-from uq.diagnosis.report.explain import SHIFT_SIGMA
+from uq.diagnosis.report.explain import SHIFT_SIGMA, Explanation, NuisanceShift
 from uq.diagnosis.report.words import EXPLANATION_KINDS, by_evidence, hook_line, unit_suffix
 from uq.diagnosis.screening.candidates import CandidateRow, Rejected, Step
 
@@ -46,14 +46,14 @@ class Diagnosis:
         ``"baseline"`` and each model version ("+".join(effects)) -> its calibration.
     nominal : NominalFit
         The nominal model (nuisances at their priors' means) as a rung of the ladder.
-    nuisances : list of dict
+    nuisances : tuple of NuisanceShift
         Every calibrated nuisance: value, prior, shift in sigma (final and baseline), what it may absorb.
     discrepancy, discrepancy_final : tuple of DiscrepancyRow
         The hook-level discrepancy on top of the baseline (and of the final model, while it misfits),
         best first.
     rejected : tuple of Rejected
         Candidates whose delta BIC against the noise beats the bar but that were not taken, with the reason.
-    explanation : dict
+    explanation : Explanation
         Which explanation (effect, nuisance shift, hook-level discrepancy) the evidence supports best.
     configuration_check : ConfigurationCheck
         Whether the data look like this configuration (:mod:`uq.diagnosis.calibration.mismatch`): ``status``
@@ -79,11 +79,11 @@ class Diagnosis:
     calibrations: dict = field(repr=False)
     where_final: list = field(default_factory=list)
     nominal: NominalFit | None = None
-    nuisances: list = field(default_factory=list)
+    nuisances: tuple[NuisanceShift, ...] = ()
     discrepancy: tuple[DiscrepancyRow, ...] = ()
     discrepancy_final: tuple[DiscrepancyRow, ...] = ()
     rejected: tuple[Rejected, ...] = ()
-    explanation: dict = field(default_factory=dict)
+    explanation: Explanation | None = None
     configuration_check: ConfigurationCheck | None = None
     configuration: dict | None = None
     not_applicable: tuple[str, ...] = ()
@@ -92,11 +92,13 @@ class Diagnosis:
         """The JSON keys that every model shares: nominal, nuisances, discrepancy (the contract's schema
         ``{hook, explains, delta_bic, input, shape: {x, y, y_std}, statement}``; the fit's degree, chi2/nu,
         unit and sign check under ``discrepancy_details``), rejected candidates and the explanation."""
-        return {"nominal": self.nominal.to_dict() if self.nominal is not None else {}, "nuisances": self.nuisances,
+        return {"nominal": self.nominal.to_dict() if self.nominal is not None else {},
+                "nuisances": [n.to_dict() for n in self.nuisances],
                 "discrepancy": [d.to_dict() for d in self.discrepancy],
                 "discrepancy_final": [d.to_dict() for d in self.discrepancy_final],
                 "discrepancy_details": [d.details() for d in self.discrepancy],
-                "rejected": [r.to_dict() for r in self.rejected], "explanation": self.explanation,
+                "rejected": [r.to_dict() for r in self.rejected],
+                "explanation": self.explanation.to_dict() if self.explanation is not None else {},
                 "configuration_check": self.configuration_check.to_dict() if self.configuration_check else {},
                 "configuration": self.configuration, "not_applicable": list(self.not_applicable)}
 
@@ -111,8 +113,8 @@ class Diagnosis:
         lines = []
         if self.nuisances:
             lines += ["", "Calibrated nuisances (value, prior, shift):", ""]
-            lines += [f"- {n['name']} = {n['value']:.4g}{unit_suffix(n['unit'])} (prior {n['prior']:.4g} ± "
-                      f"{n['prior_sd']:.2g}, {n['shift_sigma']:+.1f} sigma; baseline {n['baseline_shift_sigma']:+.1f} "
+            lines += [f"- {n.name} = {n.value:.4g}{unit_suffix(n.unit)} (prior {n.prior:.4g} ± "
+                      f"{n.prior_sd:.2g}, {n.shift_sigma:+.1f} sigma; baseline {n.baseline_shift_sigma:+.1f} "
                       f"sigma)" for n in self.nuisances]
             lines += self._absorbing_lines()
         if self.nominal is not None:
@@ -137,9 +139,9 @@ class Diagnosis:
             if disc:
                 lines += ["", f"{title}:", ""]
                 lines += [hook_line(d) for d in by_evidence(disc)]
-        if self.explanation:
-            kind = EXPLANATION_KINDS.get(self.explanation["best"], self.explanation["best"])
-            lines += ["", f"**Best supported explanation** ({kind}): {self.explanation['statement']}."]
+        if self.explanation is not None:
+            kind = EXPLANATION_KINDS.get(self.explanation.best, self.explanation.best)
+            lines += ["", f"**Best supported explanation** ({kind}): {self.explanation.statement}."]
         return lines
 
     def check_lines(self) -> list[str]:
@@ -150,16 +152,16 @@ class Diagnosis:
     def _absorbing_lines(self) -> list[str]:
         """Said once: the nuisances still off their priors in the final model (they may absorb something),
         and, in one plain sentence, those that moved only in the baseline."""
-        still = [n for n in self.nuisances if n["absorbing"] and abs(n["shift_sigma"]) > SHIFT_SIGMA]
-        only_base = [n for n in self.nuisances if n["absorbing"] and n not in still]
+        still = [n for n in self.nuisances if n.absorbing and abs(n.shift_sigma) > SHIFT_SIGMA]
+        only_base = [n for n in self.nuisances if n.absorbing and n not in still]
         lines = []
         if still:
             lines += ["", "**Still off their priors in the final model, so they may be absorbing a missing change: "
-                      + "; ".join(f"{n['name']} ({n['shift_sigma']:+.1f} sigma, like "
-                                  f"{n['absorbing'].split('absorbing a missing change like ', 1)[-1]})" for n in still)
+                      + "; ".join(f"{n.name} ({n.shift_sigma:+.1f} sigma, like "
+                                  f"{n.absorbing.split('absorbing a missing change like ', 1)[-1]})" for n in still)
                       + ".**"]
         if only_base:
-            names = ", ".join(f"{n['name']} ({n['baseline_shift_sigma']:+.1f} sigma)" for n in only_base)
+            names = ", ".join(f"{n.name} ({n.baseline_shift_sigma:+.1f} sigma)" for n in only_base)
             back = "back within" if self.selected else "within"
             lines += ["", f"In the baseline {names} moved off their priors to absorb part of the misfit; in the final "
                       f"model they are {back} {SHIFT_SIGMA:g} sigma."]

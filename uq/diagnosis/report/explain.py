@@ -1,21 +1,60 @@
 """The explanations that compete: effects, a shift of the nuisances, a hook-level discrepancy.
 
-- :func:`nuisance_table`: every calibrated nuisance with its prior and its shift in prior sigmas,
-  for the baseline and the final model; a shift beyond :data:`SHIFT_SIGMA` is named with what it may
-  be absorbing (the candidate effect and the discrepancy hook whose signature it resembles most);
-- :func:`best_explanation`: which explanation the evidence supports best.
+- :func:`nuisance_table`: every calibrated nuisance (a :class:`NuisanceShift`) with its prior and its
+  shift in prior sigmas, for the baseline and the final model; a shift beyond :data:`SHIFT_SIGMA` is
+  named with what it may be absorbing (the candidate effect and the discrepancy hook whose signature
+  it resembles most);
+- :func:`best_explanation`: which explanation the evidence supports best (an :class:`Explanation`);
+  :func:`mismatch_explanation` the configuration's, when the data look like another machine's.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from uq.diagnosis.calibration.mismatch import FAR_SIGMA, ConfigurationCheck
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
 from uq.diagnosis.screening.gates import DISCREPANCY_MARGIN
 
 SHIFT_SIGMA = 2.0  # a nuisance moved further than this from its prior's mean is reported as absorbing something
 
 
-def nuisance_table(fw, base, final, J: np.ndarray, sigs: dict, hook_dirs: dict) -> list[dict]:
+@dataclass(frozen=True, kw_only=True)
+class NuisanceShift:
+    """A calibrated nuisance: its unit, prior mean and sd, its value in the final model and in the baseline with
+    their shifts in prior sigmas, and what it may be absorbing (None while it stays within SHIFT_SIGMA)."""
+
+    name: str
+    unit: str
+    prior: float
+    prior_sd: float
+    value: float
+    shift_sigma: float
+    baseline_value: float
+    baseline_shift_sigma: float
+    absorbing: str | None = None
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "unit": self.unit, "prior": self.prior, "prior_sd": self.prior_sd,
+                "value": self.value, "shift_sigma": self.shift_sigma, "baseline_value": self.baseline_value,
+                "baseline_shift_sigma": self.baseline_shift_sigma, "absorbing": self.absorbing}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Explanation:
+    """Which explanation the evidence supports best: ``best`` "effect", "discrepancy", "nuisance shift", "none",
+    or the status of a configuration check that failed; the statement and the nuisances shifted."""
+
+    best: str
+    statement: str
+    shifted_nuisances: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict:
+        return {"best": self.best, "statement": self.statement, "shifted_nuisances": list(self.shifted_nuisances)}
+
+
+def nuisance_table(fw, base, final, J: np.ndarray, sigs: dict, hook_dirs: dict) -> list[NuisanceShift]:
     """One row per nuisance: value (final), baseline value, prior mean and sd, shifts in sigma, absorbing words.
 
     ``J`` (rows, p_n) the nuisance directions, ``sigs`` effect -> signature (rows, k), ``hook_dirs``
@@ -26,16 +65,17 @@ def nuisance_table(fw, base, final, J: np.ndarray, sigs: dict, hook_dirs: dict) 
     for i, q in enumerate(fw.nuisances):
         shift_b = (base.theta[i] - q.neutral) / q.prior_sd
         shift_f = (final.theta[i] - q.neutral) / q.prior_sd
-        row = {"name": q.name, "unit": q.unit, "prior": q.neutral, "prior_sd": q.prior_sd,
-               "value": float(final.theta[i]), "shift_sigma": float(shift_f), "baseline_value": float(base.theta[i]),
-               "baseline_shift_sigma": float(shift_b), "absorbing": None}
+        absorbing = None
         if max(abs(shift_b), abs(shift_f)) > SHIFT_SIGMA:
             effect = _most_alike(J[:, i], {k: v[:, 0] for k, v in sigs.items()})
             hook = _most_alike(J[:, i], hook_dirs)
-            row["absorbing"] = (f"{q.name} moved {shift_b:+.1f} sigma from its prior: " + (
+            absorbing = (f"{q.name} moved {shift_b:+.1f} sigma from its prior: " + (
                 f"it may be absorbing a missing change like {effect}" + (f" or a correction of {hook}" if hook else "")
                 if effect or hook else "the data may not come from this configuration"))
-        rows.append(row)
+        rows.append(NuisanceShift(name=q.name, unit=q.unit, prior=q.neutral, prior_sd=q.prior_sd,
+                                  value=float(final.theta[i]), shift_sigma=float(shift_f),
+                                  baseline_value=float(base.theta[i]), baseline_shift_sigma=float(shift_b),
+                                  absorbing=absorbing))
     return rows
 
 
@@ -49,11 +89,11 @@ def _most_alike(v: np.ndarray, directions: dict) -> str | None:
     return name
 
 
-def best_explanation(selected, verdict: str, effect_bic: float, disc: list[DiscrepancyRow], nuisances: list,
-                     threshold: float) -> dict:
+def best_explanation(selected, verdict: str, effect_bic: float, disc: list[DiscrepancyRow],
+                     nuisances: list[NuisanceShift], threshold: float) -> Explanation:
     """Which explanation the evidence supports best: "effect", "discrepancy", "nuisance shift" or "none"."""
     top = next((d for d in disc if d.physical), None)
-    shifted = [n["name"] for n in nuisances if n["absorbing"]]
+    shifted = tuple(n.name for n in nuisances if n.absorbing)
     if verdict == "adequate":  # the baseline agrees with the data: nothing to explain, or only shifted nuisances
         top = None
     if selected and (verdict == "explained" or top is None or effect_bic + DISCREPANCY_MARGIN >= top.delta_bic):
@@ -65,4 +105,11 @@ def best_explanation(selected, verdict: str, effect_bic: float, disc: list[Discr
         kind, text = "nuisance shift", f"a shift of the nuisances {', '.join(shifted)} beyond {SHIFT_SIGMA:g} sigma"
     else:
         kind, text = "none", "nothing: the baseline agrees with the data" if verdict == "adequate" else "nothing clear"
-    return {"best": kind, "statement": text, "shifted_nuisances": shifted}
+    return Explanation(best=kind, statement=text, shifted_nuisances=shifted)
+
+
+def mismatch_explanation(check: ConfigurationCheck) -> Explanation:
+    """The explanation of a mismatch: the configuration, not an effect; the nuisances that moved beyond
+    :data:`uq.diagnosis.calibration.mismatch.FAR_SIGMA`."""
+    return Explanation(best=check.status, statement=check.statement,
+                       shifted_nuisances=tuple(m.name for m in check.moves if abs(m.shift_sigma) > FAR_SIGMA))

@@ -47,7 +47,6 @@ def test_a_unit_slip_is_named_with_its_column():
     check = mismatch.check(1e6, slips, [], {"stiffness": 0.0, "damping": 1.0})
     assert check.status == "unit slip" and not check.consistent and "kN s/m" in check.statement
     assert check.to_dict()["unit_slips"] == [slip.to_dict()]
-    assert mismatch.explanation(check) == {"best": "unit slip", "statement": check.statement, "shifted_nuisances": []}
 
 
 def test_the_moves_of_another_machine_are_sorted_largest_first():
@@ -58,7 +57,6 @@ def test_the_moves_of_another_machine_are_sorted_largest_first():
     check = mismatch.check(500.0, [], [move, small], {"stiffness": 0.5, "damping": 0.5})
     assert isinstance(check, ConfigurationCheck) and check.status == "another configuration"
     assert [m["name"] for m in check.to_dict()["moves"]] == ["clearance_m", "mass_kg"]
-    assert mismatch.explanation(check)["shifted_nuisances"] == ["clearance_m"]  # beyond FAR_SIGMA only
 
 
 def test_records_are_frozen_and_keyword_only():

@@ -48,7 +48,7 @@ def test_a_user_support_finds_its_effect(name):
     d = diagnose(df, model=USER)
     assert d.selected == (name,) and d.verdict == "explained"
     assert 0.5 <= d.ladder[-1].chi2_per_dof <= 2.0  # consistent with the noise: the band of the hit table
-    assert d.configuration_check.status == "consistent" and d.nuisances[0]["prior"] == USER.sfd.c
+    assert d.configuration_check.status == "consistent" and d.nuisances[0].prior == USER.sfd.c
 
 
 def test_a_user_support_null_stays_adequate():

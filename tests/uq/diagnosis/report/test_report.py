@@ -5,9 +5,12 @@ from types import SimpleNamespace
 
 import pytest
 
+from tests.uq.diagnosis.records import check_record
 from uq.diagnosis import Diagnosis, SupportDiagnosis, diagnose
-from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration import mismatch
+from uq.diagnosis.calibration.mismatch import ConfigurationCheck, NuisanceMove
 from uq.diagnosis.calibration.rungs import NominalFit, Rung
+from uq.diagnosis.report.explain import Explanation, NuisanceShift, mismatch_explanation
 from uq.diagnosis.report.words import change_words
 from uq.diagnosis.screening.candidates import CandidateRow, Step
 from uq.diagnosis.synthetic import DEMO_MAGNITUDES, hidden_effect_matrix, hidden_effect_measurements
@@ -47,6 +50,7 @@ def test_the_result_holds_typed_records(seals):
     assert all(isinstance(r, Rung) for r in seals.ladder) and all(isinstance(s, Step) for s in seals.steps)
     assert all(isinstance(r, CandidateRow) for r in seals.ranking)
     assert isinstance(seals.nominal, NominalFit) and isinstance(seals.configuration_check, ConfigurationCheck)
+    assert all(isinstance(n, NuisanceShift) for n in seals.nuisances) and isinstance(seals.explanation, Explanation)
     assert isinstance(seals.ladder, tuple) and isinstance(seals.steps, tuple)
     with pytest.raises(FrozenInstanceError):
         seals.verdict = "adequate"
@@ -67,3 +71,19 @@ def test_selected_effect_quotes_the_step_where_it_was_selected():
     assert found is second and step == 2
     assert change_words(0.035, 0.041) == "rises from 3.5 % to 4.1 %"  # an error that rises is said to rise
     assert change_words(0.2, 0.02) == "falls from 20 % to 2.0 %"
+
+
+def test_the_nuisances_and_the_explanation_are_records(seals):
+    check_record(seals.nuisances[0], ["name", "unit", "prior", "prior_sd", "value", "shift_sigma", "baseline_value",
+                                      "baseline_shift_sigma", "absorbing"])
+    out = check_record(seals.explanation, ["best", "statement", "shifted_nuisances"])
+    assert out["best"] == "effect" and "end_seals" in out["statement"]
+
+
+def test_a_mismatch_is_explained_by_the_configuration():
+    move = NuisanceMove(name="clearance_m", unit="m", nominal=1e-4, value=3e-4, shift_sigma=9.0, factor=3.0,
+                        on_bound=True)
+    check = mismatch.check(800.0, [], [move], {"stiffness": 0.4, "damping": 0.5})
+    e = mismatch_explanation(check)
+    assert isinstance(e, Explanation) and e.to_dict() == {
+        "best": "another configuration", "statement": check.statement, "shifted_nuisances": ["clearance_m"]}
