@@ -22,9 +22,10 @@ import numpy as np
 import pandas as pd
 
 from uq.diagnosis import diagnose
-from uq.diagnosis.calibration import calibrate, calibrate_modal
-from uq.diagnosis.forward_rig import RigForward
-from uq.diagnosis.measurements import validate_measurements, validate_modal
+from uq.diagnosis.calibration.fit import calibrate, calibrate_modal
+from uq.diagnosis.calibration.forward_rig import RigForward
+from uq.diagnosis.measurements.modal import validate_modal
+from uq.diagnosis.measurements.support import validate_measurements
 from uq.diagnosis.synthetic import (
     DEMO_MAGNITUDES,
     drivetrain_measurements,
@@ -67,7 +68,7 @@ def support() -> None:
     d, t_new = timed(lambda: diagnose(meas))
     print(f"support: {meas.n} rows; baseline calibration {t_cal:.2f} s; diagnosis without the discrepancy "
           f"{t_old:.1f} s; with it {t_new:.1f} s (goal < 60 s), ratio {t_new / t_old:.2f}; verdict {d.verdict}, "
-          f"selected {list(d.selected)}, top hook {d.discrepancy[0]['hook'] if d.discrepancy else None}")
+          f"selected {list(d.selected)}, top hook {d.discrepancy[0].hook if d.discrepancy else None}")
 
 
 def drivetrain() -> None:

@@ -9,11 +9,11 @@ and ``"drivetrain"`` are shorthands for the reference configurations.
 
 A target carries what the ladder needs to know about its model and nothing else: the catalogue
 and which user effects fit it, the nuisances (centred on the model's own values,
-:func:`uq.diagnosis.forward_support.support_nuisances`,
-:func:`uq.diagnosis.forward_drivetrain.drivetrain_nuisances`), the forward model, the hook
+:func:`uq.diagnosis.calibration.forward_support.support_nuisances`,
+:func:`uq.diagnosis.calibration.forward_drivetrain.drivetrain_nuisances`), the forward model, the hook
 corrections of the discrepancy, the grid that tells tied candidates apart, the validity check of
-the test conditions, the reader of the measurements, the schema of a candidate's row, and the
-configuration's provenance for the JSON.
+the test conditions, the reader of the measurements, whether a candidate's parameters are refitted
+within their physical limits, and the configuration's provenance for the JSON.
 """
 from __future__ import annotations
 
@@ -29,20 +29,13 @@ from physics.effects import DrivetrainEffect, Effect, catalogue, check_effect
 from physics.numerics.checks import InputError
 from physics.rig import Rig
 from physics.support import SupportModel
-from uq.diagnosis import forward_rig, forward_support
-from uq.diagnosis.discrepancy import CorrectedRig, CorrectedSupport
-from uq.diagnosis.forward_drivetrain import DrivetrainForward, drivetrain_nuisances, reference_drivetrain
-from uq.diagnosis.ladder_drivetrain import diagnose_modal
-from uq.diagnosis.ladder_support import diagnose_network
-from uq.diagnosis.measurements import (
-    Measurements,
-    ModalMeasurements,
-    read_measurements,
-    read_modal_measurements,
-    validate_measurements,
-    validate_modal,
-)
-from uq.diagnosis.steps import effect_params
+from uq.diagnosis.calibration import forward_rig, forward_support
+from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, drivetrain_nuisances, reference_drivetrain
+from uq.diagnosis.discrepancy.support import CorrectedRig, CorrectedSupport
+from uq.diagnosis.ladder.drivetrain import diagnose_modal
+from uq.diagnosis.ladder.support import diagnose_network
+from uq.diagnosis.measurements.modal import ModalMeasurements, read_modal_measurements, validate_modal
+from uq.diagnosis.measurements.support import Measurements, read_measurements, validate_measurements
 
 
 def _refuse_effects(model, what: str) -> None:
@@ -84,6 +77,7 @@ class SupportTarget(_Provenance):
     kind: ClassVar[str] = "support"
     max_effects: ClassVar[int] = 3  # default of diagnose(max_effects=None)
     hook_top: ClassVar[int] = 4  # hooks of the discrepancy refitted in full after the linear screen
+    limit_refits: ClassVar[bool] = True  # a parameter on its plausible bound is refitted within its physical limit
 
     def __post_init__(self) -> None:
         _refuse_effects(self.model, "support model")
@@ -120,7 +114,7 @@ class SupportTarget(_Provenance):
         return forward_support.SupportForward(conditions, effects, model=self.model, nuisances=nuisances)
 
     def corrected(self, conditions: pd.DataFrame, effects, hook, basis: np.ndarray):
-        """The forward model with a hook correction g(x) = basis c (:mod:`uq.diagnosis.discrepancy`)."""
+        """The forward model with a hook correction g(x) = basis c (:mod:`uq.diagnosis.discrepancy.support`)."""
         return CorrectedSupport(conditions, effects, hook, basis, model=self.model)
 
     def check(self, temperature_C, force_N, frequency_Hz) -> None:
@@ -129,16 +123,6 @@ class SupportTarget(_Provenance):
 
     def design_grid(self) -> pd.DataFrame:
         return forward_support.design_grid(self.model)
-
-    def row(self, c, iota: dict, reason: str | None) -> dict:
-        """A candidate of a step as the JSON's row: its figures from this step's refit, and why it is (not) taken."""
-        name = c.effects[-1]
-        return {"effect": name, "params": effect_params(c.cal, name),
-                "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv, "delta_bic": c.delta_bic,
-                "delta_bic_noise": c.delta_bic_noise, "chi2_per_dof": float(c.chi2_nu),
-                "identifiability": max(iota[name].values()), "plausible": c.plausible,
-                "beyond_plausible": c.beyond, "at_physical_limit": list(c.at_limit),
-                "taken": reason is None, "reason": reason}
 
     def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
         return diagnose_network(meas, self, pool, max_effects, n_boot, seed, discrepancy)
@@ -180,6 +164,7 @@ class DrivetrainTarget(_Provenance):
     model: DrivetrainModel
     kind: ClassVar[str] = "drivetrain"
     max_effects: ClassVar[int] = 2
+    limit_refits: ClassVar[bool] = False  # its candidates are refitted in their plausible ranges only
 
     @property
     def nuisances(self) -> tuple:
@@ -200,13 +185,6 @@ class DrivetrainTarget(_Provenance):
 
     def forward(self, torques, n_modes: int, effects=(), nuisances=None) -> DrivetrainForward:
         return DrivetrainForward(torques, n_modes, effects, model=self.model, nuisances=nuisances)
-
-    def row(self, c, iota: dict, reason: str | None) -> dict:
-        name = c.effects[-1]
-        return {"effect": name, "params": effect_params(c.cal, name), "delta_bic": c.delta_bic,
-                "delta_bic_noise": c.delta_bic_noise, "delta_cv": None if np.isnan(c.delta_cv) else c.delta_cv,
-                "chi2_per_dof": c.chi2_nu, "identifiability": max(iota[name].values()),
-                "taken": reason is None, "reason": reason}
 
     def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
         return diagnose_modal(meas, self, pool, max_effects, n_boot, seed, discrepancy)

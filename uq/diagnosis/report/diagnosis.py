@@ -1,0 +1,183 @@
+"""What a diagnosis returns: :class:`Diagnosis`, one type for the three models, and what its JSON and words share.
+
+``to_dict()`` follows the ``twinrig diagnose`` JSON contract of docs/measurements.md; ``summary()``
+says the diagnosis in plain words (Markdown). :class:`~uq.diagnosis.report.support.SupportDiagnosis` is
+the result for the support and the rig (``model="support"`` or ``"rig"``),
+:class:`~uq.diagnosis.report.drivetrain.DrivetrainDiagnosis` for the drivetrain's modal frequencies.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration.rungs import NominalFit, Rung
+from uq.diagnosis.discrepancy.rows import DiscrepancyRow
+from uq.diagnosis.measurements.modal import ModalMeasurements
+from uq.diagnosis.measurements.support import Measurements
+from uq.diagnosis.report.explain import SHIFT_SIGMA, Explanation, NuisanceShift
+from uq.diagnosis.report.words import EXPLANATION_KINDS, by_evidence, hook_line, unit_suffix
+from uq.diagnosis.screening.candidates import CandidateRow, Rejected, Step
+
+
+@dataclass(frozen=True, kw_only=True)
+class Diagnosis:
+    """The result of :func:`uq.diagnosis.diagnose`, whichever the model.
+
+    Attributes
+    ----------
+    model : "support", "rig" or "drivetrain"
+    verdict : adequate, explained, incomplete, unexplained, ambiguous or mismatch
+        (:mod:`uq.diagnosis.calibration.mismatch`)
+    selected : tuple of str
+        The effects added, in order.
+    ranking : tuple of CandidateRow
+        The candidates of the first step, best first (effect, params, delta_bic, identifiability, ...).
+    where, where_final : list of dict
+        Where the baseline's (the final model's) residual fails.
+    ladder : tuple of Rung
+        One rung per model version, baseline first.
+    threshold : float
+        The null threshold of delta BIC.
+    identifiability : dict effect -> {parameter: iota}
+    steps : tuple of Step
+        Every selection step: its base effects and all its candidates.
+    measurements : Measurements or ModalMeasurements
+    calibrations : dict
+        ``"baseline"`` and each model version ("+".join(effects)) -> its calibration.
+    nominal : NominalFit
+        The nominal model (nuisances at their priors' means) as a rung of the ladder.
+    nuisances : tuple of NuisanceShift
+        Every calibrated nuisance: value, prior, shift in sigma (final and baseline), what it may absorb.
+    discrepancy, discrepancy_final : tuple of DiscrepancyRow
+        The hook-level discrepancy on top of the baseline (and of the final model, while it misfits),
+        best first.
+    rejected : tuple of Rejected
+        Candidates whose delta BIC against the noise beats the bar but that were not taken, with the reason.
+    explanation : Explanation
+        Which explanation (effect, nuisance shift, hook-level discrepancy) the evidence supports best.
+    configuration_check : ConfigurationCheck
+        Whether the data look like this configuration (:mod:`uq.diagnosis.calibration.mismatch`): ``status``
+        "consistent", "another configuration" or "unit slip" (then the verdict is ``mismatch``), the
+        statement, the unit slips and how far the nuisances would have to move.
+    configuration : dict or None
+        The diagnosed configuration's provenance (``Configuration.to_dict()``: source, sha256, text,
+        from_reference); None for a model built in Python.
+    not_applicable : tuple of str
+        Candidates left out because they cannot act on this configuration (a signature that is not finite).
+    """
+
+    model: str
+    verdict: str
+    selected: tuple[str, ...]
+    ranking: tuple[CandidateRow, ...]
+    where: list
+    ladder: tuple[Rung, ...]
+    threshold: float
+    identifiability: dict
+    steps: tuple[Step, ...]
+    measurements: Measurements | ModalMeasurements = field(repr=False)
+    calibrations: dict = field(repr=False)
+    where_final: list = field(default_factory=list)
+    nominal: NominalFit | None = None
+    nuisances: tuple[NuisanceShift, ...] = ()
+    discrepancy: tuple[DiscrepancyRow, ...] = ()
+    discrepancy_final: tuple[DiscrepancyRow, ...] = ()
+    rejected: tuple[Rejected, ...] = ()
+    explanation: Explanation | None = None
+    configuration_check: ConfigurationCheck | None = None
+    configuration: dict | None = None
+    not_applicable: tuple[str, ...] = ()
+
+    def open_keys(self) -> dict:
+        """The JSON keys that every model shares: nominal, nuisances, discrepancy (the contract's schema
+        ``{hook, explains, delta_bic, input, shape: {x, y, y_std}, statement}``; the fit's degree, chi2/nu,
+        unit and sign check under ``discrepancy_details``), rejected candidates and the explanation."""
+        return {"nominal": self.nominal.to_dict() if self.nominal is not None else {},
+                "nuisances": [n.to_dict() for n in self.nuisances],
+                "discrepancy": [d.to_dict() for d in self.discrepancy],
+                "discrepancy_final": [d.to_dict() for d in self.discrepancy_final],
+                "discrepancy_details": [d.details() for d in self.discrepancy],
+                "rejected": [r.to_dict() for r in self.rejected],
+                "explanation": self.explanation.to_dict() if self.explanation is not None else {},
+                "configuration_check": self.configuration_check.to_dict() if self.configuration_check else {},
+                "configuration": self.configuration, "not_applicable": list(self.not_applicable)}
+
+    def common_keys(self) -> dict:
+        """The JSON keys of the selection that every model shares: verdict, selected, ranking, ladder and steps."""
+        return {"verdict": self.verdict, "selected": list(self.selected),
+                "ranking": [r.to_dict() for r in self.ranking], "ladder": [r.to_dict() for r in self.ladder],
+                "steps": [s.to_dict() for s in self.steps]}
+
+    def open_lines(self) -> list[str]:
+        """Nuisances, rejected candidates, the hook-level discrepancy and the best explanation, in words."""
+        lines = []
+        if self.nuisances:
+            lines += ["", "Calibrated nuisances (value, prior, shift):", ""]
+            lines += [f"- {n.name} = {n.value:.4g}{unit_suffix(n.unit)} (prior {n.prior:.4g} ± "
+                      f"{n.prior_sd:.2g}, {n.shift_sigma:+.1f} sigma; baseline {n.baseline_shift_sigma:+.1f} "
+                      f"sigma)" for n in self.nuisances]
+            lines += self._absorbing_lines()
+        if self.nominal is not None:
+            lines += ["", f"Against the nominal model (nuisances at their priors) chi2/nu = "
+                      f"{self.nominal.chi2_per_dof:.3g}; against the calibrated baseline "
+                      f"{self.ladder[0].chi2_per_dof:.3g}."]
+        if self.not_applicable:
+            lines += ["", f"Left out, they cannot act on this configuration: {', '.join(self.not_applicable)}."]
+        beat = [r for r in self.rejected if r.delta_bic > self.threshold]
+        below = [r for r in self.rejected if r.delta_bic <= self.threshold]
+        if beat:
+            lines += ["", f"Candidates that beat the null threshold (delta BIC {self.threshold:.1f}) but were not "
+                      "taken:", ""]
+            lines += [f"- {r.effect} (step {r.step}, delta BIC {r.delta_bic:.1f}): {r.reason}" for r in beat]
+        if below:
+            lines += ["", "Better than the noise alone, but not better than the baseline (delta BIC below the "
+                      f"threshold {self.threshold:.1f}): "
+                      + ", ".join(f"{r.effect} ({r.delta_bic:.1f})" for r in below) + "."]
+        for title, disc in (("Where the missing physics sits (a correction at each hook of the baseline, strongest "
+                             "evidence first)", self.discrepancy),
+                            ("What is still missing beside the selected effects", self.discrepancy_final)):
+            if disc:
+                lines += ["", f"{title}:", ""]
+                lines += [hook_line(d) for d in by_evidence(disc)]
+        if self.explanation is not None:
+            kind = EXPLANATION_KINDS.get(self.explanation.best, self.explanation.best)
+            lines += ["", f"**Best supported explanation** ({kind}): {self.explanation.statement}."]
+        return lines
+
+    def check_lines(self) -> list[str]:
+        """The configuration check's warning, said before anything else (empty when the data look like it)."""
+        statement = self.configuration_check.statement if self.configuration_check else None
+        return [f"**{statement}**", ""] if statement else []
+
+    def _absorbing_lines(self) -> list[str]:
+        """Said once: the nuisances still off their priors in the final model (they may absorb something),
+        and, in one plain sentence, those that moved only in the baseline."""
+        still = [n for n in self.nuisances if n.absorbing and abs(n.shift_sigma) > SHIFT_SIGMA]
+        only_base = [n for n in self.nuisances if n.absorbing and n not in still]
+        lines = []
+        if still:
+            lines += ["", "**Still off their priors in the final model, so they may be absorbing a missing change: "
+                      + "; ".join(f"{n.name} ({n.shift_sigma:+.1f} sigma, like "
+                                  f"{n.absorbing.split('absorbing a missing change like ', 1)[-1]})" for n in still)
+                      + ".**"]
+        if only_base:
+            names = ", ".join(f"{n.name} ({n.baseline_shift_sigma:+.1f} sigma)" for n in only_base)
+            back = "back within" if self.selected else "within"
+            lines += ["", f"In the baseline {names} moved off their priors to absorb part of the misfit; in the final "
+                      f"model they are {back} {SHIFT_SIGMA:g} sigma."]
+        return lines
+
+    @property
+    def final_key(self) -> str:
+        return "+".join(self.selected) if self.selected else "baseline"
+
+    @property
+    def noise_source(self) -> str:
+        return self.measurements.noise_source
+
+    def to_dict(self) -> dict:
+        """The JSON contract of docs/measurements.md."""
+        raise NotImplementedError
+
+    def summary(self) -> str:
+        raise NotImplementedError
