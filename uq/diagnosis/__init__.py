@@ -3,9 +3,12 @@
 >>> from uq.diagnosis import diagnose
 >>> from physics.effects import catalogue
 >>> from physics.support import SupportModel
->>> machine = SupportModel.from_toml("my_machine.toml")  # or "support", "rig", "drivetrain": the reference
->>> d = diagnose("measurements.csv", model=machine, candidates=catalogue("support") + (MyEffect(),))
->>> d.verdict, d.selected, d.to_dict()
+>>> machine = SupportModel.from_toml("my_machine.toml")  # doctest: +SKIP
+>>> d = diagnose("measurements.csv", model=machine,  # doctest: +SKIP
+...              candidates=catalogue("support") + (MyEffect(),))
+>>> d.verdict, d.selected, d.to_dict()  # doctest: +SKIP
+
+``model`` is a model object of the user's machine, or "support", "rig", "drivetrain": the reference.
 
 Subpackages, in the order of the method; imports run down this list only (a subpackage never imports
 one listed after it, nor the modules at the top):

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from physics.drivetrain import DrivetrainModel
-from physics.effects import DrivetrainEffect, Effect, catalogue, check_effect
+from physics.effects import DrivetrainEffect, Effect, catalogue, check_drivetrain_effect, check_effect
 from physics.numerics.checks import InputError
 from physics.rig import Rig
 from physics.support import SupportModel
@@ -174,7 +174,7 @@ class DrivetrainTarget(_Provenance):
         return isinstance(effect, DrivetrainEffect)
 
     def check_effect(self, effect) -> None:
-        """Drivetrain effects have no protocol check of their own (their hooks are called as they are)."""
+        check_drivetrain_effect(effect)
 
     def read(self, measurements, **options) -> ModalMeasurements:
         if isinstance(measurements, ModalMeasurements):

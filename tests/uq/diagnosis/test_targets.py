@@ -74,3 +74,15 @@ def test_a_reference_model_object_gives_the_reference_diagnosis():
     np.testing.assert_allclose([r["chi2_per_dof"] for r in a["ladder"]], [r["chi2_per_dof"] for r in b["ladder"]],
                                rtol=1e-12)
     assert a["configuration"] is None and a["configuration_check"]["status"] == "consistent"
+
+
+def test_a_drivetrain_candidate_breaking_the_contract_is_refused_before_any_work():
+    """The drivetrain's candidates get the contract check the support's get (name, parameters, hooks):
+    the measurements are never read, so a file that does not exist is not what fails."""
+    from physics.effects import DrivetrainEffect, catalogue
+
+    class Nameless(DrivetrainEffect):
+        parameters = catalogue("drivetrain")[0].parameters
+
+    with pytest.raises(InputError, match="name = 'base'"):
+        diagnose("no-such-file.csv", model="drivetrain", candidates=catalogue("drivetrain") + (Nameless(),))
