@@ -9,8 +9,24 @@ class InputError(ValueError):
     """A user's input (a value, a file, a configuration key) is invalid: the message says which and why.
 
     A subclass of ``ValueError`` so that callers catching ``ValueError`` keep working; the command line
-    turns this one into a one-line error and exit code 2.
+    turns this one into a one-line error and exit code 2; any other exception escaping a command is a
+    bug in twinrig and is shown with its traceback.
     """
+
+
+class PathError(InputError):
+    """A user's path cannot be read or written (missing, permission denied, a folder where a file is
+    expected, disk full): a problem of the user's environment, not of twinrig. ``path`` names it; the
+    ``OSError`` behind it is chained as the cause."""
+
+    def __init__(self, path, message: str):
+        super().__init__(f"{path}: {message}")
+        self.path = path
+
+
+def os_problem(error: OSError) -> str:
+    """The plain words of an ``OSError`` (``No such file or directory``), without its errno and path."""
+    return error.strerror or str(error) or type(error).__name__
 
 
 def _first_bad(mask: np.ndarray) -> tuple[int, ...] | int:

@@ -41,6 +41,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Iterator, Mapping
 
+from physics.numerics.checks import InputError, PathError, os_problem
+
 
 def temporary_name(path: str | Path) -> Path:
     """A hidden temporary path beside ``path`` (same file system, so the rename is atomic)."""
@@ -60,10 +62,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         os.replace(tmp, path)
-    except OSError as error:  # disk full, file-size limit, permissions: say which file
-        if str(path) in str(error):
-            raise
-        raise OSError(error.errno, f"{path}: cannot write it ({error.strerror or error})") from None
+    except OSError as error:  # disk full, file-size limit, permissions: the user's to fix; say which file
+        raise PathError(path, f"cannot write it ({os_problem(error)})") from error
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -86,7 +86,24 @@ MARKER = ".twinrig-output.json"
 FINISHED, RUNNING, INCOMPLETE = "finished", "running", "incomplete"
 
 
-class OutputError(ValueError):
+@contextmanager
+def user_path(path: str | Path, doing: str = "cannot read it") -> Iterator[None]:
+    """Turn an ``OSError`` raised inside the block (missing file, permission denied, a folder where a file
+    is expected, disk full) into a :class:`~physics.numerics.checks.PathError` naming ``path``: a problem
+    of the user's files, reported in one line, with the ``OSError`` chained as its cause.
+
+    >>> with user_path(csv_file):
+    ...     text = Path(csv_file).read_text()
+    """
+    try:
+        yield
+    except PathError:
+        raise
+    except OSError as error:
+        raise PathError(path, f"{doing} ({os_problem(error)})") from error
+
+
+class OutputError(InputError):
     """An output path that twinrig must not (or cannot) write; the message names the path."""
 
 
@@ -163,7 +180,7 @@ def check_parent(path: str | Path) -> Path:
         os.close(fd)
         os.unlink(probe)
     except OSError as error:
-        raise OutputError(f"{path}: cannot write in the folder {base} ({error.strerror or error})") from None
+        raise OutputError(f"{path}: cannot write in the folder {base} ({error.strerror or error})") from error
     return path
 
 
@@ -405,6 +422,8 @@ def thawed(value: Any) -> Any:
 def read_toml(path: str | Path) -> MappingProxyType:
     """The TOML file at ``path`` as a read-only mapping (see :func:`frozen`)."""
     try:
-        return frozen(tomllib.loads(Path(path).read_text(encoding="utf-8")))
+        with user_path(path):
+            text = Path(path).read_text(encoding="utf-8")
+        return frozen(tomllib.loads(text))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise ValueError(f"{path}: not valid TOML ({error})") from None
+        raise InputError(f"{path}: not valid TOML ({error})") from error

@@ -28,10 +28,10 @@ import traceback
 from pathlib import Path
 
 from physics.effects import BaseEffect, DrivetrainEffect, Effect
+from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_write, strict_dumps
 from studies.cli.common import declare_outputs
 from studies.cli.configs import announce
-from studies.cli.main import UserError
 from studies.cli.progress import Steps
 from uq.diagnosis.selection import resolve_candidates
 from uq.diagnosis.targets import as_target
@@ -152,7 +152,7 @@ def run_hidden_effect(args) -> int:
             result = run(args.output, args.effect, args.seed, source, candidates_for(target, args.effects),
                          model=target.model)
     except ValueError as error:
-        raise UserError(f"--effect: {error}") from None
+        raise InputError(f"--effect: {error}") from None
     d, hidden = result.diagnosis, result.hidden
     name = next(iter(hidden)) if hidden else args.effect
     outcome = "as expected" if result.as_expected else "NOT as expected"
@@ -174,13 +174,13 @@ def candidates_for(model, sources=(), entry_points: bool = True) -> tuple:
             try:
                 obj = ep.load()
             except Exception as error:  # a broken plug-in is the user's to fix: name it
-                raise UserError(f"entry point {ep.name!r} of {ENTRY_POINT_GROUP!r} ({ep.value}) fails to load: "
+                raise InputError(f"entry point {ep.name!r} of {ENTRY_POINT_GROUP!r} ({ep.value}) fails to load: "
                                 f"{error}") from None
             found += [e for e in effects_of(obj, f"entry point {ep.name!r}") if target.accepts(e)]
     for source in sources:
         effects = [e for e in effects_of(load_source(source), source) if target.accepts(e)]
         if not effects:
-            raise UserError(f"--effects {source}: no effect for the {target.kind} model in it (docs/user-effects.md)")
+            raise InputError(f"--effects {source}: no effect for the {target.kind} model in it (docs/user-effects.md)")
         found += effects
     return resolve_candidates(target.catalogue() + tuple(found), target)  # names unique, the protocol offered
 
@@ -190,13 +190,13 @@ def load_source(source: str):
     path = Path(source)
     if source.endswith(".py") or path.exists():
         if path.is_dir():
-            raise UserError(f"--effects {source}: is a folder; give a Python file (*.py) or an importable module")
+            raise InputError(f"--effects {source}: is a folder; give a Python file (*.py) or an importable module")
         if not path.is_file():
-            raise UserError(f"--effects {source}: no such file")
+            raise InputError(f"--effects {source}: no such file")
         name = f"twinrig_user_effects.{path.stem}"
         spec = importlib.util.spec_from_file_location(name, path)
         if spec is None or spec.loader is None:
-            raise UserError(f"--effects {source}: not a Python file (give a *.py file)")
+            raise InputError(f"--effects {source}: not a Python file (give a *.py file)")
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module  # dataclasses resolve their module while the file runs
         try:
@@ -205,16 +205,16 @@ def load_source(source: str):
             sys.modules.pop(name, None)
             if isinstance(error, KeyboardInterrupt):
                 raise
-            raise UserError(f"--effects {source}: {_failure(error, path)}") from None
+            raise InputError(f"--effects {source}: {_failure(error, path)}") from None
         return module
     try:
         return importlib.import_module(source)
     except ModuleNotFoundError as error:
         if error.name and source.startswith(error.name):
-            raise UserError(f"--effects {source}: neither a Python file nor an importable module ({error})") from None
-        raise UserError(f"--effects {source}: importing it fails: {error}") from None
+            raise InputError(f"--effects {source}: neither a Python file nor an importable module ({error})") from None
+        raise InputError(f"--effects {source}: importing it fails: {error}") from None
     except Exception as error:  # noqa: BLE001 - the user's module
-        raise UserError(f"--effects {source}: importing it fails: {_failure(error, None)}") from None
+        raise InputError(f"--effects {source}: importing it fails: {_failure(error, None)}") from None
 
 
 def _failure(error: BaseException, path: Path | None) -> str:
@@ -249,9 +249,9 @@ def effects_of(obj, origin: str) -> list:
         try:
             effect = item() if isinstance(item, type) else item
         except Exception as error:  # noqa: BLE001 - the user's class
-            raise UserError(f"{origin}: making {item.__name__}() fails: {_failure(error, None)}") from None
+            raise InputError(f"{origin}: making {item.__name__}() fails: {_failure(error, None)}") from None
         if not is_effect(effect):
-            raise UserError(f"{origin}: {item!r} is not an effect (a BaseEffect or DrivetrainEffect, or an object "
+            raise InputError(f"{origin}: {item!r} is not an effect (a BaseEffect or DrivetrainEffect, or an object "
                             "with a name, parameters and the hooks of physics.effects.Effect)")
         if not any(e == effect for e in out):
             out.append(effect)
@@ -269,8 +269,8 @@ def select(pool: tuple, only, exclude) -> tuple:
     exclude = [n.strip() for arg in exclude for n in arg.split(",") if n.strip()]
     unknown = sorted(set(only + exclude) - set(known))
     if unknown:
-        raise UserError(f"--only/--exclude: unknown effect(s) {unknown}; known: {sorted(known)}")
+        raise InputError(f"--only/--exclude: unknown effect(s) {unknown}; known: {sorted(known)}")
     chosen = tuple(e for e in pool if (not only or e.name in only) and e.name not in exclude)
     if not chosen:
-        raise UserError("--only/--exclude leave no effect to try")
+        raise InputError("--only/--exclude leave no effect to try")
     return chosen

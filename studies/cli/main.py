@@ -10,9 +10,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import shlex
 import sys
+import traceback
 import warnings
 from pathlib import Path
+
+from physics.numerics.checks import InputError
 
 # command modules, in the order their commands appear in --help
 COMMAND_MODULES = (
@@ -28,9 +32,8 @@ COMMAND_MODULES = (
     "studies.cli.cage",
 )
 
-
-class UserError(Exception):
-    """An error caused by the user's input: printed without a traceback, exit code 2."""
+# exit codes: 2 the user's input is refused (one line); 70 a bug in twinrig (traceback), EX_SOFTWARE of sysexits.h
+USAGE, BUG, INTERRUPTED = 2, 70, 130
 
 
 class DefaultsFormatter(argparse.HelpFormatter):
@@ -111,10 +114,29 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"twinrig: warning: {message}", file=sys.stderr)
 
 
+def _report_bug(argv: list[str] | None) -> int:
+    """Print the traceback of the exception being handled and say that it is a bug to report."""
+    from surrogates.provenance import code_version
+
+    traceback.print_exc()
+    try:
+        version = code_version()
+    except Exception:  # the bug report must not fail in turn
+        version = "unknown"
+    command = shlex.join(["twinrig", *map(str, sys.argv[1:] if argv is None else argv)])
+    print(f"twinrig: this is a bug in twinrig, not in your input: please report it with the traceback above, "
+          f"the command line ({command}) and the version ({version})", file=sys.stderr)
+    return BUG
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run one command; an error in the user's input (a bad file or path, a value out of range)
-    is one line ``twinrig: error: ...`` on stderr and exit code 2, never a traceback."""
-    from studies.cli.common import discard_empty, finish_outputs, prepare_outputs
+    """Run one command and return its exit code.
+
+    An error in the user's input (a bad value, file or path: :class:`~physics.numerics.checks.InputError`,
+    or a request too large for the memory) is one line ``twinrig: error: ...`` on stderr and exit code 2.
+    Any other exception is a bug in twinrig: its traceback is printed, with a line asking to report it,
+    and the exit code is 70."""
+    from studies.cli.common import finish_outputs, prepare_outputs
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -130,21 +152,29 @@ def main(argv: list[str] | None = None) -> int:
             with invoked_as(sys.argv[1:] if argv is None else argv):  # the reports' command line
                 code = int(args.func(args) or 0)
             finish_outputs(args, finished=code == 0)
-        except (UserError, ValueError, OSError, MemoryError) as error:
-            # ValueError covers the input checks, bad numbers (LinAlgError), CSV, JSON, codec and Arrow
-            # errors; OSError missing, unreadable or unwritable paths
-            discard_empty(created)
-            finish_outputs(args, finished=False)
-            text = str(error) or ("not enough memory for this run; ask for a smaller one"
-                                  if isinstance(error, MemoryError) else type(error).__name__)
+        except (InputError, MemoryError) as error:
+            _clean_up(args, created)
+            text = str(error) if isinstance(error, InputError) else ""
+            text = text or "not enough memory for this run; ask for a smaller one"
             print(f"twinrig: error: {text}", file=sys.stderr)
-            return 2
+            return USAGE
         except KeyboardInterrupt:
-            discard_empty(created)
-            finish_outputs(args, finished=False)
+            _clean_up(args, created)
             print("twinrig: interrupted", file=sys.stderr)
-            return 130
+            return INTERRUPTED
+        except Exception:
+            code = _report_bug(argv)
+            _clean_up(args, created)
+            return code
     return code
+
+
+def _clean_up(args, created: list[Path]) -> None:
+    """After a failed command: remove the empty output folders made for it, mark the others incomplete."""
+    from studies.cli.common import discard_empty, finish_outputs
+
+    discard_empty(created)
+    finish_outputs(args, finished=False)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from physics.numerics.configuration import summary_of
 from physics.numerics.frames import line_of, numeric_cells, read_csv_cells
 from physics.rig import LINEAR_COLUMNS, Rig, simulate
@@ -24,7 +25,6 @@ from physics.rig.raw_files import identify_directory, write_frame, write_test
 from physics.rig.sensors import Sensors, measure
 from studies.cli.common import declare_outputs, output_parser
 from studies.cli.configs import add_config, rig_of
-from studies.cli.main import UserError
 from studies.cli.support import require_physical
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
@@ -37,9 +37,9 @@ def read_conditions(path: Path) -> pd.DataFrame:
     frame = read_csv_cells(path, CONDITION_COLUMNS)
     unknown = [c for c in frame.columns if c not in CONDITION_COLUMNS + OPTIONAL_COLUMNS]
     if unknown:
-        raise UserError(f"{path}: unknown column(s) {unknown}; allowed {list(CONDITION_COLUMNS + OPTIONAL_COLUMNS)}")
+        raise InputError(f"{path}: unknown column(s) {unknown}; allowed {list(CONDITION_COLUMNS + OPTIONAL_COLUMNS)}")
     if frame.empty:
-        raise UserError(f"{path}: no conditions")
+        raise InputError(f"{path}: no conditions")
     frame = numeric_cells(frame)  # errors name the file, the line and the column
     require_physical(frame, path)  # the parameter columns through the support's table of ranges
     return frame
@@ -85,7 +85,7 @@ def _simulate(args) -> int:
     above = conditions["frequency_Hz"].to_numpy() >= nyquist
     if above.any():
         row = int(np.argmax(above))
-        raise UserError(f"{args.conditions}: {line_of(conditions, row)}, column 'frequency_Hz': "
+        raise InputError(f"{args.conditions}: {line_of(conditions, row)}, column 'frequency_Hz': "
                         f"{conditions['frequency_Hz'].iloc[row]:g} Hz is at or above the Nyquist frequency "
                         f"{nyquist:g} Hz of the rig's {rig.sample_rate_Hz:g} Hz sampling")
     paths = simulate_to_directory(conditions, Path(args.output), rig, sensors, args.duration,

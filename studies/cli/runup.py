@@ -6,9 +6,9 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+from physics.numerics.checks import InputError
 from studies.cli.common import declare_outputs
 from studies.cli.drivetrain import add_config_option, describe_configuration, drivetrain_model
-from studies.cli.main import UserError
 
 
 def register(commands, studies) -> None:
@@ -44,10 +44,10 @@ def study_runup(args) -> int:
                "scheme": args.integrator}
     cfg = replace(cfg, **{k: v for k, v in changes.items() if v is not None})
     if cfg.torques_Nm[0] >= cfg.torques_Nm[1]:
-        raise UserError(f"--torques: give LOW < HIGH; got {cfg.torques_Nm[0]:g} {cfg.torques_Nm[1]:g}")
+        raise InputError(f"--torques: give LOW < HIGH; got {cfg.torques_Nm[0]:g} {cfg.torques_Nm[1]:g}")
     known = CROSSING_SIGNALS + tuple(f"P{p}:{a}" for p in (2, 3, 5) for a in ("axial", "y", "z"))
     if cfg.signal not in known and not cfg.signal.startswith("bearing:"):
-        raise UserError(f"--signal {cfg.signal!r}: use a sensor (P2/P3/P5 with :axial, :y, :z), a bearing force "
+        raise InputError(f"--signal {cfg.signal!r}: use a sensor (P2/P3/P5 with :axial, :y, :z), a bearing force "
                         "or freewheel_torque")
     model = drivetrain_model(args)
     print(describe_configuration(model))

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_write
 from physics.numerics.frames import line_of, numeric_cells, read_csv_cells
 from physics.support.ranges import POINT_RANGES
 from studies.cli.common import declare_outputs
 from studies.cli.configs import add_config, support_of
-from studies.cli.main import UserError
 
 
 def register(commands, studies) -> None:
@@ -47,12 +47,12 @@ def _read_points(args: argparse.Namespace) -> pd.DataFrame:
     one = [args.temperature, args.force, args.frequency]
     if args.points is not None:
         if any(v is not None for v in one):
-            raise UserError("give either a points CSV or --temperature/--force/--frequency, not both")
+            raise InputError("give either a points CSV or --temperature/--force/--frequency, not both")
         points = numeric_cells(read_csv_cells(args.points))  # errors name the file, the line and the column
         require_physical(points, args.points)
         return points
     if any(v is None for v in one):
-        raise UserError("give a points CSV, or all of --temperature, --force and --frequency")
+        raise InputError("give a points CSV, or all of --temperature, --force and --frequency")
     return pd.DataFrame({"temperature_C": [args.temperature], "force_N": [args.force],
                          "frequency_Hz": [args.frequency]})
 
@@ -66,7 +66,7 @@ def require_physical(points: pd.DataFrame, source) -> None:
             bad = ~rng.contains(values)
             if bad.any():
                 i = int(np.argmax(bad))
-                raise UserError(f"{source}: {line_of(points, i)}, column {column!r}: {values[i]:g} is outside the "
+                raise InputError(f"{source}: {line_of(points, i)}, column {column!r}: {values[i]:g} is outside the "
                                 f"physically sensible range {rng.describe()}{rng.unit_slip(values[i])}")
 
 
@@ -76,7 +76,7 @@ def predict_support(args: argparse.Namespace) -> int:
     try:
         out = model.evaluate(points)
     except ValueError as error:
-        raise UserError(f"{args.points or 'the point given'}: {error}") from None
+        raise InputError(f"{args.points or 'the point given'}: {error}") from None
     result = pd.concat([points.reset_index(drop=True), out.reset_index(drop=True)], axis=1)
     suffix = None if args.output is None else args.output.suffix.lower()
     if suffix is None:
@@ -86,7 +86,7 @@ def predict_support(args: argparse.Namespace) -> int:
             print(result.to_string(index=False))
         return 0
     if suffix not in (".csv", ".json"):
-        raise UserError(f"{args.output}: the output must end in .csv or .json")
+        raise InputError(f"{args.output}: the output must end in .csv or .json")
     args.output.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".json":
         atomic_write(args.output, json.dumps(result.to_dict(orient="records"), indent=2) + "\n")

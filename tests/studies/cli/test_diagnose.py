@@ -6,8 +6,9 @@ import pandas as pd
 import pytest
 
 from physics.effects import EffectValues, catalogue
+from physics.numerics.checks import InputError
 from studies.cli import diagnose as diagnose_cli
-from studies.cli.main import UserError, main
+from studies.cli.main import main
 from tests.paths import REPOSITORY
 from uq.diagnosis.synthetic import hidden_effect_matrix, hidden_effect_measurements
 
@@ -91,7 +92,7 @@ def test_effects_from_a_module_and_the_entry_point_group(tmp_path, monkeypatch):
         diagnose_cli.candidates_for("support", [str(EXAMPLE)])
     assert [e.name for e in diagnose_cli.select(pool, ["warm_housing"], [])] == ["warm_housing"]
     assert "end_seals" not in [e.name for e in diagnose_cli.select(pool, [], ["end_seals,full_film"])]
-    with pytest.raises(UserError, match="unknown effect"):
+    with pytest.raises(InputError, match="unknown effect"):
         diagnose_cli.select(pool, ["nope"], [])
 
 
