@@ -25,6 +25,7 @@ import pandas as pd
 from scipy.stats import qmc
 from tqdm import tqdm
 
+from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_path, atomic_write
 from physics.numerics.richardson import richardson
 from physics.support.cage import beam_formula_stiffness
@@ -149,7 +150,7 @@ def fe_runs(geometries: pd.DataFrame, path: Path, spec: MeshSpec = MeshSpec(),
     if len(done) > len(geometries) or not np.allclose(
             done[list(CAGE_INPUTS)].to_numpy(float),
             geometries[list(CAGE_INPUTS)].to_numpy(float)[: len(done)], rtol=1e-9):
-        raise ValueError(f"{path} holds FE runs of other geometries (another --n-train, --n-test "
+        raise InputError(f"{path} holds FE runs of other geometries (another --n-train, --n-test "
                          "or --seed); remove it or use another output folder")
     rows = done.to_dict("records")
     for i in tqdm(range(len(done), len(geometries)), desc=f"FE runs -> {path.name}", disable=not progress):

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from physics.effects import EffectValues, catalogue, find_effect
+from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_path, atomic_write
 from physics.rig import Rig
 from studies.diagnosis_report import write_report
@@ -79,8 +80,8 @@ def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidate
     else:
         try:
             chosen = find_effect(effect, pool)
-        except ValueError:
-            raise ValueError(f"effect {effect!r}: choose one of {sorted(e.name for e in pool)} or 'none'") from None
+        except InputError:
+            raise InputError(f"effect {effect!r}: choose one of {sorted(e.name for e in pool)} or 'none'") from None
         values = DRIVETRAIN_DEMO.get(chosen.name, {q.name: q.neutral + 3 * q.typical for q in chosen.parameters})
         hidden = (EffectValues(chosen, values),)
     out = Path(output)
@@ -125,8 +126,8 @@ def run(output, effect: str = "end_seals", seed: int = 0, source: str = "network
     else:
         try:
             chosen = find_effect(effect, pool)
-        except ValueError:
-            raise ValueError(f"effect {effect!r}: choose one of {sorted(e.name for e in pool)}, 'none' or "
+        except InputError:
+            raise InputError(f"effect {effect!r}: choose one of {sorted(e.name for e in pool)}, 'none' or "
                              f"{sorted(DISTORTIONS)}") from None
         hidden = (EffectValues(chosen, demo_values(chosen)),)
     out = Path(output)

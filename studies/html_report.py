@@ -32,6 +32,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_write
 from studies.report_format import cell, header, markdown_html
 from surrogates.provenance import code_version, jsonable
@@ -179,7 +180,7 @@ def write_index(folders, output) -> Path:
     for folder in map(Path, folders):
         meta_path = folder / METADATA
         if not meta_path.is_file():
-            raise ValueError(f"{folder}: no {METADATA} (run a study or `twinrig diagnose -o DIR` into it first)")
+            raise InputError(f"{folder}: no {METADATA} (run a study or `twinrig diagnose -o DIR` into it first)")
         meta = json.loads(meta_path.read_text(encoding="utf-8"))
         link = Path(os.path.relpath((folder / REPORT).resolve(), output.resolve().parent)).as_posix()
         first = next((folder / f for f in meta.get("figures", []) if (folder / f).is_file()), None)
@@ -191,7 +192,7 @@ def write_index(folders, output) -> Path:
                     f'{_e(meta["headline"])}</div>{truth}</td><td>{_e(_seed_text(meta.get("seed")))}</td>'
                     f'<td class="text">{_e(meta.get("created", ""))}</td><td>{thumb}</td></tr>')
     if not rows:
-        raise ValueError("twinrig report: give at least one run folder")
+        raise InputError("twinrig report: give at least one run folder")
     table = ('<div class="scroll"><table><caption>runs</caption><tr><th class="text">run</th>'
              '<th class="text">headline</th><th>seed</th><th class="text">created</th><th>first figure</th></tr>'
              + "".join(rows) + "</table></div>")
@@ -226,7 +227,7 @@ def _png_uri(path: Path) -> str:
 
 def _figure(path: Path) -> str:
     if not path.is_file():
-        raise ValueError(f"report: figure {path} does not exist")
+        raise InputError(f"report: figure {path} does not exist")
     return (f'<figure><img alt="{_e(path.stem)}" src="{_png_uri(path)}">'
             f"<figcaption>{_e(path.name)}</figcaption></figure>")
 

@@ -177,7 +177,7 @@ def run(output: str | Path, settings: MultiFidelitySettings = MultiFidelitySetti
     ``costs``, ``coefficients``). ``settings``: the budgets and the surrogate (:class:`MultiFidelitySettings`);
     ``conditions``: those of the Monte Carlo scatter (default the paper's)."""
     if not isinstance(settings, MultiFidelitySettings):
-        raise ValueError(f"settings must be a MultiFidelitySettings, got {type(settings).__name__}")
+        raise InputError(f"settings must be a MultiFidelitySettings, got {type(settings).__name__}")
     n_rig, n_test, low_fidelity, method = settings.n_rig, settings.n_test, settings.low_fidelity, settings.method
     n_sobol, n_mc, n_chain = settings.n_sobol, settings.n_mc, settings.n_chain
     out = Path(output)

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from physics.effects import EffectValues, catalogue, find_effect
+from physics.numerics.checks import InputError
 from physics.rig import Rig, harmonic_balance
 from physics.support.model import SupportModel
 
@@ -64,7 +65,7 @@ def _rig_frame(rig: Rig, cond: pd.DataFrame) -> pd.DataFrame:
     """The rig's harmonic balance at ``cond``, identified as on the rig and split into components."""
     hb = harmonic_balance(rig, {k: cond[k].to_numpy(float) for k in cond.columns})
     if not hb.converged.all():
-        raise ValueError("the rig's journal orbit reaches the housing at some sweep point (no steady orbit)")
+        raise InputError("the rig's journal orbit reaches the housing at some sweep point (no steady orbit)")
     omega = 2.0 * np.pi * cond["frequency_Hz"].to_numpy(float)
     F = cond["force_N"].to_numpy(float)
     Z = F / hb.shaft_phasor

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from physics.numerics.checks import InputError
+
 
 @dataclass(frozen=True)
 class Verdict:
@@ -62,7 +64,7 @@ def verdict(model: str, n_evaluations: int, c_model: float, n_train: int, t_fit:
     """Surrogate or direct model for a study of ``n_evaluations`` evaluations (costs in seconds)."""
     for name, value in (("c_model", c_model), ("t_fit", t_fit), ("c_pred", c_pred)):
         if not (math.isfinite(value) and value >= 0):
-            raise ValueError(f"{name} = {value!r} s must be a finite cost >= 0")
+            raise InputError(f"{name} = {value!r} s must be a finite cost >= 0")
     direct = n_evaluations * c_model
     through = n_train * c_model + t_fit + n_evaluations * c_pred
     n_star = break_even(n_train, c_model, t_fit, c_pred)

@@ -23,6 +23,7 @@ from SALib.sample import sobol as sobol_sample
 
 from physics.drivetrain import DrivetrainModel
 from physics.drivetrain.modal import detect_events, modal_analysis, track_modes, veering_branches
+from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_path, atomic_write
 from studies import html_report
 from studies.figures import figure, save
@@ -72,7 +73,7 @@ def followed_veering(events, torque_range: tuple[float, float], margin: float = 
     inner = [e for e in events if e.kind == "veering"
              and low + margin * (high - low) <= e.parameter <= high - margin * (high - low)]
     if not inner:
-        raise ValueError(f"no veering of modes below 10 kHz between {low + margin * (high - low):g} and "
+        raise InputError(f"no veering of modes below 10 kHz between {low + margin * (high - low):g} and "
                          f"{high - margin * (high - low):g} N m on this drive unit: nothing for the veering "
                          "surrogates to follow (widen load.torque_range)")
     best = max(inner, key=lambda e: e.gap_Hz)

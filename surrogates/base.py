@@ -24,6 +24,7 @@ import pandas as pd
 from scipy import stats
 from sklearn.base import BaseEstimator
 
+from physics.numerics.checks import InputError
 from physics.numerics.files import (
     MARKER,
     atomic_write,
@@ -32,6 +33,7 @@ from physics.numerics.files import (
     replace_folder,
     rerecord,
     temporary_name,
+    user_path,
 )
 from physics.numerics.frames import finite_values, require_columns
 from surrogates.provenance import frame_hash, jsonable, library_versions
@@ -39,6 +41,11 @@ from surrogates.provenance import frame_hash, jsonable, library_versions
 FORMAT_VERSION = 1
 TRANSFORMS = ("log", "none")
 METADATA = "metadata.json"
+# the keys every saved metadata.json holds (a kind adds its own: Surrogate.saved_keys); a file without one of
+# them was written by an older twinrig and is refused (older_save)
+SAVED_KEYS = ("format_version", "kind", "params", "space", "input_names", "output_names", "features", "fixed",
+              "input_low", "input_high", "transforms", "y_mean", "y_scale", "n_train", "training_hash", "validation",
+              "configuration")
 UNHASHED = ("integrity", "validation")  # metadata keys outside the integrity hash (validation is rewritten later)
 # margin of the training box (a fraction of its width) before an input counts as outside it: none
 # beyond round-off where the box is the space's bounds, 5 % where it is the training data's min and max
@@ -49,6 +56,7 @@ class Surrogate(BaseEstimator):
     """Base class (scikit-learn conventions: hyper-parameters in ``__init__``, learned ``*_``)."""
 
     kind = "base"
+    saved_keys: tuple[str, ...] = ()  # the keys of metadata.json a kind adds (_extra_metadata)
 
     # -- fitting ---------------------------------------------------------------------------
     def _prepare(self, X: pd.DataFrame, y: pd.DataFrame, space, transforms) -> tuple[np.ndarray, np.ndarray]:
@@ -56,12 +64,12 @@ class Surrogate(BaseEstimator):
         X = _numeric_frame("X", X)
         y = _numeric_frame("y", y.to_frame() if isinstance(y, pd.Series) else y)
         if len(X) != len(y):
-            raise ValueError(f"X has {len(X)} rows but y has {len(y)}")
+            raise InputError(f"X has {len(X)} rows but y has {len(y)}")
         if len(X) < 3:
-            raise ValueError(f"need at least 3 training points, got {len(X)}")
+            raise InputError(f"need at least 3 training points, got {len(X)}")
         if space is not None:
             if sorted(space.names) != sorted(X.columns):
-                raise ValueError(f"X columns {list(X.columns)} do not match the space's {space.names}")
+                raise InputError(f"X columns {list(X.columns)} do not match the space's {space.names}")
             X = X[space.names]
             space_dict = jsonable(space.to_dict())
         else:
@@ -79,7 +87,7 @@ class Surrogate(BaseEstimator):
         self.fixed_ = {n: float(low[j]) for j, n in enumerate(self.input_names_) if high[j] == low[j]}
         self.features_ = [n for n in self.input_names_ if n not in self.fixed_]
         if not self.features_:
-            raise ValueError("every input is constant: nothing to learn from")
+            raise InputError("every input is constant: nothing to learn from")
         keep = [j for j, n in enumerate(self.input_names_) if n not in self.fixed_]
         self.input_low_, self.input_high_ = low[keep], high[keep]
         self.transforms_ = _resolve_transforms(transforms, y)
@@ -97,13 +105,13 @@ class Surrogate(BaseEstimator):
     def _features_of(self, X: pd.DataFrame) -> np.ndarray:
         """Check prediction inputs (exactly the training columns, finite, fixed ones at their value)."""
         if not hasattr(self, "input_names_"):
-            raise ValueError(f"this {type(self).__name__} is not fitted; call fit() or surrogates.load() first")
+            raise InputError(f"this {type(self).__name__} is not fitted; call fit() or surrogates.load() first")
         X = _numeric_frame("X", require_columns("X", X, self.input_names_, "the surrogate's inputs"))
         for name, value in self.fixed_.items():
             off = ~np.isclose(X[name].to_numpy(dtype=float), value, rtol=1e-12, atol=0.0)
             if off.any():
                 row = int(np.argmax(off))
-                raise ValueError(
+                raise InputError(
                     f"input {name!r} = {X[name].iloc[row]!r} at row {X.index[row]!r}, but the surrogate was "
                     f"trained with it fixed at {value!r}"
                 )
@@ -147,7 +155,7 @@ class Surrogate(BaseEstimator):
         intervals are calibrated on its own data (:class:`surrogates.gp.GPSurrogate`) overrides it.
         The interval is ``m +- multiplier * s`` in the latent space (``exp`` of it for a log output)."""
         if not 0.0 < float(level) < 1.0:
-            raise ValueError(f"level = {level!r}: give the interval's probability in (0, 1), e.g. 0.95")
+            raise InputError(f"level = {level!r}: give the interval's probability in (0, 1), e.g. 0.95")
         return np.full(len(self.output_names_), stats.norm.ppf(0.5 + 0.5 * float(level)))
 
     def predict(self, X: pd.DataFrame, return_std: bool = False):
@@ -175,7 +183,7 @@ class Surrogate(BaseEstimator):
         Generator or None) makes the draws reproducible.
         """
         if n_draws < 1:
-            raise ValueError(f"n_draws = {n_draws}: ask for at least one draw")
+            raise InputError(f"n_draws = {n_draws}: ask for at least one draw")
         latent = self._sample_standardised(self._features_of(X), int(n_draws), np.random.default_rng(seed))
         latent = latent * self.y_scale_ + self.y_mean_
         for j, name in enumerate(self.output_names_):
@@ -233,20 +241,21 @@ class Surrogate(BaseEstimator):
         metadata, checked by :func:`surrogates.load`.
         """
         if not hasattr(self, "input_names_"):
-            raise ValueError("fit the surrogate before saving it")
+            raise InputError("fit the surrogate before saving it")
         path = check_output(path, "folder", overwrite)
         tmp = temporary_name(path)
         if tmp.exists():
-            raise ValueError(f"{tmp} is in the way (left by an interrupted save?); remove it and try again")
-        tmp.mkdir(parents=True)
+            raise InputError(f"{tmp} is in the way (left by an interrupted save?); remove it and try again")
         try:
-            self.save_weights(tmp)
-            meta = self.metadata()
-            weights = sorted(p.name for p in tmp.iterdir())
-            meta["integrity"] = {"sha256": integrity_hash(meta, tmp, weights), "files": weights}
-            atomic_write(tmp / METADATA, json.dumps(meta, indent=1))
-            mark_folder(tmp, f"surrogate ({self.kind})", [*weights, METADATA])
-            replace_folder(tmp, path, overwrite)
+            with user_path(path, "cannot write it"):  # disk full, permissions: the user's to fix
+                tmp.mkdir(parents=True)
+                self.save_weights(tmp)
+                meta = self.metadata()
+                weights = sorted(p.name for p in tmp.iterdir())
+                meta["integrity"] = {"sha256": integrity_hash(meta, tmp, weights), "files": weights}
+                atomic_write(tmp / METADATA, json.dumps(meta, indent=1))
+                mark_folder(tmp, f"surrogate ({self.kind})", [*weights, METADATA])
+                replace_folder(tmp, path, overwrite)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         return path
@@ -267,8 +276,15 @@ class Surrogate(BaseEstimator):
         The hyper-parameters come from ``meta["params"]``, the learned scalings from the rest
         of ``meta``, the weights from the files :meth:`save` wrote in ``folder``. Use
         :func:`surrogates.load`, which checks the format and finds the class from ``kind``.
+        Metadata in a layout this version does not write (a key missing, a hyper-parameter the
+        class no longer takes) is refused with :func:`older_save`.
         """
-        surrogate = cls(**meta["params"])
+        require_saved(meta, folder, (*SAVED_KEYS, *cls.saved_keys))
+        params = meta["params"]
+        unknown = sorted(set(params) - set(cls._get_param_names())) if isinstance(params, dict) else params
+        if unknown:
+            raise older_save(folder, f"its hyper-parameters {unknown} are not those of {cls.__name__}")
+        surrogate = cls(**params)
         surrogate.space_ = meta["space"]
         surrogate.input_names_, surrogate.output_names_ = meta["input_names"], meta["output_names"]
         surrogate.features_, surrogate.fixed_ = meta["features"], meta["fixed"]
@@ -276,8 +292,8 @@ class Surrogate(BaseEstimator):
         surrogate.transforms_ = meta["transforms"]
         surrogate.y_mean_, surrogate.y_scale_ = np.array(meta["y_mean"]), np.array(meta["y_scale"])
         surrogate.n_train_, surrogate.training_hash_ = meta["n_train"], meta["training_hash"]
-        surrogate.validation_ = meta.get("validation")
-        surrogate.configuration_ = meta.get("configuration")
+        surrogate.validation_ = meta["validation"]
+        surrogate.configuration_ = meta["configuration"]
         surrogate.load_weights(Path(folder), meta)
         return surrogate
 
@@ -322,18 +338,32 @@ def integrity_hash(meta: dict, folder: Path, weights: list[str]) -> str:
     return digest.hexdigest()
 
 
+def older_save(folder: str | Path, detail: str) -> InputError:
+    """The refusal of a surrogate folder in a layout this version no longer reads: ``detail`` says what
+    differs; the user re-trains it."""
+    return InputError(f"{folder}: {detail}: it was written by an older version of twinrig, which this version "
+                      "no longer reads; train it again (twinrig surrogate train) to save it in the current layout")
+
+
+def require_saved(meta: dict, folder: str | Path, keys) -> None:
+    """Refuse (:func:`older_save`) saved metadata that lacks one of ``keys``."""
+    missing = [key for key in keys if key not in meta]
+    if missing:
+        raise older_save(folder, f"{METADATA} lacks the key(s) {missing}")
+
+
 def check_integrity(meta: dict, folder: Path) -> None:
-    """Raise ValueError unless the folder's weights and metadata hash to the stored ``integrity``."""
+    """Raise :class:`InputError` unless the folder's weights and metadata hash to the stored ``integrity``."""
     stored = meta.get("integrity")
     if not isinstance(stored, dict) or not isinstance(stored.get("files"), list):
-        raise ValueError(f"{folder}: {METADATA} has no integrity record (saved by an older twinrig?); retrain it")
+        raise older_save(folder, f"{METADATA} has no integrity record")
     files = [str(f) for f in stored["files"]]
     bad = [f for f in files if Path(f).name != f or f in (METADATA, MARKER) or not (folder / f).is_file()]
     if bad:
-        raise ValueError(f"{folder}: weight file(s) {bad} named in {METADATA} are missing or not plain names")
+        raise InputError(f"{folder}: weight file(s) {bad} named in {METADATA} are missing or not plain names")
     now = integrity_hash(meta, folder, files)
     if now != stored.get("sha256"):
-        raise ValueError(
+        raise InputError(
             f"{folder}: integrity check failed: {METADATA} or the weights {files} changed after saving "
             f"(stored sha256 {str(stored.get('sha256'))[:12]}..., now {now[:12]}...); restore the folder or retrain"
         )
@@ -341,15 +371,15 @@ def check_integrity(meta: dict, folder: Path) -> None:
 
 def _numeric_frame(name: str, frame) -> pd.DataFrame:
     if not isinstance(frame, pd.DataFrame):
-        raise ValueError(f"{name} must be a DataFrame with named columns, got {type(frame).__name__}")
+        raise InputError(f"{name} must be a DataFrame with named columns, got {type(frame).__name__}")
     if frame.shape[1] == 0 or len(frame) == 0:
-        raise ValueError(f"{name} is empty (shape {frame.shape})")
+        raise InputError(f"{name} is empty (shape {frame.shape})")
     if frame.columns.duplicated().any():
         twice = sorted({str(c) for c in frame.columns[frame.columns.duplicated()]})
-        raise ValueError(f"{name} has the column(s) {twice} more than once; give each column once")
+        raise InputError(f"{name} has the column(s) {twice} more than once; give each column once")
     for column in frame.columns:
         if not pd.api.types.is_numeric_dtype(frame[column]) or pd.api.types.is_bool_dtype(frame[column]):
-            raise ValueError(f"{name} column {column!r} is not numeric (dtype {frame[column].dtype})")
+            raise InputError(f"{name} column {column!r} is not numeric (dtype {frame[column].dtype})")
     finite_values(frame, f"{name} ", "remove or repair those rows")
     return frame
 
@@ -359,16 +389,16 @@ def _resolve_transforms(transforms, y: pd.DataFrame) -> dict[str, str]:
     if transforms == "auto" or transforms is None:
         return {c: "log" if positive[c] else "none" for c in y.columns}
     if not isinstance(transforms, dict):
-        raise ValueError(f"transforms must be 'auto' or a dict output -> {TRANSFORMS}, got {transforms!r}")
+        raise InputError(f"transforms must be 'auto' or a dict output -> {TRANSFORMS}, got {transforms!r}")
     unknown = sorted(set(transforms) - set(y.columns))
     if unknown:
-        raise ValueError(f"transforms name unknown outputs {unknown}; outputs: {list(y.columns)}")
+        raise InputError(f"transforms name unknown outputs {unknown}; outputs: {list(y.columns)}")
     out = {c: transforms.get(c, "log" if positive[c] else "none") for c in y.columns}
     for c, t in out.items():
         if t not in TRANSFORMS:
-            raise ValueError(f"transform {t!r} of {c!r} is unknown; choose one of {TRANSFORMS}")
+            raise InputError(f"transform {t!r} of {c!r} is unknown; choose one of {TRANSFORMS}")
         if t == "log" and not positive[c]:
-            raise ValueError(f"output {c!r} has values <= 0 (min {y[c].min()!r}); it cannot take a log transform")
+            raise InputError(f"output {c!r} has values <= 0 (min {y[c].min()!r}); it cannot take a log transform")
     return out
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.checks import InputError, require_finite, require_in_range, require_positive
 from physics.numerics.files import atomic_write
 from surrogates.gp import GPSurrogate
 from surrogates.io import load as load_surrogate
@@ -30,7 +30,7 @@ LOG_INPUTS = tuple(f"log_{name}" for name in CAGE_INPUTS)
 def _log_features(X: pd.DataFrame) -> pd.DataFrame:
     missing = [name for name in CAGE_INPUTS if name not in X]
     if missing:
-        raise ValueError(f"cage geometry: missing column(s) {missing}; need {list(CAGE_INPUTS)}")
+        raise InputError(f"cage geometry: missing column(s) {missing}; need {list(CAGE_INPUTS)}")
     values = X[list(CAGE_INPUTS)].to_numpy(dtype=float)
     require_finite(geometry=values)
     for j, name in enumerate(CAGE_INPUTS):
@@ -62,7 +62,7 @@ class CageStiffnessGP:
         features = _log_features(X)
         K = np.asarray(K, dtype=float).ravel()
         if K.shape[0] != len(features):
-            raise ValueError(f"K has {K.shape[0]} values for {len(features)} geometries")
+            raise InputError(f"K has {K.shape[0]} values for {len(features)} geometries")
         require_positive(CAGE_OUTPUT, K, "N/m")
         self.gp_ = GPSurrogate(kernel="rbf", n_restarts_optimizer=self.n_restarts, noise_level=1e-8,
                                transforms={CAGE_OUTPUT: "log"}, random_state=self.seed or 0)
@@ -107,10 +107,10 @@ class CageStiffnessGP:
         directory = Path(directory)
         meta_file = directory / "cage.json"
         if not meta_file.exists():
-            raise ValueError(f"{directory} holds no cage surrogate (no cage.json)")
+            raise InputError(f"{directory} holds no cage surrogate (no cage.json)")
         meta = json.loads(meta_file.read_text())
         if meta.get("kind") != "CageStiffnessGP" or meta.get("inputs") != list(CAGE_INPUTS):
-            raise ValueError(f"{directory} holds a {meta.get('kind')!r} over {meta.get('inputs')}, not this cage GP")
+            raise InputError(f"{directory} holds a {meta.get('kind')!r} over {meta.get('inputs')}, not this cage GP")
         model = CageStiffnessGP()
         model.gp_ = load_surrogate(directory / "gp")
         model.bounds_ = {name: tuple(meta["bounds"][name]) for name in CAGE_INPUTS}

@@ -28,7 +28,7 @@ import torch
 from torch.nn import functional
 
 from physics.numerics.checks import InputError
-from surrogates.base import Surrogate
+from surrogates.base import Surrogate, older_save, require_saved
 from surrogates.exact_gp import torch_threads
 from surrogates.provenance import jsonable
 
@@ -107,6 +107,7 @@ class EnsembleSurrogate(Surrogate):
     """
 
     kind = "nn"
+    saved_keys = ("calibration", "epochs")
 
     def __init__(
         self,
@@ -167,13 +168,13 @@ class EnsembleSurrogate(Surrogate):
     def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> "EnsembleSurrogate":
         """Fit on inputs ``X`` (n, d) and outputs ``y`` (n, k) DataFrames (see GPSurrogate.fit)."""
         if int(self.n_members) < 2:
-            raise ValueError(f"n_members = {self.n_members!r}: an ensemble needs at least 2 members")
+            raise InputError(f"n_members = {self.n_members!r}: an ensemble needs at least 2 members")
         if not isinstance(self.training, TrainingSettings):
-            raise ValueError(f"training = {self.training!r} must be a TrainingSettings")
+            raise InputError(f"training = {self.training!r} must be a TrainingSettings")
         if self.activation not in ACTIVATIONS:
-            raise ValueError(f"activation = {self.activation!r}; choose one of {sorted(ACTIVATIONS)}")
+            raise InputError(f"activation = {self.activation!r}; choose one of {sorted(ACTIVATIONS)}")
         if self.dtype not in DTYPES:
-            raise ValueError(f"dtype = {self.dtype!r}; choose one of {sorted(DTYPES)}")
+            raise InputError(f"dtype = {self.dtype!r}; choose one of {sorted(DTYPES)}")
         Z, T = self._prepare(X, y, space, self.transforms)
         rng = np.random.default_rng(self.seed)
         order = rng.permutation(len(Z))
@@ -287,10 +288,14 @@ class EnsembleSurrogate(Surrogate):
     @classmethod
     def from_saved(cls, meta: dict, folder: Path) -> "EnsembleSurrogate":
         """Rebuild a saved ensemble (:meth:`surrogates.base.Surrogate.from_saved`), its training settings
-        from their saved fields (also where they were saved flat beside the other hyper-parameters)."""
-        params = dict(meta["params"])
-        flat = {f.name: params.pop(f.name) for f in fields(TrainingSettings) if f.name in params}
-        params["training"] = TrainingSettings(**{**flat, **params.get("training", {})})
+        from their saved fields (``params.training``)."""
+        require_saved(meta, folder, ("params",))
+        params = dict(meta["params"]) if isinstance(meta["params"], dict) else {}
+        training = params.get("training")
+        names = {f.name for f in fields(TrainingSettings)}
+        if not isinstance(training, dict) or set(training) != names:
+            raise older_save(folder, f"its training settings are not the fields {sorted(names)} under params.training")
+        params["training"] = TrainingSettings(**training)
         return super().from_saved({**meta, "params": params}, folder)
 
     def _extra_metadata(self) -> dict:
@@ -301,10 +306,8 @@ class EnsembleSurrogate(Surrogate):
 
     def load_weights(self, folder: Path, meta: dict) -> None:
         saved = torch.load(folder / "members.pt", weights_only=True)
-        if isinstance(saved, list):  # one nn.Sequential state_dict per member (the loop-trained format)
-            keys = sorted({key.split(".")[0] for key in saved[0]}, key=int)
-            saved = {"stacked": [torch.stack([s[f"{i}.{p}"] for s in saved]) for i in keys for p in ("weight", "bias")]}
-            saved["stacked"] = [w.transpose(1, 2) if w.dim() == 3 else w.unsqueeze(1) for w in saved["stacked"]]
+        if not isinstance(saved, dict) or "stacked" not in saved:
+            raise older_save(folder, "members.pt holds one network per member, not the stacked members")
         self.weights_ = list(saved["stacked"])
         self.calibration_ = np.array(meta["calibration"])
         self.epochs_ = meta["epochs"]

@@ -33,6 +33,7 @@ import torch
 from scipy.optimize import minimize
 from threadpoolctl import threadpool_limits
 
+from physics.numerics.checks import InputError
 from surrogates import gp_predict
 from surrogates.gp_predict import one_thread_workers, torch_threads  # noqa: F401 (the package's thread helpers)
 
@@ -51,11 +52,11 @@ GTOL = 1e-6  # projected gradient of -log p per point
 def check_kernel(kernel: str, nu: float) -> float:
     """The smoothness used: ``inf`` for ``"rbf"`` (or a Matern of nu = inf), else one of NUS."""
     if kernel not in KERNELS:
-        raise ValueError(f"kernel = {kernel!r}; choose one of {KERNELS}")
+        raise InputError(f"kernel = {kernel!r}; choose one of {KERNELS}")
     if kernel == "rbf" or np.isinf(nu):
         return math.inf
     if float(nu) not in NUS:
-        raise ValueError(f"nu = {nu!r}: the Matern kernel has closed forms for nu in {NUS} (or use kernel='rbf')")
+        raise InputError(f"nu = {nu!r}: the Matern kernel has closed forms for nu in {NUS} (or use kernel='rbf')")
     return float(nu)
 
 
@@ -272,7 +273,7 @@ class Posterior:
         K = covariance(self.Z, self.theta, self.nu)
         L, info = torch.linalg.cholesky_ex(K)
         if (info != 0).any():
-            raise ValueError(f"the training covariance of output(s) {np.flatnonzero(info.numpy()).tolist()} is not "
+            raise InputError(f"the training covariance of output(s) {np.flatnonzero(info.numpy()).tolist()} is not "
                              "positive definite: duplicated inputs with different outputs? raise the noise bound")
         T = torch.as_tensor(T.T, dtype=torch.float64)
         return L, torch.cholesky_solve(T.unsqueeze(-1), L).squeeze(-1)

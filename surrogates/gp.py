@@ -23,12 +23,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from surrogates import exact_gp
-from surrogates.base import Surrogate
+from surrogates.base import Surrogate, older_save
 from surrogates.training_checks import check_training_data
 
 EXACT_DRAW_POINTS = 4096
 WEIGHTS = "gp.npz"
+WEIGHT_ARRAYS = ("features", "targets", "theta", "nll", "L", "alpha", "loo_abs_z")  # what gp.npz holds
 CALIBRATION_MIN_POINTS = 50  # fewer: the Gaussian intervals (a 95 % quantile of < 50 residuals rests on < 3 of them)
 
 
@@ -96,6 +98,7 @@ class GPSurrogate(Surrogate):
     """
 
     kind = "gp"
+    saved_keys = ("kernels", "hyperparameters", "negative_log_likelihood")
 
     def __init__(
         self,
@@ -128,9 +131,9 @@ class GPSurrogate(Surrogate):
         check_training_data(X, y, self.transforms)
         nu = exact_gp.check_kernel(self.kernel, self.nu)
         if not exact_gp.NOISE_BOUNDS[0] <= float(self.noise_level) <= exact_gp.NOISE_BOUNDS[1]:
-            raise ValueError(f"noise_level = {self.noise_level!r} must be in {list(exact_gp.NOISE_BOUNDS)}")
+            raise InputError(f"noise_level = {self.noise_level!r} must be in {list(exact_gp.NOISE_BOUNDS)}")
         if int(self.n_restarts_optimizer) < 0:
-            raise ValueError(f"n_restarts_optimizer = {self.n_restarts_optimizer!r} must be >= 0")
+            raise InputError(f"n_restarts_optimizer = {self.n_restarts_optimizer!r} must be >= 0")
         Z, T = self._prepare(X, y, space, self.transforms)
         rng = np.random.default_rng(self.random_state)
         fit_rows = np.arange(len(Z))
@@ -255,14 +258,16 @@ class GPSurrogate(Surrogate):
 
     def load_weights(self, folder: Path, meta: dict) -> None:
         if not (folder / WEIGHTS).exists():
-            old = " (it holds gps.joblib: saved by a twinrig with scikit-learn GPs; retrain it)"
-            raise ValueError(f"{folder} has no {WEIGHTS}{old if (folder / 'gps.joblib').exists() else ''}")
+            if (folder / "gps.joblib").exists():
+                raise older_save(folder, f"it holds gps.joblib (scikit-learn GPs), not {WEIGHTS}")
+            raise InputError(f"{folder} has no {WEIGHTS}")
         with np.load(folder / WEIGHTS) as w:
+            missing = [key for key in WEIGHT_ARRAYS if key not in w.files]
+            if missing:
+                raise older_save(folder, f"{WEIGHTS} lacks the array(s) {missing}")
             self.train_features_, self.train_targets_ = w["features"], w["targets"]
             self.theta_, self.nll_ = w["theta"], w["nll"]
             factor = (w["L"], w["alpha"])
-            saved_z = w["loo_abs_z"] if "loo_abs_z" in w.files else None
+            self.loo_abs_z_ = w["loo_abs_z"]
         nu = exact_gp.check_kernel(self.kernel, self.nu)
         self.posterior_ = exact_gp.Posterior(self.train_features_, self.train_targets_, self.theta_, nu, factor)
-        # a GP saved before the calibration: its residuals from the restored factor (the same numbers)
-        self.loo_abs_z_ = saved_z if saved_z is not None else sorted_abs_residuals(self.posterior_)

@@ -12,7 +12,9 @@ import json
 from importlib import import_module
 from pathlib import Path
 
-from surrogates.base import FORMAT_VERSION, METADATA, Surrogate, check_integrity
+from physics.numerics.checks import InputError, PathError
+from physics.numerics.files import user_path
+from surrogates.base import FORMAT_VERSION, METADATA, Surrogate, check_integrity, require_saved
 from surrogates.provenance import jsonable
 
 # the package's implementations, cheapest import first (the ensemble imports torch)
@@ -28,12 +30,16 @@ def surrogate_class(kind: str) -> type[Surrogate]:
         import_module(module)
         kinds = Surrogate.kinds()
     if kind not in kinds:
-        raise ValueError(f"unknown surrogate kind {kind!r}; known: {sorted(kinds)}")
+        raise InputError(f"unknown surrogate kind {kind!r}; known: {sorted(kinds)}")
     return kinds[kind]
 
 
 def load(path: str | Path, space=None) -> Surrogate:
     """Load a saved surrogate (GP, ensemble or any other kind, from its ``kind``) without retraining.
+
+    A folder that is not a saved surrogate, metadata that is not valid, an unknown kind, another format
+    version or an older layout raise :class:`~physics.numerics.checks.InputError` naming the folder (the
+    cause chained); an unreadable file a :class:`~physics.numerics.checks.PathError`.
 
     Parameters
     ----------
@@ -44,32 +50,34 @@ def load(path: str | Path, space=None) -> Surrogate:
     folder = Path(path)
     meta_file = folder / METADATA
     if not folder.is_dir():
-        raise FileNotFoundError(f"{folder} is not a saved surrogate (no such folder)")
+        raise PathError(folder, "not a saved surrogate (no such folder)")
     if not meta_file.is_file():
-        raise FileNotFoundError(f"{folder} is not a saved surrogate (no {METADATA})")
+        raise PathError(folder, f"not a saved surrogate (no {METADATA})")
     try:
-        meta = json.loads(meta_file.read_text(encoding="utf-8"))
+        with user_path(meta_file):
+            text = meta_file.read_bytes()
+        meta = json.loads(text.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(f"{meta_file}: not valid JSON ({error})") from None
+        raise InputError(f"{meta_file}: not valid JSON ({error})") from error
     if not isinstance(meta, dict):
-        raise ValueError(f"{meta_file}: expected a JSON object, got {type(meta).__name__}")
+        raise InputError(f"{meta_file}: expected a JSON object, got {type(meta).__name__}")
     if meta.get("format_version") != FORMAT_VERSION:
-        raise ValueError(
+        raise InputError(
             f"{folder} has surrogate format version {meta.get('format_version')!r}; this twinrig reads "
             f"version {FORMAT_VERSION}: retrain it with this version"
         )
-    check_integrity(meta, folder)  # before any weight file is unpickled
+    with user_path(folder, "cannot read the saved surrogate"):
+        check_integrity(meta, folder)  # before any weight file is unpickled
     try:
         cls = surrogate_class(meta.get("kind"))
-    except ValueError as error:
-        raise ValueError(f"{folder}: {error}") from None
+    except InputError as error:
+        raise InputError(f"{folder}: {error}") from error
+    require_saved(meta, folder, ("space",))
     if space is not None:
         _require_space(folder, meta["space"], jsonable(space.to_dict()))
-    try:
+    # the files are those save() wrote (the integrity hash holds): what fails past here is a bug, and it shows
+    with user_path(folder, "cannot read the saved surrogate"):
         return cls.from_saved(meta, folder)
-    except (KeyError, TypeError, ValueError, EOFError, OSError) as error:
-        raise ValueError(f"{folder}: cannot rebuild the {meta.get('kind')!r} surrogate ({type(error).__name__}: "
-                         f"{error})") from None
 
 
 def _require_space(folder: Path, trained: dict | None, wanted: dict) -> None:
@@ -83,4 +91,4 @@ def _require_space(folder: Path, trained: dict | None, wanted: dict) -> None:
         differ = sorted(n for n in set(have) | set(want) if have.get(n) != want.get(n))
         detail = (f"the parameters {differ} differ (trained: {[have.get(n) for n in differ]}, "
                   f"given: {[want.get(n) for n in differ]})")
-    raise ValueError(f"surrogate {folder} was trained on another parameter space: {detail}")
+    raise InputError(f"surrogate {folder} was trained on another parameter space: {detail}")

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from surrogates.base import Surrogate
 from surrogates.gp import GPSurrogate
 
@@ -78,7 +79,7 @@ def _operating_points(X: pd.DataFrame, frequency_Hz: float) -> dict[str, np.ndar
     points = {c: X[c].to_numpy(dtype=float) for c in NETWORK_COLUMNS if c in X.columns}
     for name in ("temperature_C", "force_N"):
         if name not in points:
-            raise ValueError(f"the low fidelity needs the input {name!r}; the inputs are {list(X.columns)}")
+            raise InputError(f"the low fidelity needs the input {name!r}; the inputs are {list(X.columns)}")
     points.setdefault("frequency_Hz", np.full(len(X), float(frequency_Hz)))
     return points
 
@@ -110,7 +111,7 @@ def rig_harmonic_balance(X: pd.DataFrame, frequency_Hz: float = 40.0, rig_config
     hb = harmonic_balance(rig, cond, n_grid=HB_GRID)
     if not np.all(hb.converged):
         row = int(np.argmin(hb.converged))
-        raise ValueError(f"the rig's harmonic balance has no steady orbit at row {X.index[row]!r} "
+        raise InputError(f"the rig's harmonic balance has no steady orbit at row {X.index[row]!r} "
                          f"({ {k: float(v[row]) for k, v in cond.items()} }): the journal would reach the housing")
     omega = 2.0 * np.pi * cond["frequency_Hz"]
     Z = cond["force_N"] / hb.shaft_phasor
@@ -147,6 +148,7 @@ class MultiFidelitySurrogate(Surrogate):
     """
 
     kind = "multifidelity"
+    saved_keys = ("coefficients", "gp")
 
     def __init__(self, low_fidelity="rig-harmonic-balance", method: str = "ar1", kernel: str = "matern",
                  rho_estimate: str = "likelihood", frequency_Hz: float = 40.0, transforms="auto",
@@ -168,7 +170,7 @@ class MultiFidelitySurrogate(Surrogate):
         if callable(self.low_fidelity):
             return self.low_fidelity
         if self.low_fidelity not in LOW_FIDELITIES:
-            raise ValueError(f"low_fidelity = {self.low_fidelity!r}; choose one of {sorted(LOW_FIDELITIES)} "
+            raise InputError(f"low_fidelity = {self.low_fidelity!r}; choose one of {sorted(LOW_FIDELITIES)} "
                              f"or give a function f(X, frequency_Hz) -> DataFrame")
         named = LOW_FIDELITIES[self.low_fidelity]
         if self.rig_config is None:
@@ -180,7 +182,7 @@ class MultiFidelitySurrogate(Surrogate):
         values = self._low_function()(X, float(self.frequency_Hz))
         missing = [c for c in self.output_names_ if c not in values.columns]
         if missing:
-            raise ValueError(f"the low fidelity gives no {missing}; it gives {list(values.columns)}")
+            raise InputError(f"the low fidelity gives no {missing}; it gives {list(values.columns)}")
         return values[self.output_names_]
 
     def _low_standardised(self, X: pd.DataFrame) -> np.ndarray:
@@ -191,12 +193,12 @@ class MultiFidelitySurrogate(Surrogate):
             v = values[name].to_numpy(dtype=float)
             if self.transforms_[name] == "log":
                 if np.any(v <= 0):
-                    raise ValueError(f"the low fidelity's {name} has values <= 0 (min {v.min():.4g}): it cannot "
+                    raise InputError(f"the low fidelity's {name} has values <= 0 (min {v.min():.4g}): it cannot "
                                      f"share the high fidelity's log transform")
                 v = np.log(v)
             latent[:, j] = v
         if not np.all(np.isfinite(latent)):
-            raise ValueError("the low fidelity gave non-finite values")
+            raise InputError("the low fidelity gave non-finite values")
         return (latent - self.y_mean_) / self.y_scale_
 
     def _inputs_of(self, Z: np.ndarray) -> pd.DataFrame:
@@ -222,9 +224,9 @@ class MultiFidelitySurrogate(Surrogate):
         :meth:`surrogates.gp.GPSurrogate.fit`.
         """
         if self.method not in METHODS:
-            raise ValueError(f"method = {self.method!r}; choose one of {METHODS}")
+            raise InputError(f"method = {self.method!r}; choose one of {METHODS}")
         if self.rho_estimate not in RHO_ESTIMATES:
-            raise ValueError(f"rho_estimate = {self.rho_estimate!r}; choose one of {RHO_ESTIMATES}")
+            raise InputError(f"rho_estimate = {self.rho_estimate!r}; choose one of {RHO_ESTIMATES}")
         self._low_function()
         Z, T = self._prepare(X, y, space, self.transforms)
         t_low = self._low_standardised(self._inputs_of(Z))
@@ -315,14 +317,14 @@ class MultiFidelitySurrogate(Surrogate):
 
     def save_weights(self, folder: Path) -> None:
         if callable(self.low_fidelity):
-            raise ValueError(f"a low fidelity given as a function cannot be saved; use one of "
+            raise InputError(f"a low fidelity given as a function cannot be saved; use one of "
                              f"{sorted(LOW_FIDELITIES)}")
         self.inner_.save_weights(folder)
         np.savez(folder / WEIGHTS, offset=self.offset_, rho=self.rho_)
 
     def load_weights(self, folder: Path, meta: dict) -> None:
         if not (folder / WEIGHTS).exists():
-            raise ValueError(f"{folder} has no {WEIGHTS}")
+            raise InputError(f"{folder} has no {WEIGHTS}")
         with np.load(folder / WEIGHTS) as w:
             self.offset_, self.rho_ = w["offset"], w["rho"]
         self.inner_ = GPSurrogate.from_saved(meta["gp"], folder)

@@ -24,6 +24,7 @@ from scipy import stats
 from sklearn.base import clone
 from sklearn.model_selection import KFold, LeaveOneOut
 
+from physics.numerics.checks import InputError
 from surrogates.base import Surrogate
 
 LEVELS = (0.6827, 0.95)
@@ -123,12 +124,12 @@ def validate(surrogate, X: pd.DataFrame, y: pd.DataFrame) -> ValidationResult:
     names = list(getattr(surrogate, "output_names_", y.columns))
     missing = [c for c in names if c not in y.columns]
     if missing:
-        raise ValueError(f"the validation data lack the outputs {missing}; they have {list(y.columns)}")
+        raise InputError(f"the validation data lack the outputs {missing}; they have {list(y.columns)}")
     y = y[names]
     truth = y.to_numpy(dtype=float)
     if not np.all(np.isfinite(truth)):
         row, col = np.argwhere(~np.isfinite(truth))[0]
-        raise ValueError(f"validation output {names[col]!r} is {truth[row, col]} at row {y.index[row]!r}")
+        raise InputError(f"validation output {names[col]!r} is {truth[row, col]} at row {y.index[row]!r}")
     mean = surrogate.predict(X)[names].to_numpy()
     if isinstance(surrogate, Surrogate):  # a Gaussian in its latent space
         m, sd = surrogate.predict_latent(X)
@@ -163,7 +164,7 @@ def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 
         state = int(np.random.default_rng(seed).integers(2**31 - 1))
         splitter = KFold(n_splits=int(cv), shuffle=True, random_state=state)
     else:
-        raise ValueError(f"cv = {cv!r}: give a number of folds in [2, {len(X)}] or 'loo'")
+        raise InputError(f"cv = {cv!r}: give a number of folds in [2, {len(X)}] or 'loo'")
     X, y = X.reset_index(drop=True), y.reset_index(drop=True)
     results = []
     for train, test in splitter.split(X):

@@ -233,7 +233,7 @@ def adaptive_design(model, space: ParameterSpace, settings: AdaptiveSettings = A
     require_model(model)
     check_space(space)
     if not isinstance(settings, AdaptiveSettings):
-        raise ValueError(f"settings must be an AdaptiveSettings, got {type(settings).__name__}")
+        raise InputError(f"settings must be an AdaptiveSettings, got {type(settings).__name__}")
     target_q2, patience = settings.target_q2, int(settings.patience)
     batch, budget = int(settings.batch), int(settings.budget)
     n_initial, sampler, chunk_size = settings.n_initial, settings.sampler, settings.chunk_size
@@ -243,7 +243,7 @@ def adaptive_design(model, space: ParameterSpace, settings: AdaptiveSettings = A
     n_integration, n_candidates = acquisition.n_integration, acquisition.n_candidates
     n_initial = positive_int("n_initial", n_initial if n_initial is not None else min(budget, max(4, 2 * space.dim)))
     if not 3 <= n_initial <= budget:
-        raise ValueError(f"n_initial = {n_initial} must be between 3 (a GP needs three points) and budget = {budget}")
+        raise InputError(f"n_initial = {n_initial} must be between 3 (a GP needs three points) and budget = {budget}")
     rng = np.random.default_rng(seed)
     U = unit_sample(int(n_integration), space.dim, "sobol", seed=rng)
     n_candidates = int(n_candidates or max(1024, CANDIDATES_PER_DIM * space.dim))
@@ -262,7 +262,7 @@ def adaptive_design(model, space: ParameterSpace, settings: AdaptiveSettings = A
         inputs, first = split_test(initial, "initial")
         inputs = space.check(inputs)  # the space's columns, within its bounds
         if not 3 <= len(inputs) <= budget:
-            raise ValueError(f"the initial design has {len(inputs)} points; give 3 to budget = {budget}")
+            raise InputError(f"the initial design has {len(inputs)} points; give 3 to budget = {budget}")
         results = [first]
         record["n_initial"] = len(inputs)
     model_s, rows = time.perf_counter() - start, []
@@ -270,7 +270,7 @@ def adaptive_design(model, space: ParameterSpace, settings: AdaptiveSettings = A
                  outputs or [c for c in results[0].columns if c != "iterations"])
     missing = [c for c in names if c not in results[0].columns]
     if missing:
-        raise ValueError(f"the model has no outputs {missing}; it has {list(results[0].columns)}")
+        raise InputError(f"the model has no outputs {missing}; it has {list(results[0].columns)}")
     gp_seed = int(rng.integers(2**31 - 1))
     with tqdm(total=budget, initial=len(inputs), unit="run", desc="adaptive design", disable=not progress) as bar:
         while True:
@@ -373,12 +373,12 @@ def gp_features(gp: GPSurrogate, X: pd.DataFrame) -> np.ndarray:
 def check_space(space: ParameterSpace) -> None:
     """Refuse a space that is not a uniform box (with at least one varying parameter)."""
     if not isinstance(space, ParameterSpace):
-        raise ValueError(f"space must be a ParameterSpace, got {type(space).__name__}")
+        raise InputError(f"space must be a ParameterSpace, got {type(space).__name__}")
     if space.dim < 1:
-        raise ValueError("the space has no varying parameter: nothing to design")
+        raise InputError("the space has no varying parameter: nothing to design")
     bad = [f"{name} ({space[name].distribution})" for name in space.varying if space[name].distribution != "uniform"]
     if bad:
-        raise ValueError(f"an adaptive design integrates the variance uniformly over a box; the parameters {bad} "
+        raise InputError(f"an adaptive design integrates the variance uniformly over a box; the parameters {bad} "
                          "are not uniform: give them uniform bounds")
 
 
@@ -388,5 +388,5 @@ def split_test(data, what: str = "test") -> tuple[pd.DataFrame | None, pd.DataFr
         return None, None
     X, y = (data.inputs, data.outputs) if isinstance(data, Dataset) else data
     if len(X) != len(y) or len(X) < 2:
-        raise ValueError(f"the {what} set needs at least 2 rows and as many outputs as inputs; got {len(X)}, {len(y)}")
+        raise InputError(f"the {what} set needs at least 2 rows and as many outputs as inputs; got {len(X)}, {len(y)}")
     return X.reset_index(drop=True), y.reset_index(drop=True)

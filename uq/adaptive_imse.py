@@ -36,6 +36,7 @@ import torch
 from scipy.linalg import cho_solve, solve_triangular
 from scipy.spatial.distance import cdist
 
+from physics.numerics.checks import InputError
 from surrogates import exact_gp
 
 JITTER = 1e-10  # on the training diagonal, as the GP's (surrogates.exact_gp.JITTER)
@@ -140,7 +141,7 @@ class VariancePlan:
     def greedy(self, q: int) -> tuple[list[int], list[float]]:
         """Choose ``q`` candidates one after the other; their indices and each step's IMSE fall."""
         if not 1 <= q <= len(self.C) - len(self.chosen):
-            raise ValueError(f"batch q = {q} must be between 1 and the {len(self.C) - len(self.chosen)} "
+            raise InputError(f"batch q = {q} must be between 1 and the {len(self.C) - len(self.chosen)} "
                              "candidates left")
         falls = []
         for _ in range(int(q)):  # greedy steps: each depends on the previous one

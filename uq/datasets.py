@@ -25,7 +25,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm.auto import tqdm
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, PathError
 from physics.numerics.files import (
     INCOMPLETE,
     MARKER,
@@ -73,10 +73,10 @@ class Dataset:
 
     def __post_init__(self) -> None:
         if len(self.inputs) != len(self.outputs):
-            raise ValueError(f"inputs have {len(self.inputs)} rows but outputs {len(self.outputs)}")
+            raise InputError(f"inputs have {len(self.inputs)} rows but outputs {len(self.outputs)}")
         clash = sorted(set(self.inputs.columns) & set(self.outputs.columns))
         if clash:
-            raise ValueError(f"columns {clash} are both inputs and outputs; rename the model outputs")
+            raise InputError(f"columns {clash} are both inputs and outputs; rename the model outputs")
 
     def __len__(self) -> int:
         return len(self.inputs)
@@ -118,31 +118,31 @@ class Dataset:
         """Read a dataset written by :meth:`save`."""
         path = Path(path)
         if not path.exists():
-            raise FileNotFoundError(f"dataset {path} does not exist")
+            raise PathError(path, "no such dataset file")
         if path.is_dir():
-            raise ValueError(f"{path} is a folder; give a dataset file (Parquet)")
+            raise InputError(f"{path} is a folder; give a dataset file (Parquet)")
         try:
             table = pq.read_table(path)
         except (pa.ArrowException, OSError) as error:
-            raise ValueError(f"{path} is not a readable Parquet dataset ({error})") from None
+            raise InputError(f"{path} is not a readable Parquet dataset ({error})") from error
         raw = (table.schema.metadata or {}).get(METADATA_KEY)
         if raw is None:
-            raise ValueError(f"{path} is not a twinrig dataset (no {METADATA_KEY.decode()!r} metadata in the schema)")
+            raise InputError(f"{path} is not a twinrig dataset (no {METADATA_KEY.decode()!r} metadata in the schema)")
         try:
             meta = json.loads(raw)
         except (ValueError, UnicodeDecodeError) as error:
-            raise ValueError(f"{path}: its twinrig metadata is not valid JSON ({error})") from None
+            raise InputError(f"{path}: its twinrig metadata is not valid JSON ({error})") from error
         if not isinstance(meta, dict):
-            raise ValueError(f"{path}: its twinrig metadata is not a JSON object")
+            raise InputError(f"{path}: its twinrig metadata is not a JSON object")
         if meta.get("format_version") != FORMAT_VERSION:
-            raise ValueError(
+            raise InputError(
                 f"{path} has dataset format version {meta.get('format_version')!r}; this twinrig reads {FORMAT_VERSION}"
             )
         frame = table.to_pandas()
         names = [*meta.get("input_names", []), *meta.get("output_names", [])]
         missing = [c for c in names if c not in frame.columns]
         if missing or not names:
-            raise ValueError(f"{path}: the columns {missing or 'input_names/output_names'} its metadata names are "
+            raise InputError(f"{path}: the columns {missing or 'input_names/output_names'} its metadata names are "
                              "missing; the file is damaged")
         return cls(frame[meta["input_names"]], frame[meta["output_names"]], meta)
 
@@ -224,12 +224,12 @@ def generate(
     """
     path, overwrite = (None, True) if save is None else (save.path, save.overwrite)
     if not isinstance(space, ParameterSpace):
-        raise ValueError(f"space must be a ParameterSpace, got {type(space).__name__}")
+        raise InputError(f"space must be a ParameterSpace, got {type(space).__name__}")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-        raise ValueError(f"chunk_size = {chunk_size!r} must be a positive integer")
+        raise InputError(f"chunk_size = {chunk_size!r} must be a positive integer")
     require_model(model)
     if scheduler is not None and not isinstance(scheduler, str) and not hasattr(scheduler, "submit"):
-        raise ValueError(f"scheduler must be None, a 'tcp://...' address or a dask Client, got {scheduler!r}")
+        raise InputError(f"scheduler must be None, a 'tcp://...' address or a dask Client, got {scheduler!r}")
     if isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n > 0:  # the sampler checks n itself
         require_memory(int(n), space.dim + COLUMNS_ASSUMED)
     if path is None:
@@ -248,7 +248,7 @@ def evaluate(model, inputs: pd.DataFrame, scheduler=None, chunk_size: int = 1000
     process or on a dask.distributed ``scheduler``, as :func:`generate` evaluates its design."""
     require_model(model)
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-        raise ValueError(f"chunk_size = {chunk_size!r} must be a positive integer")
+        raise InputError(f"chunk_size = {chunk_size!r} must be a positive integer")
     call = ModelCall(model, tuple(output_names) if output_names else None)
     chunks = {i: inputs.iloc[start : start + chunk_size] for i, start in enumerate(range(0, len(inputs), chunk_size))}
     results: dict[int, pd.DataFrame] = {}
@@ -342,7 +342,7 @@ def _run_on_dask(scheduler, call: ModelCall, chunks: dict, done) -> None:
         try:
             client = Client(scheduler, timeout="20s")
         except (OSError, TimeoutError) as error:
-            raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {error}") from error
+            raise InputError(f"cannot reach the Dask scheduler at {scheduler!r}: {error}") from error
     else:
         client = scheduler
     try:
@@ -390,7 +390,7 @@ class _ChunkStore:
             stored = json.loads(manifest_file.read_text())
             if stored != self.manifest:
                 differs = sorted(k for k in set(stored) | set(self.manifest) if stored.get(k) != self.manifest.get(k))
-                raise ValueError(
+                raise InputError(
                     f"{self.folder} holds chunks of another run (it differs in {differs}); "
                     "delete that folder or choose another output path"
                 )

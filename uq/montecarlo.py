@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from physics.rig import SAMPLE_RATE_HZ, Rig, simulate, with_one_step_count
 from physics.rig.identification import identify
 from physics.rig.sensors import Sensors, measure
@@ -92,7 +93,7 @@ def draw(space: ParameterSpace, conditions: pd.DataFrame, n: int, seed=None, sam
     Columns: ``condition`` (row of ``conditions``), the condition's columns and the space's.
     """
     if n < 2:
-        raise ValueError(f"n = {n}: a scatter needs at least 2 samples per condition")
+        raise InputError(f"n = {n}: a scatter needs at least 2 samples per condition")
     X = space.sample(n * len(conditions), sampler=sampler, seed=seed)
     which = np.repeat(np.arange(len(conditions)), n)
     cond = conditions.reset_index(drop=True).iloc[which].reset_index(drop=True)
@@ -152,7 +153,7 @@ def rig_identify(actual: pd.DataFrame, rig: Rig, sensors: pd.DataFrame | None = 
     if sensors is not None:
         levels = {k: np.unique(sensors[k]) for k in ("force_noise_N", "disp_noise_m")}
         if any(len(v) > 1 for v in levels.values()):
-            raise ValueError(f"the noise levels must be equal over a batch; got {levels}")
+            raise InputError(f"the noise levels must be equal over a batch; got {levels}")
         gain = 1.0 + sensors["probe_sensitivity_error"].to_numpy()[:, None, None]
         chain = Sensors(force_noise_N=float(levels["force_noise_N"][0]), disp_noise_m=float(levels["disp_noise_m"][0]))
         meas = measure(chain, record.time_s, force, gain * disp, gain * record.velocity_m_per_s, cond["frequency_Hz"],
@@ -305,7 +306,7 @@ class Scatter:
         """Split each condition's samples into groups of ``size`` (the paper's repeats)."""
         n_groups = self.n // size
         if n_groups < 1:
-            raise ValueError(f"size = {size}: the scatter has only {self.n} samples per condition")
+            raise InputError(f"size = {size}: the scatter has only {self.n} samples per condition")
         groups = self.values[:, :n_groups * size].reshape(self.values.shape[0], n_groups, size, 2)
         std = groups.std(axis=2, ddof=1)
         spread = groups.max(axis=2) - groups.min(axis=2)

@@ -19,6 +19,7 @@ from typing import Callable, Protocol, runtime_checkable
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from surrogates.provenance import jsonable
 
 
@@ -66,21 +67,21 @@ class ModelCall:
         if isinstance(self.model, Model):
             out = self.model.evaluate(frame)
             if not isinstance(out, pd.DataFrame):
-                raise ValueError(f"model.evaluate returned {type(out).__name__}; it must return a DataFrame")
+                raise InputError(f"model.evaluate returned {type(out).__name__}; it must return a DataFrame")
             out = out.reset_index(drop=True)
         else:
             values = np.asarray(self.model(frame.to_numpy(dtype=float)), dtype=float)
             if values.ndim == 1:
                 values = values[:, None]
             if values.ndim != 2:
-                raise ValueError(f"model returned an array of shape {values.shape}; expected (n,) or (n, k)")
+                raise InputError(f"model returned an array of shape {values.shape}; expected (n,) or (n, k)")
             names = self.output_names or (
                 ("y",) if values.shape[1] == 1 else tuple(f"y{j}" for j in range(values.shape[1])))
             if len(names) != values.shape[1]:
-                raise ValueError(f"model returned {values.shape[1]} outputs but output_names has {len(names)}")
+                raise InputError(f"model returned {values.shape[1]} outputs but output_names has {len(names)}")
             out = pd.DataFrame(values, columns=list(names))
         if len(out) != len(frame):
-            raise ValueError(f"model returned {len(out)} rows for {len(frame)} input points")
+            raise InputError(f"model returned {len(out)} rows for {len(frame)} input points")
         _require_finite_outputs(out, frame)
         return out
 
@@ -98,19 +99,19 @@ class ModelCall:
 def require_model(model) -> None:
     """Raise unless ``model`` is a :class:`Model` or a callable."""
     if not (isinstance(model, Model) or callable(model)):
-        raise ValueError(f"model {model!r} has no evaluate() and is not callable")
+        raise InputError(f"model {model!r} has no evaluate() and is not callable")
 
 
 def _require_finite_outputs(out: pd.DataFrame, inputs: pd.DataFrame) -> None:
     for column in out.columns:
         if not pd.api.types.is_numeric_dtype(out[column]):
-            raise ValueError(f"model output {column!r} is not numeric (dtype {out[column].dtype})")
+            raise InputError(f"model output {column!r} is not numeric (dtype {out[column].dtype})")
         values = out[column].to_numpy(dtype=float)
         bad = ~np.isfinite(values)
         if bad.any():
             row = int(np.argmax(bad))
             point = inputs.iloc[row].to_dict()
-            raise ValueError(
+            raise InputError(
                 f"model output {column!r} is {values[row]} at {int(bad.sum())} points, first at {point}; "
                 "a dataset holds finite values only"
             )
@@ -132,7 +133,7 @@ def as_batch_function(model, space, outputs: list[str] | None = None
     names = list(outputs or available)
     missing = [n for n in names if n not in probe.columns]
     if missing:
-        raise ValueError(f"the model has no outputs {missing}; it has {available}")
+        raise InputError(f"the model has no outputs {missing}; it has {available}")
 
     def evaluate(points: pd.DataFrame) -> np.ndarray:
         return call(points)[names].to_numpy(dtype=float)

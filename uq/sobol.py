@@ -17,6 +17,7 @@ import pandas as pd
 from SALib.analyze import sobol as sobol_analyze
 from SALib.sample import sobol as sobol_sample
 
+from physics.numerics.checks import InputError
 from uq.protocols import SamplingSurrogate, as_batch_function
 
 
@@ -96,10 +97,10 @@ def base_size(n) -> int:
     """``n`` as a whole power of two of at least :data:`MIN_BASE` (64.0 is taken as 64), else ValueError."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer, float, np.floating)) or not np.isfinite(n) \
             or float(n) != int(n):
-        raise ValueError(f"n = {n!r}: the base sample size must be a whole number, a power of two")
+        raise InputError(f"n = {n!r}: the base sample size must be a whole number, a power of two")
     n = int(n)
     if n < MIN_BASE or n & (n - 1):
-        raise ValueError(f"n = {n}: the base sample size must be a power of two (Sobol balance) of at least "
+        raise InputError(f"n = {n}: the base sample size must be a power of two (Sobol balance) of at least "
                          f"{MIN_BASE}; 1024 or more for indices to a few hundredths")
     return n
 
@@ -161,7 +162,7 @@ def sobol_indices(
     spread_S1 = spread_ST = None
     if surrogate_draws:
         if not isinstance(model, SamplingSurrogate):
-            raise ValueError("surrogate_draws needs a fitted surrogate with sample_predictions(X, n_draws, seed)")
+            raise InputError("surrogate_draws needs a fitted surrogate with sample_predictions(X, n_draws, seed)")
         draws = np.asarray(model.sample_predictions(X, surrogate_draws, seed=seed))  # (draws, n, k_all)
         columns = list(model.output_names_)
         pick = [columns.index(o) for o in names]

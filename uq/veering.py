@@ -22,6 +22,7 @@ from scipy.stats import qmc
 from tqdm.auto import tqdm
 
 from physics.drivetrain.modal import detect_events, fit_veering, modal_analysis, track_modes
+from physics.numerics.checks import InputError
 
 # the stiffness parameters sampled by the veering study (multipliers of the reference, -)
 VEERING_RANGES: dict[str, tuple[float, float]] = {
@@ -39,10 +40,10 @@ def sample_parameters(
 ) -> pd.DataFrame:
     """``n`` parameter sets in the box ``ranges`` (scrambled Sobol or Latin hypercube)."""
     if int(n) < 1:
-        raise ValueError(f"n = {n}; give at least one parameter set")
+        raise InputError(f"n = {n}; give at least one parameter set")
     for name, (low, high) in ranges.items():
         if not 0 < low < high:
-            raise ValueError(f"range of {name} = ({low}, {high}) must satisfy 0 < low < high")
+            raise InputError(f"range of {name} = ({low}, {high}) must satisfy 0 < low < high")
     d = len(ranges)
     sampler = qmc.Sobol(d, scramble=True, seed=seed) if method == "sobol" else qmc.LatinHypercube(d, seed=seed)
     unit = sampler.random(int(n))
@@ -238,7 +239,7 @@ class VeeringSurrogate:
         ok = found & two_mode
         self.n_excluded_ = int((found & ~two_mode).sum())
         if ok.sum() < 5:
-            raise ValueError(f"only {int(ok.sum())} parameter sets have the veering; need at least 5 to fit")
+            raise InputError(f"only {int(ok.sum())} parameter sets have the veering; need at least 5 to fit")
         self.names_ = list(params.columns)
         # the coefficients are smooth in the parameters as they are: no log transform
         self.gp_ = make_gp(self.seed, transforms={name: "none" for name in COEFFICIENTS}).fit(

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.checks import InputError, require_in_range, require_positive
 
 
 @dataclass(frozen=True)
@@ -160,14 +160,14 @@ def element_matrices(
     if isinstance(sections, BeamSection):
         sections = [sections] * n
     if len(sections) != n:
-        raise ValueError(f"sections has {len(sections)} entries for {n} elements; give one per element")
+        raise InputError(f"sections has {len(sections)} entries for {n} elements; give one per element")
     rot = timoshenko if rotary_inertia is None else rotary_inertia
     prop = lambda f: np.array([f(s) for s in sections], dtype=float)  # noqa: E731
     E, G, A, I, J, rho = (prop(lambda s, a=a: getattr(s, a)) for a in ("E", "G", "A", "I", "J", "rho"))  # noqa: E741
     kappa = prop(lambda s: s.kappa)
     phi = 12 * E * I / (kappa * G * A * L**2) if timoshenko else np.zeros(n)
     if mass_terms not in ("all", "translational", "rotational"):
-        raise ValueError(f"mass_terms = {mass_terms!r}; give 'all', 'translational' or 'rotational'")
+        raise InputError(f"mass_terms = {mass_terms!r}; give 'all', 'translational' or 'rotational'")
     w_t, w_r = float(mass_terms != "rotational"), float(mass_terms != "translational")
     kb, mt, mr = _bending(L, E * I, rho * A, rho * I if rot else np.zeros(n), phi)
     mb = w_t * mt + w_r * mr
@@ -213,7 +213,7 @@ class ShaftMesh:
     def uniform(cls, length: float, n_elements: int, section: BeamSection, timoshenko: bool = False) -> "ShaftMesh":
         require_positive("length", length, "m")
         if int(n_elements) < 1:
-            raise ValueError(f"n_elements = {n_elements}; give at least 1")
+            raise InputError(f"n_elements = {n_elements}; give at least 1")
         return cls(np.linspace(0.0, length, int(n_elements) + 1), (section,) * int(n_elements), timoshenko)
 
     @property
@@ -224,14 +224,14 @@ class ShaftMesh:
         """Index of the node at position x [m] (within 1e-9 m)."""
         i = int(np.argmin(np.abs(self.x - x)))
         if abs(self.x[i] - x) > 1e-9:
-            raise ValueError(f"no node at x = {x} m; nodes lie at {np.round(self.x, 6).tolist()}")
+            raise InputError(f"no node at x = {x} m; nodes lie at {np.round(self.x, 6).tolist()}")
         return i
 
     def matrices(self, mass_terms: str = "all") -> tuple[np.ndarray, np.ndarray]:
         """Global stiffness and mass, arrays (6 n_nodes, 6 n_nodes); ``mass_terms`` as in :func:`element_matrices`."""
         x = np.asarray(self.x, dtype=float)
         if np.any(np.diff(x) <= 0):
-            raise ValueError("shaft node positions x must be strictly increasing")
+            raise InputError("shaft node positions x must be strictly increasing")
         Ke, Me = element_matrices(np.diff(x), list(self.sections), timoshenko=self.timoshenko, mass_terms=mass_terms)
         n = self.n_dof
         dofs = 6 * np.arange(len(x) - 1)[:, None] + np.arange(12)[None, :]

@@ -25,7 +25,7 @@ from functools import cached_property
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator
 
-from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.checks import InputError, require_finite, require_in_range, require_positive
 from physics.support.bearing import FourPointContactBearing
 
 
@@ -61,11 +61,11 @@ class BallBearing:
 
     def __post_init__(self) -> None:
         if int(self.Z) < 3:
-            raise ValueError(f"Z = {self.Z} balls; a bearing needs at least 3")
+            raise InputError(f"Z = {self.Z} balls; a bearing needs at least 3")
         for name in ("D_w", "d_m", "E", "preload_N"):
             require_positive(name, getattr(self, name))
         if min(self.f_i, self.f_o) <= 0.5:
-            raise ValueError(f"groove curvature ratios must exceed 0.5, got f_i = {self.f_i}, f_o = {self.f_o}")
+            raise InputError(f"groove curvature ratios must exceed 0.5, got f_i = {self.f_i}, f_o = {self.f_o}")
         require_in_range("alpha_deg", self.alpha_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
 
     @property
@@ -141,7 +141,7 @@ class BallBearing:
             u = np.take_along_axis(trial, pick[..., None, None], axis=-2)[..., 0, :]
             r, delta = residual(u)
         else:
-            raise ValueError(f"bearing load did not converge in {max_iter} Newton steps (load up to {scale.max():g} N)")
+            raise InputError(f"bearing load did not converge in {max_iter} Newton steps (load up to {scale.max():g} N)")
         return u, 1.5 * Kn * np.sqrt(delta)
 
     def stiffness(self, radial_y, radial_z, axial=0.0) -> np.ndarray:
@@ -202,9 +202,9 @@ class StiffnessCurve:
         x = np.asarray(self.load, float)
         y = np.asarray(self.stiffness, float)
         if x.shape != y.shape or x.size < 3:
-            raise ValueError(f"{self.name}: give at least 3 load and stiffness points of equal count")
+            raise InputError(f"{self.name}: give at least 3 load and stiffness points of equal count")
         if np.any(np.diff(x) <= 0):
-            raise ValueError(f"{self.name}: load points must increase strictly")
+            raise InputError(f"{self.name}: load points must increase strictly")
         require_positive(f"{self.name} stiffness", y)
 
     def __call__(self, load: np.ndarray, scale: np.ndarray | float = 1.0) -> np.ndarray:

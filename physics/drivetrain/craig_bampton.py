@@ -20,6 +20,8 @@ import numpy as np
 import pandas as pd
 import scipy.linalg as sla
 
+from physics.numerics.checks import InputError
+
 
 @dataclass(frozen=True)
 class CraigBamptonReduction:
@@ -84,19 +86,19 @@ def craig_bampton(K: np.ndarray, M: np.ndarray, boundary: np.ndarray, n_modes: i
     M = np.asarray(M, dtype=float)
     n = K.shape[0]
     if K.shape != (n, n) or M.shape != (n, n):
-        raise ValueError(f"K {K.shape} and M {M.shape} must be square matrices of one size")
+        raise InputError(f"K {K.shape} and M {M.shape} must be square matrices of one size")
     b = np.asarray(boundary, dtype=int).ravel()
     if b.size == 0 or np.unique(b).size != b.size or b.min() < 0 or b.max() >= n:
-        raise ValueError(f"boundary must list distinct DOF indices in [0, {n - 1}], got {b.tolist()}")
+        raise InputError(f"boundary must list distinct DOF indices in [0, {n - 1}], got {b.tolist()}")
     interior = np.setdiff1d(np.arange(n), b)
     if not 0 <= int(n_modes) <= interior.size:
-        raise ValueError(f"n_modes = {n_modes} is outside the valid range [0, {interior.size}]")
+        raise InputError(f"n_modes = {n_modes} is outside the valid range [0, {interior.size}]")
     Kii = K[np.ix_(interior, interior)]
     Kib = K[np.ix_(interior, b)]
     try:
         factor = sla.cho_factor(Kii)
     except np.linalg.LinAlgError as error:
-        raise ValueError(
+        raise InputError(
             "the interior stiffness K_ii is singular: the interface DOFs do not fix the component "
             "(add the DOFs of a rigid-body motion to the boundary)"
         ) from error

@@ -24,6 +24,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from physics.numerics.checks import InputError
+
 EXACT_BAND_HZ = (15.0e3, 30.0e3)  # the exact block ends at the widest gap in here: 1.5-3x the seed's 10 kHz band
 METHODS = ("fast", "state-space", "projection")
 
@@ -70,7 +72,7 @@ def block_eigenvalues(lam: np.ndarray, Cm: np.ndarray, b: int, correct: bool = T
     s, V = np.linalg.eig(A)
     upper = s.imag > 0
     if np.any(upper.sum(axis=1) < b):
-        raise ValueError(
+        raise InputError(
             "a mode is overdamped (real state-space eigenvalue); damping ratios above 1 are outside this model"
         )
     X = V[:, :b, :]  # displacement part of the state eigenvectors (n, b, 2b)
@@ -92,7 +94,7 @@ def damping_ratios(lam: np.ndarray, phi: np.ndarray, C: np.ndarray, method: str 
     """Damping ratios (n, m) of the undamped modes (w^2 ``lam`` (n, m), mass-normalised ``phi`` (n, dof, m))
     under the damping C (n, dof, dof), by ``method`` (module docstring)."""
     if method not in METHODS:
-        raise ValueError(f"damping method {method!r}; give one of {list(METHODS)}")
+        raise InputError(f"damping method {method!r}; give one of {list(METHODS)}")
     w = np.sqrt(lam)
     Cm = np.swapaxes(phi, 1, 2) @ (C @ phi)
     zeta = np.einsum("nii->ni", Cm) / (2 * w)

@@ -21,7 +21,7 @@ from physics.drivetrain import ranges
 from physics.drivetrain.components import Bushing, StiffnessCurve, contact_tangent_stiffness, mesh_stiffness_per_width
 from physics.drivetrain.geometry import SHAFTS, GearGeometry
 from physics.drivetrain.topology import Springs, bearing_of
-from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.checks import InputError, require_in_range, require_positive
 
 # parameters that scale groups of connection stiffnesses (datasets sample them)
 SCALES = ("bearing_scale", "mesh_scale", "freewheel_scale", "chain_scale", "housing_scale")
@@ -76,7 +76,7 @@ def resolve_scales(
     """
     unknown = sorted(set(given) - set(SCALES))
     if unknown:
-        raise ValueError(f"unknown stiffness scale(s) {unknown}; the scales are {list(SCALES)}")
+        raise InputError(f"unknown stiffness scale(s) {unknown}; the scales are {list(SCALES)}")
     out = {name: np.broadcast_to(np.asarray(given.get(name, defaults[name]), float), shape) for name in SCALES}
     for name, value in out.items():
         require_positive(name, value)

@@ -31,6 +31,7 @@ from physics.drivetrain.tracking import (  # noqa: F401  (the names callers impo
     track_modes,
     veering_branches,
 )
+from physics.numerics.checks import InputError
 
 # the classes of [E-bike drive units, Table 2]; thresholds and reasons in docs/drivetrain-model.md ("Mode labels")
 RIGID_BELOW = 0.2  # share of the strain energy in the shafts' elastic deformation
@@ -125,7 +126,7 @@ def undamped_modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray
     bad = lam[..., 0] <= np.maximum(SINGULAR_BELOW_RAD2, 1e-15 * scale[..., 0])
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise ValueError(
+        raise InputError(
             f"singular assembly at load point {i}: the stiffness is not positive definite "
             f"(lowest eigenvalue {lam[i, 0]:.3g} of {scale[i, 0]:.3g}); a rigid-body motion is unconstrained "
             "(check the chain, bushing and bearing stiffnesses)"
@@ -150,7 +151,7 @@ def state_space_modes(K: np.ndarray, C: np.ndarray, M: np.ndarray) -> tuple[np.n
     order = np.argsort(np.abs(s), axis=-1)
     s = np.take_along_axis(s, order, -1)[..., :n_dof]
     if np.any(~np.isfinite(s)):
-        raise ValueError(
+        raise InputError(
             "a mode is overdamped (real state-space eigenvalue); damping ratios above 1 are outside this model"
         )
     w = np.abs(s)
@@ -174,9 +175,9 @@ def check_torques(torque_Nm) -> tuple[np.ndarray, bool]:
     if T.dtype.kind not in "iuf":
         raise TypeError(f"torque_Nm has dtype {T.dtype}; give numbers [N m]")
     if T.size == 0:
-        raise ValueError("torque_Nm is empty; give at least one output torque [N m]")
+        raise InputError("torque_Nm is empty; give at least one output torque [N m]")
     if T.ndim > 1:
-        raise ValueError(f"torque_Nm has shape {T.shape}; give a scalar or a 1-D array of output torques [N m] "
+        raise InputError(f"torque_Nm has shape {T.shape}; give a scalar or a 1-D array of output torques [N m] "
                          "(flatten a grid with .ravel() and reshape the results)")
     return np.atleast_1d(T.astype(float)), T.ndim == 0
 
@@ -197,7 +198,7 @@ def modal_analysis(model, torque_Nm, *, damped: bool | str = True, **scales) -> 
     method = ("fast" if damped else "projection") if isinstance(damped, bool) else damped
     size = T.size * model.n_dof**2 * 8
     if size > MAX_RESULT_BYTES:
-        raise ValueError(
+        raise InputError(
             f"modal of {T.size} load points would hold {size / 2**30:.1f} GiB of mode shapes (limit "
             f"{MAX_RESULT_BYTES / 2**30:.0f} GiB, {MAX_RESULT_BYTES // (model.n_dof**2 * 8)} load points at "
             f"~5 ms each); split torque_Nm into batches"

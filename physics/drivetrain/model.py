@@ -285,7 +285,7 @@ class DrivetrainModel:
         state matrix, False the modal projection (:func:`physics.drivetrain.modal.modal_analysis`).
         """
         if torque_Nm is None:
-            raise ValueError("give torque_Nm, the output torque [N m] of the load point")
+            raise InputError("give torque_Nm, the output torque [N m] of the load point")
         return modal_analysis(self, torque_Nm, damped=damped, **scales)
 
 

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from physics.drivetrain.geometry import SHAFTS
-from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.checks import InputError, require_finite, require_in_range, require_positive
 from physics.numerics.generalized_alpha import GeneralizedAlpha, IntegratorSettings, integrate
 
 # sensor positions of [E-bike drive units, Fig. 4]: (name, shaft, interface node of the bearing seat beneath it)
@@ -143,13 +143,13 @@ class Excitation:
         require_positive("motor_orders", orders)
         require_in_range("motor_ripple_Nm", ripple, 0.0, np.inf, unit="N m")
         if ripple.size not in (1, orders.size):
-            raise ValueError(
+            raise InputError(
                 f"motor_ripple_Nm needs 1 or {orders.size} values (one per motor order); got {ripple.size}"
             )
         require_in_range("transmission_error_m", self.transmission_error_m, 0.0, 1e-3, unit="m")
         require_in_range("noise_Nm", self.noise_Nm, 0.0, np.inf, unit="N m")
         if int(self.mesh_harmonics) != self.mesh_harmonics or self.mesh_harmonics < 0:
-            raise ValueError(f"mesh_harmonics must be an integer >= 0; got {self.mesh_harmonics}")
+            raise InputError(f"mesh_harmonics must be an integer >= 0; got {self.mesh_harmonics}")
 
     def orders(self, mesh_orders: Mapping[str, float]) -> pd.DataFrame:
         """All excited rotor orders: columns source, order, amplitude (N m or m)."""
@@ -202,19 +202,19 @@ class LinearDrive:
     def __post_init__(self) -> None:
         n = self.M.shape[0]
         if self.B.shape != (n, len(self.input_names)):
-            raise ValueError(
+            raise InputError(
                 f"B must be ({n}, {len(self.input_names)}) for inputs {self.input_names}; got {self.B.shape}"
             )
         if self.observe.shape[0] != len(self.output_names) or len(self.output_from) != len(self.output_names):
-            raise ValueError("observe, output_names and output_from must have one row/entry per output")
+            raise InputError("observe, output_names and output_from must have one row/entry per output")
         bad = set(self.output_from) - {"q", "a"}
         if bad:
-            raise ValueError(f"output_from entries must be 'q' or 'a'; got {sorted(bad)}")
+            raise InputError(f"output_from entries must be 'q' or 'a'; got {sorted(bad)}")
         if "motor" not in self.input_names:
-            raise ValueError(f"the inputs need a 'motor' column; got {self.input_names}")
+            raise InputError(f"the inputs need a 'motor' column; got {self.input_names}")
         missing = set(self.mesh_orders) - set(self.input_names)
         if missing:
-            raise ValueError(f"mesh_orders names inputs that B lacks: {sorted(missing)}")
+            raise InputError(f"mesh_orders names inputs that B lacks: {sorted(missing)}")
 
 
 def drivetrain_drive(model, torque_Nm: float) -> LinearDrive:
@@ -273,7 +273,7 @@ def drivetrain_schedule(
     """
     T, t = np.asarray(torques_Nm, float), np.asarray(times_s, float)
     if T.shape != t.shape or T.ndim != 1 or T.size < 2 or np.any(np.diff(t) <= 0):
-        raise ValueError("torques_Nm and times_s must be equal-length 1-D arrays (>= 2) with increasing times")
+        raise InputError("torques_Nm and times_s must be equal-length 1-D arrays (>= 2) with increasing times")
     asm = model.assemble(T)
 
     def schedule(time: float) -> tuple[np.ndarray, np.ndarray]:
@@ -317,7 +317,7 @@ class RunUp:
 
     def signal(self, name: str) -> np.ndarray:
         if name not in self.names:
-            raise ValueError(f"no signal {name!r}; available: {', '.join(self.names)}")
+            raise InputError(f"no signal {name!r}; available: {', '.join(self.names)}")
         return self.signals[:, self.names.index(name)]
 
     def to_frame(self) -> pd.DataFrame:
@@ -333,7 +333,7 @@ def resolve_scheme(scheme: GeneralizedAlpha | str | None) -> GeneralizedAlpha:
         scheme = "hht"
     if isinstance(scheme, str):
         if scheme not in SCHEMES:
-            raise ValueError(f"scheme {scheme!r}; give one of {sorted(SCHEMES)} or a GeneralizedAlpha")
+            raise InputError(f"scheme {scheme!r}; give one of {sorted(SCHEMES)} or a GeneralizedAlpha")
         return SCHEMES[scheme]()
     return scheme
 

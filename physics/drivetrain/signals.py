@@ -25,7 +25,7 @@ from scipy.interpolate import make_interp_spline
 from scipy.optimize import brentq
 from scipy.special import fresnel
 
-from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.checks import InputError, require_finite, require_in_range, require_positive
 
 SLOW_SWEEP_KAPPA = 20.0
 
@@ -33,7 +33,7 @@ SLOW_SWEEP_KAPPA = 20.0
 def _signal(x, name="signal") -> np.ndarray:
     x = np.asarray(x, float)
     if x.ndim != 1 or x.size < 16:
-        raise ValueError(f"{name} must be a 1-D array of at least 16 samples; got shape {x.shape}")
+        raise InputError(f"{name} must be a 1-D array of at least 16 samples; got shape {x.shape}")
     require_finite(**{name: x})
     return x
 
@@ -144,7 +144,7 @@ def order_spectrum(
     x = _signal(x)
     phi = np.asarray(angle_rad, float)
     if phi.shape != x.shape or np.any(np.diff(phi) < 0):
-        raise ValueError(f"angle_rad must be a non-decreasing array of the signal's shape {x.shape}")
+        raise InputError(f"angle_rad must be a non-decreasing array of the signal's shape {x.shape}")
     require_positive("order_resolution", order_resolution)
     require_positive("max_order", max_order)
     speed = np.gradient(phi) * fs_Hz * 60 / (2 * np.pi)
@@ -156,7 +156,7 @@ def order_spectrum(
     factor = int(np.ceil(fs_Hz / (n_min / 60) / per_rev))
     revs = (phi[-1] - phi[0]) / (2 * np.pi)
     if revs < 1 / order_resolution:
-        raise ValueError(
+        raise InputError(
             f"order_resolution {order_resolution} needs {1 / order_resolution:.0f} revolutions; "
             f"the signal has {revs:.1f} above {n_min:.0f} 1/min"
         )
@@ -201,7 +201,7 @@ def minmax_normalise(a) -> np.ndarray:
     require_finite(amplitude=a)
     span = a.max() - a.min()
     if span <= 0:
-        raise ValueError("amplitude is constant: min-max normalisation is undefined")
+        raise InputError("amplitude is constant: min-max normalisation is undefined")
     return (a - a.min()) / span
 
 
@@ -331,7 +331,7 @@ def measured_crossings(
     x = _signal(x)
     speed = np.asarray(speed_rpm, float)
     if speed.shape != x.shape:
-        raise ValueError(f"speed_rpm must have the signal's shape {x.shape}; got {speed.shape}")
+        raise InputError(f"speed_rpm must have the signal's shape {x.shape}; got {speed.shape}")
     require_in_range("window", window, 0.0, 0.5, low_open=True)
     others = np.unique(np.asarray(all_orders, float))
     accel = np.gradient(speed) * fs_Hz * 2 * np.pi / 60  # rad/s^2
@@ -347,7 +347,7 @@ def measured_crossings(
         low, high = c.speed_rpm * (1 - window), target[i] * (1 + window)
         sel = np.flatnonzero((speed >= low) & (speed <= high))
         if sel.size < 3:
-            raise ValueError(f"the run-up does not cover {low:.0f} to {high:.0f} 1/min")
+            raise InputError(f"the run-up does not cover {low:.0f} to {high:.0f} 1/min")
         amp = order_track(x, fs_Hz, angle_rad, c.order, bw)[sel]
         j = int(np.argmax(amp))
         same = (

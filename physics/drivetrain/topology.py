@@ -25,6 +25,7 @@ from physics.drivetrain.beam import BeamSection, ShaftMesh
 from physics.drivetrain.components import BallBearing
 from physics.drivetrain.craig_bampton import CraigBamptonReduction, craig_bampton, node_dofs
 from physics.drivetrain.geometry import GEAR_SEATS, SHAFTS, STAGES, GearGeometry, node_positions, read_only
+from physics.numerics.checks import InputError
 
 BODIES = SHAFTS + ("chainring", "housing")  # the bodies that own coordinates
 # the bodies that carry mass: each shaft's beam, the rigid parts on the shafts, the chainring and the housing
@@ -123,7 +124,7 @@ class Springs:
         """Indices of the springs of group ``name``; a name no spring has is an error."""
         cols = np.flatnonzero(self.group == name)
         if cols.size == 0:
-            raise ValueError(f"no spring group {name!r}; groups: {sorted(set(self.group.tolist()))}")
+            raise InputError(f"no spring group {name!r}; groups: {sorted(set(self.group.tolist()))}")
         return cols
 
     @cached_property

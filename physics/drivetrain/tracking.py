@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares, linear_sum_assignment
 
+from physics.numerics.checks import InputError
+
 
 def mac(phi_a: np.ndarray, phi_b: np.ndarray, M: np.ndarray | None = None) -> np.ndarray:
     """Modal assurance criterion |a_i^H M b_j|^2 / ((a_i^H M a_i)(b_j^H M b_j)), mass weighted with M.
@@ -105,7 +107,7 @@ def fit_veering(p: np.ndarray, lam_lo: np.ndarray, lam_hi: np.ndarray) -> Veerin
     p = np.asarray(p, float)
     lo, hi = np.asarray(lam_lo, float), np.asarray(lam_hi, float)
     if p.size < 5 or lo.shape != p.shape or hi.shape != p.shape:
-        raise ValueError("fit_veering needs at least 5 points of p, lam_lo and lam_hi of one shape")
+        raise InputError("fit_veering needs at least 5 points of p, lam_lo and lam_hi of one shape")
     p_ref = float(p[np.argmin(hi - lo)])
     span = p[-1] - p[0]
     scale = float(np.mean(hi))

@@ -21,6 +21,7 @@ import numpy as np
 from physics.drivetrain.modal import undamped_modes
 from physics.drivetrain.topology import mass_matrix
 from physics.effects.hooks import call_hook
+from physics.numerics.checks import InputError
 
 
 def _values(effect, params: Mapping, shape) -> dict:
@@ -58,7 +59,7 @@ def effect_mass(model, torque_Nm, effects: Sequence[Any] = (), params: Mapping[s
     if np.all(fm == 1.0) and np.all(fj == 1.0):
         return model.layout.M
     if not (np.all(fm > 0) and np.all(fj > 0)):
-        raise ValueError("a body's mass or inertia factor is not positive; the factors must be > 0")
+        raise InputError("a body's mass or inertia factor is not positive; the factors must be > 0")
     return mass_matrix(model.layout.mass_parts, fm, fj)
 
 

@@ -26,6 +26,7 @@ from physics.effects.base import (
 from physics.effects.drivetrain import DRIVETRAIN_EFFECTS, DrivetrainEffect
 from physics.effects.modifiers import ComponentModifiers
 from physics.effects.support import SUPPORT_EFFECTS
+from physics.numerics.checks import InputError
 
 CATALOGUES = MappingProxyType({"support": SUPPORT_EFFECTS, "rig": SUPPORT_EFFECTS, "drivetrain": DRIVETRAIN_EFFECTS})
 
@@ -38,7 +39,7 @@ def catalogue(model: str = "support") -> tuple:
     try:
         return CATALOGUES[model]
     except KeyError:
-        raise ValueError(f"no effect catalogue for model {model!r}; available: {sorted(CATALOGUES)}") from None
+        raise InputError(f"no effect catalogue for model {model!r}; available: {sorted(CATALOGUES)}") from None
 
 
 __all__ = [

@@ -57,6 +57,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from physics.numerics.checks import InputError
+
 T_ASSEMBLY_C = 20.0  # reference (assembly) temperature of the temperature-dependent effects [degC]
 
 
@@ -91,16 +93,16 @@ class Parameter:
         try:
             lo, hi = (float(b) for b in self.bounds)
         except (TypeError, ValueError):
-            raise ValueError(f"parameter {self.name!r}: bounds {self.bounds!r} must be two numbers (low, high)"
+            raise InputError(f"parameter {self.name!r}: bounds {self.bounds!r} must be two numbers (low, high)"
                              ) from None
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-            raise ValueError(f"parameter {self.name!r}: bounds {self.bounds} must be finite with low < high "
+            raise InputError(f"parameter {self.name!r}: bounds {self.bounds} must be finite with low < high "
                              "(a parameter fixed at one value is not a parameter: leave it out)")
         sd = self.prior_sd
         if isinstance(sd, bool) or not isinstance(sd, (int, float, np.number)) or not (np.isfinite(sd) and sd > 0):
-            raise ValueError(f"parameter {self.name!r}: prior_sd = {self.prior_sd!r} must be a positive finite number")
+            raise InputError(f"parameter {self.name!r}: prior_sd = {self.prior_sd!r} must be a positive finite number")
         if not isinstance(self.neutral, (int, float, np.number)) or not lo <= self.neutral <= hi:
-            raise ValueError(f"parameter {self.name!r}: neutral {self.neutral} outside its bounds {self.bounds}")
+            raise InputError(f"parameter {self.name!r}: neutral {self.neutral} outside its bounds {self.bounds}")
 
     @property
     def typical(self) -> float:
@@ -207,7 +209,7 @@ def find_effect(name: str, effects: Iterable):
     for effect in effects:
         if effect.name == name:
             return effect
-    raise ValueError(f"unknown effect {name!r}; known: {sorted(e.name for e in effects)}")
+    raise InputError(f"unknown effect {name!r}; known: {sorted(e.name for e in effects)}")
 
 
 def effect_values(spec, known: Sequence = ()) -> tuple[EffectValues, ...]:

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects.base import Parameter
+from physics.numerics.checks import InputError
 
 
 class DrivetrainEffect:
@@ -164,7 +165,7 @@ class BodyMass(DrivetrainEffect):
     def bodies(self, p, mass_factor, inertia_factor, body, T):
         cols = np.flatnonzero(np.asarray(body) == self.body)
         if cols.size == 0:
-            raise ValueError(f"effect {self.name!r}: no body {self.body!r}; bodies: {list(body)}")
+            raise InputError(f"effect {self.name!r}: no body {self.body!r}; bodies: {list(body)}")
         f = np.asarray(p["factor"], float)[:, None]
         if "mass" in self.parts:
             mass_factor = scale_rates(mass_factor, cols, f)

@@ -13,7 +13,7 @@ import numpy as np
 from physics.effects.base import HOOKS, FilmState, effect_values
 from physics.effects.hooks import call_hook
 from physics.effects.support import SUPPORT_EFFECTS
-from physics.numerics.checks import require_in_range
+from physics.numerics.checks import InputError, require_in_range
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ class ComponentModifiers:
             known = {q.name: q for q in effect.parameters}
             unknown = set(values) - set(known)
             if unknown:
-                raise ValueError(f"effect {effect.name!r} has no parameters {sorted(unknown)}; it has {sorted(known)}")
+                raise InputError(f"effect {effect.name!r} has no parameters {sorted(unknown)}; it has {sorted(known)}")
             flat = {}
             for name, q in known.items():
                 v = require_in_range(f"{effect.name}.{name}", values.get(name, q.neutral), *q.bounds, unit=q.unit)

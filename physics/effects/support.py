@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects.base import T_ASSEMBLY_C, BaseEffect, Parameter
+from physics.numerics.checks import InputError
 
 
 def seal_blend(s, eps, R, L):
@@ -124,7 +125,7 @@ class ORingSupport(BaseEffect):
 
     def __post_init__(self):
         if self.form not in ("hysteretic", "viscous"):
-            raise ValueError(f"oring_support form = {self.form!r}; choose 'hysteretic' or 'viscous'")
+            raise InputError(f"oring_support form = {self.form!r}; choose 'hysteretic' or 'viscous'")
         if not self.parameters:
             second = (Parameter("K_q", 0.0, (0.0, 1.2e7), 2.6e6, "N/m", scale=2.6e5) if self.form == "hysteretic"
                       else Parameter("C_o", 0.0, (0.0, 2e4), 1e4, "N s/m", scale=1e3))

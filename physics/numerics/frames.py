@@ -15,6 +15,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError, PathError
+from physics.numerics.files import user_path
+
 
 def require_columns(name: str, frame, columns: Sequence[str], owner: str) -> pd.DataFrame:
     """``frame[columns]``, after checking that ``frame`` is a DataFrame with exactly ``columns``.
@@ -24,14 +27,14 @@ def require_columns(name: str, frame, columns: Sequence[str], owner: str) -> pd.
     """
     columns = list(columns)
     if not isinstance(frame, pd.DataFrame):
-        raise ValueError(f"{name} must be a DataFrame with columns {columns}, got {type(frame).__name__}")
+        raise InputError(f"{name} must be a DataFrame with columns {columns}, got {type(frame).__name__}")
     twice = sorted({str(c) for c in frame.columns[frame.columns.duplicated()]})
     if twice:
-        raise ValueError(f"{name} has the column(s) {twice} more than once; give each column once")
+        raise InputError(f"{name} has the column(s) {twice} more than once; give each column once")
     missing = [n for n in columns if n not in frame.columns]
     unknown = [c for c in frame.columns if c not in columns]
     if missing or unknown:
-        raise ValueError(
+        raise InputError(
             f"{name} columns do not match {owner}: missing {missing}, unknown {unknown}; expected {columns}"
         )
     return frame[columns]
@@ -47,7 +50,7 @@ def finite_values(frame: pd.DataFrame, label: str, advice: str) -> np.ndarray:
     bad = ~np.isfinite(values)
     if bad.any():
         row, col = np.argwhere(bad)[0]
-        raise ValueError(
+        raise InputError(
             f"{label}column {frame.columns[col]!r} is {values[row, col]} at row {frame.index[row]!r} "
             f"({int(bad.sum())} non-finite values); {advice}"
         )
@@ -56,18 +59,20 @@ def finite_values(frame: pd.DataFrame, label: str, advice: str) -> np.ndarray:
 
 # -- CSV files: every error names the file, the line (blank lines counted) and the column ----------------
 def read_text(path, what: str = "CSV file") -> str:
-    """The text of ``path`` (UTF-8, a BOM allowed); a missing path, a folder or undecodable bytes
-    raise ``ValueError``/``FileNotFoundError`` naming the path."""
+    """The text of ``path`` (UTF-8, a BOM allowed); a missing or unreadable path, a folder or undecodable
+    bytes raise :class:`~physics.numerics.checks.InputError` naming the path."""
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"{path}: no such file")
+        raise PathError(path, "no such file")
     if path.is_dir():
-        raise ValueError(f"{path} is a folder; give a {what}")
+        raise InputError(f"{path} is a folder; give a {what}")
+    with user_path(path):
+        data = path.read_bytes()
     try:
-        return path.read_bytes().decode("utf-8-sig")
+        return data.decode("utf-8-sig")
     except UnicodeDecodeError as error:
-        line = path.read_bytes()[: error.start].count(b"\n") + 1
-        raise ValueError(f"{path}: line {line}: not UTF-8 text (byte {error.object[error.start]:#04x}); "
+        line = data[: error.start].count(b"\n") + 1
+        raise InputError(f"{path}: line {line}: not UTF-8 text (byte {error.object[error.start]:#04x}); "
                          f"save the {what} as UTF-8") from None
 
 
@@ -77,28 +82,29 @@ def read_csv_cells(path, required: Sequence[str] = ()) -> pd.DataFrame:
     Blank lines are skipped but counted: ``frame.attrs["lines"]`` holds each row's line in the
     file (the header being line 1 when it is the first line), ``frame.attrs["source"]`` the path.
     An empty file, a duplicated or empty header name, a row with more or fewer cells than the
-    header, or a missing ``required`` column raise ``ValueError`` naming the file and the line.
+    header, or a missing ``required`` column raise :class:`~physics.numerics.checks.InputError` naming the
+    file and the line.
     """
     text = read_text(path)
     records = [(reader_line, [cell.strip() for cell in cells]) for reader_line, cells in _records(path, text)]
     records = [(line, cells) for line, cells in records if any(cells)]
     if not records:
-        raise ValueError(f"{path}: the file is empty; expected a header with {list(required) or 'column names'}")
+        raise InputError(f"{path}: the file is empty; expected a header with {list(required) or 'column names'}")
     header_line, header = records[0]
     seen: dict[str, int] = {}
     for position, name in enumerate(header, start=1):
         if not name:
-            raise ValueError(f"{path}: line {header_line} (header): column {position} has no name")
+            raise InputError(f"{path}: line {header_line} (header): column {position} has no name")
         if name in seen:
-            raise ValueError(f"{path}: line {header_line} (header): column {name!r} appears twice "
+            raise InputError(f"{path}: line {header_line} (header): column {name!r} appears twice "
                              f"(columns {seen[name]} and {position})")
         seen[name] = position
     missing = [c for c in required if c not in seen]
     if missing:
-        raise ValueError(f"{path}: missing column(s) {missing}; required {list(required)}, found {header}")
+        raise InputError(f"{path}: missing column(s) {missing}; required {list(required)}, found {header}")
     for line, cells in records[1:]:
         if len(cells) != len(header):
-            raise ValueError(f"{path}: line {line}: {len(cells)} cells, but the header has {len(header)} "
+            raise InputError(f"{path}: line {line}: {len(cells)} cells, but the header has {len(header)} "
                              "(a cut or a joined line?)")
     frame = pd.DataFrame([cells for _, cells in records[1:]], columns=header, dtype=str)
     frame.attrs["lines"] = [line for line, _ in records[1:]]
@@ -114,7 +120,7 @@ def _records(path, text: str):
             yield start, cells
             start = reader.line_num + 1
     except csv.Error as error:
-        raise ValueError(f"{path}: line {reader.line_num}: {error}") from None
+        raise InputError(f"{path}: line {reader.line_num}: {error}") from None
 
 
 def line_of(frame: pd.DataFrame, i: int) -> str:
@@ -134,7 +140,7 @@ def numeric_cells(frame: pd.DataFrame, columns: Sequence[str] | None = None) -> 
     for column in frame.columns if columns is None else columns:
         raw = frame[column]
         if pd.api.types.is_bool_dtype(raw):
-            raise ValueError(f"{source}: column {column!r} holds booleans, not numbers")
+            raise InputError(f"{source}: column {column!r} holds booleans, not numbers")
         text = raw.astype(str).str.strip()
         values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
         boolean = text.str.lower().isin(["true", "false"]).to_numpy()
@@ -143,6 +149,6 @@ def numeric_cells(frame: pd.DataFrame, columns: Sequence[str] | None = None) -> 
             i = int(np.argmax(bad))
             why = "a boolean, not a number" if boolean[i] else (
                 "not finite" if text.iloc[i].lower().lstrip("+-") in ("nan", "inf", "infinity") else "not a number")
-            raise ValueError(f"{source}: {line_of(frame, i)}, column {column!r}: {raw.iloc[i]!r} is {why}")
+            raise InputError(f"{source}: {line_of(frame, i)}, column {column!r}: {raw.iloc[i]!r} is {why}")
         out[column] = values
     return out

@@ -221,7 +221,7 @@ def _check(M, C, K, B, dt, substeps, q0, v0):
     require_finite(M=M, C=C, K=K, B=B)
     require_positive("dt", dt, "s")
     if int(substeps) != substeps or substeps < 1:
-        raise ValueError(f"substeps must be a positive integer; got {substeps}")
+        raise InputError(f"substeps must be a positive integer; got {substeps}")
     q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
     v0 = np.zeros(n) if v0 is None else np.asarray(v0, float)
     require_finite(q0=q0, v0=v0)
@@ -281,7 +281,7 @@ def integrate(
 def _integrate(M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0, schedule, update_every, progress):
     M, C, K, B, q0, v0 = _check(M, C, K, B, dt, substeps, q0, v0)
     if int(n_out) != n_out or n_out < 2:
-        raise ValueError(f"n_out must be an integer >= 2; got {n_out}")
+        raise InputError(f"n_out must be an integer >= 2; got {n_out}")
     scheme = scheme or GeneralizedAlpha.chung_hulbert(0.8)
     n, m, h = M.shape[0], int(substeps), dt / substeps
     P = np.eye(n) if observe is None else np.asarray(observe, float)
@@ -306,7 +306,7 @@ def _integrate(M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0,
     if schedule is None or update_every is not None:
         every = int(n_out) if schedule is None else int(update_every)
         if every < 1:
-            raise ValueError(f"update_every must be a positive integer; got {update_every}")
+            raise InputError(f"update_every must be a positive integer; got {update_every}")
         for seg in range(1, int(n_out), every):
             if schedule is None:
                 Phi, G = _lifted(M, C, K, B, h, m, scheme)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import require_positive
+from physics.numerics.checks import InputError, require_positive
 
 
 @dataclass(frozen=True)
@@ -45,14 +45,14 @@ def richardson(sizes, values, max_iter: int = 200) -> RichardsonEstimate:
     """
     sizes, values = np.asarray(sizes, float), np.asarray(values, float)
     if sizes.shape != (3,) or values.shape != (3,):
-        raise ValueError(f"richardson needs three sizes and three values, got {sizes.shape}, {values.shape}")
+        raise InputError(f"richardson needs three sizes and three values, got {sizes.shape}, {values.shape}")
     require_positive("sizes", sizes, "m")
     order = np.argsort(sizes)
     (h1, h2, h3), (f1, f2, f3) = sizes[order], values[order]
     r21, r32 = h2 / h1, h3 / h2
     e21, e32 = f2 - f1, f3 - f2
     if not (r21 > 1 and r32 > 1) or e21 == 0 or e32 / e21 <= 0:
-        raise ValueError(f"richardson: the solutions {values[order]} on sizes {sizes[order]} do not "
+        raise InputError(f"richardson: the solutions {values[order]} on sizes {sizes[order]} do not "
                          "converge monotonically")
     p = np.log(abs(e32 / e21)) / np.log(r21)
     converged = False
@@ -65,7 +65,7 @@ def richardson(sizes, values, max_iter: int = 200) -> RichardsonEstimate:
                 break
         f_ext = (r21**p * f1 - f2) / (r21**p - 1.0)
     if not (converged and np.isfinite(p) and np.isfinite(f_ext)):
-        raise ValueError(f"richardson: no finite observed order from the solutions {values[order]} on sizes "
+        raise InputError(f"richardson: no finite observed order from the solutions {values[order]} on sizes "
                          f"{sizes[order]} (refinement ratios {r21:.4g}, {r32:.4g}): the meshes are too close in "
                          "size or outside the asymptotic range")
     return RichardsonEstimate(sizes=sizes[order], values=values[order], order=float(p),

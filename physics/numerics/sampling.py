@@ -13,6 +13,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import qmc
 
+from physics.numerics.checks import InputError
+
 SAMPLERS = ("sobol", "lhs", "random")
 # above this many points the centred-discrepancy optimisation of a Latin hypercube costs more than it
 # gives (its time grows about as n^2: ~5 s at 2000 points in 6-D on one core); a plain LHS is drawn then
@@ -42,9 +44,9 @@ def unit_sample(n: int, d: int, sampler: str = "sobol", seed=None) -> np.ndarray
     points of the scrambled sequence (scipy's balance warning is silenced, not the design changed).
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"n = {n!r} must be a positive integer")
+        raise InputError(f"n = {n!r} must be a positive integer")
     if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or d < 1:
-        raise ValueError(f"d = {d!r} must be a positive integer")
+        raise InputError(f"d = {d!r} must be a positive integer")
     generator = np.random.default_rng(seed)
     if sampler == "sobol":
         engine = qmc.Sobol(d, scramble=True, **{_SEED_KW: generator})
@@ -61,7 +63,7 @@ def unit_sample(n: int, d: int, sampler: str = "sobol", seed=None) -> np.ndarray
         return engine.random(int(n))
     if sampler == "random":
         return generator.random((int(n), d))
-    raise ValueError(f"sampler = {sampler!r} is unknown; choose one of {list(SAMPLERS)}")
+    raise InputError(f"sampler = {sampler!r} is unknown; choose one of {list(SAMPLERS)}")
 
 
 def sample(space, n: int, sampler: str = "sobol", seed=None) -> pd.DataFrame:

@@ -31,6 +31,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from physics.numerics.checks import InputError
+from physics.numerics.files import user_path
 from physics.numerics.frames import finite_values, require_columns
 
 DISTRIBUTIONS = {
@@ -71,9 +73,9 @@ class Parameter:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
-            raise ValueError(f"parameter name {self.name!r} must be a non-empty string")
+            raise InputError(f"parameter name {self.name!r} must be a non-empty string")
         if self.distribution not in DISTRIBUTIONS:
-            raise ValueError(
+            raise InputError(
                 f"parameter {self.name!r}: distribution {self.distribution!r} is unknown; "
                 f"choose one of {sorted(DISTRIBUTIONS)}"
             )
@@ -82,29 +84,29 @@ class Parameter:
             given = getattr(self, field_name)
             if field_name in needed:
                 if given is None:
-                    raise ValueError(
+                    raise InputError(
                         f"parameter {self.name!r} ({self.distribution}) needs {field_name!r}; "
                         f"it takes {list(needed)}"
                     )
                 try:
                     number = float(given)
                 except (TypeError, ValueError):
-                    raise ValueError(f"parameter {self.name!r}: {field_name} = {given!r} is not a number") from None
+                    raise InputError(f"parameter {self.name!r}: {field_name} = {given!r} is not a number") from None
                 if not math.isfinite(number):
-                    raise ValueError(f"parameter {self.name!r}: {field_name} = {given!r} is not finite")
+                    raise InputError(f"parameter {self.name!r}: {field_name} = {given!r} is not finite")
                 object.__setattr__(self, field_name, number)
             elif given is not None:
-                raise ValueError(
+                raise InputError(
                     f"parameter {self.name!r} ({self.distribution}) does not take {field_name!r}; "
                     f"it takes {list(needed)}"
                 )
         if self.low is not None and not self.low < self.high:
-            raise ValueError(f"parameter {self.name!r}: low = {self.low!r} must be below high = {self.high!r}")
+            raise InputError(f"parameter {self.name!r}: low = {self.low!r} must be below high = {self.high!r}")
         if self.low is not None and not math.isfinite(self.high - self.low):
-            raise ValueError(f"parameter {self.name!r}: the width high - low overflows; give a narrower range")
+            raise InputError(f"parameter {self.name!r}: the width high - low overflows; give a narrower range")
         for positive in ("std", "median", "sigma"):
             if getattr(self, positive) is not None and not getattr(self, positive) > 0:
-                raise ValueError(f"parameter {self.name!r}: {positive} = {getattr(self, positive)!r} must be > 0")
+                raise InputError(f"parameter {self.name!r}: {positive} = {getattr(self, positive)!r} must be > 0")
 
     @property
     def is_fixed(self) -> bool:
@@ -157,16 +159,16 @@ class ParameterSpace:
         params = tuple(self.parameters)
         object.__setattr__(self, "parameters", params)
         if not params:
-            raise ValueError("a ParameterSpace needs at least one parameter")
+            raise InputError("a ParameterSpace needs at least one parameter")
         for p in params:
             if not isinstance(p, Parameter):
-                raise ValueError(f"ParameterSpace takes Parameter objects, got {type(p).__name__}")
+                raise InputError(f"ParameterSpace takes Parameter objects, got {type(p).__name__}")
         names = [p.name for p in params]
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:
-            raise ValueError(f"parameter names must be unique; repeated: {duplicates}")
+            raise InputError(f"parameter names must be unique; repeated: {duplicates}")
         if all(p.is_fixed for p in params):
-            raise ValueError("every parameter is fixed: a space needs at least one that varies")
+            raise InputError("every parameter is fixed: a space needs at least one that varies")
 
     # -- construction ----------------------------------------------------------------------
     @classmethod
@@ -181,13 +183,13 @@ class ParameterSpace:
         units = dict(units or {})
         unknown = sorted(set(units) - set(ranges))
         if unknown:
-            raise ValueError(f"units given for unknown parameters {unknown}; parameters: {list(ranges)}")
+            raise InputError(f"units given for unknown parameters {unknown}; parameters: {list(ranges)}")
         params = []
         for name, bounds in ranges.items():
             try:
                 low, high = bounds
             except (TypeError, ValueError):
-                raise ValueError(f"range of {name!r} must be a pair (low, high), got {bounds!r}") from None
+                raise InputError(f"range of {name!r} must be a pair (low, high), got {bounds!r}") from None
             params.append(Parameter(name, "uniform", units.get(name, ""), low=low, high=high))
         return cls(tuple(params))
 
@@ -198,25 +200,25 @@ class ParameterSpace:
         A parameter given as a two-element list ``[low, high]`` is uniform.
         """
         if not isinstance(data, dict):
-            raise ValueError(f"a space description must be a mapping, got {type(data).__name__}")
+            raise InputError(f"a space description must be a mapping, got {type(data).__name__}")
         inner = data.get("parameters", data)
         if not isinstance(inner, dict) or not inner:
-            raise ValueError("a space description needs a non-empty 'parameters' table")
+            raise InputError("a space description needs a non-empty 'parameters' table")
         params = []
         for name, spec in inner.items():
             if isinstance(spec, (list, tuple)):
                 if len(spec) != 2:
-                    raise ValueError(f"parameter {name!r}: a list must be [low, high], got {spec!r}")
+                    raise InputError(f"parameter {name!r}: a list must be [low, high], got {spec!r}")
                 params.append(Parameter(name, "uniform", low=spec[0], high=spec[1]))
                 continue
             if not isinstance(spec, dict):
-                raise ValueError(f"parameter {name!r}: expected a table of fields, got {spec!r}")
+                raise InputError(f"parameter {name!r}: expected a table of fields, got {spec!r}")
             spec = dict(spec)
             distribution = spec.pop("distribution", "uniform")
             unit = spec.pop("unit", "")
             extra = sorted(set(spec) - {"low", "high", "mean", "std", "median", "sigma", "value"})
             if extra:
-                raise ValueError(f"parameter {name!r}: unknown fields {extra}")
+                raise InputError(f"parameter {name!r}: unknown fields {extra}")
             params.append(Parameter(name, distribution, unit, **spec))
         return cls(tuple(params))
 
@@ -225,16 +227,16 @@ class ParameterSpace:
         """Read a TOML file with a ``[parameters.<name>]`` table per parameter."""
         path = Path(path)
         if path.is_dir():
-            raise ValueError(f"{path} is a folder; give a TOML file")
+            raise InputError(f"{path} is a folder; give a TOML file")
         try:
-            with open(path, "rb") as handle:
+            with user_path(path), open(path, "rb") as handle:
                 data = tomllib.load(handle)
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-            raise ValueError(f"{path}: not valid TOML ({error})") from None
+            raise InputError(f"{path}: not valid TOML ({error})") from error
         try:
             return cls.from_dict(data)
-        except (ValueError, TypeError, KeyError, AttributeError) as error:
-            raise ValueError(f"{path}: {error}") from None
+        except InputError as error:
+            raise InputError(f"{path}: {error}") from error
 
     def to_dict(self) -> dict:
         """Plain data that :meth:`from_dict` reads back (and JSON stores exactly)."""
@@ -307,10 +309,10 @@ class ParameterSpace:
         """
         u = np.asarray(u, dtype=float)
         if u.ndim != 2 or u.shape[1] != self.dim:
-            raise ValueError(f"unit-cube points must have shape (n, {self.dim}) for {self.varying}, got {u.shape}")
+            raise InputError(f"unit-cube points must have shape (n, {self.dim}) for {self.varying}, got {u.shape}")
         if not np.all(np.isfinite(u)) or u.min(initial=0.5) < 0.0 or u.max(initial=0.5) > 1.0:
             row = int(np.argmax(~np.isfinite(u).all(axis=1) | (u < 0).any(axis=1) | (u > 1).any(axis=1)))
-            raise ValueError(f"unit-cube point {row} = {u[row].tolist()} is outside [0, 1]^{self.dim}")
+            raise InputError(f"unit-cube point {row} = {u[row].tolist()} is outside [0, 1]^{self.dim}")
         columns, j = {}, 0
         for p in self.parameters:
             if p.is_fixed:
@@ -334,7 +336,7 @@ class ParameterSpace:
         frame = require_columns("points", points, self.names, "the space")
         for name in self.names:
             if not pd.api.types.is_numeric_dtype(frame[name]):
-                raise ValueError(f"column {name!r} is not numeric (dtype {frame[name].dtype})")
+                raise InputError(f"column {name!r} is not numeric (dtype {frame[name].dtype})")
         frame = frame.astype(float)
         finite_values(frame, "", "give finite numbers")
         if within_bounds:
@@ -344,7 +346,7 @@ class ParameterSpace:
                 outside = (column < low) | (column > high)
                 if outside.any():
                     row, unit = int(np.argmax(outside)), f" {p.unit}" if p.unit else ""
-                    raise ValueError(f"column {p.name!r} = {float(column[row])!r} at row {frame.index[row]!r} is "
+                    raise InputError(f"column {p.name!r} = {float(column[row])!r} at row {frame.index[row]!r} is "
                                      f"outside [{low:g}, {high:g}]{unit} ({int(outside.sum())} of {len(column)} rows)")
         return frame
 

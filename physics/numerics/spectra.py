@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import ShortTimeFFT, get_window
 
-from physics.numerics.checks import require_positive
+from physics.numerics.checks import InputError, require_positive
 
 
 def hann(n: int) -> np.ndarray:
@@ -63,7 +63,7 @@ def frame_starts(n: int, frame: int, hop: int) -> np.ndarray:
     """First samples of the frames of ``frame`` samples every ``hop`` that lie wholly inside ``n`` samples."""
     starts = np.arange(0, n - frame + 1, hop)
     if starts.size == 0:
-        raise ValueError(f"the record ({n} samples) is shorter than one frame ({frame} samples)")
+        raise InputError(f"the record ({n} samples) is shorter than one frame ({frame} samples)")
     return starts
 
 

@@ -36,6 +36,7 @@ import numpy as np
 from physics.effects.base import FilmState
 from physics.effects.hooks import call_hook
 from physics.effects.modifiers import ComponentModifiers
+from physics.numerics.checks import InputError
 from physics.rig.forces import ball_force, film_damping_matrix, film_force
 
 
@@ -87,7 +88,7 @@ class RigEffects:
         self.mods = ComponentModifiers.from_spec(spec, (n_batch,))
         for effect in self.mods.effects:
             if _overrides(effect, "film") and not _overrides(effect, "film_force"):
-                raise ValueError(f"effect {effect.name!r} changes the film coefficients but defines no time-domain "
+                raise InputError(f"effect {effect.name!r} changes the film coefficients but defines no time-domain "
                                  "film_force hook: the virtual rig cannot take it")
         pairs = list(zip(self.mods.effects, self.mods.params))
         self._film = [(e, p) for e, p in pairs if _overrides(e, "film_force")]

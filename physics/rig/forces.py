@@ -17,6 +17,7 @@ from typing import Literal
 
 import numpy as np
 
+from physics.numerics.checks import InputError
 from physics.support import sfd as sfd_module
 
 BearingLaw = Literal["hertz", "linear"]
@@ -100,7 +101,7 @@ def film_damping_matrix(x, y, vx, vy, mu, R, L, c, film: FilmLaw = "pi", n_theta
         D[..., 0, 0] = D[..., 1, 1] = C
         return D
     if film != "pi":
-        raise ValueError(f"film_damping_matrix supports the 'pi' and 'linear' films, not {film!r}")
+        raise InputError(f"film_damping_matrix supports the 'pi' and 'linear' films, not {film!r}")
     cv, sv, _, h = _half_film_gap(x, y, vx, vy, c, n_theta)
     cos_o, sin_o, w = _half_film_nodes(n_theta)
     # D = R mu L^3 sum w n n^T / h^3, n = R(theta_v) (cos_o, sin_o): the sums in the velocity frame, rotated

@@ -207,7 +207,7 @@ def identify(
     if force.ndim == 2:
         force, disp = force[None], disp[None]
     if force.ndim != 3 or force.shape != disp.shape or force.shape[-1] not in (1, 2):
-        raise ValueError(f"force and disp must both have shape (batch, n, 1 or 2), got {force.shape} and {disp.shape}")
+        raise InputError(f"force and disp must both have shape (batch, n, 1 or 2), got {force.shape} and {disp.shape}")
     require_finite(force=force, disp=disp)
     fs = float(require_positive("sample_rate_Hz", sample_rate_Hz, "Hz"))
     n_batch, n, n_axes = force.shape
@@ -215,13 +215,13 @@ def identify(
     m = np.broadcast_to(require_positive("mass_kg", mass_kg, "kg"), (n_batch,)).astype(float)
     lag = np.broadcast_to(require_in_range("phase_lag_rad", phase_lag_rad, -np.pi, np.pi, unit="rad"), (n_batch,))
     if np.any(f0 >= 0.5 * fs):
-        raise ValueError(f"frequency_Hz = {f0.max():g} Hz is at or above the Nyquist frequency {0.5 * fs:g} Hz")
+        raise InputError(f"frequency_Hz = {f0.max():g} Hz is at or above the Nyquist frequency {0.5 * fs:g} Hz")
     n_harm = int(max(1, min(n_harmonics, np.floor(0.5 * fs / f0.max() - 1e-9))))
     t = np.arange(n) / fs
     first = int(round(discard_s * fs))
     need = int(np.ceil(min_cycles * fs / f0.min()))
     if n - first < need:
-        raise ValueError(
+        raise InputError(
             f"the record is too short for the window: {n} samples ({n / fs:.4g} s) leave {n - first} after the "
             f"discarded start-up {discard_s:g} s; the window needs {min_cycles:g} periods = {need} samples"
         )
@@ -240,7 +240,7 @@ def identify(
     run_start, run_len = _longest_run(stable)
     if np.any(run_len == 0):
         k = int(np.argmax(run_len == 0))
-        raise ValueError(f"test {k}: no segment has a steady amplitude within {stability_tol:g} of the median")
+        raise InputError(f"test {k}: no segment has a steady amplitude within {stability_tol:g} of the median")
     start = starts[run_start]
     stop = start + seg * run_len
     stop = np.where(run_start + run_len == n_seg, n, stop)  # the last run takes the remainder
@@ -256,7 +256,7 @@ def identify(
     off = np.abs(omega / (2 * np.pi) - f0) > search_half_width_Hz
     if refine_frequency and off.any():
         k = int(np.argmax(off))
-        raise ValueError(f"test {k}: the force oscillates at {omega[k] / (2 * np.pi):.6g} Hz, more than "
+        raise InputError(f"test {k}: the force oscillates at {omega[k] / (2 * np.pi):.6g} Hz, more than "
                          f"+-{search_half_width_Hz:g} Hz off the nominal frequency_Hz = {f0[k]:g} Hz; "
                          "check the sidecar")
     F, _ = _fit(force, t, w, omega, n_harm)
@@ -288,7 +288,7 @@ def _require_excited(phasor: np.ndarray, channels: np.ndarray, w: np.ndarray, na
     dead = ~(np.abs(phasor) > MIN_FUNDAMENTAL_SHARE * np.sqrt(2.0) * rms) | constant
     if dead.any():
         k, axis = (int(i) for i in np.argwhere(dead)[0])
-        raise ValueError(f"test {k}: the {name} channel {'xy'[axis]} has no component at the excitation frequency "
+        raise InputError(f"test {k}: the {name} channel {'xy'[axis]} has no component at the excitation frequency "
                          f"(amplitude {abs(phasor[k, axis]):.3g}, RMS {rms[k, axis]:.3g}): zero, constant or not "
                          "excited; K and C cannot be identified from it")
 

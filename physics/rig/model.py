@@ -5,7 +5,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.checks import InputError, require_in_range, require_positive
 from physics.rig.forces import BearingLaw, FilmLaw
 from physics.support import network
 from physics.support.model import SupportModel
@@ -116,22 +116,22 @@ class Rig:
 
     def __post_init__(self) -> None:
         if self.effects and (self.bearing_law != "hertz" or self.film_law != "pi"):
-            raise ValueError("the rig takes effects with bearing_law='hertz' and film_law='pi' only, "
+            raise InputError("the rig takes effects with bearing_law='hertz' and film_law='pi' only, "
                              f"not {self.bearing_law!r} and {self.film_law!r}")
         check_value("rig.journal_mass_kg", self.journal_mass)
         require_positive("thermal_tau_s", self.thermal_tau_s, "s")
         require_positive("sample_rate_Hz", self.sample_rate_Hz, "Hz")
         require_in_range("settle_s", self.settle_s, 0.0, np.inf, unit="s")
         if self.bearing_law not in ("hertz", "linear"):
-            raise ValueError(f"bearing_law = {self.bearing_law!r}; choose 'hertz' or 'linear'")
+            raise InputError(f"bearing_law = {self.bearing_law!r}; choose 'hertz' or 'linear'")
         if self.film_law not in ("pi", "2pi", "linear"):
-            raise ValueError(f"film_law = {self.film_law!r}; choose 'pi', '2pi' or 'linear'")
+            raise InputError(f"film_law = {self.film_law!r}; choose 'pi', '2pi' or 'linear'")
         if self.integrator not in ("etdrk4", "rk4"):
-            raise ValueError(f"integrator = {self.integrator!r}; choose 'etdrk4' or 'rk4'")
+            raise InputError(f"integrator = {self.integrator!r}; choose 'etdrk4' or 'rk4'")
         if self.min_substeps < 1:
-            raise ValueError(f"min_substeps = {self.min_substeps}; give a positive integer")
+            raise InputError(f"min_substeps = {self.min_substeps}; give a positive integer")
         if self.substeps is not None and self.substeps < 1:
-            raise ValueError(f"substeps = {self.substeps}; give a positive integer or None")
+            raise InputError(f"substeps = {self.substeps}; give a positive integer or None")
 
     def with_(self, **changes) -> "Rig":
         return replace(self, **changes)
@@ -197,7 +197,7 @@ def as_batch(conditions, n=None):
     arrays = {k: np.atleast_1d(np.asarray(conditions[k], dtype=float)) for k in conditions.keys()}
     for name in ("temperature_C", "force_N", "frequency_Hz"):
         if name not in arrays:
-            raise ValueError(f"conditions lack the column {name!r}; they have {sorted(arrays)}")
+            raise InputError(f"conditions lack the column {name!r}; they have {sorted(arrays)}")
     size = max(a.size for a in arrays.values())
     return {k: np.broadcast_to(a, (size,)).copy() for k, a in arrays.items()}
 
@@ -213,7 +213,7 @@ def condition_parameters(rig: Rig, cond: dict):
     K_sc = require_positive("cage_stiffness_N_per_m", cond.get("cage_stiffness_N_per_m", np.full_like(F, s.cage.K_sc)))
     nominal_gap = getattr(s.bearing, "gap", None)  # None: a bearing without fit gap (a table, no bearing)
     if nominal_gap is None and np.any(np.asarray(cond.get("bearing_gap_m", 0.0)) != 0.0):
-        raise ValueError("bearing_gap_m: this support's bearing has no fit gap (a force-deflection table or no "
+        raise InputError("bearing_gap_m: this support's bearing has no fit gap (a force-deflection table or no "
                          "bearing); drop the bearing_gap_m column")
     gap = require_in_range("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, nominal_gap or 0.0)),
                            -1e-4, 1e-4)
@@ -225,7 +225,7 @@ def condition_parameters(rig: Rig, cond: dict):
 
         fx = RigEffects(rig.effects, F.size)
         if getattr(s.bearing, "rigid", False) and fx.mods.uses("bearing_stiffness"):
-            raise ValueError("this support has no bearing: the rig takes no effect on the bearing stiffness "
+            raise InputError("this support has no bearing: the rig takes no effect on the bearing stiffness "
                              "(a compliance in series with the journal is not modelled on a rigid element)")
         K_x, C_x = fx.mods.parallel(T_s, 2.0 * np.pi * cond["frequency_Hz"])
         p.update(effects=fx, K_sc=fx.mods.cage_stiffness(K_sc, T_s) * np.ones_like(F),

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError, PathError
 from physics.numerics.files import atomic_write
 from physics.numerics.frames import read_text
 from physics.rig.identification import IdentificationSettings, identify
@@ -30,7 +31,7 @@ IDENTIFIED_COLUMNS = ("temperature_C", "force_N", "frequency_Hz", "stiffness_N_p
 SPIKE_SPREADS = 50.0
 
 
-class RawFileError(ValueError):
+class RawFileError(InputError):
     """A raw rig file that cannot be identified; the message names the file and the column."""
 
 
@@ -70,8 +71,8 @@ def read_test(csv: Path, expected_sample_rate_Hz: float | None = None) -> RawTes
         meta = json.loads(read_text(sidecar, "JSON sidecar"))
     except json.JSONDecodeError as error:
         raise RawFileError(f"{sidecar}: not valid JSON ({error})") from None
-    except ValueError as error:
-        raise RawFileError(str(error)) from None
+    except InputError as error:
+        raise RawFileError(str(error)) from error
     if not isinstance(meta, dict):
         raise RawFileError(f"{sidecar}: expected a JSON object with {list(REQUIRED_KEYS)}, got {type(meta).__name__}")
     for key in REQUIRED_KEYS:
@@ -97,8 +98,12 @@ def read_test(csv: Path, expected_sample_rate_Hz: float | None = None) -> RawTes
     try:
         text = read_text(csv)
         frame = pd.read_csv(io.StringIO(text), skip_blank_lines=False)  # a blank line stays a (bad) row
-    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as error:
-        raise RawFileError(f"{csv}: cannot read as CSV ({error})") from None
+    except RawFileError:
+        raise
+    except InputError as error:
+        raise RawFileError(str(error)) from error
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as error:  # pandas on the file's text
+        raise RawFileError(f"{csv}: cannot read as CSV ({error})") from error
     missing = [c for c in CHANNELS if c not in frame.columns]
     if missing:
         raise RawFileError(f"{csv}: missing channel column(s) {missing}; the header must be {','.join(CHANNELS)}")
@@ -154,7 +159,7 @@ def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = 
     """
     directory = Path(directory)
     if not directory.is_dir():
-        raise FileNotFoundError(f"{directory}: no such directory")
+        raise PathError(directory, "no such directory")
     files = sorted(directory.glob("*.csv"))  # temporary names (.NAME.tmp-PID) do not end in .csv
     if exclude is not None:
         if Path(exclude).is_file() and Path(exclude).with_suffix(".json").is_file() and not _is_identified_table(
@@ -181,8 +186,8 @@ def identify_directory(directory: Path, expected_sample_rate_Hz: float | None = 
         try:
             result = identify(test.force_N, test.disp_m, meta["sample_rate_Hz"], meta["frequency_Hz"], meta["mass_kg"],
                               meta.get("phase_lag_rad", 0.0), settings=IdentificationSettings(discard_s=discard_s))
-        except ValueError as error:
-            raise RawFileError(f"{csv}: {error}") from None
+        except InputError as error:
+            raise RawFileError(f"{csv}: {error}") from error
         row = {"test": csv.stem, "temperature_C": meta["temperature_C"], "force_N": meta["force_N"],
                "frequency_Hz": meta["frequency_Hz"]}
         row.update(result.to_frame().iloc[0].to_dict())

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from physics.numerics.checks import require_in_range
+from physics.numerics.checks import InputError, require_in_range
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ class Sensors:
         for name in ("force_sensitivity_error", "disp_sensitivity_error"):
             require_in_range(name, getattr(self, name), 0.0, 0.5)
         if self.adc_bits is not None and not 4 <= int(self.adc_bits) <= 32:
-            raise ValueError(f"adc_bits = {self.adc_bits} is outside the valid range [4, 32] (or None)")
+            raise InputError(f"adc_bits = {self.adc_bits} is outside the valid range [4, 32] (or None)")
 
     @classmethod
     def seed_rig(cls) -> "Sensors":
@@ -119,6 +119,6 @@ def measure(
 def _quantise(x: np.ndarray, full_scale: float, bits: int) -> np.ndarray:
     """Round to the ADC's step 2 full_scale / 2^bits; values beyond full scale are refused."""
     if np.any(np.abs(x) > full_scale):
-        raise ValueError(f"a channel exceeds its full scale +-{full_scale:g}: largest |value| {np.abs(x).max():g}")
+        raise InputError(f"a channel exceeds its full scale +-{full_scale:g}: largest |value| {np.abs(x).max():g}")
     step = 2.0 * full_scale / 2**bits
     return np.round(x / step) * step

@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 from tqdm import tqdm
 
-from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.checks import InputError, require_in_range, require_positive
 from physics.numerics.exponential import LIMITS_AT_ZERO, eigen_2x2, etd_functions
 from physics.rig.forces import ball_force, cage_force, film_damping_matrix, film_force
 from physics.rig.harmonic_balance import harmonic_balance, stable_substeps
@@ -227,7 +227,7 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
             bad = ~np.isfinite(r2) | ((r2 >= c_now) & (rig.film_law != "linear"))  # a linear film has no wall
             if bad.any():
                 k = int(np.argmax(bad))
-                raise ValueError(
+                raise InputError(
                     f"the damper journal touches the housing at condition {k} (temperature_C={p['T_s'][k]:g}, "
                     f"force_N={p['F'][k]:g}, frequency_Hz={cond['frequency_Hz'][k]:g}) at t = {t[k] + h[k]:.4f} s: "
                     f"the orbit exceeds the clearance {c[k]:g} m"

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import require_positive
+from physics.numerics.checks import InputError, require_positive
 from physics.numerics.spectra import frame_starts, hann, stft_amplitude
 from physics.rig.model import LinearSweep, Rig
 from physics.rig.simulation import simulate
@@ -89,7 +89,7 @@ def sweep_test(rig: Rig, conditions, f0: float = 20.0, f1: float = 320.0, durati
     """
     require_positive("duration_s", duration_s, "s")
     if not 0 < f0 < f1 < 0.5 * rig.sample_rate_Hz:
-        raise ValueError(f"sweep f0 = {f0} Hz, f1 = {f1} Hz: need 0 < f0 < f1 < {0.5 * rig.sample_rate_Hz:g} Hz")
+        raise InputError(f"sweep f0 = {f0} Hz, f1 = {f1} Hz: need 0 < f0 < f1 < {0.5 * rig.sample_rate_Hz:g} Hz")
     T = np.atleast_1d(np.asarray(conditions["temperature_C"], dtype=float))
     F = np.broadcast_to(np.asarray(conditions["force_N"], dtype=float), T.shape)
     m = np.broadcast_to(np.asarray(conditions.get("mass_kg", rig.support.mass), dtype=float), T.shape)
@@ -162,7 +162,7 @@ def natural_frequency(response: TrackedResponse) -> pd.DataFrame:
     crossing = np.where(up[:, None], (re[:, :-1] > 0) & (re[:, 1:] <= 0), (re[:, :-1] < 0) & (re[:, 1:] >= 0))
     if not crossing.any(axis=1).all():
         k = int(np.argmin(crossing.any(axis=1)))
-        raise ValueError(f"sweep row {k}: Re(F/z) does not cross zero within the sweep; no natural frequency found")
+        raise InputError(f"sweep row {k}: Re(F/z) does not cross zero within the sweep; no natural frequency found")
     j = np.argmax(crossing, axis=1)
     rows = np.arange(f.shape[0])
     a, b = re[rows, j], re[rows, j + 1]
@@ -177,7 +177,7 @@ def mean_of_directions(table: pd.DataFrame) -> pd.DataFrame:
     n = len(table) // 2
     up, down = table.iloc[:n].reset_index(drop=True), table.iloc[n:].reset_index(drop=True)
     if len(table) != 2 * n or not ((up.direction == "up").all() and (down.direction == "down").all()):
-        raise ValueError("mean_of_directions needs the up rows followed by as many down rows")
+        raise InputError("mean_of_directions needs the up rows followed by as many down rows")
     numeric = ["natural_frequency_Hz", "peak_frequency_Hz"]
     out = 0.5 * (up[numeric] + down[numeric])
     out["up_Hz"], out["down_Hz"] = up.natural_frequency_Hz, down.natural_frequency_Hz

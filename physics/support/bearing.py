@@ -26,7 +26,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.checks import InputError, require_in_range, require_positive
 from physics.support.bearing_table import ForceDeflectionTable, GapForceDeflectionTable
 from physics.support.ranges import check_ball_geometry, check_value
 from physics.support.reference import BEARING
@@ -86,7 +86,7 @@ def hertz_contact(R_x: float, R_y: float, E: float, nu: float, method: HertzMeth
     require_positive("R_x", R_x, "m")
     require_positive("R_y", R_y, "m")
     if R_y < R_x:
-        raise ValueError(f"R_y = {R_y} m must be at least R_x = {R_x} m (swap them)")
+        raise InputError(f"R_y = {R_y} m must be at least R_x = {R_x} m (swap them)")
     ratio = R_y / R_x
     R_eff = 1.0 / (1.0 / R_x + 1.0 / R_y)
     E_eff = E / (1.0 - nu**2)
@@ -106,7 +106,7 @@ def hertz_contact(R_x: float, R_y: float, E: float, nu: float, method: HertzMeth
             m = 1.0 - 1.0 / k**2
         E_int, F_int = float(ellipe(m)), float(ellipk(m))
     else:
-        raise ValueError(f"method = {method!r}; choose 'brewe-hamrock' or 'exact'")
+        raise InputError(f"method = {method!r}; choose 'brewe-hamrock' or 'exact'")
     return HertzContact(k=float(k), E_int=float(E_int), F_int=float(F_int), R_eff=R_eff, E_eff=E_eff)
 
 
@@ -164,12 +164,12 @@ class FourPointContactBearing:
     def __post_init__(self) -> None:
         require_in_range("axial_preload", self.axial_preload, 0.0, 1e6, unit="N")
         if min(self.f_i, self.f_o) <= 0.5:
-            raise ValueError(f"groove curvature ratios must exceed 0.5, got f_i = {self.f_i}, f_o = {self.f_o}")
+            raise InputError(f"groove curvature ratios must exceed 0.5, got f_i = {self.f_i}, f_o = {self.f_o}")
         check_ball_geometry(self.Z, self.D_w, self.d_m)
         for name in ("f_i", "f_o", "alpha0_deg", "E", "nu", "gap"):
             check_value(f"bearing.{name}", getattr(self, name))
         if self.hertz not in ("brewe-hamrock", "exact"):
-            raise ValueError(f"bearing.hertz = {self.hertz!r}; choose 'brewe-hamrock' or 'exact'")
+            raise InputError(f"bearing.hertz = {self.hertz!r}; choose 'brewe-hamrock' or 'exact'")
         require_in_range("gap", self.gap, -0.5 * self.A, 0.5 * self.A, unit="m")
 
     @property
@@ -351,7 +351,7 @@ class FourPointContactBearing:
     def gap_table(self) -> GapForceDeflectionTable:
         """The curve over a grid of gaps, for batches whose gap varies per point (once per geometry)."""
         if self.axial_preload:
-            raise ValueError(f"bearing_gap_m per point with axial_preload = {self.axial_preload} N is not supported: "
+            raise InputError(f"bearing_gap_m per point with axial_preload = {self.axial_preload} N is not supported: "
                              "the preload's axial offset is solved at the bearing's own gap; "
                              "set the gap in the bearing")
         return _gap_table_of(self)

@@ -30,7 +30,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from skfem import Basis, ElementHex2, MeshHex, condense
 
-from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.checks import InputError, require_in_range, require_positive
 from physics.support.cage_beam import BeamCorrections, beam_stiffness
 
 RIGID_FACTOR = 1.0e3
@@ -81,14 +81,14 @@ class CageGeometry:
     def __post_init__(self) -> None:
         require_in_range("n_bars", self.n_bars, 3, 400)
         if int(self.n_bars) != self.n_bars:
-            raise ValueError(f"n_bars must be an integer, got {self.n_bars}")
+            raise InputError(f"n_bars must be an integer, got {self.n_bars}")
         for name in ("bar_width", "bar_thickness", "bar_length", "ring_thickness", "ring_length",
                      "inner_radius", "E"):
             require_positive(name, getattr(self, name), "Pa" if name == "E" else "m")
         require_in_range("nu", self.nu, 0.0, 0.5, high_open=True)
         pitch = 2.0 * np.pi * (self.inner_radius + 0.5 * self.bar_thickness) / self.n_bars
         if self.bar_width >= 0.95 * pitch:
-            raise ValueError(
+            raise InputError(
                 f"bar_width = {self.bar_width:g} m leaves no window: it must be below 0.95 of the "
                 f"bar pitch {pitch:g} m (n_bars = {self.n_bars})")
 
@@ -355,7 +355,7 @@ def fe_stiffness(g: CageGeometry, spec: MeshSpec = MeshSpec(), rigid: tuple = ()
     """
     unknown = set(rigid) - set(REGIONS)
     if unknown:
-        raise ValueError(f"rigid: unknown region(s) {sorted(unknown)}; valid: {REGIONS}")
+        raise InputError(f"rigid: unknown region(s) {sorted(unknown)}; valid: {REGIONS}")
     start = time.perf_counter()
     mesh, regions = build_mesh(g, spec)
     factor = np.ones(mesh.nelements)

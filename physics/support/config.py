@@ -151,8 +151,8 @@ def support_from_config(merged: MergedConfig, model_class):
                              sampling_ranges=sampling)
     except ConfigError:
         raise
-    except (InputError, ValueError) as error:
-        raise ConfigError(f"{source}: {error}") from None
+    except InputError as error:
+        raise ConfigError(f"{source}: {error}") from error
     return replace(model, configuration=_applicable(merged, bearing))
 
 

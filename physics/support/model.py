@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import require_in_range, require_positive
+from physics.numerics.checks import InputError, require_in_range, require_positive
 from physics.numerics.configuration import Configuration
 from physics.numerics.space import ParameterSpace
 from physics.support import network
@@ -130,7 +130,7 @@ class SupportModel:
         if getattr(self.bearing, "d_m", None) is not None:  # a ball bearing: the journal sits on its outer ring
             check_journal_against_bearing(self.sfd.R, 0.5 * (self.bearing.d_m + self.bearing.D_w))
         if self.solver not in ("newton", "relaxation"):
-            raise ValueError(f"solver = {self.solver!r}; choose 'newton' or 'relaxation'")
+            raise InputError(f"solver = {self.solver!r}; choose 'newton' or 'relaxation'")
 
     @classmethod
     def reference(cls) -> "SupportModel":
@@ -208,37 +208,37 @@ def _as_frame(points: pd.DataFrame | np.ndarray) -> pd.DataFrame:
     else:
         raw = np.asarray(points)
         if raw.dtype.kind in "bc" or raw.dtype.kind not in "iufO":
-            raise ValueError(f"points array has dtype {raw.dtype}; give real numbers (not booleans, complex or text)")
+            raise InputError(f"points array has dtype {raw.dtype}; give real numbers (not booleans, complex or text)")
         try:
             array = raw.astype(float)
         except (TypeError, ValueError):
-            raise ValueError("points array holds values that are not numbers") from None
+            raise InputError("points array holds values that are not numbers") from None
         if array.ndim == 1:
             array = array[None, :]
         six = list(DEFAULT_RANGES)
         if array.ndim != 2 or array.shape[1] not in (3, 6):
-            raise ValueError(
+            raise InputError(
                 f"points array must have shape (n, 3) {list(POINT_COLUMNS)} or (n, 6) {six}, got {array.shape}"
             )
         frame = pd.DataFrame(array, columns=six[: array.shape[1]])
     if frame.columns.duplicated().any():  # frame[name] would be a DataFrame
-        raise ValueError(f"points have the column(s) {sorted(set(frame.columns[frame.columns.duplicated()]))} "
+        raise InputError(f"points have the column(s) {sorted(set(frame.columns[frame.columns.duplicated()]))} "
                          "more than once; give each column once")
     missing = [c for c in POINT_COLUMNS if c not in frame.columns]
     if missing:
-        raise ValueError(f"points lack the required columns {missing}; they have {list(frame.columns)}")
+        raise InputError(f"points lack the required columns {missing}; they have {list(frame.columns)}")
     unknown = [c for c in frame.columns if c not in POINT_COLUMNS and c not in PARAMETER_COLUMNS]
     if unknown:
-        raise ValueError(
+        raise InputError(
             f"points have unknown columns {unknown}; allowed: {list(POINT_COLUMNS) + list(PARAMETER_COLUMNS)}"
         )
     if len(frame) == 0:
-        raise ValueError("points is empty: give at least one operating point")
+        raise InputError("points is empty: give at least one operating point")
     for column in frame.columns:
         dtype = frame[column].dtype
         if pd.api.types.is_bool_dtype(dtype) or pd.api.types.is_complex_dtype(dtype) or not (
                 pd.api.types.is_numeric_dtype(dtype)):
-            raise ValueError(f"column {column!r} is not real numbers (dtype {dtype}); give floats in its unit")
+            raise InputError(f"column {column!r} is not real numbers (dtype {dtype}); give floats in its unit")
     return frame
 
 

@@ -22,7 +22,7 @@ from typing import Literal
 
 import numpy as np
 
-from physics.numerics.checks import require_in_range
+from physics.numerics.checks import InputError, require_in_range
 from physics.support.ranges import check_sfd
 from physics.support.reference import SFD
 
@@ -54,7 +54,7 @@ class SqueezeFilmDamper:
 
     def __post_init__(self) -> None:
         if self.flavour not in FLAVOURS:
-            raise ValueError(f"flavour = {self.flavour!r}; choose one of {FLAVOURS}")
+            raise InputError(f"flavour = {self.flavour!r}; choose one of {FLAVOURS}")
         check_sfd(self.R, self.L, self.c)
 
 
@@ -104,7 +104,7 @@ def coefficients(
         K = 2.0 * base * omega * eps / (one_minus * one_minus)
         C = 0.5 * np.pi * base * (1.0 + 2.0 * eps * eps) / (one_minus**2 * np.sqrt(one_minus))
     else:
-        raise ValueError(f"flavour = {flavour!r}; choose one of {FLAVOURS}")
+        raise InputError(f"flavour = {flavour!r}; choose one of {FLAVOURS}")
     return K, C
 
 
@@ -123,7 +123,7 @@ def eccentricity_slopes(eps: np.ndarray, flavour: Flavour = "pi") -> tuple[np.nd
         return np.zeros_like(r), 3.0 * r
     if flavour == "paper":
         return 1.0 + 4.0 * r, 4.0 * e2 / (1.0 + 2.0 * e2) + 5.0 * r
-    raise ValueError(f"flavour = {flavour!r}; choose one of {FLAVOURS}")
+    raise InputError(f"flavour = {flavour!r}; choose one of {FLAVOURS}")
 
 
 def pressure(
@@ -145,7 +145,7 @@ def pressure(
     """
     h = c - x * np.cos(theta) - y * np.sin(theta)
     if np.any(h <= 0):
-        raise ValueError("the journal touches the housing: film thickness h <= 0")
+        raise InputError("the journal touches the housing: film thickness h <= 0")
     dh_dt = -vx * np.cos(theta) - vy * np.sin(theta)
     p = 6.0 * mu / h**3 * (z * z - 0.25 * L * L) * dh_dt
     return np.maximum(p, 0.0) if film == "pi" else p
@@ -195,7 +195,7 @@ def film_forces(
         theta = np.linspace(0.0, 2.0 * np.pi, n_theta, endpoint=False)
         w = np.full(n_theta, 2.0 * np.pi / n_theta)
     else:
-        raise ValueError(f"film = {film!r}; choose 'pi' or '2pi'")
+        raise InputError(f"film = {film!r}; choose 'pi' or '2pi'")
     cos_t, sin_t = np.cos(theta), np.sin(theta)
     h = c - x[..., None] * cos_t - y[..., None] * sin_t
     dh_dt = -vx[..., None] * cos_t - vy[..., None] * sin_t

@@ -16,6 +16,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from physics.numerics.checks import InputError
+
 
 def add_adaptive_options(parser: argparse.ArgumentParser) -> None:
     """The adaptive options of ``dataset generate``."""
@@ -53,7 +55,7 @@ def generate_adaptive(args, model, space, default_outputs: tuple[str, ...]) -> i
         preferred = [c for c in default_outputs if c in names]
         return list(args.outputs or preferred or [c for c in names if c != "iterations"])
     if args.resume_from and args.sampler != "sobol":
-        raise ValueError(f"--sampler {args.sampler} draws the initial design, which --resume-from replaces by the "
+        raise InputError(f"--sampler {args.sampler} draws the initial design, which --resume-from replaces by the "
                          f"points of {args.resume_from}: give one of the two")
     description, version = ModelCall(model).describe(), code_version()
     written = {"runs": 0}
@@ -93,6 +95,6 @@ def resumed(path: Path, space):
 
     dataset = load(path)
     if dataset.space is None or dataset.space.to_dict() != space.to_dict():
-        raise ValueError(f"{path} was not sampled over this space (--space or the model's default); "
+        raise InputError(f"{path} was not sampled over this space (--space or the model's default); "
                          "resume only a dataset of the same space")
     return dataset

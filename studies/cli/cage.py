@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import sys
 
+from physics.numerics.checks import InputError
 from studies.cli.common import output_parser
 
 
@@ -23,7 +24,7 @@ def _run(args) -> int:
     from studies.cage_fe import run
 
     if args.n_train < 5 or args.n_test < 2:
-        raise ValueError(f"--n-train must be >= 5 and --n-test >= 2, got {args.n_train}, {args.n_test}")
+        raise InputError(f"--n-train must be >= 5 and --n-test >= 2, got {args.n_train}, {args.n_test}")
     summary = run(args.output, n_train=args.n_train, n_test=args.n_test, levels=tuple(args.levels),
                   seed=args.seed)
     shares = ", ".join(f"{k} {v:+.1%}" for k, v in summary["compliance_shares"].items())

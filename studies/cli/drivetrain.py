@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from physics.drivetrain.ranges import REFERENCE, valid_torque_range
+from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_write
 from studies.cli.common import declare_outputs, output_parser
 
@@ -82,7 +83,7 @@ def _study(args: argparse.Namespace) -> int:
 
     for name in ("n_train", "n_test", "n_sobol"):
         if getattr(args, name) < 5:
-            raise ValueError(f"--{name.replace('_', '-')} = {getattr(args, name)}; give at least 5")
+            raise InputError(f"--{name.replace('_', '-')} = {getattr(args, name)}; give at least 5")
     model = drivetrain_model(args)
     print(describe_configuration(model))
     summary = run(args.output, n_train=args.n_train, n_test=args.n_test, n_sobol=args.n_sobol, seed=args.seed,

@@ -75,8 +75,8 @@ def predict_support(args: argparse.Namespace) -> int:
     points = _read_points(args)
     try:
         out = model.evaluate(points)
-    except ValueError as error:
-        raise InputError(f"{args.points or 'the point given'}: {error}") from None
+    except InputError as error:
+        raise InputError(f"{args.points or 'the point given'}: {error}") from error
     result = pd.concat([points.reset_index(drop=True), out.reset_index(drop=True)], axis=1)
     suffix = None if args.output is None else args.output.suffix.lower()
     if suffix is None:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from studies.cli.adaptive import add_adaptive_options, generate_adaptive
 from studies.cli.common import add_output, declare_outputs
 from studies.cli.configs import add_config, support_of
@@ -112,7 +113,7 @@ def _generate(args) -> int:
     if args.adaptive:
         return generate_adaptive(args, model, space, DEFAULT_OUTPUTS)
     if args.n is None:
-        raise ValueError("give the number of points --n (or --adaptive to grow the design to a target Q2)")
+        raise InputError("give the number of points --n (or --adaptive to grow the design to a target Q2)")
     dataset = generate(
         model,
         space,
@@ -141,7 +142,7 @@ def _train(args) -> int:
         outputs = list(args.outputs or default)
         unknown = [c for c in outputs if c not in dataset.outputs.columns]
         if unknown:
-            raise ValueError(f"the dataset has no outputs {unknown}; it has {list(dataset.outputs.columns)}")
+            raise InputError(f"the dataset has no outputs {unknown}; it has {list(dataset.outputs.columns)}")
         step(fit)
         if args.kind == "gp":
             surrogate = GPSurrogate(kernel=args.kernel, random_state=args.seed)
@@ -174,8 +175,8 @@ def _predict(args) -> int:
     points = with_nominal_inputs(points, surrogate)
     try:
         mean, std = surrogate.predict(points, return_std=True)
-    except ValueError as error:
-        raise ValueError(f"{args.points}: {error}") from None
+    except InputError as error:
+        raise InputError(f"{args.points}: {error}") from error
     out = pd.concat([points, mean, std.add_suffix("_std")], axis=1)
     atomic_write(args.output, out.to_csv(index=False))
     print(f"wrote {args.output}: {len(out)} predictions of {list(mean.columns)}")
@@ -235,7 +236,7 @@ def training_configuration(dataset, args) -> dict | None:
 
     given = read_support_config(args.config).configuration.to_dict()
     if record is not None and record["sha256"] != given["sha256"]:
-        raise ValueError(f"{args.config}: configuration sha256 {given['sha256'][:12]} is not the one dataset "
+        raise InputError(f"{args.config}: configuration sha256 {given['sha256'][:12]} is not the one dataset "
                          f"{args.dataset} was generated on ({record['sha256'][:12]}, {record['source']})")
     return record or given
 
@@ -256,7 +257,7 @@ def require_same_configuration(surrogate, args, other: dict | None = None, what:
     mine = own["sha256"][:12] if own is not None else "the reference"
     theirs = other["sha256"][:12] if other is not None else "the reference"
     if theirs != mine:
-        raise ValueError(f"{what}: configuration {theirs} is not the one the surrogate {args.surrogate} was trained "
+        raise InputError(f"{what}: configuration {theirs} is not the one the surrogate {args.surrogate} was trained "
                          f"on ({mine}): data of another machine; use that machine's surrogate or train one on it")
 
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from physics.numerics.checks import InputError
 from studies.cli.common import output_parser
 from studies.cli.configs import add_config, rig_of, support_of
 from studies.cli.rig import add_conditions, conditions_of
@@ -55,7 +56,7 @@ def study_scatter(args) -> int:
 
     for name in ("n_chain", "n_train", "n_surrogate"):
         if getattr(args, name) < 5:
-            raise ValueError(f"--{name.replace('_', '-')} = {getattr(args, name)}: give at least 5")
+            raise InputError(f"--{name.replace('_', '-')} = {getattr(args, name)}: give at least 5")
     tables = run(args.output, n_chain=args.n_chain, n_train=args.n_train, n_surrogate=args.n_surrogate, seed=args.seed,
                  rig=rig_of(args), conditions=conditions_of(args, SEED_CONDITIONS))
     comparison = tables["comparison"]

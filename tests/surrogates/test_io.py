@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from physics.numerics.checks import InputError, PathError
 from surrogates import EnsembleSurrogate, GPSurrogate, load
 from surrogates.base import FORMAT_VERSION, integrity_hash
 from surrogates.ensemble import TrainingSettings
@@ -57,7 +58,7 @@ def test_load_refuses_another_space_or_format(fitted, tmp_path):
     (folder / "metadata.json").write_text(json.dumps(meta))
     with pytest.raises(ValueError, match="format version 2; this twinrig reads version 1"):
         load(folder)
-    with pytest.raises(FileNotFoundError, match="not a saved surrogate"):
+    with pytest.raises(PathError, match="not a saved surrogate"):
         load(tmp_path / "nothing")
 
 
@@ -160,11 +161,12 @@ def test_saving_never_leaves_a_half_written_folder(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(GPSurrogate, "save_weights", fail)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(PathError, match="cannot write it .disk full") as error:
         gp.save(folder, overwrite=True)
+    assert isinstance(error.value.__cause__, OSError)  # the user's disk, said in one line, the cause kept
     assert (folder / "gp.npz").read_bytes() == before  # the old folder stands, whole
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]  # no temporary folder left
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(PathError, match="disk full"):
         gp.save(tmp_path / "new")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]
 
@@ -188,7 +190,10 @@ def test_a_gp_saved_by_the_scikit_learn_version_is_refused_clearly(tmp_path):
     meta = json.loads((folder / "metadata.json").read_text())
     del meta["integrity"]
     (folder / "metadata.json").write_text(json.dumps(meta))
-    with pytest.raises(ValueError, match=r"has no integrity record \(saved by an older twinrig\?\); retrain it"):
+    with pytest.raises(InputError, match=r"has no integrity record: it was written by an older version of twinrig"):
+        load(folder)
+    rewrite(folder, {**meta, "integrity": {"files": ["gps.joblib"]}})  # given a record, the weights are named
+    with pytest.raises(InputError, match=r"holds gps.joblib \(scikit-learn GPs\), not gp.npz.*older version"):
         load(folder)
 
 
@@ -226,10 +231,55 @@ def test_the_ensemble_hyper_parameters_round_trip_through_save_and_load(tmp_path
     again = load(folder)
     assert again.training == training and again.get_params()["seed"] == 3
     pd.testing.assert_frame_equal(nn.predict(Xt), again.predict(Xt), check_exact=True)
-    # training settings saved flat beside the other hyper-parameters load as the same settings
+    # training settings saved flat beside the other hyper-parameters (an older layout) are refused
     meta["params"] = {**{k: v for k, v in meta["params"].items() if k != "training"}, **meta["params"]["training"]}
     meta["integrity"]["sha256"] = integrity_hash(meta, folder, meta["integrity"]["files"])
     (folder / "metadata.json").write_text(json.dumps(meta))
-    flat = load(folder)
-    assert flat.training == training
-    pd.testing.assert_frame_equal(nn.predict(Xt), flat.predict(Xt), check_exact=True)
+    with pytest.raises(InputError, match=rf"{folder}: its training settings are not the fields .* under "
+                       r"params.training: it was written by an older version of twinrig"):
+        load(folder)
+
+
+def rewrite(folder, meta, weights=None):
+    """Write ``meta`` (and the weight files ``weights``: name -> bytes) into a saved folder with a valid
+    integrity record, as an older twinrig would have saved it."""
+    for name, payload in (weights or {}).items():
+        (folder / name).write_bytes(payload)
+    files = sorted(meta["integrity"]["files"])
+    meta["integrity"] = {"sha256": integrity_hash(meta, folder, files), "files": files}
+    (folder / "metadata.json").write_text(json.dumps(meta))
+
+
+def test_older_layouts_are_refused_naming_the_folder(fitted, tmp_path):
+    folder = fitted.save(tmp_path / "s")
+    meta = json.loads((folder / "metadata.json").read_text())
+    old = {k: v for k, v in meta.items() if k != "configuration"}  # written before configurations were recorded
+    rewrite(folder, old)
+    with pytest.raises(InputError, match=rf"{folder}: metadata.json lacks the key\(s\) \['configuration'\]: it was "
+                       "written by an older version of twinrig.*train it again") as error:
+        load(folder)
+    assert error.value.__cause__ is None or not isinstance(error.value.__cause__, KeyError)
+
+
+def test_a_gp_saved_without_its_calibration_is_refused(tmp_path):
+    X, y = data(20)
+    folder = GPSurrogate().fit(X, y).save(tmp_path / "gp")
+    with np.load(folder / "gp.npz") as w:
+        arrays = {k: w[k] for k in w.files if k != "loo_abs_z"}
+    np.savez(folder / "gp.npz", **arrays)
+    rewrite(folder, json.loads((folder / "metadata.json").read_text()))
+    with pytest.raises(InputError, match=r"gp.npz lacks the array\(s\) \['loo_abs_z'\].*older version"):
+        load(folder)
+
+
+def test_an_unexpected_error_while_loading_is_not_rewrapped(tmp_path, monkeypatch):
+    X, y = data(20)
+    folder = GPSurrogate().fit(X, y).save(tmp_path / "gp")
+
+    def broken(self, folder, meta):
+        raise ValueError("boom")
+
+    monkeypatch.setattr(GPSurrogate, "load_weights", broken)
+    with pytest.raises(ValueError, match="^boom$") as error:  # a bug shows as itself, with its traceback
+        load(folder)
+    assert not isinstance(error.value, InputError)

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, PathError
 from physics.support.model import SupportModel
 from uq.datasets import Dataset, DatasetFile, generate, load
 from uq.space import ParameterSpace
@@ -104,7 +104,7 @@ def test_bad_arguments_and_files(tmp_path):
         DatasetFile(path=tmp_path / "ds.parquet", overwrite="yes")
     with pytest.raises(InputError, match="path"):
         DatasetFile(path="")
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(PathError, match="missing.parquet: no such dataset file"):
         load(tmp_path / "missing.parquet")
     plain = tmp_path / "plain.parquet"
     pd.DataFrame({"a": [1.0]}).to_parquet(plain)

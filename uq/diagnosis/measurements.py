@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from physics.drivetrain.model import DrivetrainModel
+from physics.numerics.checks import InputError
 from physics.numerics.frames import read_csv_cells
 from uq.diagnosis.forward_drivetrain import reference_drivetrain
 
@@ -43,7 +44,7 @@ MODAL_COLUMNS = ("torque_Nm", "mode", "frequency_Hz")
 MODAL_FALLBACK_NOISE = 0.002  # relative one-sigma noise on frequencies without sigmas or repeats
 
 
-class MeasurementError(ValueError):
+class MeasurementError(InputError):
     """A measurement file or frame that cannot be used as it is."""
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from physics.numerics.checks import PathError
 from physics.numerics.files import MARKER
 from studies.cli.main import main
 from tests.studies.cli.reliability_data import measurements, raw_test, tiny_dataset
@@ -222,7 +223,9 @@ def test_a_run_that_fails_midway_is_marked_incomplete_not_finished(conditions, t
 
     def half_then_disk_full(args):
         (Path(args.output) / "t0.csv").write_text("half")
-        raise OSError(errno.ENOSPC, f"{args.output}/t1.csv: cannot write it (No space left on device)")
+        # what atomic_write raises when the disk is full: the user's problem, one line naming the file
+        raise PathError(f"{args.output}/t1.csv", "cannot write it (No space left on device)") from OSError(
+            errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(rig, "_simulate", half_then_disk_full)
     out = tmp_path / "raw"
