@@ -10,7 +10,7 @@ from studies.cli.common import output_parser
 def register(commands, studies) -> None:
     parser = output_parser(studies, "cage-fe",
                            "squirrel-cage FE: mesh convergence, beam-formula corrections, GP surrogate",
-                           "output folder", aliases=("--out",))
+                           "output folder")
     parser.add_argument("--n-train", type=int, default=60,
                         help="FE runs to train the GP, at least 5; below about 40 its Q2 falls under 0.9 (default 60)")
     parser.add_argument("--n-test", type=int, default=20, help="held-out FE runs, at least 2 (default 20)")

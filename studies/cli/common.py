@@ -1,8 +1,7 @@
 """What the command groups of ``twinrig`` share: the one spelling of an output option, and the
 checks on every output path, done before any work starts.
 
-Every command that writes a file or a folder takes it as ``-o/--output``. Older spellings
-(``--out``) stay accepted as hidden aliases, so scripts written against them keep working.
+Every command that writes a file or a folder takes it as ``-o/--output`` (the one spelling).
 
 Each command declares its output arguments (:func:`declare_outputs`, called by
 :func:`add_output` and :func:`output_parser`) and gets ``--overwrite``; :func:`prepare_outputs`
@@ -54,25 +53,18 @@ def declare_outputs(parser: argparse.ArgumentParser, **kinds: str) -> None:
 
 
 def add_output(parser: argparse.ArgumentParser, help: str, *, required: bool = True, default=None,
-               type: Callable = Path, aliases: tuple[str, ...] = (), kind: str = "file") -> None:
-    """Add ``-o/--output`` (stored as ``args.output``, an output of ``kind``) and the hidden old
-    spellings ``aliases``.
-
-    With ``required``, one of the spellings must be given; giving two is an error.
-    """
-    group = parser.add_mutually_exclusive_group(required=required)
-    group.add_argument("-o", "--output", type=type, default=default, help=help)
-    for alias in aliases:
-        group.add_argument(alias, dest="output", type=type, default=default, help=argparse.SUPPRESS)
+               type: Callable = Path, kind: str = "file") -> None:
+    """Add ``-o/--output`` (stored as ``args.output``, an output of ``kind``), given or not as ``required``."""
+    parser.add_argument("-o", "--output", type=type, default=default, required=required, help=help)
     declare_outputs(parser, output=kind)
 
 
 def output_parser(subparsers, name: str, help: str, output_help: str = "output folder", *,
                   required: bool = True, default=None, type: Callable = Path,
-                  aliases: tuple[str, ...] = (), kind: str = "folder") -> argparse.ArgumentParser:
+                  kind: str = "folder") -> argparse.ArgumentParser:
     """A sub-command ``name`` that writes to ``-o/--output`` (see :func:`add_output`)."""
     parser = subparsers.add_parser(name, help=help)
-    add_output(parser, output_help, required=required, default=default, type=type, aliases=aliases, kind=kind)
+    add_output(parser, output_help, required=required, default=default, type=type, kind=kind)
     return parser
 
 

@@ -10,7 +10,7 @@ drivetrain configuration for ``drivetrain``; any subset of the reference's keys)
 nuisance priors (centred on its values, widths from its ``[tolerances]``) and, for the study, the
 machine that makes the data. Without it, the reference configuration.
 
-``-o/--output DIR`` (alias ``--report``) writes the report folder (plots, summary.md,
+``-o/--output DIR`` writes the report folder (plots, summary.md,
 diagnosis.json); ``--json`` the diagnosis alone. The candidates are the model's catalogue
 (:func:`physics.effects.catalogue`), the effects of the installed packages' entry-point group
 ``twinrig.effects`` and those of every ``--effects`` file or module, less ``--exclude``, or only
@@ -52,9 +52,8 @@ def register(commands, studies) -> None:
                         "force_N is the shaker force) or the drivetrain (modal CSV: torque_Nm, mode, frequency_Hz)")
     add_config(p)
     p.add_argument("--json", dest="json_out", help="write the diagnosis as JSON here")
-    p.add_argument("-o", "--output", "--report", dest="output",
-                   help="write plots, summary.md, diagnosis.json and report.html into this folder (--report: its "
-                   "former name)")
+    p.add_argument("-o", "--output", dest="output",
+                   help="write plots, summary.md, diagnosis.json and report.html into this folder")
     add_effect_options(p)
     p.add_argument("--only", action="append", default=[], metavar="NAMES",
                    help="try only these effects (comma-separated names)")
@@ -151,8 +150,8 @@ def run_hidden_effect(args) -> int:
         else:
             result = run(args.output, args.effect, args.seed, source, candidates_for(target, args.effects),
                          model=target.model)
-    except ValueError as error:
-        raise InputError(f"--effect: {error}") from None
+    except InputError as error:
+        raise InputError(f"--effect: {error}") from error
     d, hidden = result.diagnosis, result.hidden
     name = next(iter(hidden)) if hidden else args.effect
     outcome = "as expected" if result.as_expected else "NOT as expected"

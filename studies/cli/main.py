@@ -51,10 +51,14 @@ class DefaultsFormatter(argparse.HelpFormatter):
 
 
 class Parser(argparse.ArgumentParser):
-    """The parser of ``twinrig`` and of each sub-command: help with defaults (:class:`DefaultsFormatter`)."""
+    """The parser of ``twinrig`` and of each sub-command: help with defaults (:class:`DefaultsFormatter`).
+
+    An option is taken only as spelled in the help, never abbreviated (``--out`` is not ``--output``): a
+    script's command line means the same when a later version adds an option of the same prefix."""
 
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("formatter_class", DefaultsFormatter)
+        kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
 
 

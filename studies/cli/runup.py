@@ -1,7 +1,6 @@
 """``twinrig study runup``: the drivetrain run-up at low and high torque ([E-bike drive units, Figs. 5, 7b, 8b])."""
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -20,7 +19,6 @@ def register(commands, studies) -> None:
         "steady-state spectrum, the torsional resonance (Fig. 7b) and the bearing-force spectrum (Fig. 8b) into DIR.",
     )
     runup.add_argument("-o", "--output", type=Path, default=Path("out/runup"), help="output folder")
-    runup.add_argument("--out", dest="output", type=Path, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     runup.add_argument("--torques", type=float, nargs=2, metavar=("LOW", "HIGH"),
                        help="output torques [N m] (default 5 80)")
     runup.add_argument("--n-end", type=float, help="top rotor speed [1/min] (default 5000)")

@@ -38,7 +38,6 @@ def register(commands, studies) -> None:
     paper = studies.add_parser("paper-support", help="Flexible supports, Figs. 12-18: the paper's figures beside "
                                "the model's")
     paper.add_argument("-o", "--output", type=Path, default=Path("out/paper-support"), help="output folder")
-    paper.add_argument("--out", dest="output", type=Path, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     declare_outputs(paper, output="folder")
     paper.set_defaults(func=study_paper_support)
 

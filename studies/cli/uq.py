@@ -12,7 +12,7 @@ from studies.cli.rig import add_conditions, conditions_of
 def register(commands, studies) -> None:
     sobol = output_parser(studies, "sobol-support", "Sobol indices of K, C and f_n: model, GP and NN side by side",
                           "output folder (default out/sobol-support)", required=False,
-                          default=Path("out/sobol-support"), aliases=("--out",))
+                          default=Path("out/sobol-support"))
     sobol.add_argument("--n", type=int, default=8192,
                        help="Saltelli base sample size, a power of two, at least 128 (the convergence starts there)")
     sobol.add_argument("--n-gp", type=int, default=512, help="model runs the GP is trained on")
@@ -23,8 +23,7 @@ def register(commands, studies) -> None:
     sobol.set_defaults(func=study_sobol_support)
 
     scatter = output_parser(studies, "scatter", "Monte Carlo scatter of identified K and C at the paper's conditions",
-                            "output folder (default out/scatter)", required=False, default=Path("out/scatter"),
-                            aliases=("--out",))
+                            "output folder (default out/scatter)", required=False, default=Path("out/scatter"))
     scatter.add_argument("--n-chain", type=int, default=200, help="whole-chain rig runs per condition, at least 5")
     scatter.add_argument("--n-train", type=int, default=16,
                          help="clean rig runs per condition the GP is trained on, at least 5")

@@ -45,9 +45,8 @@ def test_decomposition_adds_up():
 def test_cli_registered_and_rejects_bad_counts(tmp_path, capsys):
     args = build_parser().parse_args(["study", "cage-fe", "-o", str(tmp_path), "--n-train", "3"])
     assert args.n_train == 3 and str(args.output) == str(tmp_path)
-    for spelling in ("--output", "--out"):  # --out: the old spelling, a hidden alias
-        assert str(build_parser().parse_args(["study", "cage-fe", spelling, "d"]).output) == "d"
-    with pytest.raises(SystemExit):
-        build_parser().parse_args(["study", "cage-fe", "-o", "a", "--out", "b"])
+    assert str(build_parser().parse_args(["study", "cage-fe", "--output", "d"]).output) == "d"
+    with pytest.raises(SystemExit):  # the old spelling --out is gone, and no abbreviation stands in for it
+        build_parser().parse_args(["study", "cage-fe", "--out", "b"])
     assert main(["study", "cage-fe", "-o", str(tmp_path), "--n-train", "3"]) == 2
     assert "n-train" in capsys.readouterr().err

@@ -112,7 +112,7 @@ def test_output_paths_are_checked_before_the_work(tmp_path, capsys):
     m = measurements(tmp_path / "m.csv", ["30,1200,40,2e7,9000"])
     before = tree(tmp_path)
     fails_cleanly(capsys, ["diagnose", m, "--json", afile / "d.json"], afile)  # a parent that is a file
-    fails_cleanly(capsys, ["diagnose", m, "--report", afile], afile)  # --report onto an existing file
+    fails_cleanly(capsys, ["diagnose", m, "-o", afile], afile)  # the report folder onto an existing file
     fails_cleanly(capsys, ["predict", "support", "--temperature", "30", "--force", "1200", "--frequency", "40",
                            "-o", afile / "x.csv"], afile)
     fails_cleanly(capsys, ["identify", tmp_path, "-o", tmp_path], tmp_path)  # -o an existing folder

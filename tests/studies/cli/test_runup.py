@@ -32,7 +32,7 @@ def test_quick_study_writes_figures_and_tables(quick_study):
 def test_bad_options_are_refused(tmp_path, capsys):
     assert main(["study", "runup", "--output", str(tmp_path), "--torques", "80", "5"]) == 2
     assert "LOW < HIGH" in capsys.readouterr().err
-    assert main(["study", "runup", "--out", str(tmp_path), "--signal", "P9:w"]) == 2  # --out: the old spelling
+    assert main(["study", "runup", "-o", str(tmp_path), "--signal", "P9:w"]) == 2
     assert "--signal" in capsys.readouterr().err
     assert main(["study", "runup", "-o", str(tmp_path), "--torques", "5", "400", "--quick"]) == 2
     assert "torque_Nm" in capsys.readouterr().err  # above the model's curves (0.5 to 150 N m)

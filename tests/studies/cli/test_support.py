@@ -56,12 +56,15 @@ def test_paper_support_study_writes_figures_and_the_claims_table(tmp_path):
     assert (tmp_path / "error_ladder.png").stat().st_size > 10_000
 
 
-def test_paper_support_output_option_keeps_the_old_spelling():
+def test_paper_support_output_option_has_one_spelling(capsys):
     from studies.cli.main import build_parser
 
     parser = build_parser()
-    for option in ("-o", "--output", "--out"):
+    for option in ("-o", "--output"):
         assert parser.parse_args(["study", "paper-support", option, "somewhere"]).output == Path("somewhere")
+    with pytest.raises(SystemExit):
+        parser.parse_args(["study", "paper-support", "--out", "somewhere"])
+    assert "unrecognized arguments: --out" in capsys.readouterr().err
 
 
 def test_predict_one_point_prints_one_quantity_per_line(capsys):
