@@ -342,6 +342,44 @@ def drivetrain_cases() -> list[Case]:
             Case("drivetrain: a (torque, mode, repeat) twice", duplicated, must=("same (torque_Nm, mode, repeat)",))]
 
 
+def boundary_cases() -> list[Case]:
+    """The error boundary: a bug is reported as a bug, and what the user can fix stays one line."""
+    def bug(w):
+        def action():
+            from physics.support.model import SupportModel
+
+            def broken(self, points):
+                raise ValueError("boom")
+
+            original, err = SupportModel.evaluate, io.StringIO()
+            SupportModel.evaluate = broken
+            try:
+                with contextlib.redirect_stderr(err):
+                    code = main(["predict", "support", "--temperature", "30", "--force", "1200", "--frequency", "40"])
+            finally:
+                SupportModel.evaluate = original
+            text = err.getvalue()
+            if code != 70 or "ValueError: boom" not in text or "this is a bug in twinrig" not in text:
+                raise RuntimeError(f"a bug not reported as one: exit {code}: {text[-300:]}")
+        return action
+
+    def older_surrogate(w):
+        from surrogates.base import integrity_hash
+
+        meta = json.loads((w / "gp" / "metadata.json").read_text())
+        del meta["configuration"]
+        meta["integrity"]["sha256"] = integrity_hash(meta, w / "gp", meta["integrity"]["files"])
+        (w / "gp" / "metadata.json").write_text(json.dumps(meta))
+        return ["surrogate", "predict", "gp", "p.csv"]
+
+    def broken_report(w):
+        (w / "run" / "report.json").write_text('{"title": "a run", ')
+        return ["report", "run", "-o", "index.html"]
+    return [Case("a bug in twinrig: traceback, the bug line, exit 70", bug, "succeed"),
+            Case("a surrogate saved by an older version", older_surrogate, must=("gp", "older version")),
+            Case("report.json that is not JSON", broken_report, must=("report.json", "not valid JSON"))]
+
+
 def success_cases() -> list[Case]:
     def identify_twice(w):
         assert main(["identify", "raw", "-o", "raw/first.csv"]) == 0
@@ -390,4 +428,5 @@ def _write(path: Path, text: str) -> Path:
 
 
 def all_cases() -> list[Case]:
-    return path_cases() + chunk_cases() + effect_cases() + api_cases() + drivetrain_cases() + success_cases()
+    return (path_cases() + chunk_cases() + effect_cases() + api_cases() + drivetrain_cases() + boundary_cases()
+            + success_cases())

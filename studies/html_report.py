@@ -33,7 +33,7 @@ from pathlib import Path
 import pandas as pd
 
 from physics.numerics.checks import InputError
-from physics.numerics.files import atomic_write
+from physics.numerics.files import atomic_write, user_path
 from studies.report_format import cell, header, markdown_html
 from surrogates.provenance import code_version, jsonable
 
@@ -178,10 +178,7 @@ def write_index(folders, output) -> Path:
     output = Path(output)
     rows = []
     for folder in map(Path, folders):
-        meta_path = folder / METADATA
-        if not meta_path.is_file():
-            raise InputError(f"{folder}: no {METADATA} (run a study or `twinrig diagnose -o DIR` into it first)")
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        meta = _read_report(folder)
         link = Path(os.path.relpath((folder / REPORT).resolve(), output.resolve().parent)).as_posix()
         first = next((folder / f for f in meta.get("figures", []) if (folder / f).is_file()), None)
         thumb = f'<img class="thumb" alt="{_e(first.name)}" src="{_png_uri(first)}">' if first else ""
@@ -264,6 +261,22 @@ def _flatten(value, prefix: str = "") -> list[tuple[str, str]]:
     name = prefix.rstrip(".")
     text = cell(value, name.rsplit(".", 1)[-1])
     return [(name, text if len(text) <= 200 else text[:197] + "...")] if text else []
+
+
+def _read_report(folder: Path) -> dict:
+    """The ``report.json`` of a run folder, refused (:class:`InputError` naming it) where it is missing,
+    not JSON or lacks the title and headline the index shows."""
+    meta_path = folder / METADATA
+    if not meta_path.is_file():
+        raise InputError(f"{folder}: no {METADATA} (run a study or `twinrig diagnose -o DIR` into it first)")
+    try:
+        with user_path(meta_path):
+            meta = json.loads(meta_path.read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise InputError(f"{meta_path}: not valid JSON ({error}); run the study into a new folder") from error
+    if not isinstance(meta, dict) or not all(isinstance(meta.get(k), str) for k in ("title", "headline")):
+        raise InputError(f"{meta_path}: not a twinrig report (no title and headline); run the study into a new folder")
+    return meta
 
 
 def _summary_table(path: Path) -> str:

@@ -158,8 +158,7 @@ def main(argv: list[str] | None = None) -> int:
             finish_outputs(args, finished=code == 0)
         except (InputError, MemoryError) as error:
             _clean_up(args, created)
-            text = str(error) if isinstance(error, InputError) else ""
-            text = text or "not enough memory for this run; ask for a smaller one"
+            text = str(error) or "not enough memory for this run; ask for a smaller one"
             print(f"twinrig: error: {text}", file=sys.stderr)
             return USAGE
         except KeyboardInterrupt:

@@ -181,8 +181,9 @@ def test_sobol_support_runs_on_the_configuration(tmp_path):
     assert direct["cage_stiffness_N_per_m"] > 0.8 and "bearing_gap_m" not in direct.index
 
 
-class Captured(Exception):
-    """Raised by a stand-in study: carries the rig the command built (the studies themselves take minutes)."""
+class Captured(BaseException):
+    """Raised by a stand-in study: carries the rig the command built (the studies themselves take minutes).
+    Not an ``Exception``, which the command line would report as a bug: it passes through ``main``."""
 
 
 @pytest.mark.parametrize("module, argv, conditions", [
