@@ -33,7 +33,7 @@ COMMAND_MODULES = (
 )
 
 # exit codes: 2 the user's input is refused (one line); 70 a bug in twinrig (traceback), EX_SOFTWARE of sysexits.h
-USAGE, BUG, INTERRUPTED = 2, 70, 130
+USAGE, BUG, INTERRUPTED, BROKEN_PIPE = 2, 70, 130, 141
 
 
 class DefaultsFormatter(argparse.HelpFormatter):
@@ -165,11 +165,23 @@ def main(argv: list[str] | None = None) -> int:
             _clean_up(args, created)
             print("twinrig: interrupted", file=sys.stderr)
             return INTERRUPTED
+        except BrokenPipeError:  # the reader of the output went away (`| head`): neither a bug nor an error
+            _clean_up(args, created)
+            _silence_stdout()
+            return BROKEN_PIPE
         except Exception:
             code = _report_bug(argv)
             _clean_up(args, created)
             return code
     return code
+
+
+def _silence_stdout() -> None:
+    """Point stdout at the null device, so that flushing it at exit does not fail on the closed pipe again."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):  # no file descriptor (a captured stream): nothing to flush to the pipe
+        pass
 
 
 def _clean_up(args, created: list[Path]) -> None:

@@ -108,3 +108,12 @@ def test_a_bug_leaves_the_output_folder_marked_incomplete_or_gone(capsys, tmp_pa
     monkeypatch.setattr(uq, "study_scatter", broken_early)
     reported_as_bug(capsys, ["study", "scatter", "-o", out2])
     assert not out2.exists()  # nothing written: no trace left
+
+
+def test_a_closed_pipe_is_neither_a_bug_nor_an_error(capsys, monkeypatch):
+    def closed(self, points):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(SupportModel, "evaluate", closed)
+    assert main(ONE_POINT) == 141  # as a shell reports a process ended by SIGPIPE (`twinrig ... | head`)
+    assert capsys.readouterr().err == ""
