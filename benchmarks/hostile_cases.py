@@ -370,7 +370,7 @@ def boundary_cases() -> list[Case]:
         del meta["configuration"]
         meta["integrity"]["sha256"] = integrity_hash(meta, w / "gp", meta["integrity"]["files"])
         (w / "gp" / "metadata.json").write_text(json.dumps(meta))
-        return ["surrogate", "predict", "gp", "p.csv"]
+        return ["surrogate", "predict", "gp", "p.csv", "-o", "pred.csv"]
 
     def broken_report(w):
         (w / "run" / "report.json").write_text('{"title": "a run", ')

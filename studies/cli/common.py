@@ -23,6 +23,7 @@ import shutil
 from pathlib import Path
 from typing import Callable
 
+from physics.numerics.checks import PathError, os_problem
 from physics.numerics.files import (
     FINISHED,
     INCOMPLETE,
@@ -35,6 +36,7 @@ from physics.numerics.files import (
     remove_stale,
     set_aside,
     start_folder,
+    user_path,
 )
 
 KINDS = ("file", "folder", "surrogate")
@@ -163,7 +165,7 @@ def finish_outputs(args: argparse.Namespace, finished: bool) -> None:
                 record(path, _what(args), FINISHED if finished else INCOMPLETE)
             except OSError as error:  # disk full: the folder stays marked as being written, never finished
                 if finished:
-                    raise OSError(f"{path}: cannot record the finished output ({error.strerror or error})") from None
+                    raise PathError(path, f"cannot record the finished output ({os_problem(error)})") from error
             if aside is not None:
                 discard(aside)
 
@@ -175,7 +177,8 @@ def _make_folders(folder: Path) -> list[Path]:
         missing.append(folder)
         folder = folder.parent
     for made in reversed(missing):
-        made.mkdir()
+        with user_path(made, "cannot create the folder"):
+            made.mkdir()
     return missing[::-1]
 
 
