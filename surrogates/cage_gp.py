@@ -108,7 +108,12 @@ class CageStiffnessGP:
         meta_file = directory / "cage.json"
         if not meta_file.exists():
             raise InputError(f"{directory} holds no cage surrogate (no cage.json)")
-        meta = json.loads(meta_file.read_text())
+        try:
+            meta = json.loads(meta_file.read_text(encoding="utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise InputError(f"{meta_file}: not valid JSON ({error})") from error
+        if not isinstance(meta, dict) or not isinstance(meta.get("bounds"), dict) or "n_train" not in meta:
+            raise InputError(f"{meta_file}: not the metadata of a cage surrogate (kind, inputs, bounds, n_train)")
         if meta.get("kind") != "CageStiffnessGP" or meta.get("inputs") != list(CAGE_INPUTS):
             raise InputError(f"{directory} holds a {meta.get('kind')!r} over {meta.get('inputs')}, not this cage GP")
         model = CageStiffnessGP()
