@@ -283,3 +283,18 @@ def test_an_unexpected_error_while_loading_is_not_rewrapped(tmp_path, monkeypatc
     with pytest.raises(ValueError, match="^boom$") as error:  # a bug shows as itself, with its traceback
         load(folder)
     assert not isinstance(error.value, InputError)
+
+
+def test_an_ensemble_saved_one_network_per_member_is_refused(tmp_path):
+    import io
+
+    import torch
+
+    X, y = data(20)
+    folder = EnsembleSurrogate(n_members=2, hidden=(8,), training=TrainingSettings(max_epochs=3)).fit(X, y).save(
+        tmp_path / "nn")
+    buffer = io.BytesIO()
+    torch.save([{"0.weight": torch.zeros(8, 2), "0.bias": torch.zeros(8)}] * 2, buffer)  # the per-member layout
+    rewrite(folder, json.loads((folder / "metadata.json").read_text()), {"members.pt": buffer.getvalue()})
+    with pytest.raises(InputError, match="members.pt holds one network per member.*older version of twinrig"):
+        load(folder)
