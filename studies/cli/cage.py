@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import sys
 
+from physics.numerics.checks import InputError
 from studies.cli.common import output_parser
 
 
 def register(commands, studies) -> None:
     parser = output_parser(studies, "cage-fe",
                            "squirrel-cage FE: mesh convergence, beam-formula corrections, GP surrogate",
-                           "output folder", aliases=("--out",))
+                           "output folder")
     parser.add_argument("--n-train", type=int, default=60,
                         help="FE runs to train the GP, at least 5; below about 40 its Q2 falls under 0.9 (default 60)")
     parser.add_argument("--n-test", type=int, default=20, help="held-out FE runs, at least 2 (default 20)")
@@ -23,7 +24,7 @@ def _run(args) -> int:
     from studies.cage_fe import run
 
     if args.n_train < 5 or args.n_test < 2:
-        raise ValueError(f"--n-train must be >= 5 and --n-test >= 2, got {args.n_train}, {args.n_test}")
+        raise InputError(f"--n-train must be >= 5 and --n-test >= 2, got {args.n_train}, {args.n_test}")
     summary = run(args.output, n_train=args.n_train, n_test=args.n_test, levels=tuple(args.levels),
                   seed=args.seed)
     shares = ", ".join(f"{k} {v:+.1%}" for k, v in summary["compliance_shares"].items())

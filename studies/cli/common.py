@@ -1,8 +1,7 @@
 """What the command groups of ``twinrig`` share: the one spelling of an output option, and the
 checks on every output path, done before any work starts.
 
-Every command that writes a file or a folder takes it as ``-o/--output``. Older spellings
-(``--out``) stay accepted as hidden aliases, so scripts written against them keep working.
+Every command that writes a file or a folder takes it as ``-o/--output`` (the one spelling).
 
 Each command declares its output arguments (:func:`declare_outputs`, called by
 :func:`add_output` and :func:`output_parser`) and gets ``--overwrite``; :func:`prepare_outputs`
@@ -24,6 +23,7 @@ import shutil
 from pathlib import Path
 from typing import Callable
 
+from physics.numerics.checks import PathError, os_problem
 from physics.numerics.files import (
     FINISHED,
     INCOMPLETE,
@@ -36,6 +36,7 @@ from physics.numerics.files import (
     remove_stale,
     set_aside,
     start_folder,
+    user_path,
 )
 
 KINDS = ("file", "folder", "surrogate")
@@ -54,25 +55,18 @@ def declare_outputs(parser: argparse.ArgumentParser, **kinds: str) -> None:
 
 
 def add_output(parser: argparse.ArgumentParser, help: str, *, required: bool = True, default=None,
-               type: Callable = Path, aliases: tuple[str, ...] = (), kind: str = "file") -> None:
-    """Add ``-o/--output`` (stored as ``args.output``, an output of ``kind``) and the hidden old
-    spellings ``aliases``.
-
-    With ``required``, one of the spellings must be given; giving two is an error.
-    """
-    group = parser.add_mutually_exclusive_group(required=required)
-    group.add_argument("-o", "--output", type=type, default=default, help=help)
-    for alias in aliases:
-        group.add_argument(alias, dest="output", type=type, default=default, help=argparse.SUPPRESS)
+               type: Callable = Path, kind: str = "file") -> None:
+    """Add ``-o/--output`` (stored as ``args.output``, an output of ``kind``), given or not as ``required``."""
+    parser.add_argument("-o", "--output", type=type, default=default, required=required, help=help)
     declare_outputs(parser, output=kind)
 
 
 def output_parser(subparsers, name: str, help: str, output_help: str = "output folder", *,
                   required: bool = True, default=None, type: Callable = Path,
-                  aliases: tuple[str, ...] = (), kind: str = "folder") -> argparse.ArgumentParser:
+                  kind: str = "folder") -> argparse.ArgumentParser:
     """A sub-command ``name`` that writes to ``-o/--output`` (see :func:`add_output`)."""
     parser = subparsers.add_parser(name, help=help)
-    add_output(parser, output_help, required=required, default=default, type=type, aliases=aliases, kind=kind)
+    add_output(parser, output_help, required=required, default=default, type=type, kind=kind)
     return parser
 
 
@@ -171,7 +165,7 @@ def finish_outputs(args: argparse.Namespace, finished: bool) -> None:
                 record(path, _what(args), FINISHED if finished else INCOMPLETE)
             except OSError as error:  # disk full: the folder stays marked as being written, never finished
                 if finished:
-                    raise OSError(f"{path}: cannot record the finished output ({error.strerror or error})") from None
+                    raise PathError(path, f"cannot record the finished output ({os_problem(error)})") from error
             if aside is not None:
                 discard(aside)
 
@@ -183,7 +177,8 @@ def _make_folders(folder: Path) -> list[Path]:
         missing.append(folder)
         folder = folder.parent
     for made in reversed(missing):
-        made.mkdir()
+        with user_path(made, "cannot create the folder"):
+            made.mkdir()
     return missing[::-1]
 
 

@@ -1,14 +1,13 @@
 """``twinrig study runup``: the drivetrain run-up at low and high torque ([E-bike drive units, Figs. 5, 7b, 8b])."""
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import replace
 from pathlib import Path
 
+from physics.numerics.checks import InputError
 from studies.cli.common import declare_outputs
 from studies.cli.drivetrain import add_config_option, describe_configuration, drivetrain_model
-from studies.cli.main import UserError
 
 
 def register(commands, studies) -> None:
@@ -20,7 +19,6 @@ def register(commands, studies) -> None:
         "steady-state spectrum, the torsional resonance (Fig. 7b) and the bearing-force spectrum (Fig. 8b) into DIR.",
     )
     runup.add_argument("-o", "--output", type=Path, default=Path("out/runup"), help="output folder")
-    runup.add_argument("--out", dest="output", type=Path, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     runup.add_argument("--torques", type=float, nargs=2, metavar=("LOW", "HIGH"),
                        help="output torques [N m] (default 5 80)")
     runup.add_argument("--n-end", type=float, help="top rotor speed [1/min] (default 5000)")
@@ -44,10 +42,10 @@ def study_runup(args) -> int:
                "scheme": args.integrator}
     cfg = replace(cfg, **{k: v for k, v in changes.items() if v is not None})
     if cfg.torques_Nm[0] >= cfg.torques_Nm[1]:
-        raise UserError(f"--torques: give LOW < HIGH; got {cfg.torques_Nm[0]:g} {cfg.torques_Nm[1]:g}")
+        raise InputError(f"--torques: give LOW < HIGH; got {cfg.torques_Nm[0]:g} {cfg.torques_Nm[1]:g}")
     known = CROSSING_SIGNALS + tuple(f"P{p}:{a}" for p in (2, 3, 5) for a in ("axial", "y", "z"))
     if cfg.signal not in known and not cfg.signal.startswith("bearing:"):
-        raise UserError(f"--signal {cfg.signal!r}: use a sensor (P2/P3/P5 with :axial, :y, :z), a bearing force "
+        raise InputError(f"--signal {cfg.signal!r}: use a sensor (P2/P3/P5 with :axial, :y, :z), a bearing force "
                         "or freewheel_torque")
     model = drivetrain_model(args)
     print(describe_configuration(model))

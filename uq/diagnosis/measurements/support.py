@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from physics.numerics.checks import InputError
 from physics.numerics.frames import read_csv_cells
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
@@ -38,7 +39,7 @@ MIN_RELATIVE_NOISE = 1e-9  # a pure error below this (round-off of equal repeats
 
 
 
-class MeasurementError(ValueError):
+class MeasurementError(InputError):
     """A measurement file or frame that cannot be used as it is."""
 
 
