@@ -57,6 +57,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from physics.effects.hooks import EffectContractError
 from physics.numerics.checks import InputError
 
 T_ASSEMBLY_C = 20.0  # reference (assembly) temperature of the temperature-dependent effects [degC]
@@ -232,5 +233,5 @@ def effect_values(spec, known: Sequence = ()) -> tuple[EffectValues, ...]:
 def check_effect(effect) -> None:
     """Refuse an object that does not offer the :class:`Effect` protocol."""
     if not isinstance(effect, Effect):
-        raise TypeError(f"{effect!r} does not offer the Effect protocol (name, parameters and the hooks of "
+        raise EffectContractError(f"{effect!r} does not offer the Effect protocol (name, parameters and the hooks of "
                         "physics.effects.BaseEffect)")

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects.base import Parameter
-from physics.effects.hooks import EffectError
+from physics.effects.hooks import EffectContractError, EffectError
 from physics.numerics.checks import InputError
 
 
@@ -82,8 +82,9 @@ def check_drivetrain_effect(effect) -> None:
     inside a fit, so it is named here, with the fix.
     """
     if not isinstance(effect, DrivetrainEffect):
-        raise EffectError(f"{effect!r} is not a drivetrain effect: subclass physics.effects.DrivetrainEffect and "
-                          "override rates(p, k, group, T) and / or bodies(...)")
+        raise EffectContractError(f"{effect!r} is not a drivetrain effect: subclass "
+                                  "physics.effects.DrivetrainEffect and override rates(p, k, group, T) and / or "
+                                  "bodies(...)")
     name = getattr(effect, "name", None)
     if not isinstance(name, str) or not name.isidentifier() or name == DrivetrainEffect.name:
         raise EffectError(f"drivetrain effect {type(effect).__name__}: name = {name!r} must be a Python identifier "

@@ -35,6 +35,10 @@ class EffectError(InputError):
     """A user's effect misbehaved: the message names the effect, the hook and the problem."""
 
 
+class EffectContractError(EffectError, TypeError):
+    """An object handed as an effect does not offer the effect protocol (a wrong type: also a TypeError)."""
+
+
 def _origin(error: BaseException) -> str:
     frames = traceback.extract_tb(error.__traceback__)
     outside = [f for f in frames if not f.filename.startswith(_PACKAGE) and "site-packages" not in f.filename]

@@ -38,6 +38,7 @@ sizes and the hook-level discrepancy of its spring groups and bodies.
 from __future__ import annotations
 
 from physics.effects import find_effect
+from physics.numerics.checks import InputError
 from uq.diagnosis.arguments import check_arguments
 from uq.diagnosis.report.diagnosis import Diagnosis
 from uq.diagnosis.targets import as_target
@@ -97,5 +98,5 @@ def resolve_candidates(candidates, model) -> tuple:
     names = [e.name for e in pool]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
-        raise ValueError(f"candidate effects must have distinct names; given twice: {twice}")
+        raise InputError(f"candidate effects must have distinct names; given twice: {twice}")
     return pool

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from physics.effects import catalogue, effect_values
+from physics.numerics.checks import InputError
 from physics.rig import simulate
 from physics.rig.identification import identify
 from physics.rig.sensors import Sensors, measure
@@ -141,12 +142,12 @@ def hidden_effect_measurements(
     nuisances = nuisances or {}
     unknown = set(nuisances) - {q.name for q in fw.nuisances}
     if unknown:
-        raise ValueError(f"unknown nuisances {sorted(unknown)}; known: {[q.name for q in fw.nuisances]}")
+        raise InputError(f"unknown nuisances {sorted(unknown)}; known: {[q.name for q in fw.nuisances]}")
     theta = np.r_[[nuisances.get(q.name, q.neutral) for q in fw.nuisances], values]
     truth = fw.predict(theta)
     if not np.isfinite(truth).all():
         shown = {h.effect.name: dict(h.values) for h in hidden}
-        raise ValueError(f"the hidden effects {shown} make the network invalid at some test condition")
+        raise InputError(f"the hidden effects {shown} make the network invalid at some test condition")
     if distortion is not None:
         truth = np.asarray(distortion(fw.conditions, truth), dtype=float)
     return synthetic_measurements(truth, fw.conditions, repeats=repeats, noise=noise, seed=seed)

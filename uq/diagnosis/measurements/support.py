@@ -139,7 +139,7 @@ def validate_measurements(frame: pd.DataFrame, source: str = "<DataFrame>", firs
     about and refused.
     """
     if outliers not in ("refuse", "keep"):
-        raise ValueError(f"outliers = {outliers!r}: use 'refuse' or 'keep'")
+        raise InputError(f"outliers = {outliers!r}: use 'refuse' or 'keep'")
     where = source
 
     def row(i: int) -> str:
