@@ -53,7 +53,7 @@ def correction_shape(input_name: str, values: np.ndarray, coef: np.ndarray, cov:
 
 
 def statement(what: str, input_name: str, x, y, y_std, additive: bool, unit: str) -> str:
-    """'a damping of about 4e+04 N s/m in parallel with the film, nearly constant in temperature, is missing'."""
+    """'a damping of about 40 kN s/m in parallel with the film, nearly constant in temperature, is missing'."""
     word, xunit = INPUT_WORDS[input_name]
     mean = float(np.mean(y))
     spread = float(np.ptp(y))
@@ -68,9 +68,23 @@ def statement(what: str, input_name: str, x, y, y_std, additive: bool, unit: str
         if 0 < k < len(y) - 1 and abs(y[k] - y[i]) > abs(y[j] - y[i]):
             trend += f" (extreme {_size(y[k], additive, unit)} near {x[k]:.3g} {xunit})"
     if additive:
-        return f"{what} of about {mean:.2g} {unit}, {trend}, is missing"
+        return f"{what} of about {quantity(mean, unit)}, {trend}, is missing"
     return f"{what} is about {mean:.3g} times the model's, {trend}"
 
 
 def _size(v: float, additive: bool, unit: str) -> str:
-    return f"{v:.2g} {unit}" if additive else f"x{v:.3g}"
+    return quantity(v, unit) if additive else f"x{v:.3g}"
+
+
+PREFIXES = ((1e9, "G"), (1e6, "M"), (1e3, "k"), (1.0, ""), (1e-3, "m"), (1e-6, "µ"))
+
+
+def quantity(value: float, unit: str, digits: int = 2) -> str:
+    """``value`` in ``unit`` with an SI prefix and ``digits`` significant digits, as an engineer writes it:
+    ``quantity(1234.0, "N s/m") == "1.2 kN s/m"``, ``quantity(4e4, "N/m") == "40 kN/m"``; kg and units
+    that already carry a prefix ("mm", "kg") are left as they are."""
+    if not np.isfinite(value) or value == 0.0 or unit[:1] not in ("N", "m", "s") or unit in ("mm", "m/N"):
+        return f"{value:.{digits}g} {unit}"
+    factor, prefix = next(((f, p) for f, p in PREFIXES if abs(value) >= 0.9995 * f), PREFIXES[-1])
+    scaled = float(f"{value / factor:.{digits}g}")
+    return f"{scaled:g} {prefix}{unit}"

@@ -1,9 +1,10 @@
 """A hook-level correction as the JSON contract has it: ``discrepancy`` and ``discrepancy_details``."""
 import numpy as np
+import pytest
 
 from tests.uq.diagnosis.records import check_record
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow, Shape
-from uq.diagnosis.discrepancy.shapes import correction_shape
+from uq.diagnosis.discrepancy.shapes import correction_shape, quantity
 from uq.diagnosis.discrepancy.support import HOOK_CORRECTIONS, physical, rank
 
 CONTRACT = ["hook", "explains", "delta_bic", "input", "shape", "statement"]
@@ -39,3 +40,12 @@ def test_physical_corrections_rank_first():
     ranked = rank([row(hook="a", physical=False, explains=0.99), row(hook="b", explains=0.5),
                    row(hook="c", explains=0.5, delta_bic=90.0)])
     assert [r.hook for r in ranked] == ["c", "b", "a"]
+
+
+@pytest.mark.parametrize("value, unit, text", [
+    (1234.0, "N s/m", "1.2 kN s/m"), (4e4, "N/m", "40 kN/m"), (2.3e7, "N/m", "23 MN/m"), (7.0, "N s/m", "7 N s/m"),
+    (-3e3, "N s/m", "-3 kN s/m"), (1.2e-5, "m", "12 µm"), (0.5, "kg", "0.5 kg"), (1e-9, "m/N", "1e-09 m/N"),
+])
+def test_a_discrepancy_states_its_size_with_an_si_prefix(value, unit, text):
+    """The statements read as an engineer writes a size ('1.2 kN s/m', never '1.2e+03 N s/m')."""
+    assert quantity(value, unit) == text
