@@ -24,6 +24,7 @@ COLOURS = ("tab:blue", "tab:red")  # low and high torque
 
 # signals searched for resolved crossings: the torque signal, the paper's P5,z, two bearing forces
 CROSSING_SIGNALS = ("freewheel_torque", "P5:axial", "bearing:output:3:y", "bearing:rotor:2:y")
+FLOOR = 1e-4  # the order spectrum's lowest decade shown, of the normalised amplitude
 
 
 @dataclass(frozen=True)
@@ -171,17 +172,24 @@ def plot_campbell(case: LoadCase, cfg: RunupConfig, ax=None):
 
 
 def plot_order_spectrum(cases: list[LoadCase], ax=None):
-    """Min-max normalised RMS order amplitude (rotor = order 1)."""
+    """Min-max normalised RMS order amplitude (rotor = order 1), on a log scale down to 1e-4 of the peak.
+
+    On a linear scale the mesh order's peak hides every other order and the torques' curves lie on top
+    of each other; in decades the sidebands, the chain orders and the torques' differences read. Each
+    later torque is drawn dashed so that an earlier one underneath stays visible."""
     ax = ax if ax is not None else figure()[1]
-    for case in cases:
+    for i, case in enumerate(cases):
         s = case.order_spectrum
-        ax.plot(s.frequency, signals.minmax_normalise(s.rms), lw=0.8, label=f"T = {case.torque_Nm:g} N m")
+        ax.semilogy(s.frequency, np.maximum(signals.minmax_normalise(s.rms), FLOOR), lw=0.8,
+                    ls="-" if i == 0 else (0, (4, 2)), color=COLOURS[i % len(COLOURS)],
+                    label=f"T = {case.torque_Nm:g} N m")
     ax.set(
         xlabel="order [-]",
         ylabel="normalised RMS amplitude [-]",
+        ylim=(FLOOR, 2.0),
         title=f"averaged order spectrum (resolution {cases[0].order_spectrum.resolution:g})",
     )
-    ax.legend()
+    ax.legend(loc="upper left")
     return ax
 
 
