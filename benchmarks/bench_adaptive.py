@@ -28,7 +28,7 @@ Cases (``--case``):
   step count, each condition's own since commit a4c0951 (2 or 3; it was its batch's stiffest
   condition's, and a condition's K then moved by 2e-3 of the spread with its batch,
   ``benchmarks/bench_adaptive_floor.py``: the ``rig-auto`` table below was measured so);
-- ``cage``: the cage FE stiffness (:func:`physics.support.cage_fe.fe_stiffness`) over bar width,
+- ``cage``: the cage FE stiffness (:func:`physics.support.cage.fe.fe_stiffness`) over bar width,
   thickness, length and ring thickness (24 bars) in the box of ``studies.cage_fe``, on the coarse
   mesh ``MeshSpec(level=0.5)`` (0.25 s a solve against about 3-4 s at the default mesh).
 
@@ -176,7 +176,7 @@ class CageFE:
     name = "cage FE (MeshSpec(level=0.5))"
 
     def evaluate(self, frame: pd.DataFrame) -> pd.DataFrame:
-        from physics.support.cage_fe import CageGeometry, MeshSpec, fe_stiffness
+        from physics.support.cage.fe import CageGeometry, MeshSpec, fe_stiffness
 
         spec, fields = MeshSpec(level=0.5), ("bar_width", "bar_thickness", "bar_length", "ring_thickness")
         K = [fe_stiffness(CageGeometry(**{f: float(row[f]) for f in fields}), spec).stiffness

@@ -11,7 +11,7 @@ import numpy as np
 from skfem import Basis, ElementHex2, ElementVector
 from skfem.models.elasticity import lame_parameters, linear_elasticity
 
-from physics.support.cage_fe import CageGeometry, MeshSpec, assemble_elasticity, build_mesh, fe_stiffness
+from physics.support.cage.fe import CageGeometry, MeshSpec, assemble_elasticity, build_mesh, fe_stiffness
 
 
 def main() -> None:

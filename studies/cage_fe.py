@@ -28,7 +28,7 @@ from tqdm import tqdm
 from physics.numerics.files import atomic_path, atomic_write
 from physics.numerics.richardson import richardson
 from physics.support.cage import beam_formula_stiffness
-from physics.support.cage_fe import UNIFORM_FAMILY, CageGeometry, MeshSpec, fe_stiffness
+from physics.support.cage.fe import UNIFORM_FAMILY, CageGeometry, MeshSpec, fe_stiffness
 from studies import html_report
 from studies.figures import figure, save
 from studies.figures import label as axis_label
@@ -247,7 +247,8 @@ def run(output: str | os.PathLike, n_train: int = 60, n_test: int = 20, levels=(
     decision = verdict("cage FE", 10 * n_train, fe_s, n_train, fit_s, (time.perf_counter() - start) / n_test)
     score = q2(test[CAGE_OUTPUT], pred)
     gp.save(out / "cage-gp", dict(q2_test=score, n_test=len(test), mesh_level=1.0,
-                                  fixed_geometry={k: v for k, v in g.to_dict().items() if k not in CAGE_INPUTS}))
+                                  fixed_geometry={k: v for k, v in g.to_dict().items() if k not in CAGE_INPUTS}),
+            overwrite=True)
     save(plot_parity(test[CAGE_OUTPUT], pred, q2_test=score).figure, out / "parity.png")
 
     by = table.set_index("model")["K_N_per_m"]

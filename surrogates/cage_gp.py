@@ -1,15 +1,15 @@
 """Gaussian-process surrogate of the FE squirrel-cage stiffness over the cage geometry.
 
-The FE model (:func:`physics.support.cage_fe.fe_stiffness`) costs seconds a geometry; the support
+The FE model (:func:`physics.support.cage.fe.fe_stiffness`) costs seconds a geometry; the support
 model and its studies need K_sc at many geometries. The surrogate is the project's
 :class:`surrogates.GPSurrogate` (ARD squared-exponential kernel) learning log K_sc over the
 logs of the five geometry inputs ``CAGE_INPUTS``: the stiffness is close to a power law of the
 dimensions, smooth and nearly linear in these coordinates. This class only maps geometry to
-log coordinates, keeps the design box (no silent extrapolation) and saves both with the GP.
+log coordinates and keeps the design box (no silent extrapolation); it saves in the common
+surrogate format (:mod:`surrogates.io`, kind ``"cage_gp"``).
 """
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -17,9 +17,9 @@ import numpy as np
 import pandas as pd
 
 from physics.numerics.checks import require_finite, require_in_range, require_positive
-from physics.numerics.files import atomic_write
 from surrogates.gp import GPSurrogate
 from surrogates.io import load as load_surrogate
+from surrogates.provenance import jsonable
 from surrogates.validation import q2 as _q2
 
 CAGE_INPUTS = ("n_bars", "bar_width", "bar_thickness", "bar_length", "ring_thickness")
@@ -38,8 +38,14 @@ def _log_features(X: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(np.log(values), columns=list(LOG_INPUTS), index=X.index)
 
 
-class CageStiffnessGP:
-    """GP of log K_sc [N/m] over log geometry.
+class CageStiffnessGP(GPSurrogate):
+    """GP of log K_sc [N/m] over log geometry, saved and loaded like every surrogate.
+
+    A :class:`~surrogates.gp.GPSurrogate` (ARD squared-exponential kernel, log output) whose inputs
+    are the logs of ``CAGE_INPUTS``: :meth:`fit` and :meth:`predict` take the geometry itself, and
+    :meth:`save` writes the common surrogate folder (``metadata.json`` with ``kind = "cage_gp"``,
+    the design box and the caller's metadata under ``"cage"``), which :func:`surrogates.load`
+    (or :meth:`load`) reads back.
 
     Parameters
     ----------
@@ -49,7 +55,11 @@ class CageStiffnessGP:
         Seed of the restarts (None: 0).
     """
 
+    kind = "cage_gp"
+
     def __init__(self, n_restarts: int = 3, seed: int | None = 0):
+        super().__init__(kernel="rbf", n_restarts_optimizer=n_restarts, noise_level=1e-8,
+                         transforms={CAGE_OUTPUT: "log"}, random_state=seed or 0)
         self.n_restarts = n_restarts
         self.seed = seed
 
@@ -64,58 +74,81 @@ class CageStiffnessGP:
         if K.shape[0] != len(features):
             raise ValueError(f"K has {K.shape[0]} values for {len(features)} geometries")
         require_positive(CAGE_OUTPUT, K, "N/m")
-        self.gp_ = GPSurrogate(kernel="rbf", n_restarts_optimizer=self.n_restarts, noise_level=1e-8,
-                               transforms={CAGE_OUTPUT: "log"}, random_state=self.seed or 0)
-        self.gp_.fit(features, pd.DataFrame({CAGE_OUTPUT: K}, index=features.index))
+        super().fit(features, pd.DataFrame({CAGE_OUTPUT: K}, index=features.index))
         if bounds is None:
             bounds = dict(zip(CAGE_INPUTS, zip(X[list(CAGE_INPUTS)].min(), X[list(CAGE_INPUTS)].max())))
         self.bounds_ = {name: (float(bounds[name][0]), float(bounds[name][1])) for name in CAGE_INPUTS}
-        self.n_train_ = len(features)
+        self.metadata_ = self._cage_metadata({})
         return self
 
-    def predict(self, X: pd.DataFrame, return_std: bool = False):
-        """K_sc [N/m] at geometries ``X``; with ``return_std`` also the std of log K (relative error).
-
-        Raises ValueError for a geometry outside the training box (no silent extrapolation).
-        """
+    def _checked_features(self, X: pd.DataFrame) -> pd.DataFrame:
+        """The log features of geometries ``X``; a geometry outside the design box is refused."""
         features = _log_features(X)
         for j, name in enumerate(CAGE_INPUTS):
             lo, hi = self.bounds_[name]
             pad = 1e-9 * (hi - lo)
             require_in_range(name, np.exp(features.iloc[:, j].to_numpy()), lo - pad, hi + pad)
-        mean, std = self.gp_.predict_latent(features)
-        K = np.exp(mean[CAGE_OUTPUT].to_numpy())  # the median of the log-normal prediction
+        return features
+
+    def predict_latent(self, X: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+        """Mean and std of log K_sc at geometries ``X`` (:meth:`surrogates.base.Surrogate.predict_latent`)."""
+        return super().predict_latent(self._checked_features(X))
+
+    def sample_predictions(self, X: pd.DataFrame, n_draws: int, seed=None) -> np.ndarray:
+        """Draws of K_sc [N/m] at geometries ``X`` (:meth:`surrogates.base.Surrogate.sample_predictions`)."""
+        return super().sample_predictions(self._checked_features(X), n_draws, seed)
+
+    def predict(self, X: pd.DataFrame, return_std: bool = False):
+        """K_sc [N/m] at geometries ``X``; with ``return_std`` also the std of log K (relative error).
+
+        K is the median of the log-normal prediction, exp of the latent mean. Raises ValueError for
+        a geometry outside the training box (no silent extrapolation).
+        """
+        mean, std = self.predict_latent(X)
+        K = np.exp(mean[CAGE_OUTPUT].to_numpy())
         return (K, std[CAGE_OUTPUT].to_numpy()) if return_std else K
+
+    def evaluate(self, points: pd.DataFrame) -> pd.DataFrame:
+        """K_sc at the geometries ``points`` as a one-column DataFrame (``CAGE_OUTPUT``)."""
+        return pd.DataFrame({CAGE_OUTPUT: self.predict(points)}, index=points.index)
 
     @property
     def kernel_(self) -> str:
-        return self.gp_.kernels_[CAGE_OUTPUT]
+        return self.kernels_[CAGE_OUTPUT]
 
-    def save(self, directory: str | os.PathLike, metadata: dict | None = None) -> Path:
-        """Write the GP folder and ``cage.json`` (design box and the caller's ``metadata``) in ``directory``."""
-        directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        self.gp_.save(directory / "gp", overwrite=True)  # replaces only its own GP folder
-        meta = dict(kind="CageStiffnessGP", inputs=list(CAGE_INPUTS), output=CAGE_OUTPUT, bounds=self.bounds_,
-                    n_train=self.n_train_, kernel=self.kernel_, **(metadata or {}))
-        atomic_write(directory / "cage.json", json.dumps(meta, indent=2))  # last: it marks the folder complete
-        return directory
+    def _cage_metadata(self, extra: dict) -> dict:
+        return dict(inputs=list(CAGE_INPUTS), output=CAGE_OUTPUT,
+                    bounds={k: list(v) for k, v in self.bounds_.items()}, **extra)
 
-    @staticmethod
-    def load(directory: str | os.PathLike) -> "CageStiffnessGP":
-        """Load a model written by :meth:`save`."""
-        directory = Path(directory)
-        meta_file = directory / "cage.json"
-        if not meta_file.exists():
-            raise ValueError(f"{directory} holds no cage surrogate (no cage.json)")
-        meta = json.loads(meta_file.read_text())
-        if meta.get("kind") != "CageStiffnessGP" or meta.get("inputs") != list(CAGE_INPUTS):
-            raise ValueError(f"{directory} holds a {meta.get('kind')!r} over {meta.get('inputs')}, not this cage GP")
-        model = CageStiffnessGP()
-        model.gp_ = load_surrogate(directory / "gp")
-        model.bounds_ = {name: tuple(meta["bounds"][name]) for name in CAGE_INPUTS}
-        model.n_train_ = meta["n_train"]
-        model.metadata_ = meta
+    def metadata(self) -> dict:
+        """The GP's ``metadata.json`` contents with the design box and the caller's metadata under ``"cage"``."""
+        return {**super().metadata(), "cage": jsonable(self.metadata_)}
+
+    def save(self, path: str | os.PathLike, metadata: dict | None = None, overwrite: bool = False) -> Path:
+        """Write the common surrogate folder (:meth:`surrogates.base.Surrogate.save`) at ``path``.
+
+        ``metadata`` (plain data: the study's score, mesh level, ...) is kept under ``"cage"`` in
+        ``metadata.json`` beside the design box, and comes back as ``metadata_``.
+        """
+        if not hasattr(self, "bounds_"):
+            raise ValueError("fit the cage surrogate before saving it")
+        self.metadata_ = self._cage_metadata(dict(metadata or {}))
+        return super().save(path, overwrite=overwrite)
+
+    def load_weights(self, folder: Path, meta: dict) -> None:
+        super().load_weights(folder, meta)
+        cage = meta.get("cage") or {}
+        if cage.get("inputs") != list(CAGE_INPUTS):
+            raise ValueError(f"{folder}: a cage surrogate over {cage.get('inputs')}, not {list(CAGE_INPUTS)}")
+        self.bounds_ = {name: tuple(cage["bounds"][name]) for name in CAGE_INPUTS}
+        self.metadata_ = cage
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "CageStiffnessGP":
+        """Load a model written by :meth:`save` (:func:`surrogates.load`, checked to be a cage GP)."""
+        model = load_surrogate(path)
+        if not isinstance(model, cls):
+            raise ValueError(f"{path} holds a {model.kind!r} surrogate, not a cage GP ({cls.kind!r})")
         return model
 
 

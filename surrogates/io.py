@@ -16,7 +16,7 @@ from surrogates.base import FORMAT_VERSION, METADATA, Surrogate, check_integrity
 from surrogates.provenance import jsonable
 
 # the package's implementations, cheapest import first (the ensemble imports torch)
-IMPLEMENTATIONS = ("surrogates.gp", "surrogates.multifidelity", "surrogates.ensemble")
+IMPLEMENTATIONS = ("surrogates.gp", "surrogates.cage_gp", "surrogates.multifidelity", "surrogates.ensemble")
 
 
 def surrogate_class(kind: str) -> type[Surrogate]:

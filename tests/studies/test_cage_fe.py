@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from physics.support.cage_fe import MeshSpec
+from physics.support.cage.fe import MeshSpec
 from studies.cage_fe import GEOMETRY_RANGES, decomposition, fe_runs, sample_geometries, switches
 from studies.cli.main import build_parser, main
 from surrogates.cage_gp import CAGE_INPUTS, CAGE_OUTPUT

@@ -4,16 +4,20 @@ The training and held-out sets in tests/data are FE runs at the default mesh wri
 ``twinrig study cage-fe -o DIR`` (fe-train.csv, fe-test.csv copied as cage-fe-*.csv).
 """
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from physics.support.cage_fe import CageGeometry, fe_stiffness
+from physics.support.cage.fe import CageGeometry, fe_stiffness
 from physics.support.model import SupportModel
 from studies.cage_fe import GEOMETRY_RANGES
+from surrogates import load as load_surrogate
 from surrogates.cage_gp import CAGE_INPUTS, CAGE_OUTPUT, CageStiffnessGP, cage_stiffness, q2
+from surrogates.gp import GPSurrogate
 from tests.paths import DATA
 
 
@@ -43,11 +47,33 @@ def test_predictive_std_covers_errors(gp, data):
 
 
 def test_save_load_roundtrip(gp, data, tmp_path):
+    # the common surrogate folder: surrogates.load finds the cage GP from its kind
     _, test = data
     gp.save(tmp_path / "gp", {"note": "test"})
-    back = CageStiffnessGP.load(tmp_path / "gp")
-    np.testing.assert_array_equal(back.predict(test), gp.predict(test))  # same model, bit for bit
-    assert back.metadata_["inputs"] == list(CAGE_INPUTS) and back.metadata_["note"] == "test"
+    meta = json.loads((tmp_path / "gp" / "metadata.json").read_text())
+    assert meta["kind"] == "cage_gp" and meta["cage"]["inputs"] == list(CAGE_INPUTS)
+    for back in (CageStiffnessGP.load(tmp_path / "gp"), load_surrogate(tmp_path / "gp")):
+        assert type(back) is CageStiffnessGP
+        np.testing.assert_array_equal(back.predict(test), gp.predict(test))  # same model, bit for bit
+        np.testing.assert_array_equal(back.predict(test, return_std=True)[1], gp.predict(test, return_std=True)[1])
+        assert back.metadata_["inputs"] == list(CAGE_INPUTS) and back.metadata_["note"] == "test"
+        assert back.bounds_ == gp.bounds_ and back.kernel_ == gp.kernel_
+    np.testing.assert_array_equal(back.evaluate(test)[CAGE_OUTPUT].to_numpy(), gp.predict(test))
+    with pytest.raises(ValueError, match="bar_length"):
+        back.predict(test.assign(bar_length=0.2))  # the design box comes back too
+
+
+def test_save_refuses_unfitted_and_load_refuses_other_kinds(gp, data, tmp_path):
+    with pytest.raises(ValueError, match="fit"):
+        CageStiffnessGP().save(tmp_path / "empty")
+    train, _ = data
+    X = train[list(CAGE_INPUTS)]
+    GPSurrogate(kernel="rbf", n_restarts_optimizer=0).fit(X, train[[CAGE_OUTPUT]]).save(tmp_path / "plain")
+    with pytest.raises(ValueError, match="not a cage GP"):
+        CageStiffnessGP.load(tmp_path / "plain")
+    gp.save(tmp_path / "gp")
+    gp.save(tmp_path / "gp", overwrite=True)  # its own folder may be replaced
+    assert type(load_surrogate(tmp_path / "gp")) is CageStiffnessGP
 
 
 def test_support_model_takes_cage_stiffness(gp):

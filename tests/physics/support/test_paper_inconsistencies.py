@@ -5,7 +5,7 @@ import pytest
 from physics.support import sfd
 from physics.support.bearing import FourPointContactBearing
 from physics.support.cage import beam_formula_stiffness
-from physics.support.cage_fe import CageGeometry
+from physics.support.cage.fe import CageGeometry
 from physics.support.model import SupportModel
 from physics.support.reference import CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
 

@@ -40,12 +40,26 @@ class SquirrelCage:
         return cls(K_sc=float(beam_formula_stiffness(n, E, b, h, L)))
 
 
+def bar_bending_stiffness(E, width, depth, length):
+    """Bending stiffness [N/m] of one guided-fixed bar along its depth: 12 E I / L^3 = E w d^3 / L^3.
+
+    A bar clamped in one ring and guided (translating without rotation) in the other; ``width`` w and
+    ``depth`` d [m] across and along the load, ``length`` L [m], modulus E [Pa]; broadcasts. The one
+    bending term of [Flexible supports, Eq. 5] (:func:`beam_formula_stiffness`) and of the corrected beam
+    model (:func:`physics.support.cage.beam.beam_stiffness`).
+    """
+    return E * width * depth**3 / length**3
+
+
 def beam_formula_stiffness(n: int, E: float, b: float, h: float, L: float) -> np.ndarray:
     """[Flexible supports, Eq. 5]: radial stiffness [N/m] of n bars.
 
-    Bars of width b, thickness h and length L [m], modulus E [Pa].
+    Bars of width b, thickness h and length L [m], modulus E [Pa]. Summed over the bars with
+    cos^2 / sin^2 of their angle, the radial (depth h) and tangential (depth b) bending stiffnesses
+    of :func:`bar_bending_stiffness` give n (k k_r + k_t) / 2, the radial one reduced by the paper's
+    k = 1 / (1 + 2 b h / L)^3.
     """
     for name, value in (("n", n), ("E", E), ("b", b), ("h", h), ("L", L)):
         require_positive(name, value)
     k = 1.0 / (1.0 + 2.0 * b * h / L) ** 3
-    return n * E * b * h * (b * b + k * h * h) / (2.0 * L**3)
+    return 0.5 * n * (k * bar_bending_stiffness(E, b, h, L) + bar_bending_stiffness(E, h, b, L))

@@ -17,7 +17,7 @@ stiffness is the reaction over delta.
 Switches: the modulus of the fixed ring, the loaded ring or only the "root blocks" (the ring
 material in the angular span of each bar) can be multiplied by ``RIGID_FACTOR`` to remove
 that compliance; :func:`beam_stiffness` gives the analytic guided-fixed stiffness with
-shear (Timoshenko) and ring/root compliances switched in or out (:mod:`physics.support.cage_beam`).
+shear (Timoshenko) and ring/root compliances switched in or out (:mod:`physics.support.cage.beam`).
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ import scipy.sparse.linalg as spla
 from skfem import Basis, ElementHex2, MeshHex, condense
 
 from physics.numerics.checks import require_in_range, require_positive
-from physics.support.cage_beam import BeamCorrections, beam_stiffness
+from physics.support.cage.beam import BeamCorrections, beam_stiffness
 
 RIGID_FACTOR = 1.0e3
 REGIONS = ("fixed_ring", "loaded_ring", "roots")

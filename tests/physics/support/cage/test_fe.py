@@ -1,4 +1,4 @@
-"""Tests of physics.support.cage_fe: assembly, mesh, beam formulas, FE against closed forms, Richardson."""
+"""Tests of physics.support.cage.fe: assembly, mesh, beam formulas, FE against closed forms, Richardson."""
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -8,8 +8,8 @@ from skfem.models.elasticity import lame_parameters, linear_elasticity
 
 from physics.numerics.richardson import richardson
 from physics.support.cage import beam_formula_stiffness
-from physics.support.cage_beam import beam_stiffness
-from physics.support.cage_fe import (
+from physics.support.cage.beam import beam_stiffness
+from physics.support.cage.fe import (
     UNIFORM_FAMILY,
     CageGeometry,
     MeshSpec,
@@ -153,7 +153,7 @@ def test_bad_inputs_named():
 
 def test_beam_corrections_are_keyword_only_flags():
     from physics.numerics.checks import InputError
-    from physics.support.cage_beam import BeamCorrections
+    from physics.support.cage.beam import BeamCorrections
 
     bending = beam_stiffness(**SEED.to_dict(), corrections=BeamCorrections(shear=False, root=False, ring=False))
     assert bending == pytest.approx(SEED.beam_stiffness(False, False, False), rel=1e-15)

@@ -2,7 +2,7 @@
 
 [Flexible supports, Eq. 5] is the Euler-Bernoulli stiffness of n bars clamped in one ring and guided in the
 other, summed over the bars with cos^2 / sin^2 of their angle. Here each compliance that
-the 3-D FE model (:mod:`physics.support.cage_fe`) shows can be switched in: shear deformation,
+the 3-D FE model (:mod:`physics.support.cage.fe`) shows can be switched in: shear deformation,
 rotation of the bar ends in the rings, and bending of the ring strips.
 """
 from __future__ import annotations
@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.numerics.checks import InputError, require_in_range, require_positive
+from physics.support.cage.spring import bar_bending_stiffness
 
 ODONNELL = 16.67 / np.pi  # root rotation theta = ODONNELL M / (E w d^2), O'Donnell (1960)
 
@@ -49,7 +50,8 @@ def beam_stiffness(n_bars, bar_width, bar_thickness, bar_length, ring_thickness,
     other. Its compliance along its radial (depth d = h, width w = b) and tangential (d = b,
     w = h) direction is the sum of
 
-    - bending:  L^3 / (12 E I),  I = w d^3 / 12  (alone: [Flexible supports, Eq. 5] with k = 1);
+    - bending:  L^3 / (12 E I),  I = w d^3 / 12  (:func:`~physics.support.cage.spring.bar_bending_stiffness`;
+      alone: [Flexible supports, Eq. 5] with k = 1);
     - shear (Timoshenko):  L / (kappa G b h),  kappa = 10 (1 + nu) / (12 + 11 nu) (Cowper);
     - root rotation at both ends:  L^2 / (2 k_theta),  k_theta = E w d^2 / ODONNELL, the
       rotation of a beam built into an elastic continuation (O'Donnell 1960);
@@ -80,7 +82,7 @@ def beam_stiffness(n_bars, bar_width, bar_thickness, bar_length, ring_thickness,
     arm = (2.0 / 3.0) * ((0.5 * L + Lr) ** 3 - (0.5 * L) ** 3)
     total = 0.0
     for depth, width, ring_depth, ring_width in ((h, b, tr, pitch), (b, h, pitch, tr)):
-        c = L**3 / (E * width * depth**3)
+        c = 1.0 / bar_bending_stiffness(E, width, depth, L)
         if shear:
             c = c + L / (kappa * G * b * h)
         if root:
