@@ -13,6 +13,21 @@ import numpy as np
 from physics.effects.base import T_ASSEMBLY_C, BaseEffect, Parameter
 
 
+def long_bearing_coefficients(mu, eps, R, L, c):
+    """The sealed (long-bearing, pi film) coefficients of a centred circular orbit: (K_long / omega, C_long).
+
+    K_long = 24 mu R^3 L omega eps / (c^3 (2 + eps^2)(1 - eps^2)) and
+    C_long = 12 pi mu R^3 L / (c^3 (2 + eps^2) (1 - eps^2)^0.5) (Vance, Machinery Vibration and
+    Rotordynamics, 2010, Sec. 7, long-bearing pi film). The stiffness is returned per whirl rate
+    [N s/m], so that K_long e = k (omega e) holds for the tangential speed omega e of any orbit
+    without dividing by e; C_long [N s/m]. Arguments broadcast (SI). It lives beside the end seals
+    that use it: the effects sit below the support models (:mod:`physics.support.sfd`) in the layers.
+    """
+    e2 = eps * eps
+    base = mu * R**3 * L / c**3 / (2.0 + e2)
+    return 24.0 * base * eps / (1.0 - e2), 12.0 * np.pi * base / np.sqrt(1.0 - e2)
+
+
 def seal_blend(s, eps, R, L):
     """Weight phi(eps) of the sealed (long-bearing) film for the centred blend ``s`` of :class:`EndSeals`.
 
@@ -42,9 +57,7 @@ class EndSeals(BaseEffect):
     """End seals restrict side leakage: a seal conductance in the Reynolds boundary condition.
 
     K = (1 - phi) K_short + phi K_long, C likewise, with the pi-film long-bearing (sealed) forms of a
-    centred circular orbit K_long = 24 mu R^3 L w eps / (c^3 (2 + eps^2)(1 - eps^2)) and
-    C_long = 12 pi mu R^3 L / (c^3 (2 + eps^2) (1 - eps^2)^0.5) (Vance, Machinery Vibration and
-    Rotordynamics, 2010, Sec. 7, long-bearing pi film) and the eccentricity-dependent weight
+    centred circular orbit (:func:`long_bearing_coefficients`) and the eccentricity-dependent weight
     phi(eps) of :func:`seal_blend`, which follows from a seal flow conductance at the ends of the
     land. ``seal_fraction`` s is that weight at the centre, phi(0) = s (0 open ends, 1 perfectly
     sealed): the former constant blend is this model's centred limit. For this damper
@@ -58,11 +71,9 @@ class EndSeals(BaseEffect):
     parameters: tuple = (Parameter("seal_fraction", 0.0, (0.0, 0.05), 0.01, "-", scale=2e-3),)
 
     def film(self, p, K, C, film):
-        e2 = film.eps * film.eps
         s = seal_blend(p["seal_fraction"], film.eps, film.R, film.L)
-        base = film.mu * film.R**3 * film.L / film.c**3 / (2.0 + e2)
-        K_long = 24.0 * base * film.omega * film.eps / (1.0 - e2)
-        C_long = 12.0 * np.pi * base / np.sqrt(1.0 - e2)
+        k_long, C_long = long_bearing_coefficients(film.mu, film.eps, film.R, film.L, film.c)
+        K_long = k_long * film.omega
         return K + s * (K_long - K), C + s * (C_long - C)
 
     def film_force(self, p, F, motion):
@@ -77,16 +88,15 @@ class EndSeals(BaseEffect):
         r_hat, t_hat, eps = motion.frame()
         s = seal_blend(p["seal_fraction"], eps, motion.R, motion.L)
         v_t = motion.vx * t_hat[0] + motion.vy * t_hat[1]
-        base = motion.mu * motion.R**3 * motion.L / motion.c**3 / (2.0 + eps * eps)
-        radial = 24.0 * base * eps * np.abs(v_t) / (1.0 - eps * eps)  # K_long e
-        tangential = 12.0 * np.pi * base / np.sqrt(1.0 - eps * eps) * v_t  # C_long (v . t^)
+        k_long, C_long = long_bearing_coefficients(motion.mu, eps, motion.R, motion.L, motion.c)
+        radial = k_long * np.abs(v_t)  # K_long e, the whirl speed omega e = |v . t^|
+        tangential = C_long * v_t  # C_long (v . t^)
         return tuple((1.0 - s) * F[k] - s * (radial * r_hat[k] + tangential * t_hat[k]) for k in (0, 1))
 
     def film_damping(self, p, D, motion):
         _, t_hat, eps = motion.frame()
         s = seal_blend(p["seal_fraction"], eps, motion.R, motion.L)
-        C_long = 12.0 * np.pi * motion.mu * motion.R**3 * motion.L / (motion.c**3 * (2.0 + eps * eps)
-                                                                      * np.sqrt(1.0 - eps * eps))
+        _, C_long = long_bearing_coefficients(motion.mu, eps, motion.R, motion.L, motion.c)
         tt = np.stack([np.stack([t_hat[0] * t_hat[0], t_hat[0] * t_hat[1]], -1),
                        np.stack([t_hat[1] * t_hat[0], t_hat[1] * t_hat[1]], -1)], -2)
         return (1.0 - s)[..., None, None] * D + (s * C_long)[..., None, None] * tt

@@ -262,3 +262,18 @@ def test_cage_softening_bounded_by_steel_modulus_drop():
     assert STEEL_MODULUS_COEFFICIENT == pytest.approx(drop, rel=0.02)
     hi = CageSoftening().parameters[0].bounds[1]
     assert drop <= hi <= 1.1 * drop  # the bound is the modulus drop, rounded up by less than 10 %
+
+
+def test_long_bearing_coefficients_closed_form_and_ratio_to_the_short_film():
+    # Vance's long-bearing pi film; C_long / C_short is the ratio r of seal_blend
+    from physics.effects.support import long_bearing_coefficients
+    from physics.support import sfd
+
+    mu, R, L, c, omega = 0.02, 0.1, 0.02, 2e-4, 300.0
+    eps = np.array([0.0, 0.3, 0.8])
+    k, C = long_bearing_coefficients(mu, eps, R, L, c)
+    e2 = eps * eps
+    np.testing.assert_allclose(k * omega, 24 * mu * R**3 * L * omega * eps / (c**3 * (2 + e2) * (1 - e2)), rtol=1e-14)
+    np.testing.assert_allclose(C, 12 * np.pi * mu * R**3 * L / (c**3 * (2 + e2) * np.sqrt(1 - e2)), rtol=1e-14)
+    _, C_short = sfd.coefficients(mu, omega, eps, R, L, c, "pi")
+    np.testing.assert_allclose(C / C_short, 24 * R * R * (1 - e2) / (L * L * (2 + e2)), rtol=1e-13)
