@@ -140,7 +140,7 @@ def solve(
     # an effect may put a compliance in series with the rigid element (K_b / (1 + K_b h) -> 1 / h)
     rigid = rigid and bool(np.all(K_b >= (1.0 - 1e-12) * RIGID_N_PER_M))
 
-    K_sfd, C_sfd, T_f, iterations = _solve_parallel(model, T_s, F, omega, c, K_sc, Q, mods)
+    K_sfd, C_sfd, T_f, iterations = _solve_parallel(model, NetworkInputs(T_s, F, omega, c, K_sc, Q, mods))
     K_par = K_sc + K_sfd
     e = F / K_par
     if mods is None:
@@ -179,13 +179,45 @@ def solve(
     return SupportState(**{k: v.reshape(shape) for k, v in values.items()})
 
 
-def _parallel_residuals(model, e, T, T_s, F, omega, c, K_sc, Q, mods=None):
+@dataclass(frozen=True)
+class NetworkInputs:
+    """The per-point inputs of the parallel branch, arrays (n,), and the effects acting on them.
+
+    Attributes
+    ----------
+    T_s : supply temperature [degC]
+    F : force amplitude [N]
+    omega : excitation angular frequency [rad/s]
+    c : radial clearance [m]
+    K_sc : cage stiffness (with the parallel element's) [N/m]
+    Q : oil flow [m^3/s]
+    mods : ComponentModifiers or None
+        The effects, per point; None for the baseline.
+    """
+
+    T_s: np.ndarray
+    F: np.ndarray
+    omega: np.ndarray
+    c: np.ndarray
+    K_sc: np.ndarray
+    Q: np.ndarray
+    mods: ComponentModifiers | None = None
+
+    def take(self, index: np.ndarray) -> "NetworkInputs":
+        """The inputs at the points ``index`` (integer array): the working set of the solver."""
+        return NetworkInputs(self.T_s[index], self.F[index], self.omega[index], self.c[index], self.K_sc[index],
+                             self.Q[index], None if self.mods is None else self.mods.take(index))
+
+
+def _parallel_residuals(model, e, T, inputs: NetworkInputs):
     """Residuals of the parallel branch at orbit e [m] and film temperature T [degC].
 
     Returns (R_force [N], R_temperature [K], K_sfd, C_sfd):
     R_force = e (K_sc + K_sfd) - F and R_temperature = T - T_s - C_sfd (omega e)^2 / (rho c_p Q).
     """
     lub, geo = model.lubricant, model.sfd
+    T_s, F, omega, c, K_sc, Q, mods = (inputs.T_s, inputs.F, inputs.omega, inputs.c, inputs.K_sc, inputs.Q,
+                                       inputs.mods)
     # iterates may overshoot; only the converged state is checked (by the caller)
     T_eval = np.clip(T, lub.T_min_C, lub.T_max_C)
     rho = lub.rho_unchecked(T_eval)
@@ -199,10 +231,7 @@ def _parallel_residuals(model, e, T, T_s, F, omega, c, K_sc, Q, mods=None):
     return e * (K_sc + K_sfd) - F, T - T_s - rise, K_sfd, C_sfd
 
 
-def _solve_parallel(
-    model, T_s: np.ndarray, F: np.ndarray, omega: np.ndarray, c: np.ndarray, K_sc: np.ndarray, Q: np.ndarray,
-    mods: ComponentModifiers | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _solve_parallel(model, inputs: NetworkInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Solve the parallel branch for (e, T_f); only unconverged points are iterated.
 
     ``solver="relaxation"``: [Flexible supports, Eq. 17], x <- (1 - r) x + r G(x) on x = (K_sfd, T_f)
@@ -215,8 +244,9 @@ def _solve_parallel(
     """
     step = _relaxation_step if model.solver == "relaxation" else _newton_step
     tol = model.tol
+    T_s, F, omega = inputs.T_s, inputs.F, inputs.omega
     n = T_s.size
-    e = np.minimum(F / K_sc, 0.5 * c)
+    e = np.minimum(F / inputs.K_sc, 0.5 * inputs.c)
     T = T_s.copy()
     K_sfd = np.zeros(n)
     C_sfd = np.zeros(n)
@@ -224,13 +254,12 @@ def _solve_parallel(
     # the working set holds the unconverged points only: compacted when some converge, so an
     # iteration gathers nothing from the full arrays (the converged points are written out once)
     active = np.arange(n)
-    args = (T_s, F, omega, c, K_sc, Q, mods)
+    working = inputs
     e_w, T_w, K_w = e, T, K_sfd
     known = None  # residuals at the current iterate, from a Newton step's line search
     for it in range(1, model.max_iter + 1):
-        e_new, T_new, K_new, C_new, R_new = step(model, e_w, T_w, K_w, known, *args)
-        Kc = args[4]
-        done = (np.abs(K_new - K_w) <= tol * (Kc + K_new)) & (np.abs(e_new - e_w) <= tol * e_new) & (
+        e_new, T_new, K_new, C_new, R_new = step(model, e_w, T_w, K_w, known, working)
+        done = (np.abs(K_new - K_w) <= tol * (working.K_sc + K_new)) & (np.abs(e_new - e_w) <= tol * e_new) & (
             np.abs(T_new - T_w) <= tol * (T_new + KELVIN)
         )
         if done.all():
@@ -244,8 +273,7 @@ def _solve_parallel(
             iterations[idx] = it
             keep = ~done
             active = active[keep]
-            sub = np.flatnonzero(keep)
-            args = tuple(a[keep] for a in args[:6]) + (None if mods is None else args[6].take(sub),)
+            working = working.take(np.flatnonzero(keep))
             e_new, T_new, K_new = e_new[keep], T_new[keep], K_new[keep]
             R_new = None if R_new is None else R_new[:, keep]
         e_w, T_w, K_w, known = e_new, T_new, K_new, R_new
@@ -261,34 +289,35 @@ def _solve_parallel(
     lub = model.lubricant
     require_in_range("film_temperature_C", T, lub.T_min_C, lub.T_max_C, unit="degC")
     if model.solver == "relaxation":  # the relaxed K_sfd lags the state: make it consistent
-        _, _, K_sfd, C_sfd = _parallel_residuals(model, e, T, T_s, F, omega, c, K_sc, Q, mods)
+        _, _, K_sfd, C_sfd = _parallel_residuals(model, e, T, inputs)
     return K_sfd, C_sfd, T, iterations
 
 
-def _relaxation_step(model, e, T, K_sfd, known, T_s, F, omega, c, K_sc, Q, mods=None):
+def _relaxation_step(model, e, T, K_sfd, known, inputs: NetworkInputs):
     """One step of [Flexible supports, Eq. 17] on (K_sfd, T_f); the orbit follows as e = F / K_par."""
     r = model.relaxation
+    F, K_sc = inputs.F, inputs.K_sc
     e_k = F / (K_sc + K_sfd)
-    e_eval = np.minimum(e_k, 0.999 * c)
-    _, R_T, K_new, C_new = _parallel_residuals(model, e_eval, T, T_s, F, omega, c, K_sc, Q, mods)
+    e_eval = np.minimum(e_k, 0.999 * inputs.c)
+    _, R_T, K_new, C_new = _parallel_residuals(model, e_eval, T, inputs)
     K_next = K_sfd + r * (K_new - K_sfd)
     T_next = T - r * R_T
     return F / (K_sc + K_next), T_next, K_next, C_new, None
 
 
-def _newton_step(model, e, T, K_sfd, known, T_s, F, omega, c, K_sc, Q, mods=None):
+def _newton_step(model, e, T, K_sfd, known, inputs: NetworkInputs):
     """One damped Newton step on (e, T_f); the Jacobian in closed form (baseline) or by forward differences (effects).
 
     ``known`` holds the residuals at (e, T) from the previous step's line search (or None).
     Returns the new state, its K_sfd and C_sfd and its residuals. The step is halved, point
     by point, while the scaled residual grows; only those points are evaluated again.
     """
-    args = (T_s, F, omega, c, K_sc, Q, mods)
+    T_s, F, c, K_sc = inputs.T_s, inputs.F, inputs.c, inputs.K_sc
     if known is None or np.isnan(known).any():
-        R1, R2, K_sfd, _ = _parallel_residuals(model, e, T, *args)
+        R1, R2, K_sfd, _ = _parallel_residuals(model, e, T, inputs)
     else:
         R1, R2 = known  # and K_sfd is the previous step's, at (e, T)
-    if mods is None:
+    if inputs.mods is None:
         # the Jacobian in closed form from the state at (e, T), no further evaluation: the film
         # coefficients are mu(T) times a function of eps = e / c (sfd.eccentricity_slopes), the
         # heating rise = C (omega e)^2 / (rho c_p Q) = T - T_s - R2, and mu, nu follow Walther
@@ -302,10 +331,10 @@ def _newton_step(model, e, T, K_sfd, known, T_s, F, omega, c, K_sc, Q, mods=None
         g = 1.0 - rise * d_ln_nu
     else:  # effects may bring other dependences: difference quotients
         he = 1e-7 * e
-        R1e, R2e, _, _ = _parallel_residuals(model, e + he, T, *args)
+        R1e, R2e, _, _ = _parallel_residuals(model, e + he, T, inputs)
         a, d = (R1e - R1) / he, (R2e - R2) / he
         hT = 1e-7 * (T + KELVIN)
-        R1T, R2T, _, _ = _parallel_residuals(model, e, T + hT, *args)
+        R1T, R2T, _, _ = _parallel_residuals(model, e, T + hT, inputs)
         b, g = (R1T - R1) / hT, (R2T - R2) / hT
     det = a * g - b * d
     de = -(g * R1 - b * R2) / det
@@ -317,7 +346,7 @@ def _newton_step(model, e, T, K_sfd, known, T_s, F, omega, c, K_sc, Q, mods=None
     np.divide(hi, de, out=scale, where=de > hi)
     size0 = np.abs(R1) / F + np.abs(R2) / (T + KELVIN)
     e1, T1 = e + scale * de, T + scale * dT
-    R1n, R2n, K1, C1 = _parallel_residuals(model, e1, T1, *args)
+    R1n, R2n, K1, C1 = _parallel_residuals(model, e1, T1, inputs)
     worse = np.flatnonzero(np.abs(R1n) / F + np.abs(R2n) / (T1 + KELVIN) > size0)
     for _ in range(8):
         if worse.size == 0:
@@ -325,11 +354,11 @@ def _newton_step(model, e, T, K_sfd, known, T_s, F, omega, c, K_sc, Q, mods=None
         scale[worse] *= 0.5
         e1[worse] = e[worse] + scale[worse] * de[worse]
         T1[worse] = T[worse] + scale[worse] * dT[worse]
-        sub = tuple(x[worse] for x in args[:6]) + (None if mods is None else mods.take(worse),)
-        r1, r2, k1, c1 = _parallel_residuals(model, e1[worse], T1[worse], *sub)
+        sub = inputs.take(worse)
+        r1, r2, k1, c1 = _parallel_residuals(model, e1[worse], T1[worse], sub)
         R1n[worse], R2n[worse], K1[worse], C1[worse] = r1, r2, k1, c1
-        worse = worse[np.abs(r1) / sub[1] + np.abs(r2) / (T1[worse] + KELVIN) > size0[worse]]
+        worse = worse[np.abs(r1) / sub.F + np.abs(r2) / (T1[worse] + KELVIN) > size0[worse]]
     return e1, T1, K1, C1, np.array([R1n, R2n])
 
 
-__all__ = ["MAX_FORCE_N", "MAX_FREQUENCY_HZ", "ConvergenceError", "SupportState", "solve"]
+__all__ = ["MAX_FORCE_N", "MAX_FREQUENCY_HZ", "ConvergenceError", "NetworkInputs", "SupportState", "solve"]
