@@ -36,7 +36,7 @@ import numpy as np
 from physics.effects.base import FilmState
 from physics.effects.hooks import call_hook
 from physics.effects.modifiers import ComponentModifiers
-from physics.rig.forces import ball_force, film_damping_matrix, film_force
+from physics.rig.forces import ball_force, film_damping_matrix, film_force, pi_film
 
 
 @dataclass(frozen=True)
@@ -63,11 +63,11 @@ class FilmMotion:
 
     def pi_force(self, vx, vy):
         """The pi film's force at this position for the velocity (vx, vy) [N]."""
-        return film_force(self.x, self.y, vx, vy, self.mu, self.R, self.L, self.c, "pi", self.n_theta)
+        return film_force(self.x, self.y, vx, vy, self.mu, self.c, pi_film(self.R, self.L, self.n_theta))
 
     def pi_damping(self, vx, vy):
         """The pi film's velocity Jacobian D (batch, 2, 2) at this position for (vx, vy) [N s/m]."""
-        return film_damping_matrix(self.x, self.y, vx, vy, self.mu, self.R, self.L, self.c, "pi", self.n_theta)
+        return film_damping_matrix(self.x, self.y, vx, vy, self.mu, self.c, pi_film(self.R, self.L, self.n_theta))
 
 
 def _overrides(effect, hook: str) -> bool:

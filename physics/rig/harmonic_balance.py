@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects.base import FilmState
-from physics.rig.forces import film_force
+from physics.rig.forces import Film, film_force
 from physics.rig.model import Rig, as_batch, condition_parameters, linear_coefficients
 from physics.support import sfd as sfd_module
 
@@ -268,8 +268,9 @@ def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, c
         step = 1e-6 * (clearance if k < 2 else omega * clearance)
         plus, minus = list(base), list(base)
         plus[k], minus[k] = base[k] + step, base[k] - step
-        fp = film_force(*plus, mu, s.sfd.R, s.sfd.L, clearance, rig.film_law, rig.n_theta, lin.K_sfd, lin.C_sfd)
-        fm = film_force(*minus, mu, s.sfd.R, s.sfd.L, clearance, rig.film_law, rig.n_theta, lin.K_sfd, lin.C_sfd)
+        film = Film.of_rig(rig, lin.K_sfd, lin.C_sfd)
+        fp = film_force(*plus, mu, clearance, film)
+        fm = film_force(*minus, mu, clearance, film)
         J[:, :, k] = (np.stack(fp, -1) - np.stack(fm, -1)) / (2.0 * step[:, None])
     A = np.zeros((n, 4, 4))
     A[:, 0, 2] = A[:, 1, 3] = 1.0

@@ -45,7 +45,7 @@ from tqdm import tqdm
 
 from physics.numerics.checks import require_in_range, require_positive
 from physics.numerics.exponential import LIMITS_AT_ZERO, eigen_2x2, etd_functions
-from physics.rig.forces import ball_force, cage_force, film_damping_matrix, film_force
+from physics.rig.forces import Film, ball_force, cage_force, film_damping_matrix, film_force
 from physics.rig.harmonic_balance import harmonic_balance, stable_substeps
 from physics.rig.model import (
     Rig,
@@ -105,7 +105,7 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
     h = 1.0 / (rig.sample_rate_Hz * n_each)
     mixed = bool((n_each != n_sub).any())
     m, m_j, K_sc, c = p["m"], rig.journal_mass, p["K_sc"], p["c"]
-    R, L = s.sfd.R, s.sfd.L
+    film = Film.of_rig(rig, K_sfd_lin, C_sfd_lin)  # the film's constants, once per run
     heat = lub.c_p * p["Q"]
     gap = getattr(s.bearing, "gap", None) if gap_or_none(rig, p) is None else p["gap"]  # a scalar broadcasts faster
     rigid = bool(getattr(s.bearing, "rigid", False))  # no bearing: shaft and journal are one body
@@ -138,7 +138,7 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
             bx, by = journal.balls(x1 - x2, y1 - y2, gap)
             c_t, m_t = journal.clearance(T), journal.mass(x2, y2, T, rho, mu)
         cx, cy = cage_force(x2, y2, K_sc)
-        fx, fy = film_force(x2, y2, u2, v2, mu, R, L, c_t, rig.film_law, rig.n_theta, K_sfd_lin, C_sfd_lin)
+        fx, fy = film_force(x2, y2, u2, v2, mu, c_t, film)
         if journal is not None:
             fx, fy = journal.film(fx, fy, x2, y2, u2, v2, rho, mu, c_t)
         if rig.thermal:
@@ -174,7 +174,7 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
         # frozen at the step start; exponential time differencing RK4 (Cox & Matthews 2002): exact
         # for the linear stiff part and for a slowly varying forcing, classical RK4 on the other rows
         if journal is None:
-            D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, R, L, c, rig.film_law, rig.n_theta, C_sfd_lin)
+            D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, c, film)
             D = D / (np.asarray(m_body)[:, None, None] if np.ndim(m_body) else m_body)
         else:
             D = journal.damping(y, rho, mu, extra_mass=m if rigid else 0.0)
@@ -325,6 +325,7 @@ class _JournalEffects:
             self.h = self.fx.series_compliance(p["T_s"], K_raw) * np.ones_like(p["F"])
             self.series = bool(np.any(self.h != 0.0))
         self.u = None  # Newton warm start of the series compliance (the balls' own deflection)
+        self.film_constants = Film.of_rig(rig)  # the film without its effects
         self.uses_clearance = self.fx.mods.uses("clearance")
 
     def clearance(self, T):
@@ -361,9 +362,8 @@ class _JournalEffects:
     def damping(self, y, rho, mu, extra_mass=0.0):
         """D / m_j of the exponential integrator at the step start: film (with its effects) and parallel damper
         (``extra_mass``: the shaft's, where it moves with the journal)."""
-        s, rig = self.rig.support, self.rig
         c = self.clearance(y[8])
-        D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, s.sfd.R, s.sfd.L, c, rig.film_law, rig.n_theta)
+        D = film_damping_matrix(y[2], y[3], y[6], y[7], mu, c, self.film_constants)
         if self.fx.film_active:
             D = self.fx.film_damping(D, self.motion(y[2], y[3], y[6], y[7], rho, mu, c))
         D = D + self.p["C_x"][:, None, None] * np.eye(2)

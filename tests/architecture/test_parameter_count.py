@@ -11,9 +11,6 @@ MAX_PARAMETERS = 10  # self and cls not counted
 # Functions allowed over the limit for now, each with its reason. An entry goes once its function is
 # within the limit (the second test says so).
 ALLOWED = {
-    # being reshaped: the film's state and options are regrouped by a change of this module in progress
-    "physics.rig.forces.film_force": "being reshaped",
-    "physics.rig.forces.film_damping_matrix": "being reshaped",
     # being reshaped: the report writer's arguments are regrouped by a change of this module in progress
     "studies.html_report.write": "being reshaped",
 }

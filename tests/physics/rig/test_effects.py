@@ -67,7 +67,7 @@ def test_each_effect_in_the_time_domain_matches_its_harmonic_balance():
 
 def test_full_film_blend_is_the_2pi_film_force():
     from physics.rig.effects import FilmMotion
-    from physics.rig.forces import film_force
+    from physics.rig.forces import Film, film_force
 
     rng = np.random.default_rng(3)
     c = np.full(50, 1.5e-4)
@@ -75,9 +75,9 @@ def test_full_film_blend_is_the_2pi_film_force():
     vx, vy = rng.normal(0, 0.05, (2, 50))
     mu = np.full(50, 0.02)
     motion = FilmMotion(x, y, vx, vy, mu, mu * 0 + 850, 0.10088, 0.019, c, 64)
-    F = film_force(x, y, vx, vy, mu, 0.10088, 0.019, c, "pi", 64)
+    F = film_force(x, y, vx, vy, mu, c, Film(0.10088, 0.019, "pi", 64))
     got = find_effect("full_film", catalogue("support")).film_force({"film_blend": np.ones(50)}, F, motion)
-    ref = film_force(x, y, vx, vy, mu, 0.10088, 0.019, c, "2pi", 400)
+    ref = film_force(x, y, vx, vy, mu, c, Film(0.10088, 0.019, "2pi", 400))
     # b = 1 is the short 2pi film of physics.support.sfd (the pi film on both halves); the two quadratures
     # (64 Gauss nodes per half, 400 over the circle) agree to ~1e-5 at these eps <= 0.9
     assert np.allclose(got, ref, rtol=1e-4, atol=1e-3)

@@ -5,6 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from physics.rig import (
+    Film,
     Rig,
     ball_force,
     film_force,
@@ -38,13 +39,13 @@ def test_film_force_equals_the_sfd_module_and_the_closed_form():
     x, y = r * np.cos(ang), r * np.sin(ang)
     vx, vy = rng.normal(0, 0.05, (2, 100))
     mu = np.full(100, 0.02)
-    got = film_force(x, y, vx, vy, mu, 0.10088, 0.019, np.full(100, c), "pi", 24)
+    got = film_force(x, y, vx, vy, mu, np.full(100, c), Film(0.10088, 0.019, "pi", 24))
     ref = film_forces(x, y, vx, vy, mu, 0.10088, 0.019, c, "pi", 24)
     assert np.allclose(got, ref, rtol=1e-10, atol=1e-9)  # same quadrature, built without trig calls
     # centred circular orbit: -K e radially, -C omega e tangentially (16 nodes: 1e-8 at eps 0.7)
     e, w = 0.7 * c, 251.3
-    fx, fy = film_force(np.array([e]), np.array([0.0]), np.array([0.0]), np.array([w * e]), 0.02, 0.10088, 0.019,
-                        np.array([c]), "pi", 16)
+    fx, fy = film_force(np.array([e]), np.array([0.0]), np.array([0.0]), np.array([w * e]), 0.02, np.array([c]),
+                        Film(0.10088, 0.019, "pi", 16))
     K, C = coefficients(0.02, w, 0.7, 0.10088, 0.019, c, "pi")
     assert -fx[0] / e == pytest.approx(K, rel=1e-7) and -fy[0] / (w * e) == pytest.approx(C, rel=1e-7)
 
@@ -137,12 +138,12 @@ def test_film_damping_matrix_is_minus_the_velocity_jacobian():
     x, y = rng.normal(0, 4e-5, (2, 6))
     vx, vy = rng.normal(0, 0.05, (2, 6))
     mu = np.full(6, 0.02)
-    D = film_damping_matrix(x, y, vx, vy, mu, 0.10088, 0.019, c, "pi", 16)
-    F = np.stack(film_force(x, y, vx, vy, mu, 0.10088, 0.019, c, "pi", 16), -1)
+    D = film_damping_matrix(x, y, vx, vy, mu, c, Film(0.10088, 0.019, "pi", 16))
+    F = np.stack(film_force(x, y, vx, vy, mu, c, Film(0.10088, 0.019, "pi", 16)), -1)
     # the pi film is homogeneous of degree one in v: F = -D v exactly (round-off)
     assert np.allclose(F, -np.einsum("bij,bj->bi", D, np.stack([vx, vy], -1)), rtol=1e-12, atol=1e-9)
     step = 1e-7
-    Fp = np.stack(film_force(x, y, vx + step, vy, mu, 0.10088, 0.019, c, "pi", 16), -1)
+    Fp = np.stack(film_force(x, y, vx + step, vy, mu, c, Film(0.10088, 0.019, "pi", 16)), -1)
     # forward difference, error ~ step / |v| ~ 1e-6
     assert np.allclose((Fp - F) / step, -D[:, :, 0], rtol=1e-5, atol=1e-6 * np.abs(D).max())
 
