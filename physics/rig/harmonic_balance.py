@@ -86,8 +86,8 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
         c_f = p["c"] if mods is None else mods.clearance(p["c"], Tc) * np.ones_like(e)
         eps_f = e / c_f
         if mods is not None:  # an effect that narrows the clearance may put the wall inside the grid
-            wall = eps_f >= 0.999
-            eps_f = np.minimum(eps_f, 0.999)
+            wall = eps_f >= sfd_module.WALL_ECCENTRICITY
+            eps_f = np.minimum(eps_f, sfd_module.WALL_ECCENTRICITY)
         if rig.film_law == "linear":
             K_sfd, C_sfd = K_sfd0 * np.ones_like(e), C_sfd0 * np.ones_like(e)
         else:

@@ -9,7 +9,7 @@ from physics.numerics.checks import require_in_range, require_positive
 from physics.rig.forces import BearingLaw, FilmLaw
 from physics.support import network
 from physics.support.model import SupportModel
-from physics.support.ranges import check_value
+from physics.support.ranges import check_value, require_point
 from physics.support.reference import RIG_JOURNAL_MASS_KG
 
 SAMPLE_RATE_HZ = 5120.0
@@ -206,18 +206,18 @@ def condition_parameters(rig: Rig, cond: dict):
     """Per-condition physical parameters (batch,) with validated inputs."""
     s = rig.support
     lub = s.lubricant
-    T_s = require_in_range("temperature_C", cond["temperature_C"], 0.0, 150.0, unit="degC")
-    F = require_positive("force_N", cond["force_N"], "N")
-    require_positive("frequency_Hz", cond["frequency_Hz"], "Hz")
-    c = require_positive("clearance_m", cond.get("clearance_m", np.full_like(F, s.sfd.c)), "m")
-    K_sc = require_positive("cage_stiffness_N_per_m", cond.get("cage_stiffness_N_per_m", np.full_like(F, s.cage.K_sc)))
+    # the conditions against the support's one table of ranges, as the network model checks them
+    T_s = require_point("temperature_C", cond["temperature_C"], lub)
+    F = require_point("force_N", cond["force_N"])
+    require_point("frequency_Hz", cond["frequency_Hz"])
+    c = require_point("clearance_m", cond.get("clearance_m", np.full_like(F, s.sfd.c)))
+    K_sc = require_point("cage_stiffness_N_per_m", cond.get("cage_stiffness_N_per_m", np.full_like(F, s.cage.K_sc)))
     nominal_gap = getattr(s.bearing, "gap", None)  # None: a bearing without fit gap (a table, no bearing)
     if nominal_gap is None and np.any(np.asarray(cond.get("bearing_gap_m", 0.0)) != 0.0):
         raise ValueError("bearing_gap_m: this support's bearing has no fit gap (a force-deflection table or no "
                          "bearing); drop the bearing_gap_m column")
-    gap = require_in_range("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, nominal_gap or 0.0)),
-                           -1e-4, 1e-4)
-    m = require_positive("mass_kg", cond.get("mass_kg", np.full_like(F, s.mass)), "kg")
+    gap = require_point("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, nominal_gap or 0.0)))
+    m = require_point("mass_kg", cond.get("mass_kg", np.full_like(F, s.mass)))
     p = dict(T_s=T_s, F=F, c=c, K_sc=K_sc, gap=gap, lub=lub, Q=s.oil_flow, m=m, effects=None,
              K_x=np.zeros_like(F), C_x=np.zeros_like(F))
     if rig.effects:  # cage and parallel elements are fixed per condition (supply temperature, test frequency)

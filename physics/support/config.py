@@ -124,6 +124,10 @@ def _sampling_ranges(values: Mapping, source: str, lubricant: Lubricant, gapless
                               f"[{lubricant.T_min_C:g}, {lubricant.T_max_C:g}] degC (lubricant.T_min_C, T_max_C)")
         if name in ("force_N", "frequency_Hz") and low <= 0:
             raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}]: give positive values")
+        rng = RANGES.get(name)  # the sampled box inside the range the models accept (physics.support.ranges)
+        if rng is not None and not (rng.contains(low) and rng.contains(high)):
+            raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}] {rng.unit} leaves the physical range "
+                              f"{rng.describe()} of the {rng.meaning}")
         ranges.append((name, (float(low), float(high))))
     return tuple(ranges)
 

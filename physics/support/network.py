@@ -24,14 +24,11 @@ import pandas as pd
 
 from physics.effects.base import FilmState
 from physics.effects.modifiers import ComponentModifiers
-from physics.numerics.checks import require_finite, require_in_range, require_positive
+from physics.numerics.checks import require_in_range
 from physics.support import sfd as sfd_module
 from physics.support.lubricant import KELVIN
+from physics.support.ranges import require_point
 
-# validity of the inputs: the bearing table reaches far beyond 1e5 N; above a few kHz the
-# squeeze-film Reynolds number of this damper exceeds 10 and the inertia-free film is wrong
-MAX_FORCE_N = 1e5
-MAX_FREQUENCY_HZ = 5000.0
 RIGID_N_PER_M = 1e30  # the stiffness a rigid series element (no bearing) hands to the effects' bearing hook
 
 
@@ -107,15 +104,15 @@ def solve(
         Some point did not converge within ``model.max_iter`` iterations.
     """
     lub = model.lubricant
-    T_s = require_in_range("temperature_C", temperature_C, lub.T_min_C, lub.T_max_C, unit="degC")
-    F = require_in_range("force_N", force_N, 0.0, MAX_FORCE_N, low_open=True, unit="N")
-    f = require_in_range("frequency_Hz", frequency_Hz, 0.0, MAX_FREQUENCY_HZ, low_open=True, unit="Hz")
-    c = require_positive("clearance_m", model.sfd.c if clearance_m is None else clearance_m, "m")
-    K_sc = require_positive(
-        "cage_stiffness_N_per_m", model.cage.K_sc if cage_stiffness_N_per_m is None else cage_stiffness_N_per_m
-    )
-    m = require_positive("mass_kg", model.mass if mass_kg is None else mass_kg, "kg")
-    Q = require_positive("oil_flow_m3_per_s", model.oil_flow if oil_flow_m3_per_s is None else oil_flow_m3_per_s)
+    # every input against the support's one table of ranges (physics.support.ranges)
+    T_s = require_point("temperature_C", temperature_C, lub)
+    F = require_point("force_N", force_N)
+    f = require_point("frequency_Hz", frequency_Hz)
+    c = require_point("clearance_m", model.sfd.c if clearance_m is None else clearance_m)
+    K_sc = require_point("cage_stiffness_N_per_m", model.cage.K_sc if cage_stiffness_N_per_m is None
+                         else cage_stiffness_N_per_m)
+    m = require_point("mass_kg", model.mass if mass_kg is None else mass_kg)
+    Q = require_point("oil_flow_m3_per_s", model.oil_flow if oil_flow_m3_per_s is None else oil_flow_m3_per_s)
     shape = np.broadcast_shapes(T_s.shape, F.shape, f.shape, c.shape, K_sc.shape, m.shape, Q.shape,
                                 np.shape(bearing_gap_m) if bearing_gap_m is not None else ())
     T_s, F, f, c, K_sc, m, Q = (np.broadcast_to(a, shape).ravel() for a in (T_s, F, f, c, K_sc, m, Q))
@@ -131,8 +128,7 @@ def solve(
     if bearing_gap_m is None:
         delta_b, tangent = model.bearing.deflection(F)
     else:
-        gap = np.broadcast_to(np.asarray(bearing_gap_m, dtype=float), shape).ravel()
-        require_finite(bearing_gap_m=gap)
+        gap = np.broadcast_to(require_point("bearing_gap_m", bearing_gap_m), shape).ravel()
         delta_b, tangent = model.bearing.deflection(F, gap)
     K_b = np.full_like(F, RIGID_N_PER_M) if rigid else F / delta_b
     if mods is not None:
@@ -298,7 +294,7 @@ def _relaxation_step(model, e, T, K_sfd, known, inputs: NetworkInputs):
     r = model.relaxation
     F, K_sc = inputs.F, inputs.K_sc
     e_k = F / (K_sc + K_sfd)
-    e_eval = np.minimum(e_k, 0.999 * inputs.c)
+    e_eval = np.minimum(e_k, sfd_module.WALL_ECCENTRICITY * inputs.c)
     _, R_T, K_new, C_new = _parallel_residuals(model, e_eval, T, inputs)
     K_next = K_sfd + r * (K_new - K_sfd)
     T_next = T - r * R_T
@@ -340,7 +336,7 @@ def _newton_step(model, e, T, K_sfd, known, inputs: NetworkInputs):
     de = -(g * R1 - b * R2) / det
     dT = -(a * R2 - d * R1) / det
     # keep the orbit inside the clearance: at most halfway to either wall per step
-    lo, hi = -0.5 * e, 0.5 * (0.999 * c - e)
+    lo, hi = -0.5 * e, 0.5 * (sfd_module.WALL_ECCENTRICITY * c - e)
     scale = np.ones_like(e)
     np.divide(lo, de, out=scale, where=de < lo)
     np.divide(hi, de, out=scale, where=de > hi)
@@ -361,4 +357,4 @@ def _newton_step(model, e, T, K_sfd, known, inputs: NetworkInputs):
     return e1, T1, K1, C1, np.array([R1n, R2n])
 
 
-__all__ = ["MAX_FORCE_N", "MAX_FREQUENCY_HZ", "ConvergenceError", "NetworkInputs", "SupportState", "solve"]
+__all__ = ["ConvergenceError", "NetworkInputs", "SupportState", "solve"]

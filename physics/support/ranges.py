@@ -13,6 +13,12 @@ so (:func:`physics.numerics.ranges.check`):
 :func:`check_geometry` adds the checks that join two values: a clearance far too wide for its
 journal, a land too long for the short-bearing film, a journal radius that reads as a diameter
 beside the bearing it carries, balls too big for their pitch circle.
+
+The operating point and the per-point columns are checked by :func:`require_point` against the same
+entries, by the network (:func:`physics.support.network.solve`), the virtual rig
+(:func:`physics.rig.model.condition_parameters`) and the command line alike; the supply temperature's
+range is the lubricant's own viscosity fit (``lubricant.T_min_C``, ``T_max_C``: -10 to 150 degC in the
+reference), since outside it the film's viscosity is an extrapolation.
 """
 from __future__ import annotations
 
@@ -20,7 +26,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, require_in_range
 from physics.numerics.ranges import PhysicalRange, check
 
 _R = PhysicalRange
@@ -48,6 +54,7 @@ RANGES = MappingProxyType({r.name: r for r in (
     _R("bearing.alpha0_deg", "design contact angle", "deg", 0.0, 60.0),
     _R("bearing.E", "Young's modulus of the rolling elements", "Pa", 1e10, 1e12),
     _R("bearing.nu", "Poisson ratio", "-", 0.0, 0.49),
+    # a 50 um interference (heavy preload) to 0.5 mm per contact, beyond the C5 clearance of a 200 mm bearing
     _R("bearing.gap", "bearing clearance per contact", "m", -5e-5, 5e-4),
     _R("bearing.deflection_m", "bearing deflection of the force-deflection table", "m", 0.0, 5e-3, low_open=True),
     _R("bearing.force_N", "bearing force of the force-deflection table", "N", 0.0, 1e7, low_open=True),
@@ -59,9 +66,14 @@ RANGES = MappingProxyType({r.name: r for r in (
     # the optional parameter columns of a batch of points (SupportModel.evaluate, the CLI's CSV files)
     _R("clearance_m", "radial clearance", "m", 1e-5, 5e-3),
     _R("cage_stiffness_N_per_m", "cage stiffness", "N/m", 1e4, 1e10),
-    _R("bearing_gap_m", "bearing clearance per contact", "m", -5e-5, 1e-3),
+    _R("bearing_gap_m", "bearing clearance per contact", "m", -5e-5, 5e-4),  # as bearing.gap
     _R("mass_kg", "moving mass", "kg", 1.0, 1e4),
     _R("oil_flow_m3_per_s", "oil flow", "m^3/s", 1e-9, 1e-3),
+    # the operating point: the bearing table reaches far beyond 1e5 N; above a few kHz the squeeze-film
+    # Reynolds number of such a damper exceeds 10 and the inertia-free film is wrong (and a 5 kHz test
+    # is beyond the rig's 5120 Hz sampling)
+    _R("force_N", "force amplitude", "N", 0.0, 1e5, low_open=True),
+    _R("frequency_Hz", "excitation frequency", "Hz", 0.0, 5000.0, low_open=True),
 )})
 """Every range, by dotted configuration name (or point column name)."""
 
@@ -76,6 +88,24 @@ SHORT_BEARING_MAX_L_OVER_D = 0.5
 """The short-bearing film holds for land length over diameter up to about 0.5."""
 MAX_CLEARANCE_RATIO = 0.02
 """A squeeze-film clearance above 2 % of the journal radius is a loose fit, not a film."""
+
+
+def temperature_range(lubricant) -> PhysicalRange:
+    """The supply (and film) temperature's range: the lubricant's viscosity fit, ``[T_min_C, T_max_C]``."""
+    return PhysicalRange("temperature_C", "oil supply temperature", "degC", float(lubricant.T_min_C),
+                         float(lubricant.T_max_C))
+
+
+def require_point(name: str, value, lubricant=None) -> np.ndarray:
+    """``value`` (one column of operating points, per point) checked against its range, as floats.
+
+    ``name`` is ``"temperature_C"`` (the ``lubricant``'s range, :func:`temperature_range`), ``"force_N"``,
+    ``"frequency_Hz"`` or a column of :data:`POINT_RANGES`; the message names the point
+    (:func:`physics.numerics.checks.require_in_range`).
+    """
+    rng = temperature_range(lubricant) if name == "temperature_C" else RANGES[name]
+    return require_in_range(name, value, rng.low, rng.high, low_open=rng.low_open,
+                            unit="" if rng.unit == "-" else rng.unit)
 
 
 def check_value(name: str, value, *, where: str = "") -> np.ndarray:
@@ -138,4 +168,5 @@ def check_curve(name_x: str, x, name_y: str, y, *, where: str = "") -> tuple[np.
 
 
 __all__ = ["ASTM_D341_MIN_CST", "MAX_CLEARANCE_RATIO", "POINT_RANGES", "RANGES", "SHORT_BEARING_MAX_L_OVER_D",
-           "check_ball_geometry", "check_curve", "check_journal_against_bearing", "check_sfd", "check_value"]
+           "check_ball_geometry", "check_curve", "check_journal_against_bearing", "check_sfd", "check_value",
+           "require_point", "temperature_range"]

@@ -29,6 +29,7 @@ from physics.support.reference import SFD
 Flavour = Literal["pi", "2pi", "paper"]
 FLAVOURS: tuple[str, ...] = ("pi", "2pi", "paper")
 ECCENTRICITY_LIMIT = 0.95
+WALL_ECCENTRICITY = 0.999  # the solvers' iterates stop here, short of the housing (eps = 1)
 
 
 @dataclass(frozen=True)
