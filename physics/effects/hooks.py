@@ -10,11 +10,16 @@ exception, the file and line it came from), instead of a ranking built on nonsen
   factors > 0, spring rates and series compliance >= 0; see :data:`SIGNS`; film and parallel
   terms may be corrections of either sign);
 - one call may take at most :data:`HOOK_SECONDS` (a hook is called many times per diagnosis).
+
+:func:`call_hook_checked_once` is the time-stepping loop's variant: the catalogue's own effects
+(exactly its classes, :func:`catalogue_types`) are checked at their first call of a run and then
+called directly, a user's effect at every call.
 """
 from __future__ import annotations
 
 import time
 import traceback
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -113,4 +118,30 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
             _check(name, hook, value, sign, shape, f" (value {i + 1} of {len(signs)})")
     else:
         _check(name, hook, out, signs[0], shape, "")
+    return out
+
+
+@lru_cache(maxsize=1)
+def catalogue_types() -> frozenset:
+    """The catalogue's own effect classes, exactly (a subclass is a user's code and keeps every check)."""
+    from physics.effects.drivetrain import DRIVETRAIN_EFFECTS
+    from physics.effects.support import SUPPORT_EFFECTS
+
+    return frozenset(type(effect) for effect in (*SUPPORT_EFFECTS, *DRIVETRAIN_EFFECTS))
+
+
+def call_hook_checked_once(checked: set, effect, hook: str, *args):
+    """:func:`call_hook`, or for a catalogue effect whose ``hook`` is in ``checked`` the hook called directly.
+
+    ``checked`` is the caller's set of ``(id(effect), hook)`` already checked in this run (one
+    simulation): a catalogue effect's first call is checked in full and recorded there; a user's
+    effect is never recorded, so every call of its hooks is checked.
+    """
+    key = (id(effect), hook)
+    if key in checked:
+        with np.errstate(all="ignore"):
+            return getattr(effect, hook)(*args)
+    out = call_hook(effect, hook, *args)
+    if type(effect) in catalogue_types():
+        checked.add(key)
     return out

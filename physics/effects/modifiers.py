@@ -6,12 +6,12 @@ effect (:mod:`physics.effects.base`) over the batch.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from physics.effects.base import HOOKS, FilmState, effect_values
-from physics.effects.hooks import call_hook
+from physics.effects.hooks import call_hook, call_hook_checked_once
 from physics.effects.support import SUPPORT_EFFECTS
 from physics.numerics.checks import require_in_range
 
@@ -21,12 +21,25 @@ class ComponentModifiers:
     """The active effects and their parameter values flattened to the batch of the solve.
 
     Build with :meth:`from_spec`; ``take(index)`` selects a subset of points (the iteration
-    works on the unconverged points only). Each method chains the hooks of all effects.
+    works on the unconverged points only). Each method chains the hooks of all effects, each
+    call checked (:func:`physics.effects.hooks.call_hook`); :meth:`checking_once` gives the
+    time-stepping variant.
     """
 
     effects: tuple = ()
     params: tuple = ()  # one dict name -> (n,) array per effect
     _active: dict = field(default_factory=dict)
+    _checked: set | None = field(default=None, compare=False, repr=False)
+
+    def checking_once(self, checked: set) -> "ComponentModifiers":
+        """The same effects with the catalogue's hooks checked at their first call only, recorded in
+        ``checked`` (:func:`physics.effects.hooks.call_hook_checked_once`; a user's effect at every call)."""
+        return replace(self, _checked=checked)
+
+    def _call(self, effect, hook: str, *args):
+        if self._checked is None:
+            return call_hook(effect, hook, *args)
+        return call_hook_checked_once(self._checked, effect, hook, *args)
 
     @classmethod
     def from_spec(cls, spec, shape: tuple[int, ...]) -> "ComponentModifiers":
@@ -76,7 +89,7 @@ class ComponentModifiers:
 
     def _chain(self, hook: str, value, *args):
         for effect, p in self._active[hook]:
-            value = call_hook(effect, hook, p, value, *args)
+            value = self._call(effect, hook, p, value, *args)
         return value
 
     def clearance(self, c, T_f):
@@ -90,20 +103,20 @@ class ComponentModifiers:
 
     def film(self, K, C, film: FilmState):
         for effect, p in self._active["film"]:
-            K, C = call_hook(effect, "film", p, K, C, film)
+            K, C = self._call(effect, "film", p, K, C, film)
         return K, C
 
     def parallel(self, T_s, omega):
         K, C = 0.0, 0.0
         for effect, p in self._active["parallel"]:
-            k, c = call_hook(effect, "parallel", p, T_s, omega)
+            k, c = self._call(effect, "parallel", p, T_s, omega)
             K, C = K + k, C + c
         return K, C
 
     def added_mass(self, film: FilmState):
         m = 0.0
         for effect, p in self._active["added_mass"]:
-            m = m + call_hook(effect, "added_mass", p, film)
+            m = m + self._call(effect, "added_mass", p, film)
         return m
 
     def uses(self, hook: str) -> bool:

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects.base import FilmState
-from physics.effects.hooks import call_hook
+from physics.effects.hooks import call_hook, call_hook_checked_once
 from physics.effects.modifiers import ComponentModifiers
 from physics.rig.forces import ball_force, film_damping_matrix, film_force, pi_film
 
@@ -84,7 +84,10 @@ class RigEffects:
     """
 
     def __init__(self, spec, n_batch: int):
-        self.mods = ComponentModifiers.from_spec(spec, (n_batch,))
+        # the hooks of the time steps (film, clearance, added mass) check a catalogue effect at its first
+        # call of this batch only, a user's at every step (physics.effects.hooks.call_hook_checked_once)
+        self._checked: set[tuple[int, str]] = set()
+        self.mods = ComponentModifiers.from_spec(spec, (n_batch,)).checking_once(self._checked)
         for effect in self.mods.effects:
             if _overrides(effect, "film") and not _overrides(effect, "film_force"):
                 raise ValueError(f"effect {effect.name!r} changes the film coefficients but defines no time-domain "
@@ -101,12 +104,12 @@ class RigEffects:
 
     def film_force(self, F, motion: FilmMotion):
         for effect, p in self._film:
-            F = call_hook(effect, "film_force", p, F, motion)
+            F = call_hook_checked_once(self._checked, effect, "film_force", p, F, motion)
         return F
 
     def film_damping(self, D, motion: FilmMotion):
         for effect, p in self._film:
-            D = call_hook(effect, "film_damping", p, D, motion)
+            D = call_hook_checked_once(self._checked, effect, "film_damping", p, D, motion)
         return D
 
     def series_compliance(self, T_s, K_b_start) -> np.ndarray:

@@ -79,3 +79,30 @@ def test_degenerate_parameters_are_refused(kwargs, words):
     args = dict(name="q", neutral=1.0, bounds=(0.0, 2.0), prior_sd=1.0) | kwargs
     with pytest.raises(ValueError, match=words):
         Parameter(**args)
+
+
+def test_catalogue_hooks_are_checked_at_their_first_call_only_user_hooks_at_every_call():
+    from physics.effects import catalogue, find_effect
+    from physics.effects.hooks import call_hook_checked_once
+    from physics.effects.support import CageSoftening
+
+    builtin = find_effect("cage_softening", catalogue("support"))
+    p = {"softening": np.full(3, 1e-4)}
+    checked = set()
+    first = call_hook_checked_once(checked, builtin, "cage_stiffness", p, np.full(3, 2e7), np.full(3, 50.0))
+    assert (id(builtin), "cage_stiffness") in checked
+    again = call_hook_checked_once(checked, builtin, "cage_stiffness", p, np.full(3, 2e7), np.full(3, 50.0))
+    np.testing.assert_array_equal(first, again)
+
+    @dataclass(frozen=True)
+    class Sometimes(CageSoftening):  # a user's subclass: its own code, checked at every call
+        name: str = "sometimes"
+
+        def cage_stiffness(self, p, K_sc, T_s):
+            return K_sc * np.where(T_s > 100.0, np.nan, 1.0)
+
+    user = Sometimes()
+    call_hook_checked_once(checked, user, "cage_stiffness", p, np.full(3, 2e7), np.full(3, 50.0))
+    assert (id(user), "cage_stiffness") not in checked
+    with pytest.raises(EffectError, match="sometimes.*non-finite"):
+        call_hook_checked_once(checked, user, "cage_stiffness", p, np.full(3, 2e7), np.full(3, 150.0))
