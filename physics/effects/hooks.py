@@ -12,14 +12,13 @@ exception, the file and line it came from), instead of a ranking built on nonsen
 - one call may take at most :data:`HOOK_SECONDS` (a hook is called many times per diagnosis).
 
 :func:`call_hook_checked_once` is the time-stepping loop's variant: the catalogue's own effects
-(exactly its classes, :func:`catalogue_types`) are checked at their first call of a run and then
+(classes defined in :data:`CATALOGUE_MODULES`) are checked at their first call of a run and then
 called directly, a user's effect at every call.
 """
 from __future__ import annotations
 
 import time
 import traceback
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -125,13 +124,9 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
     return out
 
 
-@lru_cache(maxsize=1)
-def catalogue_types() -> frozenset:
-    """The catalogue's own effect classes, exactly (a subclass is a user's code and keeps every check)."""
-    from physics.effects.drivetrain import DRIVETRAIN_EFFECTS
-    from physics.effects.support import SUPPORT_EFFECTS
-
-    return frozenset(type(effect) for effect in (*SUPPORT_EFFECTS, *DRIVETRAIN_EFFECTS))
+# the modules of the catalogue's own effect classes: a class defined elsewhere (a user's, even a subclass of
+# a catalogue effect) keeps every check
+CATALOGUE_MODULES = frozenset({"physics.effects.support", "physics.effects.drivetrain"})
 
 
 def call_hook_checked_once(checked: set, effect, hook: str, *args):
@@ -146,6 +141,6 @@ def call_hook_checked_once(checked: set, effect, hook: str, *args):
         with np.errstate(all="ignore"):
             return getattr(effect, hook)(*args)
     out = call_hook(effect, hook, *args)
-    if type(effect) in catalogue_types():
+    if type(effect).__module__ in CATALOGUE_MODULES:
         checked.add(key)
     return out
