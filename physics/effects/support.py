@@ -14,19 +14,24 @@ from physics.effects.base import T_ASSEMBLY_C, BaseEffect, Parameter
 from physics.numerics.checks import InputError
 
 
-def long_bearing_coefficients(mu, eps, R, L, c):
-    """The sealed (long-bearing, pi film) coefficients of a centred circular orbit: (K_long / omega, C_long).
+def long_bearing_coefficients(mu, eps, R, L, c, omega=1.0):
+    """The sealed (long-bearing, pi film) coefficients of a centred circular orbit: (K_long, C_long).
 
     K_long = 24 mu R^3 L omega eps / (c^3 (2 + eps^2)(1 - eps^2)) and
     C_long = 12 pi mu R^3 L / (c^3 (2 + eps^2) (1 - eps^2)^0.5) (Vance, Machinery Vibration and
-    Rotordynamics, 2010, Sec. 7, long-bearing pi film). The stiffness is returned per whirl rate
-    [N s/m], so that K_long e = k (omega e) holds for the tangential speed omega e of any orbit
-    without dividing by e; C_long [N s/m]. Arguments broadcast (SI). It lives beside the end seals
-    that use it: the effects sit below the support models (:mod:`physics.support.sfd`) in the layers.
+    Rotordynamics, 2010, Sec. 7, long-bearing pi film). ``omega`` is the whirl rate [rad/s]; with a
+    tangential speed |v . t^| in its place K_long is the radial force per unit eccentricity e times
+    omega e, so the rig's film force K_long e needs no division by e. Arguments broadcast (SI). It
+    lives beside the end seals that use it: the effects sit below the support models
+    (:mod:`physics.support.sfd`) in the layers.
+
+    >>> K, C = long_bearing_coefficients(0.03, 0.0, 0.1, 0.02, 1.5e-4, omega=250.0)
+    >>> float(K), round(float(C) / (6 * 3.141592653589793 * 0.03 * 0.1**3 * 0.02 / 1.5e-4**3), 12)
+    (0.0, 1.0)
     """
     e2 = eps * eps
     base = mu * R**3 * L / c**3 / (2.0 + e2)
-    return 24.0 * base * eps / (1.0 - e2), 12.0 * np.pi * base / np.sqrt(1.0 - e2)
+    return 24.0 * base * omega * eps / (1.0 - e2), 12.0 * np.pi * base / np.sqrt(1.0 - e2)
 
 
 def seal_blend(s, eps, R, L):
@@ -73,8 +78,7 @@ class EndSeals(BaseEffect):
 
     def film(self, p, K, C, film):
         s = seal_blend(p["seal_fraction"], film.eps, film.R, film.L)
-        k_long, C_long = long_bearing_coefficients(film.mu, film.eps, film.R, film.L, film.c)
-        K_long = k_long * film.omega
+        K_long, C_long = long_bearing_coefficients(film.mu, film.eps, film.R, film.L, film.c, film.omega)
         return K + s * (K_long - K), C + s * (C_long - C)
 
     def film_force(self, p, F, motion):
@@ -89,8 +93,8 @@ class EndSeals(BaseEffect):
         r_hat, t_hat, eps = motion.frame()
         s = seal_blend(p["seal_fraction"], eps, motion.R, motion.L)
         v_t = motion.vx * t_hat[0] + motion.vy * t_hat[1]
-        k_long, C_long = long_bearing_coefficients(motion.mu, eps, motion.R, motion.L, motion.c)
-        radial = k_long * np.abs(v_t)  # K_long e, the whirl speed omega e = |v . t^|
+        radial, C_long = long_bearing_coefficients(motion.mu, eps, motion.R, motion.L, motion.c, np.abs(v_t))
+        # radial: K_long e at the whirl speed omega e = |v . t^|
         tangential = C_long * v_t  # C_long (v . t^)
         return tuple((1.0 - s) * F[k] - s * (radial * r_hat[k] + tangential * t_hat[k]) for k in (0, 1))
 

@@ -92,8 +92,12 @@ def user_path(path: str | Path, doing: str = "cannot read it") -> Iterator[None]
     is expected, disk full) into a :class:`~physics.numerics.checks.PathError` naming ``path``: a problem
     of the user's files, reported in one line, with the ``OSError`` chained as its cause.
 
-    >>> with user_path(csv_file):
-    ...     text = Path(csv_file).read_text()
+    >>> try:
+    ...     with user_path("no-such-file.csv"):
+    ...         text = Path("no-such-file.csv").read_text()
+    ... except PathError as error:
+    ...     print(error, "| cause:", type(error.__cause__).__name__)
+    no-such-file.csv: cannot read it (No such file or directory) | cause: FileNotFoundError
     """
     try:
         yield

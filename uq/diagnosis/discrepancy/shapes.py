@@ -62,11 +62,11 @@ def statement(what: str, input_name: str, x, y, y_std, additive: bool, unit: str
     else:
         i, j = (0, -1)
         sense = "rising" if y[j] > y[i] else "falling"
-        trend = (f"{sense} with {word} from {_size(y[i], additive, unit)} at {x[i]:.3g} {xunit} to "
-                 f"{_size(y[j], additive, unit)} at {x[j]:.3g} {xunit}")
+        trend = (f"{sense} with {word} from {_size(y[i], additive, unit)} at {quantity(x[i], xunit, 3)} to "
+                 f"{_size(y[j], additive, unit)} at {quantity(x[j], xunit, 3)}")
         k = int(np.argmax(np.abs(y - 0.5 * (y[i] + y[j]))))
         if 0 < k < len(y) - 1 and abs(y[k] - y[i]) > abs(y[j] - y[i]):
-            trend += f" (extreme {_size(y[k], additive, unit)} near {x[k]:.3g} {xunit})"
+            trend += f" (extreme {_size(y[k], additive, unit)} near {quantity(x[k], xunit, 3)})"
     if additive:
         return f"{what} of about {quantity(mean, unit)}, {trend}, is missing"
     return f"{what} is about {mean:.3g} times the model's, {trend}"
