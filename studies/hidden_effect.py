@@ -38,6 +38,7 @@ from physics.numerics.files import atomic_path, atomic_write
 from physics.rig import Rig
 from studies.diagnosis_report import write_report
 from uq.diagnosis import Diagnosis, diagnose
+from uq.diagnosis.discrepancy.shapes import quantity
 from uq.diagnosis.synthetic import (
     DISTORTIONS,
     demo_values,
@@ -64,9 +65,19 @@ class HiddenEffectResult:
     expected: str
 
 
-def hidden_words(hidden: dict) -> str:
-    """What was hidden in words: ``"end_seals (seal_fraction = 0.003)"``."""
-    return "; ".join(f"{name} (" + ", ".join(f"{k} = {v:.4g}" for k, v in values.items()) + ")"
+def hidden_words(hidden: dict, effects=()) -> str:
+    """What was hidden in words: ``"end_seals (seal_fraction = 0.003)"``, ``"oring_support (K_o = 3 MN/m, ...)"``.
+
+    ``hidden`` maps effect names to their parameter values; a parameter of one of ``effects`` (the pool the
+    effect came from) is given with its unit, SI-prefixed.
+    """
+    units = {(e.name, q.name): q.unit for e in effects for q in e.parameters}
+
+    def value(name: str, key: str, v: float) -> str:
+        unit = units.get((name, key), "-")
+        return f"{v:.4g}" if unit == "-" else quantity(float(v), unit, 4)
+
+    return "; ".join(f"{name} (" + ", ".join(f"{k} = {value(name, k, v)}" for k, v in values.items()) + ")"
                      for name, values in hidden.items())
 
 
@@ -93,7 +104,7 @@ def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidate
     target = as_target("drivetrain" if model is None else model)
     d = diagnose(csv, model=target, candidates=pool)
     shown = {h.effect.name: dict(h.values) for h in hidden}
-    truth = (f"{hidden_words(shown) or 'nothing (null data)'} hidden in the drivetrain's modal frequencies "
+    truth = (f"{hidden_words(shown, pool) or 'nothing (null data)'} hidden in the drivetrain's modal frequencies "
              f"(0.2 % noise, two repeats at {len(DRIVETRAIN_TORQUES)} torques "
              f"{DRIVETRAIN_TORQUES[0]:g}-{DRIVETRAIN_TORQUES[-1]:g} N m, seed {seed})")
     write_report(d, out, title=f"Hidden-effect study, drivetrain: {effect} hidden", truth=truth, seed=seed,
@@ -144,7 +155,7 @@ def run(output, effect: str = "end_seals", seed: int = 0, source: str = "network
     target = as_target(("rig" if source == "rig" else "support") if model is None else model)
     d = diagnose(csv, model=target, candidates=pool)
     shown = {h.effect.name: dict(h.values) for h in hidden}
-    what = (hidden_words(shown) if shown else "nothing (null data)" if effect == "none"
+    what = (hidden_words(shown, pool) if shown else "nothing (null data)" if effect == "none"
             else f"{effect}, a distortion outside the catalogue")
     data = ("the virtual rig's identified K and C (time domain, sensor chain, five tests per condition)"
             if source == "rig" else "the network model's K and C (1 % noise on K, 2 % on C, five repeats)")

@@ -155,7 +155,7 @@ def run_hidden_effect(args) -> int:
     d, hidden = result.diagnosis, result.hidden
     name = next(iter(hidden)) if hidden else args.effect
     outcome = "as expected" if result.as_expected else "NOT as expected"
-    print(f"hidden: {hidden_words(hidden) or name} -> verdict {d.verdict}, "
+    print(f"hidden: {hidden_words(hidden, target.catalogue()) or name} -> verdict {d.verdict}, "
           f"selected {list(d.selected)} ({result.expected}: {outcome})")
     print(d.summary())
     print(f"report in {Path(args.output)}")
