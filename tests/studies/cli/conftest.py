@@ -7,11 +7,19 @@ from tests.studies.cli.test_fuzz import CSV_COMMANDS
 
 
 @pytest.fixture(scope="module")
-def assets(tmp_path_factory):
-    """Valid inputs kept outside the fuzzed folders: a dataset, a GP, a raw test, measurements, conditions."""
-    folder = tmp_path_factory.mktemp("assets")
+def trained(tmp_path_factory):
+    """A tiny dataset (``ds.parquet``) and the GP trained on it by the CLI (``gp``), in one folder per module."""
+    folder = tmp_path_factory.mktemp("trained")
     tiny_dataset(folder / "ds.parquet")
     assert main(["surrogate", "train", str(folder / "ds.parquet"), "-o", str(folder / "gp")]) == 0
+    return folder
+
+
+@pytest.fixture(scope="module")
+def assets(trained):
+    """Valid inputs kept outside the fuzzed folders: the dataset and GP of :func:`trained`, a raw test,
+    measurements, conditions."""
+    folder = trained
     raw_test(folder / "raw")
     header, rows, _ = CSV_COMMANDS["measured.csv"]
     (folder / "m.csv").write_text(header + "\n" + "\n".join(rows))

@@ -14,18 +14,10 @@ import pytest
 from physics.numerics.checks import PathError
 from physics.numerics.files import MARKER
 from studies.cli.main import main
-from tests.studies.cli.reliability_data import measurements, raw_test, tiny_dataset
+from tests.studies.cli.reliability_data import measurements, raw_test
 from tests.studies.cli.test_reliability import fails_cleanly, tree
 
 ROWS = ["30,1200,40,2e7,9000", "80,1200,40,1.5e7,7000"]
-
-
-@pytest.fixture(scope="module")
-def assets(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("own")
-    tiny_dataset(folder / "ds.parquet")
-    assert main(["surrogate", "train", str(folder / "ds.parquet"), "-o", str(folder / "gp")]) == 0
-    return folder
 
 
 def simulate(conditions: Path, out: Path, *extra) -> list[str]:
@@ -45,17 +37,17 @@ def forge(folder: Path, files) -> None:
     (folder / MARKER).write_text(json.dumps(body))
 
 
-def test_a_marker_listing_a_users_file_does_not_make_it_twinrigs(assets, tmp_path, capsys):
+def test_a_marker_listing_a_users_file_does_not_make_it_twinrigs(trained, tmp_path, capsys):
     out = tmp_path / "gp"
     out.mkdir()
     (out / "thesis.docx").write_text("two years")
     forge(out, {"thesis.docx": "0" * 64})  # listed, but not with its hash
     before = tree(tmp_path)
-    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
     forge(out, ["thesis.docx"])  # the old form, without hashes: nothing can be shown to be twinrig's
-    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
     forge(out, {})
-    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", out, "--overwrite"], "thesis.docx")
     forge(out, {"thesis.docx": "0" * 64})
     assert tree(tmp_path) == before
 
@@ -142,13 +134,13 @@ def test_report_replaces_a_file_only_with_overwrite(conditions, tmp_path, capsys
     assert tree(tmp_path) == before
 
 
-def test_a_symlinked_output_is_refused_before_any_work(assets, tmp_path, capsys):
+def test_a_symlinked_output_is_refused_before_any_work(trained, tmp_path, capsys):
     real = tmp_path / "real"
-    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(real)]) == 0
+    assert main(["surrogate", "train", str(trained / "ds.parquet"), "-o", str(real)]) == 0
     link = tmp_path / "LINK"
     link.symlink_to(real, target_is_directory=True)
     before = tree(tmp_path)
-    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", link, "--overwrite"], "symbolic link")
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", link, "--overwrite"], "symbolic link")
     assert tree(tmp_path) == before and link.is_symlink()
 
 
@@ -201,9 +193,9 @@ def test_output_names_the_file_system_cannot_take_are_refused_first(tmp_path, ca
     assert tree(tmp_path) == before  # no empty ghost/ left
 
 
-def test_overwriting_a_surrogate_removes_what_a_killed_save_left(assets, tmp_path, capsys):
+def test_overwriting_a_surrogate_removes_what_a_killed_save_left(trained, tmp_path, capsys):
     out = tmp_path / "gp"
-    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out)]) == 0
+    assert main(["surrogate", "train", str(trained / "ds.parquet"), "-o", str(out)]) == 0
     dead = 2**22 + 1  # above Linux's largest pid_max: no such process
     left = tmp_path / f".gp.tmp-{dead}"
     import shutil
@@ -212,7 +204,7 @@ def test_overwriting_a_surrogate_removes_what_a_killed_save_left(assets, tmp_pat
     user = tmp_path / f".gp.old.tmp-{dead}"
     user.mkdir()
     (user / "mine.txt").write_text("not twinrig's")
-    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
+    assert main(["surrogate", "train", str(trained / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
     assert not left.exists() and (user / "mine.txt").read_text() == "not twinrig's"
 
 
@@ -238,7 +230,7 @@ def test_a_run_that_fails_midway_is_marked_incomplete_not_finished(conditions, t
     assert json.loads((out / MARKER).read_text())["state"] == "finished" and not (out / "t0.csv").exists()
 
 
-def test_a_surrogate_replacing_another_twinrig_folder_is_decided_before_training(conditions, assets, tmp_path, capsys,
+def test_a_surrogate_replacing_another_twinrig_folder_is_decided_before_training(conditions, trained, tmp_path, capsys,
                                                                                    monkeypatch):
     from surrogates import GPSurrogate
 
@@ -250,7 +242,7 @@ def test_a_surrogate_replacing_another_twinrig_folder_is_decided_before_training
         raise AssertionError("the output should have been refused before any training")
 
     monkeypatch.setattr(GPSurrogate, "fit", no_training)
-    fails_cleanly(capsys, ["surrogate", "train", assets / "ds.parquet", "-o", out, "--overwrite"], "mine.txt")
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", out, "--overwrite"], "mine.txt")
 
 
 def test_an_overwrite_that_fails_before_writing_keeps_the_earlier_output(conditions, tmp_path, capsys):
@@ -264,8 +256,8 @@ def test_an_overwrite_that_fails_before_writing_keeps_the_earlier_output(conditi
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv", "c.csv", "raw"]  # nothing set aside is left
 
 
-def test_a_validated_surrogate_stays_twinrigs(assets, tmp_path, capsys):
+def test_a_validated_surrogate_stays_twinrigs(trained, tmp_path, capsys):
     out = tmp_path / "gp"
-    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out)]) == 0
-    assert main(["surrogate", "validate", str(out), str(assets / "ds.parquet")]) == 0  # rewrites its metadata.json
-    assert main(["surrogate", "train", str(assets / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
+    assert main(["surrogate", "train", str(trained / "ds.parquet"), "-o", str(out)]) == 0
+    assert main(["surrogate", "validate", str(out), str(trained / "ds.parquet")]) == 0  # rewrites its metadata.json
+    assert main(["surrogate", "train", str(trained / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0

@@ -17,7 +17,7 @@ from physics.numerics.files import MARKER
 from physics.numerics.locks import holder
 from studies.cli.main import main
 from tests.paths import REPOSITORY
-from tests.studies.cli.reliability_data import measurements, raw_test, sweep, tiny_dataset
+from tests.studies.cli.reliability_data import measurements, raw_test, sweep
 
 
 def tree(folder: Path) -> dict:
@@ -38,37 +38,29 @@ def fails_cleanly(capsys, argv, *names) -> str:
     return err
 
 
-@pytest.fixture(scope="module")
-def data(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("rel")
-    tiny_dataset(folder / "ds.parquet")
-    assert main(["surrogate", "train", str(folder / "ds.parquet"), "-o", str(folder / "gp")]) == 0
-    return folder
-
-
 # -- data loss -------------------------------------------------------------------------------------------------
-def test_surrogate_train_never_deletes_a_users_folder(data, tmp_path, capsys):
+def test_surrogate_train_never_deletes_a_users_folder(trained, tmp_path, capsys):
     user = tmp_path / "results"
     user.mkdir()
     (user / "thesis.tex").write_text("two years of work")
-    fails_cleanly(capsys, ["surrogate", "train", data / "ds.parquet", "-o", user], user, "thesis.tex")
-    fails_cleanly(capsys, ["surrogate", "train", data / "ds.parquet", "-o", user, "--overwrite"], user)
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", user], user, "thesis.tex")
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", user, "--overwrite"], user)
     assert (user / "thesis.tex").read_text() == "two years of work"
     assert sorted(p.name for p in user.iterdir()) == ["thesis.tex"]  # nothing added, nothing hidden
     afile = tmp_path / "notes.txt"
     afile.write_text("mine")
-    fails_cleanly(capsys, ["surrogate", "train", data / "ds.parquet", "-o", afile], afile)
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", afile], afile)
     assert afile.read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "results"]
 
 
-def test_overwrite_replaces_only_twinrigs_own_surrogate_folder(data, tmp_path, capsys):
+def test_overwrite_replaces_only_twinrigs_own_surrogate_folder(trained, tmp_path, capsys):
     out = tmp_path / "gp"
-    assert main(["surrogate", "train", str(data / "ds.parquet"), "-o", str(out)]) == 0
+    assert main(["surrogate", "train", str(trained / "ds.parquet"), "-o", str(out)]) == 0
     assert sorted(json.loads((out / MARKER).read_text())["files"]) == ["gp.npz", "metadata.json"]
-    fails_cleanly(capsys, ["surrogate", "train", data / "ds.parquet", "-o", out], out, "--overwrite")
-    assert main(["surrogate", "train", str(data / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", out], out, "--overwrite")
+    assert main(["surrogate", "train", str(trained / "ds.parquet"), "-o", str(out), "--overwrite"]) == 0
     (out / "my-notes.md").write_text("added by hand")
-    fails_cleanly(capsys, ["surrogate", "train", data / "ds.parquet", "-o", out, "--overwrite"], "my-notes.md")
+    fails_cleanly(capsys, ["surrogate", "train", trained / "ds.parquet", "-o", out, "--overwrite"], "my-notes.md")
     assert (out / "my-notes.md").read_text() == "added by hand"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gp"]  # no .old or .tmp folder left
 
@@ -210,22 +202,22 @@ def test_diagnose_refuses_degenerate_or_absurd_data(tmp_path, capsys, rows, patt
     assert re.search(pattern, err), err
 
 
-def test_input_that_is_a_folder_or_not_text(tmp_path, capsys, data):
+def test_input_that_is_a_folder_or_not_text(tmp_path, capsys, trained):
     (tmp_path / "bin.csv").write_bytes(b"temperature_C\n\xff\xfe\n")
     fails_cleanly(capsys, ["diagnose", tmp_path], tmp_path, "folder")
     fails_cleanly(capsys, ["diagnose", tmp_path / "bin.csv"], "bin.csv", "line 2", "UTF-8")
     fails_cleanly(capsys, ["predict", "support", tmp_path], tmp_path)
-    fails_cleanly(capsys, ["surrogate", "predict", data / "gp", tmp_path, "-o", tmp_path / "p.csv"], tmp_path)
+    fails_cleanly(capsys, ["surrogate", "predict", trained / "gp", tmp_path, "-o", tmp_path / "p.csv"], tmp_path)
     fails_cleanly(capsys, ["surrogate", "train", tmp_path, "-o", tmp_path / "s"], tmp_path)
 
 
-def test_a_damaged_surrogate_folder_is_refused_before_unpickling(data, tmp_path, capsys):
+def test_a_damaged_surrogate_folder_is_refused_before_unpickling(trained, tmp_path, capsys):
     points = tmp_path / "p.csv"
     points.write_text("temperature_C,force_N\n50,1200\n")
     for damage in ("weights", "kind", "bounds", "names"):
         gp = tmp_path / damage
         gp.mkdir()
-        for f in (data / "gp").iterdir():
+        for f in (trained / "gp").iterdir():
             (gp / f.name).write_bytes(f.read_bytes())
         meta = json.loads((gp / "metadata.json").read_text())
         if damage == "weights":
@@ -303,10 +295,10 @@ def test_predict_support_names_file_line_and_column(tmp_path, capsys, row, patte
     assert re.search(pattern, err), err
 
 
-def test_surrogate_predict_warns_outside_the_training_box(data, tmp_path, capsys):
+def test_surrogate_predict_warns_outside_the_training_box(trained, tmp_path, capsys):
     points = tmp_path / "p.csv"
     points.write_text("temperature_C,force_N\n50,1200\n1000,-3000\n")
-    assert main(["surrogate", "predict", str(data / "gp"), str(points), "-o", str(tmp_path / "o.csv")]) == 0
+    assert main(["surrogate", "predict", str(trained / "gp"), str(points), "-o", str(tmp_path / "o.csv")]) == 0
     err = capsys.readouterr().err
     # the box is the space's [30, 100] degC: 1000 degC is far outside it
     assert "twinrig: warning: 1 of 2 points lie outside the training box" in err and "temperature_C = 1000" in err
