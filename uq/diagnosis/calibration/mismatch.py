@@ -20,7 +20,7 @@ nuisances in a box five times the prior's, :func:`reach_nuisances`), or which co
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -50,7 +50,7 @@ class UnitSlip:
     statement: str
 
     def to_dict(self) -> dict:
-        return {"output": self.output, "ratio": self.ratio, "factor": self.factor, "statement": self.statement}
+        return asdict(self)  # every field, in order: the contract's keys
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -68,8 +68,7 @@ class NuisanceMove:
     on_bound: bool
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "unit": self.unit, "nominal": self.nominal, "value": self.value,
-                "shift_sigma": self.shift_sigma, "factor": self.factor, "on_bound": self.on_bound}
+        return asdict(self)  # every field, in order: the contract's keys
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -9,7 +9,7 @@
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -36,9 +36,7 @@ class NuisanceShift:
     absorbing: str | None = None
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "unit": self.unit, "prior": self.prior, "prior_sd": self.prior_sd,
-                "value": self.value, "shift_sigma": self.shift_sigma, "baseline_value": self.baseline_value,
-                "baseline_shift_sigma": self.baseline_shift_sigma, "absorbing": self.absorbing}
+        return asdict(self)  # every field, in order: the contract's keys
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -8,7 +8,7 @@ is its entry of the JSON contract (docs/measurements.md).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -126,7 +126,7 @@ class Rejected:
     reason: str
 
     def to_dict(self) -> dict:
-        return {"effect": self.effect, "step": self.step, "delta_bic": self.delta_bic, "reason": self.reason}
+        return asdict(self)  # every field, in order: the contract's keys
 
 
 def judge_step(selected, cands: list[Candidate], reasons: dict, iota: dict, limits: bool,
