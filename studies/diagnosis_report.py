@@ -17,7 +17,9 @@ from physics.numerics.files import atomic_write, strict_dumps
 from studies import html_report
 from studies.figures import figure, save
 from uq.diagnosis import DrivetrainDiagnosis
-from uq.diagnosis.measurements.support import CONDITION_COLUMNS
+from uq.diagnosis.calibration.verdicts import Verdict
+from uq.diagnosis.measurements.support import CONDITION_COLUMNS, OUTPUTS
+from uq.diagnosis.report.diagnosis import version_name
 from uq.diagnosis.report.words import by_evidence
 
 LABELS = {"temperature_C": "supply temperature (°C)", "force_N": "force amplitude (N)",
@@ -25,7 +27,7 @@ LABELS = {"temperature_C": "supply temperature (°C)", "force_N": "force amplitu
 UNITS = {"stiffness": "N/m", "damping": "N s/m", "frequency": "Hz"}
 # the parity plots' scales: no 1e7 offset on the axes
 SCALED = {"stiffness": (1e6, "MN/m"), "damping": (1e3, "kN s/m"), "frequency": (1.0, "Hz")}
-OUT_INDEX = {"stiffness": 0, "damping": 1}
+OUT_INDEX = {output: k for k, output in enumerate(OUTPUTS)}
 COLORS = {"selected": "tab:green", "rejected": "tab:orange", "below": "tab:gray"}
 # tick labels of measured levels (2, 3.5, 6.1, ... N m): three significant digits, not 3.49736
 TICKS = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:.0f}" if abs(v) >= 100 else f"{v:.3g}")
@@ -41,7 +43,7 @@ def matrix(d) -> str:
             f"{f['frequency_Hz'].min():.0f}-{f['frequency_Hz'].max():.0f} Hz")
 
 
-def _predictions(d, key: str, k: int) -> np.ndarray:
+def _predictions(d, key: tuple, k: int) -> np.ndarray:
     cal = d.calibrations[key]
     if isinstance(d, DrivetrainDiagnosis):
         return cal.prediction
@@ -54,11 +56,11 @@ def plot_parity(d, output: str = "damping", ax=None):
     output = "frequency" if isinstance(d, DrivetrainDiagnosis) else output
     k = OUT_INDEX.get(output, 0)
     y = d.measurements.y if output == "frequency" else d.measurements.y[:, k]
-    keys = ["baseline"] + ([d.final_key] if d.final_key != "baseline" else [])
+    keys = [()] + ([d.final_key] if d.final_key else [])
     scale, unit = SCALED[output]
     for key, marker in zip(keys, ("o", "s")):
         ax.scatter(_predictions(d, key, k) / scale, y / scale, s=12, marker=marker, alpha=0.6,
-                   label="calibrated baseline" if key == "baseline" else f"+ {key}")
+                   label="calibrated baseline" if not key else f"+ {version_name(key)}")
     lo, hi = y.min() * 0.9 / scale, y.max() * 1.1 / scale
     ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="measured = predicted")
     if output == "frequency" and hi / lo > 20:  # modes over decades (16 Hz to 1.4 kHz): on a linear axis the
@@ -72,7 +74,7 @@ def plot_parity(d, output: str = "damping", ax=None):
     return ax
 
 
-def plot_residuals(d, name: str, ax=None, key: str = "baseline"):
+def plot_residuals(d, name: str, ax=None, key: tuple = ()):
     """Standardised residuals against one input, ticks at the measured levels."""
     ax = ax or figure(figsize=(5, 3.5))[1]
     x = d.measurements.frame[name].to_numpy(float)
@@ -83,11 +85,11 @@ def plot_residuals(d, name: str, ax=None, key: str = "baseline"):
             ax.scatter(x[sel], z[sel], s=10, alpha=0.6, label=f"mode {j}")
     else:
         z = d.comparisons[key].standardized
-        for k, output in enumerate(("stiffness", "damping")):
+        for k, output in enumerate(OUTPUTS):
             ax.scatter(x, z[:, k], s=10, alpha=0.6, label=output)
     ax.axhline(0, color="k", lw=0.8)
     ax.set(xlabel=LABELS[name], ylabel="standardised residual (σ)",
-           title=f"{key} model: residuals")
+           title=f"{version_name(key)} model: residuals")
     levels = np.unique(x)
     if name != "temperature_C":
         ax.set_xscale("log")
@@ -222,7 +224,7 @@ def write_report(d, directory, *, title: str | None = None, truth: str | None = 
     source = Path(str(d.measurements.source)).name
     html_report.write(out, title or f"Diagnosis of the {d.model} model: {source}",
                       f"verdict: {d.verdict}; selected: {', '.join(d.selected) or 'none'}",
-                      status={"adequate": "ok", "explained": "ok"}.get(d.verdict, "warning"), truth=truth,
+                      status="ok" if d.verdict in (Verdict.ADEQUATE, Verdict.EXPLAINED) else "warning", truth=truth,
                       contents=html_report.Contents(frames=tables, tables=(), summary=None),
                       run=html_report.RunBlock(inputs=inputs, files=files, seed=seed, configuration=configuration))
     return out
@@ -238,12 +240,12 @@ def write_plots(d, out: Path) -> None:
     """parity.png, residuals_baseline.png, residuals_final.png, candidates.png, ladder.png, discrepancy.png."""
     drive = isinstance(d, DrivetrainDiagnosis)
     fig, axes = figure(1, 1 if drive else 2, figsize=(4.8 if drive else 9.5, 4.5), squeeze=False)
-    for ax, output in zip(axes[0], ("frequency",) if drive else ("stiffness", "damping")):
+    for ax, output in zip(axes[0], ("frequency",) if drive else OUTPUTS):
         plot_parity(d, output, ax)
     fig.tight_layout()  # panels side by side: no label runs into its neighbour's ticks
     save(fig, out / "parity.png")
     inputs = ("torque_Nm",) if drive else CONDITION_COLUMNS
-    for key, stem in (("baseline", "residuals_baseline"), (d.final_key, "residuals_final")):
+    for key, stem in (((), "residuals_baseline"), (d.final_key, "residuals_final")):
         fig, axes = figure(1, len(inputs), figsize=(4.5 * len(inputs), 3.8), squeeze=False)
         for ax, name in zip(axes[0], inputs):
             plot_residuals(d, name, ax, key)

@@ -38,6 +38,7 @@ from physics.numerics.files import atomic_path, atomic_write
 from physics.rig import Rig
 from studies.diagnosis_report import write_report
 from uq.diagnosis import Diagnosis, diagnose
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.discrepancy.shapes import quantity
 from uq.diagnosis.synthetic import (
     DISTORTIONS,
@@ -113,7 +114,7 @@ def run_drivetrain(output, effect: str = "clutch_lash", seed: int = 0, candidate
     atomic_write(out / "diagnosis.json", json.dumps({"hidden": shown or effect, "seed": seed, **d.to_dict()},
                                                     indent=2))
     if effect == "none":
-        ok, expected = d.verdict == "adequate" and not d.selected, "null data: expected adequate"
+        ok, expected = d.verdict is Verdict.ADEQUATE and not d.selected, "null data: expected adequate"
     else:
         ok, expected = bool(d.selected) and d.selected[0] == effect, f"expected {effect} selected first"
     return HiddenEffectResult(d, shown, ok, expected)
@@ -167,9 +168,9 @@ def run(output, effect: str = "end_seals", seed: int = 0, source: str = "network
     atomic_write(out / "diagnosis.json", json.dumps(payload, indent=2))
     if distortion is not None:
         expected = "outside the catalogue: expected incomplete or unexplained"
-        ok = d.verdict in ("incomplete", "unexplained")
+        ok = d.verdict in (Verdict.INCOMPLETE, Verdict.UNEXPLAINED)
     elif effect == "none":
-        ok, expected = d.verdict == "adequate" and not d.selected, "null data: expected adequate"
+        ok, expected = d.verdict is Verdict.ADEQUATE and not d.selected, "null data: expected adequate"
     else:
         ok, expected = set(shown) == set(d.selected), f"expected {effect} selected"
     return HiddenEffectResult(d, shown, ok, expected)

@@ -146,7 +146,7 @@ def diagnosed_level(rig_b: Level, n_boot: int = 200, max_effects: int = 1) -> tu
     from uq.diagnosis import diagnose
 
     d = diagnose(paper_measurements(rig_b), model="rig", max_effects=max_effects, n_boot=n_boot)
-    cal = d.calibrations["+".join(d.selected) if d.selected else "baseline"]
+    cal = d.calibrations[d.final_key]
     values = dict(zip(cal.names, np.asarray(cal.theta, dtype=float)))
     nuisances = {k: values[k] for k in NUISANCE_COLUMNS if k in values}
     effects = []

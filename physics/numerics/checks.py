@@ -24,6 +24,17 @@ class PathError(InputError):
         self.path = path
 
 
+class OutsideValidity(Exception):
+    """A point lies outside the model's validity: an eccentricity ratio of 0.95 or more, a journal that
+    touches the housing, a film temperature beyond the lubricant's data, an orbit with no steady first
+    harmonic. The model has no answer there; the point is not a bad value in itself.
+
+    Deliberately not a ``ValueError``: a fit that reads "no answer at this trial point" as NaN catches this
+    error alone, so a shape bug or a bad input still raises. The command line reports it as it reports an
+    :class:`InputError` (one line, exit code 2).
+    """
+
+
 def os_problem(error: OSError) -> str:
     """The plain words of an ``OSError`` (``No such file or directory``), without its errno and path."""
     return error.strerror or str(error) or type(error).__name__
@@ -62,17 +73,24 @@ def require_in_range(
     low_open: bool = False,
     high_open: bool = False,
     unit: str = "",
+    error: type[Exception] = InputError,
 ) -> np.ndarray:
-    """Check ``low <= values <= high`` (strict where ``*_open``); return the values as floats."""
+    """Check ``low <= values <= high`` (strict where ``*_open``); return the values as floats.
+
+    ``error``: the exception raised on a value outside the range (:class:`OutsideValidity` where the range is the
+    model's validity rather than the input's)."""
     values = np.asarray(values, dtype=float)
-    require_finite(**{name: values})
+    if error is InputError:
+        require_finite(**{name: values})
+    elif not np.isfinite(values).all():  # no finite answer at a point is a point outside the model too
+        raise error(f"{_describe(name, values, ~np.isfinite(values))} is not finite")
     below = values <= low if low_open else values < low
     above = values >= high if high_open else values > high
     bad = below | above
     if bad.any():
         left = "(" if low_open else "["
         right = ")" if high_open else "]"
-        raise InputError(
+        raise error(
             f"{_describe(name, values, bad)} is outside the valid range "
             f"{left}{low:g}, {high:g}{right}{(' ' + unit) if unit else ''}"
         )

@@ -24,7 +24,7 @@ import pandas as pd
 
 from physics.effects.base import FilmState
 from physics.effects.modifiers import ComponentModifiers
-from physics.numerics.checks import require_in_range
+from physics.numerics.checks import OutsideValidity, require_in_range
 from physics.support import sfd as sfd_module
 from physics.support.lubricant import KELVIN
 from physics.support.ranges import require_point
@@ -97,9 +97,11 @@ def solve(
 
     Raises
     ------
-    ValueError
+    InputError
         Non-finite input, non-positive force or frequency, a temperature outside the
-        lubricant's range, or a converged eccentricity ratio of 0.95 or more.
+        lubricant's range.
+    OutsideValidity
+        A converged eccentricity ratio of 0.95 or more, or a film temperature beyond the lubricant's data.
     ConvergenceError
         Some point did not converge within ``model.max_iter`` iterations.
     """
@@ -283,7 +285,7 @@ def _solve_parallel(model, inputs: NetworkInputs) -> tuple[np.ndarray, np.ndarra
             f"(temperature_C={T_s[first]:g}, force_N={F[first]:g}, frequency_Hz={omega[first] / (2 * np.pi):g})"
         )
     lub = model.lubricant
-    require_in_range("film_temperature_C", T, lub.T_min_C, lub.T_max_C, unit="degC")
+    require_in_range("film_temperature_C", T, lub.T_min_C, lub.T_max_C, unit="degC", error=OutsideValidity)
     if model.solver == "relaxation":  # the relaxed K_sfd lags the state: make it consistent
         _, _, K_sfd, C_sfd = _parallel_residuals(model, e, T, inputs)
     return K_sfd, C_sfd, T, iterations

@@ -36,7 +36,7 @@ from typing import Literal
 
 import numpy as np
 
-from physics.numerics.checks import InputError, require_in_range
+from physics.numerics.checks import InputError, OutsideValidity, require_in_range
 from physics.support.ranges import check_sfd
 from physics.support.reference import SFD
 
@@ -75,7 +75,7 @@ class SqueezeFilmDamper:
 
 def check_eccentricity(eps: np.ndarray, limit: float = ECCENTRICITY_LIMIT) -> np.ndarray:
     """Refuse eccentricity ratios at or above ``limit`` (the short-bearing forms diverge)."""
-    return require_in_range("eccentricity_ratio", eps, 0.0, limit, high_open=True)
+    return require_in_range("eccentricity_ratio", eps, 0.0, limit, high_open=True, error=OutsideValidity)
 
 
 def coefficients(
@@ -160,7 +160,7 @@ def pressure(
     """
     h = c - x * np.cos(theta) - y * np.sin(theta)
     if np.any(h <= 0):
-        raise InputError("the journal touches the housing: film thickness h <= 0")
+        raise OutsideValidity("the journal touches the housing: film thickness h <= 0")
     dh_dt = -vx * np.cos(theta) - vy * np.sin(theta)
     p = 6.0 * mu / h**3 * (z * z - 0.25 * L * L) * dh_dt
     return np.maximum(p, 0.0) if film == "pi" else p

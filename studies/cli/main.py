@@ -16,7 +16,7 @@ import traceback
 import warnings
 from pathlib import Path
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, OutsideValidity
 
 # command modules, in the order their commands appear in --help
 COMMAND_MODULES = (
@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
             with invoked_as(sys.argv[1:] if argv is None else argv):  # the reports' command line
                 code = int(args.func(args) or 0)
             finish_outputs(args, finished=code == 0)
-        except (InputError, MemoryError) as error:
+        except (InputError, OutsideValidity, MemoryError) as error:
             _clean_up(args, created)
             text = str(error) or "not enough memory for this run; ask for a smaller one"
             print(f"twinrig: error: {text}", file=sys.stderr)

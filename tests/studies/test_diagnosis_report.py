@@ -127,11 +127,9 @@ def test_summary_says_each_thing_once_and_in_words(d):
                      DiscrepancyRow(hook="mesh:0", explains=0.5, delta_bic=21.7, input="torque_Nm", shape=shape,
                                     statement="from x0.00808 to x165", **row)),
         nuisances=(NuisanceShift(**nuisance, name="bearing_scale", shift_sigma=-0.1, baseline_shift_sigma=2.4,
-                                 absorbing="bearing_scale moved +2.4 sigma from its prior: it may be absorbing a "
-                                           "missing change like housing_fixation"),
+                                 resembles_effect="housing_fixation"),
                    NuisanceShift(**nuisance, name="mesh_scale", shift_sigma=3.1, baseline_shift_sigma=8.0,
-                                 absorbing="mesh_scale moved +8.0 sigma from its prior: it may be absorbing a "
-                                           "missing change like rotor_inertia")))
+                                 resembles_effect="rotor_inertia")))
     text = "\n".join(e.open_lines())
     # a candidate below the bar is not listed among those "that beat the null threshold"
     beat = text.split("were not taken:", 1)[1].split("\n\n", 2)[1]

@@ -12,8 +12,9 @@ and which user effects fit it, the nuisances (centred on the model's own values,
 :func:`uq.diagnosis.calibration.forward_support.support_nuisances`,
 :func:`uq.diagnosis.calibration.forward_drivetrain.drivetrain_nuisances`), the forward model, the hook
 corrections of the discrepancy, the grid that tells tied candidates apart, the validity check of
-the test conditions, the reader of the measurements, whether a candidate's parameters are refitted
-within their physical limits, and the configuration's provenance for the JSON.
+the test conditions, the reader of the measurements, and the configuration's provenance for the JSON.
+With its measurements (``case(meas)``) it is what the one ladder runs
+(:class:`uq.diagnosis.ladder.protocol.Diagnosable`, one module per kind in :mod:`uq.diagnosis.ladder`).
 """
 from __future__ import annotations
 
@@ -32,8 +33,9 @@ from physics.support import SupportModel
 from uq.diagnosis.calibration import forward_rig, forward_support
 from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, drivetrain_nuisances, reference_drivetrain
 from uq.diagnosis.discrepancy.support import CorrectedRig, CorrectedSupport
-from uq.diagnosis.ladder.drivetrain import diagnose_modal
-from uq.diagnosis.ladder.support import diagnose_network
+from uq.diagnosis.ladder.drivetrain import DrivetrainCase
+from uq.diagnosis.ladder.ladder import Ladder
+from uq.diagnosis.ladder.support import SupportCase
 from uq.diagnosis.measurements.modal import ModalMeasurements, read_modal_measurements, validate_modal
 from uq.diagnosis.measurements.support import Measurements, read_measurements, validate_measurements
 
@@ -68,6 +70,14 @@ class _Provenance:
     def catalogue(self) -> tuple:
         return catalogue(self.kind)
 
+    def case(self, meas):
+        """This target with its measurements: the :class:`uq.diagnosis.ladder.protocol.Diagnosable` the ladder runs."""
+        raise NotImplementedError
+
+    def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
+        """The diagnosis of ``meas``: the one ladder (:class:`uq.diagnosis.ladder.ladder.Ladder`) over this target."""
+        return Ladder(tuple(pool), max_effects, n_boot, seed, discrepancy).run(self.case(meas))
+
 
 @dataclass(frozen=True, eq=False)
 class SupportTarget(_Provenance):
@@ -77,7 +87,6 @@ class SupportTarget(_Provenance):
     kind: ClassVar[str] = "support"
     max_effects: ClassVar[int] = 3  # default of diagnose(max_effects=None)
     hook_top: ClassVar[int] = 4  # hooks of the discrepancy refitted in full after the linear screen
-    limit_refits: ClassVar[bool] = True  # a parameter on its plausible bound is refitted within its physical limit
 
     def __post_init__(self) -> None:
         _refuse_effects(self.model, "support model")
@@ -118,14 +127,14 @@ class SupportTarget(_Provenance):
         return CorrectedSupport(conditions, effects, hook, basis, model=self.model)
 
     def check(self, temperature_C, force_N, frequency_Hz) -> None:
-        """Raise ValueError where the model is invalid at these conditions."""
+        """Raise :class:`physics.numerics.checks.OutsideValidity` where the model is invalid at these conditions."""
         forward_support.check_network(temperature_C, force_N, frequency_Hz, self.model)
 
     def design_grid(self) -> pd.DataFrame:
         return forward_support.design_grid(self.model)
 
-    def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
-        return diagnose_network(meas, self, pool, max_effects, n_boot, seed, discrepancy)
+    def case(self, meas: Measurements) -> SupportCase:
+        return SupportCase(meas, self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,7 +173,6 @@ class DrivetrainTarget(_Provenance):
     model: DrivetrainModel
     kind: ClassVar[str] = "drivetrain"
     max_effects: ClassVar[int] = 2
-    limit_refits: ClassVar[bool] = False  # its candidates are refitted in their plausible ranges only
 
     @property
     def nuisances(self) -> tuple:
@@ -186,8 +194,8 @@ class DrivetrainTarget(_Provenance):
     def forward(self, torques, n_modes: int, effects=(), nuisances=None) -> DrivetrainForward:
         return DrivetrainForward(torques, n_modes, effects, model=self.model, nuisances=nuisances)
 
-    def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
-        return diagnose_modal(meas, self, pool, max_effects, n_boot, seed, discrepancy)
+    def case(self, meas: ModalMeasurements) -> DrivetrainCase:
+        return DrivetrainCase(meas, self)
 
 
 Target = SupportTarget | RigTarget | DrivetrainTarget

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from physics.numerics.checks import OutsideValidity
 from physics.support import sfd
 from physics.support.lubricant import Lubricant
 
@@ -66,8 +67,11 @@ def test_thermal_balance_of_the_reference_point():
 
 
 def test_eccentricity_limit_is_enforced():
-    with pytest.raises(ValueError, match=r"eccentricity_ratio.*\[0, 0.95\)"):
+    with pytest.raises(OutsideValidity, match=r"eccentricity_ratio.*\[0, 0.95\)"):
         sfd.check_eccentricity(np.array([0.3, 0.95]))
+    assert not issubclass(OutsideValidity, ValueError)  # a fit's NaN for it must not swallow a ValueError
+    with pytest.raises(OutsideValidity, match="not finite"):  # no answer at a point: outside the model too
+        sfd.check_eccentricity(np.array([0.3, np.nan]))
     with pytest.raises(ValueError, match="flavour"):
         sfd.SqueezeFilmDamper(flavour="long")
 

@@ -16,6 +16,7 @@ import sys
 import time
 
 from tests.uq.diagnosis.generator import CASES, Case
+from uq.diagnosis.calibration.verdicts import Verdict
 
 
 def top_hook(out: dict) -> str | None:
@@ -41,15 +42,15 @@ def judge(case: Case, out: dict) -> tuple[bool, str]:
     if not ladder_never_rises(out):
         return False, "a ladder step raises chi2/nu or the CV error"
     if case.kind == "null":
-        return (verdict == "adequate" and not sel), f"verdict {verdict}, selected {sel}"
+        return (verdict == Verdict.ADEQUATE and not sel), f"verdict {verdict}, selected {sel}"
     if case.kind == "catalogue form":
-        return (first in case.true_effects and verdict == "explained"), f"verdict {verdict}, selected {sel}"
+        return (first in case.true_effects and verdict == Verdict.EXPLAINED), f"verdict {verdict}, selected {sel}"
     if case.kind in ("other form", "other size"):
         if first in case.true_effects:
             return True, f"true effect first ({first}), verdict {verdict}"
-        ok = verdict in ("incomplete", "unexplained") and hook in case.hooks
+        ok = verdict in (Verdict.INCOMPLETE, Verdict.UNEXPLAINED) and hook in case.hooks
         return ok, f"verdict {verdict}, selected {sel}, top hook {hook}"
-    ok = verdict not in ("adequate", "explained") and not sel and hook in case.hooks
+    ok = verdict not in (Verdict.ADEQUATE, Verdict.EXPLAINED) and not sel and hook in case.hooks
     return ok, f"verdict {verdict}, selected {sel}, top hook {hook}"
 
 

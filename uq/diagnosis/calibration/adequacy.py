@@ -14,12 +14,36 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from uq.diagnosis.calibration.evidence import dof
 from uq.diagnosis.calibration.fit import Calibration
 from uq.diagnosis.measurements.modal import ModalMeasurements
-from uq.diagnosis.measurements.support import CONDITION_COLUMNS, Measurements
+from uq.diagnosis.measurements.support import CONDITION_COLUMNS, OUTPUTS, Measurements
 
 ALPHA = 0.01  # significance of the adequacy and where tests
-OUTPUTS = ("stiffness", "damping")
+OFFSET = "none (offset)"  # the input of a misfit that trends with none
+
+
+@dataclass(frozen=True, kw_only=True)
+class WhereEntry:
+    """Where a residual fails, for every model alike: the output ("stiffness", "damping" or "frequency:mode1"),
+    the input it depends on ("temperature_C", ..., "torque_Nm", or "none (offset)" for a mode misfit by a
+    constant), the strength (R^2 of the trend, or the mode's Spearman rho or mean residual), the p-value and,
+    where a regression found it, its slope."""
+
+    output: str
+    input: str
+    strength: float
+    p_value: float
+    slope: float | None = None
+
+    @property
+    def offset(self) -> bool:
+        """A constant misfit that trends with no input."""
+        return self.input == OFFSET
+
+    def to_dict(self) -> dict:
+        """The JSON's entry: output, input, strength, p_value."""
+        return {"output": self.output, "input": self.input, "strength": self.strength, "p_value": self.p_value}
 
 
 @dataclass(frozen=True)
@@ -35,6 +59,7 @@ class Comparison:
 
     @property
     def chi2_per_dof(self) -> float:
+        """chi2/nu (:func:`uq.diagnosis.calibration.evidence.chi2_per_dof`; ``dof`` is its nu)."""
         return self.chi2 / self.dof
 
     @property
@@ -57,7 +82,7 @@ def compare(meas: Measurements, cal: Calibration) -> Comparison:
     z = res / meas.sigma
     chi2 = float(np.sum(z**2))
     p = len(cal.theta)  # nuisances and effect parameters
-    dof = max(z.size - p, 1)
+    nu = dof(z.size, p)
     m = len(meas.conditions)
     if meas.noise_source == "repeats" and meas.pure_error_dof() > 0:
         counts = np.bincount(meas.condition, minlength=m)
@@ -67,12 +92,12 @@ def compare(meas: Measurements, cal: Calibration) -> Comparison:
         df_lof, df_pe = max(2 * m - p, 1), 2 * meas.pure_error_dof()
         lof_p = float(stats.f.sf((ss_lof / df_lof) / (ss_pe / df_pe), df_lof, df_pe))
     else:
-        lof_p = float(stats.chi2.sf(chi2, dof))
+        lof_p = float(stats.chi2.sf(chi2, nu))
     rmse = np.sqrt(np.mean((res / meas.y) ** 2, axis=0))
-    return Comparison(res, z, rmse, chi2, dof, lof_p)
+    return Comparison(res, z, rmse, chi2, nu, lof_p)
 
 
-def where(meas: Measurements, standardized: np.ndarray, alpha: float = ALPHA) -> list[dict]:
+def where(meas: Measurements, standardized: np.ndarray, alpha: float = ALPHA) -> list[WhereEntry]:
     """Which output and which input the residual depends on, strongest first.
 
     For each output the condition means of the standardised residual (variance 1/n_c under the
@@ -101,12 +126,13 @@ def where(meas: Measurements, standardized: np.ndarray, alpha: float = ALPHA) ->
             explained = float(np.sum(counts * (fit - mean) ** 2))
             p = float(stats.chi2.sf(explained, X.shape[1] - 1))
             if p < alpha:
-                out.append({"output": output, "input": name, "strength": float(explained / ss_tot) if ss_tot else 0.0,
-                            "p_value": p, "slope": float(beta[1])})
-    return sorted(out, key=lambda d: -d["strength"])
+                out.append(WhereEntry(output=output, input=name,
+                                      strength=float(explained / ss_tot) if ss_tot else 0.0, p_value=p,
+                                      slope=float(beta[1])))
+    return sorted(out, key=lambda d: -d.strength)
 
 
-def where_modal(meas: ModalMeasurements, z: np.ndarray, alpha: float = ALPHA) -> list[dict]:
+def where_modal(meas: ModalMeasurements, z: np.ndarray, alpha: float = ALPHA) -> list[WhereEntry]:
     """Modes whose standardized residuals fail a chi2 test, and whether they trend with torque."""
     out = []
     for j in np.unique(meas.mode):
@@ -114,15 +140,6 @@ def where_modal(meas: ModalMeasurements, z: np.ndarray, alpha: float = ALPHA) ->
         p = float(stats.chi2.sf(np.sum(z[sel] ** 2), sel.sum()))
         if p < alpha:
             rho, p_trend = stats.spearmanr(meas.frame["torque_Nm"].to_numpy(float)[sel], z[sel])
-            out.append({"output": f"frequency:mode{j}", "input": "torque_Nm" if p_trend < alpha else "none (offset)",
-                        "strength": float(rho) if p_trend < alpha else float(np.mean(z[sel])), "p_value": p})
+            out.append(WhereEntry(output=f"frequency:mode{j}", input="torque_Nm" if p_trend < alpha else OFFSET,
+                                  strength=float(rho) if p_trend < alpha else float(np.mean(z[sel])), p_value=p))
     return out
-
-
-def verdict(selected, base_consistent: bool, final_consistent: bool, where_after, tied=()) -> str:
-    """adequate · unexplained (nothing added) · ambiguous (tied candidates) · explained · incomplete."""
-    if not selected:
-        return "adequate" if base_consistent else "unexplained"
-    if tied:
-        return "ambiguous"
-    return "explained" if final_consistent and not where_after else "incomplete"

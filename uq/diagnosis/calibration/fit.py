@@ -21,7 +21,8 @@ import pandas as pd
 from scipy.optimize import least_squares
 
 from physics.support import SupportModel
-from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, assign_modes
+from uq.diagnosis.calibration.evidence import chi2_per_dof
+from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, assign_modes, pick_modes
 from uq.diagnosis.calibration.forward_support import SupportForward
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.measurements.support import Measurements
@@ -50,6 +51,9 @@ class Calibration:
     success : bool
     nfev : int
     effects : tuple of str
+    owners : tuple of str (p,)
+        "" for a nuisance, the effect's name for an effect parameter (the vector's flag,
+        :class:`uq.diagnosis.calibration.parameters.ParameterVector`).
     """
 
     names: tuple
@@ -63,10 +67,16 @@ class Calibration:
     success: bool
     nfev: int
     effects: tuple
+    owners: tuple = ()
 
     @property
     def objective(self) -> float:
         return self.chi2 + self.penalty
+
+    @property
+    def chi2_per_dof(self) -> float:
+        """chi2/nu of this calibration (:func:`uq.diagnosis.calibration.evidence.chi2_per_dof`)."""
+        return chi2_per_dof(self.chi2, self.n_obs, len(self.theta))
 
     @property
     def sd(self) -> np.ndarray:
@@ -74,7 +84,11 @@ class Calibration:
 
     def params(self, kind: str = "effect") -> dict[str, float]:
         """Fitted effect parameters as ``{"effect.param": value}`` (or ``kind="all"``)."""
-        return {n: float(v) for n, v in zip(self.names, self.theta) if kind == "all" or "." in n}
+        return fitted_params(self, kind)
+
+    def effect_params(self, effect: str) -> dict[str, float]:
+        """The fitted parameters of ``effect`` by their short names."""
+        return params_of(self, effect)
 
     def to_frame(self) -> pd.DataFrame:
         return pd.DataFrame({"name": self.names, "value": self.theta, "sd": self.sd})
@@ -159,7 +173,7 @@ def calibrate(
     penalty = float(np.sum(u**2))
     return Calibration(fw.names, theta, cov_u * np.outer(scale, scale), chi2, penalty, fw.predict(theta),
                        n_res, fw.n_effect_params, bool(result.success), int(result.nfev),
-                       tuple(e.name for e in fw.effects))
+                       tuple(e.name for e in fw.effects), fw.vector.owners)
 
 
 @dataclass(frozen=True)
@@ -175,28 +189,55 @@ class ModalCalibration:
     effects: tuple
     jac: np.ndarray = field(repr=False)
     cov: np.ndarray = field(default=None, repr=False)  # Laplace covariance (p, p)
+    owners: tuple = ()  # "" for a nuisance, the effect's name for an effect parameter
 
     @property
     def objective(self) -> float:
         return self.chi2 + self.penalty
 
-    def params(self) -> dict:
-        return {n: float(v) for n, v in zip(self.names, self.theta) if "." in n}
+    @property
+    def n_obs(self) -> int:
+        """Number of fitted residuals (one per row)."""
+        return int(self.standardized.size)
+
+    @property
+    def chi2_per_dof(self) -> float:
+        """chi2/nu of this calibration (:func:`uq.diagnosis.calibration.evidence.chi2_per_dof`)."""
+        return chi2_per_dof(self.chi2, self.n_obs, len(self.theta))
+
+    def params(self, kind: str = "effect") -> dict[str, float]:
+        """Fitted effect parameters as ``{"effect.param": value}`` (or ``kind="all"``)."""
+        return fitted_params(self, kind)
+
+    def effect_params(self, effect: str) -> dict[str, float]:
+        """The fitted parameters of ``effect`` by their short names."""
+        return params_of(self, effect)
+
+
+def fitted_params(cal: Calibration | ModalCalibration, kind: str = "effect") -> dict[str, float]:
+    """A calibration's fitted effect parameters (``kind="all"``: every parameter) by their vector names."""
+    return {n: float(v) for n, v, o in zip(cal.names, cal.theta, cal.owners) if kind == "all" or o}
+
+
+def params_of(cal: Calibration | ModalCalibration, effect: str) -> dict[str, float]:
+    """The fitted parameters of ``effect`` by their short names (the vector's name less "effect.")."""
+    return {n[len(effect) + 1 :]: float(v) for n, v, o in zip(cal.names, cal.theta, cal.owners) if o == effect}
 
 
 def calibrate_modal(meas: ModalMeasurements, effects=(), max_nfev: int = 30, x0=None,
-                    model=None, nuisances=None) -> ModalCalibration:
+                    model=None, nuisances=None, forward: DrivetrainForward | None = None) -> ModalCalibration:
     """MAP fit of the drivetrain's scale nuisances and the effects' parameters to modal frequencies.
 
     The finite differences keep the base point's Hungarian mode assignment
     (:func:`uq.diagnosis.calibration.forward_drivetrain.assign_modes`); ``x0``: a start (p,), default the
     nuisances' prior means and the effect parameters a little inside their box; ``model``: the
-    DrivetrainModel (default the reference), ``nuisances`` its scales' priors (default its own).
+    DrivetrainModel (default the reference), ``nuisances`` its scales' priors (default its own); ``forward``: a
+    forward model built for the same torques, modes and effects, to reuse.
     """
-    fw = DrivetrainForward(meas.torques, meas.mode.max() + 1, effects, model=model, nuisances=nuisances)
+    fw = forward or DrivetrainForward(meas.torques, meas.mode.max() + 1, effects, model=model, nuisances=nuisances)
     y, s = meas.y, meas.sigma
     assign = lambda f: assign_modes(meas, f)  # noqa: E731
-    rows = lambda f, idx: (y - f[meas.condition, idx[meas.condition, meas.mode]]) / s  # noqa: E731
+    rows = lambda f, idx: (y - pick_modes(meas, f, idx)) / s  # noqa: E731
 
     u_lo, u_hi = (fw.lower - fw.mean) / fw.sd, (fw.upper - fw.mean) / fw.sd
     theta_of = lambda u: fw.mean + fw.sd * u  # noqa: E731
@@ -225,4 +266,4 @@ def calibrate_modal(meas: ModalMeasurements, effects=(), max_nfev: int = 30, x0=
     pred = y - r[:n] * s
     cov = np.linalg.pinv(J.T @ J) * np.outer(fw.sd, fw.sd)  # data and prior rows: the Laplace covariance
     return ModalCalibration(fw.names, theta_of(res.x), float(np.sum(r[:n] ** 2)), float(np.sum(res.x**2)), pred,
-                            r[:n], tuple(e.name for e in effects), J[:n], cov)
+                            r[:n], tuple(e.name for e in effects), J[:n], cov, fw.vector.owners)

@@ -147,6 +147,12 @@ def assign_modes(meas, f: np.ndarray) -> np.ndarray:
     return np.array([linear_sum_assignment(c)[1] for c in cost])
 
 
+def pick_modes(meas, f: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """The model's frequency at each measured row (n,): at the row's torque, the sorted mode ``idx`` gives its
+    measured mode (``f`` (m, n_track) [Hz], ``idx`` (m, n_modes) from :func:`assign_modes`)."""
+    return f[meas.condition, idx[meas.condition, meas.mode]]
+
+
 def note_reassigned(meas, idx: np.ndarray) -> list[str]:
     """Warn, and return, where the assignment gives a measured mode another model mode than its label says
     (the labels are read as a hint; a label swapped or shifted is matched by frequency instead)."""

@@ -23,7 +23,7 @@ from functools import lru_cache
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import OutsideValidity
 from physics.rig import Rig, harmonic_balance
 from uq.diagnosis.calibration.forward_support import SupportForward, support_nuisances
 
@@ -67,11 +67,12 @@ class RigForward(SupportForward):
 
 
 def check_rig(temperature_C, force_N, frequency_Hz, rig: Rig | None = None) -> None:
-    """Raise InputError where the rig (default the reference) has no steady first-harmonic orbit."""
+    """Raise :class:`physics.numerics.checks.OutsideValidity` where the rig (default the reference) has no steady
+    first-harmonic orbit."""
     hb = harmonic_balance(rig or reference_rig(), dict(temperature_C=temperature_C, force_N=force_N,
                                                        frequency_Hz=frequency_Hz))
     if not hb.converged.all():
-        raise InputError("the rig's journal orbit reaches the housing (no first-harmonic steady state)")
+        raise OutsideValidity("the rig's journal orbit reaches the housing (no first-harmonic steady state)")
 
 
 def design_grid() -> pd.DataFrame:

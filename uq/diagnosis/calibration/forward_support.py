@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from physics.effects import Parameter
-from physics.effects.hooks import EffectError
+from physics.numerics.checks import OutsideValidity
 from physics.support import ConvergenceError, SupportModel, network
 from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG, SAMPLING_RANGES
 from physics.support.tolerances import NuisanceTolerances
@@ -90,8 +90,8 @@ def solve_network(model: SupportModel, temperature_C, force_N, frequency_Hz, **p
 
 
 def check_network(temperature_C, force_N, frequency_Hz, model: SupportModel | None = None) -> None:
-    """Raise ValueError where the network of ``model`` (default the reference) is invalid (e.g. eccentricity
-    ratio >= 0.95)."""
+    """Raise :class:`physics.numerics.checks.OutsideValidity` where the network of ``model`` (default the reference)
+    is invalid (e.g. eccentricity ratio >= 0.95)."""
     solve_network(model or reference_model(), temperature_C, force_N, frequency_Hz)
 
 
@@ -134,24 +134,21 @@ class SupportForward(ParameterisedForward):
     def predict(self, theta: np.ndarray) -> np.ndarray:
         """(B, p) or (p,) parameters -> (B, m, 2) or (m, 2) predictions [N/m, N s/m].
 
-        A parameter set at which the model is invalid (eccentricity >= 0.95, no convergence)
-        gives NaN for that set only.
+        A parameter set outside the model's validity (:class:`physics.numerics.checks.OutsideValidity`:
+        eccentricity >= 0.95, ...) or without convergence gives NaN for that set only; any other error (a
+        user's hook, a bad input, a bug) propagates.
         """
         theta = np.asarray(theta, dtype=float)
         single = theta.ndim == 1
         theta = np.atleast_2d(theta)
         try:
             out = self._predict(theta)
-        except EffectError:  # a user's hook misbehaved: no parameter set can mend that
-            raise
-        except (ValueError, ConvergenceError):
+        except (OutsideValidity, ConvergenceError):  # some set has no answer: find which, one set at a time
             out = np.full((len(theta), len(self.conditions), 2), np.nan)
             for b in range(len(theta)):
                 try:
                     out[b] = self._predict(theta[b : b + 1])[0]
-                except EffectError:
-                    raise
-                except (ValueError, ConvergenceError):
+                except (OutsideValidity, ConvergenceError):
                     pass
         return out[0] if single else out
 

@@ -13,8 +13,10 @@ import numpy as np
 from scipy import stats
 
 from uq.diagnosis.calibration.adequacy import ALPHA, Comparison
+from uq.diagnosis.calibration.evidence import dof
 from uq.diagnosis.calibration.fit import ModalCalibration
 from uq.diagnosis.measurements.modal import ModalMeasurements
+from uq.diagnosis.measurements.support import OUTPUTS
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,8 +59,7 @@ class NominalFit:
 
 def support_rung(effects, comp: Comparison, cv_error: float) -> Rung:
     """The rung of a support (or rig) model version with ``effects``, from its comparison with the data."""
-    return Rung(effects=tuple(effects), rmse_rel={"stiffness": float(comp.rmse_rel[0]),
-                                                  "damping": float(comp.rmse_rel[1])},
+    return Rung(effects=tuple(effects), rmse_rel=dict(zip(OUTPUTS, map(float, comp.rmse_rel))),
                 chi2_per_dof=float(comp.chi2_per_dof), lack_of_fit_p=float(comp.lof_p), cv_error=cv_error)
 
 
@@ -68,17 +69,20 @@ def modal_rmse_rel(meas: ModalMeasurements, cal: ModalCalibration) -> float:
 
 
 def modal_rung(meas: ModalMeasurements, cal: ModalCalibration, cv_error: float) -> Rung:
-    """The rung of a drivetrain model version: relative RMS error of the frequencies, chi2/nu, lack of fit."""
-    nu = max(meas.n - sum("." in n for n in cal.names), 1)
+    """The rung of a drivetrain model version: relative RMS error of the frequencies, chi2/nu (the calibration's,
+    as every rung and ranking says it), and the lack of fit: chi2 against chi2(nu) with nu the rows less the effect
+    parameters (the nuisance scales are held by their priors)."""
+    nu_lof = dof(meas.n, sum(map(bool, cal.owners)))  # the lack of fit leaves the prior-held scales out
     return Rung(effects=tuple(cal.effects), rmse_rel={"frequency": modal_rmse_rel(meas, cal)},
-                chi2_per_dof=cal.chi2 / nu, lack_of_fit_p=float(stats.chi2.sf(cal.chi2, nu)), cv_error=cv_error)
+                chi2_per_dof=cal.chi2_per_dof, lack_of_fit_p=float(stats.chi2.sf(cal.chi2, nu_lof)),
+                cv_error=cv_error)
 
 
 def support_nominal(meas, pred: np.ndarray) -> NominalFit:
     """The nominal support (or rig) model's predictions ``pred`` (per condition) against the data."""
     z = (meas.y - pred[meas.condition]) / meas.sigma
     rel = np.sqrt(np.mean(((meas.y - pred[meas.condition]) / meas.y) ** 2, axis=0))
-    return NominalFit(rmse_rel={"stiffness": float(rel[0]), "damping": float(rel[1])},
+    return NominalFit(rmse_rel=dict(zip(OUTPUTS, map(float, rel))),
                       chi2_per_dof=float(np.sum(z**2) / z.size))
 
 

@@ -17,11 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects import DrivetrainEffect, Parameter
+from uq.diagnosis.calibration.evidence import calibrated_delta_bic, delta_bic, dof
 from uq.diagnosis.calibration.fit import calibrate_modal
 from uq.diagnosis.calibration.forward_drivetrain import (
     DrivetrainForward,
     assign_modes,
     body_names,
+    pick_modes,
     reference_drivetrain,
 )
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
@@ -120,39 +122,36 @@ def modal_discrepancy(meas, cal, effects, scale: float, model=None) -> list[Disc
     theta[1:, n0:] = step * np.eye(len(candidates))
     preds = fw.predict(theta, sorted_only=True)
     idx = assign_modes(meas, preds[0])
-    f = lambda q: q[meas.condition, idx[meas.condition, meas.mode]] / meas.sigma  # noqa: E731
+    f = lambda q: pick_modes(meas, q, idx) / meas.sigma  # noqa: E731
     D = np.stack([(f(q) - f(preds[0])) / step for q in preds[1:]], axis=1)  # (n, hooks)
     k0 = len(fw.nuisances)
     J = -cal.jac[:, :k0]  # d(f / sigma) / du of the nuisances
     u_hat = (cal.theta[:k0] - fw.mean[:k0]) / fw.sd[:k0]
     r = (meas.y - cal.prediction) / meas.sigma
     x = mapped(meas.torques[meas.condition], np.asarray(T_range), log=True)
-    log_n = np.log(meas.n)
     screen = []
     for j, hook in enumerate(candidates):
         if not np.any(D[:, j]):
             continue
         degrees = DEGREES if isinstance(hook, RateCorrection) else (0,)
         sd = hook.parameters[0].prior_sd
-        best = max(((linear_gain(r, J, u_hat, D[:, j : j + 1] * legendre(x, d), sd) / scale - (d + 1) * log_n, d)
+        best = max(((delta_bic(linear_gain(r, J, u_hat, D[:, j : j + 1] * legendre(x, d), sd), d + 1, meas.n, scale), d)
                     for d in degrees), key=lambda t: t[0])
         screen.append((best[0], hook, best[1]))
     screen.sort(key=lambda s: -s[0])
-    nu = max(meas.n - len(cal.theta), 1)
-    excess = max(cal.chi2 - nu, 0.0)
+    excess = max(cal.chi2 - dof(meas.n, len(cal.theta)), 0.0)
     out = []
     for _, hook, degree in screen[:TOP]:
         if isinstance(hook, RateCorrection):
             hook = RateCorrection(hook.group, degree, T_range, hook.part)
         fit = calibrate_modal(meas, tuple(effects) + (hook,), max_nfev=REFIT_NFEV,
                               x0=np.r_[cal.theta, np.zeros(degree + 1)], model=model)
-        gain = (cal.chi2 - fit.chi2) / scale + (cal.penalty - fit.penalty)
         k = degree + 1
         shape, words = correction_shape("torque_Nm", meas.torques, fit.theta[-k:], fit.cov[-k:, -k:], False, 1.0,
                                         _words(hook), "-")
         out.append(DiscrepancyRow(
             hook=hook.name.split(":", 1)[1], input="torque_Nm", shape=shape, statement=words,
             explains=float(np.clip((cal.chi2 - fit.chi2) / excess, 0.0, 1.0)) if excess else 0.0,
-            delta_bic=float(gain - k * log_n), degree=degree,
-            chi2_per_dof=float(fit.chi2 / max(meas.n - len(fit.theta), 1)), physical=True))
+            delta_bic=calibrated_delta_bic(cal, fit, k, scale), degree=degree,
+            chi2_per_dof=float(fit.chi2_per_dof), physical=True))
     return rank(out)

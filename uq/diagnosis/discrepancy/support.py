@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics.effects import BaseEffect, EffectValues, Parameter
+from uq.diagnosis.calibration.evidence import calibrated_delta_bic, delta_bic, dof
 from uq.diagnosis.calibration.fit import calibrate
 from uq.diagnosis.calibration.forward_rig import RigForward
 from uq.diagnosis.calibration.forward_support import SupportForward
@@ -217,7 +218,6 @@ def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale
     r = ((meas.y - cal.prediction[meas.condition]) / meas.sigma).ravel()
     D = hook_derivatives(meas, cal, effects, target.forward)
     xs = inputs_of(meas.conditions)
-    log_n = np.log(r.size)
     screen, dirs = [], {}
     for hook in HOOK_CORRECTIONS:
         d = D[hook.name][meas.condition] / meas.sigma  # (n, 2)
@@ -230,13 +230,13 @@ def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale
             for degree in DEGREES:
                 B = legendre(x, degree)[meas.condition]  # (n, k)
                 S = (d[:, :, None] * B[:, None, :]).reshape(-1, degree + 1)
-                bic = linear_gain(r, J, u_hat, S, sd) / scale - (degree + 1) * log_n
+                bic = delta_bic(linear_gain(r, J, u_hat, S, sd), degree + 1, r.size, scale)
                 if np.isfinite(bic) and (best is None or bic > best[0] + 1e-9):
                     best = (bic, name, degree)
         if best is not None:  # None: no input varies over the conditions (a single one), nothing to fit
             screen.append((best[0], hook, best[1], best[2]))
     screen.sort(key=lambda s: -s[0])
-    chi2_excess = max(cal.chi2 - (r.size - len(cal.theta)), 0.0)
+    chi2_excess = max(cal.chi2 - dof(r.size, len(cal.theta)), 0.0)
     out = []
     for i, (_, hook, name, degree) in enumerate(screen[: target.hook_top]):
         degrees = sorted({degree, 2}) if i == 0 else [degree]
@@ -248,7 +248,7 @@ def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale
         out.append(DiscrepancyRow(
             hook=hook.name, input=name, shape=shape, statement=words,
             explains=float(np.clip((cal.chi2 - fit.chi2) / chi2_excess, 0.0, 1.0)) if chi2_excess else 0.0,
-            delta_bic=float(bic), degree=d, chi2_per_dof=float(fit.chi2 / max(r.size - len(fit.theta), 1)),
+            delta_bic=float(bic), degree=d, chi2_per_dof=float(fit.chi2_per_dof),
             physics_hook=physics_hook(hook.name), physical=physical(shape, hook), chi2_drop=float(cal.chi2 - fit.chi2)))
     return rank(out), dirs
 
@@ -257,8 +257,7 @@ def _refit_hook(meas, cal, effects, hook: Hook, x: np.ndarray, degree: int, targ
     """(delta BIC weighed by ``scale``, calibration, degree) of the model with the hook's correction of ``degree``."""
     fw = target.corrected(meas.conditions, effects, hook, legendre(x, degree))
     fit = calibrate(meas, fw.effects, forward=fw, x0=np.r_[cal.theta, np.zeros(degree + 1)])
-    gain = (cal.chi2 - fit.chi2) / scale + (cal.penalty - fit.penalty)
-    return gain - (degree + 1) * np.log(fit.n_obs), fit, degree
+    return calibrated_delta_bic(cal, fit, degree + 1, scale), fit, degree
 
 
 def physical(shape: Shape, hook: Hook) -> bool:

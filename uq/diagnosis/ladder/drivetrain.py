@@ -1,37 +1,36 @@
-"""The drivetrain's diagnosis: modal frequencies against torque, at par with the support's.
+"""The drivetrain as a kind of the ladder: modal frequencies against torque.
 
-Screening (signatures, identifiability, the linearised null bootstrap, the smallest detectable
-size), the hook-level discrepancy (:mod:`uq.diagnosis.discrepancy.drivetrain`), forward selection
-where a step is taken only when its delta BIC (weighed against the model-discrepancy variance)
-beats the null threshold, chi2/nu falls materially and the grouped cross-validated error
-(leave one block of torques out, :func:`modal_folds`) falls; ties and the torque that tells the
-tied candidates apart; the verdict and the best supported explanation. The drivetrain is the
-target's (:class:`uq.diagnosis.targets.DrivetrainTarget`): its model and nuisances.
+:class:`DrivetrainCase` implements :class:`uq.diagnosis.ladder.protocol.Diagnosable` for a
+:class:`uq.diagnosis.targets.DrivetrainTarget` and its
+:class:`~uq.diagnosis.measurements.modal.ModalMeasurements`: folds leave one block of neighbouring torques out
+(:func:`modal_folds`, the held-out modes assigned among themselves), the screen is each effect's signature
+with the measured modes assigned at the baseline, the telling-apart grid is the valid torque range, the record a
+:class:`uq.diagnosis.report.drivetrain.DrivetrainDiagnosis`.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Any, ClassVar
 
 import numpy as np
+import pandas as pd
 
 from uq.diagnosis.calibration import mismatch
-from uq.diagnosis.calibration.adequacy import ALPHA, verdict, where_modal
-from uq.diagnosis.calibration.fit import calibrate_modal
-from uq.diagnosis.calibration.forward_drivetrain import assign_modes, note_reassigned
+from uq.diagnosis.calibration.adequacy import WhereEntry, where_modal
+from uq.diagnosis.calibration.fit import ModalCalibration, calibrate_modal
+from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, assign_modes, note_reassigned, pick_modes
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
-from uq.diagnosis.calibration.rungs import NominalFit, modal_nominal, modal_rmse_rel, modal_rung
+from uq.diagnosis.calibration.rungs import NominalFit, Rung, modal_nominal, modal_rmse_rel, modal_rung
 from uq.diagnosis.discrepancy.drivetrain import modal_discrepancy
-from uq.diagnosis.measurements.modal import ModalMeasurements
+from uq.diagnosis.ladder.protocol import Screening
+from uq.diagnosis.measurements.modal import TORQUE_COLUMN, ModalMeasurements
 from uq.diagnosis.report.drivetrain import DrivetrainDiagnosis
-from uq.diagnosis.report.explain import best_explanation, mismatch_explanation, nuisance_table
-from uq.diagnosis.screening.candidates import Candidate, first_selected_bic, judge_step, rejected_candidates
-from uq.diagnosis.screening.gates import step_gates
-from uq.diagnosis.screening.signatures import identifiability, null_threshold, smallest_detectable
-from uq.diagnosis.screening.steps import best_of_step, misfit_scale, rank_step
+from uq.diagnosis.screening.steps import CV_MAX_NFEV
 
-MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence (Kass & Raftery)
 N_FOLDS = 4  # blocks of neighbouring torques left out in turn
-CV_MAX_NFEV = 6
+N_GRID = 20  # torques of the grid that tells tied candidates apart
 
 
 def modal_folds(meas: ModalMeasurements) -> list[np.ndarray]:
@@ -43,38 +42,6 @@ def modal_folds(meas: ModalMeasurements) -> list[np.ndarray]:
 def subset(meas: ModalMeasurements, rows: np.ndarray) -> ModalMeasurements:
     return replace(meas, frame=meas.frame[rows], sigma=meas.sigma[rows], condition=meas.condition[rows],
                    mode=meas.mode[rows])
-
-
-def modal_cv(meas: ModalMeasurements, effects, full, folds, target) -> float:
-    """Mean squared standardised prediction error of the left-out torques (their modes assigned among themselves)."""
-    total, count = 0.0, 0
-    fw = target.forward(meas.torques, meas.mode.max() + 1, effects)
-    for held in folds:
-        cal = calibrate_modal(subset(meas, ~held), effects, max_nfev=CV_MAX_NFEV, x0=full.theta, model=target.model)
-        f = fw.predict(cal.theta, sorted_only=True)[0]
-        out = subset(meas, held)
-        idx = assign_modes(out, f)
-        z = (out.y - f[out.condition, idx[out.condition, out.mode]]) / out.sigma
-        total += float(np.sum(z**2))
-        count += z.size
-    return total / count
-
-
-def _chi2_nu(meas, cal) -> float:
-    return cal.chi2 / max(meas.n - len(cal.theta), 1)
-
-
-def discriminating_torque(meas, a, b, by_name, target) -> dict:
-    """The torque (within the valid range) where two fitted models' frequencies differ most, in sigma."""
-    lo, hi = target.model.valid_torque_range
-    grid = np.geomspace(max(meas.torques.min() / 2, lo), min(meas.torques.max() * 1.5, hi), 20)
-    n_modes = meas.mode.max() + 1
-    preds = [target.forward(grid, n_modes, [by_name[n] for n in c.effects]).predict(c.theta, sorted_only=True)[0]
-             [:, :n_modes] for c in (a, b)]
-    rel = float(np.median(meas.sigma / meas.y))
-    gap = np.abs(preds[0] - preds[1]) / (rel * preds[0])
-    i, j = np.unravel_index(int(np.argmax(gap)), gap.shape)
-    return {"torque_Nm": float(grid[i]), "mode": int(j), "separation_sigma": float(gap[i, j])}
 
 
 def configuration_check(meas: ModalMeasurements, target, base, nuisances, nominal_rows: np.ndarray,
@@ -93,97 +60,100 @@ def configuration_check(meas: ModalMeasurements, target, base, nuisances, nomina
     return mismatch.check(nominal.chi2_per_dof, slips, moved, {"frequency": rmse})
 
 
-def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_boot: int, seed,
-                   discrepancy: bool = True) -> DrivetrainDiagnosis:
-    by_name = {e.name: e for e in pool}
-    model = target.model
-    base = calibrate_modal(meas, model=model)
-    log_n = np.log(meas.n)
-    folds = modal_folds(meas)
-    # screening at the baseline: signatures (standardized) of each effect's parameters
-    fw0 = target.forward(meas.torques, meas.mode.max() + 1, pool)
-    k0 = len(fw0.nuisances)
-    theta0 = np.r_[base.theta, fw0.mean[k0:]]
-    steps = fw0.vector.typical[k0:]
-    thetas = np.tile(theta0, (1 + len(steps), 1))
-    thetas[1:, k0:] += np.diag(steps)
-    preds = fw0.predict(thetas, sorted_only=True)
-    idx = assign_modes(meas, preds[0])
-    note_reassigned(meas, idx)
-    f = lambda p: p[meas.condition, idx[meas.condition, meas.mode]] / meas.sigma  # noqa: E731
-    sig_all = np.stack([(f(p) - f(preds[0])) / d for p, d in zip(preds[1:], steps)], axis=1)
-    J = -base.jac[:, :k0]  # d(f / sigma) / du: the support's convention
-    sigs, iota, i = {}, {}, 0
-    for e in pool:
-        sigs[e.name] = sig_all[:, i : i + len(e.parameters)]
-        iota[e.name] = {q.name: float(v) for q, v in zip(e.parameters, identifiability(sigs[e.name], J))}
-        i += len(e.parameters)
-    u_hat = (base.theta - fw0.mean[:k0]) / fw0.sd[:k0]
-    threshold, _ = null_threshold(J, u_hat, sigs, pool, meas.n, n_boot=n_boot, seed=seed)
-    threshold = max(float(threshold), MIN_DELTA_BIC)
-    smallest = {e.name: {q.name: float(v) for q, v in zip(e.parameters, smallest_detectable(
-        sigs[e.name], J, threshold, meas.n, len(e.parameters)))} for e in pool}
-    base_chi2_nu = _chi2_nu(meas, base)
-    f_nom = target.forward(meas.torques, meas.mode.max() + 1).predict(fw0.mean[:k0], sorted_only=True)[0]
-    idx_nom = assign_modes(meas, f_nom)
-    f_rows = f_nom[meas.condition, idx_nom[meas.condition, meas.mode]]
-    nominal = modal_nominal(meas, f_rows)
-    config_check = configuration_check(meas, target, base, fw0.nuisances, f_rows, nominal)
-    if not config_check.consistent:  # another machine or a unit slip: no effect, no hook is named
-        max_effects, discrepancy, smallest = 0, False, {}
-    disc = modal_discrepancy(meas, base, (), misfit_scale(base_chi2_nu), model) if discrepancy else []
-    best_disc = next((d for d in disc if d.delta_bic > threshold), None)
-    base_cv = modal_cv(meas, (), base, folds, target)
+@dataclass(frozen=True, eq=False)
+class DrivetrainCase:
+    """A drivetrain target with its modal measurements, as the ladder sees it."""
 
-    def refit(e, selected, current, current_cv, scale) -> Candidate:
-        effects = [by_name[n] for n in selected] + [e]
-        cal = calibrate_modal(meas, effects, model=model)
-        k = len(e.parameters)
-        delta = (current.chi2 - cal.chi2) / scale + current.penalty - cal.penalty - k * log_n
-        cv = modal_cv(meas, effects, cal, folds, target) if delta > threshold else np.nan
-        return Candidate(effects=(*selected, e.name), cal=cal, delta_bic=float(delta), cv=cv,
-                         delta_cv=float((current_cv - cv) / current_cv), chi2_nu=_chi2_nu(meas, cal),
-                         delta_bic_noise=float(current.objective - cal.objective - k * log_n))
+    meas: ModalMeasurements
+    target: Any  # a DrivetrainTarget (uq.diagnosis.targets)
+    folds: list[np.ndarray] = field(init=False)
+    kind: ClassVar[str] = "drivetrain"
+    limit_refits: ClassVar[bool] = False  # its candidates are refitted in their plausible ranges only
+    reports_misfit_scale: ClassVar[bool] = False
 
-    selected, current, current_cv, ranking, history = [], base, base_cv, [], []
-    ladder = [modal_rung(meas, base, base_cv)]
-    calibrations, tied, point = {"baseline": base}, (), None
-    for _ in range(max_effects):
-        scale, ref_nu = misfit_scale(_chi2_nu(meas, current)), _chi2_nu(meas, current)
-        cands = rank_step(pool, selected, lambda e: refit(e, selected, current, current_cv, scale))
-        if not cands:
-            break
-        reasons = {c.effect: step_gates(c, threshold, ref_nu, None if selected else best_disc) for c in cands}
-        history.append(judge_step(selected, cands, reasons, iota, target.limit_refits))
-        ranking = ranking or history[-1].candidates
-        best, runner_up, ties = best_of_step(cands, reasons, first=not selected)
-        if best is None:
-            break
-        if runner_up is not None:
-            tied, point = ties, discriminating_torque(meas, best.cal, runner_up.cal, by_name, target)
-        selected.append(best.effect)
-        current, current_cv = best.cal, best.cv
-        calibrations["+".join(selected)] = current
-        ladder.append(modal_rung(meas, current, current_cv))
-    consistent = ladder[-1].consistent
-    where_after = where_modal(meas, current.standardized, ALPHA / 10)
-    v = verdict(selected, ladder[0].consistent, consistent, where_after, tied)
-    v = "mismatch" if not config_check.consistent else v
-    disc_final = []
-    if discrepancy and selected and not consistent:  # what is still missing beside the selected effects
-        disc_final = modal_discrepancy(meas, current, [by_name[n] for n in selected],
-                                       misfit_scale(_chi2_nu(meas, current)), model)
-    hook_dirs = {}
-    named = v != "mismatch"  # data from another configuration: a shifted nuisance names no effect
-    nuisances = nuisance_table(fw0, base, current, J, sigs if named else {}, hook_dirs if named else {})
-    first_bic = first_selected_bic(ranking, selected)
-    rejected = rejected_candidates(history, threshold)
-    return DrivetrainDiagnosis(
-        configuration=target.configuration,
-        verdict=v, selected=tuple(selected), ranking=tuple(ranking), where=where_modal(meas, base.standardized),
-        ladder=tuple(ladder), threshold=threshold, identifiability=iota, steps=tuple(history), measurements=meas,
-        calibrations=calibrations, where_final=where_after, smallest_detectable=smallest, tied=tied,
-        discriminating_point=point, nominal=nominal, nuisances=tuple(nuisances), discrepancy=tuple(disc),
-        discrepancy_final=tuple(disc_final), rejected=tuple(rejected), configuration_check=config_check,
-        explanation=(mismatch_explanation(config_check) if v == "mismatch" else
-                     best_explanation(selected, v, first_bic, disc, nuisances, threshold)))
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "folds", modal_folds(self.meas))
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.meas.mode.max()) + 1
+
+    def check_validity(self) -> None:
+        """The reader has checked the torques against the model's range; nothing is left to check."""
+
+    def forward(self, effects: Sequence) -> DrivetrainForward:
+        return self.target.forward(self.meas.torques, self.n_modes, list(effects))
+
+    def calibrate(self, effects: Sequence, forward=None, x0: np.ndarray | None = None) -> ModalCalibration:
+        return calibrate_modal(self.meas, list(effects), x0=x0, model=self.target.model, forward=forward)
+
+    def held_out(self, effects: Sequence, full: ModalCalibration, held: np.ndarray, forward) -> np.ndarray:
+        """Refit without the held-out torques; their modes assigned among themselves."""
+        cal = calibrate_modal(subset(self.meas, ~held), list(effects), max_nfev=CV_MAX_NFEV, x0=full.theta,
+                              model=self.target.model)
+        f = forward.predict(cal.theta, sorted_only=True)[0]
+        out = subset(self.meas, held)
+        return (out.y - pick_modes(out, f, assign_modes(out, f))) / out.sigma
+
+    def screen(self, base: ModalCalibration, pool: Sequence) -> Screening:
+        """Each effect's signature per unit of its parameters at the calibrated baseline, all in one batch, the
+        measured modes assigned at the baseline (a re-assignment is warned about once, here)."""
+        meas = self.meas
+        fw0 = self.forward(pool)
+        k0 = len(fw0.nuisances)
+        theta0 = np.r_[base.theta, fw0.mean[k0:]]
+        steps = fw0.vector.typical[k0:]
+        thetas = np.tile(theta0, (1 + len(steps), 1))
+        thetas[1:, k0:] += np.diag(steps)
+        preds = fw0.predict(thetas, sorted_only=True)
+        idx = assign_modes(meas, preds[0])
+        note_reassigned(meas, idx)
+        f0 = pick_modes(meas, preds[0], idx) / meas.sigma
+        sig_all = np.stack([(pick_modes(meas, p, idx) / meas.sigma - f0) / d for p, d in zip(preds[1:], steps)],
+                           axis=1)
+        bounds = np.cumsum([0] + [len(e.parameters) for e in pool])
+        return Screening(J=-base.jac[:, :k0],  # d(f / sigma) / du: the support's convention
+                         signatures={e.name: sig_all[:, bounds[i] : bounds[i + 1]] for i, e in enumerate(pool)},
+                         u_hat=(base.theta - fw0.mean[:k0]) / fw0.sd[:k0])
+
+    @cached_property
+    def nominal_rows(self) -> np.ndarray:
+        """The nominal drivetrain's frequency at each row (its modes assigned)."""
+        fw = self.forward(())
+        f = fw.predict(fw.mean, sorted_only=True)[0]
+        return pick_modes(self.meas, f, assign_modes(self.meas, f))
+
+    def nominal(self) -> NominalFit:
+        return modal_nominal(self.meas, self.nominal_rows)
+
+    def configuration_check(self, base: ModalCalibration, nominal: NominalFit) -> ConfigurationCheck:
+        return configuration_check(self.meas, self.target, base, self.target.nuisances, self.nominal_rows, nominal)
+
+    def discrepancy(self, cal: ModalCalibration, effects: Sequence, scale: float) -> tuple[list, dict]:
+        return modal_discrepancy(self.meas, cal, list(effects), scale, self.target.model), {}
+
+    def design_grid(self) -> pd.DataFrame:
+        lo, hi = self.target.model.valid_torque_range
+        torques = self.meas.torques
+        return pd.DataFrame({TORQUE_COLUMN: np.geomspace(max(torques.min() / 2, lo), min(torques.max() * 1.5, hi),
+                                                         N_GRID)})
+
+    def predict_grid(self, grid: pd.DataFrame, effects: Sequence, theta: np.ndarray) -> np.ndarray:
+        torques = grid[TORQUE_COLUMN].to_numpy(float)
+        fw = self.target.forward(torques, self.n_modes, list(effects))
+        return fw.predict(theta, sorted_only=True)[0][:, : self.n_modes]
+
+    def relative_noise(self) -> np.ndarray:
+        return np.asarray(float(np.median(self.meas.sigma / self.meas.y)))
+
+    def output_name(self, j: int) -> str:
+        return f"frequency:mode{j}"
+
+    def rung(self, cal: ModalCalibration, cv_error: float) -> Rung:
+        return modal_rung(self.meas, cal, cv_error)
+
+    def where(self, cal: ModalCalibration, alpha: float) -> list[WhereEntry]:
+        return where_modal(self.meas, cal.standardized, alpha)
+
+    def record(self, **fields: Any) -> DrivetrainDiagnosis:
+        return DrivetrainDiagnosis(configuration=self.target.configuration, measurements=self.meas, **fields)

@@ -11,7 +11,8 @@ import pandas as pd
 from physics.drivetrain.model import DrivetrainModel
 from uq.diagnosis.measurements.support import MeasurementError, read_csv_frame, row_name
 
-MODAL_COLUMNS = ("torque_Nm", "mode", "frequency_Hz")
+TORQUE_COLUMN = "torque_Nm"  # the drivetrain's one operating-point column
+MODAL_COLUMNS = (TORQUE_COLUMN, "mode", "frequency_Hz")
 MODAL_FALLBACK_NOISE = 0.002  # relative one-sigma noise on frequencies without sigmas or repeats
 
 

@@ -17,11 +17,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, OutsideValidity
 from physics.numerics.frames import read_csv_cells
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
 OUTPUT_COLUMNS = ("stiffness_N_per_m", "damping_Ns_per_m")
+OUTPUTS = ("stiffness", "damping")  # the outputs' short names (the JSON's rmse_rel_stiffness, where's output)
 REQUIRED_COLUMNS = CONDITION_COLUMNS + OUTPUT_COLUMNS
 SIGMA_COLUMNS = ("stiffness_sigma", "damping_sigma")
 FALLBACK_NOISE = (0.01, 0.02)  # relative one-sigma noise on K and C when neither sigmas nor repeats exist
@@ -290,21 +291,21 @@ def pure_error_sigma(y: np.ndarray, condition: np.ndarray) -> np.ndarray:
 def check_validity(meas: Measurements, check) -> None:
     """Refuse conditions where the baseline is invalid (e.g. eccentricity ratio >= 0.95).
 
-    ``check(temperature_C, force_N, frequency_Hz)`` raises ValueError on arrays of conditions
-    where the model is invalid (:func:`uq.diagnosis.calibration.forward_support.check_network`,
-    :func:`uq.diagnosis.calibration.forward_rig.check_rig`). The message names the file, the first row
-    with that condition and the model's reason.
+    ``check(temperature_C, force_N, frequency_Hz)`` raises :class:`physics.numerics.checks.OutsideValidity` on
+    arrays of conditions where the model is invalid (:func:`uq.diagnosis.calibration.forward_support.check_network`,
+    :func:`uq.diagnosis.calibration.forward_rig.check_rig`); any other error propagates. The message names the
+    file, the first row with that condition and the model's reason.
     """
     c = meas.conditions
     try:
         check(*(c[k].to_numpy() for k in CONDITION_COLUMNS))
         return
-    except ValueError:
+    except OutsideValidity:
         pass
     for j in range(len(c)):  # error path only: find the first offending condition
         try:
             check(*(c[k].to_numpy()[j : j + 1] for k in CONDITION_COLUMNS))
-        except ValueError as error:
+        except OutsideValidity as error:
             i = int(np.argmax(meas.condition == j))
             values = ", ".join(f"{k}={c[k].iloc[j]:g}" for k in CONDITION_COLUMNS)
             raise MeasurementError(

@@ -9,14 +9,28 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from uq.diagnosis.calibration.adequacy import WhereEntry
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
 from uq.diagnosis.calibration.rungs import NominalFit, Rung
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.measurements.support import Measurements
-from uq.diagnosis.report.explain import SHIFT_SIGMA, Explanation, NuisanceShift
-from uq.diagnosis.report.words import EXPLANATION_KINDS, by_evidence, hook_line, unit_suffix
+from uq.diagnosis.report.explain import Explanation, NuisanceShift
+from uq.diagnosis.report.words import (
+    EXPLANATION_KINDS,
+    SHIFT_SIGMA,
+    by_evidence,
+    hook_line,
+    resemblance_words,
+    unit_suffix,
+)
 from uq.diagnosis.screening.candidates import CandidateRow, Rejected, Step
+
+
+def version_name(key: tuple[str, ...]) -> str:
+    """How the words name a model version by its effects: "end_seals+full_film", or "baseline" for ``()``."""
+    return "+".join(key) or "baseline"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -26,13 +40,14 @@ class Diagnosis:
     Attributes
     ----------
     model : "support", "rig" or "drivetrain"
-    verdict : adequate, explained, incomplete, unexplained, ambiguous or mismatch
-        (:mod:`uq.diagnosis.calibration.mismatch`)
+    verdict : Verdict
+        adequate, explained, incomplete, unexplained, ambiguous or mismatch
+        (:mod:`uq.diagnosis.calibration.verdicts`, :mod:`uq.diagnosis.calibration.mismatch`)
     selected : tuple of str
         The effects added, in order.
     ranking : tuple of CandidateRow
         The candidates of the first step, best first (effect, params, delta_bic, identifiability, ...).
-    where, where_final : list of dict
+    where, where_final : list of WhereEntry
         Where the baseline's (the final model's) residual fails.
     ladder : tuple of Rung
         One rung per model version, baseline first.
@@ -43,7 +58,7 @@ class Diagnosis:
         Every selection step: its base effects and all its candidates.
     measurements : Measurements or ModalMeasurements
     calibrations : dict
-        ``"baseline"`` and each model version ("+".join(effects)) -> its calibration.
+        Each model version by its effects (a tuple; ``()`` for the baseline) -> its calibration.
     nominal : NominalFit
         The nominal model (nuisances at their priors' means) as a rung of the ladder.
     nuisances : tuple of NuisanceShift
@@ -67,17 +82,17 @@ class Diagnosis:
     """
 
     model: str
-    verdict: str
+    verdict: Verdict
     selected: tuple[str, ...]
     ranking: tuple[CandidateRow, ...]
-    where: list
+    where: list[WhereEntry]
     ladder: tuple[Rung, ...]
     threshold: float
     identifiability: dict
     steps: tuple[Step, ...]
     measurements: Measurements | ModalMeasurements = field(repr=False)
     calibrations: dict = field(repr=False)
-    where_final: list = field(default_factory=list)
+    where_final: list[WhereEntry] = field(default_factory=list)
     nominal: NominalFit | None = None
     nuisances: tuple[NuisanceShift, ...] = ()
     discrepancy: tuple[DiscrepancyRow, ...] = ()
@@ -104,7 +119,7 @@ class Diagnosis:
 
     def common_keys(self) -> dict:
         """The JSON keys of the selection that every model shares: verdict, selected, ranking, ladder and steps."""
-        return {"verdict": self.verdict, "selected": list(self.selected),
+        return {"verdict": str(self.verdict), "selected": list(self.selected),
                 "ranking": [r.to_dict() for r in self.ranking], "ladder": [r.to_dict() for r in self.ladder],
                 "steps": [s.to_dict() for s in self.steps]}
 
@@ -152,13 +167,12 @@ class Diagnosis:
     def _absorbing_lines(self) -> list[str]:
         """Said once: the nuisances still off their priors in the final model (they may absorb something),
         and, in one plain sentence, those that moved only in the baseline."""
-        still = [n for n in self.nuisances if n.absorbing and abs(n.shift_sigma) > SHIFT_SIGMA]
-        only_base = [n for n in self.nuisances if n.absorbing and n not in still]
+        still = [n for n in self.nuisances if n.moved and abs(n.shift_sigma) > SHIFT_SIGMA]
+        only_base = [n for n in self.nuisances if n.moved and n not in still]
         lines = []
         if still:
             lines += ["", "**Still off their priors in the final model, so they may be absorbing a missing change: "
-                      + "; ".join(f"{n.name} ({n.shift_sigma:+.1f} sigma, like "
-                                  f"{n.absorbing.split('absorbing a missing change like ', 1)[-1]})" for n in still)
+                      + "; ".join(f"{n.name} ({n.shift_sigma:+.1f} sigma, like {resemblance_words(n)})" for n in still)
                       + ".**"]
         if only_base:
             names = ", ".join(f"{n.name} ({n.baseline_shift_sigma:+.1f} sigma)" for n in only_base)
@@ -168,8 +182,9 @@ class Diagnosis:
         return lines
 
     @property
-    def final_key(self) -> str:
-        return "+".join(self.selected) if self.selected else "baseline"
+    def final_key(self) -> tuple[str, ...]:
+        """The key of the final model version in ``calibrations`` (``()``: the baseline)."""
+        return tuple(self.selected)
 
     @property
     def noise_source(self) -> str:

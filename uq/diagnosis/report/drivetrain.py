@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from uq.diagnosis.report.diagnosis import Diagnosis
 from uq.diagnosis.report.words import change_words, p_words
+from uq.diagnosis.screening.steps import TIE_BIC, TestPoint
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -16,16 +17,17 @@ class DrivetrainDiagnosis(Diagnosis):
     model: str = "drivetrain"
     smallest_detectable: dict = field(default_factory=dict)
     tied: tuple = ()
-    discriminating_point: dict | None = None
+    discriminating_point: TestPoint | None = None
 
     def to_dict(self) -> dict:
-        base, final = self.calibrations["baseline"], self.calibrations[self.final_key]
+        base, final = self.calibrations[()], self.calibrations[self.final_key]
         common = self.common_keys()
         return {"verdict": common["verdict"], "selected": common["selected"], "ranking": common["ranking"],
-                "where": self.where, "ladder": common["ladder"], "null_threshold_delta_bic": self.threshold,
-                "identifiability": self.identifiability, "where_after": self.where_final, "steps": common["steps"],
+                "where": [w.to_dict() for w in self.where], "ladder": common["ladder"],
+                "null_threshold_delta_bic": self.threshold, "identifiability": self.identifiability,
+                "where_after": [w.to_dict() for w in self.where_final], "steps": common["steps"],
                 "smallest_detectable": self.smallest_detectable, "tied": list(self.tied),
-                "discriminating_point": self.discriminating_point,
+                "discriminating_point": self.discriminating_point.to_dict() if self.discriminating_point else None,
                 "noise": {"source": self.noise_source}, "source": self.measurements.source,
                 "rows": self.measurements.n, "model": "drivetrain",
                 "parameters": {"baseline": base.params() | dict(zip(base.names, map(float, base.theta))),
@@ -38,17 +40,17 @@ class DrivetrainDiagnosis(Diagnosis):
                  f"**Verdict: {self.verdict}** ({self.measurements.n} rows).", ""] + self.check_lines()
         if self.where:
             lines += ["Where the baseline misfits:", ""]
-            lines += [f"- {w['output']} ({p_words(w['p_value'])}): "
-                      + ("a constant offset" if w["input"].startswith("none") else f"depends on {w['input']}")
+            lines += [f"- {w.output} ({p_words(w.p_value)}): "
+                      + ("a constant offset" if w.offset else f"depends on {w.input}")
                       for w in self.where]
             lines.append("")
         if self.selected:
             lines.append(f"Explained by: **{', '.join(self.selected)}**.")
         if self.tied:
             p = self.discriminating_point
-            lines.append(f"{', '.join(self.tied)} explain the data equally well (delta BIC within 2); a test at "
-                         f"{p['torque_Nm']:.3g} N m would separate them by {p['separation_sigma']:.1f} sigma "
-                         f"(mode {p['mode']}).")
+            lines.append(f"{', '.join(self.tied)} explain the data equally well (delta BIC within {TIE_BIC:g}); a "
+                         f"test at {p.conditions['torque_Nm']:.3g} N m would separate them by {p.separation_sigma:.1f} "
+                         f"sigma ({p.output}).")
         rmse = change_words(first.rmse_rel["frequency"], last.rmse_rel["frequency"])
         lines.append(f"The relative RMSE of the frequencies {rmse}"
                      f", chi2/nu {change_words(first.chi2_per_dof, last.chi2_per_dof, pct=False)}"

@@ -14,16 +14,18 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from uq.diagnosis.calibration.mismatch import FAR_SIGMA, ConfigurationCheck
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
+from uq.diagnosis.report.words import SHIFT_SIGMA, absorbing_words
 from uq.diagnosis.screening.gates import DISCREPANCY_MARGIN
-
-SHIFT_SIGMA = 2.0  # a nuisance moved further than this from its prior's mean is reported as absorbing something
 
 
 @dataclass(frozen=True, kw_only=True)
 class NuisanceShift:
     """A calibrated nuisance: its unit, prior mean and sd, its value in the final model and in the baseline with
-    their shifts in prior sigmas, and what it may be absorbing (None while it stays within SHIFT_SIGMA)."""
+    their shifts in prior sigmas, and, once it has moved beyond SHIFT_SIGMA, the candidate effect and the hook
+    whose signature its direction resembles most (None: none, or it has not moved); said in words by
+    :func:`uq.diagnosis.report.words.absorbing_words`."""
 
     name: str
     unit: str
@@ -33,10 +35,19 @@ class NuisanceShift:
     shift_sigma: float
     baseline_value: float
     baseline_shift_sigma: float
-    absorbing: str | None = None
+    resembles_effect: str | None = None
+    resembles_hook: str | None = None
+
+    @property
+    def moved(self) -> bool:
+        """Off its prior by more than SHIFT_SIGMA, in the baseline or in the final model."""
+        return max(abs(self.baseline_shift_sigma), abs(self.shift_sigma)) > SHIFT_SIGMA
 
     def to_dict(self) -> dict:
-        return asdict(self)  # every field, in order: the contract's keys
+        """Every field, in order, with ``absorbing`` (what it may absorb, in words) before the resemblances."""
+        out = asdict(self)
+        like = {k: out.pop(k) for k in ("resembles_effect", "resembles_hook")}
+        return {**out, "absorbing": absorbing_words(self), **like}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,7 +64,7 @@ class Explanation:
 
 
 def nuisance_table(fw, base, final, J: np.ndarray, sigs: dict, hook_dirs: dict) -> list[NuisanceShift]:
-    """One row per nuisance: value (final), baseline value, prior mean and sd, shifts in sigma, absorbing words.
+    """One row per nuisance: value (final), baseline value, prior mean and sd, shifts in sigma, resemblances.
 
     ``J`` (rows, p_n) the nuisance directions, ``sigs`` effect -> signature (rows, k), ``hook_dirs``
     hook -> direction (rows,) of its constant correction: what a shifted nuisance resembles most (both
@@ -63,17 +74,14 @@ def nuisance_table(fw, base, final, J: np.ndarray, sigs: dict, hook_dirs: dict) 
     for i, q in enumerate(fw.nuisances):
         shift_b = (base.theta[i] - q.neutral) / q.prior_sd
         shift_f = (final.theta[i] - q.neutral) / q.prior_sd
-        absorbing = None
+        effect = hook = None
         if max(abs(shift_b), abs(shift_f)) > SHIFT_SIGMA:
             effect = _most_alike(J[:, i], {k: v[:, 0] for k, v in sigs.items()})
             hook = _most_alike(J[:, i], hook_dirs)
-            absorbing = (f"{q.name} moved {shift_b:+.1f} sigma from its prior: " + (
-                f"it may be absorbing a missing change like {effect}" + (f" or a correction of {hook}" if hook else "")
-                if effect or hook else "the data may not come from this configuration"))
         rows.append(NuisanceShift(name=q.name, unit=q.unit, prior=q.neutral, prior_sd=q.prior_sd,
                                   value=float(final.theta[i]), shift_sigma=float(shift_f),
                                   baseline_value=float(base.theta[i]), baseline_shift_sigma=float(shift_b),
-                                  absorbing=absorbing))
+                                  resembles_effect=effect, resembles_hook=hook))
     return rows
 
 
@@ -87,14 +95,14 @@ def _most_alike(v: np.ndarray, directions: dict) -> str | None:
     return name
 
 
-def best_explanation(selected, verdict: str, effect_bic: float, disc: list[DiscrepancyRow],
+def best_explanation(selected, verdict: Verdict, effect_bic: float, disc: list[DiscrepancyRow],
                      nuisances: list[NuisanceShift], threshold: float) -> Explanation:
     """Which explanation the evidence supports best: "effect", "discrepancy", "nuisance shift" or "none"."""
     top = next((d for d in disc if d.physical), None)
-    shifted = tuple(n.name for n in nuisances if n.absorbing)
-    if verdict == "adequate":  # the baseline agrees with the data: nothing to explain, or only shifted nuisances
+    shifted = tuple(n.name for n in nuisances if n.moved)
+    if verdict is Verdict.ADEQUATE:  # the baseline agrees with the data: nothing to explain, or only shifted nuisances
         top = None
-    if selected and (verdict == "explained" or top is None or effect_bic + DISCREPANCY_MARGIN >= top.delta_bic):
+    if selected and (verdict is Verdict.EXPLAINED or top is None or effect_bic + DISCREPANCY_MARGIN >= top.delta_bic):
         kind, text = "effect", f"the effect(s) {', '.join(selected)} (delta BIC {effect_bic:.0f})"
     elif top is not None and top.delta_bic > threshold:
         kind, text = "discrepancy", (f"a missing change at the {top.hook} hook (delta BIC {top.delta_bic:.0f}, "
@@ -102,7 +110,8 @@ def best_explanation(selected, verdict: str, effect_bic: float, disc: list[Discr
     elif shifted:
         kind, text = "nuisance shift", f"a shift of the nuisances {', '.join(shifted)} beyond {SHIFT_SIGMA:g} sigma"
     else:
-        kind, text = "none", "nothing: the baseline agrees with the data" if verdict == "adequate" else "nothing clear"
+        kind = "none"
+        text = "nothing: the baseline agrees with the data" if verdict is Verdict.ADEQUATE else "nothing clear"
     return Explanation(best=kind, statement=text, shifted_nuisances=shifted)
 
 

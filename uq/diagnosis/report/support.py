@@ -7,12 +7,14 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from uq.diagnosis.calibration.verdicts import Verdict
+from uq.diagnosis.measurements.support import OUTPUTS
 from uq.diagnosis.report.diagnosis import Diagnosis
 from uq.diagnosis.report.words import WORDS, change_words, pct_words
 from uq.diagnosis.screening.candidates import CandidateRow
+from uq.diagnosis.screening.steps import TIE_BIC, TestPoint
 
-OUT_INDEX = {"stiffness": 0, "damping": 1}
-WHERE_KEYS = ("output", "input", "strength", "p_value")
+OUT_INDEX = {output: k for k, output in enumerate(OUTPUTS)}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -21,7 +23,7 @@ class SupportDiagnosis(Diagnosis):
 
     smallest_detectable: dict
     tied: tuple
-    discriminating_point: dict | None
+    discriminating_point: TestPoint | None
     comparisons: dict = field(repr=False)
 
     @property
@@ -34,14 +36,14 @@ class SupportDiagnosis(Diagnosis):
             "verdict": common["verdict"],
             "selected": common["selected"],
             "ranking": common["ranking"],
-            "where": [{k: d[k] for k in WHERE_KEYS} for d in self.where],
+            "where": [d.to_dict() for d in self.where],
             "ladder": common["ladder"],
             "null_threshold_delta_bic": self.threshold,
             "identifiability": self.identifiability,
             "smallest_detectable": self.smallest_detectable,
             "tied": list(self.tied),
-            "discriminating_point": self.discriminating_point,
-            "where_after": [{k: d[k] for k in WHERE_KEYS} for d in self.where_final],
+            "discriminating_point": self.discriminating_point.to_dict() if self.discriminating_point else None,
+            "where_after": [d.to_dict() for d in self.where_final],
             "noise": {"source": self.noise_source, "note": self.note},
             "steps": common["steps"],
             "source": self.measurements.source,
@@ -59,7 +61,7 @@ class SupportDiagnosis(Diagnosis):
         m = len(meas.conditions)
         counts = np.bincount(meas.condition, minlength=m)
         ybar = np.bincount(meas.condition, meas.y[:, k], minlength=m) / counts
-        rel = ybar / self.calibrations["baseline"].prediction[:, k] - 1.0
+        rel = ybar / self.calibrations[()].prediction[:, k] - 1.0
         lo, hi = np.percentile(rel, [10, 90])
         size = np.abs(rel)
         if lo * hi > 0:
@@ -68,9 +70,9 @@ class SupportDiagnosis(Diagnosis):
         else:
             text = (f"{output} differs from the model by {pct_words(lo)} to +{pct_words(hi)} "
                     f"(positive: measured above the model)")
-        entries = [w for w in self.where if w["output"] == output]
+        entries = [w for w in self.where if w.output == output]
         if entries:
-            name = entries[0]["input"]
+            name = entries[0].input
             rho = stats.spearmanr(meas.conditions[name], size).statistic
             text += f", more {WORDS[name][0 if rho > 0 else 1]}"
         return text
@@ -86,11 +88,11 @@ class SupportDiagnosis(Diagnosis):
             lines.append(f"The baseline agrees with the measurements within the noise "
                          f"(chi2/nu = {base.chi2_per_dof:.2f}).")
         else:
-            misfit = [self.describe_misfit(o) for o in ("stiffness", "damping")]
+            misfit = [self.describe_misfit(o) for o in OUTPUTS]
             lines.append(f"Against the calibrated baseline, {misfit[0]}; {misfit[1]} "
                          f"(chi2/nu = {base.chi2_per_dof:.1f}).")
             if self.where:
-                w = "; ".join(f"{e['output']} vs {e['input']} (strength {e['strength']:.2f})" for e in self.where[:4])
+                w = "; ".join(f"{e.output} vs {e.input} (strength {e.strength:.2f})" for e in self.where[:4])
                 lines.append(f"The residual depends on: {w}.")
         lines.append("")
         for name in self.selected:
@@ -104,9 +106,9 @@ class SupportDiagnosis(Diagnosis):
                       f"{change_words(base.chi2_per_dof, last.chi2_per_dof, pct=False)}, "
                       + ("consistent with the noise." if last.consistent else "still above the noise.")]
             if self.where_final:
-                w = "; ".join(f"{e['output']} vs {e['input']}" for e in self.where_final[:3])
+                w = "; ".join(f"{e.output} vs {e.input}" for e in self.where_final[:3])
                 lines.append(f"Structure remains in the residual: {w}.")
-        elif self.verdict == "unexplained":
+        elif self.verdict is Verdict.UNEXPLAINED:
             lines.append("No effect of the catalogue earns its place: the missing physics is not in the catalogue "
                          "in this form.")
         lines += self.open_lines()
@@ -136,15 +138,16 @@ class SupportDiagnosis(Diagnosis):
 
     def _tied_lines(self) -> list[str]:
         p = self.discriminating_point
-        lines = [f"- {', '.join(self.tied)} explain the data equally well (delta BIC within 2)."]
-        if p and p["separation_sigma"] >= 1.0:
-            lines.append(f"  A test at {p['temperature_C']:.0f} °C, {p['force_N']:.0f} N, {p['frequency_Hz']:.0f} Hz "
-                         f"would tell them apart: their {p['output']} differs there by {p['separation_sigma']:.1f} "
+        lines = [f"- {', '.join(self.tied)} explain the data equally well (delta BIC within {TIE_BIC:g})."]
+        c = p.conditions if p else {}
+        if p and p.separation_sigma >= 1.0:
+            lines.append(f"  A test at {c['temperature_C']:.0f} °C, {c['force_N']:.0f} N, {c['frequency_Hz']:.0f} Hz "
+                         f"would tell them apart: their {p.output} differs there by {p.separation_sigma:.1f} "
                          f"sigma of one measurement.")
         elif p:
-            lines.append(f"  No condition in the rig's range separates them by more than {p['separation_sigma']:.1f} "
-                         f"sigma of one measurement (best: {p['temperature_C']:.0f} °C, {p['force_N']:.0f} N, "
-                         f"{p['frequency_Hz']:.0f} Hz): many repeats there, or another kind of test, are needed.")
+            lines.append(f"  No condition in the rig's range separates them by more than {p.separation_sigma:.1f} "
+                         f"sigma of one measurement (best: {c['temperature_C']:.0f} °C, {c['force_N']:.0f} N, "
+                         f"{c['frequency_Hz']:.0f} Hz): many repeats there, or another kind of test, are needed.")
         return lines
 
     def _step_row(self, name: str) -> tuple[CandidateRow, int]:

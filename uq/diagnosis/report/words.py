@@ -12,6 +12,27 @@ EXPLANATION_KINDS = {"effect": "a catalogue effect", "discrepancy": "a correctio
                      "nuisance shift": "a shift of the nuisances", "none": "no explanation"}
 
 
+SHIFT_SIGMA = 2.0  # a nuisance moved further than this from its prior's mean is reported as absorbing something
+
+
+def resemblance_words(n) -> str:
+    """What a moved nuisance (a :class:`uq.diagnosis.report.explain.NuisanceShift`) resembles: "end_seals" or
+    "end_seals or a correction of film_C"; without a resemblance, its whole :func:`absorbing_words`."""
+    if not (n.resembles_effect or n.resembles_hook):
+        return absorbing_words(n) or ""
+    return f"{n.resembles_effect}" + (f" or a correction of {n.resembles_hook}" if n.resembles_hook else "")
+
+
+def absorbing_words(n) -> str | None:
+    """What a moved nuisance may be absorbing, in a sentence (None while it has not moved)."""
+    if not n.moved:
+        return None
+    head = f"{n.name} moved {n.baseline_shift_sigma:+.1f} sigma from its prior: "
+    if n.resembles_effect or n.resembles_hook:
+        return head + "it may be absorbing a missing change like " + resemblance_words(n)
+    return head + "the data may not come from this configuration"
+
+
 def by_evidence(entries: list[DiscrepancyRow]) -> list[DiscrepancyRow]:
     """Hook-level corrections, strongest evidence (delta BIC) first."""
     return sorted(entries, key=lambda d: -d.delta_bic)

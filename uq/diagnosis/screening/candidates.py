@@ -41,11 +41,6 @@ class Candidate:
         return self.effects[-1]
 
 
-def effect_params(cal, name: str) -> dict:
-    """The fitted parameters of the effect ``name`` by their short names."""
-    return {k.split(".", 1)[1]: v for k, v in cal.params().items() if k.startswith(name + ".")}
-
-
 @dataclass(frozen=True, kw_only=True)
 class LimitCheck:
     """A candidate's parameters against their plausible ranges: all within them (``plausible``), the values
@@ -86,7 +81,7 @@ class CandidateRow:
         """The row of candidate ``c`` (``iota``: effect -> {parameter: identifiability}; ``limits``: whether the
         target checks physical limits, :mod:`uq.diagnosis.calibration.limits`)."""
         name = c.effect
-        return cls(effect=name, params=effect_params(c.cal, name),
+        return cls(effect=name, params=c.cal.effect_params(name),
                    delta_cv=None if np.isnan(c.delta_cv) else c.delta_cv, delta_bic=c.delta_bic,
                    delta_bic_noise=c.delta_bic_noise, chi2_per_dof=float(c.chi2_nu),
                    identifiability=max(iota[name].values()),
@@ -131,10 +126,11 @@ class Rejected:
 
 def judge_step(selected, cands: list[Candidate], reasons: dict, iota: dict, limits: bool,
                misfit_scale: float | None = None) -> Step:
-    """The step that refitted ``cands`` (best first) on top of ``selected``, each with its reason
-    (effect -> reason or None)."""
-    return Step(base=tuple(selected), candidates=tuple(CandidateRow.judged(c, iota, reasons[c.effect], limits)
-                                                        for c in cands), misfit_scale=misfit_scale)
+    """The step that refitted ``cands`` (best first) on top of ``selected``, each with its refusal (effect -> a
+    :class:`uq.diagnosis.screening.gates.Refusal`, whose ``reason`` the row says, or None where it was taken)."""
+    return Step(base=tuple(selected), candidates=tuple(
+        CandidateRow.judged(c, iota, None if reasons[c.effect] is None else reasons[c.effect].reason, limits)
+        for c in cands), misfit_scale=misfit_scale)
 
 
 def rejected_candidates(steps, threshold: float) -> list[Rejected]:

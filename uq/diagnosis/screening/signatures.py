@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from uq.diagnosis.calibration.evidence import delta_bic
 from uq.diagnosis.calibration.fit import Calibration
 from uq.diagnosis.calibration.forward_support import SupportForward
 from uq.diagnosis.measurements.support import Measurements
@@ -72,7 +73,6 @@ def null_threshold(J: np.ndarray, u_hat: np.ndarray, sigs: dict, effects, n_obs:
     b = np.concatenate([rng.standard_normal((n_boot, two_n)), np.tile(-u_hat, (n_boot, 1))], axis=1)
     r0 = _project_out(A, b.T).T
     best = np.full(n_boot, -np.inf)
-    log_n = np.log(n_obs)
     for effect in effects:
         S = np.vstack([sigs[effect.name], np.zeros((p_n, len(effect.parameters)))])
         S_t = _project_out(A, S)
@@ -81,7 +81,7 @@ def null_threshold(J: np.ndarray, u_hat: np.ndarray, sigs: dict, effects, n_obs:
         hi = np.array([q.bounds[1] - q.neutral for q in effect.parameters])
         base = np.sum(r0**2, axis=1)
         rest = _box_quadratic_min(S_t, sd, lo, hi, r0)
-        best = np.maximum(best, base - rest - len(sd) * log_n)
+        best = np.maximum(best, delta_bic(base - rest, len(sd), n_obs))
     return float(np.quantile(best, quantile)), best
 
 
@@ -130,7 +130,7 @@ def smallest_detectable(s: np.ndarray, J: np.ndarray, threshold: float, n_obs: i
     G = J.T @ J + np.eye(J.shape[1])
     Js = J.T @ s
     info = np.sum(s * s, axis=0) - np.sum(Js * np.linalg.solve(G, Js), axis=0)
-    needed = max(max(threshold, 0.0) + k * np.log(n_obs), MATERIAL * (n_obs - J.shape[1]))
+    needed = max(max(threshold, 0.0) - delta_bic(0.0, k, n_obs), MATERIAL * (n_obs - J.shape[1]))
     return np.sqrt(needed) / np.sqrt(np.maximum(info, 1e-300))
 
 

@@ -10,6 +10,7 @@ import pytest
 
 from uq.diagnosis import diagnose
 from uq.diagnosis.calibration.forward_rig import RigForward
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.measurements.support import validate_measurements
 from uq.diagnosis.synthetic import DEMO_MAGNITUDES, rig_measurements, rig_test_matrix
 
@@ -35,7 +36,7 @@ def check_found(d, names, verdict=True, extra_ok=False, min_gain=1.5):
     else:
         assert set(out["selected"]) == set(names), (out["selected"], out["ranking"][:3])
     if verdict:  # (8 conditions x 4 repeats: the lack-of-fit test sees the uneven gain noise, p ~ 0.004)
-        assert out["verdict"] == "explained"
+        assert out["verdict"] == Verdict.EXPLAINED
     # the issue's band for the final chi2/nu: the effect explains the rig data down to its noise
     assert 0.5 <= out["ladder"][-1]["chi2_per_dof"] <= 2.0
     assert out["ladder"][0]["chi2_per_dof"] > min_gain * out["ladder"][-1]["chi2_per_dof"]
@@ -89,21 +90,21 @@ def test_hidden_pair_in_rig_data_both_found(pair):
     assert 0.5 <= two["chi2_per_dof"] <= 2.0  # measured 1.09 and 1.11
     # a third effect (seen: thermal_clearance after end_seals + cage_softening, 1.09 -> 1.05) only if marginal
     assert out["ladder"][-1]["chi2_per_dof"] > 0.95 * two["chi2_per_dof"]
-    assert out["verdict"] == "explained"
+    assert out["verdict"] == Verdict.EXPLAINED
 
 
 @pytest.mark.slow
 def test_null_rig_data_is_adequate():
     df = rig_measurements({}, rig_test_matrix(), repeats=5, seed=12)
     d = diagnose(df, model="rig")
-    assert d.verdict == "adequate" and not d.selected, d.to_dict()["ranking"][:2]
+    assert d.verdict == Verdict.ADEQUATE and not d.selected, d.to_dict()["ranking"][:2]
 
 
 @pytest.mark.slow
 def test_the_network_model_misreads_rig_data():
     """Why the rig baseline: the force-controlled network calls the rig's own dynamics an effect."""
     df = rig_measurements({}, rig_test_matrix(), repeats=5, seed=12)
-    assert diagnose(df, model="support").verdict != "adequate"
+    assert diagnose(df, model="support").verdict != Verdict.ADEQUATE
 
 
 def test_unknown_model_refused():

@@ -10,6 +10,7 @@ from physics.support.reference import SAMPLING_RANGES
 from studies.cli.main import main
 from tests.paths import REPOSITORY
 from uq.diagnosis.calibration.forward_support import design_grid, on_machine_ranges
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.synthetic import hidden_effect_matrix
 
 ARTICLE = REPOSITORY / "docs" / "examples" / "damper-test-article.toml"
@@ -46,7 +47,7 @@ def test_hidden_effect_on_the_damper_test_article_finds_its_effect(tmp_path, cap
                  "--effect", "oring_support"]) == 0
     assert "ASTM D341" in capsys.readouterr().err  # the ISO VG 2 oil, said as a warning
     result = json.loads((tmp_path / "he" / "diagnosis.json").read_text())
-    assert result["verdict"] == "explained" and result["selected"] == ["oring_support"]
+    assert result["verdict"] == Verdict.EXPLAINED and result["selected"] == ["oring_support"]
     assert result["configuration"]["source"] == str(ARTICLE)
     summary = (tmp_path / "he" / "summary.md").read_text()
     # the kind of the best explanation in words, not the JSON's key ("Best supported explanation: effect")

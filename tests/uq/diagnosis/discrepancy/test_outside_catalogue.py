@@ -12,9 +12,11 @@ from uq.diagnosis import diagnose
 from uq.diagnosis.calibration.forward_drivetrain import modes, reference_drivetrain
 from uq.diagnosis.calibration.forward_support import SupportForward
 from uq.diagnosis.calibration.limits import PHYSICAL_LIMITS, limit_of
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.discrepancy.drivetrain import BodyCorrection
+from uq.diagnosis.ladder.refit import cross_validate, refit
 from uq.diagnosis.measurements.support import validate_measurements
-from uq.diagnosis.screening.steps import cv_folds, grouped_cv, refit
+from uq.diagnosis.targets import as_target
 
 CONTRACT = {"hook", "explains", "delta_bic", "input", "shape", "statement"}
 
@@ -28,7 +30,7 @@ def test_outside_the_catalogue_names_the_hook_not_an_effect(cage_by_force):
     d = cage_by_force
     out = json.loads(json.dumps(d.to_dict()))  # serialisable
     # outside the catalogue: no catalogue effect claimed, neither adequate nor explained
-    assert out["selected"] == [] and out["verdict"] == "unexplained"
+    assert out["selected"] == [] and out["verdict"] == Verdict.UNEXPLAINED
     top = out["discrepancy"][0]
     assert set(top) == CONTRACT and set(top["shape"]) == {"x", "y", "y_std"}  # the schema of the issue, exactly
     assert top["hook"] == "cage_stiffness" and top["input"] == "force_N"
@@ -59,7 +61,7 @@ def test_nuisances_are_reported_with_their_shift(cage_by_force):
 def test_a_candidate_beyond_its_bound_is_refitted_within_its_physical_limit():
     meas = validate_measurements(CASES["support: O-ring damping 4e4 > bound"].make(0))
     oring = ORingSupport(form="viscous")  # the catalogue's default ring is hysteretic; its viscous option
-    c = refit(meas, [oring], _baseline(meas), 1.0, [], None)
+    c = refit(as_target("support").case(meas), [oring], _baseline(meas), 1.0)
     # the hidden ring is C = 4e4 N s/m (1 - 5e-3 (T - 20)): the viscous form, twice its 2e4 plausible bound
     assert set(c.beyond) == {"oring_support.C_o"}
     assert c.beyond["oring_support.C_o"] == pytest.approx(4e4, rel=0.05)  # 2 % noise on C, 72 rows
@@ -88,7 +90,7 @@ def test_grouped_cv_of_the_baseline_on_null_data_is_about_one():
     from uq.diagnosis.calibration.fit import calibrate
 
     base = calibrate(meas, forward=fw)
-    cv = grouped_cv(meas, [], base, cv_folds(meas), fw=fw)
+    cv = cross_validate(as_target("support").case(meas), [], base, fw)
     # left-out standardised errors of a correct model: mean square 1, a little more out of sample (4 nuisances
     # refitted on the rest); 0.6-1.6 for 144 residuals per fold and the fold-to-fold spread
     assert 0.6 < cv < 1.6

@@ -8,6 +8,7 @@ from physics.drivetrain import DrivetrainModel, effect_modes
 from physics.effects import catalogue, find_effect
 from uq.diagnosis import DrivetrainDiagnosis, diagnose
 from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.measurements.modal import read_modal_measurements
 from uq.diagnosis.measurements.support import MeasurementError
 from uq.diagnosis.synthetic import drivetrain_measurements
@@ -68,7 +69,7 @@ def test_hidden_clutch_lash_found_and_cli(tmp_path, capsys):
 def test_null_data_adequate():
     d = diagnose(_data(None, 4), model="drivetrain", n_boot=200, max_effects=1)
     assert isinstance(d, DrivetrainDiagnosis) and d.model == "drivetrain"
-    assert d.verdict == "adequate" and d.selected == ()
+    assert d.verdict == Verdict.ADEQUATE and d.selected == ()
     assert 0.5 <= d.ladder[0].chi2_per_dof <= 2.0
     out = json.loads(json.dumps(d.to_dict()))  # the JSON contract's keys, serialisable
     assert {"verdict", "selected", "ranking", "where", "ladder", "null_threshold_delta_bic"} <= set(out)

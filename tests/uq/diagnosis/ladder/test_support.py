@@ -7,6 +7,7 @@ import pytest
 from physics.effects import BaseEffect, EffectValues, Parameter, catalogue
 from uq.diagnosis import Diagnosis, diagnose
 from uq.diagnosis.calibration.adequacy import where
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.measurements.support import validate_measurements
 from uq.diagnosis.screening.signatures import identifiability
 from uq.diagnosis.synthetic import DEMO_MAGNITUDES, DISTORTIONS, hidden_effect_matrix, hidden_effect_measurements
@@ -14,14 +15,14 @@ from uq.diagnosis.synthetic import DEMO_MAGNITUDES, DISTORTIONS, hidden_effect_m
 SUPPORT_CATALOGUE = [e.name for e in catalogue("support")]
 
 CONTRACT = {"verdict", "selected", "ranking", "where", "ladder"}
-VERDICTS = {"adequate", "explained", "incomplete", "unexplained", "ambiguous"}
+VERDICTS = set(Verdict)  # mismatch included
 
 
 def check_found(d, names):
     assert isinstance(d, Diagnosis)
     out = d.to_dict()
     assert set(out["selected"]) == set(names), out["selected"]
-    assert out["verdict"] == "explained"
+    assert out["verdict"] == Verdict.EXPLAINED
     # the final model is consistent with the noise: the band for chi2/nu
     assert 0.5 <= out["ladder"][-1]["chi2_per_dof"] <= 2.0
     assert out["ladder"][-1]["chi2_per_dof"] < out["ladder"][0]["chi2_per_dof"]
@@ -59,14 +60,14 @@ def test_json_contract(seals):
 
 def test_null_data_is_adequate():
     d = diagnose(hidden_effect_measurements({}, seed=1001))
-    assert d.verdict == "adequate" and d.selected == ()
+    assert d.verdict == Verdict.ADEQUATE and d.selected == ()
     assert 0.5 < d.ladder[0].chi2_per_dof < 2.0
 
 
 def test_effect_outside_catalogue_is_named_by_where():
     d = diagnose(hidden_effect_measurements({}, seed=3, distortion=DISTORTIONS["rising_damping"]))
-    assert d.verdict in ("incomplete", "unexplained")
-    assert (d.where[0]["output"], d.where[0]["input"]) == ("damping", "frequency_Hz")
+    assert d.verdict in (Verdict.INCOMPLETE, Verdict.UNEXPLAINED)
+    assert (d.where[0].output, d.where[0].input) == ("damping", "frequency_Hz")
 
 
 def test_where_finds_the_input():
@@ -74,8 +75,8 @@ def test_where_finds_the_input():
     z = np.random.default_rng(0).standard_normal((meas.n, 2))
     z[:, 1] += np.log(meas.frame["force_N"].to_numpy() / 2000.0) * 3
     found = where(meas, z)
-    assert (found[0]["output"], found[0]["input"]) == ("damping", "force_N")
-    assert found[0]["strength"] > 0.5
+    assert (found[0].output, found[0].input) == ("damping", "force_N")
+    assert found[0].strength > 0.5
     # pure noise: nothing at 1 % (the six tests make a false entry unlikely, ~6 %; seed fixed)
     assert where(meas, np.random.default_rng(1).standard_normal((meas.n, 2))) == []
 
@@ -133,7 +134,7 @@ def test_cage_softening_beside_end_seals_is_at_the_edge_of_the_data():
     d = diagnose(hidden_effect_measurements({n: DEMO_MAGNITUDES[n] for n in ("cage_softening", "end_seals")},
                                             seed=4))
     out = d.to_dict()
-    assert out["selected"] == ["end_seals"] and out["verdict"] == "explained"
+    assert out["selected"] == ["end_seals"] and out["verdict"] == Verdict.EXPLAINED
     assert out["ladder"][1]["chi2_per_dof"] < 1.1 and out["ladder"][1]["lack_of_fit_p"] > 0.05  # the noise
     cage = {r["effect"]: r for r in out["steps"][1]["candidates"]}["cage_softening"]
     # the cage's second-step evidence is under the bar; its fit points the right way (softening > 0)
@@ -157,7 +158,7 @@ def test_a_viscous_ring_with_a_full_film_is_left_to_the_discrepancy():
     full_film = next(e for e in pool if e.name == "full_film")
     hidden = [EffectValues(ring, {"K_o": 3e6, "C_o": 2e3}), EffectValues(full_film, {"film_blend": 0.3})]
     out = diagnose(hidden_effect_measurements(hidden, seed=4), candidates=pool).to_dict()
-    assert out["selected"] == [] and out["verdict"] in ("incomplete", "unexplained")
+    assert out["selected"] == [] and out["verdict"] in (Verdict.INCOMPLETE, Verdict.UNEXPLAINED)
     assert out["discrepancy"][0]["hook"] == "film_C"
     first = {r["effect"]: r for r in out["steps"][0]["candidates"]}["oring_support"]
     # the ring alone is strong evidence (delta BIC well above the bar) but a free correction is stronger by > 10
@@ -198,8 +199,8 @@ def test_oring_stiffness_alone_is_hard_to_tell_from_cage_softening():
     # a softening parallel spring (K_o only) and a softening cage give nearly the same K(T): honest limits
     d = diagnose(hidden_effect_measurements({"oring_support": {"K_o": 1.5e6}}, seed=2))
     assert d.selected[0] in ("oring_support", "cage_softening")
-    assert d.verdict == "ambiguous" and set(d.tied) == {"oring_support", "cage_softening"}
-    assert d.discriminating_point is not None and d.discriminating_point["separation_sigma"] > 0
+    assert d.verdict == Verdict.AMBIGUOUS and set(d.tied) == {"oring_support", "cage_softening"}
+    assert d.discriminating_point is not None and d.discriminating_point.separation_sigma > 0
 
 
 @pytest.mark.slow
@@ -230,7 +231,7 @@ def test_user_effect_is_diagnosed_like_a_builtin():
     warm = WarmHousing()
     df = hidden_effect_measurements((EffectValues(warm, {"h0": 4e-9}),), seed=5)
     d = diagnose(df, candidates=(warm, "end_seals", "interface_compliance"))
-    assert d.selected == ("warm_housing_test",) and d.verdict == "explained"
+    assert d.selected == ("warm_housing_test",) and d.verdict == Verdict.EXPLAINED
     # composition leaves the catalogue as it was: nothing to clean up
     assert "warm_housing_test" not in [e.name for e in catalogue("support")]
 

@@ -16,6 +16,7 @@ from uq.diagnosis.calibration.fit import calibrate, calibrate_modal
 from uq.diagnosis.calibration.forward_drivetrain import assign_modes
 from uq.diagnosis.calibration.forward_rig import RigForward
 from uq.diagnosis.calibration.rungs import NominalFit, support_nominal
+from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.ladder.drivetrain import configuration_check as modal_check
 from uq.diagnosis.ladder.support import configuration_check as support_check
 from uq.diagnosis.synthetic import (
@@ -34,7 +35,7 @@ TORQUES = np.geomspace(2.0, 100.0, 6)
 
 def claims_nothing(d, status: str) -> None:
     out = d.to_dict()
-    assert out["verdict"] == "mismatch" and out["selected"] == [] and out["ranking"] == []
+    assert out["verdict"] == Verdict.MISMATCH and out["selected"] == [] and out["ranking"] == []
     assert out["configuration_check"]["status"] == status and out["explanation"]["best"] == status
     assert out["discrepancy"] == [] and out["steps"] == []
     text = d.summary()
@@ -46,14 +47,14 @@ def claims_nothing(d, status: str) -> None:
 def test_a_user_support_finds_its_effect(name):
     df = hidden_effect_measurements({name: DEMO_MAGNITUDES[name]}, seed=0, model=USER)
     d = diagnose(df, model=USER)
-    assert d.selected == (name,) and d.verdict == "explained"
+    assert d.selected == (name,) and d.verdict == Verdict.EXPLAINED
     assert 0.5 <= d.ladder[-1].chi2_per_dof <= 2.0  # consistent with the noise: the band of the hit table
     assert d.configuration_check.status == "consistent" and d.nuisances[0].prior == USER.sfd.c
 
 
 def test_a_user_support_null_stays_adequate():
     d = diagnose(hidden_effect_measurements({}, seed=100, model=USER), model=USER)
-    assert d.verdict == "adequate" and d.selected == ()
+    assert d.verdict == Verdict.ADEQUATE and d.selected == ()
     assert 0.5 < d.ladder[0].chi2_per_dof < 2.0
 
 
@@ -73,7 +74,7 @@ def test_a_user_rig_finds_its_effect_and_the_paper_rig_warns():
     truth = fw.predict(np.r_[fw.mean[: len(fw.nuisances)], 3e-3])
     df = synthetic_measurements(truth, cond, repeats=3, seed=4)
     d = diagnose(df, model=rig)
-    assert d.model == "rig" and d.selected == ("end_seals",) and d.verdict == "explained"
+    assert d.model == "rig" and d.selected == ("end_seals",) and d.verdict == Verdict.EXPLAINED
     claims_nothing(diagnose(df, model="rig"), "another configuration")
 
 
@@ -91,7 +92,7 @@ def test_a_user_drivetrain_null_stays_adequate_and_khz_are_a_slip():
     model = user_drivetrain()
     df = drivetrain_measurements({}, torques=TORQUES, n_modes=5, repeats=2, seed=1, model=model)
     d = diagnose(df, model=model)
-    assert d.verdict == "adequate" and d.selected == ()
+    assert d.verdict == Verdict.ADEQUATE and d.selected == ()
     df["frequency_Hz"] /= 1000.0
     d = diagnose(df, model=model)
     claims_nothing(d, "unit slip")
@@ -107,12 +108,12 @@ def test_a_damper_test_article_without_a_bearing():
     df = hidden_effect_measurements({"oring_support": DEMO_MAGNITUDES["oring_support"]}, conditions=cond, repeats=3,
                                     seed=0, model=model)
     d = diagnose(df, model=model)
-    assert d.selected == ("oring_support",) and d.verdict == "explained"
+    assert d.selected == ("oring_support",) and d.verdict == Verdict.EXPLAINED
     # with no bearing an interface compliance sits in series with the parallel branch itself (the network's
     # Z_p / (1 + h Z_p)), so every catalogue candidate can act on this machine and none is left out
     assert d.to_dict()["not_applicable"] == [] and "cannot act" not in d.summary()
     null = diagnose(hidden_effect_measurements({}, conditions=cond, repeats=3, seed=1, model=model), model=model)
-    assert null.verdict == "adequate" and null.selected == ()
+    assert null.verdict == Verdict.ADEQUATE and null.selected == ()
 
 
 def test_large_missing_effects_are_not_taken_for_another_machine():

@@ -75,7 +75,8 @@ def test_selected_effect_quotes_the_step_where_it_was_selected():
 
 def test_the_nuisances_and_the_explanation_are_records(seals):
     check_record(seals.nuisances[0], ["name", "unit", "prior", "prior_sd", "value", "shift_sigma", "baseline_value",
-                                      "baseline_shift_sigma", "absorbing"])
+                                      "baseline_shift_sigma", "absorbing", "resembles_effect",
+                                      "resembles_hook"])
     out = check_record(seals.explanation, ["best", "statement", "shifted_nuisances"])
     assert out["best"] == "effect" and "end_seals" in out["statement"]
 

@@ -13,14 +13,15 @@ from uq.diagnosis.screening.candidates import (
     judge_step,
     rejected_candidates,
 )
+from uq.diagnosis.screening.gates import Gate, refuse
 
 ROW = ["effect", "params", "delta_cv", "delta_bic", "delta_bic_noise", "chi2_per_dof", "identifiability"]
 LIMITS = ["plausible", "beyond_plausible", "at_physical_limit"]
 
 
 class FakeCalibration:
-    def params(self) -> dict:
-        return {"clearance_m": 1e-4, "end_seals.seal_fraction": 3e-3}
+    def effect_params(self, effect: str) -> dict:
+        return {"seal_fraction": 3e-3} if effect == "end_seals" else {}
 
 
 def candidate(**kw) -> Candidate:
@@ -58,13 +59,15 @@ def test_a_drivetrain_row_has_no_limit_check_and_a_missing_cv_is_none():
 def test_a_step_and_what_it_rejected():
     a, b = candidate(), candidate(effects=("full_film",), delta_bic=10.0, delta_bic_noise=30.0)
     iota = {"end_seals": {"seal_fraction": 0.9}, "full_film": {"x": 0.5}}
-    step = judge_step([], [a, b], {"end_seals": None, "full_film": "not material"}, iota, True, misfit_scale=2.0)
+    material = refuse(Gate.NOT_MATERIAL, ref=1.2, chi2_nu=1.19)
+    assert material.reason == "chi2/nu does not fall materially (1.2 -> 1.19)"  # the gate carries its words
+    step = judge_step([], [a, b], {"end_seals": None, "full_film": material}, iota, True, misfit_scale=2.0)
     out = check_record(step, ["base", "candidates", "misfit_scale"])
     assert [r["effect"] for r in out["candidates"]] == ["end_seals", "full_film"]
     assert list(Step(base=("end_seals",), candidates=()).to_dict()) == ["base", "candidates"]  # no scale: no key
     (rejected,) = rejected_candidates([step], threshold=20.0)
     assert check_record(rejected, ["effect", "step", "delta_bic", "reason"]) == {
-        "effect": "full_film", "step": 1, "delta_bic": 10.0, "reason": "not material"}
+        "effect": "full_film", "step": 1, "delta_bic": 10.0, "reason": material.reason}
     assert rejected_candidates([step], threshold=30.0) == []  # its evidence against the noise is 30: not above
     assert isinstance(rejected, Rejected)
     assert first_selected_bic(step.candidates, ["end_seals"]) == 40.0 and first_selected_bic(step.candidates, []) == 0

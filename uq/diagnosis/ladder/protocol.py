@@ -1,0 +1,116 @@
+"""What the ladder asks of a model kind: three protocols, one per object it handles.
+
+The ladder (:class:`uq.diagnosis.ladder.ladder.Ladder`), its refits, cross-validation and test point
+(:mod:`uq.diagnosis.ladder.refit`) and its verdict (:func:`uq.diagnosis.ladder.verdict.decide_verdict`) are
+written once against these; a model kind is one module that implements :class:`Diagnosable`
+(:mod:`uq.diagnosis.ladder.support` for the support and the rig, :mod:`uq.diagnosis.ladder.drivetrain` for the
+drivetrain's modal frequencies).
+
+- :class:`Fitted`: a calibration (:class:`uq.diagnosis.calibration.fit.Calibration`, ``ModalCalibration``);
+- :class:`Forward`: a forward model over a parameter vector (``SupportForward``, ``RigForward``,
+  ``DrivetrainForward``), nuisances first, then the effects' parameters;
+- :class:`Diagnosable`: a target with its measurements: forward models and calibrations of an effect set, the
+  held-out error of a fold, the screening at the baseline, the nominal fit and the configuration check, the
+  hook-level discrepancy, the grid that tells tied candidates apart, the rungs and ``where`` tests, and the
+  diagnosis record it returns.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol
+
+import numpy as np
+import pandas as pd
+
+from uq.diagnosis.calibration.adequacy import WhereEntry
+from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration.rungs import NominalFit, Rung
+from uq.diagnosis.discrepancy.rows import DiscrepancyRow
+
+
+class Fitted(Protocol):
+    """A calibrated model version: the MAP parameters and what the evidence reads of them."""
+
+    names: tuple[str, ...]
+    theta: np.ndarray
+    chi2: float
+    penalty: float
+    effects: tuple[str, ...]
+    owners: tuple[str, ...]  # "" for a nuisance, the effect's name for an effect parameter
+
+    @property
+    def n_obs(self) -> int: ...
+
+    @property
+    def chi2_per_dof(self) -> float: ...
+
+
+class Forward(Protocol):
+    """A forward model: the parameter vector's arrays and predictions for a batch of parameter sets."""
+
+    names: tuple[str, ...]
+    nuisances: tuple
+    effects: tuple
+    mean: np.ndarray
+    sd: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def predict(self, theta: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class Screening:
+    """The baseline's screen: the nuisance directions J (rows, p_n) per prior sd, each effect's signature
+    (rows, k), and the calibrated nuisances in prior sds."""
+
+    J: np.ndarray
+    signatures: dict[str, np.ndarray]
+    u_hat: np.ndarray
+
+
+class Diagnosable(Protocol):
+    """A model kind with its measurements, as the ladder sees it."""
+
+    kind: str  # "support", "rig", "drivetrain"
+    limit_refits: ClassVar[bool]  # a parameter on its plausible bound is refitted within its physical limit
+    reports_misfit_scale: ClassVar[bool]  # each step's JSON gives the misfit scale that weighed its evidence
+    folds: list[np.ndarray]  # the grouped cross-validation's held-out rows
+
+    def check_validity(self) -> None:
+        """Refuse test conditions where the baseline is invalid (a MeasurementError naming the row)."""
+
+    def forward(self, effects: Sequence) -> Forward: ...
+
+    def calibrate(self, effects: Sequence, forward: Forward | None = None, x0: np.ndarray | None = None) -> Fitted: ...
+
+    def held_out(self, effects: Sequence, full: Fitted, held: np.ndarray, forward: Forward) -> np.ndarray:
+        """Standardised prediction errors of the ``held`` rows, refitted without them from ``full``."""
+
+    def screen(self, base: Fitted, pool: Sequence) -> Screening: ...
+
+    def nominal(self) -> NominalFit: ...
+
+    def configuration_check(self, base: Fitted, nominal: NominalFit) -> ConfigurationCheck: ...
+
+    def discrepancy(self, cal: Fitted, effects: Sequence, scale: float) -> tuple[list[DiscrepancyRow], dict]:
+        """The hook-level corrections on top of ``cal``, best first, and each hook's direction (rows,)."""
+
+    def design_grid(self) -> pd.DataFrame:
+        """Conditions within the model's range where tied candidates are told apart."""
+
+    def predict_grid(self, grid: pd.DataFrame, effects: Sequence, theta: np.ndarray) -> np.ndarray:
+        """Predictions (g, outputs) at the grid's conditions."""
+
+    def relative_noise(self) -> np.ndarray:
+        """One measurement's relative sigma per output (broadcast against :meth:`predict_grid`)."""
+
+    def output_name(self, j: int) -> str: ...
+
+    def rung(self, cal: Fitted, cv_error: float) -> Rung: ...
+
+    def where(self, cal: Fitted, alpha: float) -> list[WhereEntry]: ...
+
+    def record(self, **fields: Any) -> Any:
+        """The diagnosis of this kind (:class:`uq.diagnosis.report.diagnosis.Diagnosis`) from the ladder's fields."""
