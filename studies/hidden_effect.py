@@ -36,6 +36,7 @@ from physics.effects import EffectValues, catalogue, find_effect
 from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_path, atomic_write
 from physics.rig import Rig
+from physics.support.model import COEFFICIENT_COLUMNS
 from studies.diagnosis_report import write_report
 from uq.diagnosis import Diagnosis, diagnose
 from uq.diagnosis.calibration.verdicts import Verdict
@@ -49,7 +50,7 @@ from uq.diagnosis.synthetic import (
 )
 from uq.diagnosis.targets import as_target
 
-OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
+OUTPUTS = COEFFICIENT_COLUMNS
 # clear drivetrain effects: tens of smallest detectable sizes on the study's eight torques
 DRIVETRAIN_DEMO = {"clutch_lash": {"lash_torque_Nm": 20.0}, "housing_fixation": {"factor": 0.7},
                    "mesh_load_stiffening": {"knee_torque_Nm": 30.0}}

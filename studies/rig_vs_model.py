@@ -37,6 +37,7 @@ from physics.rig.sweep import (
     waterfall,
 )
 from physics.support import network
+from physics.support.model import POINT_COLUMNS
 from studies import html_report
 from studies.figures import condition, figure, label, save
 
@@ -50,7 +51,7 @@ SEED_MATRIX = pd.DataFrame({
 def compare(conditions: pd.DataFrame, rig: Rig, duration_s: float, sensors: Sensors, repeats: int = 5,
             seed: int = 0, progress: bool = True) -> tuple[pd.DataFrame, object]:
     """One row per condition: model, harmonic balance, rig (mean and std over sensor repeats), harmonics."""
-    cond = {c: conditions[c].to_numpy(dtype=float) for c in ("temperature_C", "force_N", "frequency_Hz")}
+    cond = {c: conditions[c].to_numpy(dtype=float) for c in POINT_COLUMNS}
     record = simulate(rig, cond, duration_s, progress=progress)
     model = network.solve(rig.support, cond["temperature_C"], cond["force_N"], cond["frequency_Hz"])
     hb = harmonic_balance(rig, cond)
@@ -111,7 +112,7 @@ def plot_against(table: pd.DataFrame, x: str, y: str, ax=None):
     ax.set_xlabel(label(x))
     ax.set_ylabel(label(f"{y}_{unit}", scale))
     fixed = table.drop(columns=x)
-    ax.set_title(f"{y}, at " + condition(**{c: fixed[c].iloc[0] for c in ("temperature_C", "force_N", "frequency_Hz")
+    ax.set_title(f"{y}, at " + condition(**{c: fixed[c].iloc[0] for c in POINT_COLUMNS
                                            if c != x and fixed[c].nunique() == 1}), fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
@@ -134,7 +135,7 @@ def plot_signals(record, k: int = 0, ax=None, conditions: pd.DataFrame | None = 
     ax2.set_ylabel(label("disp_m", 1e6), color="C1")
     ax.legend(handles=force + disp, fontsize=7, loc="upper right")
     at = "" if conditions is None else ", " + condition(
-        **{c: float(conditions[c].iloc[k]) for c in ("temperature_C", "force_N", "frequency_Hz")})
+        **{c: float(conditions[c].iloc[k]) for c in POINT_COLUMNS})
     ax.set_title(f"virtual rig signals{at}", fontsize=10)
     return ax
 

@@ -52,6 +52,7 @@ from physics.numerics.checks import InputError
 from physics.rig import SAMPLE_RATE_HZ, Rig, simulate, with_one_step_count
 from physics.rig.identification import identify
 from physics.rig.sensors import Sensors, measure
+from physics.support.model import COEFFICIENT_COLUMNS
 from physics.support.reference import CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG
 from uq.space import Parameter, ParameterSpace
 
@@ -61,7 +62,7 @@ SEED_CONDITIONS = pd.DataFrame({
     "frequency_Hz": [40.0] * 7,
 })
 BLOCK_SAMPLES = 256
-OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
+OUTPUTS = COEFFICIENT_COLUMNS
 SURROGATE_INPUTS = ("temperature_C", "force_N", "clearance_m", "cage_stiffness_N_per_m", "record_length_s")
 
 

@@ -8,7 +8,8 @@ import numpy as np
 from physics.numerics.checks import InputError, require_in_range, require_positive
 from physics.rig.forces import BearingLaw, FilmLaw
 from physics.support import network
-from physics.support.model import SupportModel
+from physics.support.bearing_kinds import bearing_gap, is_rigid
+from physics.support.model import POINT_COLUMNS, SupportModel
 from physics.support.ranges import check_value, require_point
 from physics.support.reference import RIG_JOURNAL_MASS_KG
 
@@ -195,7 +196,7 @@ class RigRecord:
 def as_batch(conditions, n=None):
     """Columns temperature_C, force_N, frequency_Hz (+ optional) of a mapping/DataFrame as arrays (batch,)."""
     arrays = {k: np.atleast_1d(np.asarray(conditions[k], dtype=float)) for k in conditions.keys()}
-    for name in ("temperature_C", "force_N", "frequency_Hz"):
+    for name in POINT_COLUMNS:
         if name not in arrays:
             raise InputError(f"conditions lack the column {name!r}; they have {sorted(arrays)}")
     size = max(a.size for a in arrays.values())
@@ -212,7 +213,7 @@ def condition_parameters(rig: Rig, cond: dict):
     require_point("frequency_Hz", cond["frequency_Hz"])
     c = require_point("clearance_m", cond.get("clearance_m", np.full_like(F, s.sfd.c)))
     K_sc = require_point("cage_stiffness_N_per_m", cond.get("cage_stiffness_N_per_m", np.full_like(F, s.cage.K_sc)))
-    nominal_gap = getattr(s.bearing, "gap", None)  # None: a bearing without fit gap (a table, no bearing)
+    nominal_gap = bearing_gap(s.bearing)  # None: a bearing without fit gap (a table, no bearing)
     if nominal_gap is None and np.any(np.asarray(cond.get("bearing_gap_m", 0.0)) != 0.0):
         raise InputError("bearing_gap_m: this support's bearing has no fit gap (a force-deflection table or no "
                          "bearing); drop the bearing_gap_m column")
@@ -224,7 +225,7 @@ def condition_parameters(rig: Rig, cond: dict):
         from physics.rig.effects import RigEffects
 
         fx = RigEffects(rig.effects, F.size)
-        if getattr(s.bearing, "rigid", False) and fx.mods.uses("bearing_stiffness"):
+        if is_rigid(s.bearing) and fx.mods.uses("bearing_stiffness"):
             raise InputError("this support has no bearing: the rig takes no effect on the bearing stiffness "
                              "(a compliance in series with the journal is not modelled on a rigid element)")
         K_x, C_x = fx.mods.parallel(T_s, 2.0 * np.pi * cond["frequency_Hz"])
@@ -258,5 +259,5 @@ def linear_coefficients(rig: Rig, conditions) -> tuple:
 
 def gap_or_none(rig: Rig, p: dict):
     """The per-condition bearing gap, or None where all equal the bearing's (the model's 1-D table)."""
-    nominal = getattr(rig.support.bearing, "gap", None)
+    nominal = bearing_gap(rig.support.bearing)
     return None if nominal is None or np.all(p["gap"] == nominal) else p["gap"]

@@ -22,10 +22,11 @@ from physics.numerics.checks import InputError, PathError
 from physics.numerics.files import atomic_write
 from physics.numerics.frames import read_text
 from physics.rig.identification import IdentificationSettings, identify
+from physics.support.model import COEFFICIENT_COLUMNS, POINT_COLUMNS
 
 CHANNELS = ("time_s", "force_x_N", "force_y_N", "disp_x_m", "disp_y_m")
-REQUIRED_KEYS = ("temperature_C", "force_N", "frequency_Hz", "sample_rate_Hz", "mass_kg")
-IDENTIFIED_COLUMNS = ("temperature_C", "force_N", "frequency_Hz", "stiffness_N_per_m", "damping_Ns_per_m")
+REQUIRED_KEYS = (*POINT_COLUMNS, "sample_rate_Hz", "mass_kg")
+IDENTIFIED_COLUMNS = POINT_COLUMNS + COEFFICIENT_COLUMNS
 # a sample further from its channel's median than this many robust spreads (1.4826 MAD) is corrupt (a line
 # cut mid-number, -7.9 for -7.9e-06): a sinusoid's peak lies 1.41 spreads out, noise spikes a few
 SPIKE_SPREADS = 50.0

@@ -19,7 +19,7 @@
 Every kind offers what the network and the rig call: ``deflection(F, gap=None)`` (orbit
 deflection and tangent stiffness at a force), ``orbit_force(delta, gap=None)``, ``force_2d``,
 ``tangent_2d``, ``contact_onset`` and ``rigid``. A bearing with a fit clearance has the attribute
-``gap``; one without has none: ``getattr(bearing, "gap", None) is None`` tells them apart.
+``gap``; one without has none: :func:`bearing_gap` is None for it, and :func:`is_rigid` tells no bearing.
 """
 from __future__ import annotations
 

@@ -34,7 +34,7 @@ from physics.numerics.checks import InputError
 from physics.numerics.config_files import ConfigError, MergedConfig, load_config, merge_over_reference
 from physics.numerics.configuration import Configuration
 from physics.support.bearing import FourPointContactBearing
-from physics.support.bearing_kinds import NoBearing, RadialBallBearing, TableBearing
+from physics.support.bearing_kinds import NoBearing, RadialBallBearing, TableBearing, bearing_gap
 from physics.support.cage import SquirrelCage
 from physics.support.lubricant import Lubricant
 from physics.support.ranges import RANGES, check_value
@@ -149,7 +149,7 @@ def support_from_config(merged: MergedConfig, model_class):
         cage = SquirrelCage(K_sc=values["cage"]["K_sc"])
         tolerances = NuisanceTolerances(**values["tolerances"])
         rig = values["rig"]
-        sampling = _sampling_ranges(values, source, lubricant, getattr(bearing, "gap", None) is None)
+        sampling = _sampling_ranges(values, source, lubricant, bearing_gap(bearing) is None)
         model = model_class(lubricant=lubricant, sfd=sfd, bearing=bearing, cage=cage, mass=float(rig["mass_kg"]),
                              oil_flow=float(rig["oil_flow_L_per_min"]) * 1e-3 / 60.0, tolerances=tolerances,
                              sampling_ranges=sampling)

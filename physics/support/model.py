@@ -32,6 +32,7 @@ from physics.numerics.configuration import Configuration
 from physics.numerics.space import ParameterSpace
 from physics.support import network
 from physics.support.bearing import FourPointContactBearing
+from physics.support.bearing_kinds import bearing_gap, is_rigid
 from physics.support.cage import SquirrelCage
 from physics.support.lubricant import Lubricant
 from physics.support.network import ConvergenceError, SupportState
@@ -42,6 +43,7 @@ from physics.support.tolerances import NuisanceTolerances
 
 # the columns of a batch of points: the operating point, and parameters that override the model's per point
 POINT_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
+COEFFICIENT_COLUMNS = ("stiffness_N_per_m", "damping_Ns_per_m")  # the support's (and an identification's) K and C
 PARAMETER_COLUMNS = {
     "clearance_m": "m",
     "cage_stiffness_N_per_m": "N/m",
@@ -129,7 +131,7 @@ class SupportModel:
     def output_names(self) -> tuple[str, ...]:
         """The output columns of :meth:`evaluate`; without a bearing (rigid series element) its stiffnesses,
         infinite, are left out."""
-        if getattr(self.bearing, "rigid", False):
+        if is_rigid(self.bearing):
             return tuple(n for n in self.all_output_names if n not in RIGID_BEARING_DROPS)
         return self.all_output_names
 
@@ -173,7 +175,7 @@ class SupportModel:
         """The :class:`~uq.space.ParameterSpace` of the sampled inputs over their ranges: the reference's six, or
         a configuration file's ``[ranges]``; without a bearing gap (a table bearing, no bearing) the gap is left out."""
         ranges = dict(self.sampling_ranges) if self.sampling_ranges is not None else dict(DEFAULT_RANGES)
-        if getattr(self.bearing, "gap", None) is None:
+        if bearing_gap(self.bearing) is None:
             ranges.pop("bearing_gap_m", None)
         return ParameterSpace.uniform(ranges, units={k: UNITS[k] for k in ranges})
 

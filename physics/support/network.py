@@ -26,6 +26,7 @@ from physics.effects.base import FilmState
 from physics.effects.modifiers import ComponentModifiers
 from physics.numerics.checks import OutsideValidity, require_in_range
 from physics.support import sfd as sfd_module
+from physics.support.bearing_kinds import is_rigid
 from physics.support.lubricant import KELVIN
 from physics.support.ranges import require_point
 
@@ -126,7 +127,7 @@ def solve(
         K_x, C_x = mods.parallel(T_s, omega)
         K_sc = mods.cage_stiffness(K_sc, T_s) + K_x
 
-    rigid = bool(getattr(model.bearing, "rigid", False))  # no bearing: the series element is rigid
+    rigid = is_rigid(model.bearing)  # no bearing: the series element is rigid
     if bearing_gap_m is None:
         delta_b, tangent = model.bearing.deflection(F)
     else:

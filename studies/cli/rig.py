@@ -23,11 +23,12 @@ from physics.numerics.frames import line_of, numeric_cells, read_csv_cells
 from physics.rig import LINEAR_COLUMNS, Rig, simulate
 from physics.rig.raw_files import identify_directory, write_frame, write_test
 from physics.rig.sensors import Sensors, measure
+from physics.support.model import POINT_COLUMNS
 from studies.cli.common import declare_outputs, output_parser
 from studies.cli.configs import add_config, rig_of
 from studies.cli.support import require_physical
 
-CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
+CONDITION_COLUMNS = POINT_COLUMNS
 OPTIONAL_COLUMNS = ("clearance_m", "cage_stiffness_N_per_m", "bearing_gap_m", "repeat", *LINEAR_COLUMNS)
 
 

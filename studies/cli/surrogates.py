@@ -17,12 +17,13 @@ import numpy as np
 import pandas as pd
 
 from physics.numerics.checks import InputError
+from physics.support.model import COEFFICIENT_COLUMNS
 from studies.cli.adaptive import add_adaptive_options, generate_adaptive
 from studies.cli.common import add_output, declare_outputs
 from studies.cli.configs import add_config, support_of
 from studies.cli.progress import Steps
 
-DEFAULT_OUTPUTS = ("stiffness_N_per_m", "damping_Ns_per_m")
+DEFAULT_OUTPUTS = COEFFICIENT_COLUMNS
 KIND_WORDS = {"gp": "GP", "nn": "NN ensemble", "multifidelity": "multi-fidelity surrogate"}
 
 

@@ -31,7 +31,9 @@ one listed after it, nor the modules at the top):
 - :mod:`~uq.diagnosis.report`: the result (:mod:`~uq.diagnosis.report.diagnosis`,
   :mod:`~uq.diagnosis.report.support`, :mod:`~uq.diagnosis.report.drivetrain`), its words
   (:mod:`~uq.diagnosis.report.words`) and the competing explanations (:mod:`~uq.diagnosis.report.explain`);
-- :mod:`~uq.diagnosis.ladder`: the ladders (:mod:`~uq.diagnosis.ladder.support`,
+- :mod:`~uq.diagnosis.ladder`: the one ladder (:mod:`~uq.diagnosis.ladder.ladder`, its refits
+  :mod:`~uq.diagnosis.ladder.refit` and verdict :mod:`~uq.diagnosis.ladder.verdict`) over the protocol of
+  :mod:`~uq.diagnosis.ladder.protocol`, and one module per model kind (:mod:`~uq.diagnosis.ladder.support`,
   :mod:`~uq.diagnosis.ladder.drivetrain`).
 
 On top: :mod:`~uq.diagnosis.targets` (what is diagnosed: the model object of the user's machine, its

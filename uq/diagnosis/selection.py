@@ -24,16 +24,19 @@ configuration; :mod:`uq.diagnosis.targets`) walks the ladder:
    physics sits when the catalogue does not explain it;
 3. forward selection with a backward check (effects composed inside the physics) that never
    raises chi2/nu or the cross-validated error;
-4. a verdict: adequate, explained, incomplete, unexplained or ambiguous (with the test point
-   that tells the tied candidates apart); the smallest detectable size of each effect.
+4. a verdict (:class:`uq.diagnosis.calibration.verdicts.Verdict`, decided by
+   :func:`uq.diagnosis.ladder.verdict.decide_verdict`): adequate, explained, incomplete, unexplained or
+   ambiguous (with the test point that tells the tied candidates apart); the smallest detectable size of
+   each effect.
 
 Before step 1, :mod:`uq.diagnosis.calibration.mismatch` asks whether the data look like this configuration at
 all: data from another machine or with a unit slip get the verdict ``mismatch``, said first, with how
 far the nuisances would have to move, and no effect is named.
 
-The drivetrain's diagnosis (modal frequencies against torque, :mod:`uq.diagnosis.ladder.drivetrain`)
-follows the same method: grouped cross-validation by blocks of torques, ties, smallest detectable
-sizes and the hook-level discrepancy of its spring groups and bodies.
+One ladder serves every model kind (:class:`uq.diagnosis.ladder.ladder.Ladder`, over the
+:class:`uq.diagnosis.ladder.protocol.Diagnosable` protocol): the drivetrain's diagnosis (modal frequencies
+against torque, :mod:`uq.diagnosis.ladder.drivetrain`) is the same selection, backward check included, with
+grouped cross-validation by blocks of torques and the hook-level discrepancy of its spring groups and bodies.
 """
 from __future__ import annotations
 

@@ -89,7 +89,7 @@ def compare(meas: Measurements, cal: Calibration) -> Comparison:
         zbar = np.stack([np.bincount(meas.condition, z[:, k], minlength=m) for k in range(2)], 1) / counts[:, None]
         ss_lof = float(np.sum(counts[:, None] * zbar**2))
         ss_pe = chi2 - ss_lof
-        df_lof, df_pe = max(2 * m - p, 1), 2 * meas.pure_error_dof()
+        df_lof, df_pe = dof(2 * m, p), 2 * meas.pure_error_dof()
         lof_p = float(stats.f.sf((ss_lof / df_lof) / (ss_pe / df_pe), df_lof, df_pe))
     else:
         lof_p = float(stats.chi2.sf(chi2, nu))

@@ -24,6 +24,7 @@ import pandas as pd
 from physics.effects import Parameter
 from physics.numerics.checks import OutsideValidity
 from physics.support import ConvergenceError, SupportModel, network
+from physics.support.bearing_kinds import bearing_gap
 from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG, SAMPLING_RANGES
 from physics.support.tolerances import NuisanceTolerances
 from uq.diagnosis.calibration.parameters import ParameterisedForward
@@ -58,7 +59,7 @@ def support_nuisances(model: SupportModel) -> tuple[Parameter, ...]:
     which the reference model gives exactly); no gap where the bearing has no fit gap (a table or none)."""
     tol, ref = model.tolerances, {q.name: q for q in DEFAULT_NUISANCES}
     c, K, m = float(model.sfd.c), float(model.cage.K_sc), float(model.mass)
-    gap = getattr(model.bearing, "gap", None)
+    gap = bearing_gap(model.bearing)
     w_c = tol.clearance_rel / REFERENCE_TOLERANCES.clearance_rel
     w_k = tol.cage_stiffness_rel / REFERENCE_TOLERANCES.cage_stiffness_rel
     w_m = tol.mass_kg / REFERENCE_TOLERANCES.mass_kg

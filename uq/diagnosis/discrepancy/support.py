@@ -33,6 +33,8 @@ from uq.diagnosis.discrepancy.shapes import Coefficients, correction_shape, lege
 from uq.diagnosis.measurements.support import CONDITION_COLUMNS
 
 DEGREES = (0, 1, 2)
+PARALLEL_K_SCALE, PARALLEL_C_SCALE = 1e6, 1e3  # units of the additive parallel corrections: 1 MN/m, 1 kN s/m
+ADDITIVE_SD, FACTOR_SD = 20.0, 1.0  # prior sd of a correction's coefficients: additive (in its unit), log factor
 G = (Parameter("g", 0.0, (-1e4, 1e4), 1.0),)  # the per-point correction value the hooks read
 
 
@@ -85,14 +87,14 @@ class ParallelKCorrection(BaseEffect):
     name, parameters = "discrepancy:parallel_K", G
 
     def parallel(self, p, T_s, omega):
-        return 1e6 * p["g"], 0.0 * p["g"]
+        return PARALLEL_K_SCALE * p["g"], 0.0 * p["g"]
 
 
 class ParallelCCorrection(BaseEffect):
     name, parameters = "discrepancy:parallel_C", G
 
     def parallel(self, p, T_s, omega):
-        return 0.0 * p["g"], 1e3 * p["g"]
+        return 0.0 * p["g"], PARALLEL_C_SCALE * p["g"]
 
 
 class BearingCorrection(BaseEffect):
@@ -120,14 +122,20 @@ class Hook:
     what: str
     unit: str
 
+    @property
+    def prior_sd(self) -> float:
+        """The prior sd of each coefficient of its correction: in units of ``scale`` where additive (20 MN/m,
+        20 kN s/m, 20 kg), of the log factor otherwise."""
+        return ADDITIVE_SD if self.additive else FACTOR_SD
+
 
 HOOK_CORRECTIONS = (
     Hook("clearance", ClearanceCorrection(), False, 1.0, "the squeeze-film clearance", "-"),
     Hook("cage_stiffness", CageCorrection(), False, 1.0, "the squirrel-cage stiffness", "-"),
     Hook("film_K", FilmKCorrection(), False, 1.0, "the film stiffness", "-"),
     Hook("film_C", FilmCCorrection(), False, 1.0, "the film damping", "-"),
-    Hook("parallel_K", ParallelKCorrection(), True, 1e6, "a stiffness in parallel with the film", "N/m"),
-    Hook("parallel_C", ParallelCCorrection(), True, 1e3, "a damping in parallel with the film", "N s/m"),
+    Hook("parallel_K", ParallelKCorrection(), True, PARALLEL_K_SCALE, "a stiffness in parallel with the film", "N/m"),
+    Hook("parallel_C", ParallelCCorrection(), True, PARALLEL_C_SCALE, "a damping in parallel with the film", "N s/m"),
     Hook("bearing_stiffness", BearingCorrection(), False, 1.0,
          "the bearing stiffness (a compliance in series with the balls)", "-"),
     Hook("added_mass", AddedMassCorrection(), True, 1.0, "an added mass on the film", "kg"),
@@ -145,7 +153,7 @@ class _Corrected:
 
     def __init__(self, conditions, effects, hook: Hook, basis: np.ndarray, **kwargs):
         k = basis.shape[1]
-        sd = 20.0 if hook.additive else 1.0
+        sd = hook.prior_sd
         self.holder = Coefficients(hook.effect.name, tuple(
             Parameter(f"c{j}", 0.0, (-10 * sd, 10 * sd), sd, scale=0.1 * sd) for j in range(k)))
         super().__init__(conditions, tuple(effects) + (self.holder,), **kwargs)
@@ -224,7 +232,7 @@ def hook_discrepancy(meas, cal, effects, J: np.ndarray, u_hat: np.ndarray, scale
         if not np.isfinite(d).all() or not np.any(d):
             continue
         dirs[hook.name] = d.ravel()
-        sd = 20.0 if hook.additive else 1.0
+        sd = hook.prior_sd
         best = None
         for name, x in xs.items():
             for degree in DEGREES:

@@ -19,9 +19,10 @@ import pandas as pd
 
 from physics.numerics.checks import InputError, OutsideValidity
 from physics.numerics.frames import read_csv_cells
+from physics.support.model import COEFFICIENT_COLUMNS, POINT_COLUMNS
 
-CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
-OUTPUT_COLUMNS = ("stiffness_N_per_m", "damping_Ns_per_m")
+CONDITION_COLUMNS = POINT_COLUMNS  # the operating point, as the support's model names it
+OUTPUT_COLUMNS = COEFFICIENT_COLUMNS
 OUTPUTS = ("stiffness", "damping")  # the outputs' short names (the JSON's rmse_rel_stiffness, where's output)
 REQUIRED_COLUMNS = CONDITION_COLUMNS + OUTPUT_COLUMNS
 SIGMA_COLUMNS = ("stiffness_sigma", "damping_sigma")
