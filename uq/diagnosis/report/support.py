@@ -9,7 +9,7 @@ from scipy import stats
 
 from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.measurements.support import OUTPUTS
-from uq.diagnosis.report.diagnosis import Diagnosis
+from uq.diagnosis.report.diagnosis import Diagnosis, version_name
 from uq.diagnosis.report.words import WORDS, change_words, pct_words
 from uq.diagnosis.screening.candidates import CandidateRow
 from uq.diagnosis.screening.steps import TIE_BIC, TestPoint
@@ -53,7 +53,7 @@ class SupportDiagnosis(Diagnosis):
 
     def to_frame(self) -> pd.DataFrame:
         """The ladder as a table."""
-        return pd.DataFrame([{**r.to_dict(), "effects": "+".join(r.effects) or "baseline"} for r in self.ladder])
+        return pd.DataFrame([{**r.to_dict(), "effects": version_name(r.effects)} for r in self.ladder])
 
     def describe_misfit(self, output: str) -> str:
         """'damping is under-predicted by 40-80 %, more when hot' from the baseline's condition means."""
