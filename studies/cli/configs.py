@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, OutsideValidity
 from physics.numerics.files import atomic_write
 from studies.cli.common import add_output
 
@@ -184,7 +184,7 @@ def support_summary(model) -> list[str]:
                      f"(the low corner of [ranges]): K = {out.stiffness_N_per_m:.6g} N/m, "
                      f"C = {out.damping_Ns_per_m:.6g} N s/m, eccentricity {out.eccentricity_ratio:.3g}, "
                      f"natural frequency {out.natural_frequency_Hz:.4g} Hz with {model.mass:g} kg")
-    except InputError as error:
+    except (InputError, OutsideValidity) as error:
         lines.append(f"at the low corner of [ranges] the model refuses: {error}")
     return lines
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, OutsideValidity
 from physics.numerics.files import atomic_write
 from physics.numerics.frames import line_of, numeric_cells, read_csv_cells
 from physics.support.ranges import POINT_RANGES
@@ -74,7 +74,7 @@ def predict_support(args: argparse.Namespace) -> int:
     points = _read_points(args)
     try:
         out = model.evaluate(points)
-    except InputError as error:
+    except (InputError, OutsideValidity) as error:  # a bad value, or a point outside the model: said with its file
         raise InputError(f"{args.points or 'the point given'}: {error}") from error
     result = pd.concat([points.reset_index(drop=True), out.reset_index(drop=True)], axis=1)
     suffix = None if args.output is None else args.output.suffix.lower()
