@@ -40,6 +40,7 @@ from __future__ import annotations
 from physics.effects import find_effect
 from physics.numerics.checks import InputError
 from uq.diagnosis.arguments import check_arguments
+from uq.diagnosis.calibration import slips
 from uq.diagnosis.report.diagnosis import Diagnosis
 from uq.diagnosis.targets import as_target
 
@@ -82,7 +83,14 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
     target = as_target(model)
     pool = resolve_candidates(candidates, target)
     max_effects = target.max_effects if max_effects is None else max_effects
-    return target.run(target.read(measurements), pool, max_effects, n_boot, seed, discrepancy)
+    try:
+        meas = target.read(measurements)
+    except InputError as error:  # refused as given: a slip of units or columns may explain it
+        slip = slips.refusal(measurements, target, error)
+        if slip is None:
+            raise
+        raise slip from error
+    return target.run(meas, pool, max_effects, n_boot, seed, discrepancy)
 
 
 def resolve_candidates(candidates, model) -> tuple:

@@ -29,14 +29,17 @@ from physics.effects import DrivetrainEffect, Parameter
 from physics.effects.hooks import call_hook
 from uq.diagnosis.calibration.parameters import ParameterisedForward
 
-NUISANCES = tuple(Parameter(name, 1.0, (0.7, 1.4), 0.05, "-") for name in
+PRIOR_REL = 0.05  # of the model's scale: the prior's sd
+# the search box, 0.5-2 times the model's scale (-10 to +20 prior sigmas): wide enough that a scale on its
+# bound is a finding (the data would take it beyond any tolerance), not a wall that hides how far it would go
+BOUNDS_REL = (0.5, 2.0)
+NUISANCES = tuple(Parameter(name, 1.0, BOUNDS_REL, PRIOR_REL, "-") for name in
                   ("bearing_scale", "mesh_scale", "freewheel_scale", "chain_scale", "housing_scale"))
-PRIOR_REL, BOUNDS_REL = 0.05, (0.7, 1.4)  # of the model's scale: sd and box
 EXTRA_TRACKED = 4  # modes above the highest measured one that the tracking may hand over to
 
 
 def drivetrain_nuisances(model: DrivetrainModel) -> tuple[Parameter, ...]:
-    """The five stiffness scales of ``model`` as nuisances: prior mean its own scale, sd 5 % and box 0.7-1.4 of it
+    """The five stiffness scales of ``model`` as nuisances: prior mean its own scale, sd 5 % and box 0.5-2 of it
     (the reference's, :data:`NUISANCES`, exactly)."""
     return tuple(Parameter(q.name, float(v), (v * BOUNDS_REL[0], v * BOUNDS_REL[1]), v * PRIOR_REL, "-")
                  for q in NUISANCES for v in (float(getattr(model, q.name)),))

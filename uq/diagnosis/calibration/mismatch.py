@@ -48,6 +48,8 @@ class UnitSlip:
     ratio: float
     factor: float
     statement: str
+    fix: str = ""  # the fix in words (the slips of uq.diagnosis.calibration.slips)
+    chi2_per_dof_fixed: float | None = None  # the nominal model's chi2/nu on the fixed data
 
     def to_dict(self) -> dict:
         return asdict(self)  # every field, in order: the contract's keys
@@ -82,14 +84,21 @@ class ConfigurationCheck:
     statement: str | None = None
     unit_slips: tuple[UnitSlip, ...] = ()
     moves: tuple[NuisanceMove, ...] = ()
+    plausibility: dict | None = None  # the final explanation's (uq.diagnosis.calibration.plausibility)
+    reach_chi2_per_dof: float | None = None  # the reach fit's, where one was made
+    in_play: tuple[str, ...] = ()  # the explanations still in play: effects and "another configuration"
 
     @property
     def consistent(self) -> bool:
-        return self.status == "consistent"
+        """No slip and no other configuration: the data may be diagnosed (an "ambiguous" check still names
+        the effects in play, beside another configuration)."""
+        return self.status not in ("unit slip", "another configuration")
 
     def to_dict(self) -> dict:
         return {"status": self.status, "nominal_chi2_per_dof": self.nominal_chi2_per_dof, "statement": self.statement,
-                "unit_slips": [s.to_dict() for s in self.unit_slips], "moves": [m.to_dict() for m in self.moves]}
+                "unit_slips": [s.to_dict() for s in self.unit_slips], "moves": [m.to_dict() for m in self.moves],
+                "plausibility": self.plausibility, "reach_chi2_per_dof": self.reach_chi2_per_dof,
+                "in_play": list(self.in_play)}
 
 
 def unit_slips(y: np.ndarray, nominal: np.ndarray, columns) -> list[UnitSlip]:

@@ -31,6 +31,7 @@ class Rung:
     chi2_per_dof: float
     lack_of_fit_p: float
     cv_error: float
+    plausibility: dict | None = None  # its nuisances' (uq.diagnosis.calibration.plausibility), where judged
 
     @property
     def consistent(self) -> bool:
@@ -39,7 +40,8 @@ class Rung:
 
     def to_dict(self) -> dict:
         return {"effects": list(self.effects), **{f"rmse_rel_{k}": v for k, v in self.rmse_rel.items()},
-                "chi2_per_dof": self.chi2_per_dof, "lack_of_fit_p": self.lack_of_fit_p, "cv_error": self.cv_error}
+                "chi2_per_dof": self.chi2_per_dof, "lack_of_fit_p": self.lack_of_fit_p, "cv_error": self.cv_error,
+                **({} if self.plausibility is None else {"plausibility": self.plausibility})}
 
 
 @dataclass(frozen=True, kw_only=True)

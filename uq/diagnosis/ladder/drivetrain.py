@@ -14,12 +14,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from uq.diagnosis.calibration import mismatch
+from uq.diagnosis.calibration import judgement, mismatch
+from uq.diagnosis.calibration import slips as unit_slips
 from uq.diagnosis.calibration.adequacy import ALPHA, verdict, where_modal
 from uq.diagnosis.calibration.fit import calibrate_modal
 from uq.diagnosis.calibration.forward_drivetrain import assign_modes, note_reassigned
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
-from uq.diagnosis.calibration.rungs import NominalFit, modal_nominal, modal_rmse_rel, modal_rung
+from uq.diagnosis.calibration.plausibility import plausibility
+from uq.diagnosis.calibration.rungs import NominalFit, modal_nominal, modal_rung
 from uq.diagnosis.discrepancy.drivetrain import modal_discrepancy
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.report.drivetrain import DrivetrainDiagnosis
@@ -77,20 +79,19 @@ def discriminating_torque(meas, a, b, by_name, target) -> dict:
     return {"torque_Nm": float(grid[i]), "mode": int(j), "separation_sigma": float(gap[i, j])}
 
 
-def configuration_check(meas: ModalMeasurements, target, base, nuisances, nominal_rows: np.ndarray,
-                        nominal: NominalFit) -> ConfigurationCheck:
-    """Do the frequencies look like this drivetrain (:mod:`uq.diagnosis.calibration.mismatch`)? A unit slip, or data far
-    from the nominal model and from the calibrated baseline; then how far the scales would have to move."""
+def slip_check(meas: ModalMeasurements, target, nominal_rows: np.ndarray, nominal: NominalFit) -> ConfigurationCheck:
+    """A unit slip of the frequencies (:mod:`uq.diagnosis.calibration.mismatch`) or a slip of units and columns
+    (:mod:`uq.diagnosis.calibration.slips`), before any effect is screened."""
     slips = mismatch.unit_slips(meas.y[:, None], nominal_rows[:, None], ("frequency_Hz",))
-    shifts = (base.theta - np.array([q.neutral for q in nuisances])) / np.array([q.prior_sd for q in nuisances])
-    rmse = modal_rmse_rel(meas, base)
-    if not slips and not mismatch.is_far(nominal.chi2_per_dof, shifts, [rmse]):
-        return mismatch.consistent(nominal.chi2_per_dof)
-    moved = []
-    if not slips:
-        reach = mismatch.reach_nuisances(nuisances)
-        moved = mismatch.moves(reach, calibrate_modal(meas, model=target.model, nuisances=reach, x0=base.theta).theta)
-    return mismatch.check(nominal.chi2_per_dof, slips, moved, {"frequency": rmse})
+    slips = slips or [s for s in (unit_slips.find(meas.frame, target, nominal.chi2_per_dof),) if s]
+    return mismatch.check(nominal.chi2_per_dof, slips, [], {}) if slips else mismatch.consistent(nominal.chi2_per_dof)
+
+
+def reach_fit(meas: ModalMeasurements, target, base, nuisances) -> judgement.ReachFit:
+    """The baseline with its scales free in a wide box (:func:`uq.diagnosis.calibration.mismatch.reach_nuisances`)."""
+    reach = mismatch.reach_nuisances(nuisances)
+    cal = calibrate_modal(meas, model=target.model, nuisances=reach, x0=base.theta)
+    return judgement.ReachFit(chi2_per_dof=_chi2_nu(meas, cal), moves=tuple(mismatch.moves(reach, cal.theta)))
 
 
 def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_boot: int, seed,
@@ -128,8 +129,8 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     idx_nom = assign_modes(meas, f_nom)
     f_rows = f_nom[meas.condition, idx_nom[meas.condition, meas.mode]]
     nominal = modal_nominal(meas, f_rows)
-    config_check = configuration_check(meas, target, base, fw0.nuisances, f_rows, nominal)
-    if not config_check.consistent:  # another machine or a unit slip: no effect, no hook is named
+    config_check = slip_check(meas, target, f_rows, nominal)
+    if not config_check.consistent:  # a unit slip: no effect, no hook is named
         max_effects, discrepancy, smallest = 0, False, {}
     disc = modal_discrepancy(meas, base, (), misfit_scale(base_chi2_nu), model) if discrepancy else []
     best_disc = next((d for d in disc if d.delta_bic > threshold), None)
@@ -168,7 +169,21 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     consistent = ladder[-1].consistent
     where_after = where_modal(meas, current.standardized, ALPHA / 10)
     v = verdict(selected, ladder[0].consistent, consistent, where_after, tied)
-    v = "mismatch" if not config_check.consistent else v
+    # -- is this the configuration at all? (uq.diagnosis.calibration.judgement) --------------------------------
+    cals = [base, *(calibrations["+".join(selected[: i + 1])] for i in range(len(selected)))]
+    ladder = [replace(r, plausibility=plausibility(fw0.nuisances, c.theta).to_dict()) for r, c in zip(ladder, cals)]
+    if config_check.consistent:
+        weighed = [judgement.Weighed(effects=r.effects, chi2_per_dof=r.chi2_per_dof, consistent=r.consistent,
+                                     plausibility=plausibility(fw0.nuisances, c.theta)) for r, c in zip(ladder, cals)]
+        v, config_check = judgement.judge(v, weighed, nominal.chi2_per_dof,
+                                          lambda: reach_fit(meas, target, base, fw0.nuisances))
+    else:
+        v = "mismatch"
+    if v == "mismatch":  # another configuration or a unit slip: no effect and no hook is named
+        selected, ranking, history, disc, ladder, discrepancy = [], [], [], [], ladder[:1], False
+        tied, point, smallest, current, consistent = (), None, {}, base, ladder[0].consistent
+        where_after = where_modal(meas, base.standardized, ALPHA / 10)
+    # ----------------------------------------------------------------------------------------------------------
     disc_final = []
     if discrepancy and selected and not consistent:  # what is still missing beside the selected effects
         disc_final = modal_discrepancy(meas, current, [by_name[n] for n in selected],
@@ -185,5 +200,5 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
         calibrations=calibrations, where_final=where_after, smallest_detectable=smallest, tied=tied,
         discriminating_point=point, nominal=nominal, nuisances=tuple(nuisances), discrepancy=tuple(disc),
         discrepancy_final=tuple(disc_final), rejected=tuple(rejected), configuration_check=config_check,
-        explanation=(mismatch_explanation(config_check) if v == "mismatch" else
+        explanation=(mismatch_explanation(config_check) if not config_check.consistent or config_check.in_play else
                      best_explanation(selected, v, first_bic, disc, nuisances, threshold)))

@@ -6,12 +6,16 @@ carries: its forward model, nuisances, hook corrections, design grid and validit
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from uq.diagnosis.calibration import mismatch
+from uq.diagnosis.calibration import judgement, leads, mismatch
+from uq.diagnosis.calibration import slips as unit_slips
 from uq.diagnosis.calibration.adequacy import ALPHA, OUTPUTS, compare, verdict, where
 from uq.diagnosis.calibration.fit import calibrate
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration.plausibility import per_output_chi2, plausibility
 from uq.diagnosis.calibration.rungs import NominalFit, support_nominal, support_rung
 from uq.diagnosis.discrepancy.support import hook_discrepancy
 from uq.diagnosis.measurements.support import OUTPUT_COLUMNS, Measurements, check_validity
@@ -39,19 +43,35 @@ from uq.diagnosis.screening.steps import (
 MIN_DELTA_BIC = 2.0  # floor of the acceptance bar: at least "positive" evidence (Kass & Raftery)
 
 
-def configuration_check(meas: Measurements, target, base, base_fw, base_comp, nominal_pred,
-                        nominal: NominalFit) -> ConfigurationCheck:
-    """Do the data look like this configuration (:mod:`uq.diagnosis.calibration.mismatch`)? A unit slip of an output, or
-    data far from the nominal model and from the calibrated baseline; then how far the nuisances would move."""
+def slip_check(meas: Measurements, target, nominal_pred, nominal: NominalFit) -> ConfigurationCheck:
+    """A unit slip of an output (:mod:`uq.diagnosis.calibration.mismatch`) or a slip of units and columns
+    (:mod:`uq.diagnosis.calibration.slips`), checked before any effect is screened."""
     slips = mismatch.unit_slips(meas.y, nominal_pred[meas.condition], OUTPUT_COLUMNS)
-    shifts = (base.theta - base_fw.mean) / base_fw.sd
-    if not slips and not mismatch.is_far(nominal.chi2_per_dof, shifts, base_comp.rmse_rel):
-        return mismatch.consistent(nominal.chi2_per_dof)
-    moved = []
-    if not slips:
-        fw = target.forward(meas.conditions, [], nuisances=mismatch.reach_nuisances(base_fw.nuisances))
-        moved = mismatch.moves(fw.nuisances, calibrate(meas, forward=fw, x0=base.theta).theta)
-    return mismatch.check(nominal.chi2_per_dof, slips, moved, dict(zip(OUTPUTS, map(float, base_comp.rmse_rel))))
+    slips = slips or [s for s in (unit_slips.find(meas.frame, target, nominal.chi2_per_dof),) if s]
+    return mismatch.check(nominal.chi2_per_dof, slips, [], {}) if slips else mismatch.consistent(nominal.chi2_per_dof)
+
+
+def reach_fit(meas: Measurements, target, base, base_fw) -> judgement.ReachFit:
+    """The baseline with its nuisances free in a wide box (:func:`uq.diagnosis.calibration.mismatch.reach_nuisances`).
+    """
+    fw = target.forward(meas.conditions, [], nuisances=mismatch.reach_nuisances(base_fw.nuisances))
+    cal = calibrate(meas, forward=fw, x0=base.theta)
+    return judgement.ReachFit(chi2_per_dof=float(compare(meas, cal).chi2_per_dof),
+                              moves=tuple(mismatch.moves(fw.nuisances, cal.theta)))
+
+
+def output_chi2(meas: Measurements, nominal_pred, base_comp) -> dict:
+    """The chi2 per point of each output, of the nominal model and of the calibrated baseline."""
+    z_nominal = (meas.y - nominal_pred[meas.condition]) / meas.sigma
+    return {"nominal": per_output_chi2(z_nominal, OUTPUTS), "calibrated": per_output_chi2(base_comp.standardized,
+                                                                                          OUTPUTS)}
+
+
+def weighed(ladder, calibrations, keys, nuisances) -> list[judgement.Weighed]:
+    """The ladder's rungs as the judgement weighs them (``keys``: each rung's calibration key)."""
+    return [judgement.Weighed(effects=r.effects, chi2_per_dof=r.chi2_per_dof, consistent=r.consistent,
+                              plausibility=plausibility(nuisances, calibrations[k].theta))
+            for r, k in zip(ladder, keys)]
 
 
 def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot: int, seed,
@@ -63,9 +83,14 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     base_fw = forward(meas.conditions, [])
     base = calibrate(meas, forward=base_fw)
     base_comp = compare(meas, base)
-    base_cv = grouped_cv(meas, [], base, folds, forward, base_fw)
     nominal_pred = base_fw.predict(base_fw.mean)
     nominal = support_nominal(meas, nominal_pred)
+    chi2_out = output_chi2(meas, nominal_pred, base_comp)
+    lead = leads.find(chi2_out["nominal"], chi2_out["calibrated"], plausibility(base_fw.nuisances, base.theta))
+    if lead is not None:  # the baseline with that nuisance held at its prior (uq.diagnosis.calibration.leads)
+        base = calibrate(meas, forward=forward(meas.conditions, [], leads.held(base_fw.nuisances, lead.nuisances)))
+        base_comp = compare(meas, base)
+    base_cv = grouped_cv(meas, [], base, folds, forward, base_fw)
     where_base = where(meas, base_comp.standardized)
 
     # screen: signatures, identifiability, null threshold, smallest detectable
@@ -84,8 +109,8 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     smallest = {e.name: {q.name: float(v) for q, v in
                          zip(e.parameters, smallest_detectable(sigs[e.name], J, threshold, base.n_obs,
                                                                len(e.parameters)))} for e in pool}
-    config_check = configuration_check(meas, target, base, base_fw, base_comp, nominal_pred, nominal)
-    if not config_check.consistent:  # another machine or a unit slip: no effect, no hook is named
+    config_check = slip_check(meas, target, nominal_pred, nominal)
+    if not config_check.consistent:  # a unit slip: no effect, no hook is named
         max_effects, discrepancy, smallest = 0, False, {}
     # where the missing physics sits: a correction at each hook, weighed against the baseline's misfit
     disc, hook_dirs = (hook_discrepancy(meas, base, (), J, u_hat, misfit_scale(base_comp.chi2_per_dof), target)
@@ -97,6 +122,7 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     current, current_cv, current_comp = base, base_cv, base_comp
     ladder = [support_rung([], base_comp, base_cv)]
     calibrations, comparisons = {"baseline": base}, {"baseline": base_comp}
+    keys = ["baseline"]
     steps, tied, point, ranking = [], (), None, []
     for _ in range(max_effects):
         scale = misfit_scale(current_comp.chi2_per_dof)
@@ -133,11 +159,29 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
         key = "+".join(selected)
         calibrations[key], comparisons[key] = current, current_comp
         ladder.append(support_rung(selected, current_comp, current_cv))
+        keys.append(key)
 
     final_comp = current_comp
     where_final = where(meas, final_comp.standardized, alpha=ALPHA / 10)
     v = verdict(selected, base_comp.consistent, final_comp.consistent, where_final, tied)
-    v = "mismatch" if not config_check.consistent else v
+    # -- is this the configuration at all? (uq.diagnosis.calibration.judgement) --------------------------------
+    ladder = [replace(r, plausibility=plausibility(base_fw.nuisances, calibrations[k].theta).to_dict())
+              for r, k in zip(ladder, keys)]
+    if config_check.consistent:
+        v, config_check = judgement.judge(v, weighed(ladder, calibrations, keys, base_fw.nuisances),
+                                          nominal.chi2_per_dof, lambda: reach_fit(meas, target, base, base_fw))
+    else:
+        v = "mismatch"
+    ladder[0] = replace(ladder[0], plausibility={**ladder[0].plausibility, "chi2_per_output": chi2_out,
+                                                 "false_lead": None if lead is None else lead.to_dict()})
+    if lead is not None:
+        if config_check.statement is None:
+            config_check = replace(config_check, statement=lead.statement + ".")
+    if v == "mismatch":  # another configuration or a unit slip: no effect and no hook is named
+        selected, ranking, steps, disc, ladder, discrepancy = [], [], [], [], ladder[:1], False
+        tied, point, smallest, current, final_comp = (), None, {}, base, base_comp
+        where_final = where(meas, base_comp.standardized, alpha=ALPHA / 10)
+    # ----------------------------------------------------------------------------------------------------------
     disc_final = []
     if discrepancy and selected and not final_comp.consistent:  # what is still missing beside the selected
         fw_final = forward(meas.conditions, [by_name[n] for n in selected])
@@ -158,5 +202,5 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
         comparisons=comparisons, nominal=nominal, not_applicable=not_applicable, nuisances=tuple(nuisances),
         discrepancy=tuple(disc), discrepancy_final=tuple(disc_final), rejected=tuple(rejected),
         configuration_check=config_check,
-        explanation=(mismatch_explanation(config_check) if v == "mismatch" else
+        explanation=(mismatch_explanation(config_check) if not config_check.consistent or config_check.in_play else
                      best_explanation(selected, v, first_bic, disc, nuisances, threshold)))

@@ -32,9 +32,10 @@ def test_the_nominal_fit_is_a_rung_without_a_lack_of_fit_test():
 
 def test_a_consistent_check_says_nothing():
     check = mismatch.consistent(np.float64(1.3))
-    out = check_record(check, ["status", "nominal_chi2_per_dof", "statement", "unit_slips", "moves"])
+    out = check_record(check, ["status", "nominal_chi2_per_dof", "statement", "unit_slips", "moves", "plausibility",
+                               "reach_chi2_per_dof", "in_play"])
     assert out == {"status": "consistent", "nominal_chi2_per_dof": 1.3, "statement": None, "unit_slips": [],
-                   "moves": []}
+                   "moves": [], "plausibility": None, "reach_chi2_per_dof": None, "in_play": []}
     assert check.consistent
 
 
@@ -43,7 +44,7 @@ def test_a_unit_slip_is_named_with_its_column():
     slips = mismatch.unit_slips(y, np.array([[2e7, 2e3], [3e7, 3e3]]), ("stiffness_N_per_m", "damping_Ns_per_m"))
     (slip,) = slips
     assert isinstance(slip, UnitSlip) and slip.output == "damping_Ns_per_m" and slip.factor == 1e-3
-    check_record(slip, ["output", "ratio", "factor", "statement"])
+    check_record(slip, ["output", "ratio", "factor", "statement", "fix", "chi2_per_dof_fixed"])
     check = mismatch.check(1e6, slips, [], {"stiffness": 0.0, "damping": 1.0})
     assert check.status == "unit slip" and not check.consistent and "kN s/m" in check.statement
     assert check.to_dict()["unit_slips"] == [slip.to_dict()]

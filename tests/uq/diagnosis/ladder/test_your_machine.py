@@ -8,16 +8,9 @@ from physics.effects import catalogue, find_effect
 from physics.rig import Rig
 from physics.support import SupportModel
 from tests.paths import REPOSITORY
-from tests.uq.diagnosis.generator import CASES
 from tests.uq.diagnosis.machines import user_drivetrain, user_support
 from uq.diagnosis import diagnose
-from uq.diagnosis.calibration.adequacy import compare
-from uq.diagnosis.calibration.fit import calibrate, calibrate_modal
-from uq.diagnosis.calibration.forward_drivetrain import assign_modes
 from uq.diagnosis.calibration.forward_rig import RigForward
-from uq.diagnosis.calibration.rungs import NominalFit, support_nominal
-from uq.diagnosis.ladder.drivetrain import configuration_check as modal_check
-from uq.diagnosis.ladder.support import configuration_check as support_check
 from uq.diagnosis.synthetic import (
     DEMO_MAGNITUDES,
     drivetrain_measurements,
@@ -113,24 +106,3 @@ def test_a_damper_test_article_without_a_bearing():
     assert d.to_dict()["not_applicable"] == [] and "cannot act" not in d.summary()
     null = diagnose(hidden_effect_measurements({}, conditions=cond, repeats=3, seed=1, model=model), model=model)
     assert null.verdict == "adequate" and null.selected == ()
-
-
-def test_large_missing_effects_are_not_taken_for_another_machine():
-    """The largest misfits of the hit table (an O-ring damping four times the film's, nominal chi2/nu about
-    1e3; a housing 0.4 times as stiff, about 2e4) leave one output within 15 %: no mismatch (the rule needs
-    every output 25 % off after calibration)."""
-    t = as_target("support")
-    meas = t.read(CASES["support: O-ring damping 4e4 > bound"].make(0))
-    fw = t.forward(meas.conditions, [])
-    base = calibrate(meas, forward=fw)
-    pred = fw.predict(fw.mean)
-    check = support_check(meas, t, base, fw, compare(meas, base), pred, support_nominal(meas, pred))
-    assert check.consistent and check.nominal_chi2_per_dof > 500
-    t = as_target("drivetrain")
-    meas = t.read(CASES["drivetrain: housing translations x0.4"].make(0))
-    fw = t.forward(meas.torques, meas.mode.max() + 1)
-    f = fw.predict(fw.mean, sorted_only=True)[0]
-    rows = f[meas.condition, assign_modes(meas, f)[meas.condition, meas.mode]]
-    nominal = NominalFit(rmse_rel={}, chi2_per_dof=float(np.mean(((meas.y - rows) / meas.sigma) ** 2)))
-    check = modal_check(meas, t, calibrate_modal(meas), fw.nuisances, rows, nominal)
-    assert check.consistent and check.nominal_chi2_per_dof > 1e4

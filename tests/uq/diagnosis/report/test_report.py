@@ -33,7 +33,9 @@ def test_the_json_has_the_contract_keys(seals):
     assert list(out) == SUPPORT_KEYS
     assert json.loads(json.dumps(out)) == out
     assert list(out["ladder"][0]) == ["effects", "rmse_rel_stiffness", "rmse_rel_damping", "chi2_per_dof",
-                                      "lack_of_fit_p", "cv_error"]
+                                      "lack_of_fit_p", "cv_error", "plausibility"]
+    assert {"plausible", "tail_p", "mahalanobis", "z", "on_bound", "chi2_per_output", "false_lead"} <= set(
+        out["ladder"][0]["plausibility"])
     assert list(out["ranking"][0]) == ["effect", "params", "delta_cv", "delta_bic", "delta_bic_noise", "chi2_per_dof",
                                        "identifiability", "plausible", "beyond_plausible", "at_physical_limit",
                                        "taken", "reason"]
@@ -42,7 +44,9 @@ def test_the_json_has_the_contract_keys(seals):
     assert list(out["nominal"]) == ["effects", "rmse_rel_stiffness", "rmse_rel_damping", "chi2_per_dof",
                                     "lack_of_fit_p"]
     assert {"hook", "explains", "delta_bic", "input", "shape", "statement"} == set(out["discrepancy"][0])
-    assert list(out["configuration_check"]) == ["status", "nominal_chi2_per_dof", "statement", "unit_slips", "moves"]
+    assert list(out["configuration_check"]) == ["status", "nominal_chi2_per_dof", "statement", "unit_slips", "moves",
+                                                "plausibility", "reach_chi2_per_dof", "in_play"]
+    assert out["configuration_check"]["plausibility"]["plausible"]
 
 
 def test_the_result_holds_typed_records(seals):
