@@ -219,8 +219,12 @@ def large_ok(case: Large, out: dict) -> bool:
 
 def line(name: str, out: dict, ok: bool, seconds: float) -> str:
     hook = out["discrepancy"][0]["hook"] if out["discrepancy"] else None
-    return (f"| {name} | {'ok' if ok else 'WRONG'} | {out['verdict']} | {out['configuration_check']['status']} | "
-            f"{out['selected']} | {hook} | {seconds:.0f} s |")
+    check = out["configuration_check"]
+    rungs = ", ".join(f"{r['chi2_per_dof']:.3g} (p {r['plausibility']['tail_p']:.1g})" for r in out["ladder"])
+    reach = check.get("reach_chi2_per_dof")
+    return (f"| {name} | {'ok' if ok else 'WRONG'} | {out['verdict']} | {check['status']} | {out['selected']} | "
+            f"{hook} | nominal {check['nominal_chi2_per_dof']:.3g}; rungs {rungs}; reach "
+            f"{'-' if reach is None else format(reach, '.3g')} | {seconds:.0f} s |")
 
 
 def run(pattern: str = "", seed: int = 0) -> None:

@@ -8,6 +8,9 @@ times the prior's. The rule (:func:`judge`):
 
 - the final explanation is plausible and fits within the noise: the ladder's verdict stands (an effect,
   however large, that fits with plausible nuisances is an effect);
+- effects with plausible nuisances that leave the data far from the model (chi2/nu :data:`LEFT_CHI2` or
+  more, the nominal model's :data:`FAR_NOMINAL` or more) explain only part of a large misfit: another
+  configuration stays in play beside them (``ambiguous``);
 - otherwise the reach fit is made. It *fits far better* when its chi2/nu is :data:`FAR_RATIO` times
   smaller than that of every explanation with plausible nuisances (the nominal model among them);
 - ``mismatch`` when the reach fit fits far better and the final explanation is implausible, unless its
@@ -26,6 +29,8 @@ from uq.diagnosis.calibration.plausibility import Plausibility
 
 FAR_RATIO = 10.0  # the reach fit "fits far better": chi2/nu this many times smaller
 CLOSE_RATIO = 3.0  # effects with implausible nuisances stay in play when they fit this many times better than reach
+LEFT_CHI2 = 10.0  # effects that leave chi2/nu this high explain only part of the misfit ...
+FAR_NOMINAL = 100.0  # ... of a nominal model this far off (chi2/nu)
 ANOTHER = "another configuration"
 QUESTION = "Did you forget --config, or are its [tolerances] too tight?"
 
@@ -76,9 +81,15 @@ def judge(verdict: str, explanations: list[Weighed], nominal_chi2: float,
     ``nominal_chi2``: chi2/nu of the nominal model; ``reach``: makes the reach fit (called only when needed).
     """
     final, base = explanations[-1], explanations[0]
-    if final.plausibility.plausible and (final.consistent or base.plausibility.plausible):
+    partial = bool(final.effects) and final.chi2_per_dof >= LEFT_CHI2 and nominal_chi2 >= FAR_NOMINAL
+    if final.plausibility.plausible and (final.consistent or base.plausibility.plausible) and not partial:
         return verdict, _check("consistent", nominal_chi2, None, final)
     fit = reach()
+    if final.plausibility.plausible and partial:
+        text = (f"Two explanations stay in play: the effect(s) {', '.join(final.effects)} explain only part of the "
+                f"misfit (chi2/nu {nominal_chi2:.3g} nominal, {final.chi2_per_dof:.3g} with them), or another "
+                f"configuration (with {_moves_words(fit.moves)}, chi2/nu {fit.chi2_per_dof:.3g}). {QUESTION}")
+        return "ambiguous", _check(f"{ANOTHER} in play", nominal_chi2, text, final, fit, (*final.effects, ANOTHER))
     plausible_best = best_plausible(explanations, nominal_chi2)
     far_better = fit.chi2_per_dof * FAR_RATIO <= plausible_best
     effects = ", ".join(final.effects)

@@ -79,9 +79,19 @@ def test_a_plausible_effect_that_misfits_beside_a_far_better_reach_fit_is_ambigu
     v, check = judgement.judge("incomplete", [weighed([], 500.0, False, 9.0), weighed(["end_seals"], 40.0, False,
                                                                                         1.0)], 900.0, reach(2.0))
     assert v == "ambiguous" and "another configuration" in check.in_play and "end_seals" in check.statement
-    v, _ = judgement.judge("incomplete", [weighed([], 500.0, False, 9.0), weighed(["end_seals"], 40.0, False, 1.0)],
-                           900.0, reach(10.0))
+    v, _ = judgement.judge("incomplete", [weighed([], 500.0, False, 9.0), weighed(["end_seals"], 8.0, False, 1.0)],
+                           900.0, reach(2.0))
     assert v == "incomplete"  # the reach fit only 4 times better: the effect stands
+
+
+def test_effects_that_leave_a_large_misfit_keep_another_configuration_in_play():
+    """Plausible nuisances throughout, but the effect leaves chi2/nu 40 of a nominal 900: ambiguous; the same
+    remainder of a nominal model only 50 off is missing physics of another form (the verdict stands)."""
+    rungs = [weighed([], 500.0, False, 1.0), weighed(["rotor_inertia"], 40.0, False, 1.0)]
+    v, check = judgement.judge("incomplete", rungs, 900.0, reach(400.0))
+    assert v == "ambiguous" and check.in_play == ("rotor_inertia", "another configuration")
+    v, check = judgement.judge("incomplete", rungs, 50.0, never)
+    assert v == "incomplete" and check.status == "consistent"
 
 
 def test_a_nuisance_that_spoils_a_good_output_is_a_false_lead():
