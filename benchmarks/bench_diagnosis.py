@@ -14,6 +14,17 @@ of them in under 30 min of one core (18 s each).
 differs from the reference in every component, a drive unit with a larger chainring and a softer
 housing) beside the reference's, measured side by side (alternated, best of ``REPEATS``); the goal is
 a ratio within 1.5.
+
+``judgement``: the cost of the judgement "another machine, or a missing effect?" (plausibility, the slips, the
+reach fit where it is needed, a false lead's held baseline): the wall time of four diagnoses, a support with
+end seals, the damping-only support (a false lead), a foreign support (cage x1.3, mass x0.5, the reach fit)
+and a drive unit with clutch lash, best of ``REPEATS``. Run it on the commit before the judgement and on this
+one, side by side on the same machine,
+
+    OMP_NUM_THREADS=1 PYTHONPATH=BEFORE python benchmarks/bench_diagnosis.py judgement
+    OMP_NUM_THREADS=1 PYTHONPATH=$PWD python benchmarks/bench_diagnosis.py judgement
+
+(BEFORE: a checkout of that commit); the goal is a ratio within 1.5 for each.
 """
 import sys
 import time
@@ -128,9 +139,24 @@ def user() -> None:
           "(goal <= 1.5)")
 
 
+def judgement() -> None:
+    from tests.uq.diagnosis.foreign import FOREIGN, damping_only_data
+
+    seals = {"end_seals": DEMO_MAGNITUDES["end_seals"]}
+    lash = {"clutch_lash": {"lash_torque_Nm": 20.0}}
+    cases = {"support, end seals": (hidden_effect_measurements(seals, seed=0), "support"),
+             "support, damping only": (damping_only_data(0), "support"),
+             "support, foreign (cage x1.3, mass x0.5)": (FOREIGN["support: cage x1.3, mass x0.5"].make(0), "support"),
+             "drivetrain, clutch lash": (drivetrain_measurements(lash, torques=np.geomspace(2.0, 100.0, 8),
+                                                                 repeats=2, seed=0), "drivetrain")}
+    diagnose(cases["support, end seals"][0], discrepancy=False)  # bearing tables built once (not timed)
+    for name, (t, verdict) in side_by_side(cases).items():
+        print(f"judgement: {name}: {t:.1f} s ({verdict})", flush=True)
+
+
 def main(parts=("support", "drivetrain", "rig", "user")) -> None:
     for part in parts:
-        {"support": support, "drivetrain": drivetrain, "rig": rig, "user": user}[part]()
+        {"support": support, "drivetrain": drivetrain, "rig": rig, "user": user, "judgement": judgement}[part]()
 
 
 if __name__ == "__main__":

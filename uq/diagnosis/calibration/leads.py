@@ -39,6 +39,7 @@ class FalseLead:
     misfits: str
     chi2_nominal: dict[str, float]
     chi2_calibrated: dict[str, float]
+    held: tuple[str, ...] = ()  # the nuisances the baseline was calibrated with at their priors
 
     @property
     def statement(self) -> str:
@@ -46,8 +47,8 @@ class FalseLead:
         moved = ", ".join(f"{n} {z:+.1f} sigma" for n, z in zip(self.nuisances, self.shift_sigma))
         return (f"The calibration moved {moved} to absorb part of the {self.misfits} misfit, at the price of the "
                 f"{self.spoiled}, which the nominal model fitted within the noise (chi2 per point {a:.2g}, calibrated "
-                f"{b:.2g}): held at the prior{'s' if len(self.nuisances) > 1 else ''}, the {self.misfits} is what "
-                "misfits, not the " + self.spoiled)
+                f"{b:.2g}): with {', '.join(self.held or self.nuisances)} held at the prior, the {self.misfits} is "
+                "what misfits, not the " + self.spoiled)
 
     def to_dict(self) -> dict:
         return {**asdict(self), "statement": self.statement}

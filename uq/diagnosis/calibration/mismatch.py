@@ -1,22 +1,16 @@
-"""Do the data come from this configuration? Another machine or a unit slip, said before any effect is named.
-
-Two checks, made on the nominal model (every nuisance at its prior's mean, no effect) and the
-calibrated baseline before the catalogue is screened:
+"""Do the data come from this configuration? The records of the check, and the unit slip of a factor 1000.
 
 - a **unit slip**: an output whose measured values sit a uniform factor of about 1000 from the nominal
   model (damping given in kN s/m, stiffness in N/mm, frequencies in kHz): the median ratio of the
-  measured to the nominal values lies within a factor :data:`SLIP_BAND` of 1e3 or 1e-3;
-- **another machine**: the data sit far from the nominal configuration *and* from any calibration of it:
-  the nominal chi2/nu reaches :data:`FAR_CHI2`, at least :data:`FAR_COUNT` calibrated nuisances moved beyond
-  :data:`FAR_SIGMA` prior sigmas, and the calibrated baseline still misses *every* output by
-  :data:`FAR_RMSE` (relative RMS) or more. A missing effect, even a large one, leaves some output close
-  (an O-ring damping four times the film's leaves the stiffness within 14 %, a housing half as stiff leaves
-  the drivetrain's frequencies within 17 %); a wrong configuration (another damper, cage and bearing)
-  misses both K and C by about half.
+  measured to the nominal values lies within a factor :data:`SLIP_BAND` of 1e3 or 1e-3 (:func:`unit_slips`;
+  the other slips engineers make: :mod:`uq.diagnosis.calibration.slips`);
+- **another machine**: judged after the ladder from the plausibility of every explanation's nuisances and a
+  reach fit (:mod:`uq.diagnosis.calibration.judgement`): the nuisances in a box :data:`REACH` times the
+  prior's (:func:`reach_nuisances`), and how far each had to move (:func:`moves`).
 
 Either makes the verdict ``mismatch``: the diagnosis then names no effect and no hook-level discrepancy,
-and ``configuration_check`` says which parameters would have to move how far (a calibration of the
-nuisances in a box five times the prior's, :func:`reach_nuisances`), or which column looks off by 1000.
+and ``configuration_check`` (:class:`ConfigurationCheck`) says which parameters would have to move how far,
+or which column looks off and its fix.
 """
 from __future__ import annotations
 
@@ -26,10 +20,7 @@ import numpy as np
 
 SLIP_FACTOR = 1000.0
 SLIP_BAND = 3.0  # a median ratio within this factor of 1e3 (or 1e-3) reads as a unit slip
-FAR_CHI2 = 100.0  # nominal chi2/nu: "in the hundreds"
-FAR_SIGMA = 5.0  # a calibrated nuisance this far from its prior's mean has moved implausibly far
-FAR_COUNT = 2  # at least this many of them
-FAR_RMSE = 0.25  # and the calibrated baseline misses every output by at least this (relative RMS)
+FAR_SIGMA = 5.0  # a calibrated nuisance this far from its prior's mean has moved implausibly far (the words)
 REACH = 5.0  # the box of the reach fit: five times the prior's box about the prior mean
 
 SLIP_UNITS = {  # column -> (the unit a file 1000 times too small was likely written in, its SI unit)
@@ -120,12 +111,6 @@ def unit_slips(y: np.ndarray, nominal: np.ndarray, columns) -> list[UnitSlip]:
                                               f"configuration predicts (median ratio {ratio:.3g}): {guess} the "
                                               f"values would be {1 / factor:g} times those in the file"))
     return out
-
-
-def is_far(nominal_chi2_nu: float, shift_sigma: np.ndarray, rmse_rel: np.ndarray) -> bool:
-    """The data sit far from this configuration and from its calibrations (the rule of the module docstring)."""
-    moved = int(np.sum(np.abs(np.asarray(shift_sigma, float)) > FAR_SIGMA))
-    return bool(nominal_chi2_nu >= FAR_CHI2 and moved >= FAR_COUNT and np.all(np.asarray(rmse_rel) >= FAR_RMSE))
 
 
 def reach_nuisances(nuisances) -> tuple:

@@ -10,9 +10,9 @@ diag(s^2)), each nuisance's z = (theta - mu) / s and the squared Mahalanobis dis
 
 is chi-square distributed with k (the number of nuisances) degrees of freedom when the machine is the
 configuration. Its tail probability P(chi2_k >= D^2) is the plausibility. An explanation is
-*implausible* when that tail probability is below :data:`TAIL_P` (one nuisance alone at about 4.9
-sigma of four, 5.1 sigma of five), or when a nuisance sits on its search bound (the data would take it
-further). An implausible explanation does not explain *this* configuration.
+*implausible* when that tail probability is below :data:`TAIL_P` (one nuisance alone at about 4.0
+sigma of three, 4.3 sigma of four, 4.5 sigma of five), or when a nuisance sits on its search bound
+(the data would take it further). An implausible explanation does not explain *this* configuration.
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-TAIL_P = 1e-4  # below this joint prior tail probability the nuisances are implausible
+TAIL_P = 1e-3  # below this joint prior tail probability the nuisances are implausible
 BOUND_REL = 1e-3  # within this fraction of the box's width of an edge, a nuisance sits on its bound
 
 

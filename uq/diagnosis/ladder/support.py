@@ -69,14 +69,15 @@ def output_chi2(meas: Measurements, nominal_pred, base_comp) -> dict:
 
 def held_baseline(meas: Measurements, forward, base_fw, lead: leads.FalseLead, nominal_chi2: dict):
     """The baseline calibrated with the lead's nuisances held at their priors; where the spoiled output is still
-    spoiled (the others took over the move), with every nuisance held: the nominal model."""
+    spoiled (the others took over the move), with every nuisance held: the nominal model. Returns the
+    calibration, its comparison and the names held."""
     for names in (lead.nuisances, tuple(q.name for q in base_fw.nuisances)):
         base = calibrate(meas, forward=forward(meas.conditions, [], leads.held(base_fw.nuisances, names)))
         comp = compare(meas, base)
         spoiled = per_output_chi2(comp.standardized, OUTPUTS)[lead.spoiled]
         if spoiled < leads.SPOIL * max(nominal_chi2[lead.spoiled], 1.0):
             break
-    return base, comp
+    return base, comp, names
 
 
 def weighed(ladder, calibrations, keys, nuisances) -> list[judgement.Weighed]:
@@ -100,7 +101,8 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     chi2_out = output_chi2(meas, nominal_pred, base_comp)
     lead = leads.find(chi2_out["nominal"], chi2_out["calibrated"], plausibility(base_fw.nuisances, base.theta))
     if lead is not None:  # the baseline with those nuisances held at their priors (uq.diagnosis.calibration.leads)
-        base, base_comp = held_baseline(meas, forward, base_fw, lead, chi2_out["nominal"])
+        base, base_comp, held = held_baseline(meas, forward, base_fw, lead, chi2_out["nominal"])
+        lead = replace(lead, held=held)
     base_cv = grouped_cv(meas, [], base, folds, forward, base_fw)
     where_base = where(meas, base_comp.standardized)
 

@@ -27,8 +27,10 @@ def test_plausibility_is_the_chi_square_tail_of_the_mahalanobis_distance():
 
 
 def test_far_off_or_on_its_bound_is_implausible():
-    far = plausibility(PRIORS, [1.5e-4 + 5 * 4.5e-6, 311.6, 0.0])  # 5 sigma of three: tail 3e-5 < 1e-4
-    assert far.tail_p == pytest.approx(stats.chi2.sf(25.0, 3)) and far.tail_p < TAIL_P and not far.plausible
+    far = plausibility(PRIORS, [1.5e-4 + 4.2 * 4.5e-6, 311.6, 0.0])  # 4.2 sigma of three: tail 6e-4 < 1e-3
+    assert far.tail_p == pytest.approx(stats.chi2.sf(4.2**2, 3)) and far.tail_p < TAIL_P and not far.plausible
+    near = plausibility(PRIORS, [1.5e-4 + 3.8 * 4.5e-6, 311.6, 0.0])  # 3.8 sigma of three: tail 2e-3
+    assert near.tail_p > TAIL_P and near.plausible
     edge = plausibility(PRIORS, [1.5e-4, 305.0, 0.0])  # the mass on its lower bound
     assert edge.on_bound == ("mass_kg",) and not edge.plausible
     assert "on its bound" in edge.words()
