@@ -24,7 +24,8 @@ one, side by side on the same machine,
     OMP_NUM_THREADS=1 PYTHONPATH=BEFORE python benchmarks/bench_diagnosis.py judgement
     OMP_NUM_THREADS=1 PYTHONPATH=$PWD python benchmarks/bench_diagnosis.py judgement
 
-(BEFORE: a checkout of that commit); the goal is a ratio within 1.5 for each.
+(BEFORE: a checkout of that commit; case names after ``judgement`` pick some); the goal is a ratio within
+1.5 for each.
 """
 import sys
 import time
@@ -149,9 +150,12 @@ def judgement() -> None:
              "support, foreign (cage x1.3, mass x0.5)": (FOREIGN["support: cage x1.3, mass x0.5"].make(0), "support"),
              "drivetrain, clutch lash": (drivetrain_measurements(lash, torques=np.geomspace(2.0, 100.0, 8),
                                                                  repeats=2, seed=0), "drivetrain")}
+    only = [c for c in sys.argv[2:] if c in cases] or list(cases)
     diagnose(cases["support, end seals"][0], discrepancy=False)  # bearing tables built once (not timed)
-    for name, (t, verdict) in side_by_side(cases).items():
-        print(f"judgement: {name}: {t:.1f} s ({verdict})", flush=True)
+    for name in only:
+        data, model = cases[name]
+        d, t = timed(lambda: diagnose(data, model=model))
+        print(f"judgement: {name}: {t:.1f} s ({d.verdict} {list(d.selected)})", flush=True)
 
 
 def main(parts=("support", "drivetrain", "rig", "user")) -> None:
@@ -160,4 +164,4 @@ def main(parts=("support", "drivetrain", "rig", "user")) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or ("support", "drivetrain", "rig", "user"))
+    main(sys.argv[1:2] or ("support", "drivetrain", "rig", "user"))

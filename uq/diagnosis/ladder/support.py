@@ -6,10 +6,12 @@ carries: its forward model, nuisances, hook corrections, design grid and validit
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import replace
 
 import numpy as np
 
+from physics.effects.hooks import EffectError
 from uq.diagnosis.calibration import judgement, leads, mismatch
 from uq.diagnosis.calibration import slips as unit_slips
 from uq.diagnosis.calibration.adequacy import ALPHA, OUTPUTS, compare, verdict, where
@@ -200,8 +202,12 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
         fw_final = forward(meas.conditions, [by_name[n] for n in selected])
         J_f = nuisance_jacobian(meas, current, fw_final)[:, : len(base_fw.nuisances)]
         u_f = (current.theta - fw_final.mean)[: len(base_fw.nuisances)] / base_fw.sd
-        disc_final, _ = hook_discrepancy(meas, current, [by_name[n] for n in selected], J_f, u_f,
-                                         misfit_scale(final_comp.chi2_per_dof), target)
+        try:
+            disc_final, _ = hook_discrepancy(meas, current, [by_name[n] for n in selected], J_f, u_f,
+                                             misfit_scale(final_comp.chi2_per_dof), target)
+        except EffectError as error:  # a hook refit drove an effect where it has no value: said, not fatal
+            warnings.warn(f"{meas.source}: the discrepancy beside {', '.join(selected)} was not computed: {error}",
+                          stacklevel=2)
     named = v != "mismatch"  # data from another configuration: a shifted nuisance names no effect
     nuisances = nuisance_table(base_fw, base, current, J, sigs if named else {}, hook_dirs if named else {})
     first_bic = first_selected_bic(ranking, selected)

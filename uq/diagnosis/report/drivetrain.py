@@ -43,7 +43,9 @@ class DrivetrainDiagnosis(Diagnosis):
                       for w in self.where]
             lines.append("")
         if self.selected:
-            lines.append(f"Explained by: **{', '.join(self.selected)}**.")
+            in_play = self.configuration_check is not None and self.configuration_check.in_play
+            lines.append(f"{'In play, beside another configuration' if in_play else 'Explained by'}: "
+                         f"**{', '.join(self.selected)}**.")
         if self.tied:
             p = self.discriminating_point
             lines.append(f"{', '.join(self.tied)} explain the data equally well (delta BIC within 2); a test at "

@@ -123,7 +123,9 @@ class SupportDiagnosis(Diagnosis):
         cv_text = (f"cross-validated error {100 * cv:.0f} % lower" if cv is not None and cv >= 0 else
                    f"cross-validated error {100 * abs(cv):.0f} % higher" if cv is not None else
                    "cross-validated error not computed")
-        lines = [f"- **{name}** explains it (step {step}: {params}): delta BIC = {row.delta_bic:.1f} against a null "
+        check = self.configuration_check
+        verb = "is in play, beside another configuration" if check is not None and check.in_play else "explains it"
+        lines = [f"- **{name}** {verb} (step {step}: {params}): delta BIC = {row.delta_bic:.1f} against a null "
                  f"threshold of {self.threshold:.1f}, {cv_text}, chi2/nu {row.chi2_per_dof:.3g} at that step."]
         for p, v in (row.limits.beyond_plausible if row.limits else {}).items():
             lines.append(f"  Present, but needs `{p.split('.', 1)[1]}` = {v:.3g} beyond its plausible range "
