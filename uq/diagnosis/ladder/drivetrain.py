@@ -17,14 +17,15 @@ from typing import Any, ClassVar
 import numpy as np
 import pandas as pd
 
-from uq.diagnosis.calibration import mismatch
+from uq.diagnosis.calibration import judgement, mismatch
+from uq.diagnosis.calibration import slips as unit_slips
 from uq.diagnosis.calibration.adequacy import WhereEntry, where_modal
 from uq.diagnosis.calibration.fit import ModalCalibration, calibrate_modal
 from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, assign_modes, note_reassigned, pick_modes
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
-from uq.diagnosis.calibration.rungs import NominalFit, Rung, modal_nominal, modal_rmse_rel, modal_rung
+from uq.diagnosis.calibration.rungs import NominalFit, Rung, modal_nominal, modal_rung
 from uq.diagnosis.discrepancy.drivetrain import modal_discrepancy
-from uq.diagnosis.ladder.protocol import Screening
+from uq.diagnosis.ladder.protocol import Screening, Settled
 from uq.diagnosis.measurements.modal import TORQUE_COLUMN, ModalMeasurements
 from uq.diagnosis.report.drivetrain import DrivetrainDiagnosis
 from uq.diagnosis.screening.steps import CV_MAX_NFEV
@@ -42,22 +43,6 @@ def modal_folds(meas: ModalMeasurements) -> list[np.ndarray]:
 def subset(meas: ModalMeasurements, rows: np.ndarray) -> ModalMeasurements:
     return replace(meas, frame=meas.frame[rows], sigma=meas.sigma[rows], condition=meas.condition[rows],
                    mode=meas.mode[rows])
-
-
-def configuration_check(meas: ModalMeasurements, target, base, nuisances, nominal_rows: np.ndarray,
-                        nominal: NominalFit) -> ConfigurationCheck:
-    """Do the frequencies look like this drivetrain (:mod:`uq.diagnosis.calibration.mismatch`)? A unit slip, or data far
-    from the nominal model and from the calibrated baseline; then how far the scales would have to move."""
-    slips = mismatch.unit_slips(meas.y[:, None], nominal_rows[:, None], ("frequency_Hz",))
-    shifts = (base.theta - np.array([q.neutral for q in nuisances])) / np.array([q.prior_sd for q in nuisances])
-    rmse = modal_rmse_rel(meas, base)
-    if not slips and not mismatch.is_far(nominal.chi2_per_dof, shifts, [rmse]):
-        return mismatch.consistent(nominal.chi2_per_dof)
-    moved = []
-    if not slips:
-        reach = mismatch.reach_nuisances(nuisances)
-        moved = mismatch.moves(reach, calibrate_modal(meas, model=target.model, nuisances=reach, x0=base.theta).theta)
-    return mismatch.check(nominal.chi2_per_dof, slips, moved, {"frequency": rmse})
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,8 +111,24 @@ class DrivetrainCase:
     def nominal(self) -> NominalFit:
         return modal_nominal(self.meas, self.nominal_rows)
 
-    def configuration_check(self, base: ModalCalibration, nominal: NominalFit) -> ConfigurationCheck:
-        return configuration_check(self.meas, self.target, base, self.target.nuisances, self.nominal_rows, nominal)
+    def slip_check(self, nominal: NominalFit) -> ConfigurationCheck:
+        """A unit slip of the frequencies (:func:`uq.diagnosis.calibration.mismatch.unit_slips`) or a slip of units
+        and columns (:mod:`uq.diagnosis.calibration.slips`), before any effect is screened."""
+        slips = mismatch.unit_slips(self.meas.y[:, None], self.nominal_rows[:, None], ("frequency_Hz",))
+        slips = slips or [s for s in (unit_slips.find(self.meas.frame, self.target, nominal.chi2_per_dof),) if s]
+        return (mismatch.check(nominal.chi2_per_dof, slips, [], {}) if slips
+                else mismatch.consistent(nominal.chi2_per_dof))
+
+    def reach_fit(self, base: ModalCalibration) -> judgement.ReachFit:
+        """The baseline with its scales free in a wide box
+        (:func:`uq.diagnosis.calibration.mismatch.reach_nuisances`)."""
+        reach = mismatch.reach_nuisances(self.target.nuisances)
+        cal = calibrate_modal(self.meas, model=self.target.model, nuisances=reach, x0=base.theta)
+        return judgement.ReachFit(chi2_per_dof=cal.chi2_per_dof, moves=tuple(mismatch.moves(reach, cal.theta)))
+
+    def settle_baseline(self, base: ModalCalibration, plausibility) -> Settled:
+        """The calibrated baseline as it is: one output (the frequency) leaves no other output to spoil."""
+        return Settled(base=base, chi2_per_output=None, lead=None)
 
     def discrepancy(self, cal: ModalCalibration, effects: Sequence, scale: float) -> tuple[list, dict]:
         return modal_discrepancy(self.meas, cal, list(effects), scale, self.target.model), {}

@@ -7,17 +7,20 @@ kind sits behind that protocol, in one module per kind.
 """
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from physics.effects.hooks import EffectError
 from uq.diagnosis.calibration.adequacy import ALPHA
+from uq.diagnosis.calibration.plausibility import plausibility
 from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.ladder.protocol import Diagnosable, Fitted
 from uq.diagnosis.ladder.refit import cross_validate, refit, test_point
-from uq.diagnosis.ladder.verdict import decide_verdict
+from uq.diagnosis.ladder.verdict import decide_verdict, judge_configuration
 from uq.diagnosis.report.explain import best_explanation, mismatch_explanation, nuisance_table
 from uq.diagnosis.screening.candidates import first_selected_bic, judge_step, rejected_candidates
 from uq.diagnosis.screening.gates import step_gates
@@ -43,7 +46,10 @@ class Ladder:
         """The diagnosis of ``target`` (its kind's record, a :class:`uq.diagnosis.report.diagnosis.Diagnosis`)."""
         target.check_validity()
         base_fw = target.forward(())
-        base = target.calibrate((), forward=base_fw)
+        first = target.calibrate((), forward=base_fw)
+        # a nuisance move that spoils a good output to absorb another's misfit is not kept (a false lead)
+        settled = target.settle_baseline(first, plausibility(base_fw.nuisances, first.theta))
+        base = settled.base
         base_cv = cross_validate(target, (), base, base_fw)
         base_rung = target.rung(base, base_cv)
         nominal = target.nominal()
@@ -62,9 +68,9 @@ class Ladder:
         threshold = max(float(threshold), MIN_DELTA_BIC)
         smallest = {e.name: {q.name: float(v) for q, v in zip(e.parameters, smallest_detectable(
             sigs[e.name], J, threshold, base.n_obs, len(e.parameters)))} for e in pool}
-        check = target.configuration_check(base, nominal)
+        check = target.slip_check(nominal)
         max_effects, discrepancy = self.max_effects, self.discrepancy
-        if not check.consistent:  # another machine or a unit slip: no effect, no hook is named
+        if not check.consistent:  # a slip of units or columns: no effect, no hook is named
             max_effects, discrepancy, smallest = 0, False, {}
         # where the missing physics sits: a correction at each hook, weighed against the baseline's misfit
         disc, hook_dirs = (target.discrepancy(base, (), misfit_scale(base_rung.chi2_per_dof))
@@ -76,10 +82,20 @@ class Ladder:
         where_final = target.where(current, ALPHA / 10)
         v = decide_verdict(selected, ladder[0].consistent, ladder[-1].consistent, where_final, selection.tied,
                            check.consistent)
+        v, check, ladder = judge_configuration(target, v, check, ladder, selection.fits, base_fw.nuisances,
+                                               nominal.chi2_per_dof, settled)
+        if v is Verdict.MISMATCH:  # another configuration or a slip: no effect and no hook is named
+            selection = replace(selection, selected=[], ranking=(), steps=[], tied=(), point=None)
+            selected, current, ladder, disc, discrepancy, smallest = [], base, ladder[:1], [], False, {}
+            where_final = target.where(base, ALPHA / 10)
         disc_final: list = []
         if discrepancy and selected and not ladder[-1].consistent:  # what is still missing beside the selected
-            disc_final, _ = target.discrepancy(current, [selection.by_name[n] for n in selected],
-                                               misfit_scale(ladder[-1].chi2_per_dof))
+            try:
+                disc_final, _ = target.discrepancy(current, [selection.by_name[n] for n in selected],
+                                                   misfit_scale(ladder[-1].chi2_per_dof))
+            except EffectError as error:  # a hook refit drove an effect where it has no value: said, not fatal
+                warnings.warn(f"the discrepancy beside {', '.join(selected)} was not computed: {error}",
+                              stacklevel=2)
         named = v is not Verdict.MISMATCH  # data from another configuration: a shifted nuisance names no effect
         nuisances = nuisance_table(base_fw, base, current, J, sigs if named else {}, hook_dirs if named else {})
         first_bic = first_selected_bic(selection.ranking, selected)
@@ -90,7 +106,7 @@ class Ladder:
             tied=selection.tied, discriminating_point=selection.point, nominal=nominal, not_applicable=not_applicable,
             nuisances=tuple(nuisances), discrepancy=tuple(disc), discrepancy_final=tuple(disc_final),
             rejected=tuple(rejected_candidates(selection.steps, threshold)), configuration_check=check,
-            explanation=(mismatch_explanation(check) if v is Verdict.MISMATCH else
+            explanation=(mismatch_explanation(check) if not check.consistent or check.in_play else
                          best_explanation(selected, v, first_bic, disc, nuisances, threshold)))
 
 
@@ -109,6 +125,7 @@ class Selection:
     tied: tuple
     point: Any
     by_name: dict
+    fits: list  # each rung's calibration, in the ladder's order
 
 
 def select(target: Diagnosable, pool: Sequence, max_effects: int, threshold: float, iota: dict, best_disc,
@@ -117,7 +134,7 @@ def select(target: Diagnosable, pool: Sequence, max_effects: int, threshold: flo
     (:func:`uq.diagnosis.screening.gates.step_gates`)."""
     by_name = {e.name: e for e in pool}
     out = Selection(selected=[], current=base, ladder=[base_rung], calibrations={(): base}, steps=[], ranking=(),
-                    tied=(), point=None, by_name=by_name)
+                    tied=(), point=None, by_name=by_name, fits=[base])
     current, current_cv = base, base_cv
     for _ in range(max_effects):
         selected = out.selected
@@ -142,6 +159,7 @@ def select(target: Diagnosable, pool: Sequence, max_effects: int, threshold: flo
         current, current_cv = backward(target, selected, by_name, best.cal, best.cv, out.ladder[-1], threshold)
         out.calibrations[tuple(selected)] = current
         out.ladder.append(target.rung(current, current_cv))
+        out.fits.append(current)
     out.current = current
     return out
 

@@ -10,9 +10,9 @@ drivetrain's modal frequencies).
 - :class:`Forward`: a forward model over a parameter vector (``SupportForward``, ``RigForward``,
   ``DrivetrainForward``), nuisances first, then the effects' parameters;
 - :class:`Diagnosable`: a target with its measurements: forward models and calibrations of an effect set, the
-  held-out error of a fold, the screening at the baseline, the nominal fit and the configuration check, the
-  hook-level discrepancy, the grid that tells tied candidates apart, the rungs and ``where`` tests, and the
-  diagnosis record it returns.
+  held-out error of a fold, the screening at the baseline, the nominal fit, the false-lead guard, the slip
+  check and the reach fit, the hook-level discrepancy, the grid that tells tied candidates apart, the rungs and
+  ``where`` tests, and the diagnosis record it returns.
 """
 from __future__ import annotations
 
@@ -24,7 +24,10 @@ import numpy as np
 import pandas as pd
 
 from uq.diagnosis.calibration.adequacy import WhereEntry
+from uq.diagnosis.calibration.judgement import ReachFit
+from uq.diagnosis.calibration.leads import FalseLead
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration.plausibility import Plausibility
 from uq.diagnosis.calibration.rungs import NominalFit, Rung
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
 
@@ -70,6 +73,18 @@ class Screening:
     u_hat: np.ndarray
 
 
+@dataclass(frozen=True)
+class Settled:
+    """The calibrated baseline the ladder starts from: ``base``, recalibrated with a false ``lead``'s nuisances
+    held at their priors where one was found (:mod:`uq.diagnosis.calibration.leads`), and the per-output chi2
+    per point of the nominal model and of the first calibration (``{"nominal": ..., "calibrated": ...}``; None
+    for a kind with one output)."""
+
+    base: Any
+    chi2_per_output: dict[str, dict[str, float]] | None
+    lead: FalseLead | None
+
+
 class Diagnosable(Protocol):
     """A model kind with its measurements, as the ladder sees it."""
 
@@ -92,7 +107,14 @@ class Diagnosable(Protocol):
 
     def nominal(self) -> NominalFit: ...
 
-    def configuration_check(self, base: Fitted, nominal: NominalFit) -> ConfigurationCheck: ...
+    def settle_baseline(self, base: Fitted, plausibility: Plausibility) -> Settled:
+        """The calibrated baseline checked for a false lead (its nuisances' ``plausibility`` given)."""
+
+    def slip_check(self, nominal: NominalFit) -> ConfigurationCheck:
+        """A slip of units or columns, before any effect is screened (``consistent`` where none)."""
+
+    def reach_fit(self, base: Fitted) -> ReachFit:
+        """The baseline with its nuisances free in a wide box: how far they would go, and the fit there."""
 
     def discrepancy(self, cal: Fitted, effects: Sequence, scale: float) -> tuple[list[DiscrepancyRow], dict]:
         """The hook-level corrections on top of ``cal``, best first, and each hook's direction (rows,)."""

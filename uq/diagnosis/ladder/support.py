@@ -9,39 +9,26 @@ signature at the calibrated baseline, the record a :class:`uq.diagnosis.report.s
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
 
-from uq.diagnosis.calibration import mismatch
+from uq.diagnosis.calibration import judgement, leads, mismatch
+from uq.diagnosis.calibration import slips as unit_slips
 from uq.diagnosis.calibration.adequacy import WhereEntry, compare, where
 from uq.diagnosis.calibration.fit import Calibration, calibrate
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration.plausibility import per_output_chi2
 from uq.diagnosis.calibration.rungs import NominalFit, Rung, support_nominal, support_rung
 from uq.diagnosis.discrepancy.support import hook_discrepancy
-from uq.diagnosis.ladder.protocol import Screening
+from uq.diagnosis.ladder.protocol import Screening, Settled
 from uq.diagnosis.measurements.support import OUTPUT_COLUMNS, OUTPUTS, Measurements, check_validity
 from uq.diagnosis.report.support import SupportDiagnosis
 from uq.diagnosis.screening.signatures import nuisance_jacobian, signature
 from uq.diagnosis.screening.steps import CV_MAX_NFEV, cv_folds
-
-
-def configuration_check(meas: Measurements, target, base, base_fw, base_comp, nominal_pred,
-                        nominal: NominalFit) -> ConfigurationCheck:
-    """Do the data look like this configuration (:mod:`uq.diagnosis.calibration.mismatch`)? A unit slip of an output, or
-    data far from the nominal model and from the calibrated baseline; then how far the nuisances would move."""
-    slips = mismatch.unit_slips(meas.y, nominal_pred[meas.condition], OUTPUT_COLUMNS)
-    shifts = (base.theta - base_fw.mean) / base_fw.sd
-    if not slips and not mismatch.is_far(nominal.chi2_per_dof, shifts, base_comp.rmse_rel):
-        return mismatch.consistent(nominal.chi2_per_dof)
-    moved = []
-    if not slips:
-        fw = target.forward(meas.conditions, [], nuisances=mismatch.reach_nuisances(base_fw.nuisances))
-        moved = mismatch.moves(fw.nuisances, calibrate(meas, forward=fw, x0=base.theta).theta)
-    return mismatch.check(nominal.chi2_per_dof, slips, moved, dict(zip(OUTPUTS, map(float, base_comp.rmse_rel))))
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,9 +80,41 @@ class SupportCase:
     def nominal(self) -> NominalFit:
         return support_nominal(self.meas, self.nominal_prediction)
 
-    def configuration_check(self, base: Calibration, nominal: NominalFit) -> ConfigurationCheck:
-        return configuration_check(self.meas, self.target, base, self.baseline_forward, compare(self.meas, base),
-                                   self.nominal_prediction, nominal)
+    def slip_check(self, nominal: NominalFit) -> ConfigurationCheck:
+        """A unit slip of an output (:func:`uq.diagnosis.calibration.mismatch.unit_slips`) or a slip of units and
+        columns (:mod:`uq.diagnosis.calibration.slips`), checked before any effect is screened."""
+        slips = mismatch.unit_slips(self.meas.y, self.nominal_prediction[self.meas.condition], OUTPUT_COLUMNS)
+        slips = slips or [s for s in (unit_slips.find(self.meas.frame, self.target, nominal.chi2_per_dof),) if s]
+        return (mismatch.check(nominal.chi2_per_dof, slips, [], {}) if slips
+                else mismatch.consistent(nominal.chi2_per_dof))
+
+    def reach_fit(self, base: Calibration) -> judgement.ReachFit:
+        """The baseline with its nuisances free in a wide box
+        (:func:`uq.diagnosis.calibration.mismatch.reach_nuisances`)."""
+        fw = self.target.forward(self.meas.conditions, [],
+                                 nuisances=mismatch.reach_nuisances(self.baseline_forward.nuisances))
+        cal = calibrate(self.meas, forward=fw, x0=base.theta)
+        return judgement.ReachFit(chi2_per_dof=cal.chi2_per_dof, moves=tuple(mismatch.moves(fw.nuisances, cal.theta)))
+
+    def settle_baseline(self, base: Calibration, plausibility) -> Settled:
+        """The calibrated baseline, checked for a false lead (:mod:`uq.diagnosis.calibration.leads`): where one
+        nuisance move spoils an output the nominal model fitted to absorb another's misfit, the baseline calibrated
+        with those nuisances held at their priors; where the spoiled output is still spoiled (the others took over
+        the move), with every nuisance held: the nominal model."""
+        meas, fw = self.meas, self.baseline_forward
+        z_nominal = (meas.y - self.nominal_prediction[meas.condition]) / meas.sigma
+        chi2 = {"nominal": per_output_chi2(z_nominal, OUTPUTS),
+                "calibrated": per_output_chi2(compare(meas, base).standardized, OUTPUTS)}
+        lead = leads.find(chi2["nominal"], chi2["calibrated"], plausibility)
+        if lead is None:
+            return Settled(base=base, chi2_per_output=chi2, lead=None)
+        for names in (lead.nuisances, tuple(q.name for q in fw.nuisances)):
+            held = self.target.forward(meas.conditions, [], leads.held(fw.nuisances, names))
+            base = calibrate(meas, forward=held)
+            spoiled = per_output_chi2(compare(meas, base).standardized, OUTPUTS)[lead.spoiled]
+            if spoiled < leads.SPOIL * max(chi2["nominal"][lead.spoiled], 1.0):
+                break
+        return Settled(base=base, chi2_per_output=chi2, lead=replace(lead, held=names))
 
     def discrepancy(self, cal: Calibration, effects: Sequence, scale: float) -> tuple[list, dict]:
         fw = self.forward(effects)
