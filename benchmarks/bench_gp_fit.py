@@ -2,6 +2,7 @@
 
     python benchmarks/bench_gp_fit.py [--sizes 500 1000] [--n-test 2000] [--n-predict 20000] [--quick]
     python benchmarks/bench_gp_fit.py --predict-only [--sizes 500 1000 2000] [--kernels matern]   # prediction alone
+    python benchmarks/bench_gp_fit.py --predict-only --sizes 1000 --no-sklearn   # the public path's acceptance
 
 For each training size (Sobol points of the support model's six-input space, K and C as ln K,
 ln C standardised, inputs on the unit cube: the same arrays for every library) it prints the fit
@@ -20,21 +21,25 @@ with the held-out Q2 of ln K and ln C (``--n-test`` random points) and the cover
 Gaussian ones on a row of their own; for the other libraries the Gaussian ones.
 
 Then the prediction with std (2 outputs, ``--n-predict`` random points; every size with
-``--predict-only``, else the largest), on 1 and 2 threads, beside the DGEMM rate of a 2000 x 2000
-product measured in the same run and the ceiling it implies for an exact std, DGEMM flop/s / (k n^2)
-points/s (|L^-1 k_*|^2 costs n^2 flops a point and output, so no exact std runs faster than the
-machine multiplies), the fraction of that ceiling reached (on wall-clock and on CPU time), the mean
-alone, and scikit-learn's fixed-kernel predict with std on the same points (one regressor per
-output, with this GP's hyper-parameters and training data, on the same thread count).
+``--predict-only``, else the largest), on 1 and 2 threads (torch's and threadpoolctl's, set as a user
+sets them), through the public ``GPSurrogate.predict(X, return_std=True)`` (DataFrames, log-normal
+moments) and through the posterior's arrays alone, beside the ceiling of an exact std at that thread
+count: the best of 5 single 2000 x 2000 float64 torch products, measured in the same run, over
+k n^2 flops a point (|L^-1 k_*|^2 costs n^2 flops a point and output, so no exact std runs faster
+than the machine multiplies); the fractions of that ceiling reached (on wall-clock and, for the
+public path, on CPU time), the mean alone, and scikit-learn's fixed-kernel predict with std on the
+same points (one regressor per output, with this GP's hyper-parameters and training data, on the
+same thread count; ``--no-sklearn`` skips it). Each row carries the load average when it was taken.
 Acceptance: fit time <= 1/4 of OpenTURNS's with Q2 >= OpenTURNS's - 1e-4 (same kernel family);
-prediction >= 0.6 of the same-run ceiling at n = 1000 on 2 threads and not slower than
-scikit-learn's; coverage 0.60-0.76 (68 %) and 0.90-0.99 (95 %).
+the public prediction >= 0.6 of the same-run ceiling at n = 1000 on 1 thread and on 2, and not slower
+than scikit-learn's; coverage 0.60-0.76 (68 %) and 0.90-0.99 (95 %).
 OpenTURNS and GPyTorch are optional: their rows are skipped when the import fails.
 Timings on a shared machine are noisy: the ratios are measured on the same points in the same run.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -211,53 +216,61 @@ def clocks(function) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
-def prediction_table(gp, points, repeats: int, threads_list=(1, 2)) -> None:
-    """Prediction with std beside the same-run DGEMM ceiling and scikit-learn (module doc).
+def single_product_seconds(A, repeats: int = 5) -> float:
+    """Best of ``repeats`` single ``A @ A`` (torch, float64) on the current thread count, in seconds."""
+    return min(clocks(lambda: A @ A)[0] for _ in range(repeats))
 
-    Each repeat times the DGEMM, this GP and scikit-learn one after the other, so that a change of
-    the machine's load hits all three; every column is the best of ``repeats``. The fraction of the
-    ceiling is given on wall-clock time (the acceptance) and on this process's CPU time (which
-    other processes' time slices do not inflate)."""
+
+def prediction_table(gp, points, repeats: int, threads_list=(1, 2), with_sklearn: bool = True) -> None:
+    """Prediction with std, through the public path and the posterior's, beside the same-run ceiling.
+
+    On each thread count (torch's and threadpoolctl's, set as a user sets them): the ceiling is the
+    best of 5 single 2000 x 2000 float64 torch products, measured at that thread count in the same
+    run, over k n^2 flops a point (|L^-1 k_*|^2 of k outputs); the public path is
+    ``GPSurrogate.predict(points, return_std=True)`` (DataFrame in, DataFrames out, log-normal
+    moments), the posterior's the standardised arrays alone. Each repeat times the products, then
+    the public path, the posterior, the mean alone and scikit-learn one after the other, so that a
+    change of the machine's load hits all of them; every column is the best of ``repeats``, and the
+    load average of the row is printed beside it."""
     import torch
     from threadpoolctl import threadpool_limits
 
     post = gp.posterior_
     Zp = (points[gp.features_].to_numpy() - gp.input_low_) / (gp.input_high_ - gp.input_low_)
     k, n = post.L.shape[:2]
-    references = [gp.sklearn_reference(name) for name in gp.output_names_]
+    references = [gp.sklearn_reference(name) for name in gp.output_names_] if with_sklearn else []
     A = torch.rand(2000, 2000, dtype=torch.float64)
-    B = A.numpy().copy()
     for threads in threads_list:
-        best = {name: [np.inf, np.inf] for name in ("dgemm", "mkl", "openblas", "gp", "mean", "sklearn")}
+        best = {name: [np.inf, np.inf] for name in ("public", "gp", "mean", "sklearn")}
+        product = np.inf
         with exact_gp.torch_threads(threads), threadpool_limits(limits=threads):
-            # as many products as last about one predict: a short call's best-of would catch quieter moments
-            products = max(1, round(clocks(lambda: post.predict(Zp, return_std=True))[0] / clocks(lambda: A @ A)[0]))
+            gp.predict(points.iloc[:1000], return_std=True)  # warm: the predictor is built at the first call
             for _ in range(repeats):
-                for name, call in (("mkl", lambda: [A @ A for _ in range(products)]),
-                                   ("openblas", lambda: [B @ B for _ in range(products)]),
-                                   ("gp", lambda: post.predict(Zp, return_std=True)),
-                                   ("mean", lambda: post.predict(Zp, return_std=False)),
-                                   ("sklearn", lambda: sklearn_predict(references, Zp))):
+                product = min(product, single_product_seconds(A))
+                calls = [("public", lambda: gp.predict(points, return_std=True)),
+                         ("gp", lambda: post.predict(Zp, return_std=True)),
+                         ("mean", lambda: post.predict(Zp, return_std=False))]
+                if with_sklearn:
+                    calls.append(("sklearn", lambda: sklearn_predict(references, Zp)))
+                for name, call in calls:
                     best[name] = np.minimum(best[name], clocks(call))
-        for name in ("mkl", "openblas"):
-            best[name] = best[name] / products
-        best["dgemm"] = np.minimum(best["mkl"], best["openblas"])  # the faster BLAS sets the ceiling
-        gflops = 2 * 2000**3 / best["dgemm"][0] / 1e9
+        gflops = 2 * 2000**3 / product / 1e9
         ceiling = gflops * 1e9 / (k * n * n)
-        rate, sk = len(Zp) / best["gp"][0], len(Zp) / best["sklearn"][0]
-        cpu_fraction = (len(Zp) / best["gp"][1]) / (2 * 2000**3 / best["dgemm"][1] / (k * n * n))
-        mkl, openblas = (2 * 2000**3 / best[name][0] / 1e9 for name in ("mkl", "openblas"))
-        print(f"  {n:>5} {threads:>3} {rate:>9,.0f} {len(Zp) / best['mean'][0]:>9,.0f} {mkl:>6.1f} {openblas:>6.1f} "
-              f"{ceiling:>9,.0f} {rate / ceiling:>8.3f} {cpu_fraction:>8.3f} {sk:>9,.0f} {rate / sk:>7.2f}   "
-              f"{' '.join(open('/proc/loadavg').read().split()[:3])}", flush=True)
+        public, rate = len(Zp) / best["public"][0], len(Zp) / best["gp"][0]
+        sk = len(Zp) / best["sklearn"][0]
+        cpu_fraction = (len(Zp) / best["public"][1]) / ceiling
+        print(f"  {n:>5} {threads:>3} {public:>9,.0f} {rate:>9,.0f} {len(Zp) / best['mean'][0]:>9,.0f} {gflops:>6.1f} "
+              f"{ceiling:>9,.0f} {public / ceiling:>8.3f} {rate / ceiling:>8.3f} {cpu_fraction:>8.3f} {sk:>9,.0f} "
+              f"{public / sk:>7.2f}   {os.getloadavg()[0]:.2f}", flush=True)
 
 
 def prediction_header(n_points: int, repeats: int) -> None:
-    print(f"predict with std, 2 outputs, {n_points} random points; points/s, best of {repeats}; ceiling = the faster "
-          "DGEMM's (torch's MKL, numpy's OpenBLAS) flop/s / (k n^2 flops a point); of ceil.: wall clock, cpu: on this "
-          "process's CPU time")
-    print(f"  {'n':>5} {'thr':>3} {'with std':>9} {'mean':>9} {'MKL GF':>6} {'OpenB.':>6} {'ceiling':>9} "
-          f"{'of ceil.':>8} {'cpu':>8} {'sklearn':>9} {'x skl':>7}   load average")
+    print(f"predict with std, 2 outputs, {n_points} random points; points/s, best of {repeats}; ceiling = best of 5 "
+          "single 2000 x 2000 float64 torch products at the row's thread count, in the same run, over k n^2 flops a "
+          "point; public = GPSurrogate.predict(X, return_std=True), posterior = the standardised arrays alone; "
+          "cpu = the public path's fraction on this process's CPU time (the ceiling on wall clock)")
+    print(f"  {'n':>5} {'thr':>3} {'public':>9} {'posterior':>9} {'mean':>9} {'GF/s':>6} {'ceiling':>9} "
+          f"{'pub/ceil':>8} {'post/ceil':>8} {'cpu':>8} {'sklearn':>9} {'x skl':>7}   load average (1 min)")
 
 
 def timed(function, *args):
@@ -317,6 +330,7 @@ def main() -> None:
     parser.add_argument("--predict-only", action="store_true",
                         help="only the prediction table, at every size (default sizes 500 1000 2000, Matern 7/2)")
     parser.add_argument("--repeats", type=int, default=5, help="timing repeats of the prediction table (best of)")
+    parser.add_argument("--no-sklearn", action="store_true", help="skip scikit-learn's column of the prediction table")
     args = parser.parse_args()
     if args.quick:
         args.sizes, args.n_test, args.n_predict = [100, 200], 500, 2000
@@ -340,7 +354,7 @@ def main() -> None:
         for n in sizes:
             train = generate(model, space, n, sampler="sobol", seed=0, progress=False)
             gp = GPSurrogate(*KERNELS[kernel]).fit(train.inputs, train.outputs[KC], space=space)
-            prediction_table(gp, points, args.repeats)
+            prediction_table(gp, points, args.repeats, with_sklearn=not args.no_sklearn)
         if args.approximations:
             print(f"approximate std against the exact one, {kernel}, n = {sizes[-1]}, 2000 random points:")
             approximate_std_errors(gp, np.random.default_rng(1).uniform(size=(2000, gp.train_features_.shape[1])))

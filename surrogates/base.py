@@ -140,13 +140,21 @@ class Surrogate(BaseEstimator):
     def _predict_standardised(self, Z: np.ndarray, return_std: bool):
         raise NotImplementedError
 
+    def _latent_arrays(self, X: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+        """Gaussian predictive mean and std (m, k) in the transformed space, as arrays: the inputs checked
+        once, the standardisation undone in place (no DataFrame work per point)."""
+        mean, std = self._predict_standardised(self._features_of(X), return_std=True)
+        mean, std = (np.require(a, dtype=float, requirements="W") for a in (mean, std))
+        mean *= self.y_scale_
+        mean += self.y_mean_
+        std *= self.y_scale_
+        return mean, std
+
     def predict_latent(self, X: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
         """Gaussian predictive mean and std in the transformed space (e.g. of ln K), DataFrames."""
-        mean, std = self._predict_standardised(self._features_of(X), return_std=True)
-        index = X.index
-        mean = pd.DataFrame(mean * self.y_scale_ + self.y_mean_, columns=self.output_names_, index=index)
-        std = pd.DataFrame(std * self.y_scale_, columns=self.output_names_, index=index)
-        return mean, std
+        mean, std = self._latent_arrays(X)
+        return (pd.DataFrame(mean, columns=self.output_names_, index=X.index),
+                pd.DataFrame(std, columns=self.output_names_, index=X.index))
 
     def interval_multipliers(self, level: float) -> np.ndarray:
         """Half-widths (k,) of the central ``level`` predictive interval, in latent stds per output.
@@ -166,13 +174,17 @@ class Surrogate(BaseEstimator):
         mean : DataFrame (n, k), the output names, original units
         std : DataFrame (n, k), only with ``return_std``; log-normal moments for log outputs
         """
-        m, s = self.predict_latent(X)
-        mean, std = m.copy(), s.copy()
-        for name in self.output_names_:
-            if self.transforms_[name] == "log":
-                mean[name] = np.exp(m[name] + 0.5 * s[name] ** 2)
-                std[name] = mean[name] * np.sqrt(np.expm1(s[name] ** 2))
-        return (mean, std) if return_std else mean
+        mean, std = self._latent_arrays(X)
+        buffer = np.empty(len(mean))
+        for j, name in enumerate(self.output_names_):
+            if self.transforms_[name] == "log":  # in place on the columns: exp(m + s^2 / 2) and its sqrt(e^s^2 - 1)
+                m, s = mean[:, j], std[:, j]
+                np.square(s, out=s)
+                np.add(m, np.multiply(s, 0.5, out=buffer), out=m)
+                np.exp(m, out=m)
+                np.multiply(m, np.sqrt(np.expm1(s, out=s), out=s), out=s)
+        mean = pd.DataFrame(mean, columns=self.output_names_, index=X.index)
+        return (mean, pd.DataFrame(std, columns=self.output_names_, index=X.index)) if return_std else mean
 
     def sample_predictions(self, X: pd.DataFrame, n_draws: int, seed=None) -> np.ndarray:
         """Draws of the surrogate's predictive distribution as whole functions over ``X``.

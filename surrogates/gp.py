@@ -86,9 +86,12 @@ class GPSurrogate(Surrogate):
     random_state : int
         Seed of the subset and of the restarts.
     n_threads : int or None
-        torch threads while fitting and predicting (restored afterwards); None leaves the
-        library default. One thread is fastest on a shared machine (oversubscribed threads
-        slowed a 500-point fit tenfold on the two-core CI machine under load).
+        torch threads while fitting and drawing (restored afterwards); None leaves the library
+        default. One thread is fastest on a shared machine (oversubscribed threads slowed a
+        500-point fit tenfold on the two-core CI machine under load). Prediction runs on the
+        caller's thread count instead (``torch.set_num_threads``): its blocks of points go to that
+        many one-thread workers, which share no barrier, and a block's arithmetic does not depend
+        on the worker, so neither do the predictions on the thread count.
     calibrate_intervals : bool
         State predictive intervals with multipliers calibrated on the closed-form leave-one-out
         residuals (:meth:`interval_multipliers`) instead of the Gaussian's 1.0 / 1.96 (from
@@ -168,8 +171,7 @@ class GPSurrogate(Surrogate):
         return z[rank - 1].copy()
 
     def _predict_standardised(self, Z: np.ndarray, return_std: bool):
-        with exact_gp.torch_threads(self.n_threads):
-            return self.posterior_.predict(Z, return_std)
+        return self.posterior_.predict(Z, return_std)  # on the caller's threads (see ``n_threads``)
 
     def _sample_standardised(self, Z: np.ndarray, n_draws: int, rng: np.random.Generator) -> np.ndarray:
         """Joint posterior draws over the rows of ``Z``.
