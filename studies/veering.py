@@ -22,7 +22,13 @@ from SALib.analyze import sobol as sobol_analyze
 from SALib.sample import sobol as sobol_sample
 
 from physics.drivetrain import DrivetrainModel
-from physics.drivetrain.modal import detect_events, modal_analysis, track_modes, veering_branches
+from physics.drivetrain.modal import (
+    detect_events,
+    modal_analysis,
+    track_modes,
+    undamped_frequencies,
+    veering_branches,
+)
 from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_path, atomic_write
 from studies import html_report
@@ -287,9 +293,9 @@ def sobol_first_torsional(
     X = sobol_sample.sample(problem, n, calc_second_order=False, seed=seed)
     y = np.concatenate(
         [
-            modal_analysis(
-                model, chunk[:, 0], damped=False, **{k: chunk[:, j + 1] for j, k in enumerate(VEERING_RANGES)}
-            ).frequency_Hz[:, 0]
+            undamped_frequencies(
+                model, chunk[:, 0], **{k: chunk[:, j + 1] for j, k in enumerate(VEERING_RANGES)}
+            )[0][:, 0]
             for chunk in np.array_split(X, max(1, len(X) // 256))
         ]
     )

@@ -21,7 +21,7 @@ import pandas as pd
 from scipy.stats import qmc
 from tqdm.auto import tqdm
 
-from physics.drivetrain.modal import detect_events, fit_veering, modal_analysis, track_modes
+from physics.drivetrain.modal import detect_events, fit_veering, track_modes, undamped_frequencies
 from physics.numerics.checks import InputError
 
 # the stiffness parameters sampled by the veering study (multipliers of the reference, -)
@@ -59,9 +59,9 @@ def _sweep(model, params: pd.DataFrame, torques: np.ndarray):
     """
     r, k = torques.shape
     scales = {name: np.repeat(params[name].to_numpy(float), k) for name in params.columns}
-    res = modal_analysis(model, torques.ravel(), damped=False, **scales)
-    lam = (2 * np.pi * res.frequency_Hz) ** 2
-    return lam.reshape(r, k, -1), res.shapes.reshape(r, k, *res.shapes.shape[1:])
+    frequency_Hz, shapes = undamped_frequencies(model, torques.ravel(), **scales)
+    lam = (2 * np.pi * frequency_Hz) ** 2
+    return lam.reshape(r, k, -1), shapes.reshape(r, k, *shapes.shape[1:])
 
 
 def _chunks(params: pd.DataFrame, points_per_row: int, progress: bool, desc: str, budget: int = 400):

@@ -113,18 +113,41 @@ def static_loads(config: Mapping[str, Any], gears: GearGeometry, torque_Nm) -> S
     return StaticLoads(T, F, w, tension, T, MappingProxyType(bearing_load))
 
 
+@dataclass(frozen=True, eq=False)
+class RateConstants:
+    """What :func:`spring_rates` takes from the configuration and not from the load: the bearing types,
+    the freewheel and chain curves, the bushing's rates and the damping factors (built once a model)."""
+
+    bearings: Mapping[str, Any]
+    curves: tuple[StiffnessCurve, StiffnessCurve]
+    housing: np.ndarray
+    beta: np.ndarray
+
+
+def rate_constants(config: Mapping[str, Any], springs: Springs) -> RateConstants:
+    """The :class:`RateConstants` of a configuration and its springs."""
+    h, damp = config["housing"], config["damping"]
+    housing = np.diag(Bushing(tuple(h["k_translation"]), tuple(h["k_rotation"])).matrix())
+    beta = np.array([damp[name.split(":")[0].replace("_axial", "").replace("_tilt", "")] for name in springs.group])
+    return RateConstants(MappingProxyType({shaft: bearing_of(config, shaft) for shaft in SHAFTS}),
+                         stiffness_curves(config), housing, beta)
+
+
 def spring_rates(config: Mapping[str, Any], gears: GearGeometry, springs: Springs, torque_Nm,
-                 scales: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+                 scales: Mapping[str, np.ndarray],
+                 constants: RateConstants | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Rates k_s (n, S) of all springs at the output torques and their damping factors beta_s (S,).
 
-    ``scales``: every name of :data:`SCALES` as an array (n,) (:func:`resolve_scales`).
+    ``scales``: every name of :data:`SCALES` as an array (n,) (:func:`resolve_scales`); ``constants``:
+    :func:`rate_constants` of ``config`` and ``springs`` where the caller keeps them.
     """
     T = np.atleast_1d(np.asarray(torque_Nm, float))
     sc = scales
+    constants = rate_constants(config, springs) if constants is None else constants
     loads = static_loads(config, gears, T)
     k = np.zeros((T.size, springs.count))
     for shaft in SHAFTS:
-        bearing = bearing_of(config, shaft)
+        bearing = constants.bearings[shaft]
         for j, node in enumerate(config["shafts"][shaft]["bearings"]):
             load = loads.bearing_load_N[shaft][:, j]
             _, kb = bearing.solve(load[:, 0], load[:, 1])
@@ -136,7 +159,7 @@ def spring_rates(config: Mapping[str, Any], gears: GearGeometry, springs: Spring
     cl = config["clutch"]
     claw = T / (cl["n_claws"] * cl["radius"])
     k_clutch = contact_tangent_stiffness(claw, cl["k"], cl["b"]) * cl["n_claws"] * cl["radius"] ** 2
-    freewheel, chain = stiffness_curves(config)
+    freewheel, chain = constants.curves
     k[:, springs.columns("freewheel")[0]] = sc["freewheel_scale"] / (1 / freewheel(T) + 1 / k_clutch)
     fw = config["freewheel"]
     k[:, springs.columns("freewheel_axial")[0]] = fw["k_axial"] * sc["freewheel_scale"]
@@ -144,9 +167,5 @@ def spring_rates(config: Mapping[str, Any], gears: GearGeometry, springs: Spring
     sb = config["slide_bearing"]
     k[:, springs.columns("slide_bearing")] = contact_tangent_stiffness(loads.chain_tension_N, sb["k"], sb["b"])[:, None]
     k[:, springs.columns("chain")[0]] = chain(loads.chain_tension_N) * sc["chain_scale"]
-    h = config["housing"]
-    bushing = Bushing(tuple(h["k_translation"]), tuple(h["k_rotation"]))
-    k[:, springs.columns("housing")] = np.diag(bushing.matrix()) * sc["housing_scale"][:, None]
-    damp = config["damping"]
-    beta = np.array([damp[name.split(":")[0].replace("_axial", "").replace("_tilt", "")] for name in springs.group])
-    return k, beta
+    k[:, springs.columns("housing")] = constants.housing * sc["housing_scale"][:, None]
+    return k, constants.beta.copy()

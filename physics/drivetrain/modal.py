@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 import scipy.linalg as sla
-from threadpoolctl import threadpool_limits
 
 from physics.drivetrain.damping import damping_ratios
+from physics.drivetrain.threads import one_blas_thread
 from physics.drivetrain.tracking import (  # noqa: F401  (the names callers import from here)
     PairEvent,
     VeeringFit,
@@ -108,17 +108,23 @@ class ModalResult:
         )
 
 
-def undamped_modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def inverse_mass_factor(M: np.ndarray) -> np.ndarray:
+    """L^-1 of the Cholesky factor M = L L^T, of one mass (dof, dof) or a stack (n, dof, dof)."""
+    L = np.linalg.cholesky(M)
+    if M.ndim == 2:
+        return sla.solve_triangular(L, np.eye(M.shape[0]), lower=True)
+    return np.linalg.solve(L, np.broadcast_to(np.eye(M.shape[-1]), M.shape))
+
+
+def undamped_modes(K: np.ndarray, M: np.ndarray, Linv: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues w^2 (n, m) and mass-normalised shapes (n, dof, m) of stacked K (n, dof, dof) and
     M (dof, dof) (one mass for all) or (n, dof, dof) (one per load point).
 
-    Raises ``ValueError`` for a singular assembly: a mode below 0.1 Hz or at round-off level.
+    ``Linv``: :func:`inverse_mass_factor` of M where the caller keeps it (the model's mass does not
+    change with the load). Raises ``ValueError`` for a singular assembly: a mode below 0.1 Hz or at
+    round-off level.
     """
-    L = np.linalg.cholesky(M)
-    if M.ndim == 2:
-        Linv = sla.solve_triangular(L, np.eye(M.shape[0]), lower=True)
-    else:
-        Linv = np.linalg.solve(L, np.broadcast_to(np.eye(M.shape[-1]), M.shape))
+    Linv = inverse_mass_factor(M) if Linv is None else Linv
     LinvT = np.swapaxes(Linv, -1, -2)
     Kt = Linv @ K @ LinvT
     lam, psi = np.linalg.eigh(0.5 * (Kt + np.swapaxes(Kt, -1, -2)))
@@ -182,6 +188,21 @@ def check_torques(torque_Nm) -> tuple[np.ndarray, bool]:
     return np.atleast_1d(T.astype(float)), T.ndim == 0
 
 
+def _chunks(model, torque_Nm, scales: dict):
+    """(torques, scales) of the chunks of at most :data:`CHUNK` load points; the size check first."""
+    T = torque_Nm
+    size = T.size * model.n_dof**2 * 8
+    if size > MAX_RESULT_BYTES:
+        raise InputError(
+            f"modal of {T.size} load points would hold {size / 2**30:.1f} GiB of mode shapes (limit "
+            f"{MAX_RESULT_BYTES / 2**30:.0f} GiB, {MAX_RESULT_BYTES // (model.n_dof**2 * 8)} load points at "
+            f"~5 ms each); split torque_Nm into batches"
+        )
+    for start in range(0, T.size, CHUNK):
+        sl = slice(start, start + CHUNK)
+        yield T[sl], {k: (v[sl] if np.ndim(v) == 1 and np.size(v) == T.size else v) for k, v in scales.items()}
+
+
 def modal_analysis(model, torque_Nm, *, damped: bool | str = True, **scales) -> ModalResult:
     """Modes of ``model`` (a DrivetrainModel) at the output torque(s) [N m].
 
@@ -191,32 +212,36 @@ def modal_analysis(model, torque_Nm, *, damped: bool | str = True, **scales) -> 
     ``"state-space"`` all modes in one state matrix, False the modal projection
     zeta = phi^T C phi / (2 w). Load points are solved in chunks of :data:`CHUNK`; a call whose
     mode shapes would exceed :data:`MAX_RESULT_BYTES` is refused (split the torques).
-    BLAS runs single-threaded here: for a stack of ~100 x 100 problems threads only contend
-    (5x slower on a shared 2-core machine).
+    BLAS runs single-threaded here (:mod:`physics.drivetrain.threads`): for a stack of ~100 x 100
+    problems threads only contend (5x slower on a shared 2-core machine).
     """
     T, scalar = check_torques(torque_Nm)
     method = ("fast" if damped else "projection") if isinstance(damped, bool) else damped
-    size = T.size * model.n_dof**2 * 8
-    if size > MAX_RESULT_BYTES:
-        raise InputError(
-            f"modal of {T.size} load points would hold {size / 2**30:.1f} GiB of mode shapes (limit "
-            f"{MAX_RESULT_BYTES / 2**30:.0f} GiB, {MAX_RESULT_BYTES // (model.n_dof**2 * 8)} load points at "
-            f"~5 ms each); split torque_Nm into batches"
-        )
-    with threadpool_limits(limits=1, user_api="blas"):
-        parts = []
-        for start in range(0, T.size, CHUNK):
-            sl = slice(start, start + CHUNK)
-            chunk = {k: (v[sl] if np.ndim(v) == 1 and np.size(v) == T.size else v) for k, v in scales.items()}
-            parts.append(_modal_analysis(model, T[sl], method, chunk))
+    with one_blas_thread():
+        parts = [_modal_analysis(model, t, method, chunk) for t, chunk in _chunks(model, T, scales)]
     res = parts[0] if len(parts) == 1 else ModalResult(
         **{k: np.concatenate([getattr(r, k) for r in parts]) for k in ModalResult.__dataclass_fields__})
     return res.point(0) if scalar else res
 
 
+def undamped_frequencies(model, torque_Nm, **scales) -> tuple[np.ndarray, np.ndarray]:
+    """Undamped frequencies [Hz] (n, m) and mass-normalised shapes (n, dof, m) at the torques (1-D):
+    the ``frequency_Hz`` and ``shapes`` of :func:`modal_analysis`, bit for bit, without the damping,
+    the labels and the energy split that a sweep over loads and stiffnesses does not use (they cost
+    as much as the eigen-solve)."""
+    T, _ = check_torques(np.atleast_1d(torque_Nm))
+    frequency, shapes = [], []
+    with one_blas_thread():
+        for t, chunk in _chunks(model, T, scales):
+            lam, phi = undamped_modes(model.stiffness(t, **chunk), model.layout.M, model.inverse_mass_factor)
+            frequency.append(np.sqrt(lam) / (2 * np.pi))
+            shapes.append(phi)
+    return np.concatenate(frequency), np.concatenate(shapes)
+
+
 def _modal_analysis(model, torque_Nm, method: str, scales: dict) -> ModalResult:
     asm = model.assemble(torque_Nm, **scales)
-    lam, phi = undamped_modes(asm.K, asm.M)
+    lam, phi = undamped_modes(asm.K, asm.M, model.inverse_mass_factor)
     w = np.sqrt(lam)
     zeta = damping_ratios(lam, phi, asm.C, method)
     strain = np.sum(phi * (asm.K_shaft @ phi), axis=1)

@@ -27,7 +27,7 @@ from physics.drivetrain import loads, ranges, torsion
 from physics.drivetrain.components import BallBearing
 from physics.drivetrain.geometry import SHAFTS, GearGeometry
 from physics.drivetrain.loads import SCALES, StaticLoads
-from physics.drivetrain.modal import ModalResult, modal_analysis
+from physics.drivetrain.modal import ModalResult, inverse_mass_factor, modal_analysis
 from physics.drivetrain.topology import MASS_BODIES, Layout, Springs, bearing_of, build_layout, build_springs
 from physics.drivetrain.torsion import TorsionalRelations
 from physics.numerics.checks import InputError, require_positive
@@ -240,7 +240,22 @@ class DrivetrainModel:
         """
         T = np.atleast_1d(np.asarray(torque_Nm, float))
         sc = loads.resolve_scales({name: getattr(self, name) for name in SCALES}, scales, T.shape)
-        return loads.spring_rates(self.config, self.gear_geometry, self.springs, T, sc)
+        return loads.spring_rates(self.config, self.gear_geometry, self.springs, T, sc, self.rate_constants)
+
+    @cached_property
+    def rate_constants(self) -> loads.RateConstants:
+        """The load-independent parts of :meth:`spring_rates` (bearing types, curves, bushing, damping factors)."""
+        return loads.rate_constants(self.config, self.springs)
+
+    @cached_property
+    def inverse_mass_factor(self) -> np.ndarray:
+        """L^-1 of the mass's Cholesky factor M = L L^T (load independent: kept for every modal call)."""
+        return inverse_mass_factor(self.layout.M)
+
+    def stiffness(self, torque_Nm, **scales) -> np.ndarray:
+        """Stacked K (n, dof, dof) at the output torques, the ``K`` of :meth:`assemble` without the damping."""
+        k, _ = self.spring_rates(np.atleast_1d(np.asarray(torque_Nm, float)), **scales)
+        return self.layout.K_shaft + self.springs.stiffness(k)
 
     def assemble(self, torque_Nm, **scales) -> Assembly:
         """Stacked K, C (n, dof, dof) and M at the output torques; ``scales`` as in :meth:`spring_rates`."""

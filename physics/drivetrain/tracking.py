@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares, linear_sum_assignment
 
+from physics.drivetrain.threads import one_blas_thread
 from physics.numerics.checks import InputError
 
 
@@ -25,9 +26,10 @@ def mac(phi_a: np.ndarray, phi_b: np.ndarray, M: np.ndarray | None = None) -> np
     Shapes (..., dof, m) and (..., dof, k) give (..., m, k); M (dof, dof) the mass matrix (None:
     the identity, the plain MAC of coordinates of one unit).
     """
-    Mb = phi_b if M is None else np.asarray(M) @ phi_b
-    Ma = phi_a if M is None else np.asarray(M) @ phi_a
-    cross = np.abs(np.einsum("...im,...ik->...mk", np.conj(phi_a), Mb)) ** 2
+    with one_blas_thread():
+        Mb = phi_b if M is None else np.asarray(M) @ phi_b
+        Ma = phi_a if M is None else np.asarray(M) @ phi_a
+        cross = np.abs(np.swapaxes(np.conj(phi_a), -1, -2) @ Mb) ** 2  # one BLAS product a step, not einsum's loop
     na = np.einsum("...im,...im->...m", np.conj(phi_a), Ma).real
     nb = np.einsum("...ik,...ik->...k", np.conj(phi_b), Mb).real
     return cross / (na[..., :, None] * nb[..., None, :])
