@@ -27,6 +27,7 @@ reaches (measurements in ``docs/surrogate-costs.md``). The training covariance (
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 
 import numpy as np
 import torch
@@ -198,7 +199,9 @@ def fit_hyperparameters(Z: np.ndarray, T: np.ndarray, nu: float, n_restarts: int
     Above ``2 warm_subset`` points the starts are first optimised on nested random subsets
     (:func:`warm_sizes`: 128 and 384 points for 480 <= n < 1440; an evaluation costs ~(m / n)^3 of
     a full one), each output keeping its best start for the next stage: the restarts cost little
-    and the full-size run starts near its optimum."""
+    and the full-size run starts near its optimum. On ``torch.get_num_threads()`` > 1 threads the
+    members are split among as many one-thread workers (at most one a member): the members are
+    independent, so the result is the one-thread result to the last bit, on every thread count."""
     n, d = Z.shape
     rng = np.random.default_rng(seed)
     x0 = starting_points(d, T.shape[1], n_restarts, noise, rng)
@@ -225,13 +228,23 @@ def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: 
     lower, upper = np.array(bounds).T
     x0 = np.clip(x0, lower, upper)
 
+    workers = min(torch.get_num_threads(), k * R)
+    groups = np.array_split(np.arange(k * R), workers)
+
     def objective(flat: np.ndarray):
-        nll, grad = negative_log_likelihood(torch.as_tensor(flat.reshape(k * R, d + 2)), Zt, Tt, nu, gradient=True)
+        theta = torch.as_tensor(flat.reshape(k * R, d + 2))
+        if workers > 1:  # members split among one-thread workers: each member's arithmetic as on one thread
+            parts = list(pool.map(lambda g: negative_log_likelihood(theta[g], Zt, Tt[g], nu, gradient=True), groups))
+            nll, grad = torch.cat([part[0] for part in parts]), torch.cat([part[1] for part in parts])
+        else:
+            nll, grad = negative_log_likelihood(theta, Zt, Tt, nu, gradient=True)
         if not torch.isfinite(nll).all():  # a finite wall (inf breaks the line search's interpolation)
             return FAILED_NLL * k * R, np.zeros_like(flat)
         return float(nll.sum()) / n, grad.numpy().ravel() / n  # per point: tolerances independent of n
 
-    with threadpool_limits(limits=1, user_api="blas"):  # L-BFGS-B's tiny BLAS calls: threads only wait
+    # L-BFGS-B's tiny BLAS calls: threads only wait
+    with threadpool_limits(limits=1, user_api="blas"), (one_thread_workers(workers) if workers > 1
+                                                         else nullcontext()) as pool:
         result = minimize(objective, x0.ravel(), jac=True, method="L-BFGS-B",
                           bounds=list(zip(np.tile(lower, k * R), np.tile(upper, k * R))),
                           options={"maxiter": int(max_iter), "ftol": NLL_TOL * k * R / n, "gtol": GTOL})

@@ -87,11 +87,12 @@ class GPSurrogate(Surrogate):
         Seed of the subset and of the restarts.
     n_threads : int or None
         torch threads while fitting and drawing (restored afterwards); None leaves the library
-        default. One thread is fastest on a shared machine (oversubscribed threads slowed a
-        500-point fit tenfold on the two-core CI machine under load). Prediction runs on the
-        caller's thread count instead (``torch.set_num_threads``): its blocks of points go to that
-        many one-thread workers, which share no barrier, and a block's arithmetic does not depend
-        on the worker, so neither do the predictions on the thread count.
+        default. The fit splits its batch members (outputs x starts) among that many one-thread
+        workers, so that it gives the one-thread result to the last bit on any count (torch's own
+        threads slowed a 500-point fit tenfold on the two-core CI machine under load). Prediction
+        runs on the caller's thread count instead (``torch.set_num_threads``): its blocks of points
+        go to that many one-thread workers, and a block's arithmetic does not depend on the worker,
+        so neither do the predictions on the thread count.
     calibrate_intervals : bool
         State predictive intervals with multipliers calibrated on the closed-form leave-one-out
         residuals (:meth:`interval_multipliers`) instead of the Gaussian's 1.0 / 1.96 (from

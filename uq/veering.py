@@ -14,6 +14,7 @@ fine torque grids of the model itself. All model evaluations are batched over pa
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,16 +53,33 @@ def sample_parameters(
     return pd.DataFrame(qmc.scale(unit, low, high), columns=list(ranges))
 
 
+SWEEP_CACHE_BYTES = 512 * 2**20  # the sweeps kept for reuse (the study's coarse sweeps of all its sets: ~300 MB)
+_SWEEPS: OrderedDict = OrderedDict()
+
+
 def _sweep(model, params: pd.DataFrame, torques: np.ndarray):
     """Undamped modes for every parameter row at its own torques.
 
-    torques (r, k) -> lam (r, k, m), shapes (r, k, dof, m).
+    torques (r, k) -> lam (r, k, m), shapes (r, k, dof, m), read only. The detection of the veerings
+    (:meth:`VeeringTarget.locate`) and the tracking (:func:`tracked_frequencies`) sweep the same sets
+    over the same grid: a sweep of the same model, parameters and torques is taken from the last
+    ones (at most :data:`SWEEP_CACHE_BYTES`), not solved again (the same call gives the same bits).
     """
+    key = (model, tuple(params.columns), params.to_numpy(float).tobytes(), torques.shape, torques.tobytes())
+    if key in _SWEEPS:
+        _SWEEPS.move_to_end(key)
+        return _SWEEPS[key]
     r, k = torques.shape
     scales = {name: np.repeat(params[name].to_numpy(float), k) for name in params.columns}
     frequency_Hz, shapes = undamped_frequencies(model, torques.ravel(), **scales)
     lam = (2 * np.pi * frequency_Hz) ** 2
-    return lam.reshape(r, k, -1), shapes.reshape(r, k, *shapes.shape[1:])
+    result = lam.reshape(r, k, -1), shapes.reshape(r, k, *shapes.shape[1:])
+    for a in result:
+        a.setflags(write=False)
+    _SWEEPS[key] = result
+    while sum(a.nbytes + b.nbytes for a, b in _SWEEPS.values()) > SWEEP_CACHE_BYTES and len(_SWEEPS) > 1:
+        _SWEEPS.popitem(last=False)
+    return result
 
 
 def _chunks(params: pd.DataFrame, points_per_row: int, progress: bool, desc: str, budget: int = 400):
@@ -207,10 +225,12 @@ def tracked_frequencies(
 def make_gp(seed: int = 0, transforms="auto"):
     """The project's GP surrogate, with an optimiser restart and the hyper-parameters fitted on
     all points: the tracked frequencies kink at veerings and a single start on a subset can
-    settle in a poor optimum of the marginal likelihood."""
+    settle in a poor optimum of the marginal likelihood. Its fit shares the outputs and starts
+    between two one-thread workers (two cores; the one-thread result to the last bit)."""
     from surrogates import GPSurrogate
 
-    return GPSurrogate(n_restarts_optimizer=1, optimizer_subset=None, random_state=seed, transforms=transforms)
+    return GPSurrogate(n_restarts_optimizer=1, optimizer_subset=None, random_state=seed, transforms=transforms,
+                       n_threads=2)
 
 
 @dataclass

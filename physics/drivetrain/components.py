@@ -83,21 +83,27 @@ class BallBearing:
                                        alpha0_deg=self.alpha_deg, E=self.E, nu=self.nu, gap=0.0)
         return ball.K_n
 
-    @property
+    @cached_property
     def delta_0(self) -> float:
         """Preload deflection of every contact [m]."""
         return float((self.preload_N / (int(self.Z) * self.K_n * np.sin(self.alpha))) ** (2 / 3))
 
     def directions(self) -> np.ndarray:
-        """Contact directions in the relative motion (ux, uy, uz, rx, ry, rz), array (2 Z, 6).
+        """Contact directions in the relative motion (ux, uy, uz, rx, ry, rz), array (2 Z, 6), read only.
 
         The axial approach at a ball includes the ring tilt: ux + R (ry sin phi - rz cos phi).
         """
+        return self._directions
+
+    @cached_property
+    def _directions(self) -> np.ndarray:  # the geometry's, built once (every load solve uses them)
         phi = np.tile(2 * np.pi * np.arange(int(self.Z)) / int(self.Z), 2)
         side = np.repeat([1.0, -1.0], int(self.Z))
         s, c, R = side * np.sin(self.alpha), np.cos(self.alpha), self.d_m / 2
         zero = np.zeros_like(phi)
-        return np.stack([s, c * np.cos(phi), c * np.sin(phi), zero, R * s * np.sin(phi), -R * s * np.cos(phi)], -1)
+        g = np.stack([s, c * np.cos(phi), c * np.sin(phi), zero, R * s * np.sin(phi), -R * s * np.cos(phi)], -1)
+        g.setflags(write=False)
+        return g
 
     def solve(self, radial_y, radial_z, axial=0.0, tol: float = 1e-10, max_iter: int = 60):
         """Static ring displacement and contact spring rates under a load (Newton, vectorised).
@@ -212,8 +218,11 @@ class StiffnessCurve:
         load = require_in_range(
             f"{self.name} load", load, self.load[0], self.load[-1], unit=self.load_unit
         )
-        spline = Akima1DInterpolator(np.asarray(self.load, float), np.asarray(self.stiffness, float))
-        return spline(load) * np.asarray(scale, float)
+        return self._spline(load) * np.asarray(scale, float)
+
+    @cached_property
+    def _spline(self) -> Akima1DInterpolator:  # built once: the curve does not change with the load
+        return Akima1DInterpolator(np.asarray(self.load, float), np.asarray(self.stiffness, float))
 
 
 def contact_tangent_stiffness(force: np.ndarray, k: float, b: float) -> np.ndarray:

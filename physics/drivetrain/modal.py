@@ -263,17 +263,21 @@ def _modal_analysis(model, torque_Nm, method: str, scales: dict) -> ModalResult:
     )
 
 
-def body_motion_energy(model, kinetic: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The (body, motion) group with the largest kinetic-energy share of each mode."""
-    labels = model.dof_labels()
+def energy_groups(labels) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (body, motion) groups of the DOF ``labels``, sorted: indicator P (G, dof), bodies (G,), motions (G,)."""
     groups = sorted(set(labels))
     P = np.zeros((len(groups), len(labels)))
     for j, lab in enumerate(labels):
         P[groups.index(lab), j] = 1.0
+    return P, np.array([g[0] for g in groups], dtype=object), np.array([g[1] for g in groups], dtype=object)
+
+
+def body_motion_energy(model, kinetic: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (body, motion) group with the largest kinetic-energy share of each mode (the groups are
+    the model's, kept: they do not change with the load)."""
+    P, bodies, motions = model.energy_groups
     share = P @ kinetic
     best = np.argmax(share, axis=1)
-    bodies = np.array([g[0] for g in groups], dtype=object)
-    motions = np.array([g[1] for g in groups], dtype=object)
     return bodies[best], motions[best]
 
 

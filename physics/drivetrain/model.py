@@ -27,7 +27,7 @@ from physics.drivetrain import loads, ranges, torsion
 from physics.drivetrain.components import BallBearing
 from physics.drivetrain.geometry import SHAFTS, GearGeometry
 from physics.drivetrain.loads import SCALES, StaticLoads
-from physics.drivetrain.modal import ModalResult, inverse_mass_factor, modal_analysis
+from physics.drivetrain.modal import ModalResult, energy_groups, inverse_mass_factor, modal_analysis
 from physics.drivetrain.topology import MASS_BODIES, Layout, Springs, bearing_of, build_layout, build_springs
 from physics.drivetrain.torsion import TorsionalRelations
 from physics.numerics.checks import InputError, require_positive
@@ -251,6 +251,11 @@ class DrivetrainModel:
     def inverse_mass_factor(self) -> np.ndarray:
         """L^-1 of the mass's Cholesky factor M = L L^T (load independent: kept for every modal call)."""
         return inverse_mass_factor(self.layout.M)
+
+    @cached_property
+    def energy_groups(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The (body, motion) groups of the DOFs (:func:`physics.drivetrain.modal.energy_groups`), kept."""
+        return energy_groups(self.dof_labels())
 
     def stiffness(self, torque_Nm, **scales) -> np.ndarray:
         """Stacked K (n, dof, dof) at the output torques, the ``K`` of :meth:`assemble` without the damping."""

@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from surrogates import GPSurrogate, gp_predict
+from surrogates import GPSurrogate, exact_gp, gp_predict
 from uq.space import ParameterSpace
 
 BOX = ParameterSpace.uniform({"x": (0.0, 1.0), "z": (0.0, 1.0)})
@@ -56,3 +56,25 @@ def test_the_log_output_gets_the_lognormal_moments_and_the_other_the_gaussian():
     np.testing.assert_allclose(np.log(mean["f"] / np.exp(m["f"])), s["f"] ** 2 / 2, rtol=1e-3, atol=1e-15)
     assert (s["f"] ** 2 / 2).max() > 1e-12
     assert np.array_equal(gp.predict(points).to_numpy(), mean.to_numpy())  # mean alone: the same numbers
+
+
+def test_the_fit_on_two_threads_is_the_one_thread_fit_to_the_last_bit(monkeypatch):
+    X = BOX.sample(70, "sobol", seed=1)
+    y = pd.DataFrame({"f": np.exp(np.sin(3 * X["x"]) + X["z"] ** 2), "g": np.cos(4 * X["z"]) + 2 * X["x"]})
+    one = GPSurrogate(n_threads=1, n_restarts_optimizer=1).fit(X, y, space=BOX)
+    groups = []
+    split = exact_gp.negative_log_likelihood
+
+    def recording(theta, *args, **kwargs):
+        groups.append(len(theta))
+        return split(theta, *args, **kwargs)
+
+    monkeypatch.setattr(exact_gp, "negative_log_likelihood", recording)
+    two = GPSurrogate(n_threads=2, n_restarts_optimizer=1).fit(X, y, space=BOX)
+    assert 2 in groups  # 2 outputs x 2 starts went to two workers, two members each
+    np.testing.assert_array_equal(two.theta_, one.theta_)
+    np.testing.assert_array_equal(two.nll_, one.nll_)
+    np.testing.assert_array_equal(two.posterior_.L.numpy(), one.posterior_.L.numpy())
+    points = BOX.sample(50, "random", seed=2)
+    for a, b in zip(one.predict(points, return_std=True), two.predict(points, return_std=True)):
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
