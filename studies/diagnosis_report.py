@@ -18,7 +18,7 @@ from studies import html_report
 from studies.figures import figure, save
 from uq.diagnosis import DrivetrainDiagnosis
 from uq.diagnosis.measurements.support import CONDITION_COLUMNS
-from uq.diagnosis.report.words import by_evidence
+from uq.diagnosis.report.words import by_evidence, mode_words, params_words
 
 LABELS = {"temperature_C": "supply temperature (°C)", "force_N": "force amplitude (N)",
           "frequency_Hz": "excitation frequency (Hz)", "torque_Nm": "output torque (N m)"}
@@ -80,7 +80,7 @@ def plot_residuals(d, name: str, ax=None, key: str = "baseline"):
         z = d.calibrations[key].standardized
         for j in np.unique(d.measurements.mode):
             sel = d.measurements.mode == j
-            ax.scatter(x[sel], z[sel], s=10, alpha=0.6, label=f"mode {j}")
+            ax.scatter(x[sel], z[sel], s=10, alpha=0.6, label=mode_words(j))  # counted from 1
     else:
         z = d.comparisons[key].standardized
         for k, output in enumerate(("stiffness", "damping")):
@@ -164,14 +164,16 @@ def plot_ladder(d, axes=None):
         ax.plot(x, [100 * r.rmse_rel["damping"] for r in d.ladder], "s-", label="damping")
     ax2.semilogy(x, [r.chi2_per_dof for r in d.ladder], "k^-", label="chi²/ν")
     ax2.axhline(1.0, color="tab:green", ls="--", lw=1.0, label="chi²/ν = 1: the noise")
-    low = min(0.5, 0.5 * min(r.chi2_per_dof for r in d.ladder))
-    ax2.set_ylim(low, None)
+    chi2 = [r.chi2_per_dof for r in d.ladder]
+    # room above the highest point for the legend, on both panels: no point under a legend or on the frame
+    ax2.set_ylim(min(0.5, 0.5 * min(chi2)), max(2.0, max(chi2)) * 4.0)
+    rmse = [100 * v for r in d.ladder for v in r.rmse_rel.values()]
     for a in axes:
         a.set_xticks(x, [textwrap.fill(t, 16) for t in labels])
         a.set_xlim(-0.3, len(labels) - 0.7)
         a.set_xlabel("model version")
         a.legend(fontsize=8, loc="upper right")
-    ax.set(ylabel="relative RMSE (%)", ylim=(0, None), title="relative RMSE")
+    ax.set(ylabel="relative RMSE (%)", ylim=(0, 1.45 * max(rmse)), title="relative RMSE")
     ax2.set(ylabel="chi²/ν (-)", title="chi²/ν against the noise")
     ax.figure.suptitle(f"the error ladder ({matrix(d)})", fontsize=10)
     return axes
@@ -196,9 +198,10 @@ def plot_discrepancy(d, ax=None, which: int = 0):
         if len(levels) <= 8:  # a log axis inside one decade has no decade tick: label the measured levels
             ax.set_xticks(levels)
     ylabel = f"factor on {entry.hook} (-)" if unit == "-" else f"{entry.hook} ({unit})"
-    ax.set(xlabel=LABELS[entry.input], ylabel=ylabel,
-           title=f"where the missing physics sits: {entry.hook}, {100 * entry.explains:.0f} % of the "
-                 f"chi2 excess\n({matrix(d)})")
+    head = (f"where the missing physics sits: {entry.hook}, {100 * entry.explains:.0f} % of the chi2 excess"
+            if entry.significant else f"no significant discrepancy: the band at {entry.hook} holds "
+                                      f"{'zero' if unit != '-' else 'x1'} everywhere")
+    ax.set(xlabel=LABELS[entry.input], ylabel=ylabel, title=f"{head}\n({matrix(d)})")
     ax.legend(fontsize=8)
     return ax
 
@@ -217,15 +220,41 @@ def write_report(d, directory, *, title: str | None = None, truth: str | None = 
     atomic_write(out / "summary.md", d.summary().rstrip("\n") + "\n")
     atomic_write(out / "diagnosis.json", strict_dumps(d.to_dict(), indent=2))
     result = d.to_dict()
+    ranking = [{**r, "params": params_words(r["params"], d.effect_parameters.get(r["effect"], ()))}
+               for r in result["ranking"]]  # each parameter with its unit
     tables = html_report.records({"the error ladder": ladder_rows(result["ladder"]),
-                                  "candidate effects, first step": result["ranking"]})
+                                  "candidate effects, first step": ranking})
     source = Path(str(d.measurements.source)).name
+    said = d.headline()
     html_report.write(out, title or f"Diagnosis of the {d.model} model: {source}",
-                      f"verdict: {d.verdict}; selected: {', '.join(d.selected) or 'none'}",
-                      status={"adequate": "ok", "explained": "ok"}.get(d.verdict, "warning"), truth=truth,
-                      contents=html_report.Contents(frames=tables, tables=(), summary=None),
+                      f"{said.text} (verdict: {d.verdict})",
+                      status=said.status, truth=truth,
+                      contents=html_report.Contents(frames=tables, tables=(), summary=None, captions=captions(d)),
                       run=html_report.RunBlock(inputs=inputs, files=files, seed=seed, configuration=configuration))
     return out
+
+
+def captions(d) -> dict:
+    """One sentence per figure of :func:`write_plots`: what it shows."""
+    drive = isinstance(d, DrivetrainDiagnosis)
+    outputs = "the modal frequencies" if drive else "the stiffness and the damping"
+    inputs = "the torque" if drive else "each test condition (temperature, force, frequency)"
+    found = {"parity.png": f"Measured against predicted {outputs}, for the calibrated baseline"
+                           + (f" and the model with {', '.join(d.selected)}." if d.selected else "."),
+             "residuals_baseline.png": f"The calibrated baseline's standardised residuals against {inputs}.",
+             "candidates.png": "The evidence (delta BIC against the calibrated baseline) of each candidate effect at "
+                               "the first step, against the null threshold.",
+             "ladder.png": "The relative error and chi2/nu of each model version, from the baseline to the final "
+                           "model.",
+             "discrepancy.png": "The correction at the hook with the most evidence against its input, with its "
+                                "one-sigma band" + ("." if by_evidence(d.discrepancy) and
+                                                    by_evidence(d.discrepancy)[0].significant else
+                                                    ": the band holds no correction, so it is no significant "
+                                                    "discrepancy.")}
+    if d.selected:
+        found["residuals_final.png"] = (f"The standardised residuals of the model with {', '.join(d.selected)} "
+                                        f"against {inputs}.")
+    return found
 
 
 def ladder_rows(ladder: list) -> list[dict]:
@@ -235,7 +264,8 @@ def ladder_rows(ladder: list) -> list[dict]:
 
 
 def write_plots(d, out: Path) -> None:
-    """parity.png, residuals_baseline.png, residuals_final.png, candidates.png, ladder.png, discrepancy.png."""
+    """parity.png, residuals_baseline.png, residuals_final.png (only with a selected effect: otherwise it is the
+    baseline's), candidates.png, ladder.png, discrepancy.png."""
     drive = isinstance(d, DrivetrainDiagnosis)
     fig, axes = figure(1, 1 if drive else 2, figsize=(4.8 if drive else 9.5, 4.5), squeeze=False)
     for ax, output in zip(axes[0], ("frequency",) if drive else ("stiffness", "damping")):
@@ -243,7 +273,8 @@ def write_plots(d, out: Path) -> None:
     fig.tight_layout()  # panels side by side: no label runs into its neighbour's ticks
     save(fig, out / "parity.png")
     inputs = ("torque_Nm",) if drive else CONDITION_COLUMNS
-    for key, stem in (("baseline", "residuals_baseline"), (d.final_key, "residuals_final")):
+    versions = [("baseline", "residuals_baseline")] + ([(d.final_key, "residuals_final")] if d.selected else [])
+    for key, stem in versions:
         fig, axes = figure(1, len(inputs), figsize=(4.5 * len(inputs), 3.8), squeeze=False)
         for ax, name in zip(axes[0], inputs):
             plot_residuals(d, name, ax, key)

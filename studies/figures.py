@@ -16,7 +16,9 @@ The words on a figure come from here too, so that every study writes them alike:
 - :func:`problems` lists what a reader would miss on a figure (an axis without a label or a
   unit, a figure without a title, an ASCII unit such as ``um`` or ``degC``) and what a reader
   could not read (tick labels that overlap, a note that runs out of its axes or across a line
-  drawn in them); tests call it.
+  drawn in them); tests call it. ``problems(folder)`` of a report's folder lists what a reader of its page
+  would miss: two figures that show the very same pixels, a caption that is a file name and not a sentence,
+  a parameter with a unit in its name written without one (``clearance_m = 0.00015``).
 """
 from __future__ import annotations
 
@@ -80,10 +82,18 @@ def save(fig, path: str | Path) -> Path:
     """Save ``fig`` to ``path`` (format from its suffix) atomically at :data:`DPI`; close it."""
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
+    metadata = {"Title": figure_title(fig)} if fmt == "png" else None  # a report's caption where none is given
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=fmt, dpi=DPI, bbox_inches="tight")
+        fig.savefig(tmp, format=fmt, dpi=DPI, bbox_inches="tight", metadata=metadata)
     plt.close(fig)
     return path
+
+
+def figure_title(fig) -> str:
+    """The figure's title in one line: its suptitle, else its axes' titles joined (``""`` without any)."""
+    suptitle = fig.get_suptitle() if hasattr(fig, "get_suptitle") else ""
+    titles = [suptitle] if suptitle else [ax.get_title() for ax in fig.axes if ax.get_title()]
+    return "; ".join(" ".join(t.split()) for t in titles)
 
 
 # -- words --------------------------------------------------------------------------------------
@@ -158,7 +168,9 @@ UNIT_IN_LABEL = re.compile(r"\(([^()]*)\)\s*$|\[([^\]]*)\]\s*$")
 def problems(fig) -> list[str]:
     """What a reader misses on ``fig``: an empty axes, an axis without a label or a unit in
     parentheses or brackets at its end (``(-)`` for a pure number), a figure without any title,
-    ASCII units; an empty list if none."""
+    ASCII units; an empty list if none. ``fig`` may also be a report's folder (:func:`report_problems`)."""
+    if isinstance(fig, (str, Path)):
+        return report_problems(fig)
     found = []
     titles = [fig.get_suptitle() if hasattr(fig, "get_suptitle") else ""]
     for i, ax in enumerate(a for a in fig.axes if a.get_visible() and a.get_label() != "<colorbar>"):
@@ -181,6 +193,39 @@ def problems(fig) -> list[str]:
         if ASCII_UNITS.search(text.get_text()):
             found.append(f"ASCII unit in {text.get_text()!r}")
     return found + layout_problems(fig)
+
+
+# a parameter whose name carries a unit (clearance_m, cage_stiffness_N_per_m), written as a bare number
+BARE_PARAMETER = re.compile(r"\b(\w+?(?:_N_per_m|_Ns_per_m|_m|_kg|_Hz|_Nm))\s*=\s*(?>(-?\d[\d.]*(?:e[-+]?\d+)?))"
+                            r"(?!\s*(?:[µmkMG]?(?:m|N|Hz|kg|s)\b|[µmkMG]?N[ /]))")
+
+
+def report_problems(folder) -> list[str]:
+    """What a reader of the report in ``folder`` (its report.json, figures and Markdown) would miss: two figures
+    with the same pixels (a pair that says one thing twice), a caption that is a file name or no sentence, a
+    parameter with a unit in its name written as a bare number."""
+    folder = Path(folder)
+    import json
+
+    meta = json.loads((folder / "report.json").read_text(encoding="utf-8"))
+    found = []
+    seen: dict[bytes, str] = {}
+    for name in meta.get("figures", []):
+        pixels = np.asarray(plt.imread(folder / name))
+        key = pixels.tobytes()
+        if key in seen:
+            found.append(f"figures {seen[key]} and {name} show the same pixels")
+        seen.setdefault(key, name)
+    for name, caption in (meta.get("captions") or {}).items():
+        words = caption.strip()
+        if words in (name, Path(name).stem) or " " not in words or not words.endswith("."):
+            found.append(f"{name}: caption {caption!r} is not a sentence saying what the figure shows")
+    missing = [name for name in meta.get("figures", []) if name not in (meta.get("captions") or {})]
+    found += [f"{name}: no caption" for name in missing]
+    texts = [meta.get("headline", "")] + [p.read_text(encoding="utf-8") for p in sorted(folder.glob("*.md"))]
+    for text in texts:
+        found += [f"{m.group(1)} = {m.group(2)} has no unit" for m in BARE_PARAMETER.finditer(text)]
+    return found
 
 
 PIXELS = 1.0  # overlaps and overhangs of at most this many pixels are rounding, not a defect

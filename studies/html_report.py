@@ -32,7 +32,10 @@ import html
 import json
 import os
 import shlex
+import struct
 import sys
+import warnings as python_warnings
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,6 +52,7 @@ MAX_ROWS = 25  # rows of a table shown; the whole table stays in its CSV
 MAX_COLUMNS = 24
 STATUSES = ("ok", "warning", "failed", "info")
 _COMMAND: list[str] = []  # the CLI's command line while it runs (:func:`invoked_as`)
+_RECORDED: list[list[str]] = []  # the warnings recorded by each open :func:`recording_warnings`
 
 STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 1.5em auto;
@@ -88,6 +92,8 @@ class Contents:
     frames : tables held in memory (caption -> DataFrame), shown first
     text_files : Markdown files of the folder rendered as HTML where present
     summary : a JSON file of the folder shown as name/value pairs where present (None: none)
+    captions : figure file name -> one sentence saying what it shows; a figure not named here is captioned by
+        the title :func:`studies.figures.save` stored in its PNG
     """
 
     figures: tuple | list | None = None
@@ -95,6 +101,7 @@ class Contents:
     frames: dict | None = None
     text_files: tuple | list = ("summary.md", "README.md")
     summary: str | None = "summary.json"
+    captions: dict | None = None
 
 
 @dataclass(frozen=True)
@@ -131,7 +138,8 @@ def write(folder, title: str, headline: str, *, status: str = "info", warnings=(
     folder : path of the run's output folder (it must exist)
     title, headline : the page's title and its first sentence (the verdict of the run)
     status : ``"ok"``, ``"warning"``, ``"failed"`` or ``"info"``: the colour of the headline
-    warnings : sentences shown under the headline
+    warnings : sentences shown under the headline; every Python warning raised inside :func:`recording_warnings`
+        (the CLI's whole command) is added to them
     truth : what a study hid in its data (its hidden truth), shown under the headline
     contents : the figures, tables and texts shown (:class:`Contents`; default: the folder's)
     run : the settings, seed, input files and configuration of the run block (:class:`RunBlock`)
@@ -144,12 +152,14 @@ def write(folder, title: str, headline: str, *, status: str = "info", warnings=(
     figures = sorted(p.name for p in out.glob("*.png")) if contents.figures is None else list(contents.figures)
     every_csv = sorted(p.name for p in out.glob("*.csv"))
     tables = every_csv if contents.tables is None else list(contents.tables)
-    meta = jsonable({"title": title, "headline": headline, "status": status, "warnings": list(warnings),
+    said = list(dict.fromkeys([*warnings, *(w for found in _RECORDED for w in found)]))
+    captions = {name: caption_of(out / name, contents.captions) for name in figures}
+    meta = jsonable({"title": title, "headline": headline, "status": status, "warnings": said,
                      "truth": truth, "command": command_line(), "inputs": dict(run.inputs or {}),
                      "input_files": {str(f): file_hash(f) for f in run.files}, "seed": run.seed,
                      "configuration": configuration_record(run.configuration), "version": code_version(),
                      "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-                     "figures": figures})
+                     "figures": figures, "captions": captions})
     body = [f"<h1>{_e(title)}</h1>", f'<p class="headline {status}">{_e(headline)}</p>']
     if truth:
         body.append(f'<p class="truth"><b>Hidden truth:</b> {_e(truth)}</p>')
@@ -157,7 +167,7 @@ def write(folder, title: str, headline: str, *, status: str = "info", warnings=(
         body.append('<ul class="warnings">' + "".join(f"<li>{_e(w)}</li>" for w in meta["warnings"]) + "</ul>")
     if figures:
         body.append("<h2>Figures</h2>")
-        body += [_figure(out / name) for name in figures]
+        body += [_figure(out / name, captions[name]) for name in figures]
     frames = (contents.frames or {}).items()
     sections = [_frame_html(frame.iloc[:MAX_ROWS, :MAX_COLUMNS], caption) for caption, frame in frames]
     sections += [_text(out / name) for name in contents.text_files if (out / name).is_file()]
@@ -185,12 +195,73 @@ def command_line() -> str:
 
 @contextlib.contextmanager
 def invoked_as(argv):
-    """Within this block, reports state ``twinrig ARGV...`` as their command line (the CLI sets it)."""
+    """Within this block, reports state ``twinrig ARGV...`` as their command line (the CLI sets it), and every
+    warning of the run goes onto them (:func:`recording_warnings`)."""
     _COMMAND.append(shlex.join(["twinrig", *map(str, argv)]))
     try:
-        yield
+        with recording_warnings():
+            yield
     finally:
         _COMMAND.pop()
+
+
+@contextlib.contextmanager
+def recording_warnings():
+    """Within this block every Python warning shown is also recorded (its message, once), and :func:`write` puts
+    the recorded ones into ``report.json`` and onto the page; they are still shown as before. Yields the list."""
+    found: list[str] = []
+    with python_warnings.catch_warnings():
+        shown = python_warnings.showwarning
+
+        def record(message, category, filename, lineno, file=None, line=None):
+            text = " ".join(str(message).split())
+            if text not in found:
+                found.append(text)
+            shown(message, category, filename, lineno, file, line)
+
+        python_warnings.showwarning = record
+        _RECORDED.append(found)
+        try:
+            yield found
+        finally:
+            _RECORDED.remove(found)
+
+
+def caption_of(path: Path, captions: dict | None = None) -> str:
+    """A figure's caption: ``captions[name]`` where given, else the title stored in its PNG ("Title" text chunk,
+    written by :func:`studies.figures.save`) as a sentence, else its name in words."""
+    given = (captions or {}).get(path.name)
+    if given:
+        return given
+    title = png_text(path).get("Title", "") if path.is_file() else ""
+    if not title:
+        return path.stem.replace("_", " ").capitalize() + "."
+    return title[0].upper() + title[1:] + ("" if title.endswith(".") else ".")
+
+
+def png_text(path: Path) -> dict:
+    """The text chunks (tEXt, zTXt, iTXt) of a PNG file: keyword -> text (empty for another format)."""
+    data = Path(path).read_bytes()
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        return {}
+    found, i = {}, 8
+    while i + 8 <= len(data):
+        length, kind = struct.unpack(">I4s", data[i:i + 8])
+        chunk = data[i + 8:i + 8 + length]
+        if kind in (b"tEXt", b"zTXt", b"iTXt"):
+            key, _, rest = chunk.partition(b"\0")
+            if kind == b"tEXt":
+                text = rest.decode("latin-1")
+            elif kind == b"zTXt":
+                text = zlib.decompress(rest[1:]).decode("latin-1")
+            else:  # iTXt: compression flag, method, language and translated keyword, then the text
+                flag, body = rest[0], rest[2:].split(b"\0", 2)[-1]
+                text = (zlib.decompress(body) if flag else body).decode("utf-8")
+            found[key.decode("latin-1")] = text
+        if kind == b"IEND":
+            break
+        i += 12 + length
+    return found
 
 
 def file_hash(path) -> dict:
@@ -260,11 +331,11 @@ def _png_uri(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
-def _figure(path: Path) -> str:
+def _figure(path: Path, caption: str) -> str:
     if not path.is_file():
         raise InputError(f"report: figure {path} does not exist")
-    return (f'<figure><img alt="{_e(path.stem)}" src="{_png_uri(path)}">'
-            f"<figcaption>{_e(path.name)}</figcaption></figure>")
+    return (f'<figure><img alt="{_e(caption)}" src="{_png_uri(path)}">'
+            f"<figcaption>{_e(caption)} <small>({_e(path.name)})</small></figcaption></figure>")
 
 
 def _frame_html(frame: pd.DataFrame, caption: str) -> str:
@@ -340,7 +411,9 @@ def _run_table(meta: dict) -> str:
     conf = meta["configuration"]
     rows = [("command", meta["command"]), ("seed", _seed_text(meta["seed"])), ("version", meta["version"]),
             ("created", meta["created"])]
-    if conf.get("sha256"):
+    if conf.get("sha256") and conf.get("source") == "reference":  # the embedded reference: no key "taken" from it
+        rows.append(("configuration", f"reference configuration (SHA-256 {conf['sha256']})"))
+    elif conf.get("sha256"):
         taken = conf.get("from_reference") or []
         rows += [("configuration", f"{conf['source']} (SHA-256 {conf['sha256']})"),
                  ("keys from the reference", ", ".join(taken) if taken else "none: the file sets every key")]

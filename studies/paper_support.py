@@ -31,13 +31,30 @@ from studies.paper_support_levels import (
     network_level,
     rig_level,
 )
-from studies.report_format import number
+from studies.report_format import number, unit_of
+from uq.diagnosis.discrepancy.shapes import quantity
 
 C30, C100 = PAPER_DAMPING_NS_PER_M[30.0], PAPER_DAMPING_NS_PER_M[100.0]
 PAPER_CHANGE = -51.0  # % damping change 30 -> 100 degC [Flexible supports, Sec. 4.2]
 ACCEPT_DAMPING, ACCEPT_CHANGE_PTS = 0.20, 10.0  # the acceptance of the diagnosed level
 T_SWEEP = f"{TEST_FREQUENCY_HZ:g} Hz, 1200 N, {TEMPERATURES_C[0]:g}-{TEMPERATURES_C[-1]:g} °C"
 F_SWEEP = f"{TEST_FREQUENCY_HZ:g} Hz, 30 °C, {FORCES_N[0]:g}-{FORCES_N[-1]:g} N"
+CAPTIONS = {
+    "error_ladder.png": "The damping errors of each level against the paper's two test values, with the acceptance "
+                        "bands.",
+    "fig12_stiffness_vs_temperature.png": "The support's stiffness against the oil temperature at each level "
+                                          "(Fig. 12 of the paper).",
+    "fig13_damping_vs_temperature.png": "The support's damping against the oil temperature at each level, beside the "
+                                        "paper's two measured values (Fig. 13).",
+    "fig14_stiffness_vs_force.png": "The support's stiffness against the force amplitude at each level (Fig. 14).",
+    "fig15_damping_vs_force.png": "The support's damping against the force amplitude at each level (Fig. 15).",
+    "fig16_component_stiffness_vs_force.png": "The stiffness of the bearing and of the squeeze film against the force, "
+                                              "beside the paper's stated changes (Fig. 16).",
+    "fig17_parallel_branch_vs_temperature.png": "The stiffness and damping of the parallel branch against the oil "
+                                                "temperature (Fig. 17).",
+    "fig18_displacement_partition.png": "How the support's deflection divides between the bearing, the film and the "
+                                        "cage (Fig. 18).",
+}
 LEVEL_STYLE = {"a": dict(color="tab:blue", ls="-"), "b": dict(color="tab:red", ls="--"),
                "c": dict(color="tab:green", ls="-.")}
 
@@ -159,7 +176,8 @@ def figures(levels: dict[str, Level]) -> dict:
     note_close_lines(ax)
     ax = new("fig13_damping_vs_temperature", f"Fig. 13: damping against oil temperature, {T_SWEEP}")
     _lines(ax, levels, "temperature", "temperature_C", "damping_Ns_per_m", 1e-3)
-    ax.plot([30, 100], [C30 * 1e-3, C100 * 1e-3], "o", ms=8, color="goldenrod", label="paper's test (4.9e4, 2.4e4)")
+    ax.plot([30, 100], [C30 * 1e-3, C100 * 1e-3], "o", ms=8, color="goldenrod",
+            label=f"paper's test ({C30 * 1e-3:.0f} and {C100 * 1e-3:.0f} kN s/m)")
     ax.set(xlabel="oil supply temperature (°C)", ylabel="damping C (kN s/m)", ylim=(0, None))
     ax.legend(fontsize=8)
     ax = new("fig14_stiffness_vs_force", f"Fig. 14: stiffness against force, {F_SWEEP}")
@@ -242,14 +260,23 @@ def note_close_lines(ax, fraction: float = 0.02) -> None:
                     fontsize=7, color="0.3")
 
 
+def tolerance_words(paper: float, tolerance: float) -> str:
+    """The verdict's tolerance in words: ``"±20 %"`` of the paper's value, ``"±10 points"`` for a change in
+    percent (judged in percentage points), ``"-"`` where the paper gives no number."""
+    if np.isnan(paper):
+        return "-"
+    return f"±{ACCEPT_CHANGE_PTS:g} points" if np.isnan(tolerance) else f"±{100 * tolerance:g} %"
+
+
 def _markdown(table: pd.DataFrame, steps: pd.DataFrame, notes: list[str]) -> str:
     keys = [k for k in ("", "_b", "_c") if f"model{k}" in table]
     head = " | ".join(f"level {k.strip('_') or 'a'} | verdict" for k in keys)
-    lines = [f"| quantity | unit | paper | {head} | note |", "|---" * (4 + 2 * len(keys)) + "|"]
+    lines = [f"| quantity | unit | paper | tolerance | {head} | note |", "|---" * (5 + 2 * len(keys)) + "|"]
     for _, row in table.iterrows():
         paper = "-" if np.isnan(row.paper) else number(row.paper)
         cells = " | ".join(f"{number(row[f'model{k}'])} | {row[f'verdict{k}']}" for k in keys)
-        lines.append(f"| {row.quantity} | {row.unit} | {paper} | {cells} | {row.note} |")
+        lines.append(f"| {row.quantity} | {row.unit} | {paper} | {tolerance_words(row.paper, row.tolerance)} | "
+                     f"{cells} | {row.note} |")
     lines += ["", "## Error ladder (damping against the paper's test, 1200 N, 40 Hz)", "",
               "| level | C 30 °C (N s/m) | C 100 °C (N s/m) | error 30 °C | error 100 °C | change | "
               "change error | f_n (Hz) | acceptance |", "|---|---|---|---|---|---|---|---|---|"]
@@ -272,7 +299,8 @@ def _notes(levels: dict[str, Level], diagnosis, sweep_mass: Level | None) -> lis
     if diagnosis is not None:
         c = levels["c"]
         params = ", ".join(f"{k} = {v:.4g}" for k, v in c.notes["parameters"].items()) or "none"
-        nuis = ", ".join(f"{k} = {v:.4g}" for k, v in c.notes["nuisances"].items())
+        nuis = ", ".join(f"{k} = {quantity(v, unit_of(k), 4)}"
+                         for k, v in c.notes["nuisances"].items())
         ranking = "; ".join(f"{r.effect} (delta BIC {r.delta_bic:.1f})" for r in diagnosis.ranking)
         chosen = (f"selects **{c.notes['selected']}** (verdict {c.notes['verdict']}), {params}"
                   if c.notes["parameters"] else
@@ -280,9 +308,11 @@ def _notes(levels: dict[str, Level], diagnosis, sweep_mass: Level | None) -> lis
                   f"two numbers), so level (c) is level (b) with the calibrated nuisances")
         if not c.notes["parameters"] and c.notes.get("best_fit"):
             name, chi2_nu = c.notes["best_fit"]
-            chosen += (f". Two numbers support no effect: the closest single candidate, {name}, still leaves "
-                       f"chi2/nu {chi2_nu:.3g} (baseline {c.notes['baseline_chi2_per_dof']:.3g}), and the candidates "
-                       f"cannot be told apart. Best supported: {c.notes['explanation']}")
+            top = diagnosis.ranking[0]
+            chosen += (f". Two numbers support no effect: the candidate with the most evidence, {top.effect} (delta "
+                       f"BIC {top.delta_bic:.1f}), stays below the bar; the one with the lowest misfit, {name}, still "
+                       f"leaves chi2/nu {chi2_nu:.3g} (baseline {c.notes['baseline_chi2_per_dof']:.3g}), and the "
+                       f"candidates cannot be told apart. Best supported: {c.notes['explanation']}")
         notes += ["", f"Level (c): diagnose(model='rig') {chosen}; calibrated nuisances {nuis}.", "",
                   f"Ranking of the candidates on these two points: {ranking}."]
     if sweep_mass is not None:
@@ -292,6 +322,25 @@ def _notes(levels: dict[str, Level], diagnosis, sweep_mass: Level | None) -> lis
                       f"the damping is {C.iloc[0]:.3g} -> {C.iloc[-1]:.3g} N s/m ({100 * _change(C):+.0f} %), "
                       f"f_n {sweep_mass.natural_frequency_Hz:.2f} Hz (docs/support-model.md)."]
     return notes
+
+
+def headline(table: pd.DataFrame, levels: dict[str, Level]) -> tuple[str, str]:
+    """The page's headline and status: the key number (the damping at 30 °C, 1200 N, 40 Hz, of the highest level
+    run, against the paper's 49 kN s/m), the level in words, and the verdict counts of the claims table."""
+    last = list(levels)[-1]  # the highest level run: (c), or (b) without the diagnosis
+    column = "verdict" if last == "a" else f"verdict_{last}"
+    row = table.set_index("quantity").loc["damping at 30 degC (test)"]
+    value = row["model" if last == "a" else f"model_{last}"]
+    words = {"a": "the paper's network", "b": "the support at the rig's own orbit",
+             "c": "the rig with the calibrated nuisances" + (" and the diagnosed effect" if levels[last].notes.get(
+                 "parameters") else ", no effect supported")}.get(last, levels[last].name)
+    numbered = table[column] != "the paper gives no number"
+    agree = int((table[column] == "agrees").sum())
+    n, verb = int(numbered.sum()), "agrees" if agree == 1 else "agree"
+    text = (f"Damping at 30 °C (1200 N, {TEST_FREQUENCY_HZ:g} Hz): {quantity(value, 'N s/m', 3)} at level ({last}) "
+            f"({words}), against the paper's {quantity(C30, 'N s/m', 3)} ({100 * (value / C30 - 1):+.0f} %). Of "
+            f"the {n} claims of the paper with a number, {agree} {verb} at level ({last}) and {n - agree} disagree.")
+    return text, "ok" if row[column] == "agrees" else "warning"
 
 
 def run(output: str | Path, model: SupportModel | None = None, diagnose_level_c: bool = True) -> pd.DataFrame:
@@ -315,12 +364,11 @@ def run(output: str | Path, model: SupportModel | None = None, diagnose_level_c:
     atomic_write(out / "claims.csv", table.to_csv(index=False))
     atomic_write(out / "ladder.csv", steps.to_csv(index=False))
     atomic_write(out / "claims.md", _markdown(table, steps, _notes(levels, diagnosis, sweep_mass)))
-    last = list(levels)[-1]  # the highest level run: (c), or (b) without the diagnosis
-    column = "verdict" if last == "a" else f"verdict_{last}"
-    verdicts = ", ".join(f"{n} {v}" for v, n in table[column].value_counts().items())
+    text, status = headline(table, levels)
     html_report.write(out, f"Flexible supports, Figs. 12-18: the paper beside the model at {len(levels)} levels",
-                      f"{len(table)} claims of the paper, level ({last}): {verdicts}",
-                      contents=html_report.Contents(text_files=("claims.md",), tables=(), summary=None),
+                      text, status=status,
+                      contents=html_report.Contents(text_files=("claims.md",), tables=(), summary=None,
+                                                    captions=CAPTIONS),
                       run=html_report.RunBlock(
                           inputs={"levels": ", ".join(f"({k})" for k in levels),
                                   "diagnosis of level (c)": "bootstrap seed 0, 200 replicates" if diagnose_level_c

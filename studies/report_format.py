@@ -96,10 +96,16 @@ def header(column: str) -> str:
     return column.replace("_", " ")
 
 
+def unit_of(name: str) -> str:
+    """The unit a name's suffix gives (``clearance_m`` -> ``"m"``, ``cage_stiffness_N_per_m`` -> ``"N/m"``), ``"-"``
+    for a name without one."""
+    return next((unit for suffix, unit in UNIT_SUFFIXES if name.endswith(suffix) and len(name) > len(suffix)), "-")
+
+
 def markdown_html(text: str) -> str:
     """Markdown rendered as HTML (tables and lists); HTML tags in ``text`` are shown, not obeyed."""
     safe = text.replace("&", "&amp;").replace("<", "&lt;")
     return _markdown.markdown(safe, extensions=["tables", "sane_lists"], output_format="html")
 
 
-__all__ = ["cell", "header", "is_empty", "markdown_html", "number", "p_value"]
+__all__ = ["cell", "header", "is_empty", "markdown_html", "number", "p_value", "unit_of"]

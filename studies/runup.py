@@ -136,10 +136,12 @@ def run_load_case(model: DrivetrainModel, torque: float, cfg: RunupConfig, progr
 
 # ------------------------------------------------------------------ plots
 def plot_campbell(case: LoadCase, cfg: RunupConfig, ax=None):
-    """Spectrogram (dB) against rotor speed with order lines, mode lines and the crossings."""
+    """Spectrogram (dB) against rotor speed with order lines, mode lines and the crossings, on a log frequency
+    axis: the torsional crossings at 30-60 Hz and the mesh modes near 1 kHz both read."""
     ax = ax if ax is not None else figure()[1]
     cb = case.campbell
-    sel = cb.frequency_Hz <= cfg.f_max_Hz
+    f_low = campbell_floor(case, cfg)
+    sel = (cb.frequency_Hz >= f_low) & (cb.frequency_Hz <= cfg.f_max_Hz)
     level = cb.power_dB[sel]
     mesh = ax.pcolormesh(
         cb.speed_rpm,
@@ -150,25 +152,35 @@ def plot_campbell(case: LoadCase, cfg: RunupConfig, ax=None):
         vmin=level.max() - 80.0,
         vmax=level.max(),
     )
-    n = np.array([0.0, cfg.n_end_rpm])
+    n = np.geomspace(1.0, cfg.n_end_rpm, 200)
     for order in case.runup.orders.order.unique():
         ax.plot(n, order * n / 60, "w--", lw=0.6, alpha=0.7)
     for fk in case.modes.frequency_Hz[case.modes.frequency_Hz <= cfg.f_max_Hz]:
         ax.axhline(fk, color="w", lw=0.3, alpha=0.4)
     c = case.crossings[case.crossings.signal == cfg.signal]
-    ax.plot(c.speed_rpm, c.frequency_Hz, "o", mfc="none", mec="tab:red", ms=4, label="predicted (f = order n / 60)")
+    ax.plot(c.speed_rpm, c.frequency_Hz, "o", mfc="none", mec="white", mew=1.0, ms=5,
+            label="predicted (f = order n / 60)")
     ok = c[c.resolved]
-    ax.plot(ok.measured_rpm, ok.frequency_Hz, "x", color="tab:orange", ms=6, label="resolved run-up peak")
+    ax.plot(ok.measured_rpm, ok.frequency_Hz, "X", color="tab:red", mec="white", mew=0.8, ms=10,
+            label=f"resolved run-up peak ({len(ok)})")
+    ax.set_yscale("log")
     ax.set(
         xlim=(0, cfg.n_end_rpm),
-        ylim=(0, cfg.f_max_Hz),
+        ylim=(f_low, cfg.f_max_Hz),
         xlabel="rotor speed [1/min]",
         ylabel="frequency [Hz]",
         title=f"{signal_label(cfg.signal)}, T = {case.torque_Nm:g} N m",
     )
-    ax.legend(loc="upper left", fontsize=7)
+    ax.legend(loc="upper left", fontsize=7, facecolor="0.2", labelcolor="white", framealpha=0.8)
     ax.figure.colorbar(mesh, ax=ax, label="power [dB]")
     return ax
+
+
+def campbell_floor(case: LoadCase, cfg: RunupConfig) -> float:
+    """The Campbell diagram's lowest frequency [Hz]: half the first mode's, at most 10 Hz and at least the
+    spectrogram's resolution (the bin at 0 Hz has no place on a log axis)."""
+    first = float(case.modes.frequency_Hz.min())
+    return max(min(10.0, 0.5 * first), cfg.resolution_Hz / 2)
 
 
 def plot_order_spectrum(cases: list[LoadCase], ax=None):
@@ -258,6 +270,52 @@ def plot_bearing_force_spectrum(cases: list[LoadCase], cfg: RunupConfig, ax=None
 
 
 # ------------------------------------------------------------------ the study
+FIGURES = ("campbell.png", "order_spectrum.png", "steady_spectrum.png", "torsional_resonance.png",
+           "bearing_force_spectrum.png")  # the Campbell diagrams first: the index's thumbnail
+CAPTIONS = {
+    "campbell.png": "Campbell diagrams of the run-up at the two torques: the spectrogram against rotor speed with "
+                    "the order lines, the modal frequencies and the predicted and resolved crossings.",
+    "order_spectrum.png": "The averaged order spectrum of the run-up at each torque, normalised to its peak.",
+    "steady_spectrum.png": "The steady-state spectrum at constant speed at each torque, with the modal frequencies.",
+    "torsional_resonance.png": "The order-1 amplitude of the torque signal against the excitation frequency: the "
+                               "first torsional mode passing (Fig. 7b of the paper).",
+    "bearing_force_spectrum.png": "The spectrum of a bearing force over the whole run-up at each torque (Fig. 8b "
+                                  "of the paper).",
+}
+
+
+def distinct(crossings: pd.DataFrame) -> int:
+    """Distinct crossings (torque, mode, order) among rows of several signals."""
+    return int(len(crossings.drop_duplicates(["torque_Nm", "mode", "order"])))
+
+
+def headline(cases: list[LoadCase], summary: dict) -> tuple[str, str]:
+    """The page's headline and status, from the crossings table: the distinct crossings resolved per torque (a
+    crossing seen on several signals counts once), their largest deviation from the speed predicted with the
+    sweep-rate delay and from f * 60 / order (the Campbell circles), and each torque at which no crossing of
+    the first torsional mode is resolved."""
+    parts, missing = [], []
+    for case in cases:
+        ok = case.crossings[case.crossings.resolved]
+        parts.append(f"{distinct(ok)} at {case.torque_Nm:g} N m")
+        if not (ok["mode"] == 0).any():
+            missing.append(f"{case.torque_Nm:g} N m")
+    resolved = pd.concat([c.crossings[c.crossings.resolved] for c in cases], ignore_index=True)
+    if resolved.empty:
+        return "No resonance crossing is resolved in the run-up signals", "warning"
+    n_signals = resolved.signal.nunique()
+    text = (f"{distinct(resolved)} distinct resonance crossings resolved ({', '.join(parts)}; {len(resolved)} "
+            f"detections on {n_signals} signals), "
+            f"{'all' if summary['resolved_crossings_within_2_percent'] else 'NOT all'} within 2 % of the speed "
+            f"predicted with the sweep-rate delay (largest {100 * np.abs(resolved.deviation).max():.1f} %); "
+            f"against f * 60 / order (the Campbell circles) up to "
+            f"{100 * summary['max_abs_deviation_from_campbell']:.1f} %")
+    if missing:
+        text += f"; no crossing of the first torsional mode resolved at {' and '.join(missing)}"
+    good = summary["resolved_crossings_within_2_percent"] and not missing
+    return text, "ok" if good else "warning"
+
+
 def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainModel | None = None,
         progress: bool = True) -> dict:
     """Run both load cases, write figures, tables and ``summary.json`` into ``output``; return the summary."""
@@ -294,7 +352,8 @@ def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainM
                 "simulated_s": cfg.duration_s,
                 "wall_s": c.wall_s,
                 "simulated_per_wall": cfg.duration_s / c.wall_s,
-                "resolved_crossings": int(c.crossings.resolved.sum()),
+                "resolved_crossings": distinct(c.crossings[c.crossings.resolved]),
+                "resolved_detections": int(c.crossings.resolved.sum()),
                 "max_abs_deviation": float(np.abs(c.crossings.deviation[c.crossings.resolved]).max())
                 if c.crossings.resolved.any()
                 else None,
@@ -302,14 +361,15 @@ def run(output: str | Path, cfg: RunupConfig = RunupConfig(), model: DrivetrainM
             for c in cases
         ],
         "resolved_crossings_within_2_percent": bool((np.abs(resolved.deviation) < 0.02).all()),
+        "max_abs_deviation_from_campbell": float(np.abs(resolved.quasi_static_deviation).max())
+        if len(resolved) else None,
         "paper_wall_s_for_10_s": 19 * 3600 + 34 * 60,  # the source paper's own run time, for comparison
         "configuration": model.configuration.to_dict() if model.configuration else None,
     }
     atomic_write(out / "summary.json", json.dumps(summary, indent=2, default=float))
-    html_report.write(out, "Drivetrain run-up at low and high torque",
-                      f"{len(resolved)} resolved resonance crossings, "
-                      f"{'all' if summary['resolved_crossings_within_2_percent'] else 'NOT all'} within 2 % of the "
-                      "predicted speed", status="ok" if summary["resolved_crossings_within_2_percent"] else "warning",
+    text, status = headline(cases, summary)
+    html_report.write(out, "Drivetrain run-up at low and high torque", text, status=status,
+                      contents=html_report.Contents(figures=FIGURES, captions=CAPTIONS),
                       run=html_report.RunBlock(  # the excitation's noise: seed 0
                           inputs=summary["config"] | {"configuration": model.configuration_label()}, seed=0,
                           configuration=model.configuration))

@@ -27,6 +27,7 @@ from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_path, atomic_write
 from studies import html_report
 from studies.figures import figure, save
+from studies.veering_report import CAPTIONS, configuration_name, headline, tracked_errors
 from uq.sobol import bootstrap_seed
 from uq.veering import (
     VEERING_RANGES,
@@ -131,7 +132,7 @@ def targets_table(model: DrivetrainModel, torque_grid: np.ndarray | None = None,
         (
             "modes below 500 Hz (all load steps)",
             "1",
-            str(sorted(set((res.frequency_Hz < 500).sum(1).tolist()))),
+            ", ".join(map(str, sorted(set((res.frequency_Hz < 500).sum(1).tolist())))),
             bool(np.all((res.frequency_Hz < 500).sum(1) == 1)),
         ),
         ("modes 0.5-10 kHz at low torque", "20 to 35", f"{int(band.sum())}", 20 <= int(band.sum()) <= 35),
@@ -157,32 +158,49 @@ def targets_table(model: DrivetrainModel, torque_grid: np.ndarray | None = None,
     return pd.DataFrame(rows, columns=["what", "target", "value", "met"])
 
 
-def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[1], M=None):
+def mode_colours(n: int) -> np.ndarray:
+    """``n`` distinct colours (RGBA rows) for curves numbered 0..n-1: hues spread over the turbo map and dealt
+    so that neighbouring numbers get far-apart hues (no two curves share a colour, as tab20 repeats after 20)."""
+    hues = matplotlib.colormaps["turbo"](np.linspace(0.05, 0.95, max(n, 1)))
+    step = next((k for k in (7, 5, 3, 2) if np.gcd(k, n) == 1 and k < n), 1)
+    return hues[(np.arange(n) * step) % max(n, 1)]
+
+
+def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[1], M=None,
+                             name: str = "reference drivetrain"):
     """Tracked frequencies against torque with their mode numbers; every event of the list marked
     (o veering, x crossing, triangle unresolved) with its modes and gap [Hz]; events above ``f_max``
-    listed in the corner. ``M``: the mass matrix of the tracking's MAC."""
+    listed in the corner. ``M``: the mass matrix of the tracking's MAC; ``name``: the configuration, in the
+    title."""
     ax = figure(figsize=(10, 7))[1] if ax is None else ax
     order = track_modes(res.shapes, M)
     f = np.take_along_axis(res.frequency_Hz, order, axis=1)
     T = res.torque_Nm
     keep = np.flatnonzero(f[0] <= f_max)
-    colours = matplotlib.colormaps["tab20"]
+    palette = mode_colours(int(keep.max()) + 1 if keep.size else 1)
+    colours = lambda j: palette[j]  # noqa: E731
     for j in keep:
-        ax.plot(T, f[:, j], lw=1, color=colours(j % 20))
+        ax.plot(T, f[:, j], lw=1, color=colours(j))
     ax.set_yscale("log")
     ax.set_ylim(top=f_max * 1.05)
     # mode numbers at the right end, spread so that close modes (7 and 8, 26-28) do not print on top of each other
     for j, y, c in zip(keep, *_spread(f[-1, keep], ax)):
         ax.annotate(str(j + 1), (T[-1], y), xytext=(3 + 9 * c, 0), textcoords="offset points", fontsize=6,
-                    va="center", color=colours(j % 20), annotation_clip=False)
+                    va="center", color=colours(j), annotation_clip=False)
     marker = {"veering": "o", "crossing": "x", "unresolved": "^"}
-    off = []
+    off, shown = [], []
     for e in events:
         if e.frequency_Hz > f_max:
             off.append(e)
             continue
         ax.plot(e.parameter, e.frequency_Hz, marker[e.kind], mfc="none", color="k", ms=9)
-        ax.annotate(f"{e.mode}/{e.mode + 1}: {e.gap_Hz:.1f} Hz", (e.parameter, e.frequency_Hz), xytext=(5, -9),
+        # an event close to others already labelled (within 8 N m and 15 % in frequency) puts its label above,
+        # then below, one line further each time: the labels of a cluster of events do not print on each other
+        near = sum(abs(e.parameter - q.parameter) < 8.0 and abs(np.log(e.frequency_Hz / q.frequency_Hz)) < 0.15
+                   for q in shown)
+        shown.append(e)
+        ax.annotate(f"{e.mode}/{e.mode + 1}: {e.gap_Hz:.1f} Hz", (e.parameter, e.frequency_Hz),
+                    xytext=(5, -9 - 11 * (near // 2)) if near % 2 == 0 else (5, 5 + 11 * (near // 2)),
                     textcoords="offset points", fontsize=6,  # on its own background: curves pass below it
                     bbox=dict(boxstyle="square,pad=0.1", facecolor="white", edgecolor="none", alpha=0.85))
     for kind, m in marker.items():  # legend entries with the counts of the one list
@@ -197,7 +215,7 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
               title_fontsize=8)
     ax.text(1.0, 1.0, f"right: mode number at {T[0]:g} N m, followed by MAC", transform=ax.transAxes,
             ha="right", va="bottom", fontsize=7)
-    ax.set_title(f"reference drivetrain, chain clamped: tracked modes 1-{keep.size} (<= {f_max:g} Hz) over "
+    ax.set_title(f"{name}, chain clamped: tracked modes 1-{keep.size} (<= {f_max:g} Hz) over "
                  f"{T[0]:g}-{T[-1]:g} N m, {T.size} load steps", pad=14)
     return ax
 
@@ -327,7 +345,8 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
           "mass-weighted MAC, 0-10 kHz):")
     print(table_events.drop(columns="gap_rad2_per_s2").to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     _write(table_events, out / "events.csv")
-    save(plot_frequency_vs_torque(res, events, M=model.layout.M).figure, out / "frequency_vs_torque.png")
+    save(plot_frequency_vs_torque(res, events, M=model.layout.M, name=configuration_name(model)).figure,
+         out / "frequency_vs_torque.png")
 
     pair, T0 = followed_veering(events, (low, high))
     target = VeeringTarget(pair=pair, torque_grid=np.linspace(low, high, 50), T0=T0)
@@ -368,7 +387,7 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     summary = {
         "targets_met": bool(targets["met"].all()) if is_reference else None,
         "targets_met_by_this_configuration": bool(targets["met"].all()),
-        "veering_pair": [pair, pair + 1],
+        "veering_pair": [pair + 1, pair + 2],  # sorted modes, numbered from 1 as in events.csv and the figures
         "veerings_found": int(sum(e.kind == "veering" for e in events)),
         "crossings_found": int(sum(e.kind == "crossing" for e in events)),
         "unresolved_found": int(sum(e.kind == "unresolved" for e in events)),
@@ -386,22 +405,17 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     print("\nveering surrogate on held-out sets: max torque error "
           f"{100 * summary['veering_torque_max_error_of_range']:.2f} % of the load range (goal 5 %), "
           f"max gap error {100 * summary['veering_gap_max_relative_error']:.2f} % (goal 10 %)")
-    print(
-        "tracked-frequency surrogate, max relative error:",
-        {k: f"{100 * v:.2f} %" for k, v in summary["tracked_frequency_max_relative_error"].items()},
-    )
+    print("tracked-frequency surrogate, max relative error on held-out sets (no goal stated):")
+    print(tracked_errors(summary["tracked_frequency_max_relative_error"]).to_string(index=False))
     print("Sobol indices of the first torsional frequency over the load range:")
     print(sobol.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     print(f"... at {low:g} N m:")
     print(sobol_low.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     _write(json.dumps(summary, indent=2), out / "summary.json")
-    met = summary["targets_met_by_this_configuration"]
-    verdict = (f"targets {'met' if met else 'NOT met'}" if is_reference
-               else f"{_named(model)}: the reference design's targets {'met' if met else 'not all met'}")
-    html_report.write(out, "Drivetrain: load-dependent modes and veering",
-                      f"{verdict}; {summary['veerings_found']} veerings, {summary['crossings_found']} crossings "
-                      "over the load range",
-                      status=("ok" if met else "failed") if is_reference else "info",
+    said = headline(summary, targets, configuration_name(model), is_reference)
+    html_report.write(out, f"Drivetrain: load-dependent modes and veering of the {configuration_name(model)}",
+                      said.text, status=said.status, warnings=said.warnings,
+                      contents=html_report.Contents(captions=CAPTIONS),
                       run=html_report.RunBlock(inputs=dict(n_train=n_train, n_test=n_test, n_sobol=n_sobol,
                                                            configuration=model.configuration_label()),
                                                seed=seed, configuration=model.configuration))

@@ -147,6 +147,52 @@ def test_summary_says_each_thing_once_and_in_words(d):
 
 def test_drivetrain_summary_is_markdown_with_p_values_in_words(drive):
     text = drive.summary()
-    assert text.startswith("# Drivetrain diagnosis of") and "**Verdict: " in text
+    assert text.startswith("# Drivetrain diagnosis of") and "(Verdict: " in text
     assert "p = 0)" not in text and "p = 0," not in text
-    assert all("p < 0.001" in line or "p = " in line for line in text.splitlines() if line.startswith("- frequency"))
+    misfits = [line for line in text.splitlines() if line.startswith("- the frequency of mode")]
+    assert misfits and all("p < 0.001" in line or "p = " in line for line in misfits)
+    assert "mode 0" not in text and "mode0" not in text  # modes counted from 1, as the figures count them
+
+
+def test_the_json_lists_the_discrepancy_as_the_summary_does(d):
+    # the summary and the discrepancy figure order the hook-level corrections by evidence; so does the JSON
+    bics = [e["delta_bic"] for e in d.to_dict()["discrepancy"]]
+    assert bics == sorted(bics, reverse=True)
+    hooks = [e["hook"] for e in d.to_dict()["discrepancy_details"]]
+    assert hooks == [e["hook"] for e in d.to_dict()["discrepancy"]]
+
+
+def test_one_chi2_per_model_version_and_ranges_of_the_data(d):
+    import re
+
+    text = d.summary()
+    first, last = d.ladder[0], d.ladder[-1]
+    # every chi2/nu the summary states for the baseline or the final model is the ladder's, as the ladder table has it
+    stated = {float(v) for v in re.findall(r"chi2/nu (?:= |falls from |rises from )?([\d.]+(?:e[-+]?\d+)?)", text)}
+    assert float(f"{first.chi2_per_dof:.3g}") in stated
+    assert "at that step" not in text  # the candidate row's own chi2/nu is not a second value
+    # the misfit's range is the data's: the extreme condition means against the calibrated baseline
+    meas = d.measurements
+    m = len(meas.conditions)
+    ybar = np.bincount(meas.condition, meas.y[:, 1], minlength=m) / np.bincount(meas.condition, minlength=m)
+    rel = ybar / d.calibrations["baseline"].prediction[:, 1] - 1.0
+    words = d.describe_misfit("damping")
+    assert f"over the {m} condition means" in words
+    largest = max(abs(rel.min()), abs(rel.max()))
+    assert f"{100 * largest:.0f} %" in words or f"{100 * largest:.1f} %" in words, (words, rel.min(), rel.max())
+
+
+def test_no_second_residual_sheet_without_a_selected_effect(d, tmp_path):
+    import dataclasses
+
+    none = dataclasses.replace(d, selected=(), ladder=d.ladder[:1])
+    rep.write_plots(none, tmp_path)
+    assert (tmp_path / "residuals_baseline.png").is_file() and not (tmp_path / "residuals_final.png").exists()
+    assert "residuals_final.png" not in rep.captions(none)
+
+
+def test_the_ladder_leaves_room_for_its_legend(d):
+    ax, ax2 = rep.plot_ladder(d)
+    top = max(100 * v for r in d.ladder for v in r.rmse_rel.values())
+    assert ax.get_ylim()[1] >= 1.4 * top  # the legend sits above the highest point
+    assert ax2.get_ylim()[1] >= 3.0 * max(r.chi2_per_dof for r in d.ladder)  # no point on the log axis' frame

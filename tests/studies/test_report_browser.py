@@ -19,6 +19,7 @@ import pandas as pd
 import pytest
 
 from studies.cli.main import main
+from studies.figures import problems
 from uq.diagnosis.synthetic import hidden_effect_measurements
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome")
@@ -120,6 +121,7 @@ def open_in_browser(browser, page_path, screenshot):
         found["tables"] = page.evaluate(
             "Array.from(document.querySelectorAll('table')).map(t => t.querySelectorAll('tr').length)")
         found["headline"] = page.inner_text(".headline")
+        found["captions"] = page.evaluate("Array.from(document.querySelectorAll('figcaption')).map(c => c.innerText)")
         found["run"] = assert_page_reads_as_a_report(page)
         page.screenshot(path=str(screenshot), full_page=False)
     finally:
@@ -127,8 +129,11 @@ def open_in_browser(browser, page_path, screenshot):
     return found
 
 
-def assert_page_is_whole(found, screenshot, n_images, n_tables):
+def assert_page_is_whole(found, screenshot, n_images, n_tables, folder=None):
     assert found["console"] == [] and found["failed"] == [] and found["outside"] == []
+    if folder is not None:  # no figure twice, captions that are sentences, every parameter with its unit
+        assert problems(folder) == []
+        assert all(not c.split(" (")[0].endswith(".png") and " " in c for c in found["captions"]), found["captions"]
     assert len(found["images"]) == n_images  # every figure of the folder embedded
     assert all(complete and width > 0 for _, complete, width in found["images"]), found["images"]
     assert len(found["tables"]) >= n_tables and min(found["tables"]) >= 2  # a header and a row at least
@@ -142,9 +147,15 @@ def test_study_report_opens_whole_in_chromium(browser, reports, tmp_path):
     meta = json.loads((folder / "report.json").read_text())
     found = open_in_browser(browser, folder / "report.html", tmp_path / "study.png")
     # its figures, claims.md's two tables (claims, error ladder) as HTML and the run table
-    assert_page_is_whole(found, tmp_path / "study.png", n_images=len(meta["figures"]), n_tables=3)
+    assert_page_is_whole(found, tmp_path / "study.png", n_images=len(meta["figures"]), n_tables=3, folder=folder)
     assert len(meta["figures"]) == len(list(folder.glob("*.png"))) >= 3
-    assert found["headline"].startswith(f"{len(pd.read_csv(folder / 'claims.csv'))} claims of the paper")
+    # the key number and the counts of the claims table beneath it
+    claims = pd.read_csv(folder / "claims.csv")
+    numbered = claims[claims["verdict_c"] != "the paper gives no number"]
+    agree = int((numbered["verdict_c"] == "agrees").sum())
+    assert found["headline"].startswith("Damping at 30 °C (1200 N, 40 Hz): 29.3 kN s/m at level (c) (")
+    assert "the paper's 49 kN s/m" in found["headline"]
+    assert f"Of the {len(numbered)} claims of the paper with a number, {agree} agree" in found["headline"]
     assert found["run"]["seed"] == "0" and found["run"]["command"].startswith("twinrig study paper-support")
     assert found["run"]["configuration"] == "reference configuration" and "input: levels" in found["run"]
 
@@ -152,9 +163,10 @@ def test_study_report_opens_whole_in_chromium(browser, reports, tmp_path):
 def test_diagnosis_report_opens_whole_in_chromium(browser, reports, tmp_path):
     folder = reports / "diagnosis"
     found = open_in_browser(browser, folder / "report.html", tmp_path / "diagnosis.png")
-    # parity, two residual sheets, candidates, ladder, the discrepancy correction; three tables
-    assert_page_is_whole(found, tmp_path / "diagnosis.png", n_images=6, n_tables=3)
-    assert found["headline"].startswith("verdict: adequate")  # null data
+    # parity, the baseline's residuals (no second, identical sheet: nothing selected), candidates, ladder,
+    # the discrepancy correction; three tables
+    assert_page_is_whole(found, tmp_path / "diagnosis.png", n_images=5, n_tables=3, folder=folder)
+    assert found["headline"].startswith("Nothing is missing") and "(verdict: adequate)" in found["headline"]
     digest = hashlib.sha256((reports / "m.csv").read_bytes()).hexdigest()
     assert found["run"]["seed"] == "0" and digest in found["run"]["input file: m.csv"]
 
@@ -162,7 +174,8 @@ def test_diagnosis_report_opens_whole_in_chromium(browser, reports, tmp_path):
 def test_hidden_effect_report_states_the_hidden_truth(browser, reports, tmp_path):
     folder = reports / "hidden"
     found = open_in_browser(browser, folder / "report.html", tmp_path / "hidden.png")
-    assert_page_is_whole(found, tmp_path / "hidden.png", n_images=6, n_tables=3)
+    assert_page_is_whole(found, tmp_path / "hidden.png", n_images=6, n_tables=3, folder=folder)
+    assert found["headline"].startswith("Explained by end_seals")
     truth = json.loads((folder / "report.json").read_text())["truth"]
     assert truth.startswith("end_seals (seal_fraction = 0.003) hidden in")  # the size too, not only the name
     assert found["run"]["seed"] == "0" and "input file: measurements.csv" in found["run"]

@@ -37,6 +37,8 @@ sizes and the hook-level discrepancy of its spring groups and bodies.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from physics.effects import find_effect
 from physics.numerics.checks import InputError
 from uq.diagnosis.arguments import check_arguments
@@ -82,7 +84,9 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
     target = as_target(model)
     pool = resolve_candidates(candidates, target)
     max_effects = target.max_effects if max_effects is None else max_effects
-    return target.run(target.read(measurements), pool, max_effects, n_boot, seed, discrepancy)
+    d = target.run(target.read(measurements), pool, max_effects, n_boot, seed, discrepancy)
+    # the candidates' parameters (unit, bounds) by effect: the report gives each value with its unit
+    return replace(d, effect_parameters={e.name: tuple(e.parameters) for e in pool})
 
 
 def resolve_candidates(candidates, model) -> tuple:

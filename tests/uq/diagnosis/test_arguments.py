@@ -61,4 +61,5 @@ def test_swapped_mode_labels_are_said():
     idx = np.array([[1, 0], [0, 1]])  # at the first torque the two labels matched the other way round
     with pytest.warns(UserWarning, match="re-assigned by frequency at 2"):
         notes = note_reassigned(meas, idx)
-    assert notes == ["mode 0 at 5 N m matched to the model's mode 1", "mode 1 at 5 N m matched to the model's mode 0"]
+    # counted from 1, as the reports count modes: the CSV's labels 0 and 1 are modes 1 and 2
+    assert notes == ["mode 1 at 5 N m matched to the model's mode 2", "mode 2 at 5 N m matched to the model's mode 1"]

@@ -152,8 +152,10 @@ def note_reassigned(meas, idx: np.ndarray) -> list[str]:
     (the labels are read as a hint; a label swapped or shifted is matched by frequency instead)."""
     moved = sorted({(float(meas.torques[t]), int(m), int(idx[t, m])) for t, m in zip(meas.condition, meas.mode)
                     if idx[t, m] != m})
-    notes = [f"mode {m} at {T:g} N m matched to the model's mode {k}" for T, m, k in moved]
+    # counted from 1, as every report counts modes (the CSV's label 0 is mode 1)
+    notes = [f"mode {m + 1} at {T:g} N m matched to the model's mode {k + 1}" for T, m, k in moved]
     if notes:
         warnings.warn(f"{meas.source}: the measured mode labels were re-assigned by frequency at {len(notes)} "
-                      f"(torque, mode): {'; '.join(notes[:4])}{'; ...' if len(notes) > 4 else ''}", stacklevel=2)
+                      f"(torque, mode), modes counted from 1 (the CSV's label 0 is mode 1): "
+                      f"{'; '.join(notes[:4])}{'; ...' if len(notes) > 4 else ''}", stacklevel=2)
     return notes

@@ -8,6 +8,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
+
+def significant(y, y_std, additive: bool) -> bool:
+    """Whether a correction differs from none: somewhere over its range its one-sigma band leaves out the value
+    of no correction (0 for an element, 1 for a factor). A band that holds it everywhere is no significant
+    discrepancy, whatever its mean."""
+    null = 0.0 if additive else 1.0
+    return bool(np.any(np.abs(np.asarray(y, float) - null) > np.asarray(y_std, float)))
+
 
 @dataclass(frozen=True, kw_only=True)
 class Shape:
@@ -18,6 +28,12 @@ class Shape:
     y: tuple[float, ...]
     y_std: tuple[float, ...]
     unit: str
+
+    @property
+    def significant(self) -> bool:
+        """Whether the one-sigma band leaves out no correction (0, or a factor 1 where ``unit`` is "-") somewhere:
+        a band that holds it everywhere is no significant discrepancy."""
+        return significant(self.y, self.y_std, additive=self.unit != "-")
 
     def to_dict(self) -> dict:
         """The contract's ``shape`` (the unit goes to the details)."""
@@ -46,6 +62,11 @@ class DiscrepancyRow:
     def to_dict(self) -> dict:
         return {"hook": self.hook, "explains": self.explains, "delta_bic": self.delta_bic, "input": self.input,
                 "shape": self.shape.to_dict(), "statement": self.statement}
+
+    @property
+    def significant(self) -> bool:
+        """Whether the correction differs from none beyond its one-sigma band somewhere (:attr:`Shape.significant`)."""
+        return self.shape.significant
 
     def details(self) -> dict:
         """The fit's degree, chi2/nu, sign check and the shape's unit."""

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uq.diagnosis.discrepancy.rows import Shape
+from uq.diagnosis.discrepancy.rows import Shape, significant
 
 INPUT_WORDS = {"temperature_C": ("temperature", "degC"), "force_N": ("force", "N"),
                "frequency_Hz": ("frequency", "Hz"), "torque_Nm": ("torque", "N m")}
@@ -53,9 +53,19 @@ def correction_shape(input_name: str, values: np.ndarray, coef: np.ndarray, cov:
 
 
 def statement(what: str, input_name: str, x, y, y_std, additive: bool, unit: str) -> str:
-    """'a damping of about 40 kN s/m in parallel with the film, nearly constant in temperature, is missing'."""
+    """'a damping of about 40 kN s/m in parallel with the film, nearly constant in temperature, is missing';
+    a correction whose one-sigma band holds no correction everywhere (:func:`significant`) is said to be none:
+    'no significant change of the film damping (about x1.02, but its one-sigma band holds x1 over the whole
+    temperature range)'."""
     word, xunit = INPUT_WORDS[input_name]
     mean = float(np.mean(y))
+    if not significant(y, y_std, additive):
+        if additive:
+            element = what.removeprefix("an ").removeprefix("a ")
+            return (f"no significant {element} is missing (about {quantity(mean, unit)}, but its one-sigma band holds "
+                    f"zero over the whole {word} range)")
+        return (f"no significant change of {what} (about x{mean:.3g}, but its one-sigma band holds x1 over the whole "
+                f"{word} range)")
     spread = float(np.ptp(y))
     if spread <= 2.0 * float(np.mean(y_std)) or spread < 0.05 * max(abs(mean), 1e-300) * (not additive):
         trend = f"nearly constant in {word}"
@@ -82,8 +92,11 @@ PREFIXES = ((1e9, "G"), (1e6, "M"), (1e3, "k"), (1.0, ""), (1e-3, "m"), (1e-6, "
 def quantity(value: float, unit: str, digits: int = 2) -> str:
     """``value`` in ``unit`` with an SI prefix and ``digits`` significant digits, as an engineer writes it:
     ``quantity(1234.0, "N s/m") == "1.2 kN s/m"``, ``quantity(4e4, "N/m") == "40 kN/m"``; kg and units
-    that already carry a prefix ("mm", "kg") are left as they are."""
+    that already carry a prefix ("mm", "kg") are left as they are, and a compound unit takes no prefix below one
+    (``0.7 N s/m``, not ``700 mN s/m``)."""
     if not np.isfinite(value) or value == 0.0 or unit[:1] not in ("N", "m", "s") or unit in ("mm", "m/N"):
+        return f"{value:.{digits}g} {unit}"
+    if abs(value) < 0.9995 and ("/" in unit or " " in unit):  # 0.7 N s/m, not 700 mN s/m
         return f"{value:.{digits}g} {unit}"
     factor, prefix = next(((f, p) for f, p in PREFIXES if abs(value) >= 0.9995 * f), PREFIXES[-1])
     scaled = float(f"{value / factor:.{digits}g}")

@@ -15,7 +15,8 @@ from uq.diagnosis.discrepancy.rows import DiscrepancyRow
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.measurements.support import Measurements
 from uq.diagnosis.report.explain import SHIFT_SIGMA, Explanation, NuisanceShift
-from uq.diagnosis.report.words import EXPLANATION_KINDS, by_evidence, hook_line, unit_suffix
+from uq.diagnosis.report.headline import Evidence, Headline, headline
+from uq.diagnosis.report.words import EXPLANATION_KINDS, by_evidence, hook_line, sigma_words, unit_suffix
 from uq.diagnosis.screening.candidates import CandidateRow, Rejected, Step
 
 
@@ -64,6 +65,9 @@ class Diagnosis:
         from_reference); None for a model built in Python.
     not_applicable : tuple of str
         Candidates left out because they cannot act on this configuration (a signature that is not finite).
+    effect_parameters : dict
+        Each candidate's parameters (:class:`physics.effects.base.Parameter`: unit and bounds) by effect name:
+        the words give every value with its unit, and a value on its bound as "0 (at its bound)".
     """
 
     model: str
@@ -87,6 +91,27 @@ class Diagnosis:
     configuration_check: ConfigurationCheck | None = None
     configuration: dict | None = None
     not_applicable: tuple[str, ...] = ()
+    effect_parameters: dict = field(default_factory=dict, repr=False)
+
+    def evidence(self) -> Evidence:
+        """What the headline may claim, read from the ladder's first and last rungs (the tables' own records)."""
+        first, last = self.ladder[0], self.ladder[-1]
+        iota = [max(self.identifiability[n].values()) for n in self.selected if self.identifiability.get(n)]
+        check = self.configuration_check
+        explanation = self.explanation
+        return Evidence(baseline_chi2_nu=first.chi2_per_dof, baseline_consistent=first.consistent,
+                        structured=bool(self.where), final_chi2_nu=last.chi2_per_dof,
+                        final_consistent=last.consistent,
+                        errors={k: (first.rmse_rel[k], last.rmse_rel[k]) for k in first.rmse_rel},
+                        selected=tuple(self.selected), identifiability=min(iota) if iota else None,
+                        tied=tuple(getattr(self, "tied", ()) or ()),
+                        explanation_kind=explanation.best if explanation else "none",
+                        explanation=explanation.statement if explanation else "",
+                        check=check.statement if check is not None and check.statement else None)
+
+    def headline(self) -> Headline:
+        """The report's first sentence and its status, by :func:`uq.diagnosis.report.headline.headline`."""
+        return headline(self.verdict, self.evidence())
 
     def open_keys(self) -> dict:
         """The JSON keys that every model shares: nominal, nuisances, discrepancy (the contract's schema
@@ -94,9 +119,9 @@ class Diagnosis:
         unit and sign check under ``discrepancy_details``), rejected candidates and the explanation."""
         return {"nominal": self.nominal.to_dict() if self.nominal is not None else {},
                 "nuisances": [n.to_dict() for n in self.nuisances],
-                "discrepancy": [d.to_dict() for d in self.discrepancy],
-                "discrepancy_final": [d.to_dict() for d in self.discrepancy_final],
-                "discrepancy_details": [d.details() for d in self.discrepancy],
+                "discrepancy": [d.to_dict() for d in by_evidence(self.discrepancy)],
+                "discrepancy_final": [d.to_dict() for d in by_evidence(self.discrepancy_final)],
+                "discrepancy_details": [d.details() for d in by_evidence(self.discrepancy)],
                 "rejected": [r.to_dict() for r in self.rejected],
                 "explanation": self.explanation.to_dict() if self.explanation is not None else {},
                 "configuration_check": self.configuration_check.to_dict() if self.configuration_check else {},
@@ -114,8 +139,8 @@ class Diagnosis:
         if self.nuisances:
             lines += ["", "Calibrated nuisances (value, prior, shift):", ""]
             lines += [f"- {n.name} = {n.value:.4g}{unit_suffix(n.unit)} (prior {n.prior:.4g} ± "
-                      f"{n.prior_sd:.2g}, {n.shift_sigma:+.1f} sigma; baseline {n.baseline_shift_sigma:+.1f} "
-                      f"sigma)" for n in self.nuisances]
+                      f"{n.prior_sd:.2g}{unit_suffix(n.unit)}, {sigma_words(n.shift_sigma)}; baseline "
+                      f"{sigma_words(n.baseline_shift_sigma)})" for n in self.nuisances]
             lines += self._absorbing_lines()
         if self.nominal is not None:
             lines += ["", f"Against the nominal model (nuisances at their priors) chi2/nu = "
@@ -129,16 +154,20 @@ class Diagnosis:
             lines += ["", f"Candidates that beat the null threshold (delta BIC {self.threshold:.1f}) but were not "
                       "taken:", ""]
             lines += [f"- {r.effect} (step {r.step}, delta BIC {r.delta_bic:.1f}): {r.reason}" for r in beat]
-        if below:
-            lines += ["", "Better than the noise alone, but not better than the baseline (delta BIC below the "
-                      f"threshold {self.threshold:.1f}): "
-                      + ", ".join(f"{r.effect} ({r.delta_bic:.1f})" for r in below) + "."]
+        if below:  # their delta BIC against the baseline is below the bar (often negative): it is no evidence
+            lines += ["", "Better than the noise alone, but not better than the baseline (delta BIC against the "
+                      f"baseline at or below the threshold {self.threshold:.1f}, so no evidence for them): "
+                      + ", ".join(r.effect for r in below) + "."]
         for title, disc in (("Where the missing physics sits (a correction at each hook of the baseline, strongest "
                              "evidence first)", self.discrepancy),
                             ("What is still missing beside the selected effects", self.discrepancy_final)):
-            if disc:
+            shown = [d for d in by_evidence(disc) if d.significant]
+            if shown:
                 lines += ["", f"{title}:", ""]
-                lines += [hook_line(d) for d in by_evidence(disc)]
+                lines += [hook_line(d) for d in shown]
+            elif disc:  # a band that holds no correction at every hook: no discrepancy, said once
+                lines += ["", f"{title}: no significant correction at any hook (each one-sigma band holds no "
+                          "correction over the whole range)."]
         if self.explanation is not None:
             kind = EXPLANATION_KINDS.get(self.explanation.best, self.explanation.best)
             lines += ["", f"**Best supported explanation** ({kind}): {self.explanation.statement}."]
@@ -157,11 +186,11 @@ class Diagnosis:
         lines = []
         if still:
             lines += ["", "**Still off their priors in the final model, so they may be absorbing a missing change: "
-                      + "; ".join(f"{n.name} ({n.shift_sigma:+.1f} sigma, like "
+                      + "; ".join(f"{n.name} ({sigma_words(n.shift_sigma)}, like "
                                   f"{n.absorbing.split('absorbing a missing change like ', 1)[-1]})" for n in still)
                       + ".**"]
         if only_base:
-            names = ", ".join(f"{n.name} ({n.baseline_shift_sigma:+.1f} sigma)" for n in only_base)
+            names = ", ".join(f"{n.name} ({sigma_words(n.baseline_shift_sigma)})" for n in only_base)
             back = "back within" if self.selected else "within"
             lines += ["", f"In the baseline {names} moved off their priors to absorb part of the misfit; in the final "
                       f"model they are {back} {SHIFT_SIGMA:g} sigma."]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from uq.diagnosis.report.diagnosis import Diagnosis
-from uq.diagnosis.report.words import change_words, p_words
+from uq.diagnosis.report.words import change_words, mode_words, output_words, p_words, params_words
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -35,22 +35,28 @@ class DrivetrainDiagnosis(Diagnosis):
         """The diagnosis in plain words."""
         first, last = self.ladder[0], self.ladder[-1]
         lines = [f"# Drivetrain diagnosis of {self.measurements.source}", "",
-                 f"**Verdict: {self.verdict}** ({self.measurements.n} rows).", ""] + self.check_lines()
+                 f"**{self.headline().text}.** (Verdict: {self.verdict}; {self.measurements.n} rows.)", ""]
         if self.where:
-            lines += ["Where the baseline misfits:", ""]
-            lines += [f"- {w['output']} ({p_words(w['p_value'])}): "
+            lines += ["Where the baseline misfits (modes counted from 1: the CSV's label 0 is mode 1):", ""]
+            lines += [f"- {output_words(w['output'])} ({p_words(w['p_value'])}): "
                       + ("a constant offset" if w["input"].startswith("none") else f"depends on {w['input']}")
                       for w in self.where]
             lines.append("")
         if self.selected:
-            lines.append(f"Explained by: **{', '.join(self.selected)}**.")
+            lines.append(f"Selected: **{', '.join(self.selected)}**.")
         if self.tied:
             p = self.discriminating_point
             lines.append(f"{', '.join(self.tied)} explain the data equally well (delta BIC within 2); a test at "
                          f"{p['torque_Nm']:.3g} N m would separate them by {p['separation_sigma']:.1f} sigma "
-                         f"(mode {p['mode']}).")
+                         f"({mode_words(p['mode'])}).")
         rmse = change_words(first.rmse_rel["frequency"], last.rmse_rel["frequency"])
         lines.append(f"The relative RMSE of the frequencies {rmse}"
                      f", chi2/nu {change_words(first.chi2_per_dof, last.chi2_per_dof, pct=False)}"
                      + (", consistent with the noise." if last.consistent else "."))
-        return "\n".join(lines + self.open_lines()) + "\n"
+        lines += self.open_lines()
+        sizes = {name: values for name, values in self.smallest_detectable.items() if values}
+        if sizes:
+            lines += ["", "Smallest effect this test matrix could detect:", ""]
+            lines += [f"- {name}: {params_words(values, self.effect_parameters.get(name, ()))}"
+                      for name, values in sizes.items()]
+        return "\n".join(lines) + "\n"

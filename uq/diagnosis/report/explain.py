@@ -89,8 +89,11 @@ def _most_alike(v: np.ndarray, directions: dict) -> str | None:
 
 def best_explanation(selected, verdict: str, effect_bic: float, disc: list[DiscrepancyRow],
                      nuisances: list[NuisanceShift], threshold: float) -> Explanation:
-    """Which explanation the evidence supports best: "effect", "discrepancy", "nuisance shift" or "none"."""
-    top = next((d for d in disc if d.physical), None)
+    """Which explanation the evidence supports best: "effect", "discrepancy", "nuisance shift" or "none".
+
+    The discrepancy that competes is the physical, significant one (its one-sigma band leaves out no correction
+    somewhere) with the most evidence (delta BIC): a band that holds zero is no discrepancy at all."""
+    top = max((d for d in disc if d.physical and d.significant), key=lambda d: d.delta_bic, default=None)
     shifted = tuple(n.name for n in nuisances if n.absorbing)
     if verdict == "adequate":  # the baseline agrees with the data: nothing to explain, or only shifted nuisances
         top = None

@@ -8,7 +8,7 @@ import pandas as pd
 from scipy import stats
 
 from uq.diagnosis.report.diagnosis import Diagnosis
-from uq.diagnosis.report.words import WORDS, change_words, pct_words
+from uq.diagnosis.report.words import WORDS, change_words, params_words, pct_words
 from uq.diagnosis.screening.candidates import CandidateRow
 
 OUT_INDEX = {"stiffness": 0, "damping": 1}
@@ -54,19 +54,22 @@ class SupportDiagnosis(Diagnosis):
         return pd.DataFrame([{**r.to_dict(), "effects": "+".join(r.effects) or "baseline"} for r in self.ladder])
 
     def describe_misfit(self, output: str) -> str:
-        """'damping is under-predicted by 40-80 %, more when hot' from the baseline's condition means."""
+        """'damping is under-predicted by 40 %-80 % (the 24 condition means), more when hot': the range of the
+        condition means (the mean of each condition's repeats) against the calibrated baseline, all of them."""
         meas, k = self.measurements, OUT_INDEX[output]
         m = len(meas.conditions)
         counts = np.bincount(meas.condition, minlength=m)
         ybar = np.bincount(meas.condition, meas.y[:, k], minlength=m) / counts
         rel = ybar / self.calibrations["baseline"].prediction[:, k] - 1.0
-        lo, hi = np.percentile(rel, [10, 90])
+        lo, hi = float(rel.min()), float(rel.max())
         size = np.abs(rel)
+        means = f"over the {m} condition means" if m > 1 else "at the one condition"
         if lo * hi > 0:
             sense = "under-predicted" if lo > 0 else "over-predicted"
-            text = f"{output} is {sense} by {pct_words(min(abs(lo), abs(hi)))}–{pct_words(max(abs(lo), abs(hi)))}"
+            a, b = pct_words(min(abs(lo), abs(hi))), pct_words(max(abs(lo), abs(hi)))
+            text = f"{output} is {sense} by {a if a == b else f'{a} to {b}'} ({means})"
         else:
-            text = (f"{output} differs from the model by {pct_words(lo)} to +{pct_words(hi)} "
+            text = (f"{output} differs from the model by {pct_words(lo)} to +{pct_words(hi)} {means} "
                     f"(positive: measured above the model)")
         entries = [w for w in self.where if w["output"] == output]
         if entries:
@@ -77,22 +80,19 @@ class SupportDiagnosis(Diagnosis):
 
     def summary(self) -> str:
         """The diagnosis in plain words (Markdown)."""
-        lines = [f"# Diagnosis of {self.measurements.source}", "", f"**Verdict: {self.verdict}.**", ""]
-        lines += self.check_lines()
+        lines = [f"# Diagnosis of {self.measurements.source}", "",
+                 f"**{self.headline().text}.** (Verdict: {self.verdict}.)", ""]
         base, last = self.ladder[0], self.ladder[-1]
         if self.noise_source != "sigmas":
             lines += [f"Noise: {self.note}.", ""]
-        if base.consistent and not self.where:
-            lines.append(f"The baseline agrees with the measurements within the noise "
-                         f"(chi2/nu = {base.chi2_per_dof:.2f}).")
-        else:
+        if not (base.consistent and not self.where):  # an adequate baseline is the headline's own sentence
             misfit = [self.describe_misfit(o) for o in ("stiffness", "damping")]
             lines.append(f"Against the calibrated baseline, {misfit[0]}; {misfit[1]} "
-                         f"(chi2/nu = {base.chi2_per_dof:.1f}).")
+                         f"(chi2/nu = {base.chi2_per_dof:.3g}).")
             if self.where:
                 w = "; ".join(f"{e['output']} vs {e['input']} (strength {e['strength']:.2f})" for e in self.where[:4])
                 lines.append(f"The residual depends on: {w}.")
-        lines.append("")
+            lines.append("")
         for name in self.selected:
             lines += self._selected_lines(name)
         if self.tied:
@@ -110,21 +110,23 @@ class SupportDiagnosis(Diagnosis):
             lines.append("No effect of the catalogue earns its place: the missing physics is not in the catalogue "
                          "in this form.")
         lines += self.open_lines()
-        lines += ["", "Smallest effect this test matrix could detect:", ""]
-        for name, sizes in self.smallest_detectable.items():
-            lines.append(f"- {name}: " + ", ".join(f"{k} = {v:.2g}" for k, v in sizes.items()))
+        sizes = {name: values for name, values in self.smallest_detectable.items() if values}
+        if sizes:
+            lines += ["", "Smallest effect this test matrix could detect:", ""]
+            lines += [f"- {name}: {params_words(values, self.effect_parameters.get(name, ()))}"
+                      for name, values in sizes.items()]
         return "\n".join(lines) + "\n"
 
     def _selected_lines(self, name: str) -> list[str]:
         """The effect's figures from the step where it was selected (its parameters, delta BIC, delta CV there)."""
         row, step = self._step_row(name)
-        params = ", ".join(f"{k} = {v:.3g}" for k, v in row.params.items())
+        params = params_words(row.params, self.effect_parameters.get(name, ()))
         cv = row.delta_cv
         cv_text = (f"cross-validated error {100 * cv:.0f} % lower" if cv is not None and cv >= 0 else
                    f"cross-validated error {100 * abs(cv):.0f} % higher" if cv is not None else
                    "cross-validated error not computed")
-        lines = [f"- **{name}** explains it (step {step}: {params}): delta BIC = {row.delta_bic:.1f} against a null "
-                 f"threshold of {self.threshold:.1f}, {cv_text}, chi2/nu {row.chi2_per_dof:.3g} at that step."]
+        lines = [f"- **{name}** is selected (step {step}: {params}): delta BIC = {row.delta_bic:.1f} against a null "
+                 f"threshold of {self.threshold:.1f}, {cv_text}."]
         for p, v in (row.limits.beyond_plausible if row.limits else {}).items():
             lines.append(f"  Present, but needs `{p.split('.', 1)[1]}` = {v:.3g} beyond its plausible range "
                          f"(refitted within its physical limit).")

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
+from uq.diagnosis.discrepancy.shapes import quantity
 
 WORDS = {"temperature_C": ("when hot", "when cold"), "force_N": ("at high force", "at low force"),
          "frequency_Hz": ("at high frequency", "at low frequency")}
@@ -31,6 +32,17 @@ def hook_line(d: DiscrepancyRow) -> str:
     return f"{head}: {d.statement}."
 
 
+def mode_words(label: int) -> str:
+    """A measured mode in words, counted from 1 as engineers count (the CSV's label 0 is "mode 1")."""
+    return f"mode {int(label) + 1}"
+
+
+def output_words(output: str) -> str:
+    """An output of ``where`` in words: ``"frequency:mode0"`` -> ``"the frequency of mode 1"``; others as given."""
+    head, _, label = output.partition(":mode")
+    return f"the {head} of {mode_words(int(label))}" if label.isdigit() else output
+
+
 def unit_suffix(unit: str) -> str:
     """' m' after a value; nothing for a pure number ('-')."""
     return "" if unit in ("-", "", None) else f" {unit}"
@@ -42,10 +54,46 @@ def p_words(p: float) -> str:
 
 
 def change_words(a: float, b: float, pct: bool = True) -> str:
-    """'falls from 15 % to 2.1 %' or 'rises from ...': the words follow the numbers."""
+    """'falls from 15 % to 2.1 %' or 'rises from ...': the words follow the numbers as written; two that read
+    alike get a digit more ('falls from 1.03 % to 0.976 %'), and 'stays at 2.04 %' where they still do."""
     fmt = pct_words if pct else (lambda v: f"{v:.3g}")  # noqa: E731
-    sense = "falls" if b < a else "rises" if b > a else "stays"
+    if fmt(a) == fmt(b):  # one more digit tells them apart (1.03 % and 0.976 %), or they are alike
+        fmt = (lambda v: f"{100 * v:.3g} %") if pct else (lambda v: f"{v:.4g}")  # noqa: E731
+    if fmt(a) == fmt(b):
+        return f"stays at {fmt(a)}"
+    sense = "falls" if b < a else "rises"
     return f"{sense} from {fmt(a)} to {fmt(b)}"
+
+
+def sigma_words(shift: float) -> str:
+    """A shift in prior sigmas with its sign, '+2.3 sigma'; one that rounds to zero is '0.0 sigma' (no '-0.0')."""
+    text = f"{shift:+.1f}"
+    return f"{'0.0' if text in ('+0.0', '-0.0') else text} sigma"
+
+
+AT_BOUND = 1e-6  # a value within this fraction of its range (or of its prior sd) from a bound sits on it
+
+
+def value_words(value: float, parameter=None, digits: int = 3) -> str:
+    """A fitted value with its unit, SI-prefixed (``parameter``: a :class:`physics.effects.base.Parameter`, or
+    None: a pure number): ``"3 MN/m"``; a value on a bound of the parameter's range, as the optimiser leaves a
+    numerical zero (3.3e-22), is that bound: ``"0 (at its bound)"``."""
+    unit = getattr(parameter, "unit", "-") or "-"
+    if parameter is not None:
+        low, high = parameter.bounds
+        scale = np.ptp([low, high]) if np.isfinite(high - low) else parameter.prior_sd
+        for bound in (low, high):
+            if np.isfinite(bound) and abs(value - bound) <= AT_BOUND * scale:
+                shown = "0" if bound == 0 else (f"{bound:.{digits}g}" if unit == "-" else quantity(bound, unit, digits))
+                return f"{shown}{'' if unit == '-' or bound != 0 else ' ' + unit} (at its bound)"
+    return f"{value:.{digits}g}" if unit == "-" else quantity(value, unit, digits)
+
+
+def params_words(params: dict, parameters=()) -> str:
+    """``"K_o = 3 MN/m, K_q = 780 kN/m"``: each fitted value of an effect by :func:`value_words` (``parameters``:
+    the effect's :class:`~physics.effects.base.Parameter` objects, matched by name)."""
+    known = {q.name: q for q in parameters}
+    return ", ".join(f"{k} = {value_words(v, known.get(k))}" for k, v in params.items())
 
 
 def pct_words(a: float) -> str:
