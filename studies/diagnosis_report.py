@@ -167,6 +167,9 @@ def plot_ladder(d, axes=None):
     chi2 = [r.chi2_per_dof for r in d.ladder]
     # room above the highest point for the legend, on both panels: no point under a legend or on the frame
     ax2.set_ylim(min(0.5, 0.5 * min(chi2)), max(2.0, max(chi2)) * 4.0)
+    ax2.yaxis.set_major_formatter(TICKS)  # 0.6, 2, 4, not 6 x 10^-1
+    low, high = ax2.get_ylim()
+    ax2.yaxis.set_minor_formatter(TICKS if high / low < 30 else matplotlib.ticker.NullFormatter())  # few decades
     rmse = [100 * v for r in d.ladder for v in r.rmse_rel.values()]
     for a in axes:
         a.set_xticks(x, [textwrap.fill(t, 16) for t in labels])

@@ -188,21 +188,19 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
         ax.annotate(str(j + 1), (T[-1], y), xytext=(3 + 9 * c, 0), textcoords="offset points", fontsize=6,
                     va="center", color=colours(j), annotation_clip=False)
     marker = {"veering": "o", "crossing": "x", "unresolved": "^"}
-    off, shown = [], []
-    for e in events:
-        if e.frequency_Hz > f_max:
-            off.append(e)
-            continue
-        ax.plot(e.parameter, e.frequency_Hz, marker[e.kind], mfc="none", color="k", ms=9)
-        # an event close to others already labelled (within 8 N m and 15 % in frequency) puts its label above,
-        # then below, one line further each time: the labels of a cluster of events do not print on each other
-        near = sum(abs(e.parameter - q.parameter) < 8.0 and abs(np.log(e.frequency_Hz / q.frequency_Hz)) < 0.15
-                   for q in shown)
-        shown.append(e)
-        ax.annotate(f"{e.mode}/{e.mode + 1}: {e.gap_Hz:.1f} Hz", (e.parameter, e.frequency_Hz),
-                    xytext=(5, -9 - 11 * (near // 2)) if near % 2 == 0 else (5, 5 + 11 * (near // 2)),
-                    textcoords="offset points", fontsize=6,  # on its own background: curves pass below it
-                    bbox=dict(boxstyle="square,pad=0.1", facecolor="white", edgecolor="none", alpha=0.85))
+    off = [e for e in events if e.frequency_Hz > f_max]
+    inside = [e for e in events if e.frequency_Hz <= f_max]
+    ax.autoscale_view()  # the limits it is drawn with: the label boxes are measured where they will show
+    renderer = ax.figure.canvas.get_renderer()
+    taken = []  # drawn boxes: the markers first, then each label placed
+    for e in inside:
+        line, = ax.plot(e.parameter, e.frequency_Hz, marker[e.kind], mfc="none", color="k", ms=9)
+        taken.append(line.get_window_extent(renderer))
+    for e in inside:
+        label = ax.annotate(f"{e.mode}/{e.mode + 1}: {e.gap_Hz:.1f} Hz", (e.parameter, e.frequency_Hz),
+                            xytext=LABEL_OFFSETS[0], textcoords="offset points", fontsize=6,  # own background
+                            bbox=dict(boxstyle="square,pad=0.1", facecolor="white", edgecolor="none", alpha=0.85))
+        _place_label(ax, label, taken, renderer)
     for kind, m in marker.items():  # legend entries with the counts of the one list
         ax.plot([], [], m, mfc="none", color="k", label=f"{kind} ({sum(e.kind == kind for e in events)})")
     if off:
@@ -218,6 +216,31 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
     ax.set_title(f"{name}, chain clamped: tracked modes 1-{keep.size} (<= {f_max:g} Hz) over "
                  f"{T[0]:g}-{T[-1]:g} N m, {T.size} load steps", pad=14)
     return ax
+
+
+LABEL_OFFSETS = [(5, -9), (5, 5), (-5, -9), (-5, 5), (5, -19), (5, 15), (-5, -19), (-5, 15), (12, -29), (12, 25),
+                 (-12, -29), (-12, 25), (20, -39), (20, 35)]
+
+
+def _place_label(ax, label, taken: list, renderer) -> None:
+    """Move the annotation ``label`` to the first of :data:`LABEL_OFFSETS` (points) at which its drawn box covers
+    none of the boxes in ``taken`` (display units) and stays inside the axes, draw a thin leader line to its point
+    when it sits off it, and add its box to ``taken``: a cluster of events (five veerings within 10 N m near
+    1 kHz) gets labels that do not print on each other or on the markers."""
+    frame = ax.get_window_extent(renderer)
+    for dx, dy in LABEL_OFFSETS:
+        label.xyann = (dx, dy)
+        label.set_horizontalalignment("left" if dx > 0 else "right")
+        box = label.get_window_extent(renderer)
+        inside = frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1
+        if inside and not any(box.overlaps(t) for t in taken):
+            break
+    taken.append(box)
+    if abs(label.xyann[1]) > 10:  # moved off its marker: a thin leader line from the marker to the label's box
+        x, y = ax.transData.transform(label.xy)
+        end = (box.x0 if label.xyann[0] > 0 else box.x1, box.y1 if label.xyann[1] < 0 else box.y0)
+        (x1, y1), (x2, y2) = ax.transData.inverted().transform([(x, y), end])
+        ax.plot([x1, x2], [y1, y2], color="0.35", lw=0.5, zorder=1.5)
 
 
 def _spread(values: np.ndarray, ax, points: float = 6.5) -> tuple[np.ndarray, np.ndarray]:

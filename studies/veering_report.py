@@ -30,6 +30,11 @@ class Headline:
     warnings: tuple[str, ...] = ()
 
 
+def plural(n: int, word: str) -> str:
+    """``"1 crossing"``, ``"7 veerings"``."""
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
 def tracked_errors(errors: dict) -> pd.DataFrame:
     """The tracked-frequency surrogate's max relative error per mode (numbered from 1), in %."""
     return pd.DataFrame({"mode": [int(k.removeprefix("f").removesuffix("_Hz")) + 1 for k in errors],
@@ -47,8 +52,9 @@ def headline(summary: dict, targets: pd.DataFrame, name: str, is_reference: bool
     goals = (torque <= 0.05) + (gap <= 0.10)
     tracked = tracked_errors(summary["tracked_frequency_max_relative_error"])
     worst = tracked.iloc[int(np.argmax(tracked["max relative error (%)"]))] if len(tracked) else None
-    text = (f"{name}: {met} of {n} {whose} met; {summary['veerings_found']} veerings, "
-            f"{summary['crossings_found']} crossings and {summary['unresolved_found']} unresolved over the load range; "
+    events = ", ".join(plural(summary[f"{k}s_found"], k) for k in ("veering", "crossing"))
+    text = (f"{name}: {met} of {n} {whose} met; {events} and {summary['unresolved_found']} unresolved over the load "
+            f"range; "
             f"veering surrogate {goals} of 2 goals met (torque error {100 * torque:.1f} % of the range, goal 5 %; "
             f"gap error {100 * gap:.1f} %, goal 10 %)")
     warnings = []

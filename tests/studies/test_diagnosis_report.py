@@ -166,7 +166,7 @@ def test_one_chi2_per_model_version_and_ranges_of_the_data(d):
     import re
 
     text = d.summary()
-    first, last = d.ladder[0], d.ladder[-1]
+    first = d.ladder[0]
     # every chi2/nu the summary states for the baseline or the final model is the ladder's, as the ladder table has it
     stated = {float(v) for v in re.findall(r"chi2/nu (?:= |falls from |rises from )?([\d.]+(?:e[-+]?\d+)?)", text)}
     assert float(f"{first.chi2_per_dof:.3g}") in stated
@@ -196,3 +196,15 @@ def test_the_ladder_leaves_room_for_its_legend(d):
     top = max(100 * v for r in d.ladder for v in r.rmse_rel.values())
     assert ax.get_ylim()[1] >= 1.4 * top  # the legend sits above the highest point
     assert ax2.get_ylim()[1] >= 3.0 * max(r.chi2_per_dof for r in d.ladder)  # no point on the log axis' frame
+
+
+def test_a_nuisance_on_its_bound_is_said_to_sit_there(d):
+    import dataclasses
+
+    from physics.effects.base import Parameter
+
+    gap = Parameter(name="bearing_gap_m", neutral=6e-6, bounds=(0.0, 2e-5), prior_sd=2e-6, unit="m")
+    shift = NuisanceShift(name="bearing_gap_m", unit="m", prior=6e-6, prior_sd=2e-6, value=3.2e-22, shift_sigma=-3.0,
+                          baseline_value=3.2e-22, baseline_shift_sigma=-3.0)
+    text = "\n".join(dataclasses.replace(d, nuisances=(shift,), nuisance_parameters=(gap,)).open_lines())
+    assert "- bearing_gap_m = 0 m (at its bound) (prior 6e-06 ± 2e-06 m, -3.0 sigma" in text and "3.2e-22" not in text

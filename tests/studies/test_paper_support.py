@@ -92,7 +92,7 @@ def test_run_without_level_c_writes_a_whole_report(tmp_path):
     assert "<table>" in body and "|---" not in body and "**" not in body  # claims.md as HTML
     assert "<caption>claims.csv" not in body  # the claims are shown once, from claims.md
     meta = json.loads((tmp_path / "report.json").read_text())
-    assert meta["headline"].startswith(f"{len(table)} claims of the paper, level (b):")
+    assert meta["headline"].startswith("Damping at 30 °C (1200 N, 40 Hz):") and "at level (b)" in meta["headline"]
     assert meta["seed"] == "none: no random draw" and meta["inputs"]["levels"] == "(a), (b)"
 
 
@@ -104,3 +104,38 @@ def test_the_documents_levels_table_is_the_run(three_levels):
 
     document = (REPOSITORY / "docs" / "support-model.md").read_text(encoding="utf-8")
     assert document_block(document) == levels_block(three_levels)
+
+
+def test_the_headline_names_the_key_number_and_counts_the_table(levels):
+    from studies.paper_support import headline
+
+    table = claims(levels)
+    text, status = headline(table, levels)
+    row = table.set_index("quantity").loc["damping at 30 degC (test)"]
+    # level (b): 23.2 kN s/m at the rig's orbit against the paper's 49 kN s/m (-53 %), the level said in words
+    assert text.startswith(f"Damping at 30 °C (1200 N, 40 Hz): {row['model_b'] / 1e3:.3g} kN s/m at level (b) (")
+    assert "the paper's 49 kN s/m (-53 %)" in text and status == "warning"
+    numbered = table[table["verdict_b"] != "the paper gives no number"]
+    agree = int((numbered["verdict_b"] == "agrees").sum())
+    assert f"Of the {len(numbered)} claims of the paper with a number, {agree} agree" in text
+
+
+def test_the_claims_table_states_each_tolerance(levels):
+    from studies.paper_support import _markdown, ladder
+
+    table = claims(levels)
+    text = _markdown(table, ladder(levels), [])
+    head = text.splitlines()[0]
+    assert "| tolerance |" in head
+    rows = {line.split(" | ")[0].lstrip("| "): line for line in text.splitlines()[2:12]}
+    assert "| ±20 % |" in rows["damping at 30 degC (test)"]  # the acceptance of the damping
+    assert "| ±10 points |" in rows["damping change 30 -> 100 degC"]  # a change judged in points
+    assert "| - |" in rows["total stiffness change 30 -> 100 degC"]  # the paper gives no number
+
+
+def test_fig13_legend_in_the_axis_unit(levels):
+    from studies.paper_support import figures
+
+    ax = figures(levels)["fig13_damping_vs_temperature"].axes[0]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "paper's test (49 and 24 kN s/m)" in legend and ax.get_ylabel().endswith("(kN s/m)")

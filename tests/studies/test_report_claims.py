@@ -44,8 +44,8 @@ def test_explained_only_when_the_baseline_misfits_the_effect_passed_and_the_erro
 
 def test_without_an_effect_the_headline_names_the_best_supported_explanation():
     said = headline("unexplained", Evidence(**MISFIT, explanation_kind="discrepancy",
-                                            explanation="the film damping falls from x1.36 at 25 degC to x1.04"))
-    assert "x1.36 at 25 degC" in said.text and "a correction at a hook" in said.text and said.status == "warning"
+                                            explanation="the film damping falls from x1.36 at 25 °C to x1.04"))
+    assert "x1.36 at 25 °C" in said.text and "a correction at a hook" in said.text and said.status == "warning"
     mismatch = headline("mismatch", Evidence(**MISFIT, check="The data look like another configuration"))
     assert mismatch.text.startswith("The data look like another configuration") and "Explained" not in mismatch.text
 
@@ -135,7 +135,7 @@ def test_veering_headline_counts_only_stated_goals_and_names_the_configuration()
                "tracked_frequency_max_relative_error": {"f0_Hz": 0.7641, "f1_Hz": 0.12, "f2_Hz": 0.02}}
     said = veering_headline(summary, targets, "drivetrain of drive-unit-variant.toml", is_reference=False)
     assert said.text.startswith("drivetrain of drive-unit-variant.toml: 1 of 2 of the reference design's targets")
-    assert "7 veerings, 1 crossings" in said.text and "2 of 2 goals met" in said.text
+    assert "7 veerings, 1 crossing and 0 unresolved" in said.text and "2 of 2 goals met" in said.text
     assert "up to 76 % off (mode 1, no goal stated)" in said.text and "0.7641" not in said.text
     assert said.status == "warning" and "mode 1 (76 %), mode 2 (12 %)" in said.warnings[0]
     from physics.drivetrain import DrivetrainModel

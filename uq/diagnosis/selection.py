@@ -86,7 +86,8 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
     max_effects = target.max_effects if max_effects is None else max_effects
     d = target.run(target.read(measurements), pool, max_effects, n_boot, seed, discrepancy)
     # the candidates' parameters (unit, bounds) by effect: the report gives each value with its unit
-    return replace(d, effect_parameters={e.name: tuple(e.parameters) for e in pool})
+    return replace(d, effect_parameters={e.name: tuple(e.parameters) for e in pool},
+                   nuisance_parameters=tuple(target.nuisances))
 
 
 def resolve_candidates(candidates, model) -> tuple:

@@ -8,7 +8,7 @@ import numpy as np
 
 from uq.diagnosis.discrepancy.rows import Shape, significant
 
-INPUT_WORDS = {"temperature_C": ("temperature", "degC"), "force_N": ("force", "N"),
+INPUT_WORDS = {"temperature_C": ("temperature", "°C"), "force_N": ("force", "N"),
                "frequency_Hz": ("frequency", "Hz"), "torque_Nm": ("torque", "N m")}
 N_SHAPE = 25  # points of the reported shape
 

@@ -16,7 +16,14 @@ from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.measurements.support import Measurements
 from uq.diagnosis.report.explain import SHIFT_SIGMA, Explanation, NuisanceShift
 from uq.diagnosis.report.headline import Evidence, Headline, headline
-from uq.diagnosis.report.words import EXPLANATION_KINDS, by_evidence, hook_line, sigma_words, unit_suffix
+from uq.diagnosis.report.words import (
+    EXPLANATION_KINDS,
+    by_evidence,
+    hook_line,
+    sigma_words,
+    unit_suffix,
+    value_words,
+)
 from uq.diagnosis.screening.candidates import CandidateRow, Rejected, Step
 
 
@@ -68,6 +75,8 @@ class Diagnosis:
     effect_parameters : dict
         Each candidate's parameters (:class:`physics.effects.base.Parameter`: unit and bounds) by effect name:
         the words give every value with its unit, and a value on its bound as "0 (at its bound)".
+    nuisance_parameters : tuple of Parameter
+        The calibrated nuisances (unit and bounds): a nuisance on a bound of its box is said to sit there.
     """
 
     model: str
@@ -92,6 +101,7 @@ class Diagnosis:
     configuration: dict | None = None
     not_applicable: tuple[str, ...] = ()
     effect_parameters: dict = field(default_factory=dict, repr=False)
+    nuisance_parameters: tuple = field(default=(), repr=False)
 
     def evidence(self) -> Evidence:
         """What the headline may claim, read from the ladder's first and last rungs (the tables' own records)."""
@@ -138,9 +148,12 @@ class Diagnosis:
         lines = []
         if self.nuisances:
             lines += ["", "Calibrated nuisances (value, prior, shift):", ""]
-            lines += [f"- {n.name} = {n.value:.4g}{unit_suffix(n.unit)} (prior {n.prior:.4g} ± "
-                      f"{n.prior_sd:.2g}{unit_suffix(n.unit)}, {sigma_words(n.shift_sigma)}; baseline "
-                      f"{sigma_words(n.baseline_shift_sigma)})" for n in self.nuisances]
+            bounds = {q.name: q for q in self.nuisance_parameters}
+            shown = {n.name: value_words(n.value, bounds.get(n.name), 4) for n in self.nuisances}
+            lines += [f"- {n.name} = " + (shown[n.name] if "at its bound" in shown[n.name] else
+                                          f"{n.value:.4g}{unit_suffix(n.unit)}")
+                      + f" (prior {n.prior:.4g} ± {n.prior_sd:.2g}{unit_suffix(n.unit)}, {sigma_words(n.shift_sigma)}; "
+                      f"baseline {sigma_words(n.baseline_shift_sigma)})" for n in self.nuisances]
             lines += self._absorbing_lines()
         if self.nominal is not None:
             lines += ["", f"Against the nominal model (nuisances at their priors) chi2/nu = "
