@@ -223,8 +223,10 @@ def write_report(d, directory, *, title: str | None = None, truth: str | None = 
     atomic_write(out / "summary.md", d.summary().rstrip("\n") + "\n")
     atomic_write(out / "diagnosis.json", strict_dumps(d.to_dict(), indent=2))
     result = d.to_dict()
-    ranking = [{**r, "params": params_words(r["params"], d.effect_parameters.get(r["effect"], ()))}
-               for r in result["ranking"]]  # each parameter with its unit
+    # each parameter with its unit; chi2/nu is the ladder's (one value per model version, in the ladder's table)
+    ranking = [{**{k: v for k, v in r.items() if k != "chi2_per_dof"},
+                "params": params_words(r["params"], d.effect_parameters.get(r["effect"], ()))}
+               for r in result["ranking"]]
     tables = html_report.records({"the error ladder": ladder_rows(result["ladder"]),
                                   "candidate effects, first step": ranking})
     source = Path(str(d.measurements.source)).name
@@ -240,9 +242,9 @@ def write_report(d, directory, *, title: str | None = None, truth: str | None = 
 def captions(d) -> dict:
     """One sentence per figure of :func:`write_plots`: what it shows."""
     drive = isinstance(d, DrivetrainDiagnosis)
-    outputs = "the modal frequencies" if drive else "the stiffness and the damping"
+    outputs = "modal frequencies" if drive else "stiffness and damping"
     inputs = "the torque" if drive else "each test condition (temperature, force, frequency)"
-    found = {"parity.png": f"Measured against predicted {outputs}, for the calibrated baseline"
+    found = {"parity.png": f"The measured {outputs} against the predicted ones, for the calibrated baseline"
                            + (f" and the model with {', '.join(d.selected)}." if d.selected else "."),
              "residuals_baseline.png": f"The calibrated baseline's standardised residuals against {inputs}.",
              "candidates.png": "The evidence (delta BIC against the calibrated baseline) of each candidate effect at "

@@ -228,6 +228,39 @@ def report_problems(folder) -> list[str]:
     return found
 
 
+def distinct_colours(n: int) -> np.ndarray:
+    """``n`` distinct colours (RGBA rows) for curves numbered 0..n-1: hues spread over the turbo map and dealt
+    so that neighbouring numbers get far-apart hues (no two curves share a colour, as tab20 repeats after 20)."""
+    hues = matplotlib.colormaps["turbo"](np.linspace(0.05, 0.95, max(n, 1)))
+    step = next((k for k in (7, 5, 3, 2) if np.gcd(k, n) == 1 and k < n), 1)
+    return hues[(np.arange(n) * step) % max(n, 1)]
+
+
+LABEL_OFFSETS = [(5, -9), (5, 5), (-5, -9), (-5, 5), (5, -19), (5, 15), (-5, -19), (-5, 15), (12, -29), (12, 25),
+                 (-12, -29), (-12, 25), (20, -39), (20, 35)]
+
+
+def place_label(ax, label, taken: list, renderer) -> None:
+    """Move the annotation ``label`` to the first of :data:`LABEL_OFFSETS` (points) at which its drawn box covers
+    none of the boxes in ``taken`` (display units) and stays inside the axes, draw a thin leader line to its point
+    when it sits off it, and add its box to ``taken``: a cluster of events (five veerings within 10 N m near
+    1 kHz) gets labels that do not print on each other or on the markers."""
+    frame = ax.get_window_extent(renderer)
+    for dx, dy in LABEL_OFFSETS:
+        label.xyann = (dx, dy)
+        label.set_horizontalalignment("left" if dx > 0 else "right")
+        box = label.get_window_extent(renderer)
+        inside = frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1
+        if inside and not any(box.overlaps(t) for t in taken):
+            break
+    taken.append(box)
+    if abs(label.xyann[1]) > 10:  # moved off its marker: a thin leader line from the marker to the label's box
+        x, y = ax.transData.transform(label.xy)
+        end = (box.x0 if label.xyann[0] > 0 else box.x1, box.y1 if label.xyann[1] < 0 else box.y0)
+        (x1, y1), (x2, y2) = ax.transData.inverted().transform([(x, y), end])
+        ax.plot([x1, x2], [y1, y2], color="0.35", lw=0.5, zorder=1.5)
+
+
 PIXELS = 1.0  # overlaps and overhangs of at most this many pixels are rounding, not a defect
 
 

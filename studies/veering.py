@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import matplotlib
 import numpy as np
 import pandas as pd
 from SALib.analyze import sobol as sobol_analyze
@@ -26,7 +25,7 @@ from physics.drivetrain.modal import detect_events, modal_analysis, track_modes,
 from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_path, atomic_write
 from studies import html_report
-from studies.figures import figure, save
+from studies.figures import LABEL_OFFSETS, distinct_colours, figure, place_label, save
 from studies.veering_report import CAPTIONS, configuration_name, headline, tracked_errors
 from uq.sobol import bootstrap_seed
 from uq.veering import (
@@ -158,14 +157,6 @@ def targets_table(model: DrivetrainModel, torque_grid: np.ndarray | None = None,
     return pd.DataFrame(rows, columns=["what", "target", "value", "met"])
 
 
-def mode_colours(n: int) -> np.ndarray:
-    """``n`` distinct colours (RGBA rows) for curves numbered 0..n-1: hues spread over the turbo map and dealt
-    so that neighbouring numbers get far-apart hues (no two curves share a colour, as tab20 repeats after 20)."""
-    hues = matplotlib.colormaps["turbo"](np.linspace(0.05, 0.95, max(n, 1)))
-    step = next((k for k in (7, 5, 3, 2) if np.gcd(k, n) == 1 and k < n), 1)
-    return hues[(np.arange(n) * step) % max(n, 1)]
-
-
 def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[1], M=None,
                              name: str = "reference drivetrain"):
     """Tracked frequencies against torque with their mode numbers; every event of the list marked
@@ -177,7 +168,7 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
     f = np.take_along_axis(res.frequency_Hz, order, axis=1)
     T = res.torque_Nm
     keep = np.flatnonzero(f[0] <= f_max)
-    palette = mode_colours(int(keep.max()) + 1 if keep.size else 1)
+    palette = distinct_colours(int(keep.max()) + 1 if keep.size else 1)
     colours = lambda j: palette[j]  # noqa: E731
     for j in keep:
         ax.plot(T, f[:, j], lw=1, color=colours(j))
@@ -200,7 +191,7 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
         label = ax.annotate(f"{e.mode}/{e.mode + 1}: {e.gap_Hz:.1f} Hz", (e.parameter, e.frequency_Hz),
                             xytext=LABEL_OFFSETS[0], textcoords="offset points", fontsize=6,  # own background
                             bbox=dict(boxstyle="square,pad=0.1", facecolor="white", edgecolor="none", alpha=0.85))
-        _place_label(ax, label, taken, renderer)
+        place_label(ax, label, taken, renderer)
     for kind, m in marker.items():  # legend entries with the counts of the one list
         ax.plot([], [], m, mfc="none", color="k", label=f"{kind} ({sum(e.kind == kind for e in events)})")
     if off:
@@ -216,31 +207,6 @@ def plot_frequency_vs_torque(res, events, ax=None, f_max: float = VALID_BAND_HZ[
     ax.set_title(f"{name}, chain clamped: tracked modes 1-{keep.size} (<= {f_max:g} Hz) over "
                  f"{T[0]:g}-{T[-1]:g} N m, {T.size} load steps", pad=14)
     return ax
-
-
-LABEL_OFFSETS = [(5, -9), (5, 5), (-5, -9), (-5, 5), (5, -19), (5, 15), (-5, -19), (-5, 15), (12, -29), (12, 25),
-                 (-12, -29), (-12, 25), (20, -39), (20, 35)]
-
-
-def _place_label(ax, label, taken: list, renderer) -> None:
-    """Move the annotation ``label`` to the first of :data:`LABEL_OFFSETS` (points) at which its drawn box covers
-    none of the boxes in ``taken`` (display units) and stays inside the axes, draw a thin leader line to its point
-    when it sits off it, and add its box to ``taken``: a cluster of events (five veerings within 10 N m near
-    1 kHz) gets labels that do not print on each other or on the markers."""
-    frame = ax.get_window_extent(renderer)
-    for dx, dy in LABEL_OFFSETS:
-        label.xyann = (dx, dy)
-        label.set_horizontalalignment("left" if dx > 0 else "right")
-        box = label.get_window_extent(renderer)
-        inside = frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1
-        if inside and not any(box.overlaps(t) for t in taken):
-            break
-    taken.append(box)
-    if abs(label.xyann[1]) > 10:  # moved off its marker: a thin leader line from the marker to the label's box
-        x, y = ax.transData.transform(label.xy)
-        end = (box.x0 if label.xyann[0] > 0 else box.x1, box.y1 if label.xyann[1] < 0 else box.y0)
-        (x1, y1), (x2, y2) = ax.transData.inverted().transform([(x, y), end])
-        ax.plot([x1, x2], [y1, y2], color="0.35", lw=0.5, zorder=1.5)
 
 
 def _spread(values: np.ndarray, ax, points: float = 6.5) -> tuple[np.ndarray, np.ndarray]:
@@ -271,10 +237,13 @@ def _spread(values: np.ndarray, ax, points: float = 6.5) -> tuple[np.ndarray, np
     return 10.0**out, column
 
 
-def plot_veering_zoom(model: DrivetrainModel, row: pd.Series, pair: int, half_width: float = 8.0, ax=None):
+def plot_veering_zoom(model: DrivetrainModel, row: pd.Series, pair: int, half_width: float = 8.0, ax=None,
+                      listed: float | None = None):
     """The followed pair around its veering: sorted frequencies, the fitted two-mode model, a = b marked.
 
-    ``row`` is one row of :func:`uq.veering.veering_dataset` (coefficients about its ``T0`` column).
+    ``row`` is one row of :func:`uq.veering.veering_dataset` (coefficients about its ``T0`` column); ``listed``:
+    the torque of this veering in the event list (events.csv), said beside the fit's own so that the two
+    estimates are not read as two numbers for one thing.
     """
     ax = figure(figsize=(6, 4))[1] if ax is None else ax
     low, high = model.torque_range
@@ -289,8 +258,9 @@ def plot_veering_zoom(model: DrivetrainModel, row: pd.Series, pair: int, half_wi
     ax.axvline(row["fit_torque_Nm"], color="C3", lw=1, label=f"veering {row['fit_torque_Nm']:.1f} N m")
     ax.set_xlabel("output torque [N m]")
     ax.set_ylabel("frequency [Hz]")
-    ax.set_title(f"sorted modes {pair + 1}/{pair + 2} veering at {row['fit_torque_Nm']:.1f} N m: model and "
-                 "two-mode fit", fontsize=10)
+    where = f" ({listed:.1f} N m on the event grid)" if listed is not None else ""
+    ax.set_title(f"sorted modes {pair + 1}/{pair + 2}: veering at {row['fit_torque_Nm']:.1f} N m by the two-mode "
+                 f"fit{where}", fontsize=10)
     ax.legend()
     return ax
 
@@ -382,7 +352,9 @@ def run(output: str | Path, n_train: int = 64, n_test: int = 16, n_sobol: int = 
     with atomic_path(out / "veering_train.parquet") as tmp:
         dataset.to_parquet(tmp)
     reference = veering_dataset(model, pd.DataFrame({k: [1.0] for k in VEERING_RANGES}), target, False).iloc[0]
-    zoom = plot_veering_zoom(model, pd.concat([reference, pd.Series({"T0": target.T0})]), pair)
+    listed = max((e for e in events if e.kind == "veering" and e.mode == pair + 1), key=lambda e: e.gap_Hz)
+    zoom = plot_veering_zoom(model, pd.concat([reference, pd.Series({"T0": target.T0})]), pair,
+                             listed=listed.parameter)
     save(zoom.figure, out / "veering_pair.png")
     found = direct_test["torque_Nm"].notna()
     sur = VeeringSurrogate(T0=target.T0, seed=seed).fit(train, direct_train)

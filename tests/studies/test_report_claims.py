@@ -144,9 +144,9 @@ def test_veering_headline_counts_only_stated_goals_and_names_the_configuration()
 
 
 def test_veering_curves_have_distinct_colours():
-    from studies.veering import mode_colours
+    from studies.figures import distinct_colours
 
-    colours = mode_colours(29)
+    colours = distinct_colours(29)
     assert len({tuple(np.round(c, 3)) for c in colours}) == 29
     assert np.abs(np.diff(colours[:, :3], axis=0)).sum(axis=1).min() > 0.2  # neighbours far apart
 

@@ -174,13 +174,18 @@ class Diagnosis:
         for title, disc in (("Where the missing physics sits (a correction at each hook of the baseline, strongest "
                              "evidence first)", self.discrepancy),
                             ("What is still missing beside the selected effects", self.discrepancy_final)):
-            shown = [d for d in by_evidence(disc) if d.significant]
+            # a correction is listed where it has evidence (delta BIC > 0) and its band leaves out no correction
+            shown = [d for d in by_evidence(disc) if d.significant and d.delta_bic > 0]
             if shown:
                 lines += ["", f"{title}:", ""]
                 lines += [hook_line(d) for d in shown]
-            elif disc:  # a band that holds no correction at every hook: no discrepancy, said once
-                lines += ["", f"{title}: no significant correction at any hook (each one-sigma band holds no "
-                          "correction over the whole range)."]
+                rest = len(disc) - len(shown)
+                if rest:
+                    lines += ["", f"{rest} other hook{'s' if rest > 1 else ''}: no evidence (delta BIC at or below "
+                              "0) or a band that holds no correction."]
+            elif disc:  # no hook with evidence and a significant correction: no discrepancy, said once
+                lines += ["", f"{title}: no significant correction at any hook (no evidence, or a one-sigma band that "
+                          "holds no correction over the whole range)."]
         if self.explanation is not None:
             kind = EXPLANATION_KINDS.get(self.explanation.best, self.explanation.best)
             lines += ["", f"**Best supported explanation** ({kind}): {self.explanation.statement}."]
@@ -205,8 +210,9 @@ class Diagnosis:
         if only_base:
             names = ", ".join(f"{n.name} ({sigma_words(n.baseline_shift_sigma)})" for n in only_base)
             back = "back within" if self.selected else "within"
-            lines += ["", f"In the baseline {names} moved off their priors to absorb part of the misfit; in the final "
-                      f"model they are {back} {SHIFT_SIGMA:g} sigma."]
+            prior, are = ("its prior", "it is") if len(only_base) == 1 else ("their priors", "they are")
+            lines += ["", f"In the baseline {names} moved off {prior} to absorb part of the misfit; in the final "
+                      f"model {are} {back} {SHIFT_SIGMA:g} sigma."]
         return lines
 
     @property

@@ -125,7 +125,8 @@ class SupportDiagnosis(Diagnosis):
         cv_text = (f"cross-validated error {100 * cv:.0f} % lower" if cv is not None and cv >= 0 else
                    f"cross-validated error {100 * abs(cv):.0f} % higher" if cv is not None else
                    "cross-validated error not computed")
-        lines = [f"- **{name}** is selected (step {step}: {params}): delta BIC = {row.delta_bic:.1f} against a null "
+        verb = "explains it" if self.headline().text.startswith("Explained") else "is selected"  # the headline's rule
+        lines = [f"- **{name}** {verb} (step {step}: {params}): delta BIC = {row.delta_bic:.1f} against a null "
                  f"threshold of {self.threshold:.1f}, {cv_text}."]
         for p, v in (row.limits.beyond_plausible if row.limits else {}).items():
             lines.append(f"  Present, but needs `{p.split('.', 1)[1]}` = {v:.3g} beyond its plausible range "
@@ -133,7 +134,7 @@ class SupportDiagnosis(Diagnosis):
         iota = max(self.identifiability[name].values())
         if iota < 0.1:
             lines.append(f"  Its signature is largely mimicked by the nuisance parameters (identifiability "
-                         f"{iota:.2f} < 0.1): on this test matrix the call leans on their priors.")
+                         f"{iota:.2g} < 0.1): on this test matrix the call leans on their priors.")
         return lines
 
     def _tied_lines(self) -> list[str]:
