@@ -40,6 +40,8 @@ grouped cross-validation by blocks of torques and the hook-level discrepancy of 
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from physics.effects import find_effect
 from physics.numerics.checks import InputError
 from uq.diagnosis.arguments import check_arguments
@@ -93,7 +95,10 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
         if slip is None:
             raise
         raise slip from error
-    return target.run(meas, pool, max_effects, n_boot, seed, discrepancy)
+    d = target.run(meas, pool, max_effects, n_boot, seed, discrepancy)
+    # the candidates' parameters (unit, bounds) by effect: the report gives each value with its unit
+    return replace(d, effect_parameters={e.name: tuple(e.parameters) for e in pool},
+                   nuisance_parameters=tuple(target.nuisances))
 
 
 def resolve_candidates(candidates, model) -> tuple:

@@ -17,13 +17,16 @@ from uq.diagnosis.discrepancy.rows import DiscrepancyRow
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.measurements.support import Measurements
 from uq.diagnosis.report.explain import Explanation, NuisanceShift
+from uq.diagnosis.report.headline import Evidence, Headline, headline
 from uq.diagnosis.report.words import (
     EXPLANATION_KINDS,
     SHIFT_SIGMA,
     by_evidence,
     hook_line,
     resemblance_words,
+    sigma_words,
     unit_suffix,
+    value_words,
 )
 from uq.diagnosis.screening.candidates import CandidateRow, Rejected, Step
 
@@ -79,6 +82,11 @@ class Diagnosis:
         from_reference); None for a model built in Python.
     not_applicable : tuple of str
         Candidates left out because they cannot act on this configuration (a signature that is not finite).
+    effect_parameters : dict
+        Each candidate's parameters (:class:`physics.effects.base.Parameter`: unit and bounds) by effect name:
+        the words give every value with its unit, and a value on its bound as "0 (at its bound)".
+    nuisance_parameters : tuple of Parameter
+        The calibrated nuisances (unit and bounds): a nuisance on a bound of its box is said to sit there.
     """
 
     model: str
@@ -102,6 +110,29 @@ class Diagnosis:
     configuration_check: ConfigurationCheck | None = None
     configuration: dict | None = None
     not_applicable: tuple[str, ...] = ()
+    effect_parameters: dict = field(default_factory=dict, repr=False)
+    nuisance_parameters: tuple = field(default=(), repr=False)
+
+    def evidence(self) -> Evidence:
+        """What the headline may claim, read from the ladder's first and last rungs (the tables' own records)."""
+        first, last = self.ladder[0], self.ladder[-1]
+        iota = [max(self.identifiability[n].values()) for n in self.selected if self.identifiability.get(n)]
+        check = self.configuration_check
+        explanation = self.explanation
+        return Evidence(baseline_chi2_nu=first.chi2_per_dof, baseline_consistent=first.consistent,
+                        structured=bool(self.where), final_chi2_nu=last.chi2_per_dof,
+                        final_consistent=last.consistent,
+                        errors={k: (first.rmse_rel[k], last.rmse_rel[k]) for k in first.rmse_rel},
+                        selected=tuple(self.selected), identifiability=min(iota) if iota else None,
+                        tied=tuple(getattr(self, "tied", ()) or ()),
+                        explanation_kind=explanation.best if explanation else "none",
+                        explanation=explanation.statement if explanation else "",
+                        check=check.statement if check is not None and not check.consistent else None,
+                        in_play=check.statement if check is not None and check.in_play else None)
+
+    def headline(self) -> Headline:
+        """The report's first sentence and its status, by :func:`uq.diagnosis.report.headline.headline`."""
+        return headline(self.verdict, self.evidence())
 
     def open_keys(self) -> dict:
         """The JSON keys that every model shares: nominal, nuisances, discrepancy (the contract's schema
@@ -109,9 +140,9 @@ class Diagnosis:
         unit and sign check under ``discrepancy_details``), rejected candidates and the explanation."""
         return {"nominal": self.nominal.to_dict() if self.nominal is not None else {},
                 "nuisances": [n.to_dict() for n in self.nuisances],
-                "discrepancy": [d.to_dict() for d in self.discrepancy],
-                "discrepancy_final": [d.to_dict() for d in self.discrepancy_final],
-                "discrepancy_details": [d.details() for d in self.discrepancy],
+                "discrepancy": [d.to_dict() for d in by_evidence(self.discrepancy)],
+                "discrepancy_final": [d.to_dict() for d in by_evidence(self.discrepancy_final)],
+                "discrepancy_details": [d.details() for d in by_evidence(self.discrepancy)],
                 "rejected": [r.to_dict() for r in self.rejected],
                 "explanation": self.explanation.to_dict() if self.explanation is not None else {},
                 "configuration_check": self.configuration_check.to_dict() if self.configuration_check else {},
@@ -128,9 +159,12 @@ class Diagnosis:
         lines = []
         if self.nuisances:
             lines += ["", "Calibrated nuisances (value, prior, shift):", ""]
-            lines += [f"- {n.name} = {n.value:.4g}{unit_suffix(n.unit)} (prior {n.prior:.4g} ± "
-                      f"{n.prior_sd:.2g}, {n.shift_sigma:+.1f} sigma; baseline {n.baseline_shift_sigma:+.1f} "
-                      f"sigma)" for n in self.nuisances]
+            bounds = {q.name: q for q in self.nuisance_parameters}
+            shown = {n.name: value_words(n.value, bounds.get(n.name), 4) for n in self.nuisances}
+            lines += [f"- {n.name} = " + (shown[n.name] if "at its bound" in shown[n.name] else
+                                          f"{n.value:.4g}{unit_suffix(n.unit)}")
+                      + f" (prior {n.prior:.4g} ± {n.prior_sd:.2g}{unit_suffix(n.unit)}, {sigma_words(n.shift_sigma)}; "
+                      f"baseline {sigma_words(n.baseline_shift_sigma)})" for n in self.nuisances]
             lines += self._absorbing_lines()
         if self.nominal is not None:
             lines += ["", f"Against the nominal model (nuisances at their priors) chi2/nu = "
@@ -144,25 +178,37 @@ class Diagnosis:
             lines += ["", f"Candidates that beat the null threshold (delta BIC {self.threshold:.1f}) but were not "
                       "taken:", ""]
             lines += [f"- {r.effect} (step {r.step}, delta BIC {r.delta_bic:.1f}): {r.reason}" for r in beat]
-        if below:
-            lines += ["", "Better than the noise alone, but not better than the baseline (delta BIC below the "
-                      f"threshold {self.threshold:.1f}): "
-                      + ", ".join(f"{r.effect} ({r.delta_bic:.1f})" for r in below) + "."]
+        if below:  # their delta BIC against the baseline is below the bar (often negative): it is no evidence
+            lines += ["", "Better than the noise alone, but not better than the baseline (delta BIC against the "
+                      f"baseline at or below the threshold {self.threshold:.1f}, so no evidence for them): "
+                      + ", ".join(r.effect for r in below) + "."]
         for title, disc in (("Where the missing physics sits (a correction at each hook of the baseline, strongest "
                              "evidence first)", self.discrepancy),
                             ("What is still missing beside the selected effects", self.discrepancy_final)):
-            if disc:
+            # a correction is listed where it has evidence (delta BIC > 0) and its band leaves out no correction
+            shown = [d for d in by_evidence(disc) if d.significant and d.delta_bic > 0]
+            if shown:
                 lines += ["", f"{title}:", ""]
-                lines += [hook_line(d) for d in by_evidence(disc)]
+                lines += [hook_line(d) for d in shown]
+                rest = len(disc) - len(shown)
+                if rest:
+                    lines += ["", f"{rest} other hook{'s' if rest > 1 else ''}: no evidence (delta BIC at or below "
+                              "0) or a band that holds no correction."]
+            elif disc:  # no hook with evidence and a significant correction: no discrepancy, said once
+                lines += ["", f"{title}: no significant correction at any hook (no evidence, or a one-sigma band that "
+                          "holds no correction over the whole range)."]
         if self.explanation is not None:
             kind = EXPLANATION_KINDS.get(self.explanation.best, self.explanation.best)
             lines += ["", f"**Best supported explanation** ({kind}): {self.explanation.statement}."]
         return lines
 
     def check_lines(self) -> list[str]:
-        """The configuration check's warning, said before anything else (empty when the data look like it)."""
-        statement = self.configuration_check.statement if self.configuration_check else None
-        return [f"**{statement}**", ""] if statement else []
+        """The configuration check's statement where the headline does not say it (a false lead of the calibration,
+        nuisances that fit only where they are implausible): said before anything else; empty otherwise."""
+        check = self.configuration_check
+        if check is None or not check.statement or not check.consistent or check.in_play:
+            return []
+        return [f"**{check.statement}**", ""]
 
     def _absorbing_lines(self) -> list[str]:
         """Said once: the nuisances still off their priors in the final model (they may absorb something),
@@ -172,13 +218,15 @@ class Diagnosis:
         lines = []
         if still:
             lines += ["", "**Still off their priors in the final model, so they may be absorbing a missing change: "
-                      + "; ".join(f"{n.name} ({n.shift_sigma:+.1f} sigma, like {resemblance_words(n)})" for n in still)
+                      + "; ".join(f"{n.name} ({sigma_words(n.shift_sigma)}, like {resemblance_words(n)})"
+                                  for n in still)
                       + ".**"]
         if only_base:
-            names = ", ".join(f"{n.name} ({n.baseline_shift_sigma:+.1f} sigma)" for n in only_base)
+            names = ", ".join(f"{n.name} ({sigma_words(n.baseline_shift_sigma)})" for n in only_base)
             back = "back within" if self.selected else "within"
-            lines += ["", f"In the baseline {names} moved off their priors to absorb part of the misfit; in the final "
-                      f"model they are {back} {SHIFT_SIGMA:g} sigma."]
+            prior, are = ("its prior", "it is") if len(only_base) == 1 else ("their priors", "they are")
+            lines += ["", f"In the baseline {names} moved off {prior} to absorb part of the misfit; in the final "
+                      f"model {are} {back} {SHIFT_SIGMA:g} sigma."]
         return lines
 
     @property
