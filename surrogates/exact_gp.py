@@ -249,7 +249,9 @@ def optimise(Z: np.ndarray, T: np.ndarray, nu: float, x0: np.ndarray, max_iter: 
                           bounds=list(zip(np.tile(lower, k * R), np.tile(upper, k * R))),
                           options={"maxiter": int(max_iter), "ftol": NLL_TOL * k * R / n, "gtol": GTOL})
     theta = np.stack([result.x, x0.ravel()]).reshape(2, k, R, d + 2)
-    with torch.no_grad():  # each member keeps the better of its end and its start (a failed run: its start)
+    # each member keeps the better of its end and its start (a failed run: its start); on one thread where the
+    # members were split, so that the choice is the one-thread one
+    with torch.no_grad(), torch_threads(1 if workers > 1 else None):
         nll = negative_log_likelihood(torch.as_tensor(theta.reshape(2 * k * R, d + 2)), Zt, Tt.repeat(2, 1), nu).numpy()
     theta = theta.transpose(1, 0, 2, 3).reshape(k, 2 * R, d + 2)
     nll = nll.reshape(2, k, R).transpose(1, 0, 2).reshape(k, 2 * R)

@@ -88,8 +88,9 @@ class GPSurrogate(Surrogate):
     n_threads : int or None
         torch threads while fitting and drawing (restored afterwards); None leaves the library
         default. The fit splits its batch members (outputs x starts) among that many one-thread
-        workers, so that it gives the one-thread result to the last bit on any count (torch's own
-        threads slowed a 500-point fit tenfold on the two-core CI machine under load). Prediction
+        workers and conditions on one thread, so that it gives the one-thread result to the last
+        bit on any count (torch's own threads slowed a 500-point fit tenfold on the two-core CI
+        machine under load). Prediction
         runs on the caller's thread count instead (``torch.set_num_threads``): its blocks of points
         go to that many one-thread workers, and a block's arithmetic does not depend on the worker,
         so neither do the predictions on the thread count.
@@ -149,6 +150,7 @@ class GPSurrogate(Surrogate):
             self.theta_, self.nll_ = exact_gp.fit_hyperparameters(
                 Z[fit_rows], T[fit_rows], nu, int(self.n_restarts_optimizer), float(self.noise_level),
                 seed=int(rng.integers(2**31 - 1)))
+        with exact_gp.torch_threads(1):  # a few Cholesky factors: on one thread, the same bits on any thread count
             self.posterior_ = exact_gp.Posterior(Z, T, self.theta_, nu)
             self.loo_abs_z_ = sorted_abs_residuals(self.posterior_)
         self.train_features_, self.train_targets_ = Z, T

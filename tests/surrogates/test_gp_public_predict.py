@@ -59,8 +59,11 @@ def test_the_log_output_gets_the_lognormal_moments_and_the_other_the_gaussian():
 
 
 def test_the_fit_on_two_threads_is_the_one_thread_fit_to_the_last_bit(monkeypatch):
-    X = BOX.sample(70, "sobol", seed=1)
-    y = pd.DataFrame({"f": np.exp(np.sin(3 * X["x"]) + X["z"] ** 2), "g": np.cos(4 * X["z"]) + 2 * X["x"]})
+    # 400 points: large enough that torch's own threads would change the last bits of the Cholesky factors
+    X = BOX.sample(400, "sobol", seed=1)
+    noise = 1e-2 * np.random.default_rng(0).normal(size=(400, 2))
+    y = pd.DataFrame({"f": np.exp(np.sin(3 * X["x"]) + X["z"] ** 2 + noise[:, 0]),
+                      "g": np.cos(4 * X["z"]) + 2 * X["x"] + noise[:, 1]})
     one = GPSurrogate(n_threads=1, n_restarts_optimizer=1).fit(X, y, space=BOX)
     groups = []
     split = exact_gp.negative_log_likelihood
@@ -75,6 +78,7 @@ def test_the_fit_on_two_threads_is_the_one_thread_fit_to_the_last_bit(monkeypatc
     np.testing.assert_array_equal(two.theta_, one.theta_)
     np.testing.assert_array_equal(two.nll_, one.nll_)
     np.testing.assert_array_equal(two.posterior_.L.numpy(), one.posterior_.L.numpy())
+    np.testing.assert_array_equal(two.loo_abs_z_, one.loo_abs_z_)
     points = BOX.sample(50, "random", seed=2)
     for a, b in zip(one.predict(points, return_std=True), two.predict(points, return_std=True)):
         pd.testing.assert_frame_equal(a, b, check_exact=True)
