@@ -106,7 +106,7 @@ class RunBlock:
     inputs : the run's settings (name -> value)
     seed : the random seed the run used (0 where the default seed 0 was used); a string says why
         there is none (``"none: deterministic"``); None is refused
-    files : the input files the run read (paths): listed with their SHA-256
+    files : the input files the run read (paths, or (path, SHA-256 of the bytes read)): listed with their SHA-256
     configuration : the model's :class:`physics.numerics.configuration.Configuration`, or None for the
         reference configuration
     """
@@ -146,7 +146,8 @@ def write(folder, title: str, headline: str, *, status: str = "info", warnings=(
     tables = every_csv if contents.tables is None else list(contents.tables)
     meta = jsonable({"title": title, "headline": headline, "status": status, "warnings": list(warnings),
                      "truth": truth, "command": command_line(), "inputs": dict(run.inputs or {}),
-                     "input_files": {str(f): file_hash(f) for f in run.files}, "seed": run.seed,
+                     "input_files": {str(f[0] if isinstance(f, tuple) else f): file_hash(*f) if isinstance(f, tuple)
+                                     else file_hash(f) for f in run.files}, "seed": run.seed,
                      "configuration": configuration_record(run.configuration), "version": code_version(),
                      "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
                      "figures": figures})
@@ -193,9 +194,12 @@ def invoked_as(argv):
         _COMMAND.pop()
 
 
-def file_hash(path) -> dict:
-    """``{"path": absolute path, "sha256": hex digest}`` of an input file."""
+def file_hash(path, sha256: str | None = None) -> dict:
+    """``{"path": absolute path, "sha256": hex digest}`` of an input file: ``sha256`` where the reader hashed the
+    bytes it read (a file replaced during the run is recorded as it was read), else hashed now."""
     path = Path(path)
+    if sha256 is not None:
+        return {"path": str(path.resolve()), "sha256": sha256}
     digest = hashlib.sha256()
     with open(path, "rb") as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
@@ -218,7 +222,7 @@ def write_index(folders, output) -> Path:
     for folder in map(Path, folders):
         meta = _read_report(folder)
         link = Path(os.path.relpath((folder / REPORT).resolve(), output.resolve().parent)).as_posix()
-        first = next((folder / f for f in meta.get("figures", []) if (folder / f).is_file()), None)
+        first = next(iter(_run_figures(folder, meta)), None)
         thumb = f'<img class="thumb" alt="{_e(first.name)}" src="{_png_uri(first)}">' if first else ""
         truth = f"<br><small>hidden truth: {_e(meta['truth'])}</small>" if meta.get("truth") else ""
         rows.append(f'<tr><td class="text"><a href="{_e(link)}">{_e(meta["title"])}</a><br>'
@@ -302,8 +306,9 @@ def _flatten(value, prefix: str = "") -> list[tuple[str, str]]:
 
 
 def _read_report(folder: Path) -> dict:
-    """The ``report.json`` of a run folder, refused (:class:`InputError` naming it) where it is missing,
-    not JSON or lacks the title and headline the index shows."""
+    """The ``report.json`` of a finished run folder, refused (:class:`InputError` naming it) where it is missing,
+    not JSON, lacks the title and headline the index shows, holds a field of another type than a run writes
+    (see :data:`INDEX_FIELDS`), or where the folder has no ``report.html`` (a run that did not finish)."""
     meta_path = folder / METADATA
     if not meta_path.is_file():
         raise InputError(f"{folder}: no {METADATA} (run a study or `twinrig diagnose -o DIR` into it first)")
@@ -314,7 +319,63 @@ def _read_report(folder: Path) -> dict:
         raise InputError(f"{meta_path}: not valid JSON ({error}); run the study into a new folder") from error
     if not isinstance(meta, dict) or not all(isinstance(meta.get(k), str) for k in ("title", "headline")):
         raise InputError(f"{meta_path}: not a twinrig report (no title and headline); run the study into a new folder")
+    for key, (kinds, words) in INDEX_FIELDS.items():
+        value = meta.get(key)
+        if key in meta and not (isinstance(value, kinds) and not isinstance(value, bool) or value is None and
+                                type(None) in kinds):
+            raise InputError(f"{meta_path}: {key} = {json.dumps(value)[:60]} is not {words}; this is not what a run "
+                             "writes: run it again into a new folder")
+    if meta.get("status", "info") not in STATUSES:
+        raise InputError(f"{meta_path}: status = {meta['status']!r} is not one of {', '.join(STATUSES)}")
+    figures = meta.get("figures") or []
+    if not all(isinstance(f, str) and f for f in figures):
+        raise InputError(f"{meta_path}: figures = {json.dumps(figures)[:60]} must list file names (strings) of the "
+                         "run's figures")
+    if not (folder / REPORT).is_file():
+        raise InputError(f"{folder}: no {REPORT} beside {METADATA}: the run did not finish, or its page was removed; "
+                         "run it again")
     return meta
+
+
+# the fields of report.json the index reads besides title and headline: (types it takes, what to say)
+INDEX_FIELDS = {"figures": ((list,), "a list of file names"), "status": ((str,), "a string"),
+                "truth": ((str, type(None)), "a string or null"), "created": ((str,), "a string")}
+
+
+def _run_figures(folder: Path, meta: dict) -> list[Path]:
+    """The figures of ``meta`` that are files of the run ``folder`` itself, each checked: a plain name or a path
+    inside the folder (no absolute path, no ``..``, no link leading out), a regular file, and, where the folder
+    carries twinrig's marker, the file as the marker recorded it (its SHA-256). Anything else is refused, naming
+    report.json and the figure: an index page shows only what the run wrote."""
+    from physics.numerics.files import read_marker
+
+    meta_path, root = folder / METADATA, os.path.realpath(folder)
+    marker = read_marker(folder)
+    shown = []
+    for name in meta.get("figures") or []:
+        path = folder / name
+        real = os.path.realpath(path)
+        if Path(name).is_absolute() or ".." in Path(name).parts or not real.startswith(root + os.sep):
+            raise InputError(f"{meta_path}: figures lists {name!r}, which is not a file of the run folder {folder}; "
+                             "an index shows only the run's own files")
+        if not path.is_file():
+            continue  # a figure the run did not make (or that was removed): nothing to show
+        recorded = None if marker is None else marker["files"].get(Path(os.path.relpath(real, root)).as_posix())
+        if marker is not None and recorded != _sha256(path):
+            raise InputError(f"{meta_path}: figures lists {name!r}, " + (
+                "which twinrig's record of the run does not list" if recorded is None else
+                "whose content changed since the run wrote it (its SHA-256 differs from the one recorded)")
+                + "; an index shows only the run's own files, as written")
+        shown.append(path)
+    return shown
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def _summary_table(path: Path) -> str:

@@ -129,8 +129,8 @@ KEYS: tuple[Key, ...] = (
        "[E-bike drive units, Fig. A1] style: slack take-up, then steel", low_open=True),
     _k("damping.*", "stiffness-proportional damping factor beta (C = beta K)", "s", 0.0, 1e-3,
        _TARGETS + " (0.2 % on the first torsional mode)"),
-    _k("tolerances.*", "one standard deviation of the diagnosis' nuisance prior on a stiffness scale", "-", 0.0, 1.0,
-       "how well a drive unit's stiffnesses are known (5 %)", low_open=True),
+    _k("tolerances.*", "one standard deviation of the diagnosis' nuisance prior on a stiffness scale", "-", 1e-6, 1.0,
+       "how well a drive unit's stiffnesses are known (5 %); below 1 ppm a prior is a fixed value"),
     _k("load.torque_range", "output (crank) torques the studies cover", "N m", 0.0, 1e4,
        "[E-bike drive units]: current drives give at least 100 N m", low_open=True),
 )

@@ -104,6 +104,11 @@ class Parameter:
             raise InputError(f"parameter {self.name!r}: prior_sd = {self.prior_sd!r} must be a positive finite number")
         if not isinstance(self.neutral, (int, float, np.number)) or not lo <= self.neutral <= hi:
             raise InputError(f"parameter {self.name!r}: neutral {self.neutral} outside its bounds {self.bounds}")
+        scale = self.scale
+        if scale is not None and (isinstance(scale, bool) or not isinstance(scale, (int, float, np.number))
+                                  or not (np.isfinite(scale) and scale > 0)):
+            raise InputError(f"parameter {self.name!r}: scale = {scale!r} must be a positive finite number (a typical "
+                             "magnitude: the step of the fit), or None for prior_sd")
 
     @property
     def typical(self) -> float:
@@ -231,7 +236,20 @@ def effect_values(spec, known: Sequence = ()) -> tuple[EffectValues, ...]:
 
 
 def check_effect(effect) -> None:
-    """Refuse an object that does not offer the :class:`Effect` protocol."""
+    """Refuse an object that does not offer the :class:`Effect` protocol, or whose parameters the diagnosis cannot
+    fit: not a tuple of :class:`Parameter`, two of one name (fitted as one while counted as two), or none."""
     if not isinstance(effect, Effect):
         raise EffectContractError(f"{effect!r} does not offer the Effect protocol (name, parameters and the hooks of "
-                        "physics.effects.BaseEffect)")
+                                  "physics.effects.BaseEffect)")
+    name, parameters = effect.name, effect.parameters
+    if not isinstance(parameters, (tuple, list)) or not all(isinstance(q, Parameter) for q in parameters):
+        raise EffectContractError(f"effect {name!r}: parameters must be a tuple of physics.effects.Parameter, got "
+                                  f"{parameters!r}")
+    names = [q.name for q in parameters]
+    if len(set(names)) != len(names):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        raise InputError(f"effect {name!r}: the parameter name(s) {twice} appear more than once; give each "
+                         "parameter a name of its own")
+    if not names:
+        raise InputError(f"effect {name!r}: it has no parameters, so the diagnosis has nothing to fit; give it at "
+                         "least one Parameter (its neutral value the baseline)")

@@ -9,7 +9,15 @@ exception, the file and line it came from), instead of a ranking built on nonsen
 - where physics fixes a sign it must hold it (clearance, cage and bearing stiffness, body
   factors > 0, spring rates and series compliance >= 0; see :data:`SIGNS`; film and parallel
   terms may be corrections of either sign);
-- one call may take at most :data:`HOOK_SECONDS` (a hook is called many times per diagnosis).
+- it must lie inside the physical range of the quantity it returns (:data:`LIMITS`: a clearance of
+  1e30 m is a bug, not a film);
+- one call may take at most :data:`HOOK_SECONDS` (a hook is called many times per diagnosis); on POSIX
+  a call still running then is interrupted (a signal timer), so a hook that never returns stops the
+  run instead of hanging it.
+
+What a hook returns is given back as float arrays (a list, a Python or numpy scalar, a pandas Series
+that broadcasts is taken as its values), and a user's hook gets read-only views of its inputs: a hook
+that writes into an array it was handed raises, instead of moving another output that shares it.
 
 :func:`call_hook_checked_once` is the time-stepping loop's variant: the catalogue's own effects
 (classes defined in :data:`CATALOGUE_MODULES`) are checked at their first call of a run and then
@@ -17,8 +25,12 @@ called directly, a user's effect at every call.
 """
 from __future__ import annotations
 
+import dataclasses
+import signal
+import threading
 import time
 import traceback
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +44,14 @@ SIGNS = {
     "clearance": ("+",), "cage_stiffness": ("+",), "bearing_stiffness": ("+",), "film": (None, None),
     "parallel": (None, None), "added_mass": (None,), "film_force": (None, None), "film_damping": (None,),
     "series_compliance": ("0+",), "rates": ("0+",), "bodies": ("+", "+"),
+}
+
+# hook -> the largest magnitude of each returned value, with its unit: far beyond any machine support (a 5 mm
+# squeeze-film clearance; a stiffness of 1e11 N/m, a steel block; 1e9 N s/m; an added mass of 10 t)
+LIMITS = {
+    "clearance": ((5e-3, "m"),), "cage_stiffness": ((1e11, "N/m"),), "bearing_stiffness": ((1e11, "N/m"),),
+    "film": ((1e11, "N/m"), (1e9, "N s/m")), "parallel": ((1e11, "N/m"), (1e9, "N s/m")),
+    "added_mass": ((1e4, "kg"),), "series_compliance": ((1e-3, "m/N"),),
 }
 
 
@@ -66,12 +86,18 @@ def _batch_shape(args) -> tuple | None:
         return None
 
 
-def _check(name: str, hook: str, value, sign: str | None, shape: tuple | None, which: str) -> None:
+def _check(name: str, hook: str, value, sign: str | None, shape: tuple | None, which: str,
+           limit: tuple | None = None) -> np.ndarray:
+    """``value`` as a float array, after the checks of the module docstring (an :class:`EffectError` naming it)."""
     label = f"effect {name!r}: its hook {hook}{which}"
     if isinstance(value, (bool, np.bool_)) or (np.ndim(value) == 0 and not isinstance(value, (int, float, np.number))
                                                and not isinstance(value, np.ndarray)):
         raise EffectError(f"{label} returned {type(value).__name__}, not numbers")
-    array = np.asarray(value)
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError) as error:  # a ragged list, an object numpy cannot hold
+        raise EffectError(f"{label} returned {type(value).__name__} that is not an array of numbers ({error})"
+                          ) from None
     if array.dtype.kind not in "iuf":
         raise EffectError(f"{label} returned values of type {array.dtype} (complex or not numbers); return real floats")
     try:
@@ -89,6 +115,60 @@ def _check(name: str, hook: str, value, sign: str | None, shape: tuple | None, w
         raise EffectError(f"{label} returned {array[array <= 0].ravel()[0]:.4g}; it must be positive")
     if sign == "0+" and np.any(array < 0):
         raise EffectError(f"{label} returned {array[array < 0].ravel()[0]:.4g}; it must not be negative")
+    if limit is not None and np.any(np.abs(array) > limit[0]):
+        raise EffectError(f"{label} returned {array[np.abs(array) > limit[0]].ravel()[0]:.4g} {limit[1]}, beyond "
+                          f"the physical range of the quantity (at most {limit[0]:g} {limit[1]} in size); check "
+                          "its units and formula")
+    return array.astype(float, copy=False)
+
+
+class _HookTimeout(BaseException):
+    """Raised inside a hook by the timer (a BaseException: a hook's own ``except Exception`` does not swallow it)."""
+
+
+@contextmanager
+def _time_limit(seconds: float | None):
+    """Interrupt the block after ``seconds`` with :class:`_HookTimeout` (POSIX, main thread; None or elsewhere:
+    no limit).
+
+    A timer already running (a caller's own limit) is kept: restored afterwards with the time left, and
+    left to fire first where it is the shorter."""
+    if seconds is None or not hasattr(signal, "setitimer") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    left, interval = signal.getitimer(signal.ITIMER_REAL)
+    if 0 < left <= seconds:
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise _HookTimeout()
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    start = time.monotonic()
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        if left > 0:
+            signal.setitimer(signal.ITIMER_REAL, max(left - (time.monotonic() - start), 1e-3), interval)
+
+
+def _read_only(value):
+    """``value`` with its arrays as read-only views (a dict's values, a dataclass's fields: one level down)."""
+    if isinstance(value, np.ndarray):
+        view = value.view()
+        view.flags.writeable = False
+        return view
+    if isinstance(value, dict):
+        return {k: _read_only(v) if isinstance(v, np.ndarray) else v for k, v in value.items()}
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        arrays = {f.name: _read_only(getattr(value, f.name)) for f in dataclasses.fields(value)
+                  if f.init and isinstance(getattr(value, f.name), np.ndarray)}
+        return dataclasses.replace(value, **arrays) if arrays else value
+    return value
 
 
 def call_hook(effect, hook: str, *args, shape: tuple | None = None):
@@ -97,31 +177,36 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
     ``shape``: the batch shape the result must broadcast to (default: that of the array arguments).
     """
     name = getattr(effect, "name", type(effect).__name__)
+    users = type(effect).__module__ not in CATALOGUE_MODULES
+    handed = tuple(_read_only(a) for a in args) if users else args
     start = time.perf_counter()
+    slow = (f"effect {name!r}: one call of its hook {hook} took {{:.1f}} s (at most {HOOK_SECONDS:g} s is allowed: "
+            "a diagnosis calls each hook thousands of times){}; vectorise it over the batch")
     try:
-        with np.errstate(all="ignore"):
-            out = getattr(effect, hook)(*args)
+        with np.errstate(all="ignore"), _time_limit(HOOK_SECONDS if users else None):
+            out = getattr(effect, hook)(*handed)
     except EffectError:
         raise
+    except _HookTimeout:
+        raise EffectError(slow.format(time.perf_counter() - start, ", and was stopped there")) from None
     except Exception as error:  # noqa: BLE001 - a user's code: any exception is reported with its origin
+        hint = ("; a hook must not write into the arrays it is handed: return a new array"
+                if isinstance(error, ValueError) and "read-only" in str(error) else "")
         raise EffectError(f"effect {name!r}: its hook {hook} raised {type(error).__name__}: {error}"
-                          f"{_origin(error)}") from error
+                          f"{_origin(error)}{hint}") from error
     elapsed = time.perf_counter() - start
     if elapsed > HOOK_SECONDS:
-        raise EffectError(f"effect {name!r}: one call of its hook {hook} took {elapsed:.1f} s (at most "
-                          f"{HOOK_SECONDS:g} s is allowed: a diagnosis calls each hook thousands of times); "
-                          "vectorise it over the batch")
+        raise EffectError(slow.format(elapsed, ""))
     signs = SIGNS.get(hook, (None,))
+    limits = LIMITS.get(hook, (None,) * len(signs))
     shape = _batch_shape(args) if shape is None else tuple(shape)
     if len(signs) > 1:
-        if not isinstance(out, tuple) or len(out) != len(signs):
+        if not isinstance(out, (tuple, list)) or len(out) != len(signs):
             raise EffectError(f"effect {name!r}: its hook {hook} must return {len(signs)} arrays, "
                               f"returned {type(out).__name__}")
-        for i, (value, sign) in enumerate(zip(out, signs)):
-            _check(name, hook, value, sign, shape, f" (value {i + 1} of {len(signs)})")
-    else:
-        _check(name, hook, out, signs[0], shape, "")
-    return out
+        return tuple(_check(name, hook, value, sign, shape, f" (value {i + 1} of {len(signs)})", limit)
+                     for i, (value, sign, limit) in enumerate(zip(out, signs, limits)))
+    return _check(name, hook, out, signs[0], shape, "", limits[0])
 
 
 # the modules of the catalogue's own effect classes: a class defined elsewhere (a user's, even a subclass of

@@ -14,14 +14,15 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, PathError
 from physics.numerics.configuration import Configuration
-from physics.numerics.files import frozen, thawed
+from physics.numerics.files import frozen, regular_file, thawed
 
 
 class ConfigError(InputError):
@@ -172,12 +173,15 @@ def _leaves(value: Any, dotted: str) -> list[str]:
 def read_config_text(path: str | Path) -> tuple[str, dict]:
     """The text of the TOML file at ``path`` and its parsed tables; :class:`ConfigError` naming the file."""
     path = Path(path)
-    if not path.exists():
+    if not os.path.lexists(path):
         raise ConfigError(f"{path}: no such configuration file; write one with `twinrig config init`")
     if path.is_dir():
         raise ConfigError(f"{path}: is a folder; give a TOML configuration file")
     try:
-        text = path.read_text(encoding="utf-8")
+        regular_file(path, "configuration file")  # a FIFO or a device would block the read for ever
+        text = path.read_bytes().decode("utf-8-sig")  # a byte-order mark (Windows Notepad) is not part of the TOML
+    except PathError as error:
+        raise ConfigError(str(error)) from error.__cause__
     except UnicodeDecodeError as error:
         raise ConfigError(f"{path}: not UTF-8 text ({error.reason} at byte {error.start}); "
                           "save the configuration as UTF-8 TOML") from None

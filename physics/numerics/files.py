@@ -21,8 +21,9 @@ hashes that do not match, a marker without hashes, or a folder left ``running`` 
 that was killed gives twinrig nothing. A file output that exists is replaced only with
 ``overwrite``; a symbolic link is never written through. JSON twinrig writes is strict (no
 ``NaN`` or ``Infinity`` tokens: :func:`strict_dumps`, and every ``.json`` through
-:func:`atomic_write`). :func:`replace_folder`, :func:`set_aside` and :func:`discard` are the places a
-folder is replaced or removed.
+:func:`atomic_write`). :func:`replace_folder` and :func:`remove_stale` are the places a folder is replaced or
+removed here (the command line's own swap is :func:`studies.cli.common.publish`). :func:`regular_file` refuses an
+input that is not a regular file (a FIFO or a device would block a reader for ever).
 """
 from __future__ import annotations
 
@@ -33,6 +34,7 @@ import math
 import os
 import shutil
 import socket
+import stat
 import tempfile
 import time
 import tomllib
@@ -136,6 +138,22 @@ def strict_dumps(value, indent: int | None = 2, **kwargs) -> str:
     if "NaN" not in text and "Infinity" not in text:
         return text
     return json.dumps(_finite_or_none(json.loads(text)), indent=indent, allow_nan=False)
+
+
+def regular_file(path: str | Path, what: str = "file") -> Path:
+    """``path`` if it is a regular file (links followed); else a :class:`PathError` saying what it is instead.
+
+    A FIFO, a socket or a device given where a file is read would block the reader for ever (or read without
+    end): refused before it is opened, as a folder or a missing path is."""
+    path = Path(path)
+    with user_path(path, f"cannot read this {what}"):
+        mode = path.stat().st_mode
+    if stat.S_ISREG(mode):
+        return path
+    kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+            "a socket" if stat.S_ISSOCK(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
+            "not a regular file")
+    raise PathError(path, f"is {kind}, not a regular file; give the {what} itself (a file on disk)")
 
 
 def file_hash(path: str | Path) -> str:
@@ -330,27 +348,6 @@ def check_output(path: str | Path, kind: str = "file", overwrite: bool = False) 
     return path
 
 
-def set_aside(path: str | Path) -> Path:
-    """Move the folder ``path`` of an earlier twinrig output (checked as :func:`check_output` does) aside to a
-    hidden temporary name beside it, so that a new run writes into an empty ``path``; return where it went
-    (:func:`discard` removes it once the new output is finished, or it is renamed back)."""
-    path = Path(path)
-    old = temporary_name(path.with_name(f"{path.name}.old"))
-    if old.exists() or old.is_symlink():
-        raise OutputError(f"{old} is in the way (left by an interrupted run?); remove it and try again")
-    foreign = foreign_entries(path)
-    if foreign:
-        raise OutputError(_describe_foreign(path, foreign))
-    path.rename(old)
-    return old
-
-
-def discard(folder: Path) -> None:
-    """Remove ``folder`` if twinrig wrote every entry in it as its marker records (else leave it)."""
-    if folder.is_dir() and not folder.is_symlink() and read_marker(folder) is not None and not foreign_entries(folder):
-        shutil.rmtree(folder)
-
-
 def replace_folder(new: Path, path: Path, overwrite: bool = False) -> None:
     """Rename the finished folder ``new`` to ``path``.
 
@@ -427,7 +424,7 @@ def read_toml(path: str | Path) -> MappingProxyType:
     """The TOML file at ``path`` as a read-only mapping (see :func:`frozen`)."""
     try:
         with user_path(path):
-            text = Path(path).read_text(encoding="utf-8")
+            text = regular_file(path, "TOML file").read_bytes().decode("utf-8-sig")
         return frozen(tomllib.loads(text))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise InputError(f"{path}: not valid TOML ({error})") from error

@@ -8,7 +8,10 @@ through :func:`read_csv_cells`, whose errors name the file, the line and the col
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -16,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from physics.numerics.checks import InputError, PathError
-from physics.numerics.files import user_path
+from physics.numerics.files import regular_file, user_path
 
 
 def require_columns(name: str, frame, columns: Sequence[str], owner: str) -> pd.DataFrame:
@@ -58,16 +61,22 @@ def finite_values(frame: pd.DataFrame, label: str, advice: str) -> np.ndarray:
 
 
 # -- CSV files: every error names the file, the line (blank lines counted) and the column ----------------
-def read_text(path, what: str = "CSV file") -> str:
-    """The text of ``path`` (UTF-8, a BOM allowed); a missing or unreadable path, a folder or undecodable
-    bytes raise :class:`~physics.numerics.checks.InputError` naming the path."""
+def read_bytes(path, what: str = "CSV file") -> bytes:
+    """The bytes of ``path``, read once; a missing or unreadable path, a folder, a FIFO or a device raise
+    :class:`~physics.numerics.checks.InputError` naming the path (a :class:`PathError` with the ``OSError``
+    chained where the system refused)."""
     path = Path(path)
-    if not path.exists():
+    if not os.path.lexists(path):
         raise PathError(path, "no such file")
     if path.is_dir():
         raise InputError(f"{path} is a folder; give a {what}")
+    regular_file(path, what)  # a FIFO or a device would block the read for ever
     with user_path(path):
-        data = path.read_bytes()
+        return path.read_bytes()
+
+
+def decode(path, data: bytes, what: str = "CSV file") -> str:
+    """``data`` read from ``path`` as UTF-8 text (a byte-order mark dropped); else an error naming the line."""
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as error:
@@ -76,20 +85,33 @@ def read_text(path, what: str = "CSV file") -> str:
                          f"save the {what} as UTF-8") from None
 
 
+def read_text(path, what: str = "CSV file") -> str:
+    """The text of ``path`` (UTF-8, a BOM allowed; :func:`read_bytes`, :func:`decode`)."""
+    return decode(path, read_bytes(path, what), what)
+
+
 def read_csv_cells(path, required: Sequence[str] = ()) -> pd.DataFrame:
     """The cells of a CSV file as stripped strings, one column per header name.
 
     Blank lines are skipped but counted: ``frame.attrs["lines"]`` holds each row's line in the
-    file (the header being line 1 when it is the first line), ``frame.attrs["source"]`` the path.
-    An empty file, a duplicated or empty header name, a row with more or fewer cells than the
-    header, or a missing ``required`` column raise :class:`~physics.numerics.checks.InputError` naming the
-    file and the line.
+    file (the header being line 1 when it is the first line), ``frame.attrs["source"]`` the path and
+    ``frame.attrs["sha256"]`` the hash of the bytes read (what was read, when it was read). An empty
+    file, a duplicated or empty header name, a row with more or fewer cells than the header, or a
+    missing ``required`` column raise :class:`~physics.numerics.checks.InputError` naming the file and the line.
+    A file separated by semicolons (a spreadsheet's CSV in locales that write a decimal comma) is read
+    so, its decimal commas as points.
     """
-    text = read_text(path)
-    records = [(reader_line, [cell.strip() for cell in cells]) for reader_line, cells in _records(path, text)]
+    data = read_bytes(path)
+    text = decode(path, data)
+    delimiter = _delimiter(path, text)
+    records = [(reader_line, [cell.strip() for cell in cells]) for reader_line, cells in _records(path, text,
+                                                                                                     delimiter)]
     records = [(line, cells) for line, cells in records if any(cells)]
     if not records:
         raise InputError(f"{path}: the file is empty; expected a header with {list(required) or 'column names'}")
+    if delimiter == ";":
+        records = [records[0]] + [(line, [DECIMAL_COMMA.sub(r"\1.\2", c) for c in cells])
+                                  for line, cells in records[1:]]
     header_line, header = records[0]
     seen: dict[str, int] = {}
     for position, name in enumerate(header, start=1):
@@ -109,11 +131,26 @@ def read_csv_cells(path, required: Sequence[str] = ()) -> pd.DataFrame:
     frame = pd.DataFrame([cells for _, cells in records[1:]], columns=header, dtype=str)
     frame.attrs["lines"] = [line for line, _ in records[1:]]
     frame.attrs["source"] = str(path)
+    frame.attrs["sha256"] = hashlib.sha256(data).hexdigest()
     return frame
 
 
-def _records(path, text: str):
-    reader = csv.reader(io.StringIO(text))
+DECIMAL_COMMA = re.compile(r"^([+-]?\d*),(\d+(?:[eE][+-]?\d+)?)$")
+
+
+def _delimiter(path, text: str) -> str:
+    """``,``; or ``;`` for a file whose header is separated by semicolons and holds no comma."""
+    header = next((line for line in text.splitlines() if line.strip()), "")
+    if ";" not in header:
+        return ","
+    if "," in header:
+        raise InputError(f"{path}: the header holds both semicolons and commas ({header.strip()[:80]!r}); separate "
+                         "the columns by commas (a decimal point in numbers), or by semicolons alone")
+    return ";"
+
+
+def _records(path, text: str, delimiter: str = ","):
+    reader = csv.reader(io.StringIO(text), delimiter=delimiter)
     try:
         start = 1
         for cells in reader:

@@ -4,7 +4,8 @@ A run takes ``.<name>.lock`` beside its output (created exclusively) and writes 
 it: process id, host, the process's start time (from ``/proc`` where there is one) and the command
 line. Another run finds it and stops with an error only if that very process still runs: same
 host, the id alive, the same start time (an id reused by an unrelated process is not a holder).
-A lock from another host cannot be checked and is respected; any other lock is stale and taken.
+A lock from another host cannot be checked and is respected; any other lock is stale and taken. A lock
+this very process holds is held once (:func:`hold` inside a run that took it already).
 """
 from __future__ import annotations
 
@@ -64,27 +65,61 @@ def live_holder(lock: Path) -> dict | None:
     return data
 
 
-@contextmanager
-def hold(path: Path):
-    """Hold ``.<name>.lock`` beside ``path`` for one run; a live run's lock is an :class:`OutputError`."""
-    lock = path.with_name(f".{path.name}.lock")
+def _mine(data: dict | None) -> bool:
+    """Whether a lock's record is this very process's (same host, id and start)."""
+    return (data is not None and data.get("host") == socket.gethostname() and data.get("pid") == os.getpid()
+            and data.get("start") == process_start(os.getpid()))
+
+
+def lock_name(path: Path) -> Path:
+    """The lock file of the output ``path``: ``.<name>.lock`` beside it."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.lock")
+
+
+def take(path: Path) -> bool:
+    """Take the lock of ``path`` for this process (a live run's lock is an :class:`OutputError` naming its host,
+    process and command). Returns False where this process already holds it (the caller must not release it)."""
+    lock = lock_name(path)
     for _ in range(2):
         try:
             fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
             break
         except FileExistsError:
             data = live_holder(lock)
+            if _mine(data):
+                return False
             if data is not None:
                 raise OutputError(
                     f"{path}: another twinrig run (process {data['pid']}) is writing it (on {data.get('host')}: "
                     f"{data.get('command') or 'command unknown'}; lock file {lock}); wait for it to finish or choose "
                     "another output") from None
             lock.unlink(missing_ok=True)  # a stale lock of a run that died
+        except OSError as error:
+            raise OutputError(f"{path}: cannot take the lock file {lock} ({error.strerror or error})") from None
     else:
         raise OutputError(f"{path}: cannot take the lock file {lock}")
     try:
         os.write(fd, json.dumps(holder(os.getpid())).encode())
+    finally:
         os.close(fd)
+    return True
+
+
+def release(path: Path) -> None:
+    """Remove the lock of ``path`` if this process holds it (another's is left alone)."""
+    lock = lock_name(path)
+    if _mine(live_holder(lock)):
+        lock.unlink(missing_ok=True)
+
+
+@contextmanager
+def hold(path: Path):
+    """Hold ``.<name>.lock`` beside ``path`` for one run (see :func:`take`); a lock this process already holds
+    (the command line takes one on every output for the whole run) is kept, and left to its taker to release."""
+    taken = take(path)
+    try:
         yield
     finally:
-        lock.unlink(missing_ok=True)
+        if taken:
+            release(path)

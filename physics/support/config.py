@@ -30,6 +30,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Mapping
 
+import numpy as np
+
 from physics.numerics.checks import InputError
 from physics.numerics.config_files import ConfigError, MergedConfig, load_config, merge_over_reference
 from physics.numerics.configuration import Configuration
@@ -89,6 +91,12 @@ def _bearing(table: Mapping, user: Mapping, source: str):
         return TableBearing(deflection_m=tuple(table["deflection_m"]), force_N=tuple(table["force_N"]))
     values = {k: table[k] for k in BEARING_KEYS[kind]}
     values["Z"] = int(values["Z"])
+    room = (float(values["f_i"]) + float(values["f_o"]) - 1.0) * float(values["D_w"]) / 2.0
+    if 0.0 < room and abs(float(values["gap"])) > room:  # the groove radii f D_w barely exceed the ball's radius
+        raise ConfigError(f"{source}: [bearing] f_i = {values['f_i']:.10g} and f_o = {values['f_o']:.10g}: grooves "
+                          f"that close to the ball's curvature leave no room for the gap of {values['gap']:g} m (at "
+                          f"most {room:.3g} m, (f_i + f_o - 1) D_w / 2); give groove curvatures of about 0.52, or a "
+                          "smaller gap")
     if kind == "radial":
         return RadialBallBearing(**values)
     return FourPointContactBearing(**values)
@@ -132,6 +140,38 @@ def _sampling_ranges(values: Mapping, source: str, lubricant: Lubricant, gapless
     return tuple(ranges)
 
 
+MIN_VISCOSITY_SPAN_C = 5.0  # two viscosity points closer than this give a Walther line that extrapolates wildly
+NU_LIMITS_CST = (0.1, 1e6)  # kinematic viscosity of any liquid lubricant between T_min and T_max [cSt]
+
+
+def _check_lubricant(lubricant: Lubricant, points, source: str) -> None:
+    """Refuse an oil the models cannot use over its own range [T_min_C, T_max_C]: viscosity points too close to
+    draw ASTM D341's line through, a viscosity beyond any liquid's, or a density that falls below half its
+    reference value (negative, with a large alpha_rho) before T_max_C."""
+    temperatures = sorted(float(t) for t, _ in points)
+    if temperatures[-1] - temperatures[0] < MIN_VISCOSITY_SPAN_C:
+        raise ConfigError(f"{source}: [lubricant] viscosity_points span only {temperatures[-1] - temperatures[0]:.3g}"
+                          f" degC ({temperatures[0]:.7g} to {temperatures[-1]:.7g} degC); the line through them cannot "
+                          f"be extrapolated to [{lubricant.T_min_C:g}, {lubricant.T_max_C:g}] degC: give points at "
+                          f"least {MIN_VISCOSITY_SPAN_C:g} degC apart, such as the datasheet's 40 and 100 degC")
+    ends = np.array([lubricant.T_min_C, lubricant.T_max_C])
+    with np.errstate(all="ignore"):
+        nu = lubricant.nu_unchecked(ends) * 1e6
+        rho = lubricant.rho_unchecked(ends)
+    low, high = NU_LIMITS_CST
+    for T, value in zip(ends, nu):
+        if not (np.isfinite(value) and low <= value <= high):
+            raise ConfigError(f"{source}: [lubricant] viscosity_points give {value:.3g} cSt at {T:g} degC (the end of "
+                              f"[T_min_C, T_max_C]), beyond any liquid lubricant's [{low:g}, {high:g}] cSt; check the "
+                              "points (degC, cSt) or narrow T_min_C, T_max_C")
+    for T, value in zip(ends, rho):
+        if not value >= 0.5 * lubricant.rho_ref:
+            raise ConfigError(f"{source}: [lubricant] the density falls to {value:.4g} kg/m^3 at {T:g} degC "
+                              f"(rho_ref = {lubricant.rho_ref:g} kg/m^3 at T_rho_ref_C = {lubricant.T_rho_ref_C:g} "
+                              f"degC, alpha_rho = {lubricant.alpha_rho:g} 1/K), below half its reference: check "
+                              "alpha_rho (1/K, about 7e-4 for mineral oil) and T_rho_ref_C, or narrow T_min_C, T_max_C")
+
+
 def support_from_config(merged: MergedConfig, model_class):
     """The support model (``model_class``, :class:`~physics.support.model.SupportModel`) of a merged configuration;
     refusals name the file and the key."""
@@ -143,6 +183,7 @@ def support_from_config(merged: MergedConfig, model_class):
         lubricant = Lubricant.from_points(
             [list(p) for p in lub["viscosity_points"]], rho_ref=lub["rho_ref"], T_rho_ref_C=lub["T_rho_ref_C"],
             alpha_rho=lub["alpha_rho"], c_p=lub["c_p"], T_min_C=lub["T_min_C"], T_max_C=lub["T_max_C"])
+        _check_lubricant(lubricant, lub["viscosity_points"], source)
         sfd = SqueezeFilmDamper(R=values["sfd"]["R"], L=values["sfd"]["L"], c=values["sfd"]["c"],
                                 flavour=values["sfd"]["flavour"])
         bearing = _bearing(values["bearing"], merged.user.get("bearing", {}), source)

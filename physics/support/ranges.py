@@ -59,10 +59,11 @@ RANGES = MappingProxyType({r.name: r for r in (
     _R("bearing.deflection_m", "bearing deflection of the force-deflection table", "m", 0.0, 5e-3, low_open=True),
     _R("bearing.force_N", "bearing force of the force-deflection table", "N", 0.0, 1e7, low_open=True),
     _R("cage.K_sc", "cage or centring-spring stiffness", "N/m", 1e4, 1e10),
-    _R("tolerances.clearance_rel", "relative uncertainty of the clearance", "-", 0.0, 0.5, low_open=True),
-    _R("tolerances.cage_stiffness_rel", "relative uncertainty of the cage stiffness", "-", 0.0, 0.5, low_open=True),
-    _R("tolerances.bearing_gap_m", "uncertainty of the bearing gap", "m", 0.0, 1e-4, low_open=True),
-    _R("tolerances.mass_kg", "uncertainty of the moving mass", "kg", 0.0, 1e3, low_open=True),
+    # a prior narrower than these (1 ppm, 1 nm, 1 mg) is a fixed value the calibration cannot scale its steps to
+    _R("tolerances.clearance_rel", "relative uncertainty of the clearance", "-", 1e-6, 0.5),
+    _R("tolerances.cage_stiffness_rel", "relative uncertainty of the cage stiffness", "-", 1e-6, 0.5),
+    _R("tolerances.bearing_gap_m", "uncertainty of the bearing gap", "m", 1e-9, 1e-4),
+    _R("tolerances.mass_kg", "uncertainty of the moving mass", "kg", 1e-6, 1e3),
     # the optional parameter columns of a batch of points (SupportModel.evaluate, the CLI's CSV files)
     _R("clearance_m", "radial clearance", "m", 1e-5, 5e-3),
     _R("cage_stiffness_N_per_m", "cage stiffness", "N/m", 1e4, 1e10),
@@ -141,7 +142,12 @@ def check_ball_geometry(Z: int, D_w: float, d_m: float, *, where: str = "") -> N
 
 
 def check_journal_against_bearing(R: float, outer_radius: float, *, where: str = "") -> None:
-    """A journal radius more than twice the bearing's outer radius reads as a diameter."""
+    """A journal radius more than twice the bearing's outer radius reads as a diameter; one below it cannot carry
+    the bearing (the damper's journal is the bearing's outer ring, around the balls)."""
+    if R < outer_radius:
+        raise InputError(f"{where}sfd.R = {R:g} m is smaller than the bearing it carries (its outer radius, pitch "
+                         f"radius plus ball radius, is about {outer_radius:g} m): the journal is the bearing's outer "
+                         "ring; give R in m, or check bearing.d_m and D_w")
     if R > 2.0 * outer_radius:
         raise InputError(f"{where}sfd.R = {R:g} m is more than twice the bearing's outer radius "
                          f"(about {outer_radius:g} m): is R the journal diameter? The radius would be {R / 2:g} m")

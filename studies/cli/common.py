@@ -30,14 +30,15 @@ from physics.numerics.files import (
     MARKER,
     OutputError,
     check_output,
-    discard,
-    read_marker,
+    foreign_entries,
     record,
+    regular_file,
     remove_stale,
-    set_aside,
     start_folder,
+    temporary_name,
     user_path,
 )
+from physics.numerics.locks import release, take
 
 KINDS = ("file", "folder", "surrogate")
 
@@ -120,26 +121,38 @@ def check_distinct(outputs: dict[str, tuple[Path, str]], inputs: list[Path]) -> 
 
 def prepare_outputs(args: argparse.Namespace) -> list[Path]:
     """Check every declared output of ``args`` before the work (:func:`check_distinct`, then
-    :func:`physics.numerics.files.check_output`); set an earlier twinrig ``"folder"`` output aside given
-    ``--overwrite`` (it is removed when the new one is finished, put back when the run fails before writing
-    anything), create the new ones and mark them as being written. Returns the folders created here
-    (see :func:`discard_empty`)."""
+    :func:`physics.numerics.files.check_output`), take each one's lock for the whole run
+    (:func:`physics.numerics.locks.take`: a second run on the same output stops here, naming the first), and
+    point each ``"folder"`` output at a private sibling ``.NAME.tmp-PID`` that the command writes into, marked
+    as being written; :func:`finish_outputs` swaps it in. Returns the folders created here (see
+    :func:`discard_empty`); :func:`release_outputs` gives the locks back."""
     overwrite = bool(getattr(args, "overwrite", False))
     paths = output_paths(args)
-    check_distinct(paths, input_paths(args))
+    inputs = input_paths(args)
+    for given in inputs:  # a FIFO, socket or device would block its reader for ever: refused before any work
+        if not os.path.isdir(given):
+            regular_file(given, "input file")
+    check_distinct(paths, inputs)
     for path, kind in paths.values():
         check_output(path, "file" if kind == "file" else "folder", overwrite)
     created: list[Path] = []
-    for path, kind in paths.values():
+    args.held_outputs = []
+    args.staged = {}
+    for dest, (path, kind) in paths.items():
         created += _make_folders(path.parent)  # missing folders above an output are made now
+        if take(path):
+            args.held_outputs.append(path)
+        check_output(path, "file" if kind == "file" else "folder", overwrite)  # again, now that it is ours
         if kind == "folder":
             remove_stale(path)  # what runs killed before they finished left beside it, where twinrig's whole
-            if path.is_dir() and any(p.name != MARKER for p in path.iterdir()):
-                aside = set_aside(path)
-                args.outputs_aside = {**getattr(args, "outputs_aside", {}), str(path): aside}
-                path.mkdir()
-            created += _make_folders(path)
-            start_folder(path, _what(args))
+            stage = temporary_name(path)
+            if stage.exists() or stage.is_symlink():
+                raise OutputError(f"{stage} is in the way (not twinrig's whole); remove it and try again")
+            with user_path(stage, "cannot create the folder"):
+                stage.mkdir()
+            start_folder(stage, _what(args))
+            args.staged[dest] = (path, stage)
+            setattr(args, dest, stage)
     return created
 
 
@@ -148,26 +161,81 @@ def _what(args: argparse.Namespace) -> str:
 
 
 def finish_outputs(args: argparse.Namespace, finished: bool) -> None:
-    """Record the ``"folder"`` outputs of this run with the hash of each file written: marked finished
-    only when the command ended well, else marked incomplete (an interrupted run's folder says so)."""
-    for path, kind in output_paths(args).values():
-        data = read_marker(path) if kind == "folder" and path.is_dir() else None
-        if data is not None and (data.get("process") or {}).get("pid") == os.getpid():
-            wrote = any(p.name != MARKER for p in path.iterdir())
-            aside = getattr(args, "outputs_aside", {}).pop(str(path), None)
-            if not finished and not wrote:  # nothing written: the folder as it was before the run
-                (path / MARKER).unlink(missing_ok=True)
-                if aside is not None:
-                    path.rmdir()
-                    aside.rename(path)
-                continue
-            try:
-                record(path, _what(args), FINISHED if finished else INCOMPLETE)
-            except OSError as error:  # disk full: the folder stays marked as being written, never finished
-                if finished:
-                    raise PathError(path, f"cannot record the finished output ({os_problem(error)})") from error
-            if aside is not None:
-                discard(aside)
+    """Record each ``"folder"`` output the run wrote into its private sibling, with the hash of every file in it
+    (the run's own, and only those): marked finished only when the command ended well, else incomplete; then swap
+    it in at the output path (:func:`publish`). A sibling the run wrote nothing into is removed, the path left as
+    it was."""
+    staged = getattr(args, "staged", None) or {}
+    while staged:
+        dest, (path, stage) = staged.popitem()
+        setattr(args, dest, path)
+        if not stage.is_dir() or stage.is_symlink():
+            continue
+        if all(p.name == MARKER for p in stage.iterdir()):  # nothing written: no trace left
+            shutil.rmtree(stage)
+            continue
+        try:
+            record(stage, _what(args), FINISHED if finished else INCOMPLETE)
+        except OSError as error:  # disk full: the sibling stays marked as being written, never finished
+            if finished:
+                raise PathError(path, f"cannot record the finished output ({os_problem(error)})") from error
+        publish(stage, path)
+
+
+def publish(stage: Path, path: Path) -> None:
+    """Swap the finished folder ``stage`` in at ``path``, deleting nothing twinrig did not write.
+
+    ``path`` was checked before the run (new, empty, or an earlier twinrig output given ``--overwrite``) and has
+    been locked since; what appeared in it during the run (a user's file, a hook's) is not twinrig's: it is
+    moved into the new folder under its own name, and the new marker does not record it (so a later
+    ``--overwrite`` refuses to replace it). Only the earlier output's own entries, unchanged, are removed. Where
+    such an entry has the name of one the run wrote, nothing is replaced and the new output is kept beside, under
+    a visible name the error gives."""
+    if not path.exists() and not path.is_symlink():
+        stage.rename(path)
+        return
+    foreign = foreign_entries(path) if path.is_dir() and not path.is_symlink() else [""]
+    clash = [rel for rel in foreign if not rel or os.path.lexists(stage / rel) or any(
+        (stage / parent).is_file() for parent in Path(rel).parents if str(parent) != ".")]
+    if clash:
+        kept = path.with_name(f"{path.name}.twinrig-{os.getpid()}")
+        stage.rename(kept)
+        what = f"{clash[0]} appeared in it" if clash[0] else "it became a file or link"
+        raise OutputError(f"{path}: {what} during the run, not written by twinrig, where the run writes; nothing there "
+                          f"was replaced: the new output is in {kept}")
+    old = temporary_name(path.with_name(f"{path.name}.old"))
+    if old.exists() or old.is_symlink():
+        raise OutputError(f"{old} is in the way (left by an interrupted run?); remove it and try again; the new "
+                          f"output is in {stage}")
+    path.rename(old)
+    try:
+        stage.rename(path)
+    except BaseException:
+        old.rename(path)
+        raise
+    moved: list[str] = []
+    for rel in sorted(foreign):
+        if any(rel.startswith(m + os.sep) for m in moved):
+            continue
+        (path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (old / rel).rename(path / rel)
+        moved.append(rel)
+    if not foreign_entries(old):  # the earlier output's own files, as it recorded them
+        shutil.rmtree(old)
+
+
+def release_outputs(args: argparse.Namespace) -> None:
+    """Give back the output locks :func:`prepare_outputs` took."""
+    for path in getattr(args, "held_outputs", None) or []:
+        release(path)
+    args.held_outputs = []
+
+
+def shown(args: argparse.Namespace, text: str) -> str:
+    """``text`` with each private sibling's name replaced by the output path it stands for (what the user gave)."""
+    for path, stage in (getattr(args, "staged", None) or {}).values():
+        text = text.replace(str(stage), str(path))
+    return text
 
 
 def _make_folders(folder: Path) -> list[Path]:

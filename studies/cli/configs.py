@@ -126,11 +126,41 @@ def _init(args: argparse.Namespace) -> int:
 
 # -- config check -------------------------------------------------------------------------------------
 def kind_of(path: Path) -> str:
-    """``"support"`` or ``"drivetrain"``: which reference the file's tables belong to."""
+    """``"support"`` or ``"drivetrain"``: which reference the file's tables (and, for a table both have, such as
+    ``[tolerances]``, its keys) belong to."""
+    from physics.drivetrain.ranges import REFERENCE as DRIVETRAIN
     from physics.numerics.config_files import read_config_text
+    from physics.support.reference import REFERENCE as SUPPORT
 
     _, user = read_config_text(path)
-    return "support" if not user or set(user) <= SUPPORT_TABLES else "drivetrain"
+
+    def fits(reference) -> int:
+        return sum(1 for table, keys in user.items() if table in reference and (
+            not hasattr(keys, "items") or not hasattr(reference[table], "items")
+            or set(keys) <= set(reference[table])))
+    if not user or (set(user) <= SUPPORT_TABLES and fits(SUPPORT) >= fits(DRIVETRAIN)):
+        return "support"
+    return "drivetrain"
+
+
+def check_corners(model, source) -> None:
+    """Evaluate the support at every corner of its sampled box (``[ranges]``): a range the model refuses at a
+    corner (a force beyond the bearing's table, a gap beyond its validity) is refused by ``config check``, not
+    later by ``dataset generate``. A corner where the network does not converge is refused the same way."""
+    import itertools
+
+    import pandas as pd
+
+    from physics.support.network import ConvergenceError
+
+    space = model.default_space()
+    corners = pd.DataFrame(list(itertools.product(*(space[n].bounds for n in space.names))), columns=space.names)
+    try:
+        model.evaluate(corners)
+    except (InputError, ConvergenceError) as error:
+        raise InputError(f"{source}: [ranges]: the model refuses a corner of the sampled box ({error}); narrow "
+                         "[ranges] to what the configuration's model takes (`dataset generate` samples all of it)"
+                         ) from error
 
 
 def _resolved(values, taken: set[str], prefix: str = "", unused: frozenset[str] = frozenset()) -> list[str]:
@@ -190,6 +220,8 @@ def support_summary(model) -> list[str]:
 
 
 def _check(args: argparse.Namespace) -> int:
+    if args.modes < 1:
+        raise InputError(f"--modes {args.modes}: give the number of drivetrain modes to print, 1 or more")
     kind = args.model or kind_of(args.file)
     if kind == "drivetrain":
         from physics.drivetrain.model import DrivetrainModel
@@ -211,6 +243,7 @@ def _check(args: argparse.Namespace) -> int:
     from physics.support.model import SupportModel
 
     model = support_from_config(merged, SupportModel)
+    check_corners(model, args.file)
     taken = set(model.configuration.from_reference)
     print(f"{args.file}: a support configuration, sha256 {model.configuration.sha256}")
     print(f"keys from the reference ({len(taken)}): " + (", ".join(sorted(taken)) or "none"))

@@ -127,7 +127,10 @@ def run_diagnose(args) -> int:
         if args.output:
             inputs = {"model": args.model, "only": ", ".join(args.only), "exclude": ", ".join(args.exclude),
                       "effects": ", ".join(args.effects)}
-            files = [args.measurements] + [e for e in args.effects if Path(e).is_file()]
+            read = getattr(measurements, "frame", None)  # the measurements hashed as read, when read
+            sha = read.attrs.get("sha256") if read is not None else None
+            files = [(args.measurements, sha) if sha else args.measurements] + [
+                e for e in args.effects if Path(e).is_file()]
             write_report(d, args.output, inputs={k: v for k, v in inputs.items() if v}, files=files,
                          configuration=target.provenance)
     print(d.summary())

@@ -8,6 +8,7 @@ parser defaults and receives the parsed arguments; it returns an exit code.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import shlex
@@ -140,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     or a request too large for the memory) is one line ``twinrig: error: ...`` on stderr and exit code 2.
     Any other exception is a bug in twinrig: its traceback is printed, with a line asking to report it,
     and the exit code is 70."""
-    from studies.cli.common import finish_outputs, prepare_outputs
+    from studies.cli.common import finish_outputs, prepare_outputs, release_outputs
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -153,8 +154,8 @@ def main(argv: list[str] | None = None) -> int:
         warnings.showwarning = _show_warning
         try:
             created = prepare_outputs(args)  # every output path checked before the work starts
-            with invoked_as(sys.argv[1:] if argv is None else argv):  # the reports' command line
-                code = int(args.func(args) or 0)
+            with invoked_as(sys.argv[1:] if argv is None else argv), _showing_outputs(args):
+                code = int(args.func(args) or 0)  # the reports' command line as given, its outputs as named
             finish_outputs(args, finished=code == 0)
         except (InputError, MemoryError) as error:
             _clean_up(args, created)
@@ -173,7 +174,38 @@ def main(argv: list[str] | None = None) -> int:
             code = _report_bug(argv)
             _clean_up(args, created)
             return code
+        finally:
+            release_outputs(args)
     return code
+
+
+class _Shown:
+    """A text stream that writes through to ``stream`` with each private output sibling named as the user gave it."""
+
+    def __init__(self, stream, args):
+        self._stream, self._args = stream, args
+
+    def write(self, text):
+        from studies.cli.common import shown
+
+        return self._stream.write(shown(self._args, text))
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _showing_outputs(args):
+    """While the command runs, what it prints names its ``-o`` folder, not the sibling it writes into."""
+    if not getattr(args, "staged", None):
+        yield
+        return
+    out, err = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = _Shown(out, args), _Shown(err, args)
+    try:
+        yield
+    finally:
+        sys.stdout, sys.stderr = out, err
 
 
 def _silence_stdout() -> None:
@@ -185,11 +217,16 @@ def _silence_stdout() -> None:
 
 
 def _clean_up(args, created: list[Path]) -> None:
-    """After a failed command: remove the empty output folders made for it, mark the others incomplete."""
-    from studies.cli.common import discard_empty, finish_outputs
+    """After a failed command: mark what it wrote incomplete, give its locks back and remove the empty folders
+    made for it."""
+    from studies.cli.common import discard_empty, finish_outputs, release_outputs
 
+    try:
+        finish_outputs(args, finished=False)
+    except InputError as error:  # the incomplete output could not be swapped in: the message says where it is
+        print(f"twinrig: warning: {error}", file=sys.stderr)
+    release_outputs(args)
     discard_empty(created)
-    finish_outputs(args, finished=False)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, PathError
 from physics.numerics.frames import read_csv_cells
 
 CONDITION_COLUMNS = ("temperature_C", "force_N", "frequency_Hz")
@@ -124,6 +124,8 @@ def read_csv_frame(path: str | Path, required) -> pd.DataFrame:
     duplicated column, a ragged row or bytes that are not UTF-8 are errors naming the file and the line)."""
     try:
         return read_csv_cells(path)
+    except PathError:  # the user's path (missing, a FIFO, permission denied): kept, with its .path and OSError
+        raise
     except ValueError as error:
         raise MeasurementError(str(error)) from None
 
