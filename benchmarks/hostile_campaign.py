@@ -8,7 +8,8 @@ Each case builds a fresh folder holding a user's files and valid inputs, runs on
 - ``clean refusal``: exit code 2, one ``twinrig: error:`` line naming what the case says it must;
 - ``vague refusal``: refused cleanly but without naming it;
 - ``ok``: a case that must succeed did, and wrote strict JSON where it wrote JSON;
-- ``traceback``: an exception escaped (or ``Traceback`` printed);
+- ``traceback``: an exception escaped (or ``Traceback`` printed); from the Python API only an
+  ``InputError`` is a clean refusal (a bare ``ValueError`` or ``TypeError`` is not);
 - ``silent wrong``: a case that must be refused ran to exit 0 (or a success wrote NaN into JSON);
 - ``data loss``: a file or folder there before the run (a user's, or an input) changed or went;
 - ``hang``: past the case's time limit.
@@ -32,7 +33,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hostile_cases import Case, all_cases, assets_folder  # noqa: E402
+from hostile_inputs import DataLoss, more_cases  # noqa: E402
 
+from physics.numerics.checks import InputError  # noqa: E402
 from studies.cli.main import main  # noqa: E402
 
 
@@ -81,15 +84,17 @@ def run_case(case: Case, assets: Path) -> tuple[str, str]:
                     warnings.simplefilter("default")
                     if callable(action):
                         try:
-                            action()
-                            code = 0
-                        except (ValueError, TypeError) as error:
+                            result = action()  # an API call, or a scenario returning the exit code of its last run
+                            code = result if isinstance(result, int) and not isinstance(result, bool) else 0
+                        except InputError as error:  # the one clean refusal of the Python API
                             print(f"twinrig: error: {error}", file=sys.stderr)
                             code = 2
                     else:
                         code = main([str(a) for a in action])
             except Timeout:
                 return "hang", f"past {case.seconds} s"
+            except DataLoss as error:
+                return "data loss", str(error)[:300]
             except SystemExit as error:
                 code = error.code
             except BaseException as error:  # noqa: BLE001 - the campaign counts what escapes
@@ -126,8 +131,12 @@ def run_case(case: Case, assets: Path) -> tuple[str, str]:
         return "clean refusal", lines[-1][:200]
 
 
-def run(only: str | None = None) -> dict:
-    cases = [c for c in all_cases() if only is None or only in c.name]
+def every_case() -> list[Case]:
+    return all_cases() + more_cases()
+
+
+def run(only: str | None = None, cases: list[Case] | None = None) -> dict:
+    cases = [c for c in (every_case() if cases is None else cases) if only is None or only in c.name]
     counts: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as base:
         assets = assets_folder(Path(base))
@@ -144,11 +153,13 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--only", help="run the cases whose name holds this")
     parser.add_argument("--list", action="store_true", help="list the cases and stop")
+    parser.add_argument("--part", choices=("first", "more"), help="only the first cases, or only the more recent ones")
     options = parser.parse_args()
     if options.list:
-        for c in all_cases():
+        for c in every_case():
             print(c.name)
         sys.exit(0)
-    counts = run(options.only)
+    part = {"first": all_cases, "more": more_cases}.get(options.part)
+    counts = run(options.only, None if part is None else part())
     bad = {k: v for k, v in counts.items() if k in ("data loss", "silent wrong", "traceback", "hang")}
     sys.exit(1 if bad else 0)

@@ -417,6 +417,9 @@ def assets_folder(base: Path) -> Path:
                                                                       "30,1200,40\n"))]) == 0
     raw_test(folder / "raw")
     _write(folder / "m.csv", MEASURED)
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):  # a finished report
+        assert main(["diagnose", str(folder / "m.csv"), "--only", "interface_compliance", "--no-progress", "-o",
+                     str(folder / "rep")]) == 0
     _write(folder / "p.csv", "temperature_C,force_N\n50,1200\n")
     _write(folder / "pts.csv", "temperature_C,force_N,frequency_Hz\n30,1200,40\n")
     return folder

@@ -4,6 +4,7 @@ inputs that are not regular files, impossible configurations, hooks returning ev
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import socket
@@ -58,12 +59,12 @@ def concurrent_cases() -> list[Case]:
         assert main([*DIAGNOSE, "-o", "out"]) == 0
 
         def action():
-            def add():
-                for _ in range(3000):
-                    if (w / ".out.lock").exists():
+            def add():  # while the run writes into its private sibling
+                for _ in range(30000):
+                    if (w / f".out.tmp-{os.getpid()}" / MARKER).exists():
                         (w / "out" / "added.txt").write_text("a user's notes")
                         return
-                    time.sleep(0.01)
+                    time.sleep(0.001)
             adder = threading.Thread(target=add)
             adder.start()
             first = main([*DIAGNOSE, "-o", "out", "--overwrite"])
@@ -258,3 +259,190 @@ def report_cases() -> list[Case]:
         return ["report", "rep", "-o", "index.html"]
     cases.append(Case("report: a figure edited after the run", edited_figure, must=("rep", "SHA-256")))
     return cases
+
+
+# -- impossible configurations, refused at `config check` --------------------------------------------------
+CONFIGS = {  # label -> (file text, words the refusal names)
+    "viscosity points 0.5 degC apart": ("[lubricant]\nviscosity_points = [[40.0, 68.0], [40.5, 60.0]]\n",
+                                        ("viscosity_points", "apart")),
+    "viscosity points 1e-6 degC apart": ("[lubricant]\nviscosity_points = [[40.0, 68.0], [40.000001, 60.0]]\n",
+                                         ("viscosity_points", "apart")),
+    "one viscosity point twice": ("[lubricant]\nviscosity_points = [[40.0, 32.0], [40.0, 32.0]]\n",
+                                  ("viscosity_points",)),
+    "a viscosity beyond any oil's": ("[lubricant]\nviscosity_points = [[40.0, 3.2e5], [100.0, 5.4]]\n",
+                                     ("viscosity_points", "cSt")),
+    "the density negative below T_max": ("[lubricant]\nT_rho_ref_C = -60.0\nalpha_rho = 0.003\nT_max_C = 300.0\n",
+                                         ("density", "alpha_rho")),
+    "a 10 mm journal on a 160 mm bearing": ("[sfd]\nR = 0.010\nL = 0.004\n", ("sfd.R", "bearing")),
+    "a journal just inside the balls": ("[sfd]\nR = 0.085\n", ("sfd.R", "bearing")),
+    "J_p > 2 J_d of the rotor stack": ("[rotor_stack]\nJ_polar = 2.0e-4\n", ("rotor_stack.J_polar", "J_diametral")),
+    "J_p > 2 J_d of the chainring": ("[chainring]\nJ_polar = 4.0e-4\n", ("chainring.J_polar",)),
+    "housing inertias off the triangle": ("[housing]\nJ = [1.0e-3, 2.5e-3, 5.0e-3]\n", ("housing.J",)),
+    "meshing gears of two modules": ("[gears]\nmodule = [0.6e-3, 0.7e-3, 1.0e-3, 1.0e-3]\n", ("gears.module", "mesh")),
+    "second stage of two modules": ("[gears]\nmodule = [0.6e-3, 0.6e-3, 1.0e-3, 1.2e-3]\n", ("gears.module",)),
+    "[ranges] gap beyond the model": ("[ranges]\nbearing_gap_m = [0.0, 5e-4]\n", ("[ranges]", "bearing_gap_m")),
+    "[ranges] force beyond the bearing's table": ("[ranges]\nforce_N = [1.0, 100000.0]\n", ("[ranges]", "force_N")),
+    "grooves f = 0.5000000001": ("[bearing]\nf_i = 0.5000000001\nf_o = 0.5000000001\n", ("groove", "f_i")),
+    "[tolerances] of 1e-300": ("[tolerances]\nclearance_rel = 1e-300\n", ("tolerances.clearance_rel",)),
+    "drivetrain [tolerances] of 1e-300": ("[tolerances]\nbearing_scale = 1e-300\n", ("tolerances.bearing_scale",)),
+}
+
+
+def config_cases() -> list[Case]:
+    cases = []
+    for label, (text, must) in CONFIGS.items():
+        def setup(w, text=text):
+            (w / "c.toml").write_text(text)
+            return ["config", "check", "c.toml"]
+        cases.append(Case(f"config check: {label}", setup, must=("c.toml",) + must))
+
+    def simulate(w):
+        (w / "c.toml").write_text(CONFIGS["viscosity points 0.5 degC apart"][0])
+        return ["rig", "simulate", "c.csv", "--config", "c.toml", "-o", "sim", "--duration", "0.05", "--settle",
+                "0.01", "--quiet"]
+    cases.append(Case("rig simulate: viscosity points 0.5 degC apart", simulate, must=("c.toml", "viscosity_points")))
+    cases.append(Case("config check --modes -1", lambda w: ["config", "check", "--modes", "-1", "c.toml"],
+                      must=("--modes",)))
+    cases.append(Case("config check --modes 0", lambda w: ["config", "check", "--modes", "0", "c.toml"],
+                      must=("--modes",)))
+    for label, text in [("a byte-order mark (Notepad)", "\ufeff[sfd]\nc = 1.5e-4\n"),
+                        ("a BOM before a comment", "\ufeff# my machine\n[rig]\nmass_kg = 300.0\n")]:
+        def bom(w, text=text):
+            (w / "c.toml").write_text(text, encoding="utf-8")
+            return ["config", "check", "c.toml"]
+        cases.append(Case(f"config check: {label}", bom, "succeed"))
+
+    def tolerances_only(w):
+        (w / "c.toml").write_text("[tolerances]\nbearing_scale = 0.1\n")
+        return ["config", "check", "c.toml"]
+    cases.append(Case("config check: a drivetrain file of [tolerances] alone", tolerances_only, "succeed"))
+
+    def support_tolerances_only(w):
+        (w / "c.toml").write_text("[tolerances]\nclearance_rel = 0.1\n")
+        return ["config", "check", "c.toml"]
+    cases.append(Case("config check: a support file of [tolerances] alone", support_tolerances_only, "succeed"))
+    return cases
+
+
+# -- surrogates and their machine --------------------------------------------------------------------------
+def surrogate_cases() -> list[Case]:
+    def other_machine(w):
+        (w / "b.toml").write_text("[sfd]\nc = 1.6e-4\n")
+        return ["surrogate", "train", "ds.parquet", "--config", "b.toml", "-o", "gpb"]
+    cases = [Case("surrogate train --config B on a dataset of A", other_machine, must=("b.toml", "another machine"))]
+    template = None
+    for label, text in [("empty (the reference)", ""), ("one comment", "# my rig\n"),
+                        ("the full template", "TEMPLATE"), ("a reference value written out", "[sfd]\nc = 1.5e-4\n")]:
+        def same(w, text=text):
+            nonlocal template
+            if text == "TEMPLATE":
+                from studies.cli.configs import support_template
+                template = template or support_template()
+                text = template
+            (w / "a.toml").write_text(text)
+            return ["surrogate", "predict", "gp", "p.csv", "--config", "a.toml", "-o", "pred.csv"]
+        cases.append(Case(f"surrogate predict --config its own machine, written as {label}", same, "succeed",
+                          may_change=("pred.csv",)))
+    return cases
+
+
+# -- measurements ------------------------------------------------------------------------------------------
+HEAD = "temperature_C,force_N,frequency_Hz,stiffness_N_per_m,damping_Ns_per_m"
+
+
+def measurement_cases() -> list[Case]:
+    rows = ["30,1200,40,2e7,9000", "80,1200,40,1.5e7,7000", "30,2400,80,2.1e7,8000", "80,2400,80,1.6e7,6500"]
+    cases = []
+    for label, text, must in [
+        ("a tiny sigma", HEAD + ",stiffness_sigma,damping_sigma\n" + "\n".join(r + ",1e-300,1e-300" for r in rows),
+         ("stiffness_sigma",)),
+        ("a tiny frequency", HEAD + "\n" + "\n".join(r.replace(",40,", ",1e-300,") for r in rows), ("frequency_Hz",)),
+        ("a zero frequency", HEAD + "\n" + "\n".join(r.replace(",40,", ",0,") for r in rows), ("frequency_Hz",)),
+        ("a tiny force", HEAD + "\n" + "\n".join(r.replace(",1200,", ",1e-300,") for r in rows), ("force_N",)),
+        ("a semicolon CSV with a comma header", HEAD.replace(",", ";") + ",x\n1;2", ("semicolons",)),
+    ]:
+        def setup(w, text=text):
+            (w / "mm.csv").write_text(text + "\n")
+            return ["diagnose", "mm.csv", "--only", "interface_compliance", "--no-progress"]
+        cases.append(Case(f"measurements: {label}", setup, must=("mm.csv",) + must, seconds=300))
+    semicolon = HEAD.replace(",", ";") + "\n" + "\n".join(r.replace(",", ";").replace("1.5e7", "1,5e7")
+                                                         .replace("2.1e7", "2,1e7").replace("1.6e7", "1,6e7")
+                                                         for r in rows)
+
+    def excel(w):
+        (w / "mm.csv").write_text(semicolon + "\n")
+        return ["diagnose", "mm.csv", "--only", "interface_compliance", "--no-progress", "--json", "d.json"]
+    cases.append(Case("measurements: a semicolon CSV with decimal commas (Excel)", excel, "succeed",
+                      may_change=("d.json",), seconds=300))
+
+    def bom(w):
+        (w / "mm.csv").write_text("\ufeff" + HEAD + "\n" + "\n".join(rows) + "\n", encoding="utf-8")
+        return ["diagnose", "mm.csv", "--only", "interface_compliance", "--no-progress", "--json", "d.json"]
+    cases.append(Case("measurements: a byte-order mark", bom, "succeed", may_change=("d.json",), seconds=300))
+
+    def replaced(w):
+        (w / "e.py").write_text(EFFECT_HEAD + "    def bearing_stiffness(self, p, K_b, T_s):\n"
+                                "        import pathlib\n        pathlib.Path('m.csv').write_text('replaced')\n"
+                                "        return K_b\n")
+        read = hashlib.sha256((w / "m.csv").read_bytes()).hexdigest()
+
+        def action():
+            code = main(["diagnose", "m.csv", "--effects", "e.py", "--only", "mine", "--no-progress", "-o", "out"])
+            meta = json.loads((w / "out" / "report.json").read_text())
+            if meta["input_files"]["m.csv"]["sha256"] != read:
+                print("twinrig: error: report.json records the replaced file's hash", file=sys.stderr)
+                return 0  # a silent wrong of a case that must refuse
+            from physics.numerics.checks import InputError
+            raise InputError("report.json records m.csv as it was read (refusal stands for the right record)"
+                             if code == 0 else f"the run failed (exit {code})")
+        return action
+    cases.append(Case("measurements replaced during the run: hashed as read", replaced,
+                      must=("as it was read",), may_change=("m.csv", "out"), seconds=300))
+
+    def path_error(w):
+        def call():
+            from physics.numerics.checks import PathError
+            from uq.diagnosis.measurements.support import read_measurements
+            try:
+                read_measurements(w / "missing.csv")
+            except PathError as error:
+                if error.path is None or error.__cause__ is None and "no such file" not in str(error):
+                    raise RuntimeError("a PathError without its path or cause") from error
+                raise
+        return call
+    cases.append(Case("read_measurements(a missing file): a PathError with its path", path_error,
+                      must=("missing.csv",)))
+    return cases
+
+
+# -- the Python API ----------------------------------------------------------------------------------------
+def api_more_cases() -> list[Case]:
+    import pandas as pd
+    from hostile_cases import MEASURED
+
+    meas = pd.read_csv(io.StringIO(MEASURED))
+
+    def diag(**kw):
+        def call():
+            from uq.diagnosis import diagnose
+            diagnose(kw.pop("measurements", meas), **kw)
+        return lambda w: call
+
+    multi = meas.copy()
+    multi.columns = pd.MultiIndex.from_tuples([(c, "x") for c in meas.columns])
+
+    def instance_and_class(w):
+        def call():
+            from physics.effects.support import InterfaceCompliance
+            from uq.diagnosis import diagnose
+            diagnose(meas, candidates=(InterfaceCompliance(), InterfaceCompliance))
+        return call
+    return [Case("diagnose(MultiIndex columns)", diag(measurements=multi), must=("MultiIndex",)),
+            Case("diagnose(n_boot=10**9)", diag(n_boot=10**9), must=("n_boot",)),
+            Case("diagnose(n_boot=10**5 + 1)", diag(n_boot=10**5 + 1), must=("n_boot",)),
+            Case("diagnose(candidates=(instance, class))", instance_and_class, must=("candidates", "instance"))]
+
+
+def more_cases() -> list[Case]:
+    return (concurrent_cases() + non_regular_cases() + hook_type_cases() + report_cases() + config_cases()
+            + surrogate_cases() + measurement_cases() + api_more_cases())

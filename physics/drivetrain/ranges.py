@@ -196,6 +196,21 @@ def check_relations(config: Mapping[str, Any], where: str = "") -> None:
         if b["Z"] * b["D_w"] >= np.pi * b["d_m"]:
             _refuse(where, f"bearings.{shaft}: Z = {b['Z']} balls of D_w = {b['D_w']:g} m do not fit the pitch "
                     f"circle d_m = {b['d_m']:g} m (Z D_w < pi d_m); fewer or smaller balls")
+    for body in ("rotor_stack", "chainring"):  # J_polar = sum m (y^2 + z^2) <= J_y + J_z = 2 J_diametral
+        J_p, J_d = config[body]["J_polar"], config[body]["J_diametral"]
+        if J_p > 2.0 * J_d:
+            _refuse(where, f"{body}.J_polar = {J_p:g} kg m^2 is more than twice {body}.J_diametral = {J_d:g} kg m^2, "
+                    "which no rigid body has (a thin disc reaches J_polar = 2 J_diametral); check both")
+    J = [float(v) for v in config["housing"]["J"]]
+    for i in range(3):  # principal moments of inertia: each at most the sum of the other two
+        if J[i] > J[(i + 1) % 3] + J[(i + 2) % 3]:
+            _refuse(where, f"housing.J = {J} kg m^2: J[{i}] exceeds the sum of the other two, which no rigid body's "
+                    "principal moments of inertia do (J_x <= J_y + J_z); check the three values")
+    module = [float(m) for m in config["gears"]["module"]]
+    for a, b in ((0, 1), (2, 3)):  # z1 meshes with z2, z3 with z4
+        if abs(module[a] - module[b]) > 1e-9 * max(module[a], module[b]):
+            _refuse(where, f"gears.module = {module} m: gears z{a + 1} and z{b + 1} mesh, so they need one module, "
+                    f"not {module[a]:g} and {module[b]:g} m")
     for table, load, unit in (("freewheel", "torque", "N m"), ("chain", "tension", "N")):
         curve = config[table]
         x, k = np.asarray(curve[load], float), np.asarray(curve["stiffness"], float)

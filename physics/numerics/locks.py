@@ -81,10 +81,11 @@ def take(path: Path) -> bool:
     """Take the lock of ``path`` for this process (a live run's lock is an :class:`OutputError` naming its host,
     process and command). Returns False where this process already holds it (the caller must not release it)."""
     lock = lock_name(path)
+    record = json.dumps(holder(os.getpid())).encode()
     for _ in range(2):
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            break
+            _create(lock, record)
+            return True
         except FileExistsError:
             data = live_holder(lock)
             if _mine(data):
@@ -97,13 +98,28 @@ def take(path: Path) -> bool:
             lock.unlink(missing_ok=True)  # a stale lock of a run that died
         except OSError as error:
             raise OutputError(f"{path}: cannot take the lock file {lock} ({error.strerror or error})") from None
-    else:
-        raise OutputError(f"{path}: cannot take the lock file {lock}")
+    raise OutputError(f"{path}: cannot take the lock file {lock}")
+
+
+def _create(lock: Path, record: bytes) -> None:
+    """Create ``lock`` holding ``record``, whole or not at all (``FileExistsError`` where it exists): written
+    under a private name and hard-linked into place, so that no other run ever reads a lock still empty (and
+    takes it for a stale one). Where the file system has no hard links, created exclusively and then written."""
+    private = lock.with_name(f"{lock.name}.{os.getpid()}")
+    with open(private, "wb") as handle:
+        handle.write(record)
     try:
-        os.write(fd, json.dumps(holder(os.getpid())).encode())
+        os.link(private, lock)
+    except FileExistsError:
+        raise
+    except OSError:  # no hard links here (some network and FAT file systems)
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        try:
+            os.write(fd, record)
+        finally:
+            os.close(fd)
     finally:
-        os.close(fd)
-    return True
+        private.unlink(missing_ok=True)
 
 
 def release(path: Path) -> None:

@@ -226,39 +226,54 @@ def dataset_configuration(dataset) -> dict | None:
     return record if isinstance(record, dict) and "sha256" in record else None
 
 
+def resolved_values(record: dict | None = None, path=None) -> dict:
+    """The resolved support configuration (every key, the file's merged over the reference) of a configuration
+    record (None: the reference) or of the file at ``path``: what two runs must share to be on one machine,
+    however each file is written (left empty, the full template, a comment added)."""
+    from physics.numerics.files import thawed
+    from physics.support.config import read_support_config, read_support_text
+
+    if path is not None:
+        return thawed(read_support_config(path).values)
+    text = "" if record is None else record.get("text")
+    if text is None:  # a record without its text: only its hash can be compared
+        return {"sha256": record["sha256"]}
+    return thawed(read_support_text(text, str(record.get("source") if record else "the reference")).values)
+
+
+def _short(record: dict | None) -> str:
+    return "the reference" if record is None else f"{record['sha256'][:12]} ({record.get('source')})"
+
+
 def training_configuration(dataset, args) -> dict | None:
-    """The configuration a surrogate is trained on: its dataset's; a ``--config`` must be that one (or, for a
-    dataset that records none, is recorded)."""
+    """The configuration a surrogate is trained on: its dataset's (None: the reference). A ``--config`` must
+    resolve to the very values the dataset was sampled on (the reference where it records none)."""
     record = dataset_configuration(dataset)
     if getattr(args, "config", None) is None:
         return record
-    from physics.support.config import read_support_config
-
-    given = read_support_config(args.config).configuration.to_dict()
-    if record is not None and record["sha256"] != given["sha256"]:
-        raise InputError(f"{args.config}: configuration sha256 {given['sha256'][:12]} is not the one dataset "
-                         f"{args.dataset} was generated on ({record['sha256'][:12]}, {record['source']})")
-    return record or given
+    if resolved_values(path=args.config) != resolved_values(record):
+        raise InputError(f"{args.config}: this configuration is not the one dataset {args.dataset} was generated on "
+                         f"({_short(record)}): data of another machine; train on a dataset of this machine "
+                         "(`dataset generate --config`) or leave --config out")
+    return record
 
 
 def require_same_configuration(surrogate, args, other: dict | None = None, what: str | None = None) -> None:
     """Refuse a ``--config`` (or the configuration of the dataset ``what``) other than the one the surrogate was
-    trained on; a record of None is the reference configuration."""
+    trained on: their resolved values are compared (:func:`resolved_values`), not the files' text; a record of
+    None is the reference configuration."""
     own = getattr(surrogate, "configuration_", None)
     if own is not None:
         print(f"surrogate trained on configuration {own.get('source')} (sha256 {own['sha256'][:12]})", file=sys.stderr)
     if getattr(args, "config", None) is not None:
-        from physics.numerics.config_files import read_config_text
-        from physics.numerics.configuration import text_hash
-
-        other, what = {"sha256": text_hash(read_config_text(args.config)[0])}, str(args.config)
-    if what is None:
+        theirs, what, shown = resolved_values(path=args.config), str(args.config), "this configuration"
+    elif what is None:
         return
-    mine = own["sha256"][:12] if own is not None else "the reference"
-    theirs = other["sha256"][:12] if other is not None else "the reference"
-    if theirs != mine:
-        raise InputError(f"{what}: configuration {theirs} is not the one the surrogate {args.surrogate} was trained "
-                         f"on ({mine}): data of another machine; use that machine's surrogate or train one on it")
+    else:
+        theirs, shown = resolved_values(other), f"configuration {_short(other)}"
+    if theirs != resolved_values(own):
+        raise InputError(f"{what}: {shown} is not the one the surrogate {args.surrogate} was trained on "
+                         f"({_short(own)}): data of another machine; use that machine's surrogate or train one on it")
 
 
 def with_nominal_inputs(points: pd.DataFrame, surrogate) -> pd.DataFrame:

@@ -36,6 +36,9 @@ MAX_STIFFNESS, MAX_DAMPING = 1e10, 1e7
 # MAD: with them, 3 repeats reached 13.5); the second scale only ever lowers the ratio.
 OUTLIER_SIGMAS = 10.0
 MIN_RELATIVE_NOISE = 1e-9  # a pure error below this (round-off of equal repeats) counts as zero
+# a given sigma below this fraction of its value (1 ppm) is no rig's noise: the residuals it scales overflow
+MIN_RELATIVE_SIGMA = 1e-6
+MIN_FREQUENCY_HZ = 0.1  # below, a squeeze film sees a static load: no rig identifies K and C there
 
 
 
@@ -147,6 +150,9 @@ def validate_measurements(frame: pd.DataFrame, source: str = "<DataFrame>", firs
     def row(i: int) -> str:
         return row_name(frame, i, first_line)
 
+    if isinstance(frame.columns, pd.MultiIndex):
+        raise MeasurementError(f"{where}: the columns have {frame.columns.nlevels} levels (a MultiIndex); give one "
+                               "level of column names (docs/measurements.md)")
     if len(frame.columns) != len(set(frame.columns)):
         dup = frame.columns[frame.columns.duplicated()][0]
         raise MeasurementError(f"{where}: header: column {dup!r} appears twice")
@@ -173,7 +179,7 @@ def validate_measurements(frame: pd.DataFrame, source: str = "<DataFrame>", firs
     limits = {
         "temperature_C": (-10.0, 150.0, "degC (the lubricant's range)"),
         "force_N": (0.0, np.inf, "N (positive)"),
-        "frequency_Hz": (0.0, np.inf, "Hz (positive)"),
+        "frequency_Hz": (MIN_FREQUENCY_HZ, np.inf, f"Hz (below {MIN_FREQUENCY_HZ:g} Hz a film sees a static load)"),
         "stiffness_N_per_m": (0.0, MAX_STIFFNESS,
                               "N/m (positive: a negative or zero stiffness is not a measurement of this support; "
                               "above, a typo or a unit)"),
@@ -207,6 +213,13 @@ def validate_measurements(frame: pd.DataFrame, source: str = "<DataFrame>", firs
     note = ""
     if all(has_sigmas):
         sigma, noise_source = clean[list(SIGMA_COLUMNS)].to_numpy(float), "sigmas"
+        tiny = sigma < MIN_RELATIVE_SIGMA * y
+        if tiny.any():
+            i, k = (int(v) for v in np.argwhere(tiny)[0])
+            raise MeasurementError(
+                f"{where}: {row(i)}, column {SIGMA_COLUMNS[k]!r}: {sigma[i, k]:g} is below {MIN_RELATIVE_SIGMA:g} of "
+                f"the measured {OUTPUT_COLUMNS[k]} ({y[i, k]:g}): no rig measures that well; give the one-sigma "
+                "noise in the unit of the value (N/m, N s/m), not relative")
     elif len(conditions) < len(clean):
         sigma, noise_source = pure_error_sigma(y, condition), "repeats"
         note = "noise estimated from the repeats (pooled relative pure error)"
