@@ -90,16 +90,18 @@ def _check(name: str, hook: str, value, sign: str | None, shape: tuple | None, w
            limit: tuple | None = None) -> np.ndarray:
     """``value`` as a float array, after the checks of the module docstring (an :class:`EffectError` naming it)."""
     label = f"effect {name!r}: its hook {hook}{which}"
-    if isinstance(value, (bool, np.bool_)) or (np.ndim(value) == 0 and not isinstance(value, (int, float, np.number))
-                                               and not isinstance(value, np.ndarray)):
-        raise EffectError(f"{label} returned {type(value).__name__}, not numbers")
     try:
         array = np.asarray(value)
     except (ValueError, TypeError) as error:  # a ragged list, an object numpy cannot hold
         raise EffectError(f"{label} returned {type(value).__name__} that is not an array of numbers ({error})"
                           ) from None
+    if isinstance(value, (bool, np.bool_)) or (array.ndim == 0 and not isinstance(value, (int, float, np.number))
+                                               and not isinstance(value, np.ndarray)):
+        raise EffectError(f"{label} returned {type(value).__name__}, not numbers")
     if array.dtype.kind not in "iuf":
         raise EffectError(f"{label} returned values of type {array.dtype} (complex or not numbers); return real floats")
+    with np.errstate(over="ignore"):  # a longdouble beyond float64 becomes inf: refused as non-finite below
+        array = array.astype(float, copy=False)
     try:
         ok = shape is None or np.broadcast_shapes(array.shape, shape) == shape
     except ValueError:
@@ -119,7 +121,7 @@ def _check(name: str, hook: str, value, sign: str | None, shape: tuple | None, w
         raise EffectError(f"{label} returned {array[np.abs(array) > limit[0]].ravel()[0]:.4g} {limit[1]}, beyond "
                           f"the physical range of the quantity (at most {limit[0]:g} {limit[1]} in size); check "
                           "its units and formula")
-    return array.astype(float, copy=False)
+    return array
 
 
 class _HookTimeout(BaseException):
@@ -204,9 +206,18 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
         if not isinstance(out, (tuple, list)) or len(out) != len(signs):
             raise EffectError(f"effect {name!r}: its hook {hook} must return {len(signs)} arrays, "
                               f"returned {type(out).__name__}")
-        return tuple(_check(name, hook, value, sign, shape, f" (value {i + 1} of {len(signs)})", limit)
-                     for i, (value, sign, limit) in enumerate(zip(out, signs, limits)))
-    return _check(name, hook, out, signs[0], shape, "", limits[0])
+        checked = tuple(_check(name, hook, value, sign, shape, f" (value {i + 1} of {len(signs)})", limit)
+                        for i, (value, sign, limit) in enumerate(zip(out, signs, limits)))
+        return tuple(_batch(v, shape) for v in checked) if users else checked
+    checked = _check(name, hook, out, signs[0], shape, "", limits[0])
+    return _batch(checked, shape) if users else checked
+
+
+def _batch(array: np.ndarray, shape: tuple | None) -> np.ndarray:
+    """A user's result spread over the batch (a constant, one value for all points) as its own array."""
+    if shape is None or array.shape == shape:
+        return array
+    return np.array(np.broadcast_to(array, shape))
 
 
 # the modules of the catalogue's own effect classes: a class defined elsewhere (a user's, even a subclass of
