@@ -211,7 +211,8 @@ def hook_type_cases() -> list[Case]:
         def setup(w, text=text):
             (w / "e.py").write_text(text)
             return ["diagnose", "m.csv", "--effects", "e.py", "--only", "mine", "--no-progress"]
-        cases.append(Case(f"user effect: {label}", setup, must=("mine",) + must, seconds=300))
+        named = ("e.py",) if label.startswith("scale") else ("mine",)  # refused where the file makes the Parameter
+        cases.append(Case(f"user effect: {label}", setup, must=named + must, seconds=300))
     return cases
 
 
@@ -268,7 +269,7 @@ CONFIGS = {  # label -> (file text, words the refusal names)
     "viscosity points 1e-6 degC apart": ("[lubricant]\nviscosity_points = [[40.0, 68.0], [40.000001, 60.0]]\n",
                                          ("viscosity_points", "apart")),
     "one viscosity point twice": ("[lubricant]\nviscosity_points = [[40.0, 32.0], [40.0, 32.0]]\n",
-                                  ("viscosity_points",)),
+                                  ("viscosity points", "differ")),
     "a viscosity beyond any oil's": ("[lubricant]\nviscosity_points = [[40.0, 3.2e5], [100.0, 5.4]]\n",
                                      ("viscosity_points", "cSt")),
     "the density negative below T_max": ("[lubricant]\nT_rho_ref_C = -60.0\nalpha_rho = 0.003\nT_max_C = 300.0\n",
