@@ -149,11 +149,12 @@ def _check_lubricant(lubricant: Lubricant, points, source: str) -> None:
     draw ASTM D341's line through, a viscosity beyond any liquid's, or a density that falls below half its
     reference value (negative, with a large alpha_rho) before T_max_C."""
     temperatures = sorted(float(t) for t, _ in points)
-    if temperatures[-1] - temperatures[0] < MIN_VISCOSITY_SPAN_C:
-        raise ConfigError(f"{source}: [lubricant] viscosity_points span only {temperatures[-1] - temperatures[0]:.3g}"
-                          f" degC ({temperatures[0]:.7g} to {temperatures[-1]:.7g} degC); the line through them cannot "
-                          f"be extrapolated to [{lubricant.T_min_C:g}, {lubricant.T_max_C:g}] degC: give points at "
-                          f"least {MIN_VISCOSITY_SPAN_C:g} degC apart, such as the datasheet's 40 and 100 degC")
+    span, low_T, high_T = temperatures[-1] - temperatures[0], temperatures[0], temperatures[-1]
+    if span < MIN_VISCOSITY_SPAN_C:
+        raise ConfigError(f"{source}: [lubricant] viscosity_points span only {span:.3g} degC ({low_T:.10g} to "
+                          f"{high_T:.10g} degC); the line through them cannot be extrapolated to "
+                          f"[{lubricant.T_min_C:g}, {lubricant.T_max_C:g}] degC: give points at least "
+                          f"{MIN_VISCOSITY_SPAN_C:g} degC apart, such as the datasheet's 40 and 100 degC")
     ends = np.array([lubricant.T_min_C, lubricant.T_max_C])
     with np.errstate(all="ignore"):
         nu = lubricant.nu_unchecked(ends) * 1e6
