@@ -11,9 +11,17 @@ not write. The kinds of output:
 
 - ``"file"``: an existing file is replaced only with ``--overwrite``; a folder there is refused;
 - ``"folder"``: a folder the command writes files into; it must be new, empty, or an earlier
-  twinrig output (its marker file) with ``--overwrite``; it is created and marked up front;
+  twinrig output (its marker file) with ``--overwrite``; the command writes into a private sibling
+  ``.NAME.tmp-PID`` (marked as being written) that is swapped in when it ends (:func:`publish`);
 - ``"surrogate"``: a folder replaced whole when the work is done (:meth:`surrogates.base.Surrogate.save`);
   the same rule, checked up front, created only at the end.
+
+Every output is locked for the whole run (``.NAME.lock`` beside it, recording host, process, start and
+command: :mod:`physics.numerics.locks`), so a second run on it stops at once naming the first. The marker of
+a folder records only the files the run wrote; what appears in the folder while the run writes (a user's
+file, a file a user's hook writes) is kept, unrecorded, and so never deleted by a later ``--overwrite``.
+Every input that names an existing path must be a regular file or a folder: a FIFO, a socket or a device
+would block its reader for ever.
 """
 from __future__ import annotations
 
