@@ -4,7 +4,8 @@ A run takes ``.<name>.lock`` beside its output (created exclusively) and writes 
 it: process id, host, the process's start time (from ``/proc`` where there is one) and the command
 line. Another run finds it and stops with an error only if that very process still runs: same
 host, the id alive, the same start time (an id reused by an unrelated process is not a holder).
-A lock from another host cannot be checked and is respected; any other lock is stale and taken.
+A lock from another host cannot be checked and is respected; any other lock is stale and taken. A lock
+this very process holds is held once (:func:`hold` inside a run that took it already).
 """
 from __future__ import annotations
 
@@ -64,27 +65,77 @@ def live_holder(lock: Path) -> dict | None:
     return data
 
 
-@contextmanager
-def hold(path: Path):
-    """Hold ``.<name>.lock`` beside ``path`` for one run; a live run's lock is an :class:`OutputError`."""
-    lock = path.with_name(f".{path.name}.lock")
+def _mine(data: dict | None) -> bool:
+    """Whether a lock's record is this very process's (same host, id and start)."""
+    return (data is not None and data.get("host") == socket.gethostname() and data.get("pid") == os.getpid()
+            and data.get("start") == process_start(os.getpid()))
+
+
+def lock_name(path: Path) -> Path:
+    """The lock file of the output ``path``: ``.<name>.lock`` beside it."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.lock")
+
+
+def take(path: Path) -> bool:
+    """Take the lock of ``path`` for this process (a live run's lock is an :class:`OutputError` naming its host,
+    process and command). Returns False where this process already holds it (the caller must not release it)."""
+    lock = lock_name(path)
+    record = json.dumps(holder(os.getpid())).encode()
     for _ in range(2):
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            break
+            _create(lock, record)
+            return True
         except FileExistsError:
             data = live_holder(lock)
+            if _mine(data):
+                return False
             if data is not None:
                 raise OutputError(
                     f"{path}: another twinrig run (process {data['pid']}) is writing it (on {data.get('host')}: "
                     f"{data.get('command') or 'command unknown'}; lock file {lock}); wait for it to finish or choose "
                     "another output") from None
             lock.unlink(missing_ok=True)  # a stale lock of a run that died
-    else:
-        raise OutputError(f"{path}: cannot take the lock file {lock}")
+        except OSError as error:
+            raise OutputError(f"{path}: cannot take the lock file {lock} ({error.strerror or error})") from None
+    raise OutputError(f"{path}: cannot take the lock file {lock}")
+
+
+def _create(lock: Path, record: bytes) -> None:
+    """Create ``lock`` holding ``record``, whole or not at all (``FileExistsError`` where it exists): written
+    under a private name and hard-linked into place, so that no other run ever reads a lock still empty (and
+    takes it for a stale one). Where the file system has no hard links, created exclusively and then written."""
+    private = lock.with_name(f"{lock.name}.{os.getpid()}")
+    with open(private, "wb") as handle:
+        handle.write(record)
     try:
-        os.write(fd, json.dumps(holder(os.getpid())).encode())
-        os.close(fd)
+        os.link(private, lock)
+    except FileExistsError:
+        raise
+    except OSError:  # no hard links here (some network and FAT file systems)
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        try:
+            os.write(fd, record)
+        finally:
+            os.close(fd)
+    finally:
+        private.unlink(missing_ok=True)
+
+
+def release(path: Path) -> None:
+    """Remove the lock of ``path`` if this process holds it (another's is left alone)."""
+    lock = lock_name(path)
+    if _mine(live_holder(lock)):
+        lock.unlink(missing_ok=True)
+
+
+@contextmanager
+def hold(path: Path):
+    """Hold ``.<name>.lock`` beside ``path`` for one run (see :func:`take`); a lock this process already holds
+    (the command line takes one on every output for the whole run) is kept, and left to its taker to release."""
+    taken = take(path)
+    try:
         yield
     finally:
-        lock.unlink(missing_ok=True)
+        if taken:
+            release(path)
