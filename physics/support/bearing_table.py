@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, RectBivariateSpline
 
-from physics.numerics.checks import InputError, require_in_range
+from physics.numerics.checks import OutsideValidity, require_in_range
 
 # local cubic powers at s = 0, 1/3, 2/3, 1: the inverse Vandermonde turns 4 x 4 samples of a cell into
 # its bicubic coefficients a_mn of sum a_mn s^m t^n
@@ -92,7 +92,7 @@ class ForceDeflectionTable:
         """delta_b [m] and tangent [N/m] at force F [N] (positive, inside the table)."""
         v = np.log(force)
         if np.any(v > self.v[-1]) or np.any(v < self.v[0]):
-            raise InputError(
+            raise OutsideValidity(
                 f"force_N outside the tabulated range [{np.exp(self.v[0]):.3g}, {np.exp(self.v[-1]):.3g}] N"
             )
         return self.onset + np.exp(self.u_of_v(v)), np.exp(self.t_of_v(v))
@@ -140,11 +140,12 @@ class GapForceDeflectionTable:
         )
 
     def deflection(self, force: np.ndarray, gap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        require_in_range("bearing_gap_m", gap, self.gap_min, self.gap_max, unit="m")
+        # the table's span is the model's validity: a gap or a force beyond it is a point outside the model
+        require_in_range("bearing_gap_m", gap, self.gap_min, self.gap_max, unit="m", error=OutsideValidity)
         force, gap = np.broadcast_arrays(np.asarray(force, dtype=float), gap)
         v = np.log(force)
         if np.any(v > self.v_max) or np.any(v < self.v_min):
-            raise InputError(
+            raise OutsideValidity(
                 f"force_N outside the tabulated range [{np.exp(self.v_min):.3g}, {np.exp(self.v_max):.3g}] N"
             )
         grid = (self.gap_min, (self.gap_max - self.gap_min) / (self.n_gap - 1),

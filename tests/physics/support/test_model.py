@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from physics.numerics.checks import OutsideValidity
 from physics.support import network
 from physics.support.model import DEFAULT_RANGES, ConvergenceError, SupportModel
 from tests.paths import DATA, REPOSITORY
@@ -131,9 +132,11 @@ def test_bad_points_are_refused_with_the_point_and_the_range(model, column, valu
     points.loc[1, column] = value
     if column == "force_N" and value == 5000.0:  # hot oil, slow orbit: the cage alone cannot hold it
         points.loc[1, ["temperature_C", "frequency_Hz"]] = [100.0, 1.0]
-    with pytest.raises(ValueError, match=message) as error:
+    # a bad value is an InputError (a ValueError); a point outside the model's validity an OutsideValidity
+    with pytest.raises((ValueError, OutsideValidity), match=message) as error:
         model.evaluate(points)
     assert "point 1" in str(error.value)
+    assert isinstance(error.value, OutsideValidity) == (message == "eccentricity_ratio")
 
 
 def test_bad_columns_are_refused(model):
@@ -161,7 +164,7 @@ def test_any_point_gives_finite_outputs_or_a_clear_error(model, T, F, f):
     points = pd.DataFrame({"temperature_C": [T], "force_N": [F], "frequency_Hz": [f]})
     try:
         out = model.evaluate(points)
-    except (ValueError, ConvergenceError) as error:
+    except (ValueError, OutsideValidity, ConvergenceError) as error:  # a bad input, outside the model, no convergence
         assert any(name in str(error) for name in (*INPUTS, "eccentricity_ratio", "film_temperature_C", "converge"))
     else:
         assert np.isfinite(out.to_numpy()).all()
