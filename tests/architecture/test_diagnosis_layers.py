@@ -25,3 +25,17 @@ def test_the_order_names_every_subpackage():
 
     subpackages = {m.split(".")[2] for m in modules() if m.startswith("uq.diagnosis.") and m.count(".") >= 3}
     assert subpackages == set(ORDER)
+
+
+KINDS = ("uq.diagnosis.ladder.support", "uq.diagnosis.ladder.drivetrain")  # one module per model kind
+GENERIC = ("uq.diagnosis.ladder.ladder", "uq.diagnosis.ladder.refit", "uq.diagnosis.ladder.verdict",
+           "uq.diagnosis.ladder.protocol")
+
+
+def test_the_ladder_knows_no_model_kind_and_no_kind_knows_another():
+    """The one ladder runs over its protocol: it imports no kind's module, and a kind imports neither another
+    kind nor the ladder's loop (so a new kind is one new module beside them)."""
+    edges = [(a, b) for a, b, _ in internal_edges()]
+    assert not [(a, b) for a, b in edges if a in GENERIC and b in KINDS]
+    assert not [(a, b) for a, b in edges if a in KINDS and (b in KINDS or b in GENERIC[:3])]
+    assert {b for a, b in edges if a in KINDS} >= {"uq.diagnosis.ladder.protocol"}  # both speak the protocol
