@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, RectBivariateSpline
 
-from physics.numerics.checks import InputError, OutsideValidity, require_in_range
+from physics.numerics.checks import OutsideValidity, require_in_range
 
 # local cubic powers at s = 0, 1/3, 2/3, 1: the inverse Vandermonde turns 4 x 4 samples of a cell into
 # its bicubic coefficients a_mn of sum a_mn s^m t^n
@@ -92,7 +92,7 @@ class ForceDeflectionTable:
         """delta_b [m] and tangent [N/m] at force F [N] (positive, inside the table)."""
         v = np.log(force)
         if np.any(v > self.v[-1]) or np.any(v < self.v[0]):
-            raise InputError(
+            raise OutsideValidity(
                 f"force_N outside the tabulated range [{np.exp(self.v[0]):.3g}, {np.exp(self.v[-1]):.3g}] N"
             )
         return self.onset + np.exp(self.u_of_v(v)), np.exp(self.t_of_v(v))
@@ -140,8 +140,7 @@ class GapForceDeflectionTable:
         )
 
     def deflection(self, force: np.ndarray, gap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # beyond the table the model has no answer: a point outside its validity (a trial point of a fit is refused
-        # there, an input is reported as one)
+        # the table's span is the model's validity: a gap or a force beyond it is a point outside the model
         require_in_range("bearing_gap_m", gap, self.gap_min, self.gap_max, unit="m", error=OutsideValidity)
         force, gap = np.broadcast_arrays(np.asarray(force, dtype=float), gap)
         v = np.log(force)
