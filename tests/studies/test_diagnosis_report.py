@@ -155,11 +155,17 @@ def test_drivetrain_summary_is_markdown_with_p_values_in_words(drive):
 
 
 def test_the_json_lists_the_discrepancy_as_the_summary_does(d):
-    # the summary and the discrepancy figure order the hook-level corrections by evidence; so does the JSON
-    bics = [e["delta_bic"] for e in d.to_dict()["discrepancy"]]
-    assert bics == sorted(bics, reverse=True)
-    hooks = [e["hook"] for e in d.to_dict()["discrepancy_details"]]
-    assert hooks == [e["hook"] for e in d.to_dict()["discrepancy"]]
+    # one order in the summary, the figure and the JSON: physical and significant corrections first, each group by
+    # its evidence; the first of them is the one the report calls best supported
+    out = d.to_dict()
+    rows = {(r.hook, r.input): r for r in d.discrepancy}
+    listed = [rows[(e["hook"], e["input"])] for e in out["discrepancy"]]
+    keys = [(not (r.physical and r.significant), -r.delta_bic) for r in listed]
+    assert len(listed) >= 2 and keys == sorted(keys)
+    assert [e["hook"] for e in out["discrepancy_details"]] == [r.hook for r in listed]
+    text = d.summary()
+    shown = [r.hook for r in listed if r.significant and r.delta_bic > 0]
+    assert [text.index(f"- {h}:") for h in shown] == sorted(text.index(f"- {h}:") for h in shown)
 
 
 def test_one_chi2_per_model_version_and_ranges_of_the_data(d):

@@ -171,8 +171,8 @@ class Diagnosis:
             lines += ["", "Better than the noise alone, but not better than the baseline (delta BIC against the "
                       f"baseline at or below the threshold {self.threshold:.1f}, so no evidence for them): "
                       + ", ".join(r.effect for r in below) + "."]
-        for title, disc in (("Where the missing physics sits (a correction at each hook of the baseline, strongest "
-                             "evidence first)", self.discrepancy),
+        for title, disc in (("Where the missing physics sits (a correction at each hook of the baseline: physical "
+                             "ones first, each by its evidence)", self.discrepancy),
                             ("What is still missing beside the selected effects", self.discrepancy_final)):
             # a correction is listed where it has evidence (delta BIC > 0) and its band leaves out no correction
             shown = [d for d in by_evidence(disc) if d.significant and d.delta_bic > 0]

@@ -15,6 +15,7 @@ import numpy as np
 
 from uq.diagnosis.calibration.mismatch import FAR_SIGMA, ConfigurationCheck
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
+from uq.diagnosis.report.words import by_evidence
 from uq.diagnosis.screening.gates import DISCREPANCY_MARGIN
 
 SHIFT_SIGMA = 2.0  # a nuisance moved further than this from its prior's mean is reported as absorbing something
@@ -93,7 +94,7 @@ def best_explanation(selected, verdict: str, effect_bic: float, disc: list[Discr
 
     The discrepancy that competes is the physical, significant one (its one-sigma band leaves out no correction
     somewhere) with the most evidence (delta BIC): a band that holds zero is no discrepancy at all."""
-    top = max((d for d in disc if d.physical and d.significant), key=lambda d: d.delta_bic, default=None)
+    top = next((d for d in by_evidence(disc) if d.physical and d.significant), None)
     shifted = tuple(n.name for n in nuisances if n.absorbing)
     if verdict == "adequate":  # the baseline agrees with the data: nothing to explain, or only shifted nuisances
         top = None

@@ -14,8 +14,10 @@ EXPLANATION_KINDS = {"effect": "a catalogue effect", "discrepancy": "a correctio
 
 
 def by_evidence(entries: list[DiscrepancyRow]) -> list[DiscrepancyRow]:
-    """Hook-level corrections, strongest evidence (delta BIC) first."""
-    return sorted(entries, key=lambda d: -d.delta_bic)
+    """Hook-level corrections in the one order every output lists them (the summary, the JSON, the figure): the
+    physical and significant ones first (the best-supported explanation is the first of them), each group by
+    its evidence (delta BIC), strongest first."""
+    return sorted(entries, key=lambda d: (not (d.physical and d.significant), -d.delta_bic))
 
 
 WILD_FACTOR = 10.0  # a correction factor spanning more than this ratio is no physical change of one part
