@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from uq.diagnosis.report.diagnosis import Diagnosis
-from uq.diagnosis.report.words import change_words, mode_words, output_words, p_words, params_words
+from uq.diagnosis.report.words import change_words, mode_words, one_blank, output_words, p_words, params_words
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -59,4 +59,4 @@ class DrivetrainDiagnosis(Diagnosis):
             lines += ["", "Smallest effect this test matrix could detect:", ""]
             lines += [f"- {name}: {params_words(values, self.effect_parameters.get(name, ()))}"
                       for name, values in sizes.items()]
-        return "\n".join(lines) + "\n"
+        return one_blank("\n".join(lines)) + "\n"

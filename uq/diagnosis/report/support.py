@@ -8,7 +8,7 @@ import pandas as pd
 from scipy import stats
 
 from uq.diagnosis.report.diagnosis import Diagnosis
-from uq.diagnosis.report.words import WORDS, change_words, params_words, pct_words
+from uq.diagnosis.report.words import WORDS, change_words, one_blank, params_words, pct_words
 from uq.diagnosis.screening.candidates import CandidateRow
 
 OUT_INDEX = {"stiffness": 0, "damping": 1}
@@ -115,7 +115,7 @@ class SupportDiagnosis(Diagnosis):
             lines += ["", "Smallest effect this test matrix could detect:", ""]
             lines += [f"- {name}: {params_words(values, self.effect_parameters.get(name, ()))}"
                       for name, values in sizes.items()]
-        return "\n".join(lines) + "\n"
+        return one_blank("\n".join(lines)) + "\n"
 
     def _selected_lines(self, name: str) -> list[str]:
         """The effect's figures from the step where it was selected (its parameters, delta BIC, delta CV there)."""

@@ -1,6 +1,8 @@
 """The words of a diagnosis: phrases the summaries share (a hook's correction, a change, a p-value, a unit)."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
@@ -32,6 +34,11 @@ def hook_line(d: DiscrepancyRow) -> str:
         return (f"{head}: a factor from {y.min():.3g} to {y.max():.3g} over {d.input}, which no physical change "
                 f"of {d.hook} makes; a sign that a mode is mis-assigned or the hook stands in for another.")
     return f"{head}: {d.statement}."
+
+
+def one_blank(text: str) -> str:
+    """Markdown with at most one blank line between blocks (a section left out leaves no gap)."""
+    return re.sub(r"\n{3,}", "\n\n", text)
 
 
 def mode_words(label: int) -> str:
