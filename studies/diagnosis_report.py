@@ -29,6 +29,9 @@ OUT_INDEX = {"stiffness": 0, "damping": 1}
 COLORS = {"selected": "tab:green", "rejected": "tab:orange", "below": "tab:gray"}
 # tick labels of measured levels (2, 3.5, 6.1, ... N m): three significant digits, not 3.49736
 TICKS = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:.0f}" if abs(v) >= 100 else f"{v:.3g}")
+# the minor ticks of a log axis over few decades: 2 and 5 of each decade labelled, the rest left bare (no crowding)
+TWO_FIVE = matplotlib.ticker.FuncFormatter(
+    lambda v, _: f"{v:.3g}" if v > 0 and round(v / 10 ** np.floor(np.log10(v)), 6) in (2.0, 5.0) else "")
 
 
 def matrix(d) -> str:
@@ -169,7 +172,7 @@ def plot_ladder(d, axes=None):
     ax2.set_ylim(min(0.5, 0.5 * min(chi2)), max(2.0, max(chi2)) * 4.0)
     ax2.yaxis.set_major_formatter(TICKS)  # 0.6, 2, 4, not 6 x 10^-1
     low, high = ax2.get_ylim()
-    ax2.yaxis.set_minor_formatter(TICKS if high / low < 30 else matplotlib.ticker.NullFormatter())  # few decades
+    ax2.yaxis.set_minor_formatter(TWO_FIVE if high / low < 30 else matplotlib.ticker.NullFormatter())
     rmse = [100 * v for r in d.ladder for v in r.rmse_rel.values()]
     for a in axes:
         a.set_xticks(x, [textwrap.fill(t, 16) for t in labels])

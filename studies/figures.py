@@ -13,6 +13,8 @@ The words on a figure come from here too, so that every study writes them alike:
   ``"axial acceleration at P5"``, ``"bearing:output:3:y RMS [N]"`` ->
   ``"output-shaft bearing 3, y force, RMS (N)"``);
 - :func:`condition` writes an operating condition for a title (``"30 °C, 1200 N, 40 Hz"``);
+- :func:`distinct_colours` gives many curves colours that never repeat, :func:`place_label` puts a point's
+  label where it covers no other label or marker;
 - :func:`problems` lists what a reader would miss on a figure (an axis without a label or a
   unit, a figure without a title, an ASCII unit such as ``um`` or ``degC``) and what a reader
   could not read (tick labels that overlap, a note that runs out of its axes or across a line
