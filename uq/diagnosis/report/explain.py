@@ -16,7 +16,7 @@ import numpy as np
 from uq.diagnosis.calibration.mismatch import FAR_SIGMA, ConfigurationCheck
 from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
-from uq.diagnosis.report.words import SHIFT_SIGMA, absorbing_words
+from uq.diagnosis.report.words import SHIFT_SIGMA, absorbing_words, by_evidence
 from uq.diagnosis.screening.gates import DISCREPANCY_MARGIN
 
 
@@ -101,7 +101,7 @@ def best_explanation(selected, verdict: Verdict, effect_bic: float, disc: list[D
 
     The discrepancy that competes is the physical, significant one (its one-sigma band leaves out no correction
     somewhere) with the most evidence (delta BIC): a band that holds zero is no discrepancy at all."""
-    top = max((d for d in disc if d.physical and d.significant), key=lambda d: d.delta_bic, default=None)
+    top = next((d for d in by_evidence(disc) if d.physical and d.significant), None)
     shifted = tuple(n.name for n in nuisances if n.moved)
     if verdict is Verdict.ADEQUATE:  # the baseline agrees with the data: nothing to explain, or only shifted nuisances
         top = None

@@ -1,6 +1,8 @@
 """The words of a diagnosis: phrases the summaries share (a hook's correction, a change, a p-value, a unit)."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
@@ -35,8 +37,10 @@ def absorbing_words(n) -> str | None:
 
 
 def by_evidence(entries: list[DiscrepancyRow]) -> list[DiscrepancyRow]:
-    """Hook-level corrections, strongest evidence (delta BIC) first."""
-    return sorted(entries, key=lambda d: -d.delta_bic)
+    """Hook-level corrections in the one order every output lists them (the summary, the JSON, the figure): the
+    physical and significant ones first (the best-supported explanation is the first of them), each group by
+    its evidence (delta BIC), strongest first."""
+    return sorted(entries, key=lambda d: (not (d.physical and d.significant), -d.delta_bic))
 
 
 WILD_FACTOR = 10.0  # a correction factor spanning more than this ratio is no physical change of one part
@@ -51,6 +55,11 @@ def hook_line(d: DiscrepancyRow) -> str:
         return (f"{head}: a factor from {y.min():.3g} to {y.max():.3g} over {d.input}, which no physical change "
                 f"of {d.hook} makes; a sign that a mode is mis-assigned or the hook stands in for another.")
     return f"{head}: {d.statement}."
+
+
+def one_blank(text: str) -> str:
+    """Markdown with at most one blank line between blocks (a section left out leaves no gap)."""
+    return re.sub(r"\n{3,}", "\n\n", text)
 
 
 def mode_words(label: int) -> str:
