@@ -5,11 +5,10 @@ in this order: the headline (the verdict of the run, in a box coloured by ``stat
 warnings, the figures of the folder (embedded as base64 PNG, so the page opens offline and can
 be mailed alone), the tables (CSV files of the folder, the first rows of long ones; the run's
 ``summary.json`` as name/value pairs; a Markdown summary rendered as HTML), and last the run
-block: the command line, the settings, the input files with their SHA-256, the seed, the code
-version, the configuration and the time. Every value is written by its meaning
-(:mod:`studies.report_format`): no ``nan``, ``[]`` or 17-digit floats. A study that hid something in
-its data states it (``truth``) under the headline. The page loads nothing from the network: no
-script, no font, no style sheet outside it.
+block: the command line, the settings, the input files with their SHA-256, the seed, the code version,
+the configuration and the time. Every value is written by its meaning (:mod:`studies.report_format`): no
+``nan``, ``[]`` or 17-digit floats. A study that hid something in its data states it (``truth``) under the
+headline. The page loads nothing from the network: no script, no font, no style sheet outside it.
 
 A ``report.json`` beside it keeps the title, headline, status, truth and the run block, so that
 :func:`write_index` (``twinrig report DIR...``) can join several runs into one index page.
@@ -32,10 +31,8 @@ import html
 import json
 import os
 import shlex
-import struct
 import sys
 import warnings as python_warnings
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,6 +40,7 @@ import pandas as pd
 
 from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_write, user_path
+from studies.png_captions import caption_of
 from studies.report_format import cell, header, markdown_html
 from surrogates.provenance import code_version, jsonable
 
@@ -226,43 +224,6 @@ def recording_warnings():
             yield found
         finally:
             _RECORDED.remove(found)
-
-
-def caption_of(path: Path, captions: dict | None = None) -> str:
-    """A figure's caption: ``captions[name]`` where given, else the title stored in its PNG ("Title" text chunk,
-    written by :func:`studies.figures.save`) as a sentence, else its name in words."""
-    given = (captions or {}).get(path.name)
-    if given:
-        return given
-    title = png_text(path).get("Title", "") if path.is_file() else ""
-    if not title:
-        return path.stem.replace("_", " ").capitalize() + "."
-    return title[0].upper() + title[1:] + ("" if title.endswith(".") else ".")
-
-
-def png_text(path: Path) -> dict:
-    """The text chunks (tEXt, zTXt, iTXt) of a PNG file: keyword -> text (empty for another format)."""
-    data = Path(path).read_bytes()
-    if data[:8] != b"\x89PNG\r\n\x1a\n":
-        return {}
-    found, i = {}, 8
-    while i + 8 <= len(data):
-        length, kind = struct.unpack(">I4s", data[i:i + 8])
-        chunk = data[i + 8:i + 8 + length]
-        if kind in (b"tEXt", b"zTXt", b"iTXt"):
-            key, _, rest = chunk.partition(b"\0")
-            if kind == b"tEXt":
-                text = rest.decode("latin-1")
-            elif kind == b"zTXt":
-                text = zlib.decompress(rest[1:]).decode("latin-1")
-            else:  # iTXt: compression flag, method, language and translated keyword, then the text
-                flag, body = rest[0], rest[2:].split(b"\0", 2)[-1]
-                text = (zlib.decompress(body) if flag else body).decode("utf-8")
-            found[key.decode("latin-1")] = text
-        if kind == b"IEND":
-            break
-        i += 12 + length
-    return found
 
 
 def file_hash(path, sha256: str | None = None) -> dict:
