@@ -214,9 +214,10 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
 
 
 def _batch(array: np.ndarray, shape: tuple | None) -> np.ndarray:
-    """A user's result spread over the batch (a constant, one value for all points) as its own array."""
+    """A user's result spread over the batch (a constant, one value for all points) as its own array; an input
+    handed back unchanged (a read-only view) is copied, so the solver may write into what it gets."""
     if shape is None or array.shape == shape:
-        return array
+        return array if array.flags.writeable else array.copy()
     return np.array(np.broadcast_to(array, shape))
 
 

@@ -200,3 +200,11 @@ def test_parameters_of_one_name_and_an_effect_without_parameters_are_refused():
         check_effect(Twice())
     with pytest.raises(InputError, match="'bare'.*no parameters"):
         check_effect(Bare())
+
+
+def test_an_input_handed_back_comes_back_as_an_array_the_solver_may_write_into():
+    """A user's hook gets read-only views; one that returns its input unchanged (every identity hook of
+    BaseEffect does) must not hand the solver a read-only array: the network's step halving writes into it."""
+    out = call_hook(_user(lambda K: K), "bearing_stiffness", {"a": np.full(2, 0.5)}, K, T)
+    out[0] = 3.0e8  # as the solver does
+    np.testing.assert_array_equal(K, [1.0e8, 2.0e8])  # and the caller's array is untouched
