@@ -55,6 +55,19 @@ LIMITS = {
 }
 
 
+# hooks handed the quantities they return (after ``p``): a value the model itself handed in (a rigid element's
+# 1e30 N/m) is within range on the way back
+HANDED = {"clearance": 1, "cage_stiffness": 1, "bearing_stiffness": 1, "film": 2}
+
+
+def _admitting(limit: tuple | None, handed) -> tuple | None:
+    """``limit`` widened to the largest value the model handed the hook (what comes back unchanged is no error)."""
+    if limit is None or not isinstance(handed, np.ndarray) or handed.size == 0:
+        return limit
+    largest = float(np.nanmax(np.abs(handed.astype(float)), initial=0.0))
+    return (max(limit[0], largest), limit[1])
+
+
 class EffectError(InputError):
     """A user's effect misbehaved: the message names the effect, the hook and the problem."""
 
@@ -200,7 +213,8 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
     if elapsed > HOOK_SECONDS:
         raise EffectError(slow.format(elapsed, ""))
     signs = SIGNS.get(hook, (None,))
-    limits = LIMITS.get(hook, (None,) * len(signs))
+    limits = tuple(_admitting(limit, args[1 + i]) if i < HANDED.get(hook, 0) else limit
+                   for i, limit in enumerate(LIMITS.get(hook, (None,) * len(signs))))
     shape = _batch_shape(args) if shape is None else tuple(shape)
     if len(signs) > 1:
         if not isinstance(out, (tuple, list)) or len(out) != len(signs):

@@ -208,3 +208,13 @@ def test_an_input_handed_back_comes_back_as_an_array_the_solver_may_write_into()
     out = call_hook(_user(lambda K: K), "bearing_stiffness", {"a": np.full(2, 0.5)}, K, T)
     out[0] = 3.0e8  # as the solver does
     np.testing.assert_array_equal(K, [1.0e8, 2.0e8])  # and the caller's array is untouched
+
+
+def test_a_value_the_model_hands_in_beyond_the_range_comes_back_unrefused():
+    """A support without a bearing hands the bearing hook a rigid element's 1e30 N/m (beyond the 1e11 N/m of any
+    real stiffness): handed back unchanged, or made softer, it is the model's own value, not the hook's error."""
+    rigid = np.full(2, 1e30)
+    out = call_hook(_user(lambda K: K), "bearing_stiffness", {"a": np.full(2, 0.5)}, rigid, T)
+    np.testing.assert_array_equal(out, rigid)
+    with pytest.raises(EffectError, match="beyond the physical range"):
+        call_hook(_user(lambda K: K * 1e25), "bearing_stiffness", {"a": np.full(2, 0.5)}, K, T)
