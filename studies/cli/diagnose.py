@@ -15,19 +15,14 @@ diagnosis.json); ``--json`` the diagnosis alone. The candidates are the model's 
 (:func:`physics.effects.catalogue`), the effects of the installed packages' entry-point group
 ``twinrig.effects`` and those of every ``--effects`` file or module, less ``--exclude``, or only
 ``--only`` (comma-separated names; both may repeat). How a file or module offers its effects:
-docs/user-effects.md (:func:`effects_of`). The study is :mod:`studies.hidden_effect`.
+docs/user-effects.md (:func:`physics.effects.plugins.effects_of`). The study is :mod:`studies.hidden_effect`.
 """
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.metadata
-import importlib.util
-import sys
-import traceback
 from pathlib import Path
 
-from physics.effects import BaseEffect, DrivetrainEffect, Effect
+from physics.effects.plugins import user_effects
 from physics.numerics.checks import InputError
 from physics.numerics.files import atomic_write, strict_dumps
 from studies.cli.common import declare_outputs
@@ -35,8 +30,6 @@ from studies.cli.configs import announce
 from studies.cli.progress import Steps
 from uq.diagnosis.selection import resolve_candidates
 from uq.diagnosis.targets import as_target
-
-ENTRY_POINT_GROUP = "twinrig.effects"
 
 
 def register(commands, studies) -> None:
@@ -67,9 +60,9 @@ def register(commands, studies) -> None:
 
     s = studies.add_parser("hidden-effect", help="hide an effect in synthetic data, diagnose it, watch the error fall")
     s.add_argument("-o", "--output", required=True, help="output folder")
-    s.add_argument("--effect", default="end_seals",
+    s.add_argument("--effect", default=None,
                    help="a catalogue (or --effects) effect, 'none', 'rising_damping' or 'force_squared' "
-                        "(default end_seals)")
+                        "(default: the model's, end_seals for the support, clutch_lash for the drivetrain)")
     s.add_argument("--seed", type=int, default=0, help="seed of the synthetic measurements' noise")
     s.add_argument("--model", default="support", choices=["support", "drivetrain"],
                    help="hide a support effect or a drivetrain effect (modal frequencies against torque; "
@@ -142,18 +135,14 @@ def run_hidden_effect(args) -> int:
     kind = "drivetrain" if model == "drivetrain" else "rig" if source == "rig" else "support"
     machine = model_of(kind, getattr(args, "config", None))
     target = as_target(machine)
-    try:
-        if model == "drivetrain":
-            effect = "clutch_lash" if args.effect == "end_seals" else args.effect  # the support's default
-            result = run_drivetrain(args.output, effect, args.seed, candidates_for(target, args.effects),
-                                    model=target.model)
-        else:
-            result = run(args.output, args.effect, args.seed, source, candidates_for(target, args.effects),
-                         model=target.model)
-    except InputError as error:
-        raise InputError(f"--effect: {error}") from error
+    effect = target.default_effect if args.effect is None else args.effect
+    candidates = candidates_for(target, args.effects)
+    if model == "drivetrain":
+        result = run_drivetrain(args.output, effect, args.seed, candidates, model=target.model)
+    else:
+        result = run(args.output, effect, args.seed, source, candidates, model=target.model)
     d, hidden = result.diagnosis, result.hidden
-    name = next(iter(hidden)) if hidden else args.effect
+    name = next(iter(hidden)) if hidden else effect
     outcome = "as expected" if result.as_expected else "NOT as expected"
     print(f"hidden: {hidden_words(hidden, target.catalogue()) or name} -> verdict {d.verdict}, "
           f"selected {list(d.selected)} ({result.expected}: {outcome})")
@@ -165,100 +154,11 @@ def run_hidden_effect(args) -> int:
 # -- user effects -----------------------------------------------------------------------------------
 def candidates_for(model, sources=(), entry_points: bool = True) -> tuple:
     """The model's catalogue, then the effects of the entry-point group and of each source that fit the model
-    (``model``: a model, its diagnosis target or the name of a reference configuration)."""
+    (``model``: a model, its diagnosis target or the name of a reference configuration;
+    :func:`physics.effects.plugins.user_effects` loads them)."""
     target = as_target(model)
-    found = []
-    if entry_points:
-        for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-            try:
-                obj = ep.load()
-            except Exception as error:  # a broken plug-in is the user's to fix: name it
-                raise InputError(f"entry point {ep.name!r} of {ENTRY_POINT_GROUP!r} ({ep.value}) fails to load: "
-                                f"{error}") from None
-            found += [e for e in effects_of(obj, f"entry point {ep.name!r}") if target.accepts(e)]
-    for source in sources:
-        effects = [e for e in effects_of(load_source(source), source) if target.accepts(e)]
-        if not effects:
-            raise InputError(f"--effects {source}: no effect for the {target.kind} model in it (docs/user-effects.md)")
-        found += effects
-    return resolve_candidates(target.catalogue() + tuple(found), target)  # names unique, the protocol offered
-
-
-def load_source(source: str):
-    """A module from a Python file (``*.py`` or an existing path) or an importable dotted name."""
-    path = Path(source)
-    if source.endswith(".py") or path.exists():
-        if path.is_dir():
-            raise InputError(f"--effects {source}: is a folder; give a Python file (*.py) or an importable module")
-        if not path.is_file():
-            raise InputError(f"--effects {source}: no such file")
-        name = f"twinrig_user_effects.{path.stem}"
-        spec = importlib.util.spec_from_file_location(name, path)
-        if spec is None or spec.loader is None:
-            raise InputError(f"--effects {source}: not a Python file (give a *.py file)")
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module  # dataclasses resolve their module while the file runs
-        try:
-            spec.loader.exec_module(module)
-        except BaseException as error:  # noqa: BLE001 - the user's file: any failure is named with its place
-            sys.modules.pop(name, None)
-            if isinstance(error, KeyboardInterrupt):
-                raise
-            raise InputError(f"--effects {source}: {_failure(error, path)}") from None
-        return module
-    try:
-        return importlib.import_module(source)
-    except ModuleNotFoundError as error:
-        if error.name and source.startswith(error.name):
-            raise InputError(f"--effects {source}: neither a Python file nor an importable module ({error})") from None
-        raise InputError(f"--effects {source}: importing it fails: {error}") from None
-    except Exception as error:  # noqa: BLE001 - the user's module
-        raise InputError(f"--effects {source}: importing it fails: {_failure(error, None)}") from None
-
-
-def _failure(error: BaseException, path: Path | None) -> str:
-    """What went wrong in a user's effects file, with the file and line."""
-    if isinstance(error, SyntaxError):
-        return f"{error.filename or path}, line {error.lineno}: {type(error).__name__}: {error.msg}"
-    frames = traceback.extract_tb(error.__traceback__)
-    mine = [f for f in frames if path is None or Path(f.filename).resolve() == path.resolve()] or frames
-    where = f"{mine[-1].filename}, line {mine[-1].lineno}: " if mine else ""
-    return f"{where}{type(error).__name__}: {error}"
-
-
-def effects_of(obj, origin: str) -> list:
-    """The effects an object offers (docs/user-effects.md).
-
-    A module: its ``EFFECTS`` sequence if it has one, else every effect instance at its top level
-    and every effect class defined in it (instantiated without arguments); a sequence: its
-    items; a class: an instance; an instance: itself.
-    """
-    if isinstance(obj, type(sys)):
-        if hasattr(obj, "EFFECTS"):
-            items = list(obj.EFFECTS)
-        else:
-            items = [v for v in vars(obj).values() if is_effect(v) or (
-                isinstance(v, type) and issubclass(v, (BaseEffect, DrivetrainEffect)) and v.__module__ == obj.__name__)]
-    elif isinstance(obj, (list, tuple)):
-        items = list(obj)
-    else:
-        items = [obj]
-    out = []
-    for item in items:
-        try:
-            effect = item() if isinstance(item, type) else item
-        except Exception as error:  # noqa: BLE001 - the user's class
-            raise InputError(f"{origin}: making {item.__name__}() fails: {_failure(error, None)}") from None
-        if not is_effect(effect):
-            raise InputError(f"{origin}: {item!r} is not an effect (a BaseEffect or DrivetrainEffect, or an object "
-                            "with a name, parameters and the hooks of physics.effects.Effect)")
-        if not any(e == effect for e in out):
-            out.append(effect)
-    return out
-
-
-def is_effect(obj) -> bool:
-    return isinstance(obj, (Effect, DrivetrainEffect)) and not isinstance(obj, type)
+    found = user_effects(sources, accepts=target.accepts, kind=target.kind, entry_points=entry_points)
+    return resolve_candidates(target.catalogue() + found, target)  # names unique, the protocol offered
 
 
 def select(pool: tuple, only, exclude) -> tuple:

@@ -75,6 +75,7 @@ class SupportTarget(_Provenance):
 
     model: SupportModel
     kind: ClassVar[str] = "support"
+    default_effect: ClassVar[str] = "end_seals"  # what the hidden-effect study hides by default
     max_effects: ClassVar[int] = 3  # default of diagnose(max_effects=None)
     hook_top: ClassVar[int] = 4  # hooks of the discrepancy refitted in full after the linear screen
     limit_refits: ClassVar[bool] = True  # a parameter on its plausible bound is refitted within its physical limit
@@ -163,6 +164,7 @@ class DrivetrainTarget(_Provenance):
 
     model: DrivetrainModel
     kind: ClassVar[str] = "drivetrain"
+    default_effect: ClassVar[str] = "clutch_lash"
     max_effects: ClassVar[int] = 2
     limit_refits: ClassVar[bool] = False  # its candidates are refitted in their plausible ranges only
 

@@ -5,7 +5,7 @@ import json
 import pandas as pd
 import pytest
 
-from physics.effects import EffectValues, catalogue
+from physics.effects import EffectValues, catalogue, plugins
 from physics.numerics.checks import InputError
 from studies.cli import diagnose as diagnose_cli
 from studies.cli.main import main
@@ -44,7 +44,20 @@ def test_diagnose_bad_file_is_a_clean_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bad.csv: row 2, column 'damping_Ns_per_m'" in err and "Traceback" not in err
     assert main(["study", "hidden-effect", "-o", str(tmp_path / "he"), "--effect", "nope"]) == 2
-    assert "--effect" in capsys.readouterr().err  # refused for the effect (a new folder: not for the output)
+    err = capsys.readouterr().err  # refused for the effect (a new folder: not for the output)
+    assert "effect 'nope': choose one of" in err and "end_seals" in err
+
+
+def test_hidden_effect_errors_keep_their_own_label_and_the_default_comes_from_the_target(tmp_path, capsys):
+    """A failure that is not the effect's is not labelled --effect; each model kind hides its own default."""
+    assert main(["study", "hidden-effect", "-o", str(tmp_path / "he"), "--effects", str(tmp_path / "no.py")]) == 2
+    err = capsys.readouterr().err
+    assert "no.py: no such file" in err and "--effect:" not in err
+    from uq.diagnosis.targets import as_target
+
+    for kind, default in (("support", "end_seals"), ("rig", "end_seals"), ("drivetrain", "clutch_lash")):
+        target = as_target(kind)
+        assert target.default_effect == default and default in [e.name for e in target.catalogue()]
 
 
 @pytest.mark.slow
@@ -63,7 +76,7 @@ EXAMPLE = REPOSITORY / "docs" / "examples" / "my_effects.py"
 
 def test_diagnose_finds_the_documented_user_effect(tmp_path, capsys):
     """docs/examples/my_effects.py hidden in the data is found by `twinrig diagnose --effects`."""
-    warm = diagnose_cli.effects_of(diagnose_cli.load_source(str(EXAMPLE)), "example")[0]
+    warm = plugins.effects_of(plugins.load_source(str(EXAMPLE)), "example")[0]
     df = hidden_effect_measurements((EffectValues(warm, {"h0": 4e-9}),), seed=5)
     csv = tmp_path / "m.csv"
     df.to_csv(csv, index=False)
@@ -81,9 +94,9 @@ def test_effects_from_a_module_and_the_entry_point_group(tmp_path, monkeypatch):
     (tmp_path / "plugin_fx.py").write_text(EXAMPLE.read_text().replace("EFFECTS = (WarmHousing(),)\n", ""))
     monkeypatch.syspath_prepend(str(tmp_path))
     # a module without EFFECTS: the effect classes defined in it (BaseEffect, imported, is not one)
-    assert [e.name for e in diagnose_cli.effects_of(diagnose_cli.load_source("plugin_fx"), "m")] == ["warm_housing"]
+    assert [e.name for e in plugins.effects_of(plugins.load_source("plugin_fx"), "m")] == ["warm_housing"]
     ep = importlib.metadata.EntryPoint(name="warm", value="plugin_fx:WarmHousing", group="twinrig.effects")
-    monkeypatch.setattr(diagnose_cli.importlib.metadata, "entry_points",
+    monkeypatch.setattr(plugins.importlib.metadata, "entry_points",
                         lambda group: [ep] if group == "twinrig.effects" else [])
     pool = diagnose_cli.candidates_for("support")
     assert [e.name for e in pool] == [e.name for e in catalogue("support")] + ["warm_housing"]
