@@ -50,8 +50,8 @@ def ball_deflection(bearing, force, gap):
 
     Only the bracketing grid of :func:`harmonic_balance` reaches the clip (tiny orbits).
     """
-    if getattr(bearing, "gap", None) is None:  # a table bearing (its curve continued beyond it) or no bearing
-        if getattr(bearing, "rigid", False):
+    if bearing.gap is None:  # a table bearing (its curve continued beyond it) or no bearing
+        if bearing.rigid:
             return np.zeros(np.shape(force))
         return bearing.extended_deflection(np.maximum(force, bearing.force_range[0]))
     if np.all(gap == bearing.gap):
@@ -106,7 +106,7 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
         m_j = m_j + mods.added_mass(FilmState(mu, rho, omega, eps_f, s.sfd.R, s.sfd.L, c_f))
     Z_p = p["K_sc"] + p["K_x"] + K_sfd + 1j * omega * (C_sfd + p["C_x"]) - m_j * omega**2
     ball = np.abs(Z_p) * e  # the balls carry what the journal's supports carry
-    if getattr(s.bearing, "rigid", False):  # no bearing: shaft and journal move as one
+    if s.bearing.rigid:  # no bearing: shaft and journal move as one
         K_b = np.full(np.shape(e), np.inf)
     elif rig.bearing_law == "linear":
         K_b = K_b0 * np.ones_like(e)
@@ -276,7 +276,7 @@ def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, c
     A[:, 0, 2] = A[:, 1, 3] = 1.0
     spring = -(K_ball_max + s.cage.K_sc)[:, None, None] * np.eye(2)
     # without a bearing the journal carries the shaft: one body of both masses
-    m_j = rig.journal_mass + (s.mass if getattr(s.bearing, "rigid", False) else 0.0)
+    m_j = rig.journal_mass + (s.mass if s.bearing.rigid else 0.0)
     A[:, 2:, :2] = (spring + J[:, :, :2]) / m_j
     if rig.integrator == "rk4" or rig.film_law == "2pi":
         A[:, 2:, 2:] = J[:, :, 2:] / m_j

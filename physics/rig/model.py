@@ -212,7 +212,7 @@ def condition_parameters(rig: Rig, cond: dict):
     require_point("frequency_Hz", cond["frequency_Hz"])
     c = require_point("clearance_m", cond.get("clearance_m", np.full_like(F, s.sfd.c)))
     K_sc = require_point("cage_stiffness_N_per_m", cond.get("cage_stiffness_N_per_m", np.full_like(F, s.cage.K_sc)))
-    nominal_gap = getattr(s.bearing, "gap", None)  # None: a bearing without fit gap (a table, no bearing)
+    nominal_gap = s.bearing.gap  # None: a bearing without fit gap (a table, no bearing)
     if nominal_gap is None and np.any(np.asarray(cond.get("bearing_gap_m", 0.0)) != 0.0):
         raise InputError("bearing_gap_m: this support's bearing has no fit gap (a force-deflection table or no "
                          "bearing); drop the bearing_gap_m column")
@@ -224,7 +224,7 @@ def condition_parameters(rig: Rig, cond: dict):
         from physics.rig.effects import RigEffects
 
         fx = RigEffects(rig.effects, F.size)
-        if getattr(s.bearing, "rigid", False) and fx.mods.uses("bearing_stiffness"):
+        if s.bearing.rigid and fx.mods.uses("bearing_stiffness"):
             raise InputError("this support has no bearing: the rig takes no effect on the bearing stiffness "
                              "(a compliance in series with the journal is not modelled on a rigid element)")
         K_x, C_x = fx.mods.parallel(T_s, 2.0 * np.pi * cond["frequency_Hz"])
@@ -258,5 +258,5 @@ def linear_coefficients(rig: Rig, conditions) -> tuple:
 
 def gap_or_none(rig: Rig, p: dict):
     """The per-condition bearing gap, or None where all equal the bearing's (the model's 1-D table)."""
-    nominal = getattr(rig.support.bearing, "gap", None)
+    nominal = rig.support.bearing.gap
     return None if nominal is None or np.all(p["gap"] == nominal) else p["gap"]

@@ -107,8 +107,8 @@ def simulate(rig: Rig, conditions, duration_s: float, excitation=None, progress:
     m, m_j, K_sc, c = p["m"], rig.journal_mass, p["K_sc"], p["c"]
     film = Film.of_rig(rig, K_sfd_lin, C_sfd_lin)  # the film's constants, once per run
     heat = lub.c_p * p["Q"]
-    gap = getattr(s.bearing, "gap", None) if gap_or_none(rig, p) is None else p["gap"]  # a scalar broadcasts faster
-    rigid = bool(getattr(s.bearing, "rigid", False))  # no bearing: shaft and journal are one body
+    gap = s.bearing.gap if gap_or_none(rig, p) is None else p["gap"]  # a scalar broadcasts faster
+    rigid = s.bearing.rigid  # no bearing: shaft and journal are one body
     m_body = m_j + m if rigid else m_j  # the mass the journal's forces move
     fx_eff = p["effects"]  # None: the baseline rig, its code path unchanged
     journal = _JournalEffects(rig, p, lin, omega0) if fx_eff is not None else None
@@ -317,7 +317,7 @@ class _JournalEffects:
         self.rig, self.p, self.omega = rig, p, omega
         self.fx = p["effects"]
         s = rig.support
-        if getattr(s.bearing, "rigid", False):  # no bearing: nothing in series to soften
+        if s.bearing.rigid:  # no bearing: nothing in series to soften
             self.h, self.series = np.zeros_like(p["F"]), False
         else:
             ball = np.abs(lin.K_b * (lin.shaft_phasor - lin.journal_phasor))  # what the balls carry at the start

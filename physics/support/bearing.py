@@ -160,6 +160,7 @@ class FourPointContactBearing:
     axial_preload: float = 0.0
 
     contacts_per_ball: ClassVar[float] = 2.0  # two diagonal contact pairs act on each ball's radial line
+    rigid: ClassVar[bool] = False  # an elastic series element
 
     def __post_init__(self) -> None:
         require_in_range("axial_preload", self.axial_preload, 0.0, 1e6, unit="N")

@@ -16,16 +16,19 @@
 - :class:`NoBearing`: no bearing at all, a damper test article on its centring spring alone: the
   series bearing is rigid (deflection 0), the support is the parallel branch. It has no fit gap.
 
-Every kind offers what the network and the rig call: ``deflection(F, gap=None)`` (orbit
-deflection and tangent stiffness at a force), ``orbit_force(delta, gap=None)``, ``force_2d``,
-``tangent_2d``, ``contact_onset`` and ``rigid``. A bearing with a fit clearance has the attribute
-``gap``; one without has none: ``getattr(bearing, "gap", None) is None`` tells them apart.
+Every kind is a :class:`Bearing`: what the network and the rig call (``deflection(F, gap=None)``, the
+orbit deflection and tangent stiffness at a force; ``orbit_force(delta, gap=None)``; ``contact_onset``,
+``in_contact``, ``solve_deflection``), whether it is ``rigid`` and its fit clearance ``gap`` (None for a
+bearing without one). A bearing that is not rigid is also an :class:`ElasticBearing`: its force and
+tangent in the plane (``force_2d``, ``tangent_2d``) drive the rig's time domain. A configuration file
+picks a kind by ``[bearing] type`` from :data:`physics.support.config.BEARING_KINDS`: a new kind is its
+class and one entry there.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import ClassVar
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
@@ -36,6 +39,61 @@ from physics.support.ranges import check_curve
 
 J_R_ZERO_CLEARANCE = 0.2288
 """Harris' radial integral J_r(0.5) of a radial ball bearing with zero clearance."""
+
+Gap = np.ndarray | float | None
+"""A bearing gap argument: per point, one value, or None for the bearing's own."""
+
+
+@runtime_checkable
+class Bearing(Protocol):
+    """The bearing in series with the damper, as the network model and the rig call it.
+
+    ``gap`` is the fit clearance [m] (None: the kind has none, and a ``gap`` argument other than 0 is refused);
+    ``rigid`` marks a series element of infinite stiffness (no bearing).
+    """
+
+    @property
+    def gap(self) -> float | None: ...
+
+    @property
+    def rigid(self) -> bool: ...
+
+    def deflection(self, force: np.ndarray, gap: Gap = None) -> tuple[np.ndarray, np.ndarray]:
+        """Orbit deflection [m] carrying the force [N] and the tangent stiffness [N/m] there."""
+        ...
+
+    def orbit_force(self, delta: np.ndarray, gap: Gap = None) -> tuple[np.ndarray, np.ndarray]:
+        """Orbit-mean force [N] and its tangent [N/m] at the orbit radius delta [m]."""
+        ...
+
+    def contact_onset(self, gap: Gap = None) -> np.ndarray:
+        """Radial displacement [m] at which the first contact closes."""
+        ...
+
+    def in_contact(self, delta: np.ndarray, gap: Gap = None) -> np.ndarray:
+        """True where the orbit radius delta [m] closes a contact."""
+        ...
+
+    def solve_deflection(self, force: float, gap: float | None = None) -> float:
+        """The deflection [m] of one force [N] (a scalar)."""
+        ...
+
+
+@runtime_checkable
+class ElasticBearing(Bearing, Protocol):
+    """A bearing that is not rigid: its restoring force and tangent in the plane, for the rig's time domain."""
+
+    def secant(self, delta: np.ndarray, gap: Gap = None) -> np.ndarray:
+        """Orbit secant stiffness F(delta) / delta [N/m]."""
+        ...
+
+    def force_2d(self, x: np.ndarray, y: np.ndarray, gap: Gap = None) -> tuple[np.ndarray, np.ndarray]:
+        """Restoring force (Fx, Fy) [N] at the inner ring's displacement (x, y) [m]."""
+        ...
+
+    def tangent_2d(self, x: np.ndarray, y: np.ndarray, gap: Gap = None) -> np.ndarray:
+        """d(Fx, Fy)/d(x, y) [N/m], shape (..., 2, 2)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -60,6 +118,8 @@ class RadialBallBearing(FourPointContactBearing):
 
 class _Gapless:
     """What a bearing without a fit clearance answers to the gap-taking calls."""
+
+    gap: ClassVar[None] = None  # no fit clearance
 
     def contact_onset(self, gap=None) -> np.ndarray:
         return np.zeros(np.shape(gap) if gap is not None else ())
@@ -207,14 +267,15 @@ class NoBearing(_Gapless):
         return np.zeros_like(delta), np.zeros_like(delta)
 
 
-def is_rigid(bearing) -> bool:
+def is_rigid(bearing: Bearing) -> bool:
     """True where the series bearing is rigid (:class:`NoBearing`)."""
-    return bool(getattr(bearing, "rigid", False))
+    return bool(bearing.rigid)
 
 
-def bearing_gap(bearing) -> float | None:
+def bearing_gap(bearing: Bearing) -> float | None:
     """The bearing's fit clearance [m], or None where it has none (a table bearing, no bearing)."""
-    return getattr(bearing, "gap", None)
+    return bearing.gap
 
 
-__all__ = ["J_R_ZERO_CLEARANCE", "NoBearing", "RadialBallBearing", "TableBearing", "bearing_gap", "is_rigid"]
+__all__ = ["Bearing", "ElasticBearing", "Gap", "J_R_ZERO_CLEARANCE", "NoBearing", "RadialBallBearing", "TableBearing",
+           "bearing_gap", "is_rigid"]

@@ -10,7 +10,7 @@ is held to the support's one table of physical ranges (:mod:`physics.support.ran
 the constructors use; a refusal is a one-line :class:`~physics.numerics.config_files.ConfigError`
 (a ``ValueError``) that starts with the file's name.
 
-The bearing is chosen by ``[bearing] type``:
+The bearing is chosen by ``[bearing] type``, one entry of :data:`BEARING_KINDS` each:
 
 ============== ================================================================================
 ``four-point`` the reference's four-point-contact ball bearing (keys Z ... hertz)
@@ -26,15 +26,16 @@ clearance and cage ranges are relative to the configuration's own ``sfd.c`` and 
 from __future__ import annotations
 
 import tomllib
-from dataclasses import replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Mapping
+from typing import Any
 
 from physics.numerics.checks import InputError
 from physics.numerics.config_files import ConfigError, MergedConfig, load_config, merge_over_reference
 from physics.numerics.configuration import Configuration
 from physics.support.bearing import FourPointContactBearing
-from physics.support.bearing_kinds import NoBearing, RadialBallBearing, TableBearing
+from physics.support.bearing_kinds import Bearing, NoBearing, RadialBallBearing, TableBearing
 from physics.support.cage import SquirrelCage
 from physics.support.lubricant import Lubricant
 from physics.support.ranges import RANGES, check_value
@@ -43,15 +44,47 @@ from physics.support.sfd import SqueezeFilmDamper
 from physics.support.tolerances import NuisanceTolerances
 
 BALL_KEYS = ("Z", "D_w", "d_m", "f_i", "f_o", "alpha0_deg", "E", "nu", "gap", "hertz")
-BEARING_KEYS = {
-    "four-point": BALL_KEYS,
-    "radial": tuple(k for k in BALL_KEYS if k != "alpha0_deg"),
-    "table": ("deflection_m", "force_N"),
-    "none": (),
+
+
+@dataclass(frozen=True)
+class BearingKind:
+    """One ``[bearing] type``: the bearing's class and the ``[bearing]`` keys it takes (besides ``type``).
+
+    ``given`` are keys without a reference value, which a file of this type must give, each with a
+    placeholder of its type (a list: of any length). The class is built from the keys' values by name
+    (:meth:`make`); a kind whose keys include ``gap`` has a fit clearance, the others leave the gap's range
+    and tolerance unused.
+    """
+
+    bearing: type
+    keys: tuple[str, ...]
+    given: Mapping[str, Any] = field(default_factory=dict)
+    needs: str = ""  # what the given keys are, for the refusal of a file that lacks them
+
+    @property
+    def has_gap(self) -> bool:
+        return "gap" in self.keys
+
+    def make(self, values: Mapping[str, Any]) -> Bearing:
+        """The bearing of these ``[bearing]`` values: lists as tuples, integer fields as int."""
+        integer = {f.name for f in fields(self.bearing) if f.type in ("int", int)}
+        return self.bearing(**{k: int(v) if k in integer else tuple(v) if isinstance(v, list) else v
+                               for k, v in values.items()})
+
+
+BEARING_KINDS: dict[str, BearingKind] = {
+    "four-point": BearingKind(FourPointContactBearing, BALL_KEYS),
+    "radial": BearingKind(RadialBallBearing, tuple(k for k in BALL_KEYS if k != "alpha0_deg")),
+    "table": BearingKind(TableBearing, ("deflection_m", "force_N"), given={"deflection_m": [1e-6], "force_N": [1.0]},
+                         needs="the measured radial deflections [m] and forces [N], rising, of equal length"),
+    "none": BearingKind(NoBearing, ()),
 }
+"""The bearing kinds a configuration file may choose, by ``[bearing] type``: a new kind is its class and one entry."""
+BEARING_KEYS = {name: kind.keys for name, kind in BEARING_KINDS.items()}
 """The keys each bearing type takes (besides ``type``)."""
-OPTIONAL = {"bearing": {"deflection_m": [1e-6], "force_N": [1.0]}}
-FREE_LENGTH = frozenset({"lubricant.viscosity_points", "bearing.deflection_m", "bearing.force_N"})
+OPTIONAL = {"bearing": {k: v for kind in BEARING_KINDS.values() for k, v in kind.given.items()}}
+FREE_LENGTH = frozenset({"lubricant.viscosity_points"} | {f"bearing.{k}" for k, v in OPTIONAL["bearing"].items()
+                                                          if isinstance(v, list)})
 RELATIVE_RANGES = {"clearance_m": ("sfd", "c"), "cage_stiffness_N_per_m": ("cage", "K_sc")}
 
 
@@ -70,28 +103,20 @@ def read_support_text(text: str, source: str) -> MergedConfig:
     return MergedConfig(values=merged, configuration=Configuration.of_text(source, text, taken), user=user)
 
 
-def _bearing(table: Mapping, user: Mapping, source: str):
-    kind = table["type"]
-    if kind not in BEARING_KEYS:
-        raise ConfigError(f"{source}: [bearing] type = {kind!r}: choose one of {', '.join(map(repr, BEARING_KEYS))}")
-    stray = [k for k in user if k != "type" and k not in BEARING_KEYS[kind]]
+def _bearing(table: Mapping, user: Mapping, source: str) -> Bearing:
+    name = table["type"]
+    kind = BEARING_KINDS.get(name)
+    if kind is None:
+        raise ConfigError(f"{source}: [bearing] type = {name!r}: choose one of {', '.join(map(repr, BEARING_KINDS))}")
+    stray = [k for k in user if k != "type" and k not in kind.keys]
     if stray:
-        takes = ", ".join(BEARING_KEYS[kind]) or "no further keys"
-        raise ConfigError(f"{source}: [bearing] {stray[0]} does not apply to type = {kind!r} (it takes {takes}); "
+        takes = ", ".join(kind.keys) or "no further keys"
+        raise ConfigError(f"{source}: [bearing] {stray[0]} does not apply to type = {name!r} (it takes {takes}); "
                           "remove it or choose another type")
-    if kind == "none":
-        return NoBearing()
-    if kind == "table":
-        missing = [k for k in ("deflection_m", "force_N") if k not in user]
-        if missing:
-            raise ConfigError(f"{source}: [bearing] type = 'table' needs {' and '.join(missing)}: the measured radial "
-                              "deflections [m] and forces [N], rising, of equal length")
-        return TableBearing(deflection_m=tuple(table["deflection_m"]), force_N=tuple(table["force_N"]))
-    values = {k: table[k] for k in BEARING_KEYS[kind]}
-    values["Z"] = int(values["Z"])
-    if kind == "radial":
-        return RadialBallBearing(**values)
-    return FourPointContactBearing(**values)
+    missing = [k for k in kind.given if k not in user]
+    if missing:
+        raise ConfigError(f"{source}: [bearing] type = {name!r} needs {' and '.join(missing)}: {kind.needs}")
+    return kind.make({k: table[k] for k in kind.keys})
 
 
 def _check_scalars(values: Mapping) -> None:
@@ -149,7 +174,7 @@ def support_from_config(merged: MergedConfig, model_class):
         cage = SquirrelCage(K_sc=values["cage"]["K_sc"])
         tolerances = NuisanceTolerances(**values["tolerances"])
         rig = values["rig"]
-        sampling = _sampling_ranges(values, source, lubricant, getattr(bearing, "gap", None) is None)
+        sampling = _sampling_ranges(values, source, lubricant, bearing.gap is None)
         model = model_class(lubricant=lubricant, sfd=sfd, bearing=bearing, cage=cage, mass=float(rig["mass_kg"]),
                              oil_flow=float(rig["oil_flow_L_per_min"]) * 1e-3 / 60.0, tolerances=tolerances,
                              sampling_ranges=sampling)
@@ -163,9 +188,9 @@ def support_from_config(merged: MergedConfig, model_class):
 def not_applicable(values: Mapping) -> set[str]:
     """Dotted keys of the reference that the configuration's bearing type does not use (a four-point bearing's
     geometry under ``type = "none"``; the gap's range and tolerance for a bearing without gap)."""
-    kind = values["bearing"]["type"]
-    unused = {f"bearing.{k}" for k in BALL_KEYS if k not in BEARING_KEYS.get(kind, BALL_KEYS)}
-    if kind in ("table", "none"):
+    kind = BEARING_KINDS.get(values["bearing"]["type"], BEARING_KINDS["four-point"])
+    unused = {f"bearing.{k}" for k in BALL_KEYS if k not in kind.keys}
+    if not kind.has_gap:
         unused |= {"ranges.bearing_gap_m", "tolerances.bearing_gap_m"}
     return unused
 
@@ -177,5 +202,5 @@ def _applicable(merged: MergedConfig, bearing):
     return replace(merged.configuration, from_reference=taken)
 
 
-__all__ = ["BEARING_KEYS", "FREE_LENGTH", "OPTIONAL", "not_applicable", "read_support_config", "read_support_text",
+__all__ = ["BEARING_KEYS", "BEARING_KINDS", "BearingKind", "FREE_LENGTH", "OPTIONAL", "not_applicable", "read_support_config", "read_support_text",
            "support_from_config"]

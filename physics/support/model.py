@@ -32,6 +32,7 @@ from physics.numerics.configuration import Configuration
 from physics.numerics.space import ParameterSpace
 from physics.support import network
 from physics.support.bearing import FourPointContactBearing
+from physics.support.bearing_kinds import Bearing
 from physics.support.cage import SquirrelCage
 from physics.support.lubricant import Lubricant
 from physics.support.network import ConvergenceError, SupportState
@@ -92,7 +93,7 @@ class SupportModel:
 
     lubricant: Lubricant = field(default_factory=Lubricant.iso_vg32)
     sfd: SqueezeFilmDamper = field(default_factory=SqueezeFilmDamper)
-    bearing: FourPointContactBearing = field(default_factory=FourPointContactBearing)
+    bearing: Bearing = field(default_factory=FourPointContactBearing)
     cage: SquirrelCage = field(default_factory=SquirrelCage)
     mass: float = RIG_MASS_KG
     oil_flow: float = OIL_FLOW_M3_PER_S
@@ -129,7 +130,7 @@ class SupportModel:
     def output_names(self) -> tuple[str, ...]:
         """The output columns of :meth:`evaluate`; without a bearing (rigid series element) its stiffnesses,
         infinite, are left out."""
-        if getattr(self.bearing, "rigid", False):
+        if self.bearing.rigid:
             return tuple(n for n in self.all_output_names if n not in RIGID_BEARING_DROPS)
         return self.all_output_names
 
@@ -173,7 +174,7 @@ class SupportModel:
         """The :class:`~uq.space.ParameterSpace` of the sampled inputs over their ranges: the reference's six, or
         a configuration file's ``[ranges]``; without a bearing gap (a table bearing, no bearing) the gap is left out."""
         ranges = dict(self.sampling_ranges) if self.sampling_ranges is not None else dict(DEFAULT_RANGES)
-        if getattr(self.bearing, "gap", None) is None:
+        if self.bearing.gap is None:
             ranges.pop("bearing_gap_m", None)
         return ParameterSpace.uniform(ranges, units={k: UNITS[k] for k in ranges})
 

@@ -124,7 +124,7 @@ def solve(
         K_x, C_x = mods.parallel(T_s, omega)
         K_sc = mods.cage_stiffness(K_sc, T_s) + K_x
 
-    rigid = bool(getattr(model.bearing, "rigid", False))  # no bearing: the series element is rigid
+    rigid = model.bearing.rigid  # no bearing: the series element is rigid
     if bearing_gap_m is None:
         delta_b, tangent = model.bearing.deflection(F)
     else:
