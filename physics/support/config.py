@@ -202,5 +202,5 @@ def _applicable(merged: MergedConfig, bearing):
     return replace(merged.configuration, from_reference=taken)
 
 
-__all__ = ["BEARING_KEYS", "BEARING_KINDS", "BearingKind", "FREE_LENGTH", "OPTIONAL", "not_applicable", "read_support_config", "read_support_text",
-           "support_from_config"]
+__all__ = ["BEARING_KEYS", "BEARING_KINDS", "FREE_LENGTH", "OPTIONAL", "BearingKind", "not_applicable",
+           "read_support_config", "read_support_text", "support_from_config"]
