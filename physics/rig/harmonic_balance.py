@@ -14,7 +14,7 @@ import numpy as np
 
 from physics.effects.base import FilmState
 from physics.rig.forces import Film, film_force
-from physics.rig.model import Rig, as_batch, condition_parameters, linear_coefficients
+from physics.rig.model import Rig, RigConditions, as_batch, condition_parameters, linear_coefficients
 from physics.support import sfd as sfd_module
 
 THERMAL_TOL_K = 1e-9  # the film temperature's fixed point is iterated to this change [K]
@@ -63,27 +63,27 @@ def ball_deflection(bearing, force, gap):
     return table.deflection(f.ravel(), gap.ravel())[0].reshape(force.shape)
 
 
-def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, thermal_iterations: int = 30):
+def _journal_balance(rig: Rig, p: RigConditions, omega, eps, K_b0, K_sfd0, C_sfd0, thermal_iterations: int = 30):
     """First-harmonic balance of the journal at orbit ratio ``eps`` (any shape broadcasting with the batch).
 
-    ``eps`` is the journal orbit over the nominal clearance; effects (``p["effects"]``) act
+    ``eps`` is the journal orbit over the nominal clearance; effects (``p.effects``) act
     through the network hooks: clearance c(T_f) and film coefficients inside the thermal
     iteration, the cage and parallel elements and the added mass in Z_p, the series stiffness of
     the balls. Returns the shaker force amplitude this orbit needs and the coefficients,
     phasors (journal phasor real, e = eps c) and Z_p.
     """
-    s, lub = rig.support, p["lub"]
-    fx = p.get("effects")
-    mods = None if fx is None else fx.mods.reshape(np.shape(p["F"]))
-    e = eps * p["c"]
-    T = p["T_s"] * np.ones_like(e)
+    s, lub = rig.support, p.lub
+    fx = p.effects
+    mods = None if fx is None else fx.mods.reshape(np.shape(p.F))
+    e = eps * p.c
+    T = p.T_s * np.ones_like(e)
     wall = np.zeros(np.shape(e), dtype=bool)
     previous = None  # (T, T_new - T) of the last iterate, for the secant step
     for _ in range(thermal_iterations if rig.thermal else 1):  # contracting: C falls as T rises
         Tc = np.clip(T, lub.T_min_C, lub.T_max_C)
         rho = lub.rho_unchecked(Tc)
         mu = rho * lub.nu_unchecked(Tc)
-        c_f = p["c"] if mods is None else mods.clearance(p["c"], Tc) * np.ones_like(e)
+        c_f = p.c if mods is None else mods.clearance(p.c, Tc) * np.ones_like(e)
         eps_f = e / c_f
         if mods is not None:  # an effect that narrows the clearance may put the wall inside the grid
             wall = eps_f >= sfd_module.WALL_ECCENTRICITY
@@ -95,7 +95,7 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
         if mods is not None:
             K_sfd, C_sfd = mods.film(K_sfd, C_sfd, FilmState(mu, rho, omega, eps_f, s.sfd.R, s.sfd.L, c_f))
         if rig.thermal:
-            T_new = p["T_s"] + C_sfd * (omega * e) ** 2 / (rho * lub.c_p * p["Q"])
+            T_new = p.T_s + C_sfd * (omega * e) ** 2 / (rho * lub.c_p * p.Q)
             settled = np.all(np.abs(T_new - T) <= THERMAL_TOL_K)
             if settled:  # the coefficients above are those of T to within THERMAL_TOL_K
                 T = T_new
@@ -104,19 +104,19 @@ def _journal_balance(rig: Rig, p: dict, omega, eps, K_b0, K_sfd0, C_sfd0, therma
     m_j = rig.journal_mass
     if mods is not None and mods.uses("added_mass"):
         m_j = m_j + mods.added_mass(FilmState(mu, rho, omega, eps_f, s.sfd.R, s.sfd.L, c_f))
-    Z_p = p["K_sc"] + p["K_x"] + K_sfd + 1j * omega * (C_sfd + p["C_x"]) - m_j * omega**2
+    Z_p = p.K_sc + p.K_x + K_sfd + 1j * omega * (C_sfd + p.C_x) - m_j * omega**2
     ball = np.abs(Z_p) * e  # the balls carry what the journal's supports carry
     if s.bearing.rigid:  # no bearing: shaft and journal move as one
         K_b = np.full(np.shape(e), np.inf)
     elif rig.bearing_law == "linear":
         K_b = K_b0 * np.ones_like(e)
     else:
-        K_b = ball / ball_deflection(s.bearing, ball, p["gap"] * np.ones_like(e))
+        K_b = ball / ball_deflection(s.bearing, ball, p.gap * np.ones_like(e))
     if mods is not None:
-        K_b = mods.bearing_stiffness(K_b, p["T_s"])
+        K_b = mods.bearing_stiffness(K_b, p.T_s)
     z2 = e + 0j
     z1 = z2 * (1.0 + Z_p / K_b)
-    force = np.abs(Z_p * z2 - p["m"] * omega**2 * z1)
+    force = np.abs(Z_p * z2 - p.m * omega**2 * z1)
     force = np.where(wall, np.inf, force)
     return force, (K_b, K_sfd, C_sfd, T, z1, z2, Z_p)
 
@@ -210,34 +210,34 @@ def harmonic_balance(rig: Rig, conditions, n_grid: int = 160, bisections: int = 
     p = condition_parameters(rig, cond)
     omega = 2.0 * np.pi * cond["frequency_Hz"]
     K_b0, K_sfd0, C_sfd0 = linear_coefficients(rig, cond)
-    pc = {k: (v[:, None] if isinstance(v, np.ndarray) else v) for k, v in p.items()}  # effects: reshaped there
+    pc = p.as_column()  # effects: reshaped there
     logit = np.linspace(-9.0, np.log(0.995 / 0.005), n_grid)
     grid = 1.0 / (1.0 + np.exp(-logit))
     force, _ = _journal_balance(rig, pc, omega[:, None], grid[None, :], _column(K_b0), _column(K_sfd0), _column(C_sfd0))
-    above = force >= p["F"][:, None]
+    above = force >= p.F[:, None]
     converged = above.any(axis=1)
     first = np.argmax(above, axis=1)
     rows = np.arange(first.size)
-    free = p["F"] / (p["m"] * omega**2)  # the free shaft's orbit radius [m]
-    open_ = free < rig.support.bearing.contact_onset(p["gap"])  # the zero-contact state, set below
+    free = p.F / (p.m * omega**2)  # the free shaft's orbit radius [m]
+    open_ = free < rig.support.bearing.contact_onset(p.gap)  # the zero-contact state, set below
     lo = np.where(first > 0, logit[np.maximum(first - 1, 0)], logit[0] - 10.0)
     hi = np.where(converged, logit[first], logit[-1])
     lo = np.where(open_, hi, lo)
-    g_hi = force[rows, first] - p["F"]
-    g_lo = force[rows, np.maximum(first - 1, 0)] - p["F"]
+    g_hi = force[rows, first] - p.F
+    g_lo = force[rows, np.maximum(first - 1, 0)] - p.F
     if np.any(first == 0):
-        g_lo = np.where(first > 0, g_lo, _journal_balance(rig, p, omega, _eps_of(lo), K_b0, K_sfd0, C_sfd0)[0] - p["F"])
-    lo, hi = _illinois(lambda x: _journal_balance(rig, p, omega, _eps_of(x), K_b0, K_sfd0, C_sfd0)[0] - p["F"],
-                       lo, hi, g_lo, g_hi, bisections, p["F"])
+        g_lo = np.where(first > 0, g_lo, _journal_balance(rig, p, omega, _eps_of(lo), K_b0, K_sfd0, C_sfd0)[0] - p.F)
+    lo, hi = _illinois(lambda x: _journal_balance(rig, p, omega, _eps_of(x), K_b0, K_sfd0, C_sfd0)[0] - p.F,
+                       lo, hi, g_lo, g_hi, bisections, p.F)
     eps = _eps_of(0.5 * (lo + hi))
     _, (K_b, K_sfd, C_sfd, T, z1, z2, Z_p) = _journal_balance(rig, p, omega, eps, K_b0, K_sfd0, C_sfd0)
     # phase reference: the shaker force is real (F e^{i omega t})
-    rot = p["F"] / (Z_p * z2 - p["m"] * omega**2 * z1)
+    rot = p.F / (Z_p * z2 - p.m * omega**2 * z1)
     shaft, journal = z1 * rot, z2 * rot
     if open_.any():  # the zero-contact state: balls open, journal at rest (film at eps = 0, supply temperature)
         _, (_, K_0, C_0, _, _, _, _) = _journal_balance(rig, p, omega, np.full_like(eps, 1e-12), K_b0, K_sfd0, C_sfd0)
         K_b, K_sfd, C_sfd = np.where(open_, 0.0, K_b), np.where(open_, K_0, K_sfd), np.where(open_, C_0, C_sfd)
-        T = np.where(open_, p["T_s"], T)
+        T = np.where(open_, p.T_s, T)
         shaft = np.where(open_, -free + 0j, shaft)
         journal = np.where(open_, 0j, journal)
         converged = converged | open_

@@ -1,16 +1,21 @@
 """Parameters, excitations and records of the virtual rig (``physics.rig.simulation``)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from physics.numerics.checks import InputError, require_in_range, require_positive
 from physics.rig.forces import BearingLaw, FilmLaw
 from physics.support import network
+from physics.support.lubricant import Lubricant
 from physics.support.model import SupportModel
 from physics.support.ranges import check_value, require_point
 from physics.support.reference import RIG_JOURNAL_MASS_KG
+
+if TYPE_CHECKING:  # for the annotation only: condition_parameters imports it where the rig has effects
+    from physics.rig.effects import RigEffects
 
 SAMPLE_RATE_HZ = 5120.0
 
@@ -202,7 +207,43 @@ def as_batch(conditions, n=None):
     return {k: np.broadcast_to(a, (size,)).copy() for k, a in arrays.items()}
 
 
-def condition_parameters(rig: Rig, cond: dict):
+@dataclass(frozen=True)
+class RigConditions:
+    """The per-condition physical parameters of a batch of rig runs, arrays (batch,) checked against their ranges.
+
+    Attributes
+    ----------
+    T_s : supply (oil) temperature [degC]
+    F : shaker force amplitude [N]
+    c : damper clearance [m]
+    K_sc : cage stiffness [N/m] (with the effects' cage hook applied)
+    gap : bearing gap [m] (0 for a bearing without fit gap)
+    m : moving mass of the shaft [kg]
+    lub : the support's Lubricant
+    Q : oil flow [m^3/s]
+    effects : the rig's effects (:class:`physics.rig.effects.RigEffects`), or None for the baseline rig
+    K_x, C_x : the effects' parallel spring [N/m] and damper [N s/m] beside the cage (0 without effects)
+    """
+
+    T_s: np.ndarray
+    F: np.ndarray
+    c: np.ndarray
+    K_sc: np.ndarray
+    gap: np.ndarray
+    m: np.ndarray
+    lub: Lubricant
+    Q: float
+    effects: RigEffects | None
+    K_x: np.ndarray
+    C_x: np.ndarray
+
+    def as_column(self) -> RigConditions:
+        """The arrays as columns (batch, 1), to broadcast against a grid along the second axis."""
+        return replace(self, **{f.name: v[:, None] for f in fields(self)
+                                if isinstance(v := getattr(self, f.name), np.ndarray)})
+
+
+def condition_parameters(rig: Rig, cond: dict) -> RigConditions:
     """Per-condition physical parameters (batch,) with validated inputs."""
     s = rig.support
     lub = s.lubricant
@@ -218,8 +259,8 @@ def condition_parameters(rig: Rig, cond: dict):
                          "bearing); drop the bearing_gap_m column")
     gap = require_point("bearing_gap_m", cond.get("bearing_gap_m", np.full_like(F, nominal_gap or 0.0)))
     m = require_point("mass_kg", cond.get("mass_kg", np.full_like(F, s.mass)))
-    p = dict(T_s=T_s, F=F, c=c, K_sc=K_sc, gap=gap, lub=lub, Q=s.oil_flow, m=m, effects=None,
-             K_x=np.zeros_like(F), C_x=np.zeros_like(F))
+    p = RigConditions(T_s=T_s, F=F, c=c, K_sc=K_sc, gap=gap, m=m, lub=lub, Q=s.oil_flow, effects=None,
+                      K_x=np.zeros_like(F), C_x=np.zeros_like(F))
     if rig.effects:  # cage and parallel elements are fixed per condition (supply temperature, test frequency)
         from physics.rig.effects import RigEffects
 
@@ -228,8 +269,8 @@ def condition_parameters(rig: Rig, cond: dict):
             raise InputError("this support has no bearing: the rig takes no effect on the bearing stiffness "
                              "(a compliance in series with the journal is not modelled on a rigid element)")
         K_x, C_x = fx.mods.parallel(T_s, 2.0 * np.pi * cond["frequency_Hz"])
-        p.update(effects=fx, K_sc=fx.mods.cage_stiffness(K_sc, T_s) * np.ones_like(F),
-                 K_x=K_x * np.ones_like(F), C_x=C_x * np.ones_like(F))
+        p = replace(p, effects=fx, K_sc=fx.mods.cage_stiffness(K_sc, T_s) * np.ones_like(F),
+                    K_x=K_x * np.ones_like(F), C_x=C_x * np.ones_like(F))
     return p
 
 
@@ -250,13 +291,13 @@ def linear_coefficients(rig: Rig, conditions) -> tuple:
         return tuple(require_positive(k, cond[k]) if k != "sfd_stiffness_N_per_m" else
                      require_in_range(k, cond[k], 0.0) for k in LINEAR_COLUMNS)
     p = condition_parameters(rig, cond)
-    state = network.solve(rig.support, p["T_s"], p["F"], cond["frequency_Hz"], clearance_m=p["c"],
-                          cage_stiffness_N_per_m=p["K_sc"], bearing_gap_m=gap_or_none(rig, p))
+    state = network.solve(rig.support, p.T_s, p.F, cond["frequency_Hz"], clearance_m=p.c,
+                          cage_stiffness_N_per_m=p.K_sc, bearing_gap_m=gap_or_none(rig, p))
     values = [state.bearing_secant_N_per_m, state.sfd_stiffness_N_per_m, state.sfd_damping_Ns_per_m]
     return tuple(cond.get(k, v) for k, v in zip(LINEAR_COLUMNS, values))
 
 
-def gap_or_none(rig: Rig, p: dict):
+def gap_or_none(rig: Rig, p: RigConditions) -> np.ndarray | None:
     """The per-condition bearing gap, or None where all equal the bearing's (the model's 1-D table)."""
     nominal = rig.support.bearing.gap
-    return None if nominal is None or np.all(p["gap"] == nominal) else p["gap"]
+    return None if nominal is None or np.all(p.gap == nominal) else p.gap

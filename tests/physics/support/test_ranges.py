@@ -37,4 +37,4 @@ def test_rig_and_network_refuse_the_same_values(column, value):
 def test_rig_takes_the_lubricants_whole_range():
     cond = {k: np.array(v) for k, v in GOOD.items()}
     cond["temperature_C"] = np.array([-5.0])  # inside the oil's viscosity fit
-    assert condition_parameters(Rig(), cond)["T_s"][0] == -5.0
+    assert condition_parameters(Rig(), cond).T_s[0] == -5.0
