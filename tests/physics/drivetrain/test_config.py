@@ -8,6 +8,7 @@ import pytest
 from physics.drivetrain import DrivetrainModel
 from physics.drivetrain.ranges import KEYS, REFERENCE, drivetrain_template, leaves, range_of
 from physics.numerics.checks import InputError
+from tests.helpers import MALFORMED_DRIVETRAIN
 
 REFERENCE_MODEL = DrivetrainModel.reference()
 
@@ -105,42 +106,11 @@ def test_a_new_config_drops_the_file_provenance(tmp_path):
     assert model.with_(config=REFERENCE).configuration is None
 
 
-# one line naming the file, the key and the fix, for each way a file can be wrong
-MALFORMED = {
-    "misspelt key": ("[chainring]\nradus = 0.0889\n", r"\[chainring\] radus.*did you mean 'radius'"),
-    "unknown table": ("[chainrng]\nradius = 0.0889\n", r"chainrng: unknown table.*did you mean 'chainring'"),
-    "unknown shaft": ("[shafts.input]\nd = 0.012\n", r"\[shafts\] input: unknown table.*valid: rotor"),
-    "wrong type": ("[material]\nE = \"steel\"\n", r"\[material\] E = 'steel' is a string; give a number"),
-    "wrong length": ("[gears]\nz = [12, 60, 14]\n", r"\[gears\] z has 3 entries; it takes 4"),
-    "length in mm": ("[chainring]\nradius = 76.9\n", r"chainring.radius = 76.9 m .*unit slip.* is 0.0769"),
-    "module in mm": ("[gears]\nmodule = [0.6, 0.6, 1.0, 1.0]\n", r"gears.module\[0\] = 0.6 m .*in m is 0.0006"),
-    "diameter in mm": ("[shafts.rotor]\nd = 12.0\n", r"shafts.rotor.d = 12 m .*12 mm in m is 0.012"),
-    "ball in mm": ("[bearings.output]\nD_w = 3.969\n", r"bearings.output.D_w = 3.969 m .*in m is 0.003969"),
-    "mass in g": ("[chainring]\nmass = 250.0\n", r"chainring.mass = 250 kg .*250 g in kg is 0.25"),
-    "negative radius": ("[chainring]\nradius = -0.0769\n", r"chainring.radius = -0.0769 m .*outside \[0.02"),
-    "negative stiffness": ("[housing]\nk_translation = [2.0e8, -2.0e8, 2.0e8]\n",
-                           r"housing.k_translation\[1\] = -2e\+08 N/m .*outside"),
-    "NaN": ("[damping]\nshaft = nan\n", r"\[damping\] shaft = nan is not finite"),
-    "curve not monotone": ("[chain]\ntension = [5.0, 20.0, 10.0]\nstiffness = [2.6e5, 4.3e5, 6.6e5]\n",
-                           r"chain.tension = .* is not increasing \(20 then 10\); list"),
-    "curve falls": ("[freewheel]\ntorque = [0.5, 50.0, 150.0]\nstiffness = [1150.0, 30000.0, 20000.0]\n",
-                    r"freewheel.stiffness falls from 30000 to 20000"),
-    "curve lengths differ": ("[freewheel]\ntorque = [0.5, 2.0, 150.0]\n",
-                             r"freewheel.torque has 3 points and freewheel.stiffness 9"),
-    "bore above shaft": ("[shafts.output]\nd_inner = 0.04\n", r"shafts.output.d_inner = 0.04 m is not below"),
-    "nodes out of order": ("[shafts.rotor]\nx = [0.0, 0.075, 0.045, 0.088]\n", r"shafts.rotor.x = .*increasing"),
-    "same bearing node": ("[shafts.rotor]\nbearings = [2, 2]\n", r"shafts.rotor.bearings = \[2, 2\]: give the two"),
-    "balls do not fit": ("[bearings.rotor]\nZ = 20\n", r"bearings.rotor: Z = 20 balls .* do not fit"),
-    "load beyond curves": ("[load]\ntorque_range = [2.0, 200.0]\n", r"load.torque_range = \[2, 200\] N m reaches"),
-    "not TOML": ("[chainring\nradius = 0.07\n", r"not valid TOML"),
-    "negative tolerance": ("[tolerances]\nchain_scale = -0.1\n", r"tolerances.chain_scale = -0.1 - .*outside \(0, 1\]"),
-    "whole number": ("[bearings.rotor]\nZ = 8.5\n", r"\[bearings.rotor\] Z = 8.5 must be a whole number"),
-}
 
 
-@pytest.mark.parametrize("case", list(MALFORMED))
+@pytest.mark.parametrize("case", list(MALFORMED_DRIVETRAIN))
 def test_malformed_file_is_refused_in_one_line(case, tmp_path):
-    text, pattern = MALFORMED[case]
+    text, pattern = MALFORMED_DRIVETRAIN[case]
     path = write(tmp_path, text)
     with pytest.raises(ValueError) as error:
         DrivetrainModel.from_toml(path)

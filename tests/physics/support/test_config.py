@@ -14,6 +14,7 @@ from physics.support.bearing_kinds import NoBearing, RadialBallBearing, TableBea
 from physics.support.cage import SquirrelCage
 from physics.support.model import SupportModel
 from physics.support.sfd import SqueezeFilmDamper
+from tests.helpers import MALFORMED_SUPPORT
 
 POINTS = pd.DataFrame({"temperature_C": [30.0, 80.0], "force_N": [1200.0, 2500.0], "frequency_Hz": [40.0, 120.0]})
 
@@ -75,45 +76,9 @@ def test_a_viscosity_table_of_any_length_and_a_light_oil_with_a_warning(tmp_path
                                                                                                 rel=0.1)
 
 
-# (file text, words the one-line refusal must hold: the key and the fix)
-MALFORMED = [
-    ("[sfd]\ncc = 1e-4\n", ["[sfd] cc", "did you mean 'c'"]),
-    ("[sdf]\nc = 1e-4\n", ["sdf", "unknown table", "'sfd'"]),
-    ('[sfd]\nc = "0.15 mm"\n', ["[sfd] c", "a string", "give a number"]),
-    ("[ranges]\nforce_N = [500.0]\n", ["[ranges] force_N", "takes 2"]),
-    ("[lubricant]\nviscosity_points = [[40.0, 32.0]]\n", ["viscosity_points", "at least two"]),
-    ("[lubricant]\nviscosity_points = [[40.0, 32.0, 1.0], [100.0, 5.4]]\n", ["viscosity_points[0]", "pair"]),
-    ("[sfd]\nc = 0.25\n", ["sfd.c = 0.25 m", "unit slip", "0.00025"]),
-    ("[sfd]\nR = 63.5\n", ["sfd.R = 63.5 m", "unit slip", "0.0635"]),
-    ("[sfd]\nL = 25.4\n", ["sfd.L = 25.4 m", "unit slip", "0.0254"]),
-    ("[bearing]\nD_w = 19.05\n", ["bearing.D_w = 19.05 m", "0.01905"]),
-    ("[bearing]\nd_m = 160.0\n", ["bearing.d_m = 160 m", "0.16"]),
-    ("[bearing]\ngap = 6.0\n", ["bearing.gap = 6 m", "6e-06"]),
-    ("[rig]\nmass_kg = 45000.0\n", ["rig.mass_kg = 45000 kg", "unit slip", "45"]),
-    ("[cage]\nK_sc = 5000.0\n", ["cage.K_sc = 5000 N/m", "N/mm", "5e+06"]),
-    ("[sfd]\nR = 0.2018\n", ["sfd.R = 0.2018 m", "diameter", "0.1009"]),
-    ("[cage]\nK_sc = -5e6\n", ["cage.K_sc = -5e+06", "outside"]),
-    ("[sfd]\nc = nan\n", ["[sfd] c", "not finite"]),
-    ("[sfd]\nc = true\n", ["[sfd] c", "boolean"]),
-    ("[sfd\nc = 1\n", ["not valid TOML"]),
-    ('[bearing]\ntype = "table"\ndeflection_m = [1e-5, 2e-5, 3e-5]\nforce_N = [100.0, 50.0, 200.0]\n',
-     ["bearing.force_N", "not strictly increasing", "rising order"]),
-    ('[bearing]\ntype = "table"\ndeflection_m = [1e-5, 2e-5]\n', ["type = 'table' needs force_N"]),
-    ('[bearing]\ntype = "radial"\nalpha0_deg = 15.0\n', ["[bearing] alpha0_deg", "does not apply", "'radial'"]),
-    ('[bearing]\ntype = "roller"\n', ["type = 'roller'", "choose one of"]),
-    ("[bearing]\nD_w = 0.1\n", ["bearing.D_w = 0.1 m", "half the pitch diameter"]),
-    ("[lubricant]\nviscosity_points = [[40.0, 5.4], [100.0, 32.0]]\n", ["viscosity_points", "must fall"]),
-    ("[sfd]\nL = 0.15\n", ["sfd.L = 0.15 m", "L/D"]),
-    ("[sfd]\nc = 4e-3\n", ["sfd.c = 0.004 m", "of the journal radius", "loose fit"]),
-    ("[tolerances]\nclearance_rel = -0.1\n", ["tolerances.clearance_rel = -0.1", "outside"]),
-    ("[ranges]\ntemperature_C = [30.0, 200.0]\n", ["[ranges] temperature_C", "oil's range"]),
-    ("[ranges]\nforce_N = [800.0, 100.0]\n", ["[ranges] force_N", "low < high"]),
-    ("[ranges]\nclearance_m = [0.2e-3, 0.3e-3]\n", ["[ranges] clearance_m", "relative to sfd.c", "not absolute"]),
-    ("[rig]\njournal_mass_kg = 0.0\n", ["rig.journal_mass_kg = 0 kg", "outside"]),
-]
 
 
-@pytest.mark.parametrize("text, words", MALFORMED)
+@pytest.mark.parametrize("text, words", MALFORMED_SUPPORT)
 def test_a_malformed_configuration_is_refused_in_one_line_naming_file_key_and_fix(tmp_path, text, words):
     with pytest.raises(ValueError) as error:
         SupportModel.from_toml(write(tmp_path, text))

@@ -2,8 +2,8 @@
 import pytest
 
 from studies.cli.main import main
+from tests.helpers import CSV_COMMANDS
 from tests.studies.cli.reliability_data import raw_test, tiny_dataset
-from tests.studies.cli.test_fuzz import CSV_COMMANDS
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from physics.support.lubricant import Lubricant
 from physics.support.model import SupportModel
 from physics.support.sfd import SqueezeFilmDamper
 from studies.cli.main import main
-from tests.physics.support.test_config import MALFORMED
+from tests.helpers import MALFORMED_SUPPORT
 
 # a machine that differs from the reference in every component: oil, damper, bearing kind, cage, mass, oil flow
 EVERY_COMPONENT = """
@@ -91,7 +91,7 @@ def test_config_check_of_a_drivetrain_file_prints_its_first_modes(tmp_path, caps
     assert "a drivetrain configuration" in out and "frequency_Hz" in out
 
 
-@pytest.mark.parametrize("text, words", MALFORMED)
+@pytest.mark.parametrize("text, words", MALFORMED_SUPPORT)
 def test_a_malformed_configuration_exits_2_with_one_line(tmp_path, capsys, text, words):
     path = tmp_path / "my.toml"
     path.write_text(text, encoding="utf-8")

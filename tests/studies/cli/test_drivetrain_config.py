@@ -9,8 +9,8 @@ import pytest
 
 from physics.drivetrain import DrivetrainModel
 from studies.cli.main import main
+from tests.helpers import MALFORMED_DRIVETRAIN
 from tests.paths import REPOSITORY
-from tests.physics.drivetrain.test_config import MALFORMED
 
 VARIANT = REPOSITORY / "docs" / "examples" / "drive-unit-variant.toml"
 
@@ -51,9 +51,9 @@ def test_modal_help_gives_the_models_torque_range(capsys):
     assert "--config FILE" in text
 
 
-@pytest.mark.parametrize("case", list(MALFORMED))
+@pytest.mark.parametrize("case", list(MALFORMED_DRIVETRAIN))
 def test_malformed_config_is_one_line_and_exit_2(case, tmp_path, capsys):
-    text, pattern = MALFORMED[case]
+    text, pattern = MALFORMED_DRIVETRAIN[case]
     path = tmp_path / "my.toml"
     path.write_text(text, encoding="utf-8")
     assert main(["modal", "drivetrain", "--config", str(path), "--torque", "20"]) == 2

@@ -16,52 +16,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from studies.cli.main import main
-from tests.studies.cli.test_reliability import tree
+from tests.helpers import CSV_COMMANDS, WRITERS, run_clean_failure
 
-# file name -> (header, rows, argv template); {in} is the input, {out} the output folder
-CSV_COMMANDS = {
-    "points.csv": ("temperature_C,force_N,frequency_Hz", ["30,1200,40", "80,2200,160"],
-                   ["predict", "support", "{in}", "-o", "{out}/p.csv"]),
-    "conditions.csv": ("temperature_C,force_N,frequency_Hz", ["30,1200,40", "60,500,80"],
-                       ["rig", "simulate", "{in}", "-o", "{out}/raw", "--duration", "0.05", "--quiet"]),
-    "measured.csv": ("temperature_C,force_N,frequency_Hz,stiffness_N_per_m,damping_Ns_per_m",
-                     ["30,1200,40,2e7,9000", "80,1200,40,1.5e7,7000"], ["diagnose", "{in}", "--json", "{out}/d.json"]),
-    "modal.csv": ("torque_Nm,mode,frequency_Hz", ["20,0,310", "20,1,620"],
-                  ["diagnose", "{in}", "--model", "drivetrain", "--json", "{out}/d.json"]),
-    "gp-points.csv": ("temperature_C,force_N", ["50,1200", "60,2000"],
-                      ["surrogate", "predict", "{gp}", "{in}", "-o", "{out}/p.csv"]),
-}
 BAD_CELLS = ["abc", "", "nan", "inf", "-inf", "true", "1e400", "1..2", "--5"]
-# the commands' outputs and what kind they are; {m} a valid measurement file, {c} valid conditions
-WRITERS = [
-    (["predict", "support", "--temperature", "30", "--force", "1200", "--frequency", "40", "-o", "{o}"], "file"),
-    (["diagnose", "{m}", "--json", "{o}"], "file"),
-    (["diagnose", "{m}", "-o", "{o}"], "folder"),
-    (["modal", "drivetrain", "--torque", "20", "-o", "{o}"], "file"),
-    (["identify", "{raw}", "-o", "{o}"], "file"),
-    (["rig", "simulate", "{c}", "-o", "{o}"], "folder"),
-    (["rig", "sweep", "-o", "{o}"], "folder"),
-    (["dataset", "generate", "--n", "8", "-o", "{o}"], "file"),
-    (["surrogate", "train", "{ds}", "-o", "{o}"], "folder"),
-    (["surrogate", "predict", "{gp}", "{p}", "-o", "{o}"], "file"),
-    (["surrogate", "validate", "{gp}", "{ds}", "--plot", "{o}"], "file"),
-    *[(["study", name, "-o", "{o}"], "folder") for name in ("paper-support", "sobol-support", "scatter", "cage-fe",
-                                                            "veering", "runup", "hidden-effect", "rig-vs-model")],
-]
 
 
-def run_clean_failure(capsys, argv, work: Path, *names) -> str:
-    before = tree(work)
-    code = main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    lines = err.strip().split("\n")
-    assert code == 2, (argv, err)
-    assert "Traceback" not in err and lines[-1].startswith("twinrig: error: "), err
-    for name in names:
-        assert str(name) in lines[-1], (name, err)
-    assert tree(work) == before, (argv, err)  # nothing created, removed or half-written
-    return lines[-1]
 
 
 @st.composite

@@ -28,7 +28,7 @@ from physics.effects import BaseEffect, EffectValues, Parameter, hooks
 from physics.effects.hooks import EffectError
 from physics.numerics.checks import InputError
 from physics.numerics.files import MARKER
-from tests.studies.cli.test_fuzz import WRITERS, run_clean_failure
+from tests.helpers import WRITERS, run_clean_failure
 
 NAMES = st.text(st.characters(codec="utf-8", categories=("L", "N")), min_size=1, max_size=8)
 

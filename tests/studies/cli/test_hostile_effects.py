@@ -4,8 +4,8 @@ import json
 
 import pytest
 
+from tests.helpers import fails_cleanly, tree
 from tests.studies.cli.reliability_data import measurements
-from tests.studies.cli.test_reliability import fails_cleanly, tree
 
 ROWS = ["30,1200,40,2e7,9000", "80,1200,40,1.5e7,7000", "30,2400,80,2.1e7,8000", "80,2400,80,1.6e7,6500"]
 HEADER = """from dataclasses import dataclass

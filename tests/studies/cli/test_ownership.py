@@ -14,8 +14,8 @@ import pytest
 from physics.numerics.checks import PathError
 from physics.numerics.files import MARKER
 from studies.cli.main import main
+from tests.helpers import fails_cleanly, tree
 from tests.studies.cli.reliability_data import measurements, raw_test
-from tests.studies.cli.test_reliability import fails_cleanly, tree
 
 ROWS = ["30,1200,40,2e7,9000", "80,1200,40,1.5e7,7000"]
 

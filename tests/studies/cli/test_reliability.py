@@ -16,26 +16,9 @@ import pytest
 from physics.numerics.files import MARKER
 from physics.numerics.locks import holder
 from studies.cli.main import main
+from tests.helpers import fails_cleanly, tree
 from tests.paths import REPOSITORY
 from tests.studies.cli.reliability_data import measurements, raw_test, sweep
-
-
-def tree(folder: Path) -> dict:
-    """Every path under ``folder`` with its size and content hash: what a failed command must leave alone."""
-    return {str(p.relative_to(folder)): (p.stat().st_size, hash(p.read_bytes()) if p.is_file() else None)
-            for p in sorted(folder.rglob("*"))}
-
-
-def fails_cleanly(capsys, argv, *names) -> str:
-    """Run ``twinrig argv``; assert exit code 2, one error line naming ``names``, no traceback."""
-    assert main([str(a) for a in argv]) == 2
-    err = capsys.readouterr().err
-    lines = err.strip().split("\n")
-    assert "Traceback" not in err and lines[-1].startswith("twinrig: error: "), err
-    assert all(line.startswith(("twinrig: error: ", "twinrig: warning: ")) for line in lines), err
-    for name in names:
-        assert str(name) in err, (name, err)
-    return err
 
 
 # -- data loss -------------------------------------------------------------------------------------------------
