@@ -12,6 +12,8 @@ their contact laws, and constant rates for the axial/tilt freewheel seat and the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import reduce
+from operator import add
 from types import MappingProxyType
 from typing import Any, Mapping
 
@@ -107,8 +109,8 @@ def static_loads(config: Mapping[str, Any], gears: GearGeometry, torque_Nm) -> S
     bearing_load = {}
     for shaft in SHAFTS:
         a, b = (xs[shaft][k] for k in config["shafts"][shaft]["bearings"])
-        load_a = sum(f * (b - x) / (b - a) for x, f in forces[shaft])
-        load_b = sum(f * (x - a) / (b - a) for x, f in forces[shaft])
+        load_a = reduce(add, (f * (b - x) / (b - a) for x, f in forces[shaft]))
+        load_b = reduce(add, (f * (x - a) / (b - a) for x, f in forces[shaft]))
         bearing_load[shaft] = np.stack([load_a[:, 1:], load_b[:, 1:]], 1)  # (n, 2 bearings, yz)
     return StaticLoads(T, F, w, tension, T, MappingProxyType(bearing_load))
 

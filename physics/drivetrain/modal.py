@@ -146,7 +146,7 @@ def state_space_modes(K: np.ndarray, C: np.ndarray, M: np.ndarray) -> tuple[np.n
     A[..., :n_dof, n_dof:] = np.eye(n_dof)
     A[..., n_dof:, :n_dof] = -Minv @ K
     A[..., n_dof:, n_dof:] = -Minv @ C
-    s = np.linalg.eigvals(A)
+    s: np.ndarray = np.linalg.eigvals(A)
     s = np.sort_complex(np.where(s.imag > 0, s, np.nan + 0j))
     order = np.argsort(np.abs(s), axis=-1)
     s = np.take_along_axis(s, order, -1)[..., :n_dof]

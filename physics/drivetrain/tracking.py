@@ -204,7 +204,7 @@ def detect_events(p: np.ndarray, lam: np.ndarray, shapes: np.ndarray, window: in
     for k in range(m - 1) if pairs is None else pairs:
         gap = lam[:, k + 1] - lam[:, k]
         minima = np.flatnonzero((gap[1:-1] < gap[:-2]) & (gap[1:-1] <= gap[2:])) + 1
-        for t in minima:
+        for t in map(int, minima):
             f_lo, f_hi = _hz(lam[t, k]), _hz(lam[t, k + 1])
             if band_Hz is not None and not (band_Hz[0] <= f_lo and f_hi <= band_Hz[1]):
                 continue

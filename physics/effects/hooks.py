@@ -46,7 +46,8 @@ class EffectContractError(EffectError, TypeError):
 def _origin(error: BaseException) -> str:
     frames = traceback.extract_tb(error.__traceback__)
     outside = [f for f in frames if not f.filename.startswith(_PACKAGE) and "site-packages" not in f.filename]
-    frame = (outside or frames or [None])[-1]
+    chosen = outside or frames
+    frame = chosen[-1] if chosen else None
     return f" at {frame.filename}, line {frame.lineno}" if frame is not None else ""
 
 

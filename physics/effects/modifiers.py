@@ -7,10 +7,11 @@ effect (:mod:`physics.effects.base`) over the batch.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import cast
 
 import numpy as np
 
-from physics.effects.base import HOOKS, FilmState, effect_values
+from physics.effects.base import HOOKS, Effect, FilmState, effect_values
 from physics.effects.hooks import call_hook, call_hook_checked_once
 from physics.effects.support import SUPPORT_EFFECTS
 from physics.numerics.checks import InputError, require_in_range
@@ -51,7 +52,7 @@ class ComponentModifiers:
         """
         effects, params = [], []
         for item in effect_values(spec, SUPPORT_EFFECTS):
-            effect, values = item.effect, item.values
+            effect, values = cast(Effect, item.effect), item.values  # effect_values checked it
             known = {q.name: q for q in effect.parameters}
             unknown = set(values) - set(known)
             if unknown:

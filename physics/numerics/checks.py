@@ -19,7 +19,7 @@ class PathError(InputError):
     expected, disk full): a problem of the user's environment, not of twinrig. ``path`` names it; the
     ``OSError`` behind it is chained as the cause."""
 
-    def __init__(self, path, message: str):
+    def __init__(self, path: object, message: str):
         super().__init__(f"{path}: {message}")
         self.path = path
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -66,7 +67,7 @@ def _where(source: str, table: str, key: str) -> str:
     return f"{source}: [{table}] {key}" if table else f"{source}: {key}"
 
 
-def _nearest(key: str, valid) -> str:
+def _nearest(key: str, valid: Iterable[str]) -> str:
     match = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.5)
     return f"did you mean {match[0]!r}? " if match else ""
 

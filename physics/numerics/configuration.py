@@ -9,6 +9,7 @@ traced to the machine it describes. A model built in Python without a file carri
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 
@@ -40,7 +41,7 @@ class Configuration:
     from_reference: tuple[str, ...] = ()
 
     @classmethod
-    def of_text(cls, source: str, text: str, from_reference=()) -> "Configuration":
+    def of_text(cls, source: str, text: str, from_reference: Iterable[str] = ()) -> "Configuration":
         """The record of ``text`` read from ``source``, with its hash."""
         return cls(source=str(source), text=text, sha256=text_hash(text), from_reference=tuple(from_reference))
 

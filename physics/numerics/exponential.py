@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def eigen_2x2(S: np.ndarray):
+def eigen_2x2(S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Eigenvalues (lam1 >= lam2) and the rotation (cos, sin) of symmetric 2 x 2 matrices (batch, 2, 2)."""
     a, b, c = S[..., 0, 0], S[..., 0, 1], S[..., 1, 1]
     mean, half = 0.5 * (a + c), np.hypot(0.5 * (a - c), b)
@@ -40,7 +40,7 @@ def etd_functions(z: np.ndarray) -> dict:
     zs = np.where(small, 1.0, z)  # direct forms only where they do not cancel
     ez, ez2 = np.exp(z), np.exp(0.5 * z)
 
-    def series(name, x):
+    def series(name: str, x: np.ndarray) -> np.ndarray:
         return np.polyval(_SERIES[name][::-1], x)
 
     direct = {

@@ -120,7 +120,7 @@ def strict_json(text: str) -> str:
     return json.dumps(value, indent=1, allow_nan=False)
 
 
-def _finite_or_none(value):
+def _finite_or_none(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, dict):
@@ -130,7 +130,7 @@ def _finite_or_none(value):
     return value
 
 
-def strict_dumps(value, indent: int | None = 2, **kwargs) -> str:
+def strict_dumps(value: Any, indent: int | None = 2, **kwargs: Any) -> str:
     """``json.dumps`` that writes strict JSON: a non-finite float becomes ``null`` (never ``NaN``/``Infinity``)."""
     text = json.dumps(value, indent=indent, **kwargs)  # default= and the like convert first
     if "NaN" not in text and "Infinity" not in text:

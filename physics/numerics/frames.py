@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +19,7 @@ from physics.numerics.checks import InputError, PathError
 from physics.numerics.files import user_path
 
 
-def require_columns(name: str, frame, columns: Sequence[str], owner: str) -> pd.DataFrame:
+def require_columns(name: str, frame: object, columns: Sequence[str], owner: str) -> pd.DataFrame:
     """``frame[columns]``, after checking that ``frame`` is a DataFrame with exactly ``columns``.
 
     ``name`` is what the caller calls the frame (``"points"``, ``"X"``), ``owner`` whose
@@ -58,7 +58,7 @@ def finite_values(frame: pd.DataFrame, label: str, advice: str) -> np.ndarray:
 
 
 # -- CSV files: every error names the file, the line (blank lines counted) and the column ----------------
-def read_text(path, what: str = "CSV file") -> str:
+def read_text(path: str | Path, what: str = "CSV file") -> str:
     """The text of ``path`` (UTF-8, a BOM allowed); a missing or unreadable path, a folder or undecodable
     bytes raise :class:`~physics.numerics.checks.InputError` naming the path."""
     path = Path(path)
@@ -76,7 +76,7 @@ def read_text(path, what: str = "CSV file") -> str:
                          f"save the {what} as UTF-8") from None
 
 
-def read_csv_cells(path, required: Sequence[str] = ()) -> pd.DataFrame:
+def read_csv_cells(path: str | Path, required: Sequence[str] = ()) -> pd.DataFrame:
     """The cells of a CSV file as stripped strings, one column per header name.
 
     Blank lines are skipped but counted: ``frame.attrs["lines"]`` holds each row's line in the
@@ -112,7 +112,7 @@ def read_csv_cells(path, required: Sequence[str] = ()) -> pd.DataFrame:
     return frame
 
 
-def _records(path, text: str):
+def _records(path: str | Path, text: str) -> Iterator[tuple[int, list[str]]]:
     reader = csv.reader(io.StringIO(text))
     try:
         start = 1

@@ -22,14 +22,17 @@ K, C are held over segments of ``update_every`` samples, each run by the lifted 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
 import scipy.linalg as sla
+from numpy.typing import ArrayLike
 from threadpoolctl import threadpool_limits
 
 from physics.numerics.checks import InputError, require_finite, require_in_range, require_positive
+
+Array = np.ndarray
 
 CHUNK = 4096  # output samples per batch of input evaluation
 
@@ -179,10 +182,10 @@ class IntegratorSettings:
             raise InputError(f"update_every must be a positive integer; got {self.update_every}")
 
 
-def _whole(value) -> bool:
+def _whole(value: object) -> bool:
     """A positive whole number (an int, or a float such as 4.0)."""
-    return (not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
-            and np.isfinite(value) and int(value) == value and value >= 1)
+    return bool(not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+                and np.isfinite(value) and int(value) == value and value >= 1)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -202,7 +205,7 @@ class InitialState:
                 require_finite(**{name: np.asarray(value, float)})
 
 
-def _step_matrices(M, C, K, h, scheme: GeneralizedAlpha):
+def _step_matrices(M: Array, C: Array, K: Array, h: float, scheme: GeneralizedAlpha) -> tuple[tuple, Array]:
     """LU of S and the matrices of a_{n+1} = S^-1 [(1-af) f_{n+1} + af f_n - R x_n]."""
     am, af, g, b = scheme.alpha_m, scheme.alpha_f, scheme.gamma, scheme.beta
     S = (1 - am) * M + (1 - af) * g * h * C + (1 - af) * b * h**2 * K
@@ -210,7 +213,8 @@ def _step_matrices(M, C, K, h, scheme: GeneralizedAlpha):
     return sla.lu_factor(S), R
 
 
-def _check(M, C, K, B, dt, substeps, q0, v0):
+def _check(M: ArrayLike, C: ArrayLike, K: ArrayLike, B: ArrayLike, dt: float, substeps: int, q0: ArrayLike | None,
+           v0: ArrayLike | None) -> tuple[Array, Array, Array, Array, Array, Array]:
     M, C, K, B = (np.asarray(x, float) for x in (M, C, K, B))
     n = M.shape[0]
     for name, X in (("M", M), ("C", C), ("K", K)):
@@ -278,7 +282,9 @@ def integrate(
         )
 
 
-def _integrate(M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0, schedule, update_every, progress):
+def _integrate(M: ArrayLike, C: ArrayLike, K: ArrayLike, B: ArrayLike, inputs: Callable, dt: float, n_out: int,
+               substeps: int, scheme: GeneralizedAlpha | None, observe: ArrayLike | None, q0: ArrayLike | None,
+               v0: ArrayLike | None, schedule: Callable | None, update_every: int | None, progress: bool) -> Any:
     M, C, K, B, q0, v0 = _check(M, C, K, B, dt, substeps, q0, v0)
     if int(n_out) != n_out or n_out < 2:
         raise InputError(f"n_out must be an integer >= 2; got {n_out}")
@@ -288,7 +294,7 @@ def _integrate(M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0,
     if P.ndim != 2 or P.shape[1] != n:
         raise ValueError(f"observe must be (p, {n}); got {P.shape}")
 
-    def u_at(t):
+    def u_at(t: Array) -> Array:
         u = np.asarray(inputs(t), float)
         if u.shape != (t.size, B.shape[1]):
             raise ValueError(f"inputs(t) must return ({t.size}, {B.shape[1]}); got {u.shape}")
@@ -304,7 +310,7 @@ def _integrate(M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0,
 
     bar = tqdm(total=int(n_out) - 1, disable=not progress, desc="time steps", unit="sample", mininterval=1.0)
     if schedule is None or update_every is not None:
-        every = int(n_out) if schedule is None else int(update_every)
+        every = int(n_out) if schedule is None or update_every is None else int(update_every)
         if every < 1:
             raise InputError(f"update_every must be a positive integer; got {update_every}")
         for seg in range(1, int(n_out), every):
@@ -333,7 +339,7 @@ def _integrate(M, C, K, B, inputs, dt, n_out, substeps, scheme, observe, q0, v0,
     return TimeResponse(t=np.arange(int(n_out)) * dt, q=Y[:, :p], v=Y[:, p : 2 * p], a=Y[:, 2 * p :])
 
 
-def _one_step(lu, R, M, h, scheme):
+def _one_step(lu: tuple, R: Array, M: Array, h: float, scheme: GeneralizedAlpha) -> tuple[Array, Array, Array]:
     """Dense step matrices A (3n, 3n), B0, B1 (3n, n): x_{n+1} = A x_n + B0 f_n + B1 f_{n+1}."""
     n = M.shape[0]
     af, g, b = scheme.alpha_f, scheme.gamma, scheme.beta
@@ -346,7 +352,7 @@ def _one_step(lu, R, M, h, scheme):
     return A, into @ (af * Sf), into @ ((1 - af) * Sf)
 
 
-def _lifted(M, C, K, B, h, m, scheme):
+def _lifted(M: Array, C: Array, K: Array, B: Array, h: float, m: int, scheme: GeneralizedAlpha) -> tuple[Array, Array]:
     """Phi = A^m (3n, 3n) and the input weights G ((m + 1) n_in, 3n) of one output interval.
 
     x_{k+1} = Phi x_k + sum_j G_j u_{km+j}, with G stacked as rows j n_in + s = (G_j)[:, s]^T.
@@ -363,7 +369,8 @@ def _lifted(M, C, K, B, h, m, scheme):
     return Phi, np.ascontiguousarray(G.transpose(0, 2, 1).reshape(-1, A.shape[0]))
 
 
-def _stepped(M, B, scheme, h, m, u_at, schedule, x, Y, Pfull, bar):
+def _stepped(M: Array, B: Array, scheme: GeneralizedAlpha, h: float, m: int, u_at: Callable, schedule: Callable,
+             x: Array, Y: Array, Pfull: Array, bar: Any) -> None:
     """Plain generalised-alpha steps, K and C from ``schedule`` at every output time; fills Y = Pfull x."""
     n = M.shape[0]
     af, g, b = scheme.alpha_f, scheme.gamma, scheme.beta

@@ -12,6 +12,7 @@ import json
 import os
 import socket
 import sys
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -65,7 +66,7 @@ def live_holder(lock: Path) -> dict | None:
 
 
 @contextmanager
-def hold(path: Path):
+def hold(path: Path) -> Iterator[None]:
     """Hold ``.<name>.lock`` beside ``path`` for one run; a live run's lock is an :class:`OutputError`."""
     lock = path.with_name(f".{path.name}.lock")
     for _ in range(2):

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from physics.numerics.checks import InputError
 
@@ -57,7 +58,7 @@ class PhysicalRange:
     high: float
     low_open: bool = False
 
-    def contains(self, value) -> np.ndarray:
+    def contains(self, value: ArrayLike) -> np.ndarray:
         """Elementwise: is ``value`` finite and inside the range?"""
         value = np.asarray(value, dtype=float)
         above_low = value > self.low if self.low_open else value >= self.low
@@ -89,7 +90,7 @@ def _si_text(value: float, unit: str) -> str:
     return ""
 
 
-def check(rng: PhysicalRange, value, *, where: str = "") -> np.ndarray:
+def check(rng: PhysicalRange, value: ArrayLike, *, where: str = "") -> np.ndarray:
     """Return ``value`` as floats, or raise :class:`InputError` naming the parameter, range and fix.
 
     Parameters

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from numpy.typing import ArrayLike
 
 from physics.numerics.checks import InputError, require_positive
 
@@ -36,7 +37,7 @@ class RichardsonEstimate:
                              "relative_error": self.relative_error})
 
 
-def richardson(sizes, values, max_iter: int = 200) -> RichardsonEstimate:
+def richardson(sizes: ArrayLike, values: ArrayLike, max_iter: int = 200) -> RichardsonEstimate:
     """Observed order and extrapolated value from three meshes (any order of the inputs).
 
     Raises ValueError when the three solutions do not converge monotonically, or when the

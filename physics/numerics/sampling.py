@@ -18,12 +18,19 @@ from __future__ import annotations
 
 import inspect
 import warnings
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 from scipy.stats import qmc
 
 from physics.numerics.checks import InputError
+
+if TYPE_CHECKING:  # space imports this module where it samples
+    from physics.numerics.space import ParameterSpace
+
+Seed = int | np.random.Generator | None
+"""A seed: an int, a Generator, or None for fresh entropy."""
 
 SAMPLERS = ("sobol", "lhs", "random")
 # above this many points the centred-discrepancy optimisation of a Latin hypercube costs more than it
@@ -33,7 +40,7 @@ LHS_OPTIMISED_MAX = 2000
 _SEED_KW = "rng" if "rng" in inspect.signature(qmc.Sobol).parameters else "seed"
 
 
-def unit_sample(n: int, d: int, sampler: str = "sobol", seed=None) -> np.ndarray:
+def unit_sample(n: int, d: int, sampler: str = "sobol", seed: Seed = None) -> np.ndarray:
     """``n`` points in the unit cube ``[0, 1)^d``.
 
     Parameters
@@ -76,7 +83,7 @@ def unit_sample(n: int, d: int, sampler: str = "sobol", seed=None) -> np.ndarray
     raise InputError(f"sampler = {sampler!r} is unknown; choose one of {list(SAMPLERS)}")
 
 
-def sample(space, n: int, sampler: str = "sobol", seed=None) -> pd.DataFrame:
+def sample(space: ParameterSpace, n: int, sampler: str = "sobol", seed: Seed = None) -> pd.DataFrame:
     """``n`` points of a :class:`uq.space.ParameterSpace` (DataFrame, the space's columns).
 
     The unit-cube design of :func:`unit_sample` is mapped through each parameter's ``ppf``.

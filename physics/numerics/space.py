@@ -26,6 +26,7 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -100,27 +101,32 @@ class Parameter:
                     f"parameter {self.name!r} ({self.distribution}) does not take {field_name!r}; "
                     f"it takes {list(needed)}"
                 )
-        if self.low is not None and not self.low < self.high:
+        if self.low is not None and not self.low < self._given("high"):
             raise InputError(f"parameter {self.name!r}: low = {self.low!r} must be below high = {self.high!r}")
-        if self.low is not None and not math.isfinite(self.high - self.low):
+        if self.low is not None and not math.isfinite(self._given("high") - self.low):
             raise InputError(f"parameter {self.name!r}: the width high - low overflows; give a narrower range")
         for positive in ("std", "median", "sigma"):
             if getattr(self, positive) is not None and not getattr(self, positive) > 0:
                 raise InputError(f"parameter {self.name!r}: {positive} = {getattr(self, positive)!r} must be > 0")
+
+    def _given(self, field_name: str) -> float:
+        """A number the distribution takes (``__post_init__`` has refused a distribution without it)."""
+        return getattr(self, field_name)
 
     @property
     def is_fixed(self) -> bool:
         return self.distribution == "fixed"
 
     @property
-    def dist(self):
+    def dist(self) -> Any:
         """The frozen ``scipy.stats`` distribution (None for a fixed parameter)."""
         if self.distribution == "uniform":
-            return stats.uniform(loc=self.low, scale=self.high - self.low)
+            return stats.uniform(loc=self.low, scale=self._given("high") - self._given("low"))
         if self.distribution == "normal":
             return stats.norm(loc=self.mean, scale=self.std)
         if self.distribution == "truncnormal":
-            a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
+            low, high, mean, std = (self._given(k) for k in ("low", "high", "mean", "std"))
+            a, b = (low - mean) / std, (high - mean) / std
             return stats.truncnorm(a, b, loc=self.mean, scale=self.std)
         if self.distribution == "lognormal":
             return stats.lognorm(s=self.sigma, scale=self.median)
@@ -130,9 +136,9 @@ class Parameter:
     def bounds(self) -> tuple[float, float]:
         """Support of the distribution (infinite ends for normal; (value, value) when fixed)."""
         if self.is_fixed:
-            return (self.value, self.value)
+            return (self._given("value"), self._given("value"))
         if self.low is not None:
-            return (self.low, self.high)
+            return (self.low, self._given("high"))
         low, high = self.dist.support()
         return (float(low), float(high))
 
@@ -292,13 +298,17 @@ class ParameterSpace:
             if p.is_fixed:
                 continue
             if p.distribution == "uniform":
-                dists.append("unif"), bounds.append([p.low, p.high])
+                dists.append("unif")
+                bounds.append([p.low, p.high])
             elif p.distribution == "normal":
-                dists.append("norm"), bounds.append([p.mean, p.std])
+                dists.append("norm")
+                bounds.append([p.mean, p.std])
             elif p.distribution == "truncnormal":
-                dists.append("truncnorm"), bounds.append([p.low, p.high, p.mean, p.std])
+                dists.append("truncnorm")
+                bounds.append([p.low, p.high, p.mean, p.std])
             else:
-                dists.append("lognorm"), bounds.append([math.log(p.median), p.sigma])
+                dists.append("lognorm")
+                bounds.append([math.log(p._given("median")), p.sigma])
         return {"num_vars": self.dim, "names": self.varying, "bounds": bounds, "dists": dists}
 
     # -- transforms ------------------------------------------------------------------------
@@ -350,7 +360,7 @@ class ParameterSpace:
                                      f"outside [{low:g}, {high:g}]{unit} ({int(outside.sum())} of {len(column)} rows)")
         return frame
 
-    def sample(self, n: int, sampler: str = "sobol", seed=None) -> pd.DataFrame:
+    def sample(self, n: int, sampler: str = "sobol", seed: int | np.random.Generator | None = None) -> pd.DataFrame:
         """Draw ``n`` points (see :func:`physics.numerics.sampling.sample`)."""
         from physics.numerics.sampling import sample
 

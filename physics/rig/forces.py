@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import lru_cache
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -46,7 +46,7 @@ def cage_force(x, y, K_sc):
     return -K_sc * x, -K_sc * y
 
 
-_GAUSS = {}
+_GAUSS: dict = {}
 
 
 def _half_film_nodes(n_theta: int):
@@ -82,8 +82,8 @@ class Film:
     L: float
     law: FilmLaw = "pi"
     n_theta: int = 24
-    K_lin: object = None
-    C_lin: object = None
+    K_lin: Any = None
+    C_lin: Any = None
 
     @classmethod
     def of_rig(cls, rig, K_lin=None, C_lin=None) -> "Film":

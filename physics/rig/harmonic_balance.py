@@ -269,8 +269,8 @@ def stable_substeps(rig: Rig, lin: LinearCoefficients, K_ball_max: np.ndarray, c
         plus, minus = list(base), list(base)
         plus[k], minus[k] = base[k] + step, base[k] - step
         film = Film.of_rig(rig, lin.K_sfd, lin.C_sfd)
-        fp = film_force(*plus, mu, clearance, film)
-        fm = film_force(*minus, mu, clearance, film)
+        fp = film_force(plus[0], plus[1], plus[2], plus[3], mu, clearance, film)
+        fm = film_force(minus[0], minus[1], minus[2], minus[3], mu, clearance, film)
         J[:, :, k] = (np.stack(fp, -1) - np.stack(fm, -1)) / (2.0 * step[:, None])
     A = np.zeros((n, 4, 4))
     A[:, 0, 2] = A[:, 1, 3] = 1.0

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -239,8 +239,9 @@ class RigConditions:
 
     def as_column(self) -> RigConditions:
         """The arrays as columns (batch, 1), to broadcast against a grid along the second axis."""
-        return replace(self, **{f.name: v[:, None] for f in fields(self)
-                                if isinstance(v := getattr(self, f.name), np.ndarray)})
+        columns: dict[str, Any] = {f.name: v[:, None] for f in fields(self)
+                                   if isinstance(v := getattr(self, f.name), np.ndarray)}
+        return replace(self, **columns)
 
 
 def condition_parameters(rig: Rig, cond: dict) -> RigConditions:

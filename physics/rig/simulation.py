@@ -40,6 +40,8 @@ steady state of :func:`harmonic_balance` and then discarded (``settle_s``).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from tqdm import tqdm
 
@@ -57,6 +59,9 @@ from physics.rig.model import (
     gap_or_none,
     linear_coefficients,
 )
+
+if TYPE_CHECKING:  # the effects are imported where a rig has them
+    from physics.rig.effects import RigEffects
 
 __all__ = ["simulate"]
 
@@ -128,7 +133,7 @@ class _Run:
         self.rigid = s.bearing.rigid  # no bearing: shaft and journal are one body
         self.m_body = self.m_j + self.m if self.rigid else self.m_j  # the mass the journal's forces move
         # None: the baseline rig, its code path unchanged
-        self.journal = _JournalEffects(rig, p, lin, omega0) if p.effects is not None else None
+        self.journal = _JournalEffects(rig, p, p.effects, lin, omega0) if p.effects is not None else None
         self.t0 = -rig.settle_s
         self.step = self.etdrk4 if rig.integrator == "etdrk4" and rig.film_law != "2pi" else self.rk4
 
@@ -354,11 +359,11 @@ def _step_counts(rig: Rig, cond: dict, p: RigConditions, excitation, start: dict
 class _JournalEffects:
     """The journal's component laws with effects (:mod:`physics.rig.effects`), for :func:`simulate`."""
 
-    def __init__(self, rig: Rig, p: RigConditions, lin, omega):
+    def __init__(self, rig: Rig, p: RigConditions, fx: RigEffects, lin, omega):
         from physics.rig.harmonic_balance import ball_deflection
 
         self.rig, self.p, self.omega = rig, p, omega
-        self.fx = p.effects
+        self.fx = fx
         s = rig.support
         if s.bearing.rigid:  # no bearing: nothing in series to soften
             self.h, self.series = np.zeros_like(p.F), False

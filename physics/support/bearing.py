@@ -221,7 +221,7 @@ class FourPointContactBearing:
         onset = np.sqrt(np.maximum((A + g) ** 2 - (A * np.sin(a0)) ** 2, 0.0)) - A * np.cos(a0)
         return np.where((g > 0) & (self.axial_preload == 0.0), onset, 0.0)
 
-    def axial_force(self, a: np.ndarray | float) -> np.ndarray:
+    def axial_force(self, a: np.ndarray | float) -> np.ndarray | float:
         """Axial force [N] of all balls for an axial shift a [m] of the inner ring, no radial displacement.
 
         Pair +: L = sqrt((A sin a0 + a)^2 + (A cos a0)^2), Q = K_n max(L - A - gap, 0)^1.5 along its
@@ -373,9 +373,10 @@ class FourPointContactBearing:
         gap = self.gap if gap is None else gap
         onset = float(self.contact_onset(gap))
         hi = onset + 1e-6
-        while float(self.orbit_force(hi, gap)[0]) < force:
+        while float(self.orbit_force(np.asarray(hi), gap)[0]) < force:
             hi = onset + 2.0 * (hi - onset)
-        return brentq(lambda d: float(self.orbit_force(d, gap)[0]) - force, onset, hi, xtol=1e-18, rtol=1e-14)
+        return brentq(lambda d: float(self.orbit_force(np.asarray(d), gap)[0]) - force, onset, hi, xtol=1e-18,
+                      rtol=1e-14)
 
 
 @lru_cache(maxsize=32)

@@ -121,6 +121,9 @@ class _Gapless:
 
     gap: ClassVar[None] = None  # no fit clearance
 
+    def deflection(self, force, gap=None) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError  # each kind's own: the table's curve, or none
+
     def contact_onset(self, gap=None) -> np.ndarray:
         return np.zeros(np.shape(gap) if gap is not None else ())
 

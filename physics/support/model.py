@@ -139,7 +139,7 @@ class SupportModel:
         require_positive("tol", self.tol)
         check_value("rig.mass_kg", self.mass)
         check_value("oil_flow_m3_per_s", self.oil_flow)
-        if getattr(self.bearing, "d_m", None) is not None:  # a ball bearing: the journal sits on its outer ring
+        if isinstance(self.bearing, FourPointContactBearing):  # a ball bearing: the journal sits on its outer ring
             check_journal_against_bearing(self.sfd.R, 0.5 * (self.bearing.d_m + self.bearing.D_w))
         if self.solver not in ("newton", "relaxation"):
             raise InputError(f"solver = {self.solver!r}; choose 'newton' or 'relaxation'")

@@ -40,6 +40,8 @@ from physics.numerics.checks import InputError, require_in_range
 from physics.support.ranges import check_sfd
 from physics.support.reference import SFD
 
+Numbers = np.ndarray | float
+"""An argument that broadcasts: an array or one value."""
 Flavour = Literal["pi", "2pi", "paper"]
 FLAVOURS: tuple[str, ...] = ("pi", "2pi", "paper")
 ECCENTRICITY_LIMIT = 0.95
@@ -82,8 +84,8 @@ def coefficients(
     mu: np.ndarray,
     omega: np.ndarray,
     eps: np.ndarray,
-    R: np.ndarray,
-    L: np.ndarray,
+    R: Numbers,
+    L: Numbers,
     c: np.ndarray,
     flavour: Flavour = "pi",
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -142,15 +144,15 @@ def eccentricity_slopes(eps: np.ndarray, flavour: Flavour = "pi") -> tuple[np.nd
 
 
 def pressure(
-    theta: np.ndarray,
-    z: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    vx: np.ndarray,
-    vy: np.ndarray,
-    mu: np.ndarray,
-    L: float,
-    c: float,
+    theta: Numbers,
+    z: Numbers,
+    x: Numbers,
+    y: Numbers,
+    vx: Numbers,
+    vy: Numbers,
+    mu: Numbers,
+    L: Numbers,
+    c: Numbers,
     film: Literal["pi", "2pi"] = "pi",
 ) -> np.ndarray:
     """Film pressure [Pa] of [Flexible supports, Eq. 1] for journal position (x, y) [m] and velocity (vx, vy) [m/s].
@@ -167,14 +169,14 @@ def pressure(
 
 
 def film_forces(
-    x: np.ndarray,
-    y: np.ndarray,
-    vx: np.ndarray,
-    vy: np.ndarray,
-    mu: np.ndarray,
-    R: float,
-    L: float,
-    c: float,
+    x: Numbers,
+    y: Numbers,
+    vx: Numbers,
+    vy: Numbers,
+    mu: Numbers,
+    R: Numbers,
+    L: Numbers,
+    c: Numbers,
     film: Literal["pi", "2pi"] = "pi",
     n_theta: int = 48,
 ) -> tuple[np.ndarray, np.ndarray]:

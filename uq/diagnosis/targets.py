@@ -17,9 +17,10 @@ within their physical limits, and the configuration's provenance for the JSON.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
@@ -200,15 +201,15 @@ MODELS = {RigTarget: Rig, SupportTarget: SupportModel, DrivetrainTarget: Drivetr
 @lru_cache(maxsize=None)
 def reference_target(kind: str) -> Target:
     """The target of a reference configuration: "support", "rig" or "drivetrain" (one per process)."""
-    models = {"support": forward_support.reference_model, "rig": forward_rig.reference_rig,
-              "drivetrain": reference_drivetrain}
+    models: dict[str, Callable[[], Any]] = {"support": forward_support.reference_model,
+                                            "rig": forward_rig.reference_rig, "drivetrain": reference_drivetrain}
     if kind not in models:
         raise InputError(f"model = {kind!r}; the diagnosis takes {sorted(models)} (the reference configurations) "
                          "or a SupportModel, Rig or DrivetrainModel")
     return next(t for t in KINDS if t.kind == kind)(models[kind]())
 
 
-def as_target(model) -> Target:
+def as_target(model: Any) -> Target:
     """The target of ``model``: a name of a reference configuration, a model object, or a target itself."""
     if isinstance(model, str):
         return reference_target(model)

@@ -122,7 +122,7 @@ def calibrate(
         r = ((y - pred[cond]) / sigma).ravel()
         return np.where(np.isfinite(r), r, 1e3)
 
-    cache = {}
+    cache: dict = {}
 
     def fun(u):
         key = u.tobytes()
@@ -174,7 +174,7 @@ class ModalCalibration:
     standardized: np.ndarray  # (n rows,)
     effects: tuple
     jac: np.ndarray = field(repr=False)
-    cov: np.ndarray = field(default=None, repr=False)  # Laplace covariance (p, p)
+    cov: np.ndarray | None = field(default=None, repr=False)  # Laplace covariance (p, p)
 
     @property
     def objective(self) -> float:
