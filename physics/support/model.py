@@ -32,7 +32,7 @@ from physics.numerics.configuration import Configuration
 from physics.numerics.space import ParameterSpace
 from physics.support import network
 from physics.support.bearing import FourPointContactBearing
-from physics.support.bearing_kinds import bearing_gap, is_rigid
+from physics.support.bearing_kinds import Bearing
 from physics.support.cage import SquirrelCage
 from physics.support.lubricant import Lubricant
 from physics.support.network import ConvergenceError, SupportState
@@ -94,7 +94,7 @@ class SupportModel:
 
     lubricant: Lubricant = field(default_factory=Lubricant.iso_vg32)
     sfd: SqueezeFilmDamper = field(default_factory=SqueezeFilmDamper)
-    bearing: FourPointContactBearing = field(default_factory=FourPointContactBearing)
+    bearing: Bearing = field(default_factory=FourPointContactBearing)
     cage: SquirrelCage = field(default_factory=SquirrelCage)
     mass: float = RIG_MASS_KG
     oil_flow: float = OIL_FLOW_M3_PER_S
@@ -131,7 +131,7 @@ class SupportModel:
     def output_names(self) -> tuple[str, ...]:
         """The output columns of :meth:`evaluate`; without a bearing (rigid series element) its stiffnesses,
         infinite, are left out."""
-        if is_rigid(self.bearing):
+        if self.bearing.rigid:
             return tuple(n for n in self.all_output_names if n not in RIGID_BEARING_DROPS)
         return self.all_output_names
 
@@ -140,7 +140,7 @@ class SupportModel:
         require_positive("tol", self.tol)
         check_value("rig.mass_kg", self.mass)
         check_value("oil_flow_m3_per_s", self.oil_flow)
-        if getattr(self.bearing, "d_m", None) is not None:  # a ball bearing: the journal sits on its outer ring
+        if isinstance(self.bearing, FourPointContactBearing):  # a ball bearing: the journal sits on its outer ring
             check_journal_against_bearing(self.sfd.R, 0.5 * (self.bearing.d_m + self.bearing.D_w))
         if self.solver not in ("newton", "relaxation"):
             raise InputError(f"solver = {self.solver!r}; choose 'newton' or 'relaxation'")
@@ -175,7 +175,7 @@ class SupportModel:
         """The :class:`~uq.space.ParameterSpace` of the sampled inputs over their ranges: the reference's six, or
         a configuration file's ``[ranges]``; without a bearing gap (a table bearing, no bearing) the gap is left out."""
         ranges = dict(self.sampling_ranges) if self.sampling_ranges is not None else dict(DEFAULT_RANGES)
-        if bearing_gap(self.bearing) is None:
+        if self.bearing.gap is None:
             ranges.pop("bearing_gap_m", None)
         return ParameterSpace.uniform(ranges, units={k: UNITS[k] for k in ranges})
 

@@ -136,7 +136,7 @@ def calibrate(
         r = ((y - pred[cond]) / sigma).ravel()
         return np.where(np.isfinite(r), r, 1e3)
 
-    cache = {}
+    cache: dict = {}
 
     def fun(u):
         key = u.tobytes()
@@ -188,7 +188,7 @@ class ModalCalibration:
     standardized: np.ndarray  # (n rows,)
     effects: tuple
     jac: np.ndarray = field(repr=False)
-    cov: np.ndarray = field(default=None, repr=False)  # Laplace covariance (p, p)
+    cov: np.ndarray | None = field(default=None, repr=False)  # Laplace covariance (p, p)
     owners: tuple = ()  # "" for a nuisance, the effect's name for an effect parameter
 
     @property
