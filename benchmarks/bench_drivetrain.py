@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 from threadpoolctl import threadpool_limits
-from timing import best_rate  # noqa: E402  (benchmarks/timing.py)
+from timing import best_rate
 
 from physics.drivetrain import DrivetrainModel
 from physics.drivetrain.damping import exact_block_size

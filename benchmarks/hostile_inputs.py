@@ -407,7 +407,7 @@ def measurement_cases() -> list[Case]:
             try:
                 read_measurements(w / "missing.csv")
             except PathError as error:
-                if error.path is None or error.__cause__ is None and "no such file" not in str(error):
+                if error.path is None or (error.__cause__ is None and "no such file" not in str(error)):
                     raise RuntimeError("a PathError without its path or cause") from error
                 raise
         return call

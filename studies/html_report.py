@@ -157,7 +157,7 @@ def write(folder, title: str, headline: str, *, status: str = "info", warnings=(
                      "input_files": {str(f[0] if isinstance(f, tuple) else f): file_hash(*f) if isinstance(f, tuple)
                                      else file_hash(f) for f in run.files}, "seed": run.seed,
                      "configuration": configuration_record(run.configuration), "version": code_version(),
-                     "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+                     "created": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
                      "figures": figures, "captions": captions})
     body = [f"<h1>{_e(title)}</h1>", f'<p class="headline {status}">{_e(headline)}</p>']
     if truth:
@@ -353,8 +353,8 @@ def _read_report(folder: Path) -> dict:
         raise InputError(f"{meta_path}: not a twinrig report (no title and headline); run the study into a new folder")
     for key, (kinds, words) in INDEX_FIELDS.items():
         value = meta.get(key)
-        if key in meta and not (isinstance(value, kinds) and not isinstance(value, bool) or value is None and
-                                type(None) in kinds):
+        if key in meta and not ((isinstance(value, kinds) and not isinstance(value, bool)) or (value is None and
+                                type(None) in kinds)):
             raise InputError(f"{meta_path}: {key} = {json.dumps(value)[:60]} is not {words}; this is not what a run "
                              "writes: run it again into a new folder")
     if meta.get("status", "info") not in STATUSES:

@@ -36,7 +36,7 @@ from threadpoolctl import threadpool_limits
 
 from physics.numerics.checks import InputError
 from surrogates import gp_predict
-from surrogates.gp_predict import one_thread_workers, torch_threads  # noqa: F401 (the package's thread helpers)
+from surrogates.gp_predict import one_thread_workers, torch_threads
 
 KERNELS = ("matern", "rbf")
 NUS = (0.5, 1.5, 2.5, 3.5)

@@ -16,10 +16,10 @@ import difflib
 import math
 import os
 import tomllib
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from physics.numerics.checks import InputError, PathError
 from physics.numerics.configuration import Configuration

@@ -121,7 +121,7 @@ def _bearing(table: Mapping, user: Mapping, source: str) -> Bearing:
     values = {k: table[k] for k in kind.keys}
     if {"f_i", "f_o", "D_w", "gap"} <= values.keys():  # the groove radii f D_w barely exceed the ball's radius
         room = (float(values["f_i"]) + float(values["f_o"]) - 1.0) * float(values["D_w"]) / 2.0
-        if 0.0 < room and abs(float(values["gap"])) > room:
+        if room > 0.0 and abs(float(values["gap"])) > room:
             raise ConfigError(f"{source}: [bearing] f_i = {values['f_i']:.10g} and f_o = {values['f_o']:.10g}: "
                               f"grooves that close to the ball's curvature leave no room for the gap of "
                               f"{values['gap']:g} m (at most {room:.3g} m, (f_i + f_o - 1) D_w / 2); give groove "
@@ -149,7 +149,7 @@ def _sampling_ranges(values: Mapping, source: str, lubricant: Lubricant, gapless
             raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}]: give [low, high] with low < high")
         if name in RELATIVE_RANGES:
             table, key = RELATIVE_RANGES[name]
-            if not (0.1 <= low and high <= 10.0):
+            if not (low >= 0.1 and high <= 10.0):
                 raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}] is relative to {table}.{key}: "
                                   "give factors like [0.85, 1.15], not absolute values")
             scale = float(values[table][key])

@@ -7,18 +7,18 @@ from types import SimpleNamespace
 import matplotlib
 
 matplotlib.use("Agg")
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pandas as pd
+import pytest
 
-from physics.effects import catalogue  # noqa: E402
-from studies import html_report  # noqa: E402
-from studies.figures import figure, problems, save  # noqa: E402
-from uq.diagnosis.discrepancy.rows import DiscrepancyRow, Shape, significant  # noqa: E402
-from uq.diagnosis.discrepancy.shapes import quantity, statement  # noqa: E402
-from uq.diagnosis.report.explain import best_explanation  # noqa: E402
-from uq.diagnosis.report.headline import Evidence, headline  # noqa: E402
-from uq.diagnosis.report.words import change_words, sigma_words, value_words  # noqa: E402
+from physics.effects import catalogue
+from studies import html_report
+from studies.figures import figure, problems, save
+from uq.diagnosis.discrepancy.rows import DiscrepancyRow, Shape, significant
+from uq.diagnosis.discrepancy.shapes import quantity, statement
+from uq.diagnosis.report.explain import best_explanation
+from uq.diagnosis.report.headline import Evidence, headline
+from uq.diagnosis.report.words import change_words, sigma_words, value_words
 
 # the damper article with fluid_inertia: an adequate baseline, an effect that moves the error by 5 %
 ADEQUATE = dict(baseline_chi2_nu=1.10, baseline_consistent=True, structured=False, final_chi2_nu=1.04,

@@ -86,9 +86,9 @@ def p_words(p: float) -> str:
 def change_words(a: float, b: float, pct: bool = True) -> str:
     """'falls from 15 % to 2.1 %' or 'rises from ...': the words follow the numbers as written; two that read
     alike get a digit more ('falls from 1.03 % to 0.976 %'), and 'stays at 2.04 %' where they still do."""
-    fmt = pct_words if pct else (lambda v: f"{v:.3g}")  # noqa: E731
+    fmt = pct_words if pct else (lambda v: f"{v:.3g}")
     if fmt(a) == fmt(b):  # one more digit tells them apart (1.03 % and 0.976 %), or they are alike
-        fmt = (lambda v: f"{100 * v:.3g} %") if pct else (lambda v: f"{v:.4g}")  # noqa: E731
+        fmt = (lambda v: f"{100 * v:.3g} %") if pct else (lambda v: f"{v:.4g}")
     if fmt(a) == fmt(b):
         return f"stays at {fmt(a)}"
     sense = "falls" if b < a else "rises"

@@ -48,7 +48,7 @@ def reach(chi2):
     return lambda: judgement.ReachFit(chi2_per_dof=chi2, moves=(move,))
 
 
-def never(): raise AssertionError("the reach fit is made only when the judgement needs it")  # noqa: E704
+def never(): raise AssertionError("the reach fit is made only when the judgement needs it")
 
 
 def test_a_plausible_fitting_explanation_keeps_its_verdict_without_a_reach_fit():
@@ -132,7 +132,7 @@ def test_every_slip_has_its_fix():
             if np.allclose(fixed[true.columns].to_numpy(float), true.to_numpy(float), rtol=1e-4):
                 found[name] = slip.fix
     assert set(found) == set(slipped)
-    assert slips.LBF_S_PER_IN == pytest.approx(175.127, rel=1e-5) and slips.LBF_IN == pytest.approx(0.112985,
-                                                                                                    rel=1e-5)
+    assert pytest.approx(175.127, rel=1e-5) == slips.LBF_S_PER_IN and pytest.approx(0.112985,
+                                                                                                    rel=1e-5) == slips.LBF_IN
     assert [s.column for s in slips.candidates(true.drop(columns=["stiffness_sigma", "damping_sigma"]),
                                                "drivetrain")] == ["frequency_Hz", "torque_Nm"]
