@@ -111,7 +111,7 @@ def side_by_side(cases: dict) -> dict:
     best = {name: (np.inf, None) for name in cases}
     for _ in range(REPEATS):
         for name, (data, model) in cases.items():
-            d, t = timed(lambda: diagnose(data, model=model))
+            d, t = timed(lambda data=data, model=model: diagnose(data, model=model))
             best[name] = (min(best[name][0], t), f"{d.verdict} {list(d.selected)}")
     return best
 
@@ -154,7 +154,7 @@ def judgement() -> None:
     diagnose(cases["support, end seals"][0], discrepancy=False)  # bearing tables built once (not timed)
     for name in only:
         data, model = cases[name]
-        d, t = timed(lambda: diagnose(data, model=model))
+        d, t = timed(lambda data=data, model=model: diagnose(data, model=model))
         print(f"judgement: {name}: {t:.1f} s ({d.verdict} {list(d.selected)})", flush=True)
 
 

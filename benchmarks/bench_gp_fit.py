@@ -41,6 +41,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -313,7 +314,7 @@ def fit_table(args, model, space) -> None:
             for name, (t, q2, c68, c95) in rows.items():
                 print(f"{n:>5} {name:<24} {t:>7.2f} {t / t_ot:>6.3f} {q2[0]:>9.6f} {q2[1]:>9.6f} "
                       f"{c68[0]:>6.3f} {c68[1]:>6.3f} {c95[0]:>6.3f} {c95[1]:>6.3f}", flush=True)
-        print(f"load average after n = {n}:", open("/proc/loadavg").read().split()[:3], flush=True)
+        print(f"load average after n = {n}:", Path("/proc/loadavg").read_text().split()[:3], flush=True)
 
 
 def main() -> None:
@@ -343,7 +344,7 @@ def main() -> None:
     torch.set_num_threads(1)
     model = SupportModel.reference()
     space = model.default_space()
-    print("load average at start", open("/proc/loadavg").read().split()[:3])
+    print("load average at start", Path("/proc/loadavg").read_text().split()[:3])
     if not args.predict_only:
         fit_table(args, model, space)
     points = generate(model, space, args.n_predict, sampler="random", seed=7, progress=False).inputs

@@ -5,6 +5,7 @@ float32 array, a pandas Series), refused naming the effect and the hook otherwis
 range of the quantity (:data:`physics.effects.hooks.LIMITS`). A user's hook gets read-only inputs, and a call
 still running at :data:`~physics.effects.hooks.HOOK_SECONDS` is stopped.
 """
+import contextlib
 import decimal
 import fractions
 import signal
@@ -152,10 +153,8 @@ def test_a_hook_that_never_returns_is_stopped_at_its_time_limit(monkeypatch):
 
     def forever(K):
         while True:
-            try:
+            with contextlib.suppress(Exception):  # a hook that swallows every exception is stopped all the same
                 time.sleep(0.01)
-            except Exception:  # a hook that swallows every exception is stopped all the same
-                pass
 
     start = time.monotonic()
     with pytest.raises(EffectError, match="was stopped there") as info:
@@ -198,7 +197,7 @@ def test_parameters_of_one_name_and_an_effect_without_parameters_are_refused():
 
     with pytest.raises(InputError, match=r"'twice'.*\['a'\] appear more than once"):
         check_effect(Twice())
-    with pytest.raises(InputError, match="'bare'.*no parameters"):
+    with pytest.raises(InputError, match=r"'bare'.*no parameters"):
         check_effect(Bare())
 
 

@@ -10,6 +10,7 @@
   report.json, never follows a figure out of the run folder, never indexes a run without ``report.html``.
 (Hooks returning every Python, numpy and pandas numeric type: :mod:`tests.physics.effects.test_hook_returns`.)
 """
+import contextlib
 import json
 import os
 import socket
@@ -212,10 +213,8 @@ def test_a_thread_writing_beside_a_lock_sees_the_lock_whole(tmp_path):
     def read():
         for _ in range(2000):
             if lock_name(out).exists():
-                try:
+                with contextlib.suppress(FileNotFoundError):
                     seen.append(lock_name(out).read_text())
-                except FileNotFoundError:
-                    pass
     reader = threading.Thread(target=read)
     reader.start()
     for _ in range(50):

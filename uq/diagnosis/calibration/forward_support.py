@@ -16,6 +16,7 @@ identified stiffness is K_support + (m0 - m) w^2.
 """
 from __future__ import annotations
 
+import contextlib
 from functools import lru_cache
 
 import numpy as np
@@ -147,10 +148,8 @@ class SupportForward(ParameterisedForward):
         except (OutsideValidity, ConvergenceError):  # some set has no answer: find which, one set at a time
             out = np.full((len(theta), len(self.conditions), 2), np.nan)
             for b in range(len(theta)):
-                try:
+                with contextlib.suppress(OutsideValidity, ConvergenceError):  # NaN: outside the model
                     out[b] = self._predict(theta[b : b + 1])[0]
-                except (OutsideValidity, ConvergenceError):
-                    pass
         return out[0] if single else out
 
     def tiled(self, theta: np.ndarray) -> tuple[dict, dict]:

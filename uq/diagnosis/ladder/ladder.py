@@ -140,8 +140,10 @@ def select(target: Diagnosable, pool: Sequence, max_effects: int, threshold: flo
         selected = out.selected
         scale = misfit_scale(out.ladder[-1].chi2_per_dof)
         chi2_nu_ref = current.chi2_per_dof
-        cands = rank_step(pool, selected, lambda e: refit(target, [by_name[n] for n in selected] + [e], current,
-                                                          current_cv, threshold, scale))
+        def with_(e, chosen=tuple(selected), cal=current, cv=current_cv, scale=scale):  # this step's set and fit
+            return refit(target, [by_name[n] for n in chosen] + [e], cal, cv, threshold, scale)
+
+        cands = rank_step(pool, selected, with_)
         if not cands:
             break
         reasons = {c.effect: step_gates(c, threshold, chi2_nu_ref, None if selected else best_disc) for c in cands}

@@ -132,7 +132,7 @@ def test_every_slip_has_its_fix():
             if np.allclose(fixed[true.columns].to_numpy(float), true.to_numpy(float), rtol=1e-4):
                 found[name] = slip.fix
     assert set(found) == set(slipped)
-    assert pytest.approx(175.127, rel=1e-5) == slips.LBF_S_PER_IN and pytest.approx(0.112985,
-                                                                                                    rel=1e-5) == slips.LBF_IN
+    assert pytest.approx(175.127, rel=1e-5) == slips.LBF_S_PER_IN
+    assert pytest.approx(0.112985, rel=1e-5) == slips.LBF_IN
     assert [s.column for s in slips.candidates(true.drop(columns=["stiffness_sigma", "damping_sigma"]),
                                                "drivetrain")] == ["frequency_Hz", "torque_Nm"]

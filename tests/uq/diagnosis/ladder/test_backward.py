@@ -2,6 +2,7 @@
 drivetrain's included), an earlier effect the new set no longer needs is dropped, and one it needs is kept."""
 from dataclasses import dataclass
 from types import SimpleNamespace
+from typing import ClassVar
 
 import numpy as np
 
@@ -46,7 +47,7 @@ class Kind:
     kind = "table"
     limit_refits = False
     reports_misfit_scale = False
-    folds = [np.arange(N) < N // 2, np.arange(N) >= N // 2]
+    folds: ClassVar[list] = [np.arange(N) < N // 2, np.arange(N) >= N // 2]
 
     def forward(self, effects):
         return SimpleNamespace(effects=tuple(effects))

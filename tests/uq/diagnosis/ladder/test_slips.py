@@ -69,7 +69,7 @@ def test_a_drivetrain_slip_is_named_with_its_fix(machine, slip):
 
 def test_a_refused_file_names_its_slip():
     """Temperatures in K are refused by the reader (303 is no valid degC); the refusal says K, and the fix."""
-    with pytest.raises(UnitSlipError, match="look like K, not degC: subtract 273.15"):
+    with pytest.raises(UnitSlipError, match=r"look like K, not degC: subtract 273\.15"):
         diagnose(SUPPORT_SLIPS["K"][0](support_frame("support")))
 
 
