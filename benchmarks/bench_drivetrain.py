@@ -18,7 +18,7 @@ import argparse
 import numpy as np
 import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
-from timing import best_rate  # noqa: E402  (benchmarks/timing.py)
+from timing import best_rate
 
 from physics.drivetrain import DrivetrainModel
 from physics.drivetrain.modal import modal_analysis

@@ -23,10 +23,10 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's packages first
 
-from timing import best_rate  # noqa: E402  (benchmarks/timing.py)
+from timing import best_rate
 
-from studies.multifidelity_runs import VARIANTS, acceptance, make, rig_runs, rig_space  # noqa: E402
-from surrogates.multifidelity import rig_harmonic_balance, support_network  # noqa: E402
+from studies.multifidelity_runs import VARIANTS, acceptance, make, rig_runs, rig_space
+from surrogates.multifidelity import rig_harmonic_balance, support_network
 
 
 def costs(n_points: int = 4096) -> pd.DataFrame:

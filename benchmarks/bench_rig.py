@@ -17,7 +17,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's packages first
 
-from physics.rig import Rig, harmonic_balance, simulate  # noqa: E402
+from physics.rig import Rig, harmonic_balance, simulate
 
 
 def conditions(n: int, rng: np.random.Generator) -> dict:

@@ -74,7 +74,7 @@ def main() -> None:
     diff = np.abs(through.ST - direct.ST).max() if through.n_base == direct.n_base else float("nan")
     print()
     print(f"{'':24s}{'direct':>12s}{'GP':>12s}")
-    print(f"{'target reached':24s}{str(ok_direct):>12s}{str(ok_gp):>12s}")
+    print(f"{'target reached':24s}{ok_direct!s:>12s}{ok_gp!s:>12s}")
     print(f"{'final base size N':24s}{direct.n_base:12d}{through.n_base:12d}")
     print(f"{'model evaluations':24s}{ev_direct:12d}{args.n_train:12d}")
     print(f"{'wall time [s]':24s}{t_direct:12.1f}{t_gp:12.1f}")

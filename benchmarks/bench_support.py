@@ -19,7 +19,7 @@ import argparse
 import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
-from timing import best_rate  # noqa: E402  (benchmarks/timing.py)
+from timing import best_rate
 
 from physics.support import network
 from physics.support.model import DEFAULT_RANGES, SupportModel

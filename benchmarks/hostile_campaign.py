@@ -31,9 +31,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hostile_cases import Case, all_cases, assets_folder  # noqa: E402
+from hostile_cases import Case, all_cases, assets_folder
 
-from studies.cli.main import main  # noqa: E402
+from studies.cli.main import main
 
 
 def snapshot(folder: Path) -> dict:

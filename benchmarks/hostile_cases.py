@@ -7,14 +7,14 @@ import io
 import json
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from studies.cli.main import main  # noqa: E402
-from tests.studies.cli.reliability_data import raw_test, tiny_dataset  # noqa: E402
+from studies.cli.main import main
+from tests.studies.cli.reliability_data import raw_test, tiny_dataset
 
 MEASURED = "temperature_C,force_N,frequency_Hz,stiffness_N_per_m,damping_Ns_per_m\n" + "\n".join(
     ["30,1200,40,2e7,9000", "80,1200,40,1.5e7,7000", "30,2400,80,2.1e7,8000", "80,2400,80,1.6e7,6500"]) + "\n"

@@ -26,11 +26,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.transforms  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import matplotlib.transforms
+import numpy as np
 
-from physics.numerics.files import atomic_path  # noqa: E402
+from physics.numerics.files import atomic_path
 
 DPI = 120
 # rc settings read when the figure and its axes are created (what ``figure`` can fix); text

@@ -148,7 +148,7 @@ def write(folder, title: str, headline: str, *, status: str = "info", warnings=(
                      "truth": truth, "command": command_line(), "inputs": dict(run.inputs or {}),
                      "input_files": {str(f): file_hash(f) for f in run.files}, "seed": run.seed,
                      "configuration": configuration_record(run.configuration), "version": code_version(),
-                     "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+                     "created": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
                      "figures": figures})
     body = [f"<h1>{_e(title)}</h1>", f'<p class="headline {status}">{_e(headline)}</p>']
     if truth:

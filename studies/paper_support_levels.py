@@ -164,5 +164,16 @@ def diagnosed_level(rig_b: Level, n_boot: int = 200, max_effects: int = 1) -> tu
     return rig_level(rig, label, extra=nuisances, notes=notes), d
 
 
-__all__ = ["FORCES_N", "Level", "PAPER_DAMPING_NS_PER_M", "TEMPERATURES_C", "TEST_FREQUENCY_HZ", "conditions",
-           "diagnosed_level", "network_level", "paper_measurements", "rig_level", "rig_natural_frequency"]
+__all__ = [
+    "FORCES_N",
+    "PAPER_DAMPING_NS_PER_M",
+    "TEMPERATURES_C",
+    "TEST_FREQUENCY_HZ",
+    "Level",
+    "conditions",
+    "diagnosed_level",
+    "network_level",
+    "paper_measurements",
+    "rig_level",
+    "rig_natural_frequency",
+]

@@ -77,7 +77,7 @@ class RunupConfig:
     excitation: Excitation = field(default_factory=Excitation)
 
     @classmethod
-    def quick(cls) -> "RunupConfig":
+    def quick(cls) -> RunupConfig:
         """A short check: 3 s ramp at 10 kHz, order resolution 0.01."""
         return cls(duration_s=3.0, fs_Hz=10_000.0, steady_s=1.5, order_resolution=0.01, f_max_Hz=4000.0)
 

@@ -124,7 +124,7 @@ class Surrogate(BaseEstimator):
         bounded = (self.space_ or {}).get("parameters", {})
         margin = np.array([BOX_TOLERANCE["space" if {"low", "high"} <= set(bounded.get(n, {})) else "data"]
                            for n in self.features_])
-        outside = (Z < -margin) | (Z > 1.0 + margin)
+        outside = (-margin > Z) | (1.0 + margin < Z)
         if not outside.any():
             return
         row, col = np.argwhere(outside)[0]
@@ -270,7 +270,7 @@ class Surrogate(BaseEstimator):
             rerecord(path, METADATA)  # the folder stays twinrig's: its marker records the new content
 
     @classmethod
-    def from_saved(cls, meta: dict, folder: Path) -> "Surrogate":
+    def from_saved(cls, meta: dict, folder: Path) -> Surrogate:
         """A surrogate of this class rebuilt from its ``metadata.json`` contents and ``folder``.
 
         The hyper-parameters come from ``meta["params"]``, the learned scalings from the rest
@@ -298,7 +298,7 @@ class Surrogate(BaseEstimator):
         return surrogate
 
     @classmethod
-    def kinds(cls) -> dict[str, type["Surrogate"]]:
+    def kinds(cls) -> dict[str, type[Surrogate]]:
         """``kind -> class`` of every imported subclass that declares its own ``kind``.
 
         Found from the class tree (``__subclasses__``, recursively), so that a new kind needs

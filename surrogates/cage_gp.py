@@ -63,7 +63,7 @@ class CageStiffnessGP(GPSurrogate):
         self.n_restarts = n_restarts
         self.seed = seed
 
-    def fit(self, X: pd.DataFrame, K: np.ndarray, bounds: dict | None = None) -> "CageStiffnessGP":
+    def fit(self, X: pd.DataFrame, K: np.ndarray, bounds: dict | None = None) -> CageStiffnessGP:
         """Fit on geometries ``X`` (DataFrame with ``CAGE_INPUTS``) and stiffnesses ``K`` (n,) [N/m].
 
         ``bounds`` ({name: (low, high)}) is the box the model may be used in (the sampled
@@ -145,7 +145,7 @@ class CageStiffnessGP(GPSurrogate):
         self.metadata_ = cage
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "CageStiffnessGP":
+    def load(cls, path: str | os.PathLike) -> CageStiffnessGP:
         """Load a model written by :meth:`save` (:func:`surrogates.load`, checked to be a cage GP)."""
         model = load_surrogate(path)
         if not isinstance(model, cls):

@@ -164,7 +164,7 @@ class EnsembleSurrogate(Surrogate):
         return (0.5 * (torch.log(var) + (out[..., :k] - target) ** 2 / var)).mean((-2, -1))
 
     # -- fitting -----------------------------------------------------------------------------
-    def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> "EnsembleSurrogate":
+    def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> EnsembleSurrogate:
         """Fit on inputs ``X`` (n, d) and outputs ``y`` (n, k) DataFrames (see GPSurrogate.fit)."""
         if int(self.n_members) < 2:
             raise InputError(f"n_members = {self.n_members!r}: an ensemble needs at least 2 members")
@@ -285,7 +285,7 @@ class EnsembleSurrogate(Surrogate):
         return meta
 
     @classmethod
-    def from_saved(cls, meta: dict, folder: Path) -> "EnsembleSurrogate":
+    def from_saved(cls, meta: dict, folder: Path) -> EnsembleSurrogate:
         """Rebuild a saved ensemble (:meth:`surrogates.base.Surrogate.from_saved`), its training settings
         from their saved fields (``params.training``)."""
         require_saved(meta, folder, ("params",))

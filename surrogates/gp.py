@@ -124,7 +124,7 @@ class GPSurrogate(Surrogate):
         self.n_threads = n_threads
         self.calibrate_intervals = calibrate_intervals
 
-    def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> "GPSurrogate":
+    def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> GPSurrogate:
         """Fit on inputs ``X`` (n, d) and outputs ``y`` (n, k) DataFrames.
 
         ``space`` (a ``uq.space.ParameterSpace``) gives the scaling bounds and is recorded so

@@ -217,7 +217,7 @@ class MultiFidelitySurrogate(Surrogate):
         return frame
 
     # -- fitting and prediction ------------------------------------------------------------
-    def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> "MultiFidelitySurrogate":
+    def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> MultiFidelitySurrogate:
         """Fit on the high fidelity's runs: inputs ``X`` (n, d), outputs ``y`` (n, k) DataFrames.
 
         The low fidelity is evaluated at ``X`` (it counts ``n`` cheap runs); ``space`` as

@@ -183,7 +183,7 @@ def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 
 def _result(names, truth, mean, latent_true, latent_mean, z, index, multipliers=None) -> ValidationResult:
     """Assemble the metrics table from truth and predictions (arrays (n, k)); ``multipliers``:
     ``level -> (k,)`` interval half-widths in stds (None: the Gaussian's)."""
-    stated = (lambda level: None) if multipliers is None else multipliers  # noqa: E731
+    stated = (lambda level: None) if multipliers is None else multipliers
     error = np.abs(truth - mean)
     metrics = pd.DataFrame(
         {

@@ -180,7 +180,7 @@ class AdaptiveSettings:
             raise InputError(f"n_initial = {self.n_initial} must be between 3 (a GP needs three points) and "
                              f"budget = {self.budget}")
         if isinstance(self.target_q2, bool) or not isinstance(self.target_q2, (int, float, np.number)) \
-                or not 0.0 < float(self.target_q2):
+                or not float(self.target_q2) > 0.0:
             raise InputError(f"target_q2 = {self.target_q2!r} must be positive (at most 1 to stop before the budget)")
         positive_int("patience", self.patience)
         if self.sampler not in INITIAL_SAMPLERS:

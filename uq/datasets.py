@@ -114,7 +114,7 @@ class Dataset:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> "Dataset":
+    def load(cls, path: str | Path) -> Dataset:
         """Read a dataset written by :meth:`save`."""
         path = Path(path)
         if not path.exists():

@@ -387,6 +387,21 @@ def surrogate_scatter(surrogate, inputs: pd.DataFrame, conditions: pd.DataFrame,
                    np.stack([K, C], axis=-1).reshape(len(conditions), n, 2), model_evaluations=model_evaluations)
 
 
-__all__ = ["Dominance", "OUTPUTS", "Repeats", "SEED_CONDITIONS", "SURROGATE_INPUTS", "Scatter", "actual_conditions",
-           "apply_sensors", "draw", "record_samples", "rig_identify", "scatter_space", "surrogate_scatter",
-           "surrogate_space", "training_runs", "whole_chain_scatter"]
+__all__ = [
+    "OUTPUTS",
+    "SEED_CONDITIONS",
+    "SURROGATE_INPUTS",
+    "Dominance",
+    "Repeats",
+    "Scatter",
+    "actual_conditions",
+    "apply_sensors",
+    "draw",
+    "record_samples",
+    "rig_identify",
+    "scatter_space",
+    "surrogate_scatter",
+    "surrogate_space",
+    "training_runs",
+    "whole_chain_scatter",
+]

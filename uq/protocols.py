@@ -13,8 +13,9 @@ A plain callable ``f(X (n, d)) -> (n,) or (n, k)`` is accepted wherever a model 
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import pandas as pd
@@ -35,7 +36,7 @@ class Model(Protocol):
 class Surrogate(Protocol):
     """A learned model, scikit-learn style (``surrogates.GPSurrogate``, ``surrogates.EnsembleSurrogate``)."""
 
-    def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> "Surrogate":
+    def fit(self, X: pd.DataFrame, y: pd.DataFrame, space=None) -> Surrogate:
         """Learn ``y = f(X)`` from DataFrames; return ``self``."""
 
     def predict(self, X: pd.DataFrame, return_std: bool = False):

@@ -233,7 +233,7 @@ class VeeringSurrogate:
     seed: int = 0
     max_fit_error: float = 0.03
 
-    def fit(self, params: pd.DataFrame, data: pd.DataFrame) -> "VeeringSurrogate":
+    def fit(self, params: pd.DataFrame, data: pd.DataFrame) -> VeeringSurrogate:
         found = data[list(COEFFICIENTS)].notna().all(axis=1)
         two_mode = (data["fit_gap"] / data["gap"] - 1).abs() <= self.max_fit_error
         ok = found & two_mode

@@ -210,7 +210,7 @@ class ShaftMesh:
     timoshenko: bool = False
 
     @classmethod
-    def uniform(cls, length: float, n_elements: int, section: BeamSection, timoshenko: bool = False) -> "ShaftMesh":
+    def uniform(cls, length: float, n_elements: int, section: BeamSection, timoshenko: bool = False) -> ShaftMesh:
         require_positive("length", length, "m")
         if int(n_elements) < 1:
             raise InputError(f"n_elements = {n_elements}; give at least 1")

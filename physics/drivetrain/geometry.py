@@ -8,9 +8,10 @@ The stage ratios are [E-bike drive units, Eq. 18]: i1 = z2 / z1, i2 = z4 / z3.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +52,7 @@ class GearGeometry:
     centres: np.ndarray
 
     @classmethod
-    def from_config(cls, gears: Mapping[str, Any]) -> "GearGeometry":
+    def from_config(cls, gears: Mapping[str, Any]) -> GearGeometry:
         """From the ``[gears]`` table of ``reference.toml``."""
         z = np.asarray(gears["z"], float)
         r = np.asarray(gears["module"], float) * z / 2

@@ -77,11 +77,11 @@ class ModalResult:
     dominant_motion: np.ndarray
     shapes: np.ndarray
 
-    def at(self, i: int) -> "ModalResult":
+    def at(self, i: int) -> ModalResult:
         """The load point i as a batch of one (arrays keep the load-point axis, length 1)."""
         return ModalResult(**{k: self.batch(k)[i : i + 1] for k in self.__dataclass_fields__})
 
-    def point(self, i: int) -> "ModalResult":
+    def point(self, i: int) -> ModalResult:
         """The load point i alone (arrays without the load-point axis, as for a scalar torque)."""
         return ModalResult(**{k: self.batch(k)[i] for k in self.__dataclass_fields__})
 

@@ -16,10 +16,11 @@ next to this module; docs/drivetrain-model.md has the topology and the targets i
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,7 @@ from physics.numerics.configuration import Configuration, text_hash
 from physics.numerics.files import frozen, thawed
 
 REFERENCE_TOML = ranges.REFERENCE_TOML
-__all__ = ["Assembly", "DrivetrainModel", "REFERENCE_TOML", "SCALES", "SHAFTS"]
+__all__ = ["REFERENCE_TOML", "SCALES", "SHAFTS", "Assembly", "DrivetrainModel"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,7 +129,7 @@ class DrivetrainModel:
 
     # ---------------------------------------------------------------- construction
     @classmethod
-    def from_toml(cls, path: str | Path) -> "DrivetrainModel":
+    def from_toml(cls, path: str | Path) -> DrivetrainModel:
         """The model of a configuration file: any subset of the tables and keys of ``reference.toml``.
 
         Keys the file leaves out take the reference value (listed in ``configuration.from_reference``).
@@ -141,7 +142,7 @@ class DrivetrainModel:
         return cls(config=merged.values, configuration=merged.configuration)
 
     @classmethod
-    def reference(cls) -> "DrivetrainModel":
+    def reference(cls) -> DrivetrainModel:
         """The configuration of ``reference.toml`` (meets the targets of docs/drivetrain-model.md)."""
         return cls(config=ranges.REFERENCE, configuration=_reference_configuration())
 
@@ -157,7 +158,7 @@ class DrivetrainModel:
         return (f"{conf.source} (sha256 {conf.sha256[:12]}; {given} keys from the file, "
                 f"{len(conf.from_reference)} from the reference)")
 
-    def with_(self, **changes: Any) -> "DrivetrainModel":
+    def with_(self, **changes: Any) -> DrivetrainModel:
         """A copy with some fields replaced; a new ``config`` drops the file's provenance (``configuration``)."""
         if "config" in changes and "configuration" not in changes:
             changes["configuration"] = None

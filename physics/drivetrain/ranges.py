@@ -14,9 +14,10 @@ A pattern ``shafts.*.d`` stands for the key ``d`` of every shaft table (rotor, i
 from __future__ import annotations
 
 import fnmatch
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 

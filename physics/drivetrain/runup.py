@@ -21,8 +21,8 @@ bearings) [m/s^2]; the paper's P5,z is the axial acceleration at P5 (our axis x)
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -73,7 +73,7 @@ class Ramp:
             require_positive("duration_s", self.duration_s, "s")
 
     @classmethod
-    def steady(cls, n_rpm: float, duration_s: float) -> "Ramp":
+    def steady(cls, n_rpm: float, duration_s: float) -> Ramp:
         """Constant speed n [1/min] for ``duration_s`` [s]."""
         return cls(n_rpm, n_rpm, 0.0, float(duration_s))
 

@@ -13,10 +13,11 @@ Motions of a node in its 6 DOFs: (ux, uy, uz, rx, ry, rz), x along the shafts.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 from scipy import sparse

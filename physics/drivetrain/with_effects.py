@@ -14,7 +14,8 @@ An effect (see :mod:`physics.effects.drivetrain`) has ``name``, ``parameters`` (
 """
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 

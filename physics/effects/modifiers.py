@@ -32,7 +32,7 @@ class ComponentModifiers:
     _active: dict = field(default_factory=dict)
     _checked: set | None = field(default=None, compare=False, repr=False)
 
-    def checking_once(self, checked: set) -> "ComponentModifiers":
+    def checking_once(self, checked: set) -> ComponentModifiers:
         """The same effects with the catalogue's hooks checked at their first call only, recorded in
         ``checked`` (:func:`physics.effects.hooks.call_hook_checked_once`; a user's effect at every call)."""
         return replace(self, _checked=checked)
@@ -43,7 +43,7 @@ class ComponentModifiers:
         return call_hook_checked_once(self._checked, effect, hook, *args)
 
     @classmethod
-    def from_spec(cls, spec, shape: tuple[int, ...]) -> "ComponentModifiers":
+    def from_spec(cls, spec, shape: tuple[int, ...]) -> ComponentModifiers:
         """``spec``: a sequence of :class:`physics.effects.EffectValues` (or ``(effect, values)`` pairs).
 
         A name in place of an effect is looked up in the support catalogue. Values broadcast
@@ -65,7 +65,7 @@ class ComponentModifiers:
             params.append(flat)
         return cls.from_flat(effects, params)
 
-    def without_neutral(self) -> "ComponentModifiers":
+    def without_neutral(self) -> ComponentModifiers:
         """The same, less the effects whose parameters sit at their neutral values everywhere
         (by contract those give back the baseline, so the solve may skip them)."""
         keep = [
@@ -74,17 +74,17 @@ class ComponentModifiers:
         ]
         return ComponentModifiers.from_flat([e for e, _ in keep], [p for _, p in keep])
 
-    def reshape(self, shape) -> "ComponentModifiers":
+    def reshape(self, shape) -> ComponentModifiers:
         """The same values with each parameter array reshaped (e.g. (n, 1) against a grid)."""
         params = tuple({k: v.reshape(shape) for k, v in p.items()} for p in self.params)
         return ComponentModifiers.from_flat(self.effects, params)
 
-    def take(self, index: np.ndarray) -> "ComponentModifiers":
+    def take(self, index: np.ndarray) -> ComponentModifiers:
         params = tuple({k: v[index] for k, v in p.items()} for p in self.params)
         return ComponentModifiers.from_flat(self.effects, params)
 
     @classmethod
-    def from_flat(cls, effects, params) -> "ComponentModifiers":
+    def from_flat(cls, effects, params) -> ComponentModifiers:
         active = {h: [(e, p) for e, p in zip(effects, params) if h in getattr(e, "hooks", HOOKS)] for h in HOOKS}
         return cls(tuple(effects), tuple(params), active)
 

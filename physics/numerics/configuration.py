@@ -41,7 +41,7 @@ class Configuration:
     from_reference: tuple[str, ...] = ()
 
     @classmethod
-    def of_text(cls, source: str, text: str, from_reference: Iterable[str] = ()) -> "Configuration":
+    def of_text(cls, source: str, text: str, from_reference: Iterable[str] = ()) -> Configuration:
         """The record of ``text`` read from ``source``, with its hash."""
         return cls(source=str(source), text=text, sha256=text_hash(text), from_reference=tuple(from_reference))
 
@@ -61,7 +61,7 @@ class Configuration:
                 "from_reference": list(self.from_reference)}
 
 
-def summary_of(configuration: "Configuration | None") -> dict:
+def summary_of(configuration: Configuration | None) -> dict:
     """:meth:`Configuration.summary`, or nothing for a model built in Python (the reference)."""
     return {} if configuration is None else configuration.summary()
 

@@ -36,10 +36,11 @@ import socket
 import tempfile
 import time
 import tomllib
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Iterator, Mapping
+from typing import Any
 
 from physics.numerics.checks import InputError, PathError, os_problem
 
@@ -74,11 +75,10 @@ def atomic_write(path: str | Path, data: bytes | str, *, encoding: str = "utf-8"
     if isinstance(data, str) and Path(path).suffix == ".json" and ("NaN" in data or "Infinity" in data):
         data = strict_json(data)  # JSON twinrig writes is strict: no NaN or Infinity tokens, null instead
     payload = data.encode(encoding) if isinstance(data, str) else bytes(data)
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as handle:
-            handle.write(payload)
-            handle.flush()
-            os.fsync(handle.fileno())
+    with atomic_path(path) as tmp, open(tmp, "wb") as handle:
+        handle.write(payload)
+        handle.flush()
+        os.fsync(handle.fileno())
     return Path(path)
 
 

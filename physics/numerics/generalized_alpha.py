@@ -21,8 +21,9 @@ K, C are held over segments of ``update_every`` samples, each run by the lifted 
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -58,13 +59,13 @@ class GeneralizedAlpha:
         )
 
     @classmethod
-    def chung_hulbert(cls, rho_inf: float = 0.8) -> "GeneralizedAlpha":
+    def chung_hulbert(cls, rho_inf: float = 0.8) -> GeneralizedAlpha:
         """The optimal high-frequency dissipation for the spectral radius rho_inf in [0, 1]."""
         require_in_range("rho_inf", rho_inf, 0.0, 1.0)
         return cls((2 * rho_inf - 1) / (rho_inf + 1), rho_inf / (rho_inf + 1))
 
     @classmethod
-    def hht(cls, alpha: float = 0.05) -> "GeneralizedAlpha":
+    def hht(cls, alpha: float = 0.05) -> GeneralizedAlpha:
         """Hilber-Hughes-Taylor with alpha in [0, 1/3] (the sign convention alpha_f = alpha >= 0)."""
         require_in_range("alpha", alpha, 0.0, 1.0 / 3.0)
         return cls(0.0, float(alpha))

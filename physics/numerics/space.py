@@ -178,7 +178,7 @@ class ParameterSpace:
 
     # -- construction ----------------------------------------------------------------------
     @classmethod
-    def uniform(cls, ranges: dict, units: dict | None = None) -> "ParameterSpace":
+    def uniform(cls, ranges: dict, units: dict | None = None) -> ParameterSpace:
         """Independent uniform parameters, the shortest way to a space.
 
         Parameters
@@ -200,7 +200,7 @@ class ParameterSpace:
         return cls(tuple(params))
 
     @classmethod
-    def from_dict(cls, data: dict) -> "ParameterSpace":
+    def from_dict(cls, data: dict) -> ParameterSpace:
         """From ``{"parameters": {name: {"distribution": ..., "unit": ..., fields}}}`` or the inner dict.
 
         A parameter given as a two-element list ``[low, high]`` is uniform.
@@ -229,7 +229,7 @@ class ParameterSpace:
         return cls(tuple(params))
 
     @classmethod
-    def from_toml(cls, path: str | Path) -> "ParameterSpace":
+    def from_toml(cls, path: str | Path) -> ParameterSpace:
         """Read a TOML file with a ``[parameters.<name>]`` table per parameter."""
         path = Path(path)
         if path.is_dir():

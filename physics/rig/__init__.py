@@ -8,7 +8,26 @@ from physics.rig.harmonic_balance import LinearCoefficients, harmonic_balance, l
 from physics.rig.model import LINEAR_COLUMNS, SAMPLE_RATE_HZ, LinearSweep, Rig, RigRecord, Sine, linear_coefficients
 from physics.rig.simulation import simulate, step_counts, with_one_step_count
 
-__all__ = ["BearingLaw", "Film", "FilmLaw", "LINEAR_COLUMNS", "SAMPLE_RATE_HZ", "LinearCoefficients", "LinearSweep",
-           "Rig", "RigRecord", "Sine", "ball_force", "cage_force", "film_damping_matrix", "film_force",
-           "harmonic_balance", "linear_coefficients", "linear_impedance", "simulate", "stable_substeps", "step_counts",
-           "with_one_step_count"]
+__all__ = [
+           "LINEAR_COLUMNS",
+           "SAMPLE_RATE_HZ",
+           "BearingLaw",
+           "Film",
+           "FilmLaw",
+           "LinearCoefficients",
+           "LinearSweep",
+           "Rig",
+           "RigRecord",
+           "Sine",
+           "ball_force",
+           "cage_force",
+           "film_damping_matrix",
+           "film_force",
+           "harmonic_balance",
+           "linear_coefficients",
+           "linear_impedance",
+           "simulate",
+           "stable_substeps",
+           "step_counts",
+           "with_one_step_count",
+]

@@ -86,11 +86,11 @@ class Film:
     C_lin: Any = None
 
     @classmethod
-    def of_rig(cls, rig, K_lin=None, C_lin=None) -> "Film":
+    def of_rig(cls, rig, K_lin=None, C_lin=None) -> Film:
         """The film of ``rig`` (its damper's R and L, ``film_law``, ``n_theta``) with the linear coefficients."""
         return cls(rig.support.sfd.R, rig.support.sfd.L, rig.film_law, rig.n_theta, K_lin, C_lin)
 
-    def with_(self, **changes) -> "Film":
+    def with_(self, **changes) -> Film:
         """A copy with some fields changed."""
         return replace(self, **changes)
 

@@ -138,11 +138,11 @@ class Rig:
         if self.substeps is not None and self.substeps < 1:
             raise InputError(f"substeps = {self.substeps}; give a positive integer or None")
 
-    def with_(self, **changes) -> "Rig":
+    def with_(self, **changes) -> Rig:
         return replace(self, **changes)
 
     @classmethod
-    def from_toml(cls, path) -> "Rig":
+    def from_toml(cls, path) -> Rig:
         """The rig on the support of a configuration file (:meth:`SupportModel.from_toml`, the same file);
         ``[rig] journal_mass_kg`` sets :attr:`journal_mass`."""
         from physics.support.config import read_support_config

@@ -64,7 +64,7 @@ class Sensors:
             raise InputError(f"adc_bits = {self.adc_bits} is outside the valid range [4, 32] (or None)")
 
     @classmethod
-    def seed_rig(cls) -> "Sensors":
+    def seed_rig(cls) -> Sensors:
         """A chain like the paper's rig: 1 % linearity, 24-bit DAQ, small noise and a calibrated lag."""
         return cls(force_noise_N=2.0, disp_noise_m=0.2e-6, force_sensitivity_error=0.01,
                    disp_sensitivity_error=0.01, disp_delay_s=50e-6, lag_residual_rad=1e-3, adc_bits=24)

@@ -280,5 +280,14 @@ def bearing_gap(bearing: Bearing) -> float | None:
     return bearing.gap
 
 
-__all__ = ["Bearing", "ElasticBearing", "Gap", "J_R_ZERO_CLEARANCE", "NoBearing", "RadialBallBearing", "TableBearing",
-           "bearing_gap", "is_rigid"]
+__all__ = [
+    "J_R_ZERO_CLEARANCE",
+    "Bearing",
+    "ElasticBearing",
+    "Gap",
+    "NoBearing",
+    "RadialBallBearing",
+    "TableBearing",
+    "bearing_gap",
+    "is_rigid",
+]

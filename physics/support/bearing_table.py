@@ -72,7 +72,7 @@ class ForceDeflectionTable:
     t_of_v: CubicHermiteSpline = field(repr=False)
 
     @classmethod
-    def build(cls, bearing, n: int = 1500, gap: float | None = None) -> "ForceDeflectionTable":
+    def build(cls, bearing, n: int = 1500, gap: float | None = None) -> ForceDeflectionTable:
         gap = bearing.gap if gap is None else gap
         onset = float(bearing.contact_onset(gap))
         offset = _log_grid(n) * bearing.D_w
@@ -123,7 +123,7 @@ class GapForceDeflectionTable:
     @classmethod
     def build(
         cls, bearing, gap_max: float = 30e-6, n_gap: int = 61, n_v: int = 400
-    ) -> "GapForceDeflectionTable":
+    ) -> GapForceDeflectionTable:
         gaps = np.linspace(0.0, gap_max, n_gap)
         tables = [ForceDeflectionTable.build(bearing, gap=float(g)) for g in gaps]
         v_min = max(t.v[0] for t in tables)

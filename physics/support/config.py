@@ -139,7 +139,7 @@ def _sampling_ranges(values: Mapping, source: str, lubricant: Lubricant, gapless
             raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}]: give [low, high] with low < high")
         if name in RELATIVE_RANGES:
             table, key = RELATIVE_RANGES[name]
-            if not (0.1 <= low and high <= 10.0):
+            if not (low >= 0.1 and high <= 10.0):
                 raise ConfigError(f"{source}: [ranges] {name} = [{low:g}, {high:g}] is relative to {table}.{key}: "
                                   "give factors like [0.85, 1.15], not absolute values")
             scale = float(values[table][key])

@@ -127,7 +127,7 @@ class Lubricant:
         c_p: float = LUBRICANT["c_p"],
         T_min_C: float = LUBRICANT["T_min_C"],
         T_max_C: float = LUBRICANT["T_max_C"],
-    ) -> "Lubricant":
+    ) -> Lubricant:
         """Fit the Walther constants through two (temperature, kinematic viscosity) points.
 
         Parameters
@@ -145,7 +145,7 @@ class Lubricant:
                    T_min_C=T_min_C, T_max_C=T_max_C)
 
     @classmethod
-    def from_points(cls, points, max_misfit: float = 0.1, **density_and_range) -> "Lubricant":
+    def from_points(cls, points, max_misfit: float = 0.1, **density_and_range) -> Lubricant:
         """Fit the Walther constants through a table of (temperature [degC], viscosity [cSt]) points.
 
         Two points fit exactly (:meth:`from_two_points`); more by least squares (:func:`walther_fit`), and a
@@ -164,7 +164,7 @@ class Lubricant:
         return oil
 
     @classmethod
-    def iso_vg32(cls) -> "Lubricant":
+    def iso_vg32(cls) -> Lubricant:
         """ISO VG32 as in the reference: 32.0 cSt at 40 degC, 5.4 cSt at 100 degC (the defaults)."""
         (T1, nu1), (T2, nu2) = LUBRICANT["viscosity_points"]
         return cls.from_two_points(T1, nu1, T2, nu2)

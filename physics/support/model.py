@@ -145,12 +145,12 @@ class SupportModel:
             raise InputError(f"solver = {self.solver!r}; choose 'newton' or 'relaxation'")
 
     @classmethod
-    def reference(cls) -> "SupportModel":
+    def reference(cls) -> SupportModel:
         """The reference configuration of ``docs/support-model.md`` (``physics/support/reference.toml``)."""
         return cls()
 
     @classmethod
-    def from_toml(cls, path) -> "SupportModel":
+    def from_toml(cls, path) -> SupportModel:
         """The support of a configuration file: any subset of ``reference.toml``'s keys, the rest the reference's.
 
         Strict (:mod:`physics.support.config`): an unknown or misspelt key, a wrong type or length, a value
@@ -162,7 +162,7 @@ class SupportModel:
 
         return support_from_config(read_support_config(path), cls)
 
-    def with_(self, **changes) -> "SupportModel":
+    def with_(self, **changes) -> SupportModel:
         """A copy with some fields replaced (dataclasses.replace)."""
         return replace(self, **changes)
 

@@ -199,7 +199,7 @@ class NetworkInputs:
     Q: np.ndarray
     mods: ComponentModifiers | None = None
 
-    def take(self, index: np.ndarray) -> "NetworkInputs":
+    def take(self, index: np.ndarray) -> NetworkInputs:
         """The inputs at the points ``index`` (integer array): the working set of the solver."""
         return NetworkInputs(self.T_s[index], self.F[index], self.omega[index], self.c[index], self.K_sc[index],
                              self.Q[index], None if self.mods is None else self.mods.take(index))

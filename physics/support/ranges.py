@@ -142,7 +142,7 @@ def check_ball_geometry(Z: int, D_w: float, d_m: float, *, where: str = "") -> N
 
 def check_journal_against_bearing(R: float, outer_radius: float, *, where: str = "") -> None:
     """A journal radius more than twice the bearing's outer radius reads as a diameter."""
-    if R > 2.0 * outer_radius:
+    if 2.0 * outer_radius < R:
         raise InputError(f"{where}sfd.R = {R:g} m is more than twice the bearing's outer radius "
                          f"(about {outer_radius:g} m): is R the journal diameter? The radius would be {R / 2:g} m")
 

@@ -20,8 +20,8 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from physics.numerics.checks import PathError, os_problem
 from physics.numerics.files import (

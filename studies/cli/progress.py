@@ -42,7 +42,7 @@ class Steps:
             self.bar.update(self.weights[self.current])
             self.current = None
 
-    def __enter__(self) -> "Steps":
+    def __enter__(self) -> Steps:
         return self
 
     def __exit__(self, kind, error, traceback) -> None:

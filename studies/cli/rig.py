@@ -197,4 +197,4 @@ def register(commands, studies) -> None:
     st.set_defaults(func=_study)
 
 
-__all__ = ["add_conditions", "conditions_of", "register", "read_conditions", "simulate_to_directory", "argparse"]
+__all__ = ["add_conditions", "argparse", "conditions_of", "read_conditions", "register", "simulate_to_directory"]

@@ -4,13 +4,13 @@ import json
 import matplotlib
 
 matplotlib.use("Agg")
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pandas as pd
+import pytest
 
-from physics.drivetrain import DrivetrainModel  # noqa: E402
-from physics.drivetrain.modal import detect_events  # noqa: E402
-from studies.veering import (  # noqa: E402
+from physics.drivetrain import DrivetrainModel
+from physics.drivetrain.modal import detect_events
+from studies.veering import (
     VALID_BAND_HZ,
     events_frame,
     plot_frequency_vs_torque,

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from typing import Any, ClassVar
 
 import numpy as np
@@ -198,7 +198,7 @@ KINDS = (RigTarget, SupportTarget, DrivetrainTarget)  # a Rig is checked before 
 MODELS = {RigTarget: Rig, SupportTarget: SupportModel, DrivetrainTarget: DrivetrainModel}
 
 
-@lru_cache(maxsize=None)
+@cache
 def reference_target(kind: str) -> Target:
     """The target of a reference configuration: "support", "rig" or "drivetrain" (one per process)."""
     models: dict[str, Callable[[], Any]] = {"support": forward_support.reference_model,

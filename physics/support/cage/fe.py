@@ -102,7 +102,7 @@ class CageGeometry:
         """Axial length H = L + 2 L_r [m]."""
         return self.bar_length + 2.0 * self.ring_length
 
-    def with_(self, **changes) -> "CageGeometry":
+    def with_(self, **changes) -> CageGeometry:
         """A copy with some fields changed."""
         return replace(self, **changes)
 

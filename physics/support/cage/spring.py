@@ -35,7 +35,7 @@ class SquirrelCage:
         check_value("cage.K_sc", self.K_sc)
 
     @classmethod
-    def from_beam_formula(cls, n: int, E: float, b: float, h: float, L: float) -> "SquirrelCage":
+    def from_beam_formula(cls, n: int, E: float, b: float, h: float, L: float) -> SquirrelCage:
         """A cage whose stiffness is [Flexible supports, Eq. 5] (see :func:`beam_formula_stiffness`)."""
         return cls(K_sc=float(beam_formula_stiffness(n, E, b, h, L)))
 

@@ -250,7 +250,7 @@ def test_oring_hysteretic_loss_factor_is_the_published_0p26():
     np.testing.assert_allclose(C * omega / K, 0.26, rtol=1e-12)  # C = eta K / omega, eta the same at every f
     # hot: K falls 5e-3 per K, the loss factor 3e-3 per K (elastomer above its glass transition)
     K80, C80 = oring.parallel({"K_o": 4e6, "K_q": 1.04e6}, 80.0, omega[1])
-    assert K80 == pytest.approx(4e6 * 0.7, rel=1e-12)
+    assert pytest.approx(4e6 * 0.7, rel=1e-12) == K80
     assert C80 * omega[1] / K80 == pytest.approx(0.26 * 0.82, rel=1e-12)
     with pytest.raises(ValueError, match="form"):
         ORingSupport(form="elastic")
@@ -259,7 +259,7 @@ def test_oring_hysteretic_loss_factor_is_the_published_0p26():
 def test_cage_softening_bounded_by_steel_modulus_drop():
     # ASME BPVC II-D Table TM-1, carbon steel: 29.5e6 psi at 70 degF, 28.8e6 psi at 200 degF
     drop = (29.5 - 28.8) / 29.5 / ((200 - 70) / 1.8)
-    assert STEEL_MODULUS_COEFFICIENT == pytest.approx(drop, rel=0.02)
+    assert pytest.approx(drop, rel=0.02) == STEEL_MODULUS_COEFFICIENT
     hi = CageSoftening().parameters[0].bounds[1]
     assert drop <= hi <= 1.1 * drop  # the bound is the modulus drop, rounded up by less than 10 %
 

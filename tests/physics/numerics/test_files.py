@@ -19,10 +19,9 @@ def test_atomic_write_text_and_bytes(tmp_path):
 def test_interrupted_write_leaves_the_old_file(tmp_path):
     target = tmp_path / "keep.csv"
     target.write_text("old")
-    with pytest.raises(RuntimeError):
-        with atomic_path(target) as tmp:
-            tmp.write_text("half")
-            raise RuntimeError("interrupted")
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("interrupted")
     assert target.read_text() == "old" and not temporary_name(target).exists()
 
 

@@ -23,7 +23,7 @@ def test_radial_bearing_with_zero_clearance_is_harris_radial_integral(Z):
     force = bearing.orbit_force(delta)[0]
     # the orbit mean of the ball sum is the integral to 1e-6 already at 9 balls; Harris' table rounds to 4 digits
     assert force / (Z * bearing.K_n * delta**1.5) == pytest.approx(J_R_EXACT, rel=1e-6)
-    assert J_R_EXACT == pytest.approx(J_R_ZERO_CLEARANCE, rel=2e-4)
+    assert pytest.approx(J_R_ZERO_CLEARANCE, rel=2e-4) == J_R_EXACT
 
 
 def test_radial_bearing_stribeck_load_share_of_the_most_loaded_ball():
@@ -50,7 +50,7 @@ def test_radial_bearing_is_one_contact_of_the_four_point_law_at_angle_zero():
 def test_table_bearing_passes_through_its_points_and_inverts_itself():
     table = TableBearing(deflection_m=(5e-6, 1e-5, 2e-5, 4e-5), force_N=(300.0, 800.0, 2000.0, 5000.0))
     F, _ = table.orbit_force(np.array(table.deflection_m))
-    assert F == pytest.approx(table.force_N, rel=1e-14)
+    assert pytest.approx(table.force_N, rel=1e-14) == F
     forces = np.array([10.0, 300.0, 1234.5, 4999.0])
     delta, tangent = table.deflection(forces)
     assert table.orbit_force(delta)[0] == pytest.approx(forces, rel=1e-12)  # 60 bisections: to rounding
@@ -62,7 +62,7 @@ def test_table_bearing_passes_through_its_points_and_inverts_itself():
     K = table.tangent_2d(np.array(x), np.array(y))
     fd = np.array([[(table.force_2d(x + h, y)[i] - table.force_2d(x - h, y)[i]) / (2 * h) for i in (0, 1)],
                    [(table.force_2d(x, y + h)[i] - table.force_2d(x, y - h)[i]) / (2 * h) for i in (0, 1)]]).T
-    assert K == pytest.approx(fd, rel=1e-5)
+    assert pytest.approx(fd, rel=1e-5) == K
 
 
 def test_no_bearing_leaves_the_parallel_branch_alone():

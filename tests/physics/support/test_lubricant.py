@@ -9,8 +9,8 @@ from physics.support.lubricant import Lubricant
 def test_vg32_walther_constants_match_the_reference():
     # docs/support-model.md quotes A and B to 7 significant digits
     lub = Lubricant.iso_vg32()
-    assert lub.A == pytest.approx(9.530815, abs=5e-7)
-    assert lub.B == pytest.approx(3.746578, abs=5e-7)
+    assert pytest.approx(9.530815, abs=5e-7) == lub.A
+    assert pytest.approx(3.746578, abs=5e-7) == lub.B
 
 
 def test_fit_passes_through_its_two_points():
@@ -67,7 +67,7 @@ def test_a_viscosity_table_is_fitted_by_least_squares_and_a_stray_point_refused(
     ref = Lubricant.iso_vg32()
     T = np.array([40.0, 70.0, 100.0])
     oil = Lubricant.from_points(np.c_[T, ref.kinematic_viscosity(T) * 1e6])
-    assert (oil.A, oil.B) == pytest.approx((ref.A, ref.B), rel=1e-10)
+    assert pytest.approx((ref.A, ref.B), rel=1e-10) == (oil.A, oil.B)
     with pytest.raises(ValueError, match="misses"):
         Lubricant.from_points([[40.0, 32.0], [70.0, 30.0], [100.0, 5.4]])
 

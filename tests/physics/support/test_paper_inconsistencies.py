@@ -19,7 +19,7 @@ def test_eq2_as_printed_lacks_omega_and_has_eps_squared():
     printed = MU * R * L**3 / C**3 * 2 * eps**2 / (1 - eps**2) ** 2
     for omega in (2 * np.pi * 40, 2 * np.pi * 120):
         K, _ = sfd.orbit_coefficients_from_pressure(MU, omega, eps, R, L, C)
-        assert K == pytest.approx(printed * omega / eps, rel=1e-6)  # adaptive quadrature tolerance
+        assert pytest.approx(printed * omega / eps, rel=1e-6) == K  # adaptive quadrature tolerance
 
 
 def test_eq5_correction_factor_is_not_dimensionless():

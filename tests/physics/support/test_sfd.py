@@ -54,7 +54,7 @@ def test_paper_flavour_is_the_small_motion_form():
     eps = 0.4
     _, C = sfd.coefficients(MU, 1.0, eps, R, L, c, "paper")
     expected = MU * R * L**3 / c**3 * np.pi * (1 + 2 * eps**2) / (2 * (1 - eps**2) ** 2.5)
-    assert C == pytest.approx(expected, rel=1e-14)
+    assert pytest.approx(expected, rel=1e-14) == C
 
 
 def test_thermal_balance_of_the_reference_point():

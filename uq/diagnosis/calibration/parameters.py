@@ -22,7 +22,7 @@ class ParameterVector:
     owners: tuple[str, ...]
 
     @classmethod
-    def of(cls, nuisances, effects) -> "ParameterVector":
+    def of(cls, nuisances, effects) -> ParameterVector:
         params = list(nuisances) + [replace(q, name=f"{e.name}.{q.name}") for e in effects for q in e.parameters]
         owners = [""] * len(nuisances) + [e.name for e in effects for _ in e.parameters]
         return cls(tuple(params), tuple(owners))

@@ -43,7 +43,7 @@ def p_words(p: float) -> str:
 
 def change_words(a: float, b: float, pct: bool = True) -> str:
     """'falls from 15 % to 2.1 %' or 'rises from ...': the words follow the numbers."""
-    fmt = pct_words if pct else (lambda v: f"{v:.3g}")  # noqa: E731
+    fmt = pct_words if pct else (lambda v: f"{v:.3g}")
     sense = "falls" if b < a else "rises" if b > a else "stays"
     return f"{sense} from {fmt(a)} to {fmt(b)}"
 

@@ -45,7 +45,7 @@ def test_hidden_end_seals_found_and_error_falls(seals):
 
 def test_json_contract(seals):
     out = json.loads(json.dumps(seals.to_dict()))  # serialisable
-    assert CONTRACT <= set(out) and out["verdict"] in VERDICTS
+    assert set(out) >= CONTRACT and out["verdict"] in VERDICTS
     for row in out["ranking"]:
         assert {"effect", "params", "delta_cv", "delta_bic", "identifiability"} <= set(row)
         assert 0.0 <= row["identifiability"] <= 1.0
