@@ -99,7 +99,7 @@ def side_by_side(cases: dict) -> dict:
     best = {name: (np.inf, None) for name in cases}
     for _ in range(REPEATS):
         for name, (data, model) in cases.items():
-            d, t = timed(lambda: diagnose(data, model=model))
+            d, t = timed(lambda data=data, model=model: diagnose(data, model=model))
             best[name] = (min(best[name][0], t), f"{d.verdict} {list(d.selected)}")
     return best
 

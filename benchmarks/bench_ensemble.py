@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -81,7 +82,7 @@ def main() -> None:
               f"ratio {t_five / t_one:.2f} (acceptance <= 2; a loop over 5 members: ~{5 * t_one:.1f} s)")
         print(f"{dtype}: ensemble Q2 K {metrics.loc[KC[0], 'q2']:.5f}, Q2 ln C {metrics.loc[KC[1], 'q2_latent']:.5f}, "
               f"coverage 95 % K {metrics.loc[KC[0], 'coverage_95']:.3f}, C {metrics.loc[KC[1], 'coverage_95']:.3f}")
-    print("load average", open("/proc/loadavg").read().split()[:3])
+    print("load average", Path("/proc/loadavg").read_text().split()[:3])
 
 
 if __name__ == "__main__":

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -233,8 +234,8 @@ def prediction_table(gp, points, repeats: int, threads_list=(1, 2)) -> None:
             # as many products as last about one predict: a short call's best-of would catch quieter moments
             products = max(1, round(clocks(lambda: post.predict(Zp, return_std=True))[0] / clocks(lambda: A @ A)[0]))
             for _ in range(repeats):
-                for name, call in (("mkl", lambda: [A @ A for _ in range(products)]),
-                                   ("openblas", lambda: [B @ B for _ in range(products)]),
+                for name, call in (("mkl", lambda products=products: [A @ A for _ in range(products)]),
+                                   ("openblas", lambda products=products: [B @ B for _ in range(products)]),
                                    ("gp", lambda: post.predict(Zp, return_std=True)),
                                    ("mean", lambda: post.predict(Zp, return_std=False)),
                                    ("sklearn", lambda: sklearn_predict(references, Zp))):
@@ -249,7 +250,7 @@ def prediction_table(gp, points, repeats: int, threads_list=(1, 2)) -> None:
         mkl, openblas = (2 * 2000**3 / best[name][0] / 1e9 for name in ("mkl", "openblas"))
         print(f"  {n:>5} {threads:>3} {rate:>9,.0f} {len(Zp) / best['mean'][0]:>9,.0f} {mkl:>6.1f} {openblas:>6.1f} "
               f"{ceiling:>9,.0f} {rate / ceiling:>8.3f} {cpu_fraction:>8.3f} {sk:>9,.0f} {rate / sk:>7.2f}   "
-              f"{' '.join(open('/proc/loadavg').read().split()[:3])}", flush=True)
+              f"{' '.join(Path('/proc/loadavg').read_text().split()[:3])}", flush=True)
 
 
 def prediction_header(n_points: int, repeats: int) -> None:
@@ -300,7 +301,7 @@ def fit_table(args, model, space) -> None:
             for name, (t, q2, c68, c95) in rows.items():
                 print(f"{n:>5} {name:<24} {t:>7.2f} {t / t_ot:>6.3f} {q2[0]:>9.6f} {q2[1]:>9.6f} "
                       f"{c68[0]:>6.3f} {c68[1]:>6.3f} {c95[0]:>6.3f} {c95[1]:>6.3f}", flush=True)
-        print(f"load average after n = {n}:", open("/proc/loadavg").read().split()[:3], flush=True)
+        print(f"load average after n = {n}:", Path("/proc/loadavg").read_text().split()[:3], flush=True)
 
 
 def main() -> None:
@@ -329,7 +330,7 @@ def main() -> None:
     torch.set_num_threads(1)
     model = SupportModel.reference()
     space = model.default_space()
-    print("load average at start", open("/proc/loadavg").read().split()[:3])
+    print("load average at start", Path("/proc/loadavg").read_text().split()[:3])
     if not args.predict_only:
         fit_table(args, model, space)
     points = generate(model, space, args.n_predict, sampler="random", seed=7, progress=False).inputs

@@ -41,7 +41,7 @@ def costs(n_points: int = 4096) -> pd.DataFrame:
         start = time.perf_counter()
         model = make(name).fit(train.inputs, train.outputs, space=space)
         fit = time.perf_counter() - start
-        rate = best_rate(lambda: model.predict(X, return_std=True), len(X))
+        rate = best_rate(lambda model=model: model.predict(X, return_std=True), len(X))
         rows.append({"what": f"{name}, 16 runs: prediction with std", "points_per_s": rate, "fit_s": fit})
     return pd.DataFrame(rows)
 

@@ -20,6 +20,7 @@ The words on a figure come from here too, so that every study writes them alike:
 """
 from __future__ import annotations
 
+import itertools
 import re
 from pathlib import Path
 
@@ -197,7 +198,7 @@ def layout_problems(fig) -> list[str]:
         for which, axis in (("x", ax.xaxis), ("y", ax.yaxis)):
             boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in axis.get_ticklabels()
                      if t.get_visible() and t.get_text()]
-            for (a, box_a), (b, box_b) in zip(boxes, boxes[1:]):
+            for (a, box_a), (b, box_b) in itertools.pairwise(boxes):
                 if _overlap(box_a, box_b):
                     found.append(f"axes {i}: {which} tick labels {a!r} and {b!r} overlap")
         frame = ax.get_window_extent(renderer)

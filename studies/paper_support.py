@@ -100,7 +100,7 @@ def claims(levels: dict[str, Level]) -> pd.DataFrame:
 def ladder(levels: dict[str, Level]) -> pd.DataFrame:
     """The error ladder: each level's damping errors against the paper's numbers and its natural frequency."""
     rows = []
-    for key, level in levels.items():
+    for level in levels.values():
         C = level.temperature.damping_Ns_per_m
         e30, e100 = 100 * (C.iloc[0] / C30 - 1), 100 * (C.iloc[-1] / C100 - 1)
         change = 100 * _change(C)

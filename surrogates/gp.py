@@ -207,7 +207,7 @@ class GPSurrogate(Surrogate):
             phase = rng.uniform(0, 2 * np.pi, (k, 1, n_features))
             weights = rng.standard_normal((k, n_features)) * np.sqrt(2 * amplitude[:, None] / n_features)
 
-            def prior_at(P: np.ndarray) -> np.ndarray:  # (k, rows)
+            def prior_at(P: np.ndarray, omega=omega, phase=phase, weights=weights) -> np.ndarray:  # (k, rows)
                 return np.einsum("krf,kf->kr", np.cos(np.einsum("rd,kfd->krf", P, omega) + phase), weights)
 
             residual = (self.train_targets_.T - prior_at(X_train)

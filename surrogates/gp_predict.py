@@ -150,7 +150,7 @@ class CrossCorrelation:
         e = torch.exp2(w)
         if len(self.constants) == 1:  # nu = 1/2
             return e
-        *lower, top = self.constants
+        *lower, _top = self.constants
         t = spare if spare is not None else torch.empty_like(w)
         torch.add(lower[-1], w, alpha=self.coefficients[-1], out=t)
         for c in reversed(lower[:-1]):

@@ -136,7 +136,10 @@ def validate(surrogate, X: pd.DataFrame, y: pd.DataFrame) -> ValidationResult:
         latent, latent_mean = _latent_truth(y, names, surrogate.transforms_), m[names].to_numpy()
         z = (latent - latent_mean) / sd[names].to_numpy()
         order = [surrogate.output_names_.index(c) for c in names]
-        multipliers = lambda level: surrogate.interval_multipliers(level)[order]  # noqa: E731
+
+        def multipliers(level):
+            return surrogate.interval_multipliers(level)[order]
+
     else:
         _, sd = surrogate.predict(X, return_std=True)
         latent, latent_mean = truth, mean
@@ -183,7 +186,11 @@ def cross_validate(surrogate, X: pd.DataFrame, y: pd.DataFrame, cv: int | str = 
 def _result(names, truth, mean, latent_true, latent_mean, z, index, multipliers=None) -> ValidationResult:
     """Assemble the metrics table from truth and predictions (arrays (n, k)); ``multipliers``:
     ``level -> (k,)`` interval half-widths in stds (None: the Gaussian's)."""
-    stated = (lambda level: None) if multipliers is None else multipliers
+
+    def gaussian(level):  # no multipliers of its own: the Gaussian's
+        return None
+
+    stated = gaussian if multipliers is None else multipliers
     error = np.abs(truth - mean)
     metrics = pd.DataFrame(
         {

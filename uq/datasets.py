@@ -13,6 +13,7 @@ front (:func:`require_memory`).
 """
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
@@ -425,7 +426,5 @@ class _ChunkStore:
             if target.is_file() and not target.is_symlink() and file_hash(target) == digest:
                 target.unlink()
         (self.folder / MARKER).unlink(missing_ok=True)
-        try:
+        with contextlib.suppress(OSError):  # something twinrig did not write is left there, and the folder with it
             self.folder.rmdir()
-        except OSError:
-            pass  # something twinrig did not write is left there, and the folder with it

@@ -162,7 +162,10 @@ def element_matrices(
     if len(sections) != n:
         raise InputError(f"sections has {len(sections)} entries for {n} elements; give one per element")
     rot = timoshenko if rotary_inertia is None else rotary_inertia
-    prop = lambda f: np.array([f(s) for s in sections], dtype=float)  # noqa: E731
+
+    def prop(f):  # one property of every section, as an array (n,)
+        return np.array([f(s) for s in sections], dtype=float)
+
     E, G, A, I, J, rho = (prop(lambda s, a=a: getattr(s, a)) for a in ("E", "G", "A", "I", "J", "rho"))  # noqa: E741
     kappa = prop(lambda s: s.kappa)
     phi = 12 * E * I / (kappa * G * A * L**2) if timoshenko else np.zeros(n)

@@ -199,7 +199,7 @@ class RigRecord:
 
 def as_batch(conditions, n=None):
     """Columns temperature_C, force_N, frequency_Hz (+ optional) of a mapping/DataFrame as arrays (batch,)."""
-    arrays = {k: np.atleast_1d(np.asarray(conditions[k], dtype=float)) for k in conditions.keys()}
+    arrays = {k: np.atleast_1d(np.asarray(conditions[k], dtype=float)) for k in conditions}
     for name in ("temperature_C", "force_N", "frequency_Hz"):
         if name not in arrays:
             raise InputError(f"conditions lack the column {name!r}; they have {sorted(arrays)}")

@@ -67,7 +67,7 @@ class TrackedResponse:
     mass_kg: float
 
     def to_frame(self) -> pd.DataFrame:
-        b, f = np.indices(self.frequency_Hz.shape)
+        b, _ = np.indices(self.frequency_Hz.shape)
         Z = self.dynamic_stiffness_N_per_m
         omega = 2 * np.pi * self.frequency_Hz
         return pd.DataFrame({

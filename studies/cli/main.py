@@ -8,6 +8,7 @@ parser defaults and receives the parsed arguments; it returns an exit code.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import shlex
@@ -178,10 +179,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _silence_stdout() -> None:
     """Point stdout at the null device, so that flushing it at exit does not fail on the closed pipe again."""
-    try:
+    with contextlib.suppress(OSError, ValueError):  # no file descriptor (a captured stream): nothing to flush to
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    except (OSError, ValueError):  # no file descriptor (a captured stream): nothing to flush to the pipe
-        pass
 
 
 def _clean_up(args, created: list[Path]) -> None:

@@ -40,7 +40,7 @@ def test_residual_axes_have_ticks_at_the_measured_levels(d):
 def test_candidates_axis_is_delta_bic_with_the_threshold_where_it_is(d):
     ax = rep.plot_candidates(d)
     assert ax.get_xscale() == "symlog" and ax.get_xlabel().startswith("delta BIC")
-    line = [ln for ln in ax.lines if ln.get_linestyle() == "--"][0]
+    line = next(ln for ln in ax.lines if ln.get_linestyle() == "--")
     assert line.get_xdata()[0] == pytest.approx(d.threshold)  # at the threshold itself, not a transform of it
     widths = sorted(p.get_width() for p in ax.patches)
     assert widths == pytest.approx(sorted(r.delta_bic for r in d.ranking))  # bars are the raw delta BIC
@@ -60,7 +60,7 @@ def test_ladder_puts_rmse_and_chi2_on_their_own_axes(d):
     assert legend_texts(ax) == ["stiffness", "damping"] and ax.get_ylabel() == "relative RMSE (%)"
     assert legend_texts(ax2) == ["chi²/ν", "chi²/ν = 1: the noise"] and ax2.get_yscale() == "log"
     assert ax2.lines[1].get_ydata()[0] == 1.0 and ax2.get_ylim()[0] < 1.0  # the noise line is on the chi2 axis
-    assert [t.get_text() for t in ax.get_xticklabels()][0] == "baseline"
+    assert ax.get_xticklabels()[0].get_text() == "baseline"
     assert problems(ax.figure) == []
 
 

@@ -186,7 +186,7 @@ def test_rig_signals_say_which_trace_is_which():
     assert problems(ax.figure) == []
     assert legend_texts(ax) == ["shaker force, x (left axis)", "shaft displacement, x (right axis)"]
     assert ax.get_title() == "virtual rig signals, 30 °C, 1200 N, 40 Hz"
-    twin = [a for a in ax.figure.axes if a is not ax][0]
+    twin = next(a for a in ax.figure.axes if a is not ax)
     assert twin.get_ylabel() == "displacement (µm)" and twin.lines[0].get_ydata().max() == pytest.approx(100, rel=1e-3)
 
 
@@ -213,14 +213,14 @@ def test_sweep_waterfall_in_micrometres():
     wf = types.SimpleNamespace(frequency_Hz=np.linspace(0, 400, 41), time_s=np.linspace(0, 30, 31),
                                amplitude_m=np.full((1, 31, 41), 1e-5), excitation_Hz=np.linspace(20, 320, 31)[None])
     ax = rig_vs_model.plot_waterfall(wf)
-    colorbar = [a for a in ax.figure.axes if a is not ax][0]
+    colorbar = next(a for a in ax.figure.axes if a is not ax)
     assert ax.get_xlabel() == "frequency (Hz)" and ax.get_ylabel() == "time (s)"
     assert colorbar.get_ylabel() == "log10 of the amplitude in µm (-)"
     assert ax.collections[0].get_array().max() == pytest.approx(1.0)  # log10(10 µm)
 
 
 def test_close_lines_names_curves_a_reader_sees_as_one():
-    fig, ax = figure()
+    _fig, ax = figure()
     x = np.linspace(0, 1, 11)
     ax.plot(x, x, label="a")
     ax.plot(x, x + 0.005, label="b")  # 0.5 % of the y range apart everywhere

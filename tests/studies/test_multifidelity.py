@@ -59,7 +59,7 @@ def test_the_study_writes_its_report_figures_and_tables(study):
 
 def test_six_rig_runs_through_the_harmonic_balance_beat_the_rig_only_gp(study):
     holdout = study[1]["holdout"].set_index(["model", "output"]).rel_rmse
-    mf = holdout[[m for m in holdout.index.levels[0] if m.startswith("multi-fidelity")][0]]
+    mf = holdout[next(m for m in holdout.index.levels[0] if m.startswith("multi-fidelity"))]
     gp = holdout["rig-only GP (6 rig runs)"]
     # measured: AR(1) on the harmonic balance misses the rig by ~1e-4 (K) and ~4e-4 (C) at 6 runs,
     # a rig-only GP by ~1e-2; 2e-3 leaves a factor 5 for other seeds and loads

@@ -62,7 +62,10 @@ def test_mass_weighting_changes_the_verdict_of_two_pairs(listed):
     lam = (2 * np.pi * res.frequency_Hz) ** 2
     plain = detect_events(res.torque_Nm, lam, res.shapes, band_Hz=VALID_BAND_HZ)
     weighted = detect_events(res.torque_Nm, lam, res.shapes, M=MODEL.layout.M, band_Hz=VALID_BAND_HZ)
-    pairs = lambda ev: {e.mode for e in ev if e.kind == "veering"}  # noqa: E731
+
+    def pairs(ev):
+        return {e.mode for e in ev if e.kind == "veering"}
+
     assert pairs(plain) - pairs(weighted) == {11, 26}
 
 

@@ -83,7 +83,7 @@ def test_bad_kernel_settings_are_named():
     closed_forms = r"nu = 2.0: the Matern kernel has closed forms for nu in \(0.5, 1.5, 2.5, 3.5\)"
     with pytest.raises(ValueError, match=closed_forms):
         GPSurrogate(nu=2.0).fit(X, y, space=SPACE)
-    with pytest.raises(ValueError, match="noise_level = 0.5 must be in"):
+    with pytest.raises(ValueError, match=r"noise_level = 0.5 must be in"):
         GPSurrogate(noise_level=0.5).fit(X, y, space=SPACE)
 
 

@@ -94,7 +94,7 @@ def test_fixed_inputs_are_checked_not_learned():
     X["m"] = 311.6
     gp = GPSurrogate().fit(X, y, space=space)
     assert gp.features_ == ["T", "F"] and gp.fixed_ == {"m": 311.6}
-    with pytest.raises(ValueError, match="trained with it fixed at 311.6"):
+    with pytest.raises(ValueError, match=r"trained with it fixed at 311.6"):
         gp.predict(X.assign(m=300.0))
 
 
@@ -161,7 +161,7 @@ def test_saving_never_leaves_a_half_written_folder(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(GPSurrogate, "save_weights", fail)
-    with pytest.raises(PathError, match="cannot write it .disk full") as error:
+    with pytest.raises(PathError, match=r"cannot write it .disk full") as error:
         gp.save(folder, overwrite=True)
     assert isinstance(error.value.__cause__, OSError)  # the user's disk, said in one line, the cause kept
     assert (folder / "gp.npz").read_bytes() == before  # the old folder stands, whole
@@ -280,7 +280,7 @@ def test_an_unexpected_error_while_loading_is_not_rewrapped(tmp_path, monkeypatc
         raise ValueError("boom")
 
     monkeypatch.setattr(GPSurrogate, "load_weights", broken)
-    with pytest.raises(ValueError, match="^boom$") as error:  # a bug shows as itself, with its traceback
+    with pytest.raises(ValueError, match=r"^boom$") as error:  # a bug shows as itself, with its traceback
         load(folder)
     assert not isinstance(error.value, InputError)
 
@@ -296,5 +296,5 @@ def test_an_ensemble_saved_one_network_per_member_is_refused(tmp_path):
     buffer = io.BytesIO()
     torch.save([{"0.weight": torch.zeros(8, 2), "0.bias": torch.zeros(8)}] * 2, buffer)  # the per-member layout
     rewrite(folder, json.loads((folder / "metadata.json").read_text()), {"members.pt": buffer.getvalue()})
-    with pytest.raises(InputError, match="members.pt holds one network per member.*older version of twinrig"):
+    with pytest.raises(InputError, match=r"members.pt holds one network per member.*older version of twinrig"):
         load(folder)

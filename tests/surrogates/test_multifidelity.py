@@ -51,7 +51,7 @@ def test_predictions_reproduce_the_training_runs_within_the_noise(method):
     X = points(20, 3)
     truth = 1.5 * bumpy(X).y + 0.3 * np.sin(5.0 * X.a) * X.b  # a discrepancy the GP has to learn
     mf = MultiFidelitySurrogate(low_fidelity=bumpy, method=method, transforms=NONE).fit(X, pd.DataFrame({"y": truth}))
-    mean, std = mf.predict(X, return_std=True)
+    mean, _std = mf.predict(X, return_std=True)
     noise = np.sqrt(mf.inner_.hyperparameters_["y"]["noise"]) * mf.inner_.y_scale_[0] * mf.y_scale_[0]
     # an interpolating GP misses its data by at most a few noise std (fitted white noise, 1e-5 relative or less)
     assert np.max(np.abs(mean.y - truth)) <= 4.0 * noise + 1e-9

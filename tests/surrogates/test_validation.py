@@ -1,4 +1,6 @@
 """surrogates.validation: metrics against closed forms, calibration data, cross-validation."""
+from typing import ClassVar
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -31,7 +33,7 @@ def test_coverage_of_standard_normal_residuals():
 class Exact:
     """A 'surrogate' that knows the truth up to a known Gaussian error (std 0.1)."""
 
-    output_names_ = ["f"]
+    output_names_: ClassVar[list[str]] = ["f"]
 
     def __init__(self, rng):
         self.rng = rng

@@ -104,7 +104,7 @@ def test_bad_arguments_and_files(tmp_path):
         DatasetFile(path=tmp_path / "ds.parquet", overwrite="yes")
     with pytest.raises(InputError, match="path"):
         DatasetFile(path="")
-    with pytest.raises(PathError, match="missing.parquet: no such dataset file"):
+    with pytest.raises(PathError, match=r"missing.parquet: no such dataset file"):
         load(tmp_path / "missing.parquet")
     plain = tmp_path / "plain.parquet"
     pd.DataFrame({"a": [1.0]}).to_parquet(plain)

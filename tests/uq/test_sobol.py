@@ -72,7 +72,7 @@ def test_ensemble_draws_are_its_members():
     nn = EnsembleSurrogate(n_members=5, training=TrainingSettings(max_epochs=30), seed=0).fit(X, y, space=BOX)
     draws = nn.sample_predictions(X.iloc[:50], 5, seed=0)
     assert draws.shape == (5, 50, 1)
-    mean, std = nn.predict(X.iloc[:50], return_std=True)
+    mean, _std = nn.predict(X.iloc[:50], return_std=True)
     np.testing.assert_allclose(draws.mean(axis=0)[:, 0], mean.y, rtol=1e-5, atol=1e-6)
 
 
@@ -144,7 +144,10 @@ def test_models_and_surrogates_follow_the_declared_interfaces():
 def test_confidence_intervals_are_reproducible_at_seed_zero():
     # SALib reads seed=0 as "unseeded": the bootstrap must be seeded all the same
     space = ParameterSpace.uniform({"a": (0.0, 1.0), "b": (0.0, 1.0)})
-    f = lambda X: X[:, 0] + X[:, 1] ** 2  # noqa: E731
+
+    def f(X):
+        return X[:, 0] + X[:, 1] ** 2
+
     first, again = (sobol_indices(f, space, n=64, seed=0) for _ in range(2))
     np.testing.assert_array_equal(first.S1_conf, again.S1_conf)
     np.testing.assert_array_equal(first.ST_conf, again.ST_conf)

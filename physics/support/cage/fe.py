@@ -154,7 +154,10 @@ class MeshSpec:
         cut bars and windows in halves)."""
         window = g.pitch - g.bar_width
         extra = abs(g.ring_thickness - g.bar_thickness) / min(g.ring_thickness, g.bar_thickness)
-        even = lambda x: 2 * int(max(1, np.ceil(0.5 * x - 1e-9)))  # noqa: E731
+
+        def even(x):  # the even count of at least x, at least 2
+            return 2 * int(max(1, np.ceil(0.5 * x - 1e-9)))
+
         return dict(
             n_h=int(self.through_thickness),
             n_b=even(self.across_width),
@@ -363,8 +366,10 @@ def fe_stiffness(g: CageGeometry, spec: MeshSpec = MeshSpec(), rigid: tuple = ()
         factor[regions[name]] = RIGID_FACTOR
     A, basis = assemble_elasticity(mesh, g.E * factor, g.nu)
     tol = 1e-9 * g.height
-    on = lambda axis, value: 3 * basis.get_dofs(  # noqa: E731
-        lambda p: np.isclose(p[axis], value, atol=tol)).all()
+
+    def on(axis, value):  # the first dof (x) of every node on the plane coordinate[axis] = value
+        return 3 * basis.get_dofs(lambda p: np.isclose(p[axis], value, atol=tol)).all()
+
     loaded = on(2, g.height)
     D = [on(2, 0.0)[:, None] + np.arange(3), loaded[:, None] + np.arange(3),
          on(1, 0.0) + 1]  # clamped face, rigid loaded face, mirror plane y = 0: u_y = 0

@@ -58,7 +58,7 @@ def test_timoshenko_adds_shear_deflection_and_lowers_frequencies():
     L, P = 0.05, 100.0  # a stubby shaft: shear matters
     sec = BeamSection(0.03)
     mesh = ShaftMesh.uniform(L, 2, sec, timoshenko=True)
-    K, M = mesh.matrices()
+    K, _M = mesh.matrices()
     keep = np.arange(6, mesh.n_dof)
     F = np.zeros(mesh.n_dof)
     F[-6 + 2] = P  # uz at the tip

@@ -39,7 +39,7 @@ def test_stiffness_at_preload_matches_closed_forms():
 
 def test_static_equilibrium_and_tangent_by_finite_difference():
     Fy, Fz = np.array([300.0, 1500.0]), np.array([-200.0, 400.0])
-    u, k = B.solve(Fy, Fz)
+    u, _k = B.solve(Fy, Fz)
     g = B.directions()[:, :3]
 
     def force(v):

@@ -70,7 +70,7 @@ def test_a_model_pickles_by_its_values(tmp_path):
     import pickle
 
     model = DrivetrainModel.from_toml(write(tmp_path, "[chainring]\nradius = 0.0889\n")).with_(mesh_scale=1.1)
-    model.layout  # the cached matrices are not pickled; the copy rebuilds them
+    _ = model.layout  # builds the cached matrices, which are not pickled: the copy rebuilds them
     copy = pickle.loads(pickle.dumps(model))
     assert copy == model and hash(copy) == hash(model) and copy.configuration == model.configuration
     np.testing.assert_array_equal(copy.modal(20.0).frequency_Hz, model.modal(20.0).frequency_Hz)
@@ -81,7 +81,7 @@ def test_python_construction_is_held_to_the_same_table():
     plain["chainring"] = dict(REFERENCE["chainring"], radius=-0.0769)
     with pytest.raises(InputError, match=r"chainring.radius = -0.0769 m .* outside \[0.02, 0.25\] m"):
         DrivetrainModel(config=plain)
-    with pytest.raises(InputError, match="gears.z.* missing.*from_toml"):
+    with pytest.raises(InputError, match=r"gears.z.* missing.*from_toml"):
         DrivetrainModel(config={k: v for k, v in REFERENCE.items() if k != "gears"})
     with pytest.raises(InputError, match="did you mean 'radius'"):
         DrivetrainModel(config={**REFERENCE, "chainring": {**REFERENCE["chainring"], "radus": 0.07}})

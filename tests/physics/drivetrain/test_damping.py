@@ -47,7 +47,10 @@ def test_fast_within_1e3_of_state_space_for_modes_under_20_percent(modes):
     assert 15e3 <= f_b <= 30e3 and b >= 30  # the block ends at the 18 -> 20 kHz gap here (38 modes)
     exact = block_eigenvalues(lam, Cm, lam.shape[1])[:, :b]  # all modes in one state matrix
     fast = block_eigenvalues(lam, Cm, b)
-    zeta = lambda s: -s.real / np.abs(s)  # noqa: E731
+
+    def zeta(s):  # the damping ratio of an eigenvalue
+        return -s.real / np.abs(s)
+
     light = zeta(exact) < 0.2
     # the same eigenvalues on the same modes, but for a damping-mixed pair (2.52 / 2.59 kHz at 40 N m,
     # eigenvectors ~50/50 over both shapes) whose assignment flips: at most one pair per load point

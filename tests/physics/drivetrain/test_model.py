@@ -70,7 +70,7 @@ def test_static_bearing_loads_balance_the_applied_forces():
     T = np.array([10.0, 80.0])
     loads = MODEL.static_loads(T)
     F = loads.tooth_force_N
-    i1, _ = MODEL.ratios
+    _i1, _ = MODEL.ratios
     r_b = MODEL.gear_geometry.r_base
     np.testing.assert_allclose(F[:, 1] * r_b[3], T, rtol=1e-12)  # output gear torque = output torque
     np.testing.assert_allclose(

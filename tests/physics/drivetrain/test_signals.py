@@ -120,7 +120,7 @@ def swept_chain():
 
 
 def test_crossings_of_a_swept_chain(swept_chain):
-    drive, f, ramp, run = swept_chain
+    _drive, f, ramp, run = swept_chain
     pc = predicted_crossings(f, run.orders.order.unique(), (500.0, 6000.0), damping_ratio=0.02, alpha_rad_s2=ramp.alpha)
     assert len(pc) == 5
     for name in ("a3", "f1"):

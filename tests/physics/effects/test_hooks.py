@@ -104,5 +104,5 @@ def test_catalogue_hooks_are_checked_at_their_first_call_only_user_hooks_at_ever
     user = Sometimes()
     call_hook_checked_once(checked, user, "cage_stiffness", p, np.full(3, 2e7), np.full(3, 50.0))
     assert (id(user), "cage_stiffness") not in checked
-    with pytest.raises(EffectError, match="sometimes.*non-finite"):
+    with pytest.raises(EffectError, match=r"sometimes.*non-finite"):
         call_hook_checked_once(checked, user, "cage_stiffness", p, np.full(3, 2e7), np.full(3, 150.0))

@@ -39,7 +39,7 @@ def test_entry_points_are_loaded_and_a_broken_one_is_named(monkeypatch):
     assert plugins.user_effects(entry_points=False) == ()
     bad = importlib.metadata.EntryPoint(name="bad", value="no_such_package_x:E", group=plugins.ENTRY_POINT_GROUP)
     monkeypatch.setattr(importlib.metadata, "entry_points", lambda group: [bad])
-    with pytest.raises(InputError, match="entry point 'bad' of 'twinrig.effects'"):
+    with pytest.raises(InputError, match=r"entry point 'bad' of 'twinrig.effects'"):
         plugins.user_effects()
 
 

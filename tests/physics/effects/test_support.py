@@ -162,7 +162,7 @@ def test_bad_effect_input_is_refused(model):
         model.with_(effects=(("end_seals", {"seal": 0.1}),)).evaluate(POINTS)
     with pytest.raises(TypeError):
         fx.check_effect(object())
-    with pytest.raises(ValueError, match="neutral 2.0 outside its bounds"):
+    with pytest.raises(ValueError, match=r"neutral 2.0 outside its bounds"):
         fx.Parameter("a", 2.0, (0.0, 1.0), 0.1)
     with pytest.raises(ValueError, match="no effect catalogue for model 'gearbox'"):
         catalogue("gearbox")
@@ -212,7 +212,7 @@ def test_end_seal_first_order_is_the_seal_boundary_condition():
     G_s = film.c**3 / (2 * beta0 * film.mu * film.L)  # beta0 = c^3 / (2 G_s mu L) by the definition
     e = film.eps * film.c
     w = film.omega
-    F_y = np.array([-film.R * film.L * quad(lambda t: (w[k] * e[k] * np.sin(t) * film.L / (2 * G_s[k]))
+    F_y = np.array([-film.R * film.L * quad(lambda t, k=k: (w[k] * e[k] * np.sin(t) * film.L / (2 * G_s[k]))
                                             * np.sin(t), 0, np.pi)[0] for k in range(3)])
     C_seal = -F_y / (w * e)
     K0, C0 = np.zeros(3), np.pi * film.mu * film.R * film.L**3 / (2 * film.c**3 * (1 - film.eps**2) ** 1.5)

@@ -68,7 +68,7 @@ def test_ownership_is_what_the_marker_records_with_hashes(tmp_path):
     (out / "empty").mkdir()
     (out / "link").symlink_to(tmp_path)
     assert foreign_entries(out) == ["empty", "figs/mine.txt", "link"]
-    with pytest.raises(OutputError, match="mine.txt"):
+    with pytest.raises(OutputError, match=r"mine.txt"):
         check_output(out, "folder", overwrite=True)
 
 
@@ -81,7 +81,7 @@ def test_links_long_names_and_dotdot_are_refused_as_outputs(tmp_path, monkeypatc
         check_output(tmp_path / "link.csv", "file", overwrite=True)
     with pytest.raises(OutputError, match="too long"):
         check_output(tmp_path / ("n" * 250), "file")  # fits the file system, its temporary name would not
-    with pytest.raises(OutputError, match="ghost/.."):
+    with pytest.raises(OutputError, match=r"ghost/.."):
         check_output(tmp_path / "ghost" / ".." / "x.csv", "file")
     (tmp_path / "sub").mkdir()
     monkeypatch.chdir(tmp_path / "sub")

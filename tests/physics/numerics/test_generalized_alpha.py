@@ -190,7 +190,10 @@ def test_segments_of_one_sample_equal_plain_steps():
     def schedule(t):  # stiffness rising along the run
         return K * (1 + 2 * t), C
 
-    u = lambda t: np.sin(400 * t)[:, None]  # noqa: E731
+
+    def u(t):
+        return np.sin(400 * t)[:, None]
+
     plain = integrate(M, C, K, B, u, 1e-3, 300, settings=IntegratorSettings(substeps=4), schedule=schedule)
     seg = integrate(M, C, K, B, u, 1e-3, 300, settings=IntegratorSettings(substeps=4, update_every=1),
                     schedule=schedule)
@@ -214,7 +217,10 @@ def test_bad_hht_alpha_rejected(alpha):
 def test_bad_inputs_rejected():
     M, C, K = chain(3)
     B = np.ones((3, 1))
-    ok = lambda t: np.zeros((t.size, 1))  # noqa: E731
+
+    def ok(t):
+        return np.zeros((t.size, 1))
+
     with pytest.raises(ValueError, match="K must be"):
         integrate(M, C, K[:2], B, ok, 1e-3, 10)
     with pytest.raises(ValueError, match="input matrix B"):

@@ -41,7 +41,7 @@ def test_radial_bearing_is_one_contact_of_the_four_point_law_at_angle_zero():
     assert radial.K_n == four.K_n  # same balls, grooves and pitch: the same Hertz contacts
     assert radial.orbit_force(delta)[0] == pytest.approx(0.5 * four.orbit_force(delta)[0], rel=1e-12)
     assert float(radial.contact_onset()) == pytest.approx(5e-6, rel=1e-12)  # the radial clearance per ball
-    got, tangent = radial.deflection(np.array([300.0, 2000.0]))
+    got, _tangent = radial.deflection(np.array([300.0, 2000.0]))
     # the tabulated inversion: balls engage one by one (each a delta^1.5 onset), so the Hermite table holds
     # 5e-7 here, not the 1e-9 of the four-point bearing whose contacts all close together
     assert radial.orbit_force(got)[0] == pytest.approx([300.0, 2000.0], rel=2e-6)

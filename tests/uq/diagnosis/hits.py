@@ -12,6 +12,7 @@ cross-validated error never rise.
 """
 from __future__ import annotations
 
+import itertools
 import sys
 import time
 
@@ -26,7 +27,7 @@ def top_hook(out: dict) -> str | None:
 def ladder_never_rises(out: dict) -> bool:
     """chi2/nu and (where recorded) the cross-validated error fall at every rung (0.1 % slack for rounding)."""
     rungs = out["ladder"]
-    for a, b in zip(rungs, rungs[1:]):
+    for a, b in itertools.pairwise(rungs):
         if b["chi2_per_dof"] > a["chi2_per_dof"] * 1.001:
             return False
         if a.get("cv_error") is not None and b.get("cv_error") is not None and b["cv_error"] > a["cv_error"] * 1.001:

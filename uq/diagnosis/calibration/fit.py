@@ -195,25 +195,33 @@ def calibrate_modal(meas: ModalMeasurements, effects=(), max_nfev: int = 30, x0=
     """
     fw = DrivetrainForward(meas.torques, meas.mode.max() + 1, effects, model=model, nuisances=nuisances)
     y, s = meas.y, meas.sigma
-    assign = lambda f: assign_modes(meas, f)  # noqa: E731
-    rows = lambda f, idx: (y - f[meas.condition, idx[meas.condition, meas.mode]]) / s  # noqa: E731
+
+    def rows(f, idx):  # the residuals of the measured modes, in sigmas
+        return (y - f[meas.condition, idx[meas.condition, meas.mode]]) / s
 
     u_lo, u_hi = (fw.lower - fw.mean) / fw.sd, (fw.upper - fw.mean) / fw.sd
-    theta_of = lambda u: fw.mean + fw.sd * u  # noqa: E731
+
+    def theta_of(u):  # the parameters of the standardised u
+        return fw.mean + fw.sd * u
+
     cache = {}
 
     def evaluate(u):
         h = 1e-3 * np.maximum(1.0, np.abs(u))
         step = np.where(u + h > u_hi, -h, h)
         preds = fw.predict(theta_of(np.vstack([u, u + np.diag(step)])), sorted_only=True)
-        idx = assign(preds[0])  # the finite differences keep the base point's assignment
+        idx = assign_modes(meas, preds[0])  # the finite differences keep the base point's assignment
         r0 = rows(preds[0], idx)
         J = np.stack([(rows(p, idx) - r0) / d for p, d in zip(preds[1:], step)], axis=1)
         cache[u.tobytes()] = (np.r_[r0, u], np.vstack([J, np.eye(len(u))]))
         return cache[u.tobytes()]
 
-    fun = lambda u: (cache.get(u.tobytes()) or evaluate(u))[0]  # noqa: E731
-    jac = lambda u: (cache.get(u.tobytes()) or evaluate(u))[1]  # noqa: E731
+    def fun(u):
+        return (cache.get(u.tobytes()) or evaluate(u))[0]
+
+    def jac(u):
+        return (cache.get(u.tobytes()) or evaluate(u))[1]
+
     inward = np.where(u_hi > 1e-12, 1.0, -1.0)  # start effect parameters a little inside their box
     u0 = np.clip(0.5 * inward * fw.typical / fw.sd, u_lo, u_hi)
     u0[: len(fw.nuisances)] = 0.0

@@ -120,7 +120,10 @@ def modal_discrepancy(meas, cal, effects, scale: float, model=None) -> list[Disc
     theta[1:, n0:] = step * np.eye(len(candidates))
     preds = fw.predict(theta, sorted_only=True)
     idx = assign_modes(meas, preds[0])
-    f = lambda q: q[meas.condition, idx[meas.condition, meas.mode]] / meas.sigma  # noqa: E731
+
+    def f(q):  # the measured modes' frequencies over their sigma
+        return q[meas.condition, idx[meas.condition, meas.mode]] / meas.sigma
+
     D = np.stack([(f(q) - f(preds[0])) / step for q in preds[1:]], axis=1)  # (n, hooks)
     k0 = len(fw.nuisances)
     J = -cal.jac[:, :k0]  # d(f / sigma) / du of the nuisances

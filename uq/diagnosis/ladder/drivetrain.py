@@ -110,7 +110,10 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     preds = fw0.predict(thetas, sorted_only=True)
     idx = assign_modes(meas, preds[0])
     note_reassigned(meas, idx)
-    f = lambda p: p[meas.condition, idx[meas.condition, meas.mode]] / meas.sigma  # noqa: E731
+
+    def f(p):  # the measured modes' frequencies over their sigma
+        return p[meas.condition, idx[meas.condition, meas.mode]] / meas.sigma
+
     sig_all = np.stack([(f(p) - f(preds[0])) / d for p, d in zip(preds[1:], steps)], axis=1)
     J = -base.jac[:, :k0]  # d(f / sigma) / du: the support's convention
     sigs, iota, i = {}, {}, 0
@@ -150,7 +153,8 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     calibrations, tied, point = {"baseline": base}, (), None
     for _ in range(max_effects):
         scale, ref_nu = misfit_scale(_chi2_nu(meas, current)), _chi2_nu(meas, current)
-        cands = rank_step(pool, selected, lambda e: refit(e, selected, current, current_cv, scale))
+        # rank_step calls the refit within this step, so the loop's variables are the step's own
+        cands = rank_step(pool, selected, lambda e: refit(e, selected, current, current_cv, scale))  # noqa: B023
         if not cands:
             break
         reasons = {c.effect: step_gates(c, threshold, ref_nu, None if selected else best_disc) for c in cands}

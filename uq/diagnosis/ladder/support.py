@@ -101,8 +101,9 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     for _ in range(max_effects):
         scale = misfit_scale(current_comp.chi2_per_dof)
         chi2_nu_ref = current.chi2 / max(current.n_obs - len(current.theta), 1)
-        cands = rank_step(pool, selected, lambda e: refit(meas, [by_name[n] for n in selected] + [e], current,
-                                                          current_cv, folds, threshold, forward, scale))
+        # rank_step calls the refit within this step, so the loop's variables are the step's own
+        cands = rank_step(pool, selected, lambda e: refit(meas, [by_name[n] for n in selected] + [e], current,  # noqa: B023
+                                                          current_cv, folds, threshold, forward, scale))  # noqa: B023
         if not cands:
             break
         reasons = {c.effect: step_gates(c, threshold, chi2_nu_ref, None if selected else best_disc) for c in cands}

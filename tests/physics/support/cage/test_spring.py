@@ -31,7 +31,7 @@ def test_squirrel_cage_default_and_beam_formula():
     assert SquirrelCage().K_sc == CAGE_STIFFNESS_N_PER_M
     assert SquirrelCage.from_beam_formula(N, E, B, H, L).K_sc == pytest.approx(
         float(beam_formula_stiffness(N, E, B, H, L)), rel=0.0)
-    with pytest.raises(InputError, match="cage.K_sc"):
+    with pytest.raises(InputError, match=r"cage.K_sc"):
         SquirrelCage(K_sc=1.0)
     with pytest.raises(ValueError, match="h"):
         beam_formula_stiffness(N, E, B, -1.0, L)

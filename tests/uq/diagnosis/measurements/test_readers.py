@@ -99,7 +99,7 @@ def test_a_condition_that_scatters_more_is_judged_by_its_own_repeats():
     rng = np.random.default_rng(3)
     rows = []
     for T in np.linspace(30.0, 100.0, 9):
-        for r in range(5):
+        for _ in range(5):
             rows.append([T, 1200.0, 40.0, 2e7 * (1 + 0.01 * rng.standard_normal()),
                          5e3 * (1 + 0.01 * rng.standard_normal())])
     for dev in (0.41, -0.25, -0.10, 0.0, 0.05):
