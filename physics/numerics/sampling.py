@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import inspect
 import warnings
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import pandas as pd
@@ -26,11 +26,17 @@ from scipy.stats import qmc
 
 from physics.numerics.checks import InputError
 
-if TYPE_CHECKING:  # space imports this module where it samples
-    from physics.numerics.space import ParameterSpace
-
 Seed = int | np.random.Generator | None
 """A seed: an int, a Generator, or None for fresh entropy."""
+
+
+class Space(Protocol):
+    """What sampling asks of a parameter space (:class:`physics.numerics.space.ParameterSpace`)."""
+
+    @property
+    def dim(self) -> int: ...
+
+    def from_unit(self, u: np.ndarray) -> pd.DataFrame: ...
 
 SAMPLERS = ("sobol", "lhs", "random")
 # above this many points the centred-discrepancy optimisation of a Latin hypercube costs more than it
@@ -83,7 +89,7 @@ def unit_sample(n: int, d: int, sampler: str = "sobol", seed: Seed = None) -> np
     raise InputError(f"sampler = {sampler!r} is unknown; choose one of {list(SAMPLERS)}")
 
 
-def sample(space: ParameterSpace, n: int, sampler: str = "sobol", seed: Seed = None) -> pd.DataFrame:
+def sample(space: Space, n: int, sampler: str = "sobol", seed: Seed = None) -> pd.DataFrame:
     """``n`` points of a :class:`uq.space.ParameterSpace` (DataFrame, the space's columns).
 
     The unit-cube design of :func:`unit_sample` is mapped through each parameter's ``ppf``.

@@ -101,16 +101,16 @@ class Parameter:
                     f"parameter {self.name!r} ({self.distribution}) does not take {field_name!r}; "
                     f"it takes {list(needed)}"
                 )
-        if self.low is not None and not self.low < self._given("high"):
+        if self.low is not None and not self.low < self.given("high"):
             raise InputError(f"parameter {self.name!r}: low = {self.low!r} must be below high = {self.high!r}")
-        if self.low is not None and not math.isfinite(self._given("high") - self.low):
+        if self.low is not None and not math.isfinite(self.given("high") - self.low):
             raise InputError(f"parameter {self.name!r}: the width high - low overflows; give a narrower range")
         for positive in ("std", "median", "sigma"):
             if getattr(self, positive) is not None and not getattr(self, positive) > 0:
                 raise InputError(f"parameter {self.name!r}: {positive} = {getattr(self, positive)!r} must be > 0")
 
-    def _given(self, field_name: str) -> float:
-        """A number the distribution takes (``__post_init__`` has refused a distribution without it)."""
+    def given(self, field_name: str) -> float:
+        """The number ``field_name`` of this distribution (``__post_init__`` refuses a distribution without it)."""
         return getattr(self, field_name)
 
     @property
@@ -121,11 +121,11 @@ class Parameter:
     def dist(self) -> Any:
         """The frozen ``scipy.stats`` distribution (None for a fixed parameter)."""
         if self.distribution == "uniform":
-            return stats.uniform(loc=self.low, scale=self._given("high") - self._given("low"))
+            return stats.uniform(loc=self.low, scale=self.given("high") - self.given("low"))
         if self.distribution == "normal":
             return stats.norm(loc=self.mean, scale=self.std)
         if self.distribution == "truncnormal":
-            low, high, mean, std = (self._given(k) for k in ("low", "high", "mean", "std"))
+            low, high, mean, std = (self.given(k) for k in ("low", "high", "mean", "std"))
             a, b = (low - mean) / std, (high - mean) / std
             return stats.truncnorm(a, b, loc=self.mean, scale=self.std)
         if self.distribution == "lognormal":
@@ -136,9 +136,9 @@ class Parameter:
     def bounds(self) -> tuple[float, float]:
         """Support of the distribution (infinite ends for normal; (value, value) when fixed)."""
         if self.is_fixed:
-            return (self._given("value"), self._given("value"))
+            return (self.given("value"), self.given("value"))
         if self.low is not None:
-            return (self.low, self._given("high"))
+            return (self.low, self.given("high"))
         low, high = self.dist.support()
         return (float(low), float(high))
 
@@ -308,7 +308,7 @@ class ParameterSpace:
                 bounds.append([p.low, p.high, p.mean, p.std])
             else:
                 dists.append("lognorm")
-                bounds.append([math.log(p._given("median")), p.sigma])
+                bounds.append([math.log(p.given("median")), p.sigma])
         return {"num_vars": self.dim, "names": self.varying, "bounds": bounds, "dists": dists}
 
     # -- transforms ------------------------------------------------------------------------

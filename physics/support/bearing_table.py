@@ -10,15 +10,18 @@ does it over a grid of gaps, for batches whose gap varies per point. ``bearing``
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, RectBivariateSpline
 
 from physics.numerics.checks import InputError, require_in_range
 
-if TYPE_CHECKING:  # the bearing imports its tables
-    from physics.support.bearing import FourPointContactBearing
+
+class _Onset(Protocol):
+    """What a table asks of its bearing: the contact onset at a gap."""
+
+    def contact_onset(self, gap: np.ndarray | float | None = None) -> np.ndarray: ...
 
 # local cubic powers at s = 0, 1/3, 2/3, 1: the inverse Vandermonde turns 4 x 4 samples of a cell into
 # its bicubic coefficients a_mn of sum a_mn s^m t^n
@@ -116,7 +119,7 @@ class GapForceDeflectionTable:
     v_max: float
     _u: np.ndarray = field(repr=False)  # bicubic cell polynomials of u(gap, v), (n_gap - 1, n_v - 1, 4, 4)
     _t: np.ndarray = field(repr=False)  # and of log tangent
-    _onset_of: FourPointContactBearing = field(repr=False)  # the bearing, for its contact onset at a gap
+    _onset_of: _Onset = field(repr=False)  # the bearing, for its contact onset at a gap
     n_gap: int = 61
     n_v: int = 400
 
