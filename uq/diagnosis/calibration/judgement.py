@@ -14,7 +14,10 @@ times the prior's. The rule (:func:`judge`):
 - otherwise the reach fit is made. It *fits far better* when its chi2/nu is :data:`FAR_RATIO` times
   smaller than that of every explanation with plausible nuisances (the nominal model among them);
 - ``mismatch`` when the reach fit fits far better and the final explanation is implausible, unless its
-  effects fit :data:`CLOSE_RATIO` times better than the reach fit (then both stay in play);
+  effects fit :data:`CLOSE_RATIO` times better than the reach fit (then both stay in play), or unless a
+  candidate effect calibrated from the priors (the *rescue* fits: the ladder climbs from the calibrated
+  baseline, whose nuisances may already have absorbed the effect) fits with plausible nuisances within
+  :data:`CLOSE_RATIO` of the reach fit: then that effect and another configuration stay in play;
 - ``ambiguous`` (effects and "another configuration" in play) when the reach fit fits far better but a
   plausible explanation with effects also stands, or when effects fit only with implausible nuisances:
   no effect is named while the final model's nuisances are implausible.
@@ -73,12 +76,20 @@ def best_plausible(explanations, nominal_chi2: float) -> float:
     return min([float(nominal_chi2)] + [e.chi2_per_dof for e in explanations if e.plausibility.plausible])
 
 
-def judge(verdict: str, explanations: list[Weighed], nominal_chi2: float,
-          reach: Callable[[], ReachFit]) -> tuple[str, ConfigurationCheck]:
+def rescued(fit: ReachFit, rescue: Callable[[], list[Weighed]]) -> Weighed | None:
+    """The best candidate effect calibrated from the priors that fits with plausible nuisances within
+    :data:`CLOSE_RATIO` of the reach fit, or None."""
+    fits = [w for w in rescue() if w.plausibility.plausible and w.chi2_per_dof <= CLOSE_RATIO * fit.chi2_per_dof]
+    return min(fits, key=lambda w: w.chi2_per_dof) if fits else None
+
+
+def judge(verdict: str, explanations: list[Weighed], nominal_chi2: float, reach: Callable[[], ReachFit],
+          rescue: Callable[[], list[Weighed]] = list) -> tuple[str, ConfigurationCheck]:
     """The verdict and the configuration check from the evidence (module docstring).
 
     ``verdict``: the ladder's; ``explanations``: the baseline first, then each rung, the final last;
-    ``nominal_chi2``: chi2/nu of the nominal model; ``reach``: makes the reach fit (called only when needed).
+    ``nominal_chi2``: chi2/nu of the nominal model; ``reach``: makes the reach fit, ``rescue`` the candidate
+    effects calibrated from the priors (each called only when needed).
     """
     final, base = explanations[-1], explanations[0]
     partial = bool(final.effects) and final.chi2_per_dof >= LEFT_CHI2 and nominal_chi2 >= FAR_NOMINAL
@@ -103,6 +114,12 @@ def judge(verdict: str, explanations: list[Weighed], nominal_chi2: float,
         return "ambiguous", _check(f"{ANOTHER} in play", nominal_chi2, text, final, fit, (*final.effects, ANOTHER))
     implausible = f"its nuisances are implausible under their priors ({final.plausibility.words()})"
     if far_better and (not final.effects or fit.chi2_per_dof <= CLOSE_RATIO * final.chi2_per_dof):
+        saved = rescued(fit, rescue)
+        if saved is not None:
+            text = (f"Two explanations stay in play: the effect(s) {', '.join(saved.effects)}, fitted from the priors, "
+                    f"fit with plausible nuisances (chi2/nu {saved.chi2_per_dof:.3g}), or another configuration: with "
+                    f"{moved}, the baseline fits (chi2/nu {fit.chi2_per_dof:.3g}). {QUESTION}")
+            return "ambiguous", _check(f"{ANOTHER} in play", nominal_chi2, text, saved, fit, (*saved.effects, ANOTHER))
         text = (f"The data may not come from this configuration: no explanation with plausible nuisances fits "
                 f"(the best, chi2/nu {plausible_best:.3g}; the final model's {implausible}), while with "
                 f"{moved} the baseline fits far better (chi2/nu {fit.chi2_per_dof:.3g}). {QUESTION} "

@@ -94,6 +94,13 @@ def reach_fit(meas: ModalMeasurements, target, base, nuisances) -> judgement.Rea
     return judgement.ReachFit(chi2_per_dof=_chi2_nu(meas, cal), moves=tuple(mismatch.moves(reach, cal.theta)))
 
 
+def rescue_fits(meas: ModalMeasurements, target, pool, nuisances) -> list[judgement.Weighed]:
+    """Each candidate effect calibrated from the priors (not from the calibrated baseline), as weighed."""
+    cals = [calibrate_modal(meas, [e], model=target.model) for e in pool]
+    return [judgement.Weighed(effects=(e.name,), chi2_per_dof=_chi2_nu(meas, c), consistent=False,
+                              plausibility=plausibility(nuisances, c.theta)) for e, c in zip(pool, cals)]
+
+
 def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_boot: int, seed,
                    discrepancy: bool = True) -> DrivetrainDiagnosis:
     by_name = {e.name: e for e in pool}
@@ -176,7 +183,8 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
         weighed = [judgement.Weighed(effects=r.effects, chi2_per_dof=r.chi2_per_dof, consistent=r.consistent,
                                      plausibility=plausibility(fw0.nuisances, c.theta)) for r, c in zip(ladder, cals)]
         v, config_check = judgement.judge(v, weighed, nominal.chi2_per_dof,
-                                          lambda: reach_fit(meas, target, base, fw0.nuisances))
+                                          lambda: reach_fit(meas, target, base, fw0.nuisances),
+                                          lambda: rescue_fits(meas, target, pool, fw0.nuisances))
     else:
         v = "mismatch"
     if v == "mismatch":  # another configuration or a unit slip: no effect and no hook is named

@@ -82,6 +82,17 @@ def held_baseline(meas: Measurements, forward, base_fw, lead: leads.FalseLead, n
     return base, comp, names
 
 
+def rescue_fits(meas: Measurements, forward, pool, nuisances) -> list[judgement.Weighed]:
+    """Each candidate effect calibrated from the priors (not from the calibrated baseline), as weighed."""
+    out = []
+    for e in pool:
+        cal = calibrate(meas, [e], forward=forward(meas.conditions, [e]))
+        comp = compare(meas, cal)
+        out.append(judgement.Weighed(effects=(e.name,), chi2_per_dof=float(comp.chi2_per_dof),
+                                     consistent=comp.consistent, plausibility=plausibility(nuisances, cal.theta)))
+    return out
+
+
 def weighed(ladder, calibrations, keys, nuisances) -> list[judgement.Weighed]:
     """The ladder's rungs as the judgement weighs them (``keys``: each rung's calibration key)."""
     return [judgement.Weighed(effects=r.effects, chi2_per_dof=r.chi2_per_dof, consistent=r.consistent,
@@ -184,7 +195,8 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
               for r, k in zip(ladder, keys)]
     if config_check.consistent:
         v, config_check = judgement.judge(v, weighed(ladder, calibrations, keys, base_fw.nuisances),
-                                          nominal.chi2_per_dof, lambda: reach_fit(meas, target, base, base_fw))
+                                          nominal.chi2_per_dof, lambda: reach_fit(meas, target, base, base_fw),
+                                          lambda: rescue_fits(meas, forward, pool, base_fw.nuisances))
     else:
         v = "mismatch"
     ladder[0] = replace(ladder[0], plausibility={**ladder[0].plausibility, "chi2_per_output": chi2_out,

@@ -136,3 +136,17 @@ def test_every_slip_has_its_fix():
                                                                                                     rel=1e-5)
     assert [s.column for s in slips.candidates(true.drop(columns=["stiffness_sigma", "damping_sigma"]),
                                                "drivetrain")] == ["frequency_Hz", "torque_Nm"]
+
+
+def test_an_effect_fitted_from_the_priors_rescues_a_would_be_mismatch():
+    """The ladder climbed from a baseline whose nuisances absorbed the effect (seals: the clearance far off);
+    the effect calibrated from the priors fits with plausible nuisances: it stays in play, no mismatch."""
+    rungs = [weighed([], 18.0, False, 6.0)]
+    fits = [weighed(["end_seals"], 1.3, True, 0.7), weighed(["full_film"], 9.0, False, 7.0)]
+    v, check = judgement.judge("unexplained", rungs, 290.0, reach(18.0), lambda: fits)
+    assert v == "ambiguous" and check.in_play == ("end_seals", "another configuration")
+    assert check.plausibility["plausible"]  # the rescued explanation's
+    # an implausible rescue, or one that fits no better than 3 times the reach fit, rescues nothing
+    v, _ = judgement.judge("unexplained", rungs, 290.0, reach(18.0),
+                           lambda: [weighed(["full_film"], 9.0, False, 7.0), weighed(["end_seals"], 60.0, False, 0.5)])
+    assert v == "mismatch"
