@@ -83,6 +83,21 @@ def rescued(fit: ReachFit, rescue: Callable[[], list[Weighed]]) -> Weighed | Non
     return min(fits, key=lambda w: w.chi2_per_dof) if fits else None
 
 
+def early(base: Weighed, nominal_chi2: float, reach: Callable[[], ReachFit],
+          rescue: Callable[[], list[Weighed]]) -> ConfigurationCheck | None:
+    """The mismatch decided before the ladder climbs, or None: the calibrated baseline is implausible, the
+    reach fit fits far better than the nominal model, and no candidate effect calibrated from the priors
+    fits with plausible nuisances within :data:`CLOSE_RATIO` of the reach fit (the ladder would climb from
+    nuisances no tolerance allows)."""
+    if base.plausibility.plausible:
+        return None
+    fit = reach()
+    if fit.chi2_per_dof * FAR_RATIO > nominal_chi2 or rescued(fit, rescue) is not None:
+        return None
+    verdict, check = judge("unexplained", [base], nominal_chi2, lambda: fit)
+    return check if verdict == "mismatch" else None
+
+
 def judge(verdict: str, explanations: list[Weighed], nominal_chi2: float, reach: Callable[[], ReachFit],
           rescue: Callable[[], list[Weighed]] = list) -> tuple[str, ConfigurationCheck]:
     """The verdict and the configuration check from the evidence (module docstring).

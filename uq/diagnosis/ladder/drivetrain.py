@@ -11,6 +11,7 @@ target's (:class:`uq.diagnosis.targets.DrivetrainTarget`): its model and nuisanc
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import cache
 
 import numpy as np
 
@@ -137,7 +138,13 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     f_rows = f_nom[meas.condition, idx_nom[meas.condition, meas.mode]]
     nominal = modal_nominal(meas, f_rows)
     config_check = slip_check(meas, target, f_rows, nominal)
-    if not config_check.consistent:  # a unit slip: no effect, no hook is named
+    reach = cache(lambda: reach_fit(meas, target, base, fw0.nuisances))
+    rescue = cache(lambda: rescue_fits(meas, target, pool, fw0.nuisances))
+    if config_check.consistent:  # another configuration, decided before the ladder (uq.diagnosis.calibration.judgement)
+        base_weighed = judgement.Weighed(effects=(), chi2_per_dof=_chi2_nu(meas, base), consistent=False,
+                                         plausibility=plausibility(fw0.nuisances, base.theta))
+        config_check = judgement.early(base_weighed, nominal.chi2_per_dof, reach, rescue) or config_check
+    if not config_check.consistent:  # a unit slip or another configuration: no effect, no hook is named
         max_effects, discrepancy, smallest = 0, False, {}
     disc = modal_discrepancy(meas, base, (), misfit_scale(base_chi2_nu), model) if discrepancy else []
     best_disc = next((d for d in disc if d.delta_bic > threshold), None)
@@ -182,9 +189,7 @@ def diagnose_modal(meas: ModalMeasurements, target, pool, max_effects: int, n_bo
     if config_check.consistent:
         weighed = [judgement.Weighed(effects=r.effects, chi2_per_dof=r.chi2_per_dof, consistent=r.consistent,
                                      plausibility=plausibility(fw0.nuisances, c.theta)) for r, c in zip(ladder, cals)]
-        v, config_check = judgement.judge(v, weighed, nominal.chi2_per_dof,
-                                          lambda: reach_fit(meas, target, base, fw0.nuisances),
-                                          lambda: rescue_fits(meas, target, pool, fw0.nuisances))
+        v, config_check = judgement.judge(v, weighed, nominal.chi2_per_dof, reach, rescue)
     else:
         v = "mismatch"
     if v == "mismatch":  # another configuration or a unit slip: no effect and no hook is named

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import replace
+from functools import cache
 
 import numpy as np
 
@@ -136,7 +137,14 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
                          zip(e.parameters, smallest_detectable(sigs[e.name], J, threshold, base.n_obs,
                                                                len(e.parameters)))} for e in pool}
     config_check = slip_check(meas, target, nominal_pred, nominal)
-    if not config_check.consistent:  # a unit slip: no effect, no hook is named
+    reach = cache(lambda: reach_fit(meas, target, base, base_fw))
+    rescue = cache(lambda: rescue_fits(meas, forward, pool, base_fw.nuisances))
+    if config_check.consistent:  # another configuration, decided before the ladder (uq.diagnosis.calibration.judgement)
+        base_weighed = judgement.Weighed(effects=(), chi2_per_dof=float(base_comp.chi2_per_dof),
+                                         consistent=base_comp.consistent,
+                                         plausibility=plausibility(base_fw.nuisances, base.theta))
+        config_check = judgement.early(base_weighed, nominal.chi2_per_dof, reach, rescue) or config_check
+    if not config_check.consistent:  # a unit slip or another configuration: no effect, no hook is named
         max_effects, discrepancy, smallest = 0, False, {}
     # where the missing physics sits: a correction at each hook, weighed against the baseline's misfit
     disc, hook_dirs = (hook_discrepancy(meas, base, (), J, u_hat, misfit_scale(base_comp.chi2_per_dof), target)
@@ -195,8 +203,7 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
               for r, k in zip(ladder, keys)]
     if config_check.consistent:
         v, config_check = judgement.judge(v, weighed(ladder, calibrations, keys, base_fw.nuisances),
-                                          nominal.chi2_per_dof, lambda: reach_fit(meas, target, base, base_fw),
-                                          lambda: rescue_fits(meas, forward, pool, base_fw.nuisances))
+                                          nominal.chi2_per_dof, reach, rescue)
     else:
         v = "mismatch"
     ladder[0] = replace(ladder[0], plausibility={**ladder[0].plausibility, "chi2_per_output": chi2_out,

@@ -150,3 +150,12 @@ def test_an_effect_fitted_from_the_priors_rescues_a_would_be_mismatch():
     v, _ = judgement.judge("unexplained", rungs, 290.0, reach(18.0),
                            lambda: [weighed(["full_film"], 9.0, False, 7.0), weighed(["end_seals"], 60.0, False, 0.5)])
     assert v == "mismatch"
+
+
+def test_a_mismatch_is_decided_before_the_ladder_only_without_a_rescue():
+    base = weighed([], 1.05, True, 7.0)
+    check = judgement.early(base, 270.0, reach(1.04), list)
+    assert check.status == "another configuration" and "--config" in check.statement
+    assert judgement.early(base, 270.0, reach(1.04), lambda: [weighed(["oring_support"], 1.1, True, 0.3)]) is None
+    assert judgement.early(weighed([], 1.05, True, 1.0), 270.0, never, never) is None  # a plausible baseline
+    assert judgement.early(base, 5.0, reach(1.04), never) is None  # the reach fit not far better than nominal
