@@ -23,7 +23,7 @@ from uq.diagnosis.calibration.forward_drivetrain import assign_modes, note_reass
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
 from uq.diagnosis.calibration.plausibility import plausibility
 from uq.diagnosis.calibration.rungs import NominalFit, modal_nominal, modal_rung
-from uq.diagnosis.discrepancy.drivetrain import modal_discrepancy
+from uq.diagnosis.discrepancy.drivetrain import RateCorrection, hooks, modal_discrepancy
 from uq.diagnosis.measurements.modal import ModalMeasurements
 from uq.diagnosis.report.drivetrain import DrivetrainDiagnosis
 from uq.diagnosis.report.explain import best_explanation, mismatch_explanation, nuisance_table
@@ -95,8 +95,16 @@ def reach_fit(meas: ModalMeasurements, target, base, nuisances) -> judgement.Rea
     return judgement.ReachFit(chi2_per_dof=_chi2_nu(meas, cal), moves=tuple(mismatch.moves(reach, cal.theta)))
 
 
+RESCUE_GROUPS = ("mesh", "freewheel", "chain", "housing")  # the hooks also tried from the priors (their rates)
+
+
 def rescue_fits(meas: ModalMeasurements, target, pool, nuisances) -> list[judgement.Weighed]:
-    """Each candidate effect calibrated from the priors (not from the calibrated baseline), as weighed."""
+    """Each candidate effect, and the rate correction of each spring group of :data:`RESCUE_GROUPS` (a constant
+    factor, :func:`uq.diagnosis.discrepancy.drivetrain.hooks`), calibrated from the priors (not from the
+    calibrated baseline), as weighed."""
+    rates = [h for h in hooks(target.model, (float(meas.torques.min()), float(meas.torques.max())))
+             if isinstance(h, RateCorrection) and h.group.split(":")[0] in RESCUE_GROUPS]
+    pool = (*pool, *rates)
     cals = [calibrate_modal(meas, [e], model=target.model) for e in pool]
     return [judgement.Weighed(effects=(e.name,), chi2_per_dof=_chi2_nu(meas, c), consistent=False,
                               plausibility=plausibility(nuisances, c.theta)) for e, c in zip(pool, cals)]
