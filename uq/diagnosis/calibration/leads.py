@@ -11,8 +11,9 @@ and of the calibrated baseline: an output the nominal model fitted within :data:
 chi2 is :data:`SPOIL` times the nominal's or more, while another output misfits (nominal chi2 per point
 :data:`MISFIT` or more). The nuisances behind it are the one that moved most, where it moved beyond
 :data:`MOVE` prior sigmas, else every nuisance that moved beyond :data:`JOINT` sigma (a joint move). The
-baseline is then calibrated with them held at their priors (:func:`held`), so the hook-level discrepancy
-and the residual name the output that really misfits.
+baseline is then also calibrated with them held at their priors (:func:`held`): the residual, the hook-level
+discrepancy and the nuisance table are read from it, so they name the output that really misfits; the
+ladder climbs from the free baseline as before.
 """
 from __future__ import annotations
 

@@ -114,11 +114,12 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     nominal = support_nominal(meas, nominal_pred)
     chi2_out = output_chi2(meas, nominal_pred, base_comp)
     lead = leads.find(chi2_out["nominal"], chi2_out["calibrated"], plausibility(base_fw.nuisances, base.theta))
-    if lead is not None:  # the baseline with those nuisances held at their priors (uq.diagnosis.calibration.leads)
-        base, base_comp, held = held_baseline(meas, forward, base_fw, lead, chi2_out["nominal"])
+    seen, seen_comp = base, base_comp  # the baseline the residual and the hook-level discrepancy are read from
+    if lead is not None:  # with those nuisances held at their priors (uq.diagnosis.calibration.leads)
+        seen, seen_comp, held = held_baseline(meas, forward, base_fw, lead, chi2_out["nominal"])
         lead = replace(lead, held=held)
     base_cv = grouped_cv(meas, [], base, folds, forward, base_fw)
-    where_base = where(meas, base_comp.standardized)
+    where_base = where(meas, seen_comp.standardized)
 
     # screen: signatures, identifiability, null threshold, smallest detectable
     J = nuisance_jacobian(meas, base, base_fw)
@@ -147,7 +148,9 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
     if not config_check.consistent:  # a unit slip or another configuration: no effect, no hook is named
         max_effects, discrepancy, smallest = 0, False, {}
     # where the missing physics sits: a correction at each hook, weighed against the baseline's misfit
-    disc, hook_dirs = (hook_discrepancy(meas, base, (), J, u_hat, misfit_scale(base_comp.chi2_per_dof), target)
+    J_seen, u_seen = ((J, u_hat) if seen is base else
+                      (nuisance_jacobian(meas, seen, base_fw), (seen.theta - base_fw.mean) / base_fw.sd))
+    disc, hook_dirs = (hook_discrepancy(meas, seen, (), J_seen, u_seen, misfit_scale(seen_comp.chi2_per_dof), target)
                        if discrepancy else ([], {}))
     best_disc = next((d for d in disc if d.physical and d.delta_bic > threshold), None)
 
@@ -228,7 +231,7 @@ def diagnose_network(meas: Measurements, target, pool, max_effects: int, n_boot:
             warnings.warn(f"{meas.source}: the discrepancy beside {', '.join(selected)} was not computed: {error}",
                           stacklevel=2)
     named = v != "mismatch"  # data from another configuration: a shifted nuisance names no effect
-    nuisances = nuisance_table(base_fw, base, current, J, sigs if named else {}, hook_dirs if named else {})
+    nuisances = nuisance_table(base_fw, seen, current, J_seen, sigs if named else {}, hook_dirs if named else {})
     first_bic = first_selected_bic(ranking, selected)
     rejected = rejected_candidates(steps, threshold)
     return SupportDiagnosis(
