@@ -56,9 +56,10 @@ class Diagnosis:
     explanation : Explanation
         Which explanation (effect, nuisance shift, hook-level discrepancy) the evidence supports best.
     configuration_check : ConfigurationCheck
-        Whether the data look like this configuration (:mod:`uq.diagnosis.calibration.mismatch`): ``status``
-        "consistent", "another configuration" or "unit slip" (then the verdict is ``mismatch``), the
-        statement, the unit slips and how far the nuisances would have to move.
+        Whether the data look like this configuration (:mod:`uq.diagnosis.calibration.judgement`): ``status``
+        "consistent", "another configuration" or "unit slip" (then the verdict is ``mismatch``), "another
+        configuration in play" (``ambiguous``) or "implausible nuisances", the statement, the unit slips, how
+        far the nuisances would have to move, the final explanation's plausibility and what is in play.
     configuration : dict or None
         The diagnosed configuration's provenance (``Configuration.to_dict()``: source, sha256, text,
         from_reference); None for a model built in Python.
