@@ -39,6 +39,7 @@ from __future__ import annotations
 
 from physics.effects import find_effect
 from physics.numerics.checks import InputError
+from physics.support.network import ConvergenceError
 from uq.diagnosis.arguments import check_arguments
 from uq.diagnosis.calibration import slips
 from uq.diagnosis.report.diagnosis import Diagnosis
@@ -85,7 +86,8 @@ def diagnose(measurements, model="support", candidates=None, max_effects: int | 
     max_effects = target.max_effects if max_effects is None else max_effects
     try:
         meas = target.read(measurements)
-    except InputError as error:  # refused as given: a slip of units or columns may explain it
+        target.check_measurements(meas)
+    except (InputError, ConvergenceError) as error:  # refused as given: a slip of units or columns may explain it
         slip = slips.refusal(measurements, target, error)
         if slip is None:
             raise

@@ -35,7 +35,7 @@ from uq.diagnosis.discrepancy.support import CorrectedRig, CorrectedSupport
 from uq.diagnosis.ladder.drivetrain import diagnose_modal
 from uq.diagnosis.ladder.support import diagnose_network
 from uq.diagnosis.measurements.modal import ModalMeasurements, read_modal_measurements, validate_modal
-from uq.diagnosis.measurements.support import Measurements, read_measurements, validate_measurements
+from uq.diagnosis.measurements.support import Measurements, check_validity, read_measurements, validate_measurements
 
 
 def _refuse_effects(model, what: str) -> None:
@@ -124,6 +124,10 @@ class SupportTarget(_Provenance):
     def design_grid(self) -> pd.DataFrame:
         return forward_support.design_grid(self.model)
 
+    def check_measurements(self, meas) -> None:
+        """Refuse conditions where the model is invalid (:func:`uq.diagnosis.measurements.support.check_validity`)."""
+        check_validity(meas, self.check)
+
     def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
         return diagnose_network(meas, self, pool, max_effects, n_boot, seed, discrepancy)
 
@@ -185,6 +189,9 @@ class DrivetrainTarget(_Provenance):
 
     def forward(self, torques, n_modes: int, effects=(), nuisances=None) -> DrivetrainForward:
         return DrivetrainForward(torques, n_modes, effects, model=self.model, nuisances=nuisances)
+
+    def check_measurements(self, meas) -> None:
+        """The reader checked the torques against the drivetrain's curves already."""
 
     def run(self, meas, pool, max_effects: int, n_boot: int, seed, discrepancy: bool):
         return diagnose_modal(meas, self, pool, max_effects, n_boot, seed, discrepancy)

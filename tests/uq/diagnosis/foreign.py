@@ -67,7 +67,7 @@ def support_data(model: SupportModel, effects=(), rig: bool = False, seed: int =
     cond = rig_conditions() if rig else support_conditions()
     c = {k: cond[k].to_numpy(float) for k in ("temperature_C", "force_N", "frequency_Hz")}
     if rig:
-        hb = harmonic_balance(Rig(support=model.with_(effects=tuple(effects))), c)
+        hb = harmonic_balance(Rig(support=model).with_(effects=tuple(effects)), c)
         omega = 2 * np.pi * c["frequency_Hz"]
         Z = c["force_N"] / hb.shaft_phasor
         truth = np.stack([Z.real + model.mass * omega**2, Z.imag / omega], axis=1)

@@ -124,6 +124,7 @@ def nominal_chi2(frame: pd.DataFrame, target) -> float:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             meas = target.read(frame)
+            target.check_measurements(meas)
             if target.kind == "drivetrain":
                 fw = target.forward(meas.torques, meas.mode.max() + 1)
                 f = fw.predict(fw.mean, sorted_only=True)[0]
@@ -132,7 +133,7 @@ def nominal_chi2(frame: pd.DataFrame, target) -> float:
             else:
                 fw = target.forward(meas.conditions, [])
                 z = (meas.y - fw.predict(fw.mean)[meas.condition]) / meas.sigma
-    except (ValueError, ArithmeticError):  # InputError is a ValueError: refused as it is
+    except (ValueError, ArithmeticError, RuntimeError):  # InputError is a ValueError; no convergence: refused
         return float("inf")
     chi2 = float(np.mean(z**2))
     return chi2 if np.isfinite(chi2) else float("inf")
