@@ -48,7 +48,7 @@ def test_a_bearing_without_a_fit_gap_has_no_gap_nuisance():
 def test_drivetrain_scales_centre_on_the_model():
     q = drivetrain_nuisances(DrivetrainModel.reference().with_(mesh_scale=1.2))[1]
     assert (q.name, q.neutral, q.prior_sd) == ("mesh_scale", 1.2, pytest.approx(0.06))
-    assert q.bounds == pytest.approx((0.84, 1.68))
+    assert q.bounds == pytest.approx((0.6, 2.4))  # 0.5-2 times its scale: a scale on its bound is a finding
 
 
 def test_models_and_names_make_targets():
