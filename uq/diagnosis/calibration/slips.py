@@ -108,6 +108,7 @@ def candidates(frame: pd.DataFrame, kind: str) -> tuple[Slip, ...]:
     """The slips to try on ``frame`` for a model ``kind`` ("support", "rig", "drivetrain"): the unit and column
     slips, and a sigma column given relative (only where the frame has one)."""
     slips, sigma = (DRIVETRAIN_SLIPS, DRIVETRAIN_SIGMA) if kind == "drivetrain" else (SUPPORT_SLIPS, SUPPORT_SIGMA)
+    slips = tuple(s for s in slips if all(c in frame.columns for c in s.column.split(", ")))  # only its columns
     given = tuple(p for p in sigma if p[0] in frame.columns)
     if given:
         names = ", ".join(p[0] for p in given)
@@ -139,6 +140,15 @@ def nominal_chi2(frame: pd.DataFrame, target) -> float:
     return chi2 if np.isfinite(chi2) else float("inf")
 
 
+def _score(slip: Slip, frame: pd.DataFrame, target) -> float:
+    """The nominal chi2/nu with the slip's fix; inf where the fix cannot be applied (a value that is no number)."""
+    try:
+        fixed = slip.apply(frame)
+    except (ValueError, TypeError, KeyError):
+        return float("inf")
+    return nominal_chi2(fixed, target)
+
+
 def _record(slip: Slip, before: float, after: float) -> UnitSlip:
     was = "as given it is refused" if not np.isfinite(before) else f"instead of {before:.3g}"
     return UnitSlip(output=slip.column, ratio=slip.factor, factor=slip.factor,
@@ -151,7 +161,7 @@ def find(frame: pd.DataFrame, target, before: float) -> UnitSlip | None:
     ``before``: the nominal chi2/nu as the data are (inf when refused)."""
     if before <= SLIP_FIT:  # the nominal model fits already: nothing to fix
         return None
-    scored = [(nominal_chi2(s.apply(frame), target), s) for s in candidates(frame, target.kind)]
+    scored = [(_score(s, frame, target), s) for s in candidates(frame, target.kind)]
     scored = [(c, s) for c, s in scored if c <= SLIP_FIT and c * SLIP_RATIO <= before]
     if not scored:
         return None

@@ -134,8 +134,11 @@ def test_every_slip_has_its_fix():
     assert set(found) == set(slipped)
     assert slips.LBF_S_PER_IN == pytest.approx(175.127, rel=1e-5) and slips.LBF_IN == pytest.approx(0.112985,
                                                                                                     rel=1e-5)
-    assert [s.column for s in slips.candidates(true.drop(columns=["stiffness_sigma", "damping_sigma"]),
-                                               "drivetrain")] == ["frequency_Hz", "torque_Nm"]
+    modal = pd.DataFrame({"torque_Nm": [2.0, 10.0], "mode": [0, 0], "frequency_Hz": [300.0, 320.0]})
+    assert [s.column for s in slips.candidates(modal, "drivetrain")] == ["frequency_Hz", "torque_Nm"]
+    assert [s.column for s in slips.candidates(modal.assign(frequency_sigma=0.6), "drivetrain")][-1] == \
+        "frequency_sigma"
+    assert "torque_Nm" not in [s.column for s in slips.candidates(true, "drivetrain")]  # only its own columns
 
 
 def test_an_effect_fitted_from_the_priors_rescues_a_would_be_mismatch():
