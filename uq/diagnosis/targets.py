@@ -38,7 +38,7 @@ from uq.diagnosis.ladder.drivetrain import DrivetrainCase
 from uq.diagnosis.ladder.ladder import Ladder
 from uq.diagnosis.ladder.support import SupportCase
 from uq.diagnosis.measurements.modal import ModalMeasurements, read_modal_measurements, validate_modal
-from uq.diagnosis.measurements.support import Measurements, read_measurements, validate_measurements
+from uq.diagnosis.measurements.support import Measurements, check_validity, read_measurements, validate_measurements
 
 
 def _refuse_effects(model, what: str) -> None:
@@ -135,6 +135,10 @@ class SupportTarget(_Provenance):
     def design_grid(self) -> pd.DataFrame:
         return forward_support.design_grid(self.model)
 
+    def check_measurements(self, meas) -> None:
+        """Refuse conditions where the model is invalid (:func:`uq.diagnosis.measurements.support.check_validity`)."""
+        check_validity(meas, self.check)
+
     def case(self, meas: Measurements) -> SupportCase:
         return SupportCase(meas, self)
 
@@ -196,6 +200,9 @@ class DrivetrainTarget(_Provenance):
 
     def forward(self, torques, n_modes: int, effects=(), nuisances=None) -> DrivetrainForward:
         return DrivetrainForward(torques, n_modes, effects, model=self.model, nuisances=nuisances)
+
+    def check_measurements(self, meas) -> None:
+        """The reader checked the torques against the drivetrain's curves already."""
 
     def case(self, meas: ModalMeasurements) -> DrivetrainCase:
         return DrivetrainCase(meas, self)

@@ -23,8 +23,9 @@ from uq.diagnosis.calibration.adequacy import WhereEntry, where_modal
 from uq.diagnosis.calibration.fit import ModalCalibration, calibrate_modal
 from uq.diagnosis.calibration.forward_drivetrain import DrivetrainForward, assign_modes, note_reassigned, pick_modes
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
+from uq.diagnosis.calibration.plausibility import Plausibility, plausibility
 from uq.diagnosis.calibration.rungs import NominalFit, Rung, modal_nominal, modal_rung
-from uq.diagnosis.discrepancy.drivetrain import modal_discrepancy
+from uq.diagnosis.discrepancy.drivetrain import RateCorrection, hooks, modal_discrepancy
 from uq.diagnosis.ladder.protocol import Screening, Settled
 from uq.diagnosis.measurements.modal import TORQUE_COLUMN, ModalMeasurements
 from uq.diagnosis.report.drivetrain import DrivetrainDiagnosis
@@ -32,6 +33,7 @@ from uq.diagnosis.screening.steps import CV_MAX_NFEV
 
 N_FOLDS = 4  # blocks of neighbouring torques left out in turn
 N_GRID = 20  # torques of the grid that tells tied candidates apart
+RESCUE_GROUPS = ("mesh", "freewheel", "chain", "housing")  # the hooks also tried from the priors (their rates)
 
 
 def modal_folds(meas: ModalMeasurements) -> list[np.ndarray]:
@@ -126,7 +128,18 @@ class DrivetrainCase:
         cal = calibrate_modal(self.meas, model=self.target.model, nuisances=reach, x0=base.theta)
         return judgement.ReachFit(chi2_per_dof=cal.chi2_per_dof, moves=tuple(mismatch.moves(reach, cal.theta)))
 
-    def settle_baseline(self, base: ModalCalibration, plausibility) -> Settled:
+    def rescue_fits(self, pool: Sequence) -> list[judgement.Weighed]:
+        """Each candidate effect, and the rate correction of each spring group of :data:`RESCUE_GROUPS` (a constant
+        factor, :func:`uq.diagnosis.discrepancy.drivetrain.hooks`), calibrated from the priors (not from the
+        calibrated baseline), as weighed."""
+        meas, model = self.meas, self.target.model
+        rates = [h for h in hooks(model, (float(meas.torques.min()), float(meas.torques.max())))
+                 if isinstance(h, RateCorrection) and h.group.split(":")[0] in RESCUE_GROUPS]
+        fits = [(e, calibrate_modal(meas, [e], model=model)) for e in (*pool, *rates)]
+        return [judgement.Weighed(effects=(e.name,), chi2_per_dof=c.chi2_per_dof, consistent=False,
+                                  plausibility=plausibility(self.target.nuisances, c.theta)) for e, c in fits]
+
+    def settle_baseline(self, base: ModalCalibration, judged: Plausibility) -> Settled:
         """The calibrated baseline as it is: one output (the frequency) leaves no other output to spoil."""
         return Settled(base=base, chi2_per_output=None, lead=None)
 

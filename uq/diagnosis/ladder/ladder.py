@@ -10,12 +10,16 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from physics.effects.hooks import EffectError
+from uq.diagnosis.calibration import judgement
 from uq.diagnosis.calibration.adequacy import ALPHA
+from uq.diagnosis.calibration.judgement import ReachFit, Weighed
+from uq.diagnosis.calibration.mismatch import ConfigurationCheck
 from uq.diagnosis.calibration.plausibility import plausibility
 from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.ladder.protocol import Diagnosable, Fitted
@@ -47,9 +51,11 @@ class Ladder:
         target.check_validity()
         base_fw = target.forward(())
         first = target.calibrate((), forward=base_fw)
-        # a nuisance move that spoils a good output to absorb another's misfit is not kept (a false lead)
+        # a nuisance move that spoils a good output to absorb another's misfit is a false lead: the residual, the
+        # hook-level discrepancy and the nuisance table are read from the baseline with it held (``seen``); the
+        # ladder climbs from the free one
         settled = target.settle_baseline(first, plausibility(base_fw.nuisances, first.theta))
-        base = settled.base
+        base, seen = settled.base, settled.seen
         base_cv = cross_validate(target, (), base, base_fw)
         base_rung = target.rung(base, base_cv)
         nominal = target.nominal()
@@ -68,13 +74,14 @@ class Ladder:
         threshold = max(float(threshold), MIN_DELTA_BIC)
         smallest = {e.name: {q.name: float(v) for q, v in zip(e.parameters, smallest_detectable(
             sigs[e.name], J, threshold, base.n_obs, len(e.parameters)))} for e in pool}
-        check = target.slip_check(nominal)
+        evidence = Alternatives(target, base, pool)
+        check = early_check(target, base, base_rung, base_fw.nuisances, nominal, evidence)
         max_effects, discrepancy = self.max_effects, self.discrepancy
-        if not check.consistent:  # a slip of units or columns: no effect, no hook is named
+        if not check.consistent:  # a slip, or another configuration: no effect, no hook is named
             max_effects, discrepancy, smallest = 0, False, {}
         # where the missing physics sits: a correction at each hook, weighed against the baseline's misfit
-        disc, hook_dirs = (target.discrepancy(base, (), misfit_scale(base_rung.chi2_per_dof))
-                           if discrepancy else ([], {}))
+        seen_scale = misfit_scale(base_rung.chi2_per_dof if seen is base else target.rung(seen, base_cv).chi2_per_dof)
+        disc, hook_dirs = target.discrepancy(seen, (), seen_scale) if discrepancy else ([], {})
         best_disc = next((d for d in disc if d.physical and d.delta_bic > threshold), None)
 
         selection = select(target, pool, max_effects, threshold, iota, best_disc, base, base_cv, base_rung)
@@ -82,12 +89,12 @@ class Ladder:
         where_final = target.where(current, ALPHA / 10)
         v = decide_verdict(selected, ladder[0].consistent, ladder[-1].consistent, where_final, selection.tied,
                            check.consistent)
-        v, check, ladder = judge_configuration(target, v, check, ladder, selection.fits, base_fw.nuisances,
-                                               nominal.chi2_per_dof, settled)
+        v, check, ladder = judge_configuration(v, check, ladder, selection.fits, base_fw.nuisances,
+                                               nominal.chi2_per_dof, settled, evidence)
         if v is Verdict.MISMATCH:  # another configuration or a slip: no effect and no hook is named
             selection = replace(selection, selected=[], ranking=(), steps=[], tied=(), point=None)
             selected, current, ladder, disc, discrepancy, smallest = [], base, ladder[:1], [], False, {}
-            where_final = target.where(base, ALPHA / 10)
+            where_final = target.where(seen, ALPHA / 10)
         disc_final: list = []
         if discrepancy and selected and not ladder[-1].consistent:  # what is still missing beside the selected
             try:
@@ -97,10 +104,12 @@ class Ladder:
                 warnings.warn(f"the discrepancy beside {', '.join(selected)} was not computed: {error}",
                               stacklevel=2)
         named = v is not Verdict.MISMATCH  # data from another configuration: a shifted nuisance names no effect
-        nuisances = nuisance_table(base_fw, base, current, J, sigs if named else {}, hook_dirs if named else {})
+        J_seen = J if seen is base else target.screen(seen, ()).J
+        nuisances = nuisance_table(base_fw, seen, current if selected else seen, J_seen, sigs if named else {},
+                                   hook_dirs if named else {})
         first_bic = first_selected_bic(selection.ranking, selected)
         return target.record(
-            verdict=v, selected=tuple(selected), ranking=tuple(selection.ranking), where=target.where(base, ALPHA),
+            verdict=v, selected=tuple(selected), ranking=tuple(selection.ranking), where=target.where(seen, ALPHA),
             ladder=tuple(ladder), threshold=threshold, identifiability=iota, steps=tuple(selection.steps),
             calibrations=selection.calibrations, where_final=where_final, smallest_detectable=smallest,
             tied=selection.tied, discriminating_point=selection.point, nominal=nominal, not_applicable=not_applicable,
@@ -108,6 +117,42 @@ class Ladder:
             rejected=tuple(rejected_candidates(selection.steps, threshold)), configuration_check=check,
             explanation=(mismatch_explanation(check) if not check.consistent or check.in_play else
                          best_explanation(selected, v, first_bic, disc, nuisances, threshold)))
+
+
+class Alternatives:
+    """The explanations beside the ladder's, each made once and only when the judgement asks for it: the reach fit
+    (the baseline with its nuisances free in a wide box) and the rescue fits (each candidate effect calibrated from
+    the priors, not from the calibrated baseline)."""
+
+    def __init__(self, target: Diagnosable, base: Fitted, pool: Sequence) -> None:
+        self.target, self.base, self.pool = target, base, tuple(pool)
+
+    @cached_property
+    def reach_fit(self) -> ReachFit:
+        return self.target.reach_fit(self.base)
+
+    @cached_property
+    def rescue_fits(self) -> list[Weighed]:
+        return self.target.rescue_fits(self.pool)
+
+    def reach(self) -> ReachFit:
+        return self.reach_fit
+
+    def rescue(self) -> list[Weighed]:
+        return self.rescue_fits
+
+
+def early_check(target: Diagnosable, base: Fitted, base_rung: Any, nuisances: Sequence, nominal: Any,
+                evidence: Alternatives) -> ConfigurationCheck:
+    """The configuration check before the ladder climbs: a slip of units or columns, else another configuration
+    where the calibrated baseline is implausible, the reach fit far better and no effect from the priors rescues it
+    (:func:`uq.diagnosis.calibration.judgement.early`)."""
+    check = target.slip_check(nominal)
+    if not check.consistent:
+        return check
+    weighed = Weighed(effects=(), chi2_per_dof=base_rung.chi2_per_dof, consistent=base_rung.consistent,
+                      plausibility=plausibility(nuisances, base.theta))
+    return judgement.early(weighed, nominal.chi2_per_dof, evidence.reach, evidence.rescue) or check
 
 
 @dataclass

@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from uq.diagnosis.calibration.adequacy import WhereEntry
-from uq.diagnosis.calibration.judgement import ReachFit
+from uq.diagnosis.calibration.judgement import ReachFit, Weighed
 from uq.diagnosis.calibration.leads import FalseLead
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
 from uq.diagnosis.calibration.plausibility import Plausibility
@@ -75,14 +75,20 @@ class Screening:
 
 @dataclass(frozen=True)
 class Settled:
-    """The calibrated baseline the ladder starts from: ``base``, recalibrated with a false ``lead``'s nuisances
-    held at their priors where one was found (:mod:`uq.diagnosis.calibration.leads`), and the per-output chi2
+    """The calibrated baseline the ladder starts from, ``base``; the one its residual, hook-level discrepancy and
+    nuisance table are read from, ``seen``: calibrated with a false ``lead``'s nuisances held at their priors
+    where one was found (:mod:`uq.diagnosis.calibration.leads`), else ``base``; and the per-output chi2
     per point of the nominal model and of the first calibration (``{"nominal": ..., "calibrated": ...}``; None
     for a kind with one output)."""
 
     base: Any
     chi2_per_output: dict[str, dict[str, float]] | None
     lead: FalseLead | None
+    seen: Any = None  # the baseline the residual, the discrepancy and the nuisance table are read from
+
+    def __post_init__(self) -> None:
+        if self.seen is None:
+            object.__setattr__(self, "seen", self.base)
 
 
 class Diagnosable(Protocol):
@@ -107,14 +113,17 @@ class Diagnosable(Protocol):
 
     def nominal(self) -> NominalFit: ...
 
-    def settle_baseline(self, base: Fitted, plausibility: Plausibility) -> Settled:
-        """The calibrated baseline checked for a false lead (its nuisances' ``plausibility`` given)."""
+    def settle_baseline(self, base: Fitted, judged: Plausibility) -> Settled:
+        """The calibrated baseline checked for a false lead (``judged``: its nuisances' plausibility)."""
 
     def slip_check(self, nominal: NominalFit) -> ConfigurationCheck:
         """A slip of units or columns, before any effect is screened (``consistent`` where none)."""
 
     def reach_fit(self, base: Fitted) -> ReachFit:
         """The baseline with its nuisances free in a wide box: how far they would go, and the fit there."""
+
+    def rescue_fits(self, pool: Sequence) -> list[Weighed]:
+        """Each candidate effect (and a kind's own hook corrections) calibrated from the priors, as weighed."""
 
     def discrepancy(self, cal: Fitted, effects: Sequence, scale: float) -> tuple[list[DiscrepancyRow], dict]:
         """The hook-level corrections on top of ``cal``, best first, and each hook's direction (rows,)."""

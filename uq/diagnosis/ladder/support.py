@@ -21,7 +21,7 @@ from uq.diagnosis.calibration import slips as unit_slips
 from uq.diagnosis.calibration.adequacy import WhereEntry, compare, where
 from uq.diagnosis.calibration.fit import Calibration, calibrate
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
-from uq.diagnosis.calibration.plausibility import per_output_chi2
+from uq.diagnosis.calibration.plausibility import Plausibility, per_output_chi2, plausibility
 from uq.diagnosis.calibration.rungs import NominalFit, Rung, support_nominal, support_rung
 from uq.diagnosis.discrepancy.support import hook_discrepancy
 from uq.diagnosis.ladder.protocol import Screening, Settled
@@ -96,25 +96,36 @@ class SupportCase:
         cal = calibrate(self.meas, forward=fw, x0=base.theta)
         return judgement.ReachFit(chi2_per_dof=cal.chi2_per_dof, moves=tuple(mismatch.moves(fw.nuisances, cal.theta)))
 
-    def settle_baseline(self, base: Calibration, plausibility) -> Settled:
+    def settle_baseline(self, base: Calibration, judged: Plausibility) -> Settled:
         """The calibrated baseline, checked for a false lead (:mod:`uq.diagnosis.calibration.leads`): where one
         nuisance move spoils an output the nominal model fitted to absorb another's misfit, the baseline calibrated
         with those nuisances held at their priors; where the spoiled output is still spoiled (the others took over
-        the move), with every nuisance held: the nominal model."""
+        the move), with every nuisance held: the nominal model. The ladder climbs from ``base`` as calibrated; the
+        residual, the hook-level discrepancy and the nuisance table are read from the held one (``seen``)."""
         meas, fw = self.meas, self.baseline_forward
         z_nominal = (meas.y - self.nominal_prediction[meas.condition]) / meas.sigma
         chi2 = {"nominal": per_output_chi2(z_nominal, OUTPUTS),
                 "calibrated": per_output_chi2(compare(meas, base).standardized, OUTPUTS)}
-        lead = leads.find(chi2["nominal"], chi2["calibrated"], plausibility)
+        lead = leads.find(chi2["nominal"], chi2["calibrated"], judged)
         if lead is None:
             return Settled(base=base, chi2_per_output=chi2, lead=None)
         for names in (lead.nuisances, tuple(q.name for q in fw.nuisances)):
             held = self.target.forward(meas.conditions, [], leads.held(fw.nuisances, names))
-            base = calibrate(meas, forward=held)
-            spoiled = per_output_chi2(compare(meas, base).standardized, OUTPUTS)[lead.spoiled]
+            seen = calibrate(meas, forward=held)
+            spoiled = per_output_chi2(compare(meas, seen).standardized, OUTPUTS)[lead.spoiled]
             if spoiled < leads.SPOIL * max(chi2["nominal"][lead.spoiled], 1.0):
                 break
-        return Settled(base=base, chi2_per_output=chi2, lead=replace(lead, held=names))
+        return Settled(base=base, chi2_per_output=chi2, lead=replace(lead, held=names), seen=seen)
+
+    def rescue_fits(self, pool: Sequence) -> list[judgement.Weighed]:
+        """Each candidate effect calibrated from the priors (not from the calibrated baseline), as weighed."""
+        out = []
+        for e in pool:
+            cal = self.calibrate([e])
+            comp = compare(self.meas, cal)
+            out.append(judgement.Weighed(effects=(e.name,), chi2_per_dof=cal.chi2_per_dof, consistent=comp.consistent,
+                                         plausibility=plausibility(self.baseline_forward.nuisances, cal.theta)))
+        return out
 
     def discrepancy(self, cal: Calibration, effects: Sequence, scale: float) -> tuple[list, dict]:
         fw = self.forward(effects)

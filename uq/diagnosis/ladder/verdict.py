@@ -29,19 +29,20 @@ def decide_verdict(selected: Sequence[str], base_consistent: bool, final_consist
     return Verdict.EXPLAINED if final_consistent and not where_after else Verdict.INCOMPLETE
 
 
-def judge_configuration(target: Any, verdict: Verdict, check: ConfigurationCheck, ladder: Sequence[Rung],
-                        fits: Sequence[Any], nuisances: Sequence, nominal_chi2: float,
-                        settled: Settled) -> tuple[Verdict, ConfigurationCheck, list[Rung]]:
+def judge_configuration(verdict: Verdict, check: ConfigurationCheck, ladder: Sequence[Rung], fits: Sequence[Any],
+                        nuisances: Sequence, nominal_chi2: float, settled: Settled,
+                        evidence: Any) -> tuple[Verdict, ConfigurationCheck, list[Rung]]:
     """Is this the configuration at all (:mod:`uq.diagnosis.calibration.judgement`)? Every rung (``fits``: its
-    calibration) carries the plausibility of its nuisances under their priors; where the slip check found nothing,
-    the judgement weighs them against a reach fit (made only when needed) and may turn the ladder's ``verdict``
-    into mismatch or ambiguous. A false lead of the baseline is said in the check's statement."""
+    calibration) carries the plausibility of its nuisances under their priors; where the early checks found
+    nothing, the judgement weighs them against the reach fit and the rescue fits (``evidence``, an
+    :class:`uq.diagnosis.ladder.ladder.Alternatives`: each made only when needed) and may turn the ladder's
+    ``verdict`` into mismatch or ambiguous. A false lead of the baseline is said in the check's statement."""
     judged = [plausibility(nuisances, cal.theta) for cal in fits]
     rungs = [replace(r, plausibility=p.to_dict()) for r, p in zip(ladder, judged)]
     if check.consistent:
         weighed = [judgement.Weighed(effects=r.effects, chi2_per_dof=r.chi2_per_dof, consistent=r.consistent,
                                      plausibility=p) for r, p in zip(rungs, judged)]
-        verdict, check = judgement.judge(verdict, weighed, nominal_chi2, lambda: target.reach_fit(fits[0]))
+        verdict, check = judgement.judge(verdict, weighed, nominal_chi2, evidence.reach, evidence.rescue)
     if settled.chi2_per_output is not None:
         lead = None if settled.lead is None else settled.lead.to_dict()
         rungs[0] = replace(rungs[0], plausibility={**(rungs[0].plausibility or {}),

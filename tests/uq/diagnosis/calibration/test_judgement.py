@@ -134,5 +134,31 @@ def test_every_slip_has_its_fix():
     assert set(found) == set(slipped)
     assert pytest.approx(175.127, rel=1e-5) == slips.LBF_S_PER_IN
     assert pytest.approx(0.112985, rel=1e-5) == slips.LBF_IN
-    assert [s.column for s in slips.candidates(true.drop(columns=["stiffness_sigma", "damping_sigma"]),
-                                               "drivetrain")] == ["frequency_Hz", "torque_Nm"]
+    modal = pd.DataFrame({"torque_Nm": [2.0, 10.0], "mode": [0, 0], "frequency_Hz": [300.0, 320.0]})
+    assert [s.column for s in slips.candidates(modal, "drivetrain")] == ["frequency_Hz", "torque_Nm"]
+    assert [s.column for s in slips.candidates(modal.assign(frequency_sigma=0.6), "drivetrain")][-1] == \
+        "frequency_sigma"
+    assert "torque_Nm" not in [s.column for s in slips.candidates(true, "drivetrain")]  # only its own columns
+
+
+def test_an_effect_fitted_from_the_priors_rescues_a_would_be_mismatch():
+    """The ladder climbed from a baseline whose nuisances absorbed the effect (seals: the clearance far off);
+    the effect calibrated from the priors fits with plausible nuisances: it stays in play, no mismatch."""
+    rungs = [weighed([], 18.0, False, 6.0)]
+    fits = [weighed(["end_seals"], 1.3, True, 0.7), weighed(["full_film"], 9.0, False, 7.0)]
+    v, check = judgement.judge("unexplained", rungs, 290.0, reach(18.0), lambda: fits)
+    assert v == "ambiguous" and check.in_play == ("end_seals", "another configuration")
+    assert check.plausibility["plausible"]  # the rescued explanation's
+    # an implausible rescue, or one that fits no better than 3 times the reach fit, rescues nothing
+    v, _ = judgement.judge("unexplained", rungs, 290.0, reach(18.0),
+                           lambda: [weighed(["full_film"], 9.0, False, 7.0), weighed(["end_seals"], 60.0, False, 0.5)])
+    assert v == "mismatch"
+
+
+def test_a_mismatch_is_decided_before_the_ladder_only_without_a_rescue():
+    base = weighed([], 1.05, True, 7.0)
+    check = judgement.early(base, 270.0, reach(1.04), list)
+    assert check.status == "another configuration" and "--config" in check.statement
+    assert judgement.early(base, 270.0, reach(1.04), lambda: [weighed(["oring_support"], 1.1, True, 0.3)]) is None
+    assert judgement.early(weighed([], 1.05, True, 1.0), 270.0, never, never) is None  # a plausible baseline
+    assert judgement.early(base, 5.0, reach(1.04), never) is None  # the reach fit not far better than nominal
