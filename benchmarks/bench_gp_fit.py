@@ -257,11 +257,11 @@ def prediction_table(gp, points, repeats: int, threads_list=(1, 2), with_sklearn
         gflops = 2 * 2000**3 / product / 1e9
         ceiling = gflops * 1e9 / (k * n * n)
         public, rate = len(Zp) / best["public"][0], len(Zp) / best["gp"][0]
-        sk = len(Zp) / best["sklearn"][0]
+        sk = len(Zp) / best["sklearn"][0] if with_sklearn else np.nan
         cpu_fraction = (len(Zp) / best["public"][1]) / ceiling
         print(f"  {n:>5} {threads:>3} {public:>9,.0f} {rate:>9,.0f} {len(Zp) / best['mean'][0]:>9,.0f} {gflops:>6.1f} "
               f"{ceiling:>9,.0f} {public / ceiling:>8.3f} {rate / ceiling:>8.3f} {cpu_fraction:>8.3f} {sk:>9,.0f} "
-              f"{public / sk:>7.2f}   {os.getloadavg()[0]:.2f}", flush=True)
+              f"{public / sk:>7.2f}   {os.getloadavg()[0]:.2f}".replace("nan", "  -"), flush=True)
 
 
 def prediction_header(n_points: int, repeats: int) -> None:
