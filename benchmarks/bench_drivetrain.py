@@ -9,6 +9,8 @@ Prints load steps per second, each with the load average at the time of its run,
 * the modal projection (``damped=False``, not exact: the damping is not proportional), the undamped
   sweep :func:`physics.drivetrain.modal.undamped_frequencies` (what the veering study calls) and the
   full state-space eigenproblem, batched;
+* one load step at a time inside ``threadpool_limits`` (what a per-call BLAS limit costs: the
+  modal analysis keeps one controller instead, :mod:`physics.drivetrain.threads`);
 * the baseline of the same run: the eigen-solves alone that the default call cannot avoid, the
   stacked ``numpy.linalg.eigh`` of the standard-form K and the ``numpy.linalg.eig`` of the damping's
   exact block (2 b x 2 b), timed on the same matrices; the ratio default / eigen-solves says how
@@ -62,6 +64,12 @@ def eigen_baseline(model: DrivetrainModel, T: np.ndarray) -> float:
     return best_rate(solves, T.size)
 
 
+def limited(model: DrivetrainModel, torque: float):
+    """One load step inside ``threadpool_limits`` (which looks the BLAS libraries up at each entry)."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        return model.modal(torque)
+
+
 def study_seconds() -> tuple[float, float]:
     """(wall, CPU) seconds of ``study veering`` with the defaults, into a temporary folder."""
     from studies import veering
@@ -89,6 +97,7 @@ def main(argv=None) -> None:
         for name, call, n in (
             ("default modal(), batched", lambda: model.modal(T), T.size),
             ("default modal(), one load step at a time", lambda: [model.modal(t) for t in T[:40]], 40),
+            ("  the same, each in threadpool_limits", lambda: [limited(model, t) for t in T[:40]], 40),
             ("modal projection, batched (inexact)", lambda: model.modal(T, damped=False), T.size),
             ("undamped_frequencies, batched (sweeps)", lambda: undamped_frequencies(model, T), T.size),
             ("full state-space, batched", lambda: model.modal(T[:40], damped="state-space"), 40),
@@ -99,9 +108,10 @@ def main(argv=None) -> None:
     print("\n                                                      load steps/s")
     for name, rate, when in rows:
         print(f"  {name:<50s} {rate:10.1f}   {when}")
-    default, single, _, sweep, state_space, eigen = (r[1] for r in rows)
+    default, single, limited_single, _, sweep, state_space, eigen = (r[1] for r in rows)
     print(f"  default / eigen-solves alone: {default / eigen:.2f}; one at a time / eigen-solves: {single / eigen:.2f}; "
-          f"default / full state-space: {default / state_space:.2f}x; sweep / eigen-solves: {sweep / eigen:.2f}")
+          f"default / full state-space: {default / state_space:.2f}x; sweep / eigen-solves: {sweep / eigen:.2f}; "
+          f"one at a time, kept BLAS controller / threadpool_limits per call: {single / limited_single:.2f}x")
     print(f"  goals: batched >= 300/s {'met' if default >= 300 else 'NOT met'}, "
           f"one at a time >= 100/s {'met' if single >= 100 else 'NOT met'}")
     if args.study:
