@@ -438,7 +438,31 @@ def api_more_cases() -> list[Case]:
             from uq.diagnosis import diagnose
             diagnose(meas, candidates=(InterfaceCompliance(), InterfaceCompliance))
         return call
-    return [Case("diagnose(MultiIndex columns)", diag(measurements=multi), must=("MultiIndex",)),
+    def parameter(**kw):
+        def call():
+            from physics.effects import Parameter
+            Parameter("q", **({"neutral": 0.0, "bounds": (0.0, 1.0), "prior_sd": 0.5} | kw))
+        return lambda w: call
+
+    def from_toml(make):
+        def setup(w):
+            def call():
+                from physics.support.model import SupportModel
+                SupportModel.from_toml(make(w, "x.toml"))
+            return call
+        return setup
+
+    def rig_from_toml(w):
+        def call():
+            from physics.rig import Rig
+            Rig.from_toml(_fifo(w, "x.toml"))
+        return call
+    api = [Case(f"Parameter(scale={v!r})", parameter(scale=v), must=("scale",)) for v in (0.0, -1.0, float("nan"),
+                                                                                          float("inf"), True)]
+    api += [Case(f"SupportModel.from_toml({label})", from_toml(make), must=(word,), seconds=30)
+            for label, (make, word) in NON_REGULAR.items()]
+    api.append(Case("Rig.from_toml(a FIFO)", rig_from_toml, must=("FIFO",), seconds=30))
+    return api + [Case("diagnose(MultiIndex columns)", diag(measurements=multi), must=("MultiIndex",)),
             Case("diagnose(n_boot=10**9)", diag(n_boot=10**9), must=("n_boot",)),
             Case("diagnose(n_boot=10**5 + 1)", diag(n_boot=10**5 + 1), must=("n_boot",)),
             Case("diagnose(candidates=(instance, class))", instance_and_class, must=("candidates", "instance"))]

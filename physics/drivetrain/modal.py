@@ -31,7 +31,7 @@ from physics.drivetrain.tracking import (  # noqa: F401  (the names callers impo
     track_modes,
     veering_branches,
 )
-from physics.numerics.checks import InputError
+from physics.numerics.checks import InputError, InputTypeError
 
 # the classes of [E-bike drive units, Table 2]; thresholds and reasons in docs/drivetrain-model.md ("Mode labels")
 RIGID_BELOW = 0.2  # share of the strain energy in the shafts' elastic deformation
@@ -165,15 +165,15 @@ CHUNK = 256  # load points assembled and solved at once (bounds the working memo
 def check_torques(torque_Nm) -> tuple[np.ndarray, bool]:
     """The torques as a 1-D float array and whether a scalar was given; clear errors otherwise."""
     if isinstance(torque_Nm, (str, bytes)) or (isinstance(torque_Nm, np.ndarray) and torque_Nm.dtype.kind in "USO"):
-        raise TypeError(f"torque_Nm = {torque_Nm!r}: give the output torque [N m] as a number or an array of "
+        raise InputTypeError(f"torque_Nm = {torque_Nm!r}: give the output torque [N m] as a number or an array of "
                         "numbers, not text")
     T = np.asarray(torque_Nm)
     listed = list(torque_Nm) if isinstance(torque_Nm, (list, tuple)) else []
     if T.dtype.kind == "b" or isinstance(torque_Nm, (bool, np.bool_)) or any(
             isinstance(t, (bool, np.bool_)) for t in listed):
-        raise TypeError(f"torque_Nm = {torque_Nm!r} holds booleans; give the output torque as numbers [N m]")
+        raise InputTypeError(f"torque_Nm = {torque_Nm!r} holds booleans; give the output torque as numbers [N m]")
     if T.dtype.kind not in "iuf":
-        raise TypeError(f"torque_Nm has dtype {T.dtype}; give numbers [N m]")
+        raise InputTypeError(f"torque_Nm has dtype {T.dtype}; give numbers [N m]")
     if T.size == 0:
         raise InputError("torque_Nm is empty; give at least one output torque [N m]")
     if T.ndim > 1:

@@ -14,6 +14,12 @@ class InputError(ValueError):
     """
 
 
+class InputTypeError(InputError, TypeError):
+    """A user's input of a type that cannot be meant (text or booleans for a number): an :class:`InputError`
+    (one line on the command line, a clean refusal of the Python API) that is also the ``TypeError`` Python
+    code expects."""
+
+
 class PathError(InputError):
     """A user's path cannot be read or written (missing, permission denied, a folder where a file is
     expected, disk full): a problem of the user's environment, not of twinrig. ``path`` names it; the
