@@ -1,7 +1,10 @@
 """A campaign of hostile cases against the command line and the Python API, counted by outcome.
 
-    python benchmarks/hostile_campaign.py [--only SUBSTRING] [--list]
+    python benchmarks/hostile_campaign.py [--only SUBSTRING] [--part first|more] [--list]
 
+The cases are those of ``hostile_cases.py`` (paths, chunk folders and locks, user effects, API arguments) and
+``hostile_inputs.py`` (concurrent runs, inputs that are not regular files, hooks returning every numeric type,
+report.json fields of every JSON type, impossible configurations, surrogates and their machine, measurements).
 Each case builds a fresh folder holding a user's files and valid inputs, runs one command
 (``studies.cli.main.main``) or one API call in this process under a time limit, and is judged:
 
@@ -11,7 +14,8 @@ Each case builds a fresh folder holding a user's files and valid inputs, runs on
 - ``traceback``: an exception escaped (or ``Traceback`` printed); from the Python API only an
   ``InputError`` is a clean refusal (a bare ``ValueError`` or ``TypeError`` is not);
 - ``silent wrong``: a case that must be refused ran to exit 0 (or a success wrote NaN into JSON);
-- ``data loss``: a file or folder there before the run (a user's, or an input) changed or went;
+- ``data loss``: a file or folder there before the run (a user's, or an input) changed or went, or a
+  scenario found a file it must keep gone or a finished output off its recorded hashes;
 - ``hang``: past the case's time limit.
 
 Data loss, silent wrong, traceback and hang must all be 0. The counts print at the end.
