@@ -19,8 +19,9 @@ def test_the_example_is_a_valid_configuration_that_differs_from_the_reference():
     model = DrivetrainModel.from_toml(VARIANT)
     reference = DrivetrainModel.reference()
     assert model != reference
-    given = {"chainring.radius", "chainring.mass", "chainring.J_polar", "housing.k_translation",
-             "housing.k_rotation", "rotor_stack.mass", "rotor_stack.J_polar", "rotor_stack.J_diametral"}
+    given = {"chainring.radius", "chainring.mass", "chainring.J_polar", "chainring.J_diametral",
+             "housing.k_translation", "housing.k_rotation", "rotor_stack.mass", "rotor_stack.J_polar",
+             "rotor_stack.J_diametral"}
     assert not given & set(model.configuration.from_reference)
     assert model.config["chainring"]["radius"] > reference.config["chainring"]["radius"]  # a larger chainring
     assert max(model.config["housing"]["k_rotation"]) < min(reference.config["housing"]["k_rotation"])  # softer
