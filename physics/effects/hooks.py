@@ -9,8 +9,8 @@ exception, the file and line it came from), instead of a ranking built on nonsen
 - where physics fixes a sign it must hold it (clearance, cage and bearing stiffness, body
   factors > 0, spring rates and series compliance >= 0; see :data:`SIGNS`; film and parallel
   terms may be corrections of either sign);
-- it must lie inside the physical range of the quantity it returns (:data:`LIMITS`: a clearance of
-  1e30 m is a bug, not a film);
+- a user's hook must stay inside the physical range of the quantity it returns (:data:`LIMITS`: a
+  clearance of 1e30 m is a bug, not a film);
 - one call may take at most :data:`HOOK_SECONDS` (a hook is called many times per diagnosis); on POSIX
   a call still running then is interrupted (a signal timer), so a hook that never returns stops the
   run instead of hanging it.
@@ -200,7 +200,7 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
     if elapsed > HOOK_SECONDS:
         raise EffectError(slow.format(elapsed, ""))
     signs = SIGNS.get(hook, (None,))
-    limits = LIMITS.get(hook, (None,) * len(signs))
+    limits = LIMITS.get(hook, (None,) * len(signs)) if _outside(effect) else (None,) * len(signs)
     shape = _batch_shape(args) if shape is None else tuple(shape)
     if len(signs) > 1:
         if not isinstance(out, (tuple, list)) or len(out) != len(signs):
@@ -211,6 +211,15 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
         return tuple(_batch(v, shape) for v in checked) if users else checked
     checked = _check(name, hook, out, signs[0], shape, "", limits[0])
     return _batch(checked, shape) if users else checked
+
+
+def _outside(effect) -> bool:
+    """Whether ``effect`` is a user's (its class defined outside twinrig's packages): held to :data:`LIMITS`. The
+    diagnosis' own hook-level corrections (:mod:`uq.diagnosis.discrepancy`) scan factors far beyond them."""
+    return type(effect).__module__.split(".")[0] not in PACKAGES
+
+
+PACKAGES = frozenset({"physics", "uq", "surrogates", "studies"})
 
 
 def _batch(array: np.ndarray, shape: tuple | None) -> np.ndarray:
