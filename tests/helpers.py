@@ -5,9 +5,19 @@
 - the command line's inputs: :data:`CSV_COMMANDS` (a valid file per command that reads one) and
   :data:`WRITERS` (every command's output and its kind);
 - the configuration files' refusals, checked by the library and by the command line alike:
-  :data:`MALFORMED_SUPPORT`, :data:`MALFORMED_DRIVETRAIN`.
+  :data:`MALFORMED_SUPPORT`, :data:`MALFORMED_DRIVETRAIN`;
+- a user's effect whose one hook returns what a function makes of its input (:func:`effect_returning`), and the
+  support evaluated with it at :data:`POINTS` (:func:`evaluate`);
+- the command lines of the fuzzers: :func:`simulate` (a short rig run), :func:`filled_args` (a command's
+  placeholders filled with the shared assets).
 """
+from dataclasses import dataclass
 from pathlib import Path
+
+import pandas as pd
+
+from physics.effects import BaseEffect, EffectValues, Parameter
+from physics.support.model import SupportModel
 
 
 # -- the command line's outcome ---------------------------------------------------------------------------------
@@ -149,3 +159,39 @@ MALFORMED_DRIVETRAIN = {
     "negative tolerance": ("[tolerances]\nchain_scale = -0.1\n", r"tolerances.chain_scale = -0.1 - .*outside \(0, 1\]"),
     "whole number": ("[bearings.rotor]\nZ = 8.5\n", r"\[bearings.rotor\] Z = 8.5 must be a whole number"),
 }
+
+
+# -- a user's effect -------------------------------------------------------------------------------------------
+POINTS = pd.DataFrame({"temperature_C": [30.0, 80.0], "force_N": [1200.0, 2000.0], "frequency_Hz": [40.0, 80.0]})
+
+
+def effect_returning(make, hook="bearing_stiffness"):
+    @dataclass(frozen=True)
+    class Bad(BaseEffect):
+        name: str = "bad"
+        parameters: tuple = (Parameter("a", neutral=0.0, bounds=(0.0, 1.0), prior_sd=0.5),)
+
+    def method(self, p, value, *rest):
+        return make(value)
+
+    setattr(Bad, hook, method)
+    Bad.hooks = (hook,)
+    return Bad()
+
+
+def evaluate(effect):
+    return SupportModel.reference().with_(effects=(EffectValues(effect, {"a": 0.5}),)).evaluate(POINTS)
+
+
+# -- the fuzzers' command lines ---------------------------------------------------------------------------------
+def simulate(conditions: Path, out: Path, *extra) -> list[str]:
+    """A short ``rig simulate`` of ``conditions`` into ``out``."""
+    return ["rig", "simulate", str(conditions), "-o", str(out), "--duration", "0.05", "--settle", "0.01", "--quiet",
+            *map(str, extra)]
+
+
+def filled_args(argv, assets, **paths):
+    """``argv`` with its placeholders ({m}, {c}, {raw}, {ds}, {gp}, {p} and those of ``paths``) filled."""
+    defaults = dict(m=assets / "m.csv", c=assets / "c.csv", raw=assets / "raw", ds=assets / "ds.parquet",
+                    gp=assets / "gp", p=assets / "p.csv")
+    return [a.format(**(defaults | paths)) for a in argv]

@@ -23,7 +23,7 @@ from physics.effects.base import check_effect
 from physics.effects.hooks import EffectError, call_hook
 from physics.numerics.checks import InputError
 from physics.support.model import SupportModel
-from tests.physics.effects.test_hooks import POINTS, effect_returning, evaluate
+from tests.helpers import POINTS, effect_returning, evaluate
 
 K = np.array([1.0e8, 2.0e8])
 T = np.array([30.0, 80.0])

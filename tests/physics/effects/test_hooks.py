@@ -4,32 +4,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 import pytest
 
-from physics.effects import BaseEffect, EffectValues, Parameter, hooks
+from physics.effects import Parameter, hooks
 from physics.effects.hooks import EffectError
 from physics.support.model import SupportModel
-
-POINTS = pd.DataFrame({"temperature_C": [30.0, 80.0], "force_N": [1200.0, 2000.0], "frequency_Hz": [40.0, 80.0]})
-
-
-def effect_returning(make, hook="bearing_stiffness"):
-    @dataclass(frozen=True)
-    class Bad(BaseEffect):
-        name: str = "bad"
-        parameters: tuple = (Parameter("a", neutral=0.0, bounds=(0.0, 1.0), prior_sd=0.5),)
-
-    def method(self, p, value, *rest):
-        return make(value)
-
-    setattr(Bad, hook, method)
-    Bad.hooks = (hook,)
-    return Bad()
-
-
-def evaluate(effect):
-    return SupportModel.reference().with_(effects=(EffectValues(effect, {"a": 0.5}),)).evaluate(POINTS)
+from tests.helpers import POINTS, effect_returning, evaluate
 
 
 @pytest.mark.parametrize("make, words", [

@@ -26,3 +26,11 @@ def assets(trained):
     (folder / "c.csv").write_text("temperature_C,force_N,frequency_Hz\n30,1200,40\n")
     (folder / "p.csv").write_text("temperature_C,force_N\n50,1200\n")
     return folder
+
+
+@pytest.fixture
+def conditions(tmp_path):
+    """One rig condition as a conditions file."""
+    path = tmp_path / "c.csv"
+    path.write_text("temperature_C,force_N,frequency_Hz\n30,1200,40\n")
+    return path

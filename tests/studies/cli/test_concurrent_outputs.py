@@ -20,9 +20,8 @@ from physics.numerics.files import MARKER, regular_file
 from physics.numerics.locks import hold, lock_name, take
 from studies.cli import rig
 from studies.cli.main import main
+from tests.helpers import fails_cleanly, simulate, tree
 from tests.paths import REPOSITORY
-from tests.studies.cli.test_ownership import conditions, simulate  # noqa: F401 - the fixture
-from tests.studies.cli.test_reliability import fails_cleanly, tree
 
 
 def intact(folder: Path) -> dict:
@@ -34,7 +33,7 @@ def intact(folder: Path) -> dict:
     return marker
 
 
-def test_a_second_process_on_the_same_output_is_refused_naming_the_first(conditions, tmp_path, capsys):  # noqa: F811
+def test_a_second_process_on_the_same_output_is_refused_naming_the_first(conditions, tmp_path, capsys):
     out = tmp_path / "sim"
     # the first run: a real process whose simulation waits until the test has tried the second one
     gate = tmp_path / "go"
@@ -67,7 +66,7 @@ def test_a_second_process_on_the_same_output_is_refused_naming_the_first(conditi
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []  # no sibling, no lock left
 
 
-def test_a_file_added_during_a_run_is_kept_unrecorded_and_never_deleted(conditions, tmp_path, capsys,  # noqa: F811
+def test_a_file_added_during_a_run_is_kept_unrecorded_and_never_deleted(conditions, tmp_path, capsys,
                                                                           monkeypatch):
     out = tmp_path / "sim"
     assert main(simulate(conditions, out)) == 0
@@ -91,7 +90,7 @@ def test_a_file_added_during_a_run_is_kept_unrecorded_and_never_deleted(conditio
     assert tree(tmp_path) == before
 
 
-def test_a_file_where_the_run_writes_keeps_the_new_output_beside(conditions, tmp_path, capsys, monkeypatch):  # noqa: F811
+def test_a_file_where_the_run_writes_keeps_the_new_output_beside(conditions, tmp_path, capsys, monkeypatch):
     out = tmp_path / "sim"
     real = rig._simulate
 
@@ -107,7 +106,7 @@ def test_a_file_where_the_run_writes_keeps_the_new_output_beside(conditions, tmp
     assert (kept / "test_000_r1.csv").stat().st_size > 100 and json.loads((kept / MARKER).read_text())
 
 
-def test_what_a_run_prints_names_the_output_not_its_sibling(conditions, tmp_path, capsys):  # noqa: F811
+def test_what_a_run_prints_names_the_output_not_its_sibling(conditions, tmp_path, capsys):
     out = tmp_path / "sim"
     assert main(simulate(conditions, out)) == 0
     printed = capsys.readouterr()
@@ -198,7 +197,7 @@ def test_a_missing_measurement_file_stays_a_path_error_with_its_cause(tmp_path):
     assert caught.value.path == tmp_path / "missing.csv"
 
 
-def test_a_thread_may_add_to_the_output_while_the_run_writes(conditions, tmp_path, capsys):  # noqa: F811
+def test_a_thread_may_add_to_the_output_while_the_run_writes(conditions, tmp_path, capsys):
     """The same rule with a real concurrent writer (a thread of another program in this process)."""
     out = tmp_path / "sim"
     assert main(simulate(conditions, out)) == 0

@@ -28,18 +28,12 @@ from physics.effects import BaseEffect, EffectValues, Parameter, hooks
 from physics.effects.hooks import EffectError
 from physics.numerics.checks import InputError
 from physics.numerics.files import MARKER
-from tests.helpers import WRITERS, run_clean_failure
+from tests.helpers import WRITERS, filled_args, run_clean_failure
 
 NAMES = st.text(st.characters(codec="utf-8", categories=("L", "N")), min_size=1, max_size=8)
 
 
 FUZZ = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-
-
-def _args(argv, assets, **paths):
-    defaults = dict(m=assets / "m.csv", c=assets / "c.csv", raw=assets / "raw", ds=assets / "ds.parquet",
-                    gp=assets / "gp", p=assets / "p.csv")
-    return [a.format(**(defaults | paths)) for a in argv]
 
 
 def _user_things(work: Path) -> tuple[Path, Path]:
@@ -60,7 +54,8 @@ def test_symlinked_outputs_are_refused(capsys, assets, writer, to_folder, overwr
         afile, folder = _user_things(work)
         link = work / name
         link.symlink_to(folder if to_folder else afile, target_is_directory=to_folder)
-        run_clean_failure(capsys, _args(argv, assets, o=link) + (["--overwrite"] if overwrite else []), work, link)
+        argv_link = filled_args(argv, assets, o=link) + (["--overwrite"] if overwrite else [])
+        run_clean_failure(capsys, argv_link, work, link)
 
 
 @FUZZ
@@ -70,7 +65,7 @@ def test_outputs_through_name_dotdot_are_refused(capsys, assets, writer, name, d
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         output = work.joinpath(*["ghost"] * depth, "..", name)
-        run_clean_failure(capsys, _args(argv, assets, o=output), work, "ghost")
+        run_clean_failure(capsys, filled_args(argv, assets, o=output), work, "ghost")
 
 
 SAME_AS_INPUT = [
@@ -155,7 +150,7 @@ def test_a_forged_marker_gives_twinrig_nothing(capsys, assets, marker, writer):
         _, folder = _user_things(work)
         (folder / "data.csv").write_text("secret")
         (folder / MARKER).write_text(marker if isinstance(marker, str) else json.dumps(marker))
-        run_clean_failure(capsys, _args(argv, assets, o=folder) + ["--overwrite"], work, folder)
+        run_clean_failure(capsys, filled_args(argv, assets, o=folder) + ["--overwrite"], work, folder)
 
 
 # -- user effects -----------------------------------------------------------------------------------------

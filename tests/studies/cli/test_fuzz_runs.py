@@ -29,9 +29,7 @@ from physics.numerics.files import MARKER
 from physics.numerics.locks import lock_name, process_start
 from studies.cli import rig
 from studies.cli.main import main
-from tests.studies.cli.test_fuzz import WRITERS, run_clean_failure
-from tests.studies.cli.test_fuzz_hostile import _args
-from tests.studies.cli.test_reliability import tree
+from tests.helpers import WRITERS, filled_args, run_clean_failure, tree
 
 FUZZ = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 NAMES = st.text(st.characters(codec="utf-8", categories=("L", "N")), min_size=1, max_size=8)
@@ -64,7 +62,7 @@ def test_an_output_another_live_run_holds_is_refused_naming_it(capsys, assets, o
                                               "start": process_start(other_process.pid), "command": "twinrig x"}))
         if exists and not overwrite and kind == "file":
             return  # refused for the existing file first (its own rule, tested elsewhere)
-        err = run_clean_failure(capsys, _args(argv, assets, o=out) + (["--overwrite"] if overwrite else []), work)
+        err = run_clean_failure(capsys, filled_args(argv, assets, o=out) + (["--overwrite"] if overwrite else []), work)
         assert ("another twinrig run" in err and str(other_process.pid) in err) or "exists" in err, err
 
 
@@ -145,7 +143,7 @@ def test_an_input_that_is_not_a_regular_file_is_refused_at_once(capsys, assets, 
         work = Path(tmp)
         path = NOT_FILES[kind](work)
         start = time.monotonic()
-        line = run_clean_failure(capsys, _args(argv, assets, x=path, work=work), work, path)
+        line = run_clean_failure(capsys, filled_args(argv, assets, x=path, work=work), work, path)
         assert time.monotonic() - start < 60, line  # a FIFO read would block for ever
         assert kind in line or "folder" in line or "directory" in line.lower(), line
 

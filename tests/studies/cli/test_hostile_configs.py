@@ -10,7 +10,7 @@ import pytest
 
 from studies.cli.configs import support_template
 from studies.cli.main import main
-from tests.studies.cli.test_reliability import fails_cleanly
+from tests.helpers import fails_cleanly
 
 IMPOSSIBLE = {  # label -> (file text, words the refusal names besides the file)
     "viscosity points 0.5 degC apart": ("[lubricant]\nviscosity_points = [[40.0, 68.0], [40.5, 60.0]]\n",

@@ -14,22 +14,12 @@ import pytest
 from physics.numerics.checks import PathError
 from physics.numerics.files import MARKER
 from studies.cli.main import main
-from tests.helpers import fails_cleanly, tree
+from tests.helpers import fails_cleanly, simulate, tree
 from tests.studies.cli.reliability_data import measurements, raw_test
 
 ROWS = ["30,1200,40,2e7,9000", "80,1200,40,1.5e7,7000"]
 
 
-def simulate(conditions: Path, out: Path, *extra) -> list[str]:
-    return ["rig", "simulate", str(conditions), "-o", str(out), "--duration", "0.05", "--settle", "0.01", "--quiet",
-            *map(str, extra)]
-
-
-@pytest.fixture
-def conditions(tmp_path):
-    path = tmp_path / "c.csv"
-    path.write_text("temperature_C,force_N,frequency_Hz\n30,1200,40\n")
-    return path
 
 
 def forge(folder: Path, files) -> None:

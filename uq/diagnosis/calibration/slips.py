@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from uq.diagnosis.calibration.forward_drivetrain import assign_modes
+from physics.numerics.checks import InputError, OutsideValidity
+from physics.support.network import ConvergenceError
 from uq.diagnosis.calibration.mismatch import UnitSlip
 from uq.diagnosis.measurements.support import MeasurementError
 
@@ -102,12 +103,15 @@ DRIVETRAIN_SLIPS = (
          _scaled("torque_Nm", LBF_IN), 1 / LBF_IN),
 )
 DRIVETRAIN_SIGMA = (("frequency_sigma", "frequency_Hz"),)
+# each model kind's slips and its (sigma column, output column) pairs
+BY_KIND = {"support": (SUPPORT_SLIPS, SUPPORT_SIGMA), "rig": (SUPPORT_SLIPS, SUPPORT_SIGMA),
+           "drivetrain": (DRIVETRAIN_SLIPS, DRIVETRAIN_SIGMA)}
 
 
 def candidates(frame: pd.DataFrame, kind: str) -> tuple[Slip, ...]:
     """The slips to try on ``frame`` for a model ``kind`` ("support", "rig", "drivetrain"): the unit and column
     slips, and a sigma column given relative (only where the frame has one)."""
-    slips, sigma = (DRIVETRAIN_SLIPS, DRIVETRAIN_SIGMA) if kind == "drivetrain" else (SUPPORT_SLIPS, SUPPORT_SIGMA)
+    slips, sigma = BY_KIND[kind]
     slips = tuple(s for s in slips if all(c in frame.columns for c in s.column.split(", ")))  # only its columns
     given = tuple(p for p in sigma if p[0] in frame.columns)
     if given:
@@ -120,23 +124,16 @@ def candidates(frame: pd.DataFrame, kind: str) -> tuple[Slip, ...]:
 
 def nominal_chi2(frame: pd.DataFrame, target) -> float:
     """chi2/nu of the nominal model (no effect, nuisances at their priors) on ``frame``; inf where the frame is
-    refused or lies outside the model's validity."""
+    refused or lies outside the model's validity (the kind's own nominal fit,
+    :meth:`uq.diagnosis.ladder.protocol.Diagnosable.nominal`)."""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             meas = target.read(frame)
             target.check_measurements(meas)
-            if target.kind == "drivetrain":
-                fw = target.forward(meas.torques, meas.mode.max() + 1)
-                f = fw.predict(fw.mean, sorted_only=True)[0]
-                idx = assign_modes(meas, f)
-                z = (meas.y - f[meas.condition, idx[meas.condition, meas.mode]]) / meas.sigma
-            else:
-                fw = target.forward(meas.conditions, [])
-                z = (meas.y - fw.predict(fw.mean)[meas.condition]) / meas.sigma
-    except (ValueError, ArithmeticError, RuntimeError):  # InputError is a ValueError; no convergence: refused
+            chi2 = float(target.case(meas).nominal().chi2_per_dof)
+    except (InputError, OutsideValidity, ConvergenceError, FloatingPointError):  # refused, or no answer there
         return float("inf")
-    chi2 = float(np.mean(z**2))
     return chi2 if np.isfinite(chi2) else float("inf")
 
 
