@@ -198,6 +198,17 @@ HOOKS = ("clearance", "cage_stiffness", "film", "parallel", "bearing_stiffness",
 TIME_HOOKS = ("film_force", "film_damping", "series_compliance")
 
 
+class Parameterised(Protocol):
+    """What every effect offers, a support's (:class:`Effect`) or a drivetrain's, and what a parameter vector
+    reads of it: its name and its parameters."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def parameters(self) -> tuple[Parameter, ...]: ...
+
+
 @dataclass(frozen=True)
 class EffectValues:
     """An effect with values for its parameters; a missing parameter takes its neutral value.
@@ -205,7 +216,7 @@ class EffectValues:
     ``values`` maps parameter names to floats or arrays that broadcast against the batch.
     """
 
-    effect: object
+    effect: Parameterised
     values: Mapping = field(default_factory=dict, hash=False)
 
 

@@ -40,7 +40,7 @@ from physics.numerics.checks import InputError
 HOOK_SECONDS = 5.0  # one call of a hook (the catalogue's take microseconds; a diagnosis calls them thousands of times)
 _PACKAGE = str(Path(__file__).resolve().parents[2])
 # hook -> the sign each returned value must have: "+" positive, "0+" non-negative, None any finite value
-SIGNS = {
+SIGNS: dict[str, tuple[str | None, ...]] = {
     "clearance": ("+",), "cage_stiffness": ("+",), "bearing_stiffness": ("+",), "film": (None, None),
     "parallel": (None, None), "added_mass": (None,), "film_force": (None, None), "film_damping": (None,),
     "series_compliance": ("0+",), "rates": ("0+",), "bodies": ("+", "+"),
@@ -48,7 +48,8 @@ SIGNS = {
 
 # hook -> the largest magnitude of each returned value, with its unit: far beyond any machine support (a 5 mm
 # squeeze-film clearance; a stiffness of 1e11 N/m, a steel block; 1e9 N s/m; an added mass of 10 t)
-LIMITS = {
+Limit = tuple[float, str]  # the largest magnitude of a returned value, and its unit
+LIMITS: dict[str, tuple[Limit, ...]] = {
     "clearance": ((5e-3, "m"),), "cage_stiffness": ((1e11, "N/m"),), "bearing_stiffness": ((1e11, "N/m"),),
     "film": ((1e11, "N/m"), (1e9, "N s/m")), "parallel": ((1e11, "N/m"), (1e9, "N s/m")),
     "added_mass": ((1e4, "kg"),), "series_compliance": ((1e-3, "m/N"),),
@@ -60,7 +61,7 @@ LIMITS = {
 HANDED = {"clearance": 1, "cage_stiffness": 1, "bearing_stiffness": 1, "film": 2}
 
 
-def _admitting(limit: tuple | None, handed) -> tuple | None:
+def _admitting(limit: Limit | None, handed: object) -> Limit | None:
     """``limit`` widened to the largest value the model handed the hook (what comes back unchanged is no error)."""
     if limit is None or not isinstance(handed, np.ndarray) or handed.size == 0:
         return limit
@@ -101,7 +102,7 @@ def _batch_shape(args) -> tuple | None:
 
 
 def _check(name: str, hook: str, value, sign: str | None, shape: tuple | None, which: str,
-           limit: tuple | None = None) -> np.ndarray:
+           limit: Limit | None = None) -> np.ndarray:
     """``value`` as a float array, after the checks of the module docstring (an :class:`EffectError` naming it)."""
     label = f"effect {name!r}: its hook {hook}{which}"
     try:
@@ -214,7 +215,8 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
     if elapsed > HOOK_SECONDS:
         raise EffectError(slow.format(elapsed, ""))
     signs = SIGNS.get(hook, (None,))
-    limits = LIMITS.get(hook, (None,) * len(signs)) if _outside(effect) else (None,) * len(signs)
+    unbounded: tuple[Limit | None, ...] = (None,) * len(signs)
+    limits = LIMITS.get(hook, unbounded) if _outside(effect) else unbounded
     limits = tuple(_admitting(limit, args[1 + i]) if i < HANDED.get(hook, 0) else limit
                    for i, limit in enumerate(limits))
     shape = _batch_shape(args) if shape is None else tuple(shape)
@@ -225,8 +227,8 @@ def call_hook(effect, hook: str, *args, shape: tuple | None = None):
         checked = tuple(_check(name, hook, value, sign, shape, f" (value {i + 1} of {len(signs)})", limit)
                         for i, (value, sign, limit) in enumerate(zip(out, signs, limits)))
         return tuple(_batch(v, shape) for v in checked) if users else checked
-    checked = _check(name, hook, out, signs[0], shape, "", limits[0])
-    return _batch(checked, shape) if users else checked
+    value = _check(name, hook, out, signs[0], shape, "", limits[0])
+    return _batch(value, shape) if users else value
 
 
 def _outside(effect) -> bool:

@@ -12,7 +12,7 @@ import hashlib
 import io
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +22,7 @@ from physics.numerics.checks import InputError, PathError
 from physics.numerics.files import regular_file, user_path
 
 
-def require_columns(name: str, frame, columns: Sequence[str], owner: str) -> pd.DataFrame:
+def require_columns(name: str, frame: object, columns: Sequence[str], owner: str) -> pd.DataFrame:
     """``frame[columns]``, after checking that ``frame`` is a DataFrame with exactly ``columns``.
 
     ``name`` is what the caller calls the frame (``"points"``, ``"X"``), ``owner`` whose
@@ -61,7 +61,7 @@ def finite_values(frame: pd.DataFrame, label: str, advice: str) -> np.ndarray:
 
 
 # -- CSV files: every error names the file, the line (blank lines counted) and the column ----------------
-def read_bytes(path, what: str = "CSV file") -> bytes:
+def read_bytes(path: str | os.PathLike[str], what: str = "CSV file") -> bytes:
     """The bytes of ``path``, read once; a missing or unreadable path, a folder, a FIFO or a device raise
     :class:`~physics.numerics.checks.InputError` naming the path (a :class:`PathError` with the ``OSError``
     chained where the system refused)."""
@@ -75,7 +75,7 @@ def read_bytes(path, what: str = "CSV file") -> bytes:
         return path.read_bytes()
 
 
-def decode(path, data: bytes, what: str = "CSV file") -> str:
+def decode(path: str | os.PathLike[str], data: bytes, what: str = "CSV file") -> str:
     """``data`` read from ``path`` as UTF-8 text (a byte-order mark dropped); else an error naming the line."""
     try:
         return data.decode("utf-8-sig")
@@ -85,12 +85,12 @@ def decode(path, data: bytes, what: str = "CSV file") -> str:
                          f"save the {what} as UTF-8") from None
 
 
-def read_text(path, what: str = "CSV file") -> str:
+def read_text(path: str | os.PathLike[str], what: str = "CSV file") -> str:
     """The text of ``path`` (UTF-8, a BOM allowed; :func:`read_bytes`, :func:`decode`)."""
     return decode(path, read_bytes(path, what), what)
 
 
-def read_csv_cells(path, required: Sequence[str] = ()) -> pd.DataFrame:
+def read_csv_cells(path: str | os.PathLike[str], required: Sequence[str] = ()) -> pd.DataFrame:
     """The cells of a CSV file as stripped strings, one column per header name.
 
     Blank lines are skipped but counted: ``frame.attrs["lines"]`` holds each row's line in the
@@ -138,7 +138,7 @@ def read_csv_cells(path, required: Sequence[str] = ()) -> pd.DataFrame:
 DECIMAL_COMMA = re.compile(r"^([+-]?\d*),(\d+(?:[eE][+-]?\d+)?)$")
 
 
-def _delimiter(path, text: str) -> str:
+def _delimiter(path: str | os.PathLike[str], text: str) -> str:
     """``,``; or ``;`` for a file whose header is separated by semicolons and holds no comma."""
     header = next((line for line in text.splitlines() if line.strip()), "")
     if ";" not in header:
@@ -149,7 +149,7 @@ def _delimiter(path, text: str) -> str:
     return ";"
 
 
-def _records(path, text: str, delimiter: str = ","):
+def _records(path: str | os.PathLike[str], text: str, delimiter: str = ",") -> Iterator[tuple[int, list[str]]]:
     reader = csv.reader(io.StringIO(text), delimiter=delimiter)
     try:
         start = 1

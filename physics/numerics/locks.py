@@ -13,6 +13,7 @@ import json
 import os
 import socket
 import sys
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -130,7 +131,7 @@ def release(path: Path) -> None:
 
 
 @contextmanager
-def hold(path: Path):
+def hold(path: Path) -> Iterator[None]:
     """Hold ``.<name>.lock`` beside ``path`` for one run (see :func:`take`); a lock this process already holds
     (the command line takes one on every output for the whole run) is kept, and left to its taker to release."""
     taken = take(path)
