@@ -84,7 +84,7 @@ class _Provenance:
 class SupportTarget(_Provenance):
     """Identified K and C of a support against its force-controlled network (``model``: a SupportModel)."""
 
-    model: SupportModel
+    model: SupportModel | Rig  # a SupportModel here; a Rig in a RigTarget, which overrides every use of it
     kind: ClassVar[str] = "support"
     default_effect: ClassVar[str] = "end_seals"  # what the hidden-effect study hides by default
     max_effects: ClassVar[int] = 3  # default of diagnose(max_effects=None)
@@ -95,6 +95,8 @@ class SupportTarget(_Provenance):
 
     @property
     def support(self) -> SupportModel:
+        """The support model the network solves (the model itself)."""
+        assert isinstance(self.model, SupportModel), "a RigTarget reads its rig's support"
         return self.model
 
     @property
@@ -122,18 +124,18 @@ class SupportTarget(_Provenance):
 
     def forward(self, conditions: pd.DataFrame, effects=(), nuisances=None):
         """The forward model at ``conditions`` with ``effects`` (``nuisances``: default the model's own)."""
-        return forward_support.SupportForward(conditions, effects, model=self.model, nuisances=nuisances)
+        return forward_support.SupportForward(conditions, effects, model=self.support, nuisances=nuisances)
 
     def corrected(self, conditions: pd.DataFrame, effects, hook, basis: np.ndarray):
         """The forward model with a hook correction g(x) = basis c (:mod:`uq.diagnosis.discrepancy.support`)."""
-        return CorrectedSupport(conditions, effects, hook, basis, model=self.model)
+        return CorrectedSupport(conditions, effects, hook, basis, model=self.support)
 
     def check(self, temperature_C, force_N, frequency_Hz) -> None:
         """Raise :class:`physics.numerics.checks.OutsideValidity` where the model is invalid at these conditions."""
-        forward_support.check_network(temperature_C, force_N, frequency_Hz, self.model)
+        forward_support.check_network(temperature_C, force_N, frequency_Hz, self.support)
 
     def design_grid(self) -> pd.DataFrame:
-        return forward_support.design_grid(self.model)
+        return forward_support.design_grid(self.support)
 
     def check_measurements(self, meas) -> None:
         """Refuse conditions where the model is invalid (:func:`uq.diagnosis.measurements.support.check_validity`)."""
@@ -230,8 +232,11 @@ def as_target(model: Any) -> Target:
         return reference_target(model)
     if isinstance(model, KINDS):
         return model
-    for target in KINDS:
-        if isinstance(model, MODELS[target]):
-            return target(model)
+    if isinstance(model, Rig):  # the rig first, as in KINDS
+        return RigTarget(model)
+    if isinstance(model, SupportModel):
+        return SupportTarget(model)
+    if isinstance(model, DrivetrainModel):
+        return DrivetrainTarget(model)
     raise InputError(f"model = {type(model).__name__} {model!r:.80}: give 'support', 'rig', 'drivetrain' or a "
                      "SupportModel, Rig or DrivetrainModel instance")

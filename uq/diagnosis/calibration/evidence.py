@@ -8,8 +8,11 @@
   model-discrepancy variance factor (1 against the noise alone,
   :func:`uq.diagnosis.screening.steps.misfit_scale` while chi2/nu >> 1). The linearised screens (the null
   bootstrap, the hook-level discrepancy) pass their chi2 gain with no penalty drop.
+- :class:`Fitted`: what they (and the ladder) read of a calibrated model version, whatever its kind.
 """
 from __future__ import annotations
+
+from typing import Protocol
 
 import numpy as np
 
@@ -33,3 +36,35 @@ def delta_bic(chi2_drop, k: int, n_obs: int, scale: float = 1.0, prior_drop=0.0)
 def calibrated_delta_bic(ref, cal, k: int, scale: float = 1.0) -> float:
     """:func:`delta_bic` of calibration ``cal`` over ``ref`` (both with ``chi2``, ``penalty`` and ``n_obs``)."""
     return float(delta_bic(ref.chi2 - cal.chi2, k, cal.n_obs, scale, ref.penalty - cal.penalty))
+
+
+class Fitted(Protocol):
+    """A calibrated model version: the MAP parameters and what the evidence reads of them (read-only: the
+    calibrations are frozen)."""
+
+    @property
+    def names(self) -> tuple[str, ...]: ...
+
+    @property
+    def theta(self) -> np.ndarray: ...
+
+    @property
+    def chi2(self) -> float: ...
+
+    @property
+    def penalty(self) -> float: ...
+
+    @property
+    def effects(self) -> tuple[str, ...]: ...
+
+    @property
+    def owners(self) -> tuple[str, ...]:  # "" for a nuisance, the effect's name for an effect parameter
+        ...
+
+    @property
+    def n_obs(self) -> int: ...
+
+    @property
+    def chi2_per_dof(self) -> float: ...
+
+    def effect_params(self, effect: str) -> dict[str, float]: ...

@@ -188,7 +188,7 @@ class ModalCalibration:
     standardized: np.ndarray  # (n rows,)
     effects: tuple
     jac: np.ndarray = field(repr=False)
-    cov: np.ndarray | None = field(default=None, repr=False)  # Laplace covariance (p, p)
+    cov: np.ndarray = field(repr=False)  # Laplace covariance (p, p)
     owners: tuple = ()  # "" for a nuisance, the effect's name for an effect parameter
 
     @property

@@ -48,7 +48,7 @@ class RigForward(SupportForward):
         rig = model if model is not None else reference_rig()
         super().__init__(conditions, effects, model=rig.support,
                          nuisances=support_nuisances(rig.support) if nuisances is None else nuisances)
-        self.model = rig
+        self.model: Rig = rig
 
     @property
     def nominal_mass(self) -> float:

@@ -17,6 +17,7 @@ identified stiffness is K_support + (m0 - m) w^2.
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Iterable
 from functools import lru_cache
 
 import numpy as np
@@ -24,6 +25,7 @@ import pandas as pd
 
 from physics.effects import Parameter
 from physics.numerics.checks import OutsideValidity
+from physics.rig import Rig
 from physics.support import ConvergenceError, SupportModel, network
 from physics.support.bearing_kinds import bearing_gap
 from physics.support.reference import BEARING, CAGE_STIFFNESS_N_PER_M, CLEARANCE_M, RIG_MASS_KG, SAMPLING_RANGES
@@ -54,6 +56,12 @@ def _absolute(value: float, ref_value: float, ref_bound: float, width: float) ->
     return ref_bound + (value - ref_value) + (ref_bound - ref_value) * (width - 1.0)
 
 
+def _pair(bounds: Iterable[float]) -> tuple[float, float]:
+    """The two bounds ``(lower, upper)`` of a parameter, from the iterable that computes them."""
+    lower, upper = bounds
+    return lower, upper
+
+
 def support_nuisances(model: SupportModel) -> tuple[Parameter, ...]:
     """The nuisance priors of ``model``: centred on its clearance, cage stiffness, bearing gap and moving mass,
     one sd from ``model.tolerances``, bounds as many sds away as the reference's (:data:`DEFAULT_NUISANCES`,
@@ -65,9 +73,9 @@ def support_nuisances(model: SupportModel) -> tuple[Parameter, ...]:
     w_k = tol.cage_stiffness_rel / REFERENCE_TOLERANCES.cage_stiffness_rel
     w_m = tol.mass_kg / REFERENCE_TOLERANCES.mass_kg
     out = [
-        Parameter("clearance_m", c, tuple(max(_relative(c, CLEARANCE_M, b, w_c), 0.1 * c)
+        Parameter("clearance_m", c, _pair(max(_relative(c, CLEARANCE_M, b, w_c), 0.1 * c)
                                           for b in ref["clearance_m"].bounds), tol.clearance_rel * c, "m"),
-        Parameter("cage_stiffness_N_per_m", K, tuple(max(_relative(K, CAGE_STIFFNESS_N_PER_M, b, w_k), 0.1 * K)
+        Parameter("cage_stiffness_N_per_m", K, _pair(max(_relative(K, CAGE_STIFFNESS_N_PER_M, b, w_k), 0.1 * K)
                                                      for b in ref["cage_stiffness_N_per_m"].bounds),
                   tol.cage_stiffness_rel * K, "N/m"),
     ]
@@ -75,7 +83,7 @@ def support_nuisances(model: SupportModel) -> tuple[Parameter, ...]:
         gap, w_g = float(gap), tol.bearing_gap_m / REFERENCE_TOLERANCES.bearing_gap_m
         lo, hi = (_absolute(gap, BEARING_GAP_M, b, w_g) for b in ref["bearing_gap_m"].bounds)
         out.append(Parameter("bearing_gap_m", gap, (lo if gap < 0 else max(lo, 0.0), hi), tol.bearing_gap_m, "m"))
-    out.append(Parameter("mass_kg", m, tuple(max(_absolute(m, RIG_MASS_KG, b, w_m), 0.5 * m)
+    out.append(Parameter("mass_kg", m, _pair(max(_absolute(m, RIG_MASS_KG, b, w_m), 0.5 * m)
                                              for b in ref["mass_kg"].bounds), tol.mass_kg, "kg"))
     return tuple(out)
 
@@ -117,7 +125,8 @@ class SupportForward(ParameterisedForward):
     effects : sequence of effects
         Active effects (their parameters follow the nuisances in the parameter vector).
     model : SupportModel
-        Default the reference.
+        Default the reference; held as ``support`` (the network solved) and ``model`` (what was handed: a
+        :class:`uq.diagnosis.calibration.forward_rig.RigForward` puts its rig there).
     nuisances : sequence of :class:`physics.effects.Parameter`, optional
         Default :func:`support_nuisances` of the model.
     """
@@ -125,13 +134,14 @@ class SupportForward(ParameterisedForward):
     def __init__(self, conditions: pd.DataFrame, effects=(), model: SupportModel | None = None, nuisances=None):
         model = model if model is not None else reference_model()
         super().__init__(support_nuisances(model) if nuisances is None else nuisances, effects)
-        self.model = model
+        self.support: SupportModel = model
+        self.model: SupportModel | Rig = model
         self.conditions = conditions.reset_index(drop=True)
 
     @property
     def nominal_mass(self) -> float:
         """The moving mass the identification assumes [kg]."""
-        return float(self.model.mass)
+        return float(self.support.mass)
 
     def predict(self, theta: np.ndarray) -> np.ndarray:
         """(B, p) or (p,) parameters -> (B, m, 2) or (m, 2) predictions [N/m, N s/m].
@@ -160,7 +170,7 @@ class SupportForward(ParameterisedForward):
 
     def _predict(self, theta: np.ndarray) -> np.ndarray:
         cond, values = self.tiled(theta)
-        model = self.model.with_(effects=self.effect_values(values)) if self.effects else self.model
+        model = self.support.with_(effects=self.effect_values(values)) if self.effects else self.support
         kwargs = {q.name: values[q.name] for q in self.nuisances if q.name != "mass_kg"}
         with np.errstate(invalid="ignore"):  # trial parameters may make K < 0 (natural frequency NaN, unused)
             state = solve_network(model, cond["temperature_C"], cond["force_N"], cond["frequency_Hz"], **kwargs)

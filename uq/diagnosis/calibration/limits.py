@@ -88,6 +88,11 @@ def on_bound(fw, theta: np.ndarray, lower: np.ndarray | None = None, upper: np.n
     return out
 
 
+def _copyable(effect: object) -> bool:
+    """Whether ``effect`` is a dataclass with a ``parameters`` field (a copy with other bounds can be made)."""
+    return is_dataclass(effect) and "parameters" in {f.name for f in fields(effect)}
+
+
 def widened(effects, names) -> tuple:
     """``effects`` with the parameters ``names`` ("effect.param") given their physical limit as bounds.
 
@@ -97,7 +102,7 @@ def widened(effects, names) -> tuple:
     out = []
     for e in effects:
         mine = [q for q in e.parameters if f"{e.name}.{q.name}" in names]
-        if mine and is_dataclass(e) and "parameters" in {f.name for f in fields(e)}:
+        if mine and _copyable(e):
             params = tuple(replace(q, bounds=limit_of(f"{e.name}.{q.name}", q)) if q in mine else q
                            for q in e.parameters)
             e = replace(e, parameters=params)

@@ -52,13 +52,10 @@ class RateCorrection(DrivetrainEffect):
     T_range: tuple = (2.0, 100.0)
     part: str = ""  # "translations" or "rotations": the first or last three springs of a six-spring bushing
 
-    @property
-    def name(self) -> str:
-        return f"discrepancy:rate:{self.group}" + (f":{self.part}" if self.part else "")
-
-    @property
-    def parameters(self) -> tuple:
-        return _coefficients(self.degree)
+    def __post_init__(self) -> None:
+        """Its name and coefficients, set once from the fields (plain attributes, as every drivetrain effect's)."""
+        object.__setattr__(self, "name", f"discrepancy:rate:{self.group}" + (f":{self.part}" if self.part else ""))
+        object.__setattr__(self, "parameters", _coefficients(self.degree))
 
     def rates(self, p, k, group, T):
         B = legendre(mapped(T, np.asarray(self.T_range, float), log=True), self.degree)
@@ -77,13 +74,10 @@ class BodyCorrection(DrivetrainEffect):
     body: str = "chainring"
     what: str = "inertia"
 
-    @property
-    def name(self) -> str:
-        return f"discrepancy:{self.what}:{self.body}"
-
-    @property
-    def parameters(self) -> tuple:
-        return _coefficients(0, BODY_PRIOR_SD)
+    def __post_init__(self) -> None:
+        """Its name and coefficient, set once from the fields (plain attributes, as every drivetrain effect's)."""
+        object.__setattr__(self, "name", f"discrepancy:{self.what}:{self.body}")
+        object.__setattr__(self, "parameters", _coefficients(0, BODY_PRIOR_SD))
 
     def bodies(self, p, mass_factor, inertia_factor, body, T):
         factor = np.exp(np.asarray(p["c0"], float))[:, None] * (body == self.body)[None, :]

@@ -148,8 +148,9 @@ def physics_hook(hook: str) -> str:
     return EFFECT_HOOK.get(hook, hook)
 
 
-class _Corrected:
-    """Mixin: a forward model whose last 'effect' holds the coefficients of a hook correction g(x) = B c."""
+class _Corrected(SupportForward):
+    """A forward model whose last 'effect' holds the coefficients of a hook correction g(x) = B c (the support's
+    network, or with :class:`RigForward` before it the rig's first harmonic)."""
 
     def __init__(self, conditions, effects, hook: Hook, basis: np.ndarray, **kwargs):
         k = basis.shape[1]
@@ -159,7 +160,7 @@ class _Corrected:
         super().__init__(conditions, tuple(effects) + (self.holder,), **kwargs)
         self.hook, self.basis = hook, basis
 
-    def effect_values(self, values: dict) -> tuple:
+    def effect_values(self, values: dict) -> tuple[EffectValues, ...]:
         m = self.basis.shape[0]
         out = []
         for ev in super().effect_values(values):

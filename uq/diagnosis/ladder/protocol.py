@@ -6,7 +6,8 @@ written once against these; a model kind is one module that implements :class:`D
 (:mod:`uq.diagnosis.ladder.support` for the support and the rig, :mod:`uq.diagnosis.ladder.drivetrain` for the
 drivetrain's modal frequencies).
 
-- :class:`Fitted`: a calibration (:class:`uq.diagnosis.calibration.fit.Calibration`, ``ModalCalibration``);
+- :class:`Fitted`: a calibration (:class:`uq.diagnosis.calibration.fit.Calibration`, ``ModalCalibration``),
+  defined beside the evidence it is read by (:mod:`uq.diagnosis.calibration.evidence`);
 - :class:`Forward`: a forward model over a parameter vector (``SupportForward``, ``RigForward``,
   ``DrivetrainForward``), nuisances first, then the effects' parameters;
 - :class:`Diagnosable`: a target with its measurements: forward models and calibrations of an effect set, the
@@ -24,29 +25,13 @@ import numpy as np
 import pandas as pd
 
 from uq.diagnosis.calibration.adequacy import WhereEntry
+from uq.diagnosis.calibration.evidence import Fitted
 from uq.diagnosis.calibration.judgement import ReachFit, Weighed
 from uq.diagnosis.calibration.leads import FalseLead
 from uq.diagnosis.calibration.mismatch import ConfigurationCheck
 from uq.diagnosis.calibration.plausibility import Plausibility
 from uq.diagnosis.calibration.rungs import NominalFit, Rung
 from uq.diagnosis.discrepancy.rows import DiscrepancyRow
-
-
-class Fitted(Protocol):
-    """A calibrated model version: the MAP parameters and what the evidence reads of them."""
-
-    names: tuple[str, ...]
-    theta: np.ndarray
-    chi2: float
-    penalty: float
-    effects: tuple[str, ...]
-    owners: tuple[str, ...]  # "" for a nuisance, the effect's name for an effect parameter
-
-    @property
-    def n_obs(self) -> int: ...
-
-    @property
-    def chi2_per_dof(self) -> float: ...
 
 
 class Forward(Protocol):

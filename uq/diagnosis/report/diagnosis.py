@@ -187,11 +187,11 @@ class Diagnosis:
                              "ones first, each by its evidence)", self.discrepancy),
                             ("What is still missing beside the selected effects", self.discrepancy_final)):
             # a correction is listed where it has evidence (delta BIC > 0) and its band leaves out no correction
-            shown = [d for d in by_evidence(disc) if d.significant and d.delta_bic > 0]
-            if shown:
+            listed = [d for d in by_evidence(disc) if d.significant and d.delta_bic > 0]
+            if listed:
                 lines += ["", f"{title}:", ""]
-                lines += [hook_line(d) for d in shown]
-                rest = len(disc) - len(shown)
+                lines += [hook_line(d) for d in listed]
+                rest = len(disc) - len(listed)
                 if rest:
                     lines += ["", f"{rest} other hook{'s' if rest > 1 else ''}: no evidence (delta BIC at or below "
                               "0) or a band that holds no correction."]

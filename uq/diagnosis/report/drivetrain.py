@@ -51,9 +51,11 @@ class DrivetrainDiagnosis(Diagnosis):
                          f"**{', '.join(self.selected)}**.")
         if self.tied:
             p = self.discriminating_point
-            lines.append(f"{', '.join(self.tied)} explain the data equally well (delta BIC within {TIE_BIC:g}); a "
-                         f"test at {p.conditions['torque_Nm']:.3g} N m would separate them by {p.separation_sigma:.1f} "
-                         f"sigma ({output_words(p.output)}).")
+            test = ("" if p is None else  # no grid torque where they differ finitely: no test to propose
+                    f"; a test at {p.conditions['torque_Nm']:.3g} N m would separate them by "
+                    f"{p.separation_sigma:.1f} sigma ({output_words(p.output)})")
+            lines.append(f"{', '.join(self.tied)} explain the data equally well (delta BIC within {TIE_BIC:g})"
+                         f"{test}.")
         rmse = change_words(first.rmse_rel["frequency"], last.rmse_rel["frequency"])
         lines.append(f"The relative RMSE of the frequencies {rmse}"
                      f", chi2/nu {change_words(first.chi2_per_dof, last.chi2_per_dof, pct=False)}"

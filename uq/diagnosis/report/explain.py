@@ -121,5 +121,7 @@ def best_explanation(selected, verdict: Verdict, effect_bic: float, disc: list[D
 def mismatch_explanation(check: ConfigurationCheck) -> Explanation:
     """The explanation of a mismatch: the configuration, not an effect; the nuisances that moved beyond
     :data:`uq.diagnosis.calibration.mismatch.FAR_SIGMA`."""
+    # a check that is not consistent, or that names explanations in play, always carries its statement
+    assert check.statement is not None, f"a configuration check {check.status!r} without a statement"
     return Explanation(best=check.status, statement=check.statement,
                        shifted_nuisances=tuple(m.name for m in check.moves if abs(m.shift_sigma) > FAR_SIGMA))

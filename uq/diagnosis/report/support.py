@@ -8,7 +8,7 @@ import pandas as pd
 from scipy import stats
 
 from uq.diagnosis.calibration.verdicts import Verdict
-from uq.diagnosis.measurements.support import OUTPUTS
+from uq.diagnosis.measurements.support import OUTPUTS, Measurements
 from uq.diagnosis.report.diagnosis import Diagnosis, version_name
 from uq.diagnosis.report.words import WORDS, change_words, one_blank, params_words, pct_words
 from uq.diagnosis.screening.candidates import CandidateRow
@@ -21,6 +21,7 @@ OUT_INDEX = {output: k for k, output in enumerate(OUTPUTS)}
 class SupportDiagnosis(Diagnosis):
     """The support's (or the rig's) diagnosis: also the smallest detectable sizes, ties and the comparisons."""
 
+    measurements: Measurements = field(repr=False)  # (K, C) measurements, never modal ones
     smallest_detectable: dict
     tied: tuple
     discriminating_point: TestPoint | None

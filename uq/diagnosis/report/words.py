@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -36,7 +37,7 @@ def absorbing_words(n) -> str | None:
     return head + "the data may not come from this configuration"
 
 
-def by_evidence(entries: list[DiscrepancyRow]) -> list[DiscrepancyRow]:
+def by_evidence(entries: Iterable[DiscrepancyRow]) -> list[DiscrepancyRow]:
     """Hook-level corrections in the one order every output lists them (the summary, the JSON, the figure): the
     physical and significant ones first (the best-supported explanation is the first of them), each group by
     its evidence (delta BIC), strongest first."""

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from uq.diagnosis.calibration.fit import Calibration, ModalCalibration
+from uq.diagnosis.calibration.evidence import Fitted
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -24,7 +24,7 @@ class Candidate:
     effect objects of the refit (with widened bounds where it needed them)."""
 
     effects: tuple[str, ...]
-    cal: Calibration | ModalCalibration
+    cal: Fitted
     delta_bic: float
     cv: float = np.nan
     delta_cv: float = np.nan
