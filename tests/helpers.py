@@ -156,7 +156,8 @@ MALFORMED_DRIVETRAIN = {
     "balls do not fit": ("[bearings.rotor]\nZ = 20\n", r"bearings.rotor: Z = 20 balls .* do not fit"),
     "load beyond curves": ("[load]\ntorque_range = [2.0, 200.0]\n", r"load.torque_range = \[2, 200\] N m reaches"),
     "not TOML": ("[chainring\nradius = 0.07\n", r"not valid TOML"),
-    "negative tolerance": ("[tolerances]\nchain_scale = -0.1\n", r"tolerances.chain_scale = -0.1 - .*outside \(0, 1\]"),
+    "negative tolerance": ("[tolerances]\nchain_scale = -0.1\n",
+                           r"tolerances.chain_scale = -0.1 - .*outside \[1e-06, 1\]"),
     "whole number": ("[bearings.rotor]\nZ = 8.5\n", r"\[bearings.rotor\] Z = 8.5 must be a whole number"),
 }
 

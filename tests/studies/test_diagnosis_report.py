@@ -179,7 +179,7 @@ def test_one_chi2_per_model_version_and_ranges_of_the_data(d):
     meas = d.measurements
     m = len(meas.conditions)
     ybar = np.bincount(meas.condition, meas.y[:, 1], minlength=m) / np.bincount(meas.condition, minlength=m)
-    rel = ybar / d.calibrations["baseline"].prediction[:, 1] - 1.0
+    rel = ybar / d.calibrations[()].prediction[:, 1] - 1.0
     words = d.describe_misfit("damping")
     assert f"over the {m} condition means" in words
     largest = max(abs(rel.min()), abs(rel.max()))

@@ -72,8 +72,9 @@ class Headline:
 
 
 def headline(verdict: Verdict, evidence: Evidence) -> Headline:
-    """The headline of a diagnosis with ``verdict`` on ``evidence`` (module docstring for the rule)."""
-    e = evidence
+    """The headline of a diagnosis with ``verdict`` (a :class:`Verdict` or its name) on ``evidence`` (module
+    docstring for the rule)."""
+    verdict, e = Verdict(verdict), evidence
     chi2 = f"chi2/nu {e.baseline_chi2_nu:.3g}"
     names = ", ".join(e.selected)
     if e.check:
