@@ -157,7 +157,7 @@ def check_corners(model, source) -> None:
     corners = pd.DataFrame(list(itertools.product(*(space[n].bounds for n in space.names))), columns=space.names)
     try:
         model.evaluate(corners)
-    except (InputError, ConvergenceError) as error:
+    except (InputError, OutsideValidity, ConvergenceError) as error:
         raise InputError(f"{source}: [ranges]: the model refuses a corner of the sampled box ({error}); narrow "
                          "[ranges] to what the configuration's model takes (`dataset generate` samples all of it)"
                          ) from error
