@@ -62,4 +62,6 @@ def test_damping_only_gives_no_stiffness_lead_and_no_added_mass():
     assert out["discrepancy"][0]["hook"] in ("film_C", "parallel_C")
     lead = out["ladder"][0]["plausibility"]["false_lead"]
     assert lead["spoiled"] == "stiffness" and lead["misfits"] == "damping"
-    assert "fluid_inertia" not in d.summary() and "the damping is what misfits" in d.summary()
+    said = d.summary()  # fluid_inertia may be listed among the candidates without evidence, never as a suspicion
+    assert "like fluid_inertia" not in said and "Still off their priors" not in said
+    assert "the damping is what misfits" in said
