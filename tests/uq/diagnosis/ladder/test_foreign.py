@@ -19,13 +19,11 @@ KNOWN = {
     "support: radial bearing, cage x1.2": "explained by interface_compliance: the final nuisances' prior tail "
                                           "probability 1.0e-3 sits at the threshold (a bearing of another kind "
                                           "reads as a compliant fit)",
-    "drivetrain: chain x0.6": "ambiguous, not mismatch, but the chain_scale nuisance absorbs it and the top hook "
-                              "is inertia:output, not rate:chain",
 }
 
 
 def known(names):
-    return [pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN[n], strict=False)) if n in KNOWN else n
+    return [pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN[n], strict=True)) if n in KNOWN else n
             for n in names]
 
 
