@@ -23,6 +23,7 @@ from uq.diagnosis.report.words import (
     SHIFT_SIGMA,
     by_evidence,
     hook_line,
+    params_words,
     resemblance_words,
     sigma_words,
     unit_suffix,
@@ -245,3 +246,13 @@ class Diagnosis:
 
     def summary(self) -> str:
         raise NotImplementedError
+
+
+def smallest_lines(smallest: dict, parameters: dict) -> list[str]:
+    """The smallest size of each effect this test matrix could detect (``smallest``: effect -> its parameters'
+    values), with the units of ``parameters`` (effect -> its Parameter objects); no lines where there is none."""
+    sizes = {name: values for name, values in smallest.items() if values}
+    if not sizes:
+        return []
+    return ["", "Smallest effect this test matrix could detect:", ""] + [
+        f"- {name}: {params_words(values, parameters.get(name, ()))}" for name, values in sizes.items()]

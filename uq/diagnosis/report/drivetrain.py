@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from uq.diagnosis.report.diagnosis import Diagnosis
-from uq.diagnosis.report.words import change_words, one_blank, output_words, p_words, params_words
+from uq.diagnosis.report.diagnosis import Diagnosis, smallest_lines
+from uq.diagnosis.report.words import change_words, one_blank, output_words, p_words
 from uq.diagnosis.screening.steps import TIE_BIC, TestPoint
 
 
@@ -60,10 +60,5 @@ class DrivetrainDiagnosis(Diagnosis):
         lines.append(f"The relative RMSE of the frequencies {rmse}"
                      f", chi2/nu {change_words(first.chi2_per_dof, last.chi2_per_dof, pct=False)}"
                      + (", consistent with the noise." if last.consistent else "."))
-        lines += self.open_lines()
-        sizes = {name: values for name, values in self.smallest_detectable.items() if values}
-        if sizes:
-            lines += ["", "Smallest effect this test matrix could detect:", ""]
-            lines += [f"- {name}: {params_words(values, self.effect_parameters.get(name, ()))}"
-                      for name, values in sizes.items()]
+        lines += self.open_lines() + smallest_lines(self.smallest_detectable, self.effect_parameters)
         return one_blank("\n".join(lines)) + "\n"

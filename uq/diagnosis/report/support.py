@@ -9,7 +9,7 @@ from scipy import stats
 
 from uq.diagnosis.calibration.verdicts import Verdict
 from uq.diagnosis.measurements.support import OUTPUTS, Measurements
-from uq.diagnosis.report.diagnosis import Diagnosis, version_name
+from uq.diagnosis.report.diagnosis import Diagnosis, smallest_lines, version_name
 from uq.diagnosis.report.words import WORDS, change_words, one_blank, params_words, pct_words
 from uq.diagnosis.screening.candidates import CandidateRow
 from uq.diagnosis.screening.steps import TIE_BIC, TestPoint
@@ -112,12 +112,7 @@ class SupportDiagnosis(Diagnosis):
         elif self.verdict is Verdict.UNEXPLAINED:
             lines.append("No effect of the catalogue earns its place: the missing physics is not in the catalogue "
                          "in this form.")
-        lines += self.open_lines()
-        sizes = {name: values for name, values in self.smallest_detectable.items() if values}
-        if sizes:
-            lines += ["", "Smallest effect this test matrix could detect:", ""]
-            lines += [f"- {name}: {params_words(values, self.effect_parameters.get(name, ()))}"
-                      for name, values in sizes.items()]
+        lines += self.open_lines() + smallest_lines(self.smallest_detectable, self.effect_parameters)
         return one_blank("\n".join(lines)) + "\n"
 
     def _selected_lines(self, name: str) -> list[str]:
