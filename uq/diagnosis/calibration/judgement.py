@@ -72,6 +72,12 @@ def _check(status, nominal_chi2, text, final, reach=None, in_play=()) -> Configu
                               in_play=tuple(in_play))
 
 
+def _in_play(nominal_chi2: float, text: str, explanation: Weighed, fit: ReachFit) -> tuple[Verdict, ConfigurationCheck]:
+    """``ambiguous``: ``explanation``'s effects and another configuration both stay in play, said by ``text``."""
+    return Verdict.AMBIGUOUS, _check(f"{ANOTHER} in play", nominal_chi2, text, explanation, fit,
+                                     (*explanation.effects, ANOTHER))
+
+
 def best_plausible(explanations, nominal_chi2: float) -> float:
     """The lowest chi2/nu of the explanations whose nuisances are plausible (the nominal model always is)."""
     return min([float(nominal_chi2)] + [e.chi2_per_dof for e in explanations if e.plausibility.plausible])
@@ -116,8 +122,7 @@ def judge(verdict: Verdict, explanations: list[Weighed], nominal_chi2: float, re
         text = (f"Two explanations stay in play: the effect(s) {', '.join(final.effects)} explain only part of the "
                 f"misfit (chi2/nu {nominal_chi2:.3g} nominal, {final.chi2_per_dof:.3g} with them), or another "
                 f"configuration (with {_moves_words(fit.moves)}, chi2/nu {fit.chi2_per_dof:.3g}). {QUESTION}")
-        return Verdict.AMBIGUOUS, _check(f"{ANOTHER} in play", nominal_chi2, text, final, fit,
-                                         (*final.effects, ANOTHER))
+        return _in_play(nominal_chi2, text, final, fit)
     plausible_best = best_plausible(explanations, nominal_chi2)
     far_better = fit.chi2_per_dof * FAR_RATIO <= plausible_best
     effects = ", ".join(final.effects)
@@ -128,8 +133,7 @@ def judge(verdict: Verdict, explanations: list[Weighed], nominal_chi2: float, re
         text = (f"Two explanations stay in play: the effect(s) {effects} with plausible nuisances (chi2/nu "
                 f"{final.chi2_per_dof:.3g}), or another configuration: with {moved}, the baseline fits far better "
                 f"(chi2/nu {fit.chi2_per_dof:.3g}). {QUESTION}")
-        return Verdict.AMBIGUOUS, _check(f"{ANOTHER} in play", nominal_chi2, text, final, fit,
-                                         (*final.effects, ANOTHER))
+        return _in_play(nominal_chi2, text, final, fit)
     implausible = f"its nuisances are implausible under their priors ({final.plausibility.words()})"
     if far_better and (not final.effects or fit.chi2_per_dof <= CLOSE_RATIO * final.chi2_per_dof):
         saved = rescued(fit, rescue)
@@ -137,8 +141,7 @@ def judge(verdict: Verdict, explanations: list[Weighed], nominal_chi2: float, re
             text = (f"Two explanations stay in play: the effect(s) {', '.join(saved.effects)}, fitted from the priors, "
                     f"fit with plausible nuisances (chi2/nu {saved.chi2_per_dof:.3g}), or another configuration: with "
                     f"{moved}, the baseline fits (chi2/nu {fit.chi2_per_dof:.3g}). {QUESTION}")
-            return Verdict.AMBIGUOUS, _check(f"{ANOTHER} in play", nominal_chi2, text, saved, fit,
-                                             (*saved.effects, ANOTHER))
+            return _in_play(nominal_chi2, text, saved, fit)
         text = (f"The data may not come from this configuration: no explanation with plausible nuisances fits "
                 f"(the best, chi2/nu {plausible_best:.3g}; the final model's {implausible}), while with "
                 f"{moved} the baseline fits far better (chi2/nu {fit.chi2_per_dof:.3g}). {QUESTION} "
@@ -148,8 +151,7 @@ def judge(verdict: Verdict, explanations: list[Weighed], nominal_chi2: float, re
         text = (f"The effect(s) {effects} fit (chi2/nu {final.chi2_per_dof:.3g}) only where {implausible}, so "
                 f"they are not named: another configuration stays in play (with {moved}, chi2/nu "
                 f"{fit.chi2_per_dof:.3g}). {QUESTION}")
-        return Verdict.AMBIGUOUS, _check(f"{ANOTHER} in play", nominal_chi2, text, final, fit,
-                                         (*final.effects, ANOTHER))
+        return _in_play(nominal_chi2, text, final, fit)
     text = (f"The calibrated baseline fits only where {implausible}; a wider search does not fit far better "
             f"(chi2/nu {fit.chi2_per_dof:.3g}), so the misfit is read as missing physics, not as another machine.")
     return verdict, _check("implausible nuisances", nominal_chi2, text, final, fit)
